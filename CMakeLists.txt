@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.20)
+# ITK's HDF5 probe needs the C language enabled as well.
+project(refine-mesh VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(REFINE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(REFINE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI
+             ITKIOMeta ITKIOGDCM ITKImageIntensity)
+
+if(REFINE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(REFINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+
+# The core library: no ITK headers anywhere in it, so it and the tests compile fast.
+add_library(refine_core
+  src/refine/core/log.cpp
+  src/refine/core/parallel.cpp
+  src/refine/core/atomic_file.cpp
+  src/refine/volume/volume.cpp
+  src/refine/volume/header_check.cpp
+  src/refine/volume/gaussian_sampler.cpp
+  src/refine/mesh/mesh_read.cpp
+  src/refine/mesh/mesh_write.cpp
+  src/refine/mesh/mesh_checks.cpp
+  src/refine/mesh/topology.cpp
+  src/refine/ops/edge_detector.cpp
+  src/refine/ops/edge_swap.cpp
+  src/refine/ops/smoothing.cpp
+  src/refine/quality/quality.cpp
+  src/refine/protocol/protocol.cpp
+  src/refine/protocol/report.cpp
+  src/refine/phantom/phantom.cpp
+)
+target_include_directories(refine_core PUBLIC src)
+target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})
+target_compile_definitions(refine_core PUBLIC REFINE_VERSION="${PROJECT_VERSION}"
+                                        PRIVATE _USE_MATH_DEFINES)
+target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads
+                                  PRIVATE ZLIB::ZLIB OpenMeshCore)
+target_include_directories(refine_core SYSTEM PRIVATE ${OPENMESH_INCLUDE_DIRS})
+
+# The only translation unit that includes ITK: reading and writing volumes.
+add_library(refine_itkio src/refine/volume/volume_io_itk.cpp)
+target_include_directories(refine_itkio SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_compile_options(refine_itkio PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES})
+
+add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp)
+target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
+
+add_executable(make-phantom apps/make-phantom/main.cpp)
+target_compile_options(make-phantom PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(make-phantom PRIVATE refine_itkio CLI11::CLI11)
+
+add_executable(refine-bench apps/bench/main.cpp)
+target_compile_options(refine-bench PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(refine-bench PRIVATE refine_itkio CLI11::CLI11)
+
+if(REFINE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,2 @@
+// refine-bench: placeholder replaced below.
+int main() { return 0; }

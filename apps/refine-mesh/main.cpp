@@ -1,0 +1,153 @@
+// refine-mesh: reads a volume and an initial mesh, runs the ED/ES/S protocol (or --steps),
+// writes the refined mesh. main() alone maps failures to exit codes; outputs are written only
+// on success, atomically.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <new>
+
+#include "refine/core/errors.h"
+#include "refine/core/log.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_io.h"
+#include "refine/mesh/topology.h"
+#include "refine/protocol/report.h"
+#include "run_config.h"
+
+namespace fs = std::filesystem;
+using namespace refine;
+
+namespace {
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+}
+
+void check_output_path(const RunConfig& c, const std::string& path, const char* what) {
+  if (same_file(path, c.volume_path) || same_file(path, c.mesh_path))
+    throw InvalidParameter(path + ": the " + std::string(what) +
+                           " would overwrite an input; choose another path");
+  const fs::path dir = fs::path(path).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw IoError(path + ": directory " + dir.string() + " does not exist");
+}
+
+int run(const RunConfig& c) {
+  auto log = logger();
+  log->set_level(c.quiet ? spdlog::level::err
+                         : (c.verbose ? spdlog::level::debug : spdlog::level::info));
+  // Fail on a bad output path before the expensive work.
+  {
+    const std::string ext = fs::path(c.output_path).extension().string();
+    if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
+      throw InvalidParameter(c.output_path +
+                             ": unsupported output mesh format (use .off, .obj, .ply or .stl)");
+  }
+  check_output_path(c, c.output_path, "output mesh");
+  if (!c.report_path.empty()) check_output_path(c, c.report_path, "report");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const Volume volume = read_volume(c.volume_path, c.volume_options);
+  log->info("volume {}: {} x {} x {} voxels, spacing {:.4g} x {:.4g} x {:.4g} mm", c.volume_path,
+            volume.size()[0], volume.size()[1], volume.size()[2], volume.spacing().x,
+            volume.spacing().y, volume.spacing().z);
+  Mesh mesh = read_mesh(c.mesh_path);
+  if (const int dropped = remove_unreferenced_vertices(mesh))
+    log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
+  validate_mesh(mesh, c.mesh_path);
+  check_mesh_inside_volume(mesh, volume, c.mesh_path);
+  const TopologySummary topo = summarize_topology(mesh);
+  log->info("mesh {}: {} vertices, {} triangles, {} component(s), genus {}{}", c.mesh_path,
+            topo.vertices, topo.triangles, topo.components, topo.genus,
+            topo.closed() ? "" : ", open");
+
+  EdgeDetectorParams ep = c.edge;
+  ep.max_distance_mm = c.max_distance_mm > 0 ? c.max_distance_mm : 3 * volume.max_spacing();
+  ProtocolParams pp = c.protocol;
+  if (!c.steps.empty()) pp.explicit_steps = parse_steps(c.steps);
+  const ScaleSpaceEdgeDetector detector(volume, ep);
+  log->debug("edge mode {}, D = {:.4g} mm, scales (mm):", ep.mode == EdgeMode::Paper ? "paper" : "accurate",
+             ep.max_distance_mm);
+  for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);
+  log->debug("final sigma {:.4g} mm, psf {:.4g} mm, curvature correction {}, bias correction {}",
+             detector.final_sigma_mm(), ep.psf_sigma_mm, ep.correct_curvature, ep.correct_bias);
+  log->debug("target q_area {}, max cycles {}, threads {}", pp.target_quality, pp.max_cycles,
+             c.threads);
+
+  if (!c.quiet) std::cout << table_header() << '\n';
+  const auto result = run_protocol(mesh, detector, pp, [&](const StepRow& row) {
+    if (!c.quiet) std::cout << table_row(row) << std::endl;
+  });
+
+  // The output must be as valid as the input was; anything else is a bug, not a result.
+  try {
+    validate_mesh(result.mesh, "refined mesh");
+  } catch (const InvalidInput& e) {
+    throw NumericalError(std::string("internal check failed: ") + e.what());
+  }
+  if (summarize_topology(result.mesh).genus != topo.genus)
+    throw NumericalError("internal check failed: refinement changed the genus");
+
+  MeshWriteOptions wo;
+  wo.binary = c.binary_output;
+  write_mesh(result.mesh, c.output_path, wo);
+  if (!c.report_path.empty()) {
+    std::vector<std::pair<std::string, std::string>> params = {
+        {"volume", json_string(c.volume_path)},
+        {"mesh", json_string(c.mesh_path)},
+        {"output", json_string(c.output_path)},
+        {"quality", std::to_string(pp.target_quality)},
+        {"max_distance_mm", std::to_string(ep.max_distance_mm)},
+        {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
+        {"scales_per_octave", std::to_string(ep.scales_per_octave)},
+        {"final_sigma_mm", std::to_string(detector.final_sigma_mm())},
+        {"psf_sigma_mm", std::to_string(ep.psf_sigma_mm)},
+        {"curvature_correction", ep.correct_curvature ? "true" : "false"},
+        {"bias_correction", ep.correct_bias ? "true" : "false"},
+        {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
+        {"max_cycles", std::to_string(pp.max_cycles)},
+        {"threads", std::to_string(c.threads)}};
+    write_report(c.report_path, result, params);
+  }
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
+  if (!result.target_reached) {
+    log->warn("quality target {} not reached: {}; the best mesh was written",
+              pp.target_quality, result.stop_reason);
+    return kTargetNotReached;
+  }
+  return kSuccess;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  RunConfig config;
+  if (const auto code = parse_command_line(argc, argv, config)) return *code;
+  try {
+    return run(config);
+  } catch (const InvalidParameter& e) {
+    std::cerr << "refine-mesh: " << e.what() << '\n';
+    return kUsage;
+  } catch (const InvalidInput& e) {
+    std::cerr << "refine-mesh: " << e.what() << '\n';
+    return kBadInput;
+  } catch (const IoError& e) {
+    std::cerr << "refine-mesh: " << e.what() << '\n';
+    return kBadInput;
+  } catch (const NumericalError& e) {
+    std::cerr << "refine-mesh: " << e.what() << '\n';
+    return kInternal;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "refine-mesh: out of memory\n";
+    return kInternal;
+  } catch (const std::exception& e) {
+    std::cerr << "refine-mesh: internal error: " << e.what() << '\n';
+    return kInternal;
+  }
+}

@@ -1,0 +1,106 @@
+#include "run_config.h"
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <map>
+
+namespace refine {
+
+std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
+  CLI::App app{
+      "refine-mesh " REFINE_VERSION
+      ": moves a coarse triangle mesh onto the grey-value edges of a 3D scan and improves its\n"
+      "triangles (de Bruin et al.'s ED/ES/S protocol). Coordinates are world millimetres (LPS),\n"
+      "as ITK reads the volume's spacing, origin and direction.\n\n"
+      "Example:  refine-mesh vol.nrrd init.off --quality 0.8 -o out.off\n\n"
+      "Exit codes: 0 success; 1 usage error; 2 bad input or unreadable/unwritable file;\n"
+      "3 quality target not reached (best mesh still written); 4 internal failure.",
+      "refine-mesh"};
+  app.set_version_flag("--version", std::string("refine-mesh ") + REFINE_VERSION);
+  app.add_option("VOLUME", c.volume_path,
+                 "Grey-scale volume: .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd or a DICOM directory")
+      ->required();
+  app.add_option("MESH", c.mesh_path,
+                 "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply or .stl; a closed or\n"
+                 "open 2-manifold, consistently oriented. Polygons are fan-triangulated.")
+      ->required();
+  app.add_option("-o,--output", c.output_path,
+                 "Output mesh; the format follows the extension (.off, .obj, .ply, .stl)")
+      ->required();
+  app.add_option("--quality", c.protocol.target_quality,
+                 "Target mean triangle quality q_area (1 = equilateral)")
+      ->default_val(0.8)
+      ->check(CLI::Range(0.01, 0.99));
+  app.add_option("--max-distance", c.max_distance_mm,
+                 "D, the region of capture (mm): an upper bound on the distance between the\n"
+                 "initial mesh and the true boundary; also the coarsest scale. Default: 3 voxel\n"
+                 "lengths (the largest spacing)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--steps", c.steps,
+                 "Run exactly this comma-separated sequence instead of the protocol, e.g.\n"
+                 "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"
+                 "SL Laplacian smoothing)");
+  app.add_option("--report", c.report_path,
+                 "Write a JSON report: parameters, every step's row, q_area histograms");
+  std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},
+                                        {"paper", EdgeMode::Paper}};
+  app.add_option("--edge-mode", c.edge.mode,
+                 "accurate (default): sub-voxel refinement plus curvature and bias correction;\n"
+                 "paper: the paper's 5-sample rule, good to 0.25 voxel")
+      ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case));
+  app.add_option("--scales-per-octave", c.edge.scales_per_octave,
+                 "n in sigma_i = 2^(i/n) voxel lengths")
+      ->default_val(3)
+      ->check(CLI::Range(1, 8));
+  app.add_option("--final-sigma", c.edge.final_sigma_voxels,
+                 "Finest detection scale in voxel lengths (default: 1.5 accurate, 1 paper)")
+      ->check(CLI::Range(0.7, 4.0));
+  app.add_option("--psf", c.edge.psf_sigma_mm,
+                 "Standard deviation (mm) of the scanner's point-spread function, for the\n"
+                 "curvature correction; 0 if unknown")
+      ->default_val(0.0)
+      ->check(CLI::NonNegativeNumber);
+  bool no_curvature = false, no_bias = false;
+  app.add_flag("--no-curvature-correction", no_curvature,
+               "Accurate mode: do not correct the curvature dislocation of the edge");
+  app.add_flag("--no-bias-correction", no_bias,
+               "Accurate mode: do not correct for a smooth multiplicative intensity bias");
+  std::map<std::string, SmoothingKind> kinds{{"centroid", SmoothingKind::Centroid},
+                                             {"laplacian", SmoothingKind::Laplacian}};
+  app.add_option("--smoothing", c.protocol.smoothing,
+                 "Smoother used by the protocol: centroid (S_C, the paper's) or laplacian")
+      ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case));
+  app.add_option("--max-cycles", c.protocol.max_cycles, "Give up after this many ED/ES/S cycles")
+      ->default_val(30)
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--max-voxels", c.volume_options.max_voxels,
+                 "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
+      ->default_val(std::uint64_t{1} << 30);
+  app.add_flag("--binary", c.binary_output, "Write PLY and STL outputs in binary");
+  app.add_option("--threads", c.threads, "Worker threads (0 = all cores); results do not change")
+      ->default_val(0)
+      ->check(CLI::Range(0, 256));
+  app.add_flag("-q,--quiet", c.quiet, "Print errors only (no table)");
+  app.add_flag("-v,--verbose", c.verbose, "Print the effective parameters and details");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "refine-mesh: " << e.what() << " (see --help)\n";
+    return kUsage;
+  }
+  c.edge.correct_curvature = !no_curvature;
+  c.edge.correct_bias = !no_bias;
+  c.edge.threads = c.threads;
+  c.protocol.threads = c.threads;
+  if (c.quiet && c.verbose) {
+    std::cerr << "refine-mesh: --quiet and --verbose exclude each other\n";
+    return kUsage;
+  }
+  return std::nullopt;
+}
+
+}  // namespace refine

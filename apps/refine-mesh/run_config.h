@@ -1,0 +1,31 @@
+#pragma once
+// The command line of refine-mesh, parsed into one plain struct.
+#include <optional>
+#include <string>
+
+#include "refine/ops/edge_detector.h"
+#include "refine/protocol/protocol.h"
+#include "refine/volume/volume_io.h"
+
+namespace refine {
+
+struct RunConfig {
+  std::string volume_path, mesh_path, output_path, report_path;
+  std::string steps;               // empty: the protocol
+  double max_distance_mm = 0;      // 0: 3 voxel lengths
+  EdgeDetectorParams edge;
+  ProtocolParams protocol;
+  VolumeReadOptions volume_options;
+  bool binary_output = false;
+  bool quiet = false, verbose = false;
+  int threads = 0;
+};
+
+// Exit codes, documented in --help and the README.
+enum ExitCode { kSuccess = 0, kUsage = 1, kBadInput = 2, kTargetNotReached = 3, kInternal = 4 };
+
+// Parses argv. Returns an exit code when the program should stop now (--help, --version,
+// usage errors, which are printed here), otherwise fills `config`.
+std::optional<int> parse_command_line(int argc, char** argv, RunConfig& config);
+
+}  // namespace refine

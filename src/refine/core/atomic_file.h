@@ -1,0 +1,16 @@
+#pragma once
+// Writing outputs so that a failure never leaves a partial or overwritten file: the content
+// goes to a temporary file beside the target, is flushed to disk and checked, then renamed.
+#include <functional>
+#include <iosfwd>
+#include <string>
+
+namespace refine {
+
+// Calls write(stream) on a temporary file in the target's directory, then fsyncs and renames
+// it onto `path`. On any failure the temporary file is removed, `path` is left as it was,
+// and IoError is thrown naming `path`.
+void write_file_atomically(const std::string& path,
+                           const std::function<void(std::ostream&)>& write);
+
+}  // namespace refine

@@ -1,0 +1,214 @@
+#include "refine/mesh/mesh_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/topology.h"
+
+namespace refine {
+namespace {
+
+std::string tri_name(std::size_t f, const Triangle& t) {
+  std::ostringstream s;
+  s << "triangle " << f << " (" << t[0] << ", " << t[1] << ", " << t[2] << ")";
+  return s.str();
+}
+
+int root_of(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
+                           const Vec3& c) {
+  const Vec3 n = cross(b - a, c - a);
+  const double dp = dot(p - a, n), dq = dot(q - a, n);
+  if ((dp > 0 && dq > 0) || (dp < 0 && dq < 0) || dp == dq) return false;
+  const double t = dp / (dp - dq);
+  const Vec3 x = p + (q - p) * t;
+  const double s1 = dot(cross(b - a, x - a), n);
+  const double s2 = dot(cross(c - b, x - b), n);
+  const double s3 = dot(cross(a - c, x - c), n);
+  return (s1 >= 0 && s2 >= 0 && s3 >= 0) || (s1 <= 0 && s2 <= 0 && s3 <= 0);
+}
+
+}  // namespace
+
+void validate_mesh(const Mesh& mesh, const std::string& source) {
+  const int n = static_cast<int>(mesh.positions.size());
+  if (mesh.triangles.size() < 4) throw InvalidInput(source + ": fewer than 4 triangles");
+  for (int v = 0; v < n; ++v)
+    if (!is_finite(mesh.positions[v]))
+      throw InvalidInput(source + ": vertex " + std::to_string(v) + " is not finite");
+  std::map<std::array<int, 3>, std::size_t> seen;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    for (int c : t)
+      if (c < 0 || c >= n) throw InvalidInput(source + ": " + tri_name(f, t) + " has a bad index");
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
+      throw InvalidInput(source + ": " + tri_name(f, t) + " repeats a vertex");
+    const Vec3 &a = mesh.positions[t[0]], &b = mesh.positions[t[1]], &c = mesh.positions[t[2]];
+    const double area2 = norm(cross(b - a, c - a));
+    const double longest2 = std::max({sqrnorm(b - a), sqrnorm(c - b), sqrnorm(a - c)});
+    if (!(area2 > 1e-12 * longest2))
+      throw InvalidInput(source + ": " + tri_name(f, t) + " is degenerate (zero area)");
+    std::array<int, 3> key = t;
+    std::sort(key.begin(), key.end());
+    const auto [it, inserted] = seen.emplace(key, f);
+    if (!inserted)
+      throw InvalidInput(source + ": " + tri_name(f, t) + " duplicates triangle " +
+                         std::to_string(it->second));
+  }
+  // Each directed edge may occur once: twice means two triangles disagree on orientation
+  // (or a non-manifold edge); an undirected edge on three or more triangles is non-manifold.
+  std::map<std::pair<int, int>, std::size_t> directed;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    for (int c = 0; c < 3; ++c) {
+      const auto [it, inserted] = directed.emplace(std::make_pair(t[c], t[(c + 1) % 3]), f);
+      if (!inserted) {
+        std::ostringstream m;
+        m << source << ": edge (" << t[c] << ", " << t[(c + 1) % 3] << ") of " << tri_name(f, t)
+          << " runs the same way in triangle " << it->second
+          << " (inconsistent orientation or non-manifold edge)";
+        throw InvalidInput(m.str());
+      }
+    }
+  }
+  for (const auto& e : edge_list(mesh))
+    if (e.face_count > 2)
+      throw InvalidInput(source + ": edge (" + std::to_string(e.a) + ", " + std::to_string(e.b) +
+                         ") is shared by " + std::to_string(e.face_count) +
+                         " triangles (non-manifold)");
+  // A vertex is manifold when the opposite edges of its triangles form one connected fan.
+  const auto vt = vertex_triangles(mesh);
+  std::unordered_map<int, int> local;
+  for (int v = 0; v < n; ++v) {
+    if (vt[v].empty()) continue;
+    local.clear();
+    std::vector<int> parent;
+    auto id = [&](int w) {
+      const auto [it, inserted] = local.emplace(w, static_cast<int>(parent.size()));
+      if (inserted) parent.push_back(it->second);
+      return it->second;
+    };
+    for (int f : vt[v]) {
+      const Triangle& t = mesh.triangles[f];
+      int others[2], k = 0;
+      for (int c : t)
+        if (c != v) others[k++] = c;
+      const int a = id(others[0]), b = id(others[1]);
+      parent[root_of(parent, a)] = root_of(parent, b);
+    }
+    int roots = 0;
+    for (int i = 0; i < static_cast<int>(parent.size()); ++i) roots += root_of(parent, i) == i;
+    if (roots != 1)
+      throw InvalidInput(source + ": vertex " + std::to_string(v) + " joins " +
+                         std::to_string(roots) +
+                         " separate fans of triangles (non-manifold vertex)");
+  }
+}
+
+int remove_unreferenced_vertices(Mesh& mesh) {
+  std::vector<int> remap(mesh.positions.size(), -1);
+  for (const auto& t : mesh.triangles)
+    for (int c : t)
+      if (c >= 0 && c < static_cast<int>(remap.size())) remap[c] = 0;
+  int next = 0, dropped = 0;
+  std::vector<Vec3> kept;
+  for (std::size_t v = 0; v < remap.size(); ++v) {
+    if (remap[v] < 0) {
+      ++dropped;
+      continue;
+    }
+    remap[v] = next++;
+    kept.push_back(mesh.positions[v]);
+  }
+  if (dropped == 0) return 0;
+  for (auto& t : mesh.triangles)
+    for (int& c : t) c = remap[c];
+  mesh.positions = std::move(kept);
+  return dropped;
+}
+
+void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source) {
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    const Vec3 idx = volume.world_to_index(mesh.positions[v]);
+    if (!volume.contains_index(idx)) {
+      const Vec3& p = mesh.positions[v];
+      std::ostringstream m;
+      m << source << ": vertex " << v << " at (" << p.x << ", " << p.y << ", " << p.z
+        << ") mm lies outside the volume (continuous index " << idx.x << ", " << idx.y << ", "
+        << idx.z << "); is the mesh in the volume's world (LPS) coordinates?";
+      throw InvalidInput(m.str());
+    }
+  }
+}
+
+std::vector<Vec3> triangle_normals(const Mesh& mesh) {
+  std::vector<Vec3> normals;
+  normals.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    normals.push_back(normalized(cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                                       mesh.positions[t[2]] - mesh.positions[t[0]])));
+  return normals;
+}
+
+int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& reference_normals) {
+  const auto now = triangle_normals(mesh);
+  int inverted = 0;
+  for (std::size_t f = 0; f < now.size() && f < reference_normals.size(); ++f)
+    if (dot(now[f], reference_normals[f]) < 0) ++inverted;
+  return inverted;
+}
+
+int count_self_intersections(const Mesh& mesh) {
+  if (mesh.triangles.empty()) return 0;
+  Vec3 lo = mesh.positions[0], hi = lo;
+  double mean_edge = 0;
+  for (const auto& p : mesh.positions)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  for (const auto& t : mesh.triangles) mean_edge += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
+  mean_edge /= static_cast<double>(mesh.triangles.size());
+  const double cell = std::max(mean_edge * 2, 1e-9);
+  auto cell_of = [&](double x, int a) { return static_cast<long long>((x - lo[a]) / cell); };
+  std::unordered_map<long long, std::vector<int>> grid;
+  const long long dim = static_cast<long long>((std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z})) / cell) + 2;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    Vec3 a = mesh.positions[mesh.triangles[f][0]], b = a;
+    for (int c : mesh.triangles[f])
+      for (int k = 0; k < 3; ++k)
+        a[k] = std::min(a[k], mesh.positions[c][k]), b[k] = std::max(b[k], mesh.positions[c][k]);
+    for (long long i = cell_of(a.x, 0); i <= cell_of(b.x, 0); ++i)
+      for (long long j = cell_of(a.y, 1); j <= cell_of(b.y, 1); ++j)
+        for (long long k = cell_of(a.z, 2); k <= cell_of(b.z, 2); ++k)
+          grid[(i * dim + j) * dim + k].push_back(static_cast<int>(f));
+  }
+  std::vector<std::pair<int, int>> hits;
+  for (const auto& [key, faces] : grid) {
+    for (std::size_t x = 0; x < faces.size(); ++x)
+      for (std::size_t y = x + 1; y < faces.size(); ++y) {
+        const Triangle &s = mesh.triangles[faces[x]], &t = mesh.triangles[faces[y]];
+        bool shares = false;
+        for (int c : s)
+          for (int d : t) shares |= c == d;
+        if (shares) continue;
+        const auto& P = mesh.positions;
+        bool hit = false;
+        for (int e = 0; e < 3 && !hit; ++e) {
+          hit |= segment_hits_triangle(P[s[e]], P[s[(e + 1) % 3]], P[t[0]], P[t[1]], P[t[2]]);
+          hit |= segment_hits_triangle(P[t[e]], P[t[(e + 1) % 3]], P[s[0]], P[s[1]], P[s[2]]);
+        }
+        if (hit) hits.emplace_back(std::min(faces[x], faces[y]), std::max(faces[x], faces[y]));
+      }
+  }
+  std::sort(hits.begin(), hits.end());
+  return static_cast<int>(std::unique(hits.begin(), hits.end()) - hits.begin());
+}
+
+}  // namespace refine

@@ -1,0 +1,84 @@
+#include "refine/mesh/topology.h"
+
+#include <algorithm>
+#include <numeric>
+
+namespace refine {
+
+std::vector<EdgeRecord> edge_list(const Mesh& mesh) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(mesh.triangles.size() * 3);
+  for (const auto& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c) {
+      const auto a = static_cast<std::uint32_t>(std::min(t[c], t[(c + 1) % 3]));
+      const auto b = static_cast<std::uint32_t>(std::max(t[c], t[(c + 1) % 3]));
+      keys.push_back((std::uint64_t{a} << 32) | b);
+    }
+  std::sort(keys.begin(), keys.end());
+  std::vector<EdgeRecord> edges;
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    edges.push_back({static_cast<int>(keys[i] >> 32), static_cast<int>(keys[i] & 0xffffffffu),
+                     static_cast<int>(j - i)});
+    i = j;
+  }
+  return edges;
+}
+
+std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh) {
+  std::vector<std::vector<int>> nb(mesh.positions.size());
+  for (const auto& e : edge_list(mesh)) {
+    nb[e.a].push_back(e.b);
+    nb[e.b].push_back(e.a);
+  }
+  for (auto& n : nb) std::sort(n.begin(), n.end());
+  return nb;
+}
+
+std::vector<std::vector<int>> vertex_triangles(const Mesh& mesh) {
+  std::vector<std::vector<int>> vt(mesh.positions.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int c : mesh.triangles[f]) vt[c].push_back(static_cast<int>(f));
+  return vt;
+}
+
+namespace {
+int find_root(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+}  // namespace
+
+TopologySummary summarize_topology(const Mesh& mesh) {
+  TopologySummary s;
+  const int n = static_cast<int>(mesh.positions.size());
+  const auto edges = edge_list(mesh);
+  s.vertices = n;
+  s.edges = static_cast<int>(edges.size());
+  s.triangles = static_cast<int>(mesh.triangles.size());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const auto& e : edges) {
+    if (e.face_count == 1) ++s.boundary_edges;
+    parent[find_root(parent, e.a)] = find_root(parent, e.b);
+  }
+  std::vector<int> comp_v(n, 0), comp_e(n, 0), comp_f(n, 0), comp_b(n, 0);
+  for (int v = 0; v < n; ++v) ++comp_v[find_root(parent, v)];
+  for (const auto& e : edges) {
+    const int r = find_root(parent, e.a);
+    ++comp_e[r];
+    if (e.face_count == 1) ++comp_b[r];
+  }
+  for (const auto& t : mesh.triangles) ++comp_f[find_root(parent, t[0])];
+  for (int v = 0; v < n; ++v) {
+    if (find_root(parent, v) != v || comp_f[v] == 0) continue;
+    ++s.components;
+    const int chi = comp_v[v] - comp_e[v] + comp_f[v];
+    s.euler_characteristic += chi;
+    if (comp_b[v] == 0) s.genus += (2 - chi) / 2;
+  }
+  return s;
+}
+
+}  // namespace refine

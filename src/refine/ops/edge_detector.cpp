@@ -1,0 +1,258 @@
+#include "refine/ops/edge_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "refine/core/errors.h"
+#include "refine/core/parallel.h"
+
+namespace refine {
+namespace {
+
+// Variance (mm^2) of the partial-volume box along unit direction w: each voxel integrates
+// the object over its extent, a box of variance spacing^2 / 12 along each grid axis.
+double box_variance_along(const Volume& v, const Vec3& w_world) {
+  const Vec3 local = mul_transposed(v.direction(), w_world);
+  const Vec3& s = v.spacing();
+  return (local.x * local.x * s.x * s.x + local.y * local.y * s.y * s.y +
+          local.z * local.z * s.z * s.z) /
+         12.0;
+}
+
+}  // namespace
+
+void EdgeDetectorParams::validate(double voxel_length_mm) const {
+  auto fail = [](const std::string& field, double value, const std::string& range) {
+    std::ostringstream m;
+    m << field << " is " << value << "; allowed: " << range;
+    throw InvalidParameter(m.str());
+  };
+  if (!(max_distance_mm > 0) || !std::isfinite(max_distance_mm) ||
+      max_distance_mm > 100 * voxel_length_mm)
+    fail("max distance (mm)", max_distance_mm, "> 0 and at most 100 voxel lengths");
+  if (scales_per_octave < 1 || scales_per_octave > 8)
+    fail("scales per octave", scales_per_octave, "1 to 8");
+  if (final_sigma_voxels != 0 && !(final_sigma_voxels >= 0.7 && final_sigma_voxels <= 4))
+    fail("final sigma (voxel lengths)", final_sigma_voxels, "0 (mode default) or 0.7 to 4");
+  if (!(psf_sigma_mm >= 0) || psf_sigma_mm > 10 * voxel_length_mm)
+    fail("PSF sigma (mm)", psf_sigma_mm, "0 to 10 voxel lengths");
+}
+
+ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params)
+    : volume_(volume), sampler_(volume), params_(params), voxel_length_(volume.max_spacing()) {
+  params_.validate(voxel_length_);
+  if (params_.final_sigma_voxels != 0) {
+    final_sigma_ = params_.final_sigma_voxels * voxel_length_;
+  } else if (params_.mode == EdgeMode::Paper) {
+    final_sigma_ = voxel_length_;
+  } else {
+    // 1.5 voxels along the finest axis balances noise against partial-volume phase error,
+    // but never less than one voxel along the coarsest axis, where it would alias.
+    final_sigma_ = std::max(1.5 * volume.min_spacing(), voxel_length_);
+  }
+  const auto [lo, hi] = std::minmax_element(volume.data().begin(), volume.data().end());
+  // A gradient a million times weaker than a full-range step over one voxel is "no edge".
+  flat_threshold_ = volume.data().empty() ? 0 : 1e-6 * (*hi - *lo) / voxel_length_;
+}
+
+std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {
+  // sigma_i = 2^(i/n) voxel lengths from sigma_max = capture down to the final sigma.
+  const int n = params_.scales_per_octave;
+  std::vector<double> out;
+  const double top = n * std::log2(std::max(capture_mm, final_sigma_) / voxel_length_);
+  for (int i = static_cast<int>(std::floor(top + 1e-9)); i >= 0; --i) {
+    const double s = voxel_length_ * std::pow(2.0, static_cast<double>(i) / n);
+    if (s < final_sigma_ * (1 - 1e-9)) break;
+    out.push_back(s);
+  }
+  if (out.empty() || out.back() > final_sigma_ * (1 + 1e-9)) out.push_back(final_sigma_);
+  return out;
+}
+
+double ScaleSpaceEdgeDetector::gradient_modulus(const Vec3& p, double sigma) const {
+  const ScaleSpaceJet j = sampler_.sample(p, sigma, 1);
+  return j.inside ? norm(j.gradient) : -1.0;
+}
+
+// The gradient maximum along the line lies where d|grad L|/dt = (g^T H d)/|g| changes sign;
+// the discrete maximum brackets it within half a step on either side.
+double ScaleSpaceEdgeDetector::refine_along_line(const Vec3& origin, const Vec3& dir, double t,
+                                                 double step, double sigma) const {
+  auto slope = [&](double s) {
+    const ScaleSpaceJet j = sampler_.sample(origin + dir * s, sigma, 2);
+    const Vec3 hd = mul(j.hessian, dir);
+    return dot(j.gradient, hd);
+  };
+  double a = t - step, b = t + step;
+  double fa = slope(a), fb = slope(b);
+  if (!(fa > 0 && fb < 0)) return t;
+  // Illinois variant of regula falsi: superlinear and always bracketed.
+  int side = 0;
+  const double tol = 1e-5 * voxel_length_;
+  for (int it = 0; it < 60 && b - a > tol; ++it) {
+    const double c = (a * fb - b * fa) / (fb - fa);
+    const double fc = slope(c);
+    if (fc > 0) {
+      a = c;
+      fa = fc;
+      if (side == -1) fb *= 0.5;
+      side = -1;
+    } else {
+      b = c;
+      fb = fc;
+      if (side == 1) fa *= 0.5;
+      side = 1;
+    }
+    if (fc == 0) return c;
+  }
+  return (a * fb - b * fa) / (fb - fa);
+}
+
+Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
+                                                    double* s_times_h) const {
+  const double psf2 = params_.psf_sigma_mm * params_.psf_sigma_mm;
+  const ScaleSpaceJet j = sampler_.sample(p, 2 * sigma, 2);
+  const double g = norm(j.gradient);
+  if (s_times_h) *s_times_h = 0;
+  if (!(g > flat_threshold_)) return {};
+  const Vec3 w = j.gradient / g;
+  const double s2 = sigma * sigma + psf2 + box_variance_along(volume_, w);
+  Vec3 shift;
+  const double lww = dot(w, mul(j.hessian, w));
+  const double lap = j.hessian[0][0] + j.hessian[1][1] + j.hessian[2][2];
+  // Mean isophote curvature, signed so that the gradient maximum lies at -s^2 H along w.
+  const double h = (lap - lww) / (2 * g);
+  const bool curvature_ok = std::isfinite(h);
+  if (s_times_h) *s_times_h = curvature_ok ? std::sqrt(s2) * std::abs(h) : 0;
+  if (params_.correct_curvature && curvature_ok) {
+    const double ah = std::abs(h);
+    if (ah > 0) {
+      const double x = 4 * s2 * s2 * ah * ah * ah * ah;
+      const double delta = s2 * ah - (1 - std::sqrt(std::max(0.0, 1 - x))) / (2 * ah);
+      shift += w * (h > 0 ? delta : -delta);
+    }
+  }
+  if (params_.correct_bias && curvature_ok) {
+    // A smooth multiplicative field b moves the gradient maximum by s^2 d(ln b)/dw. Far on
+    // either side of the edge the image is c*b, so the difference of the directional
+    // derivatives over the difference of the values estimates d(ln b)/dw; the edge's own
+    // tails cancel in the difference by symmetry.
+    const double sb = sigma;
+    const double k = 2.5 * std::sqrt(sb * sb + psf2);
+    // Only where the probes stay on this patch of surface (k well below the radius).
+    if (k * std::abs(h) < 0.5) {
+      const ScaleSpaceJet plus = sampler_.sample(p + w * k, sb, 1);
+      const ScaleSpaceJet minus = sampler_.sample(p - w * k, sb, 1);
+      const double dv = plus.value - minus.value;
+      if (plus.inside && minus.inside && std::abs(dv) > 0) {
+        const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
+        // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
+        if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2 * dlnb);
+      }
+    }
+  }
+  return shift;
+}
+
+EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm) const {
+  EdgeLocation out;
+  out.position = start;
+  const auto scales = scales_mm(capture_mm);
+  const ScaleSpaceJet j0 = sampler_.sample(start, scales.front(), 1);
+  if (!j0.inside) {
+    out.status = EdgeStatus::Outside;
+    return out;
+  }
+  const double g0 = norm(j0.gradient);
+  if (!(g0 > flat_threshold_)) {
+    out.status = EdgeStatus::Flat;
+    return out;
+  }
+  const Vec3 dir = j0.gradient / g0;
+  double centre = 0;
+  double best_value = -1;
+  for (double sigma : scales) {
+    const double half = sigma;  // the window is 2 sigma wide
+    // Keep the whole window inside the region of capture [-D, D] along the line.
+    if (half <= capture_mm) centre = std::clamp(centre, -capture_mm + half, capture_mm - half);
+    else centre = 0;
+    double best_t = centre;
+    best_value = -1;
+    for (int k = -2; k <= 2; ++k) {
+      const double t = centre + 0.5 * sigma * k;
+      const double m = gradient_modulus(start + dir * t, sigma);
+      if (m > best_value) {
+        best_value = m;
+        best_t = t;
+      }
+    }
+    if (best_value < 0) {
+      out.status = EdgeStatus::Outside;
+      return out;
+    }
+    centre = best_t;
+  }
+  Vec3 p = start + dir * centre;
+  if (params_.mode == EdgeMode::Accurate) {
+    double t = refine_along_line(start, dir, centre, 0.5 * final_sigma_, final_sigma_);
+    double sh = 0;
+    Vec3 shift = dislocation_correction(start + dir * t, final_sigma_, &sh);
+    // On very small objects (s H > 0.6) the blurred-ball shift itself grows unreliable;
+    // one voxel length localises with a smaller correction (EDGE-LOCALISATION.md).
+    if (sh > 0.6 && final_sigma_ > voxel_length_ * (1 + 1e-9)) {
+      t = refine_along_line(start, dir, t, 0.5 * voxel_length_, voxel_length_);
+      shift = dislocation_correction(start + dir * t, voxel_length_, nullptr);
+    }
+    p = start + dir * t + shift;
+  }
+  const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
+  if (!jf.inside) {
+    out.status = EdgeStatus::Outside;
+    return out;
+  }
+  out.position = p;
+  out.strength = norm(jf.gradient);
+  out.normal = normalized(jf.gradient);
+  return out;
+}
+
+EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
+                                                std::vector<double>* strengths) const {
+  const std::size_t n = mesh.positions.size();
+  std::vector<EdgeLocation> found(n);
+  parallel_for(n, params_.threads, [&](std::size_t v) { found[v] = locate(mesh.positions[v]); });
+  EdgeDetectorStats stats;
+  stats.vertices = static_cast<int>(n);
+  if (normals) normals->assign(n, Vec3{});
+  if (strengths) strengths->assign(n, 0.0);
+  double sum = 0;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (found[v].status == EdgeStatus::Flat) ++stats.flat;
+    if (found[v].status == EdgeStatus::Outside) ++stats.outside;
+    const double d = norm(found[v].position - mesh.positions[v]);
+    sum += d;
+    stats.max_move_mm = std::max(stats.max_move_mm, d);
+    mesh.positions[v] = found[v].position;
+    if (normals) (*normals)[v] = found[v].normal;
+    if (strengths) (*strengths)[v] = found[v].strength;
+  }
+  stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
+  return stats;
+}
+
+double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh) const {
+  const std::size_t n = mesh.triangles.size();
+  std::vector<double> d(n, 0.0);
+  parallel_for(n, params_.threads, [&](std::size_t f) {
+    const Triangle& t = mesh.triangles[f];
+    const Vec3 c = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
+    const EdgeLocation e = locate(c, final_sigma_);
+    d[f] = norm(e.position - c);
+  });
+  double sum = 0;
+  for (double x : d) sum += x;  // fixed order: independent of the thread count
+  return n ? sum / static_cast<double>(n) : 0;
+}
+
+}  // namespace refine

@@ -1,0 +1,102 @@
+#pragma once
+// ED: the scale-space edge detector of METHOD.md section 1. Every vertex is tracked from the
+// coarse scale sigma_max = D (the region of capture) down to the finest scale along the
+// grey-value gradient line through its start position.
+//
+// Two modes:
+//  * Paper: exactly the paper's rule: 5 samples 0.5 sigma apart in a 2 sigma window, the
+//    maximum of |grad L| becomes the next window's centre, down to sigma = 1 voxel length.
+//    Known to within half a step (0.25 voxel) and pulled toward the centre of curvature.
+//  * Accurate (default): the same capture down to 1.5 voxels (see final_sigma_voxels), then the gradient
+//    maximum is refined to 1e-5 voxel along the line (root of d|grad L|/dt), and shifted by
+//    the exact blurred-ball dislocation s^2 H - (1 - sqrt(1 - 4 s^4 H^4)) / (2H), with the
+//    isophote curvature H measured at twice the scale and s^2 = sigma^2 + psf^2 + box^2/12.
+//    Optionally a local multiplicative bias correction (see edge_detector.cpp).
+//
+// Anisotropic voxels: "one voxel length" is the largest spacing, so that the sampled
+// Gaussian has at least one voxel of standard deviation along every axis; a smaller sigma
+// would alias along the coarse axis.
+#include <vector>
+
+#include "refine/mesh/mesh.h"
+#include "refine/volume/gaussian_sampler.h"
+#include "refine/volume/volume.h"
+
+namespace refine {
+
+enum class EdgeMode { Paper, Accurate };
+
+struct EdgeDetectorParams {
+  EdgeMode mode = EdgeMode::Accurate;
+  // D: the largest distance (mm) between the initial mesh and the true boundary. It is both
+  // sigma_max and the half-length of the search line. Typical: 2-5 voxel lengths.
+  double max_distance_mm = 0;
+  // n of sigma_i = 2^(i/n) voxel lengths; 3 samples scale space finely enough to follow an
+  // edge from scale to scale (the paper's choice of logarithmic sampling). Range 1-8.
+  int scales_per_octave = 3;
+  // Finest scale in voxel lengths; 0 means the mode's default: Paper 1.0; Accurate 1.5
+  // times the smallest spacing but at least one voxel length. Range 0.7-4.
+  double final_sigma_voxels = 0;
+  // Standard deviation (mm) of the scanner's point-spread function, used by the curvature
+  // correction (0 when unknown or negligible). Range 0-10 voxel lengths.
+  double psf_sigma_mm = 0;
+  bool correct_curvature = true;  // Accurate mode only
+  bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
+  int threads = 0;                // 0 = all cores; results do not depend on it
+  void validate(double voxel_length_mm) const;
+};
+
+enum class EdgeStatus { Found, Flat, Outside };
+
+struct EdgeLocation {
+  Vec3 position;
+  Vec3 normal;            // unit grey-value gradient direction at the edge (towards bright)
+  double strength = 0;    // |grad L| at the finest scale, intensity per mm
+  EdgeStatus status = EdgeStatus::Found;
+};
+
+struct EdgeDetectorStats {
+  int vertices = 0;
+  int flat = 0;     // no grey-value gradient at the start: left where they were
+  int outside = 0;  // search could not stay inside the volume: left where they were
+  double mean_move_mm = 0, max_move_mm = 0;
+};
+
+class ScaleSpaceEdgeDetector {
+ public:
+  ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params);
+
+  // Tracks one point from sigma_max down; `capture_mm` bounds its travel along the line.
+  EdgeLocation locate(const Vec3& start, double capture_mm) const;
+  EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
+
+  // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
+  // vertex's edge normal (zero for vertices left in place).
+  EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
+                          std::vector<double>* strengths = nullptr) const;
+
+  // METHOD.md section 3 inaccuracy: mean distance (mm) from the triangle centroids to the
+  // edge the detector finds from them (searched within one final sigma).
+  double mean_inaccuracy_mm(const Mesh& mesh) const;
+
+  // The detection scales in mm, coarse to fine.
+  std::vector<double> scales_mm(double capture_mm) const;
+  double voxel_length_mm() const { return voxel_length_; }
+  double final_sigma_mm() const { return final_sigma_; }
+  const EdgeDetectorParams& params() const { return params_; }
+
+ private:
+  double gradient_modulus(const Vec3& p, double sigma) const;
+  double refine_along_line(const Vec3& origin, const Vec3& dir, double t, double step,
+                           double sigma) const;
+  Vec3 dislocation_correction(const Vec3& p, double sigma, double* s_times_h) const;
+
+  const Volume& volume_;
+  GaussianSampler sampler_;
+  EdgeDetectorParams params_;
+  double voxel_length_;
+  double final_sigma_;
+  double flat_threshold_;
+};
+
+}  // namespace refine

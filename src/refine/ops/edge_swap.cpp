@@ -1,0 +1,123 @@
+// The one translation unit that builds an OpenMesh half-edge structure.
+#include "refine/ops/edge_swap.h"
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <cmath>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/topology.h"
+
+namespace refine {
+namespace {
+
+struct DoubleTraits : OpenMesh::DefaultTraits {
+  using Point = OpenMesh::Vec3d;
+  using Normal = OpenMesh::Vec3d;
+};
+using HalfEdgeMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
+
+Vec3 to_vec(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
+
+Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return normalized(cross(b - a, c - a));
+}
+
+int ideal_valence(const HalfEdgeMesh& m, HalfEdgeMesh::VertexHandle v) {
+  return m.is_boundary(v) ? 4 : 6;
+}
+
+long long relaxation_term(const HalfEdgeMesh& m, HalfEdgeMesh::VertexHandle v, int delta) {
+  const long long d = static_cast<long long>(m.valence(v)) + delta - ideal_valence(m, v);
+  return d * d;
+}
+
+struct Quad {
+  HalfEdgeMesh::VertexHandle a, b, c, d;  // edge a-b; c opposite in a's face, d in b's face
+};
+
+Quad quad_of(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
+  const auto h0 = m.halfedge_handle(e, 0), h1 = m.halfedge_handle(e, 1);
+  return {m.from_vertex_handle(h0), m.to_vertex_handle(h0),
+          m.to_vertex_handle(m.next_halfedge_handle(h0)),
+          m.to_vertex_handle(m.next_halfedge_handle(h1))};
+}
+
+// Geometric legality: the two new triangles keep a positive area and neither turns by more
+// than the allowed angle from the two old triangles (no fold-over across a crease).
+bool swap_keeps_geometry(const HalfEdgeMesh& m, const Quad& q, double min_cos) {
+  const Vec3 a = to_vec(m.point(q.a)), b = to_vec(m.point(q.b)), c = to_vec(m.point(q.c)),
+             d = to_vec(m.point(q.d));
+  // Old faces (a, b, c) and (b, a, d); new faces (c, d, b)... oriented as OpenMesh flips:
+  const Vec3 n_old1 = face_normal(a, b, c), n_old2 = face_normal(b, a, d);
+  const Vec3 n_new1 = face_normal(c, a, d), n_new2 = face_normal(d, b, c);
+  const double area1 = norm(cross(a - c, d - c)), area2 = norm(cross(b - d, c - d));
+  const double scale = sqrnorm(c - d) + sqrnorm(a - b);
+  if (!(area1 > 1e-10 * scale && area2 > 1e-10 * scale)) return false;
+  for (const Vec3& nn : {n_new1, n_new2})
+    for (const Vec3& no : {n_old1, n_old2})
+      if (dot(nn, no) < min_cos) return false;
+  return true;
+}
+
+}  // namespace
+
+long long total_relaxation_index(const Mesh& mesh) {
+  std::vector<int> valence(mesh.positions.size(), 0);
+  std::vector<char> boundary(mesh.positions.size(), 0);
+  for (const auto& e : edge_list(mesh)) {
+    ++valence[e.a], ++valence[e.b];
+    if (e.face_count == 1) boundary[e.a] = boundary[e.b] = 1;
+  }
+  long long r = 0;
+  for (std::size_t v = 0; v < valence.size(); ++v) {
+    const long long d = valence[v] - (boundary[v] ? 4 : 6);
+    r += d * d;
+  }
+  return r;
+}
+
+EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
+  EdgeSwapStats stats;
+  stats.relaxation_before = total_relaxation_index(mesh);
+  HalfEdgeMesh m;
+  std::vector<HalfEdgeMesh::VertexHandle> vh;
+  vh.reserve(mesh.positions.size());
+  for (const auto& p : mesh.positions) vh.push_back(m.add_vertex({p.x, p.y, p.z}));
+  for (const auto& t : mesh.triangles)
+    if (!m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid())
+      throw InvalidInput("edge swap: the mesh is not a manifold triangle mesh");
+  const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
+  for (int pass = 0; pass < params.max_passes; ++pass) {
+    int swapped = 0;
+    for (auto e : m.edges()) {
+      if (m.is_boundary(e)) continue;
+      const Quad q = quad_of(m, e);
+      // a and b lose an edge: valence 3 would become 2 (a degenerate fan).
+      if (m.valence(q.a) <= 3 || m.valence(q.b) <= 3) continue;
+      const long long before = relaxation_term(m, q.a, 0) + relaxation_term(m, q.b, 0) +
+                               relaxation_term(m, q.c, 0) + relaxation_term(m, q.d, 0);
+      const long long after = relaxation_term(m, q.a, -1) + relaxation_term(m, q.b, -1) +
+                              relaxation_term(m, q.c, 1) + relaxation_term(m, q.d, 1);
+      if (after >= before) continue;
+      // Topological legality (no duplicate edge c-d), then geometry.
+      if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
+      m.flip(e);
+      ++swapped;
+    }
+    stats.swaps += swapped;
+    stats.passes = pass + 1;
+    if (swapped == 0) break;
+  }
+  mesh.triangles.clear();
+  mesh.triangles.reserve(m.n_faces());
+  for (auto f : m.faces()) {
+    Triangle t{};
+    int k = 0;
+    for (auto v : m.fv_range(f)) t[k++] = v.idx();
+    mesh.triangles.push_back(t);
+  }
+  stats.relaxation_after = total_relaxation_index(mesh);
+  return stats;
+}
+
+}  // namespace refine

@@ -1,0 +1,29 @@
+#pragma once
+// ES: valence-driven edge swapping with the relaxation index of METHOD.md section 2. Each
+// interior edge with its two triangles is a quad; with d1..d4 the valences of its corners,
+// R = sum (d_k - ideal_k)^2, and the edge is swapped when that lowers R. The ideal valence is
+// 6 inside and 4 on the boundary of an open mesh (a regular triangulation's boundary
+// vertex). The legality check is kept apart from the swap (OpenMesh's is_flip_ok pattern).
+#include "refine/mesh/mesh.h"
+
+namespace refine {
+
+struct EdgeSwapParams {
+  int max_passes = 20;  // full sweeps over the edges; stops early when a sweep swaps nothing
+  // A swap must not turn either new triangle by more than this from the old pair's normals:
+  // it rejects swaps across creases that would fold the surface (degrees, 0-90).
+  double max_normal_change_deg = 60;
+};
+
+struct EdgeSwapStats {
+  int swaps = 0;
+  long long relaxation_before = 0, relaxation_after = 0;  // sum over vertices (d - ideal)^2
+  int passes = 0;
+};
+
+EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params = {});
+
+// Sum over vertices of (valence - ideal)^2, the quantity ES lowers.
+long long total_relaxation_index(const Mesh& mesh);
+
+}  // namespace refine

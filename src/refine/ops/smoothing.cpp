@@ -1,0 +1,50 @@
+#include "refine/ops/smoothing.h"
+
+#include <algorithm>
+
+#include "refine/core/parallel.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
+
+namespace refine {
+
+std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params) {
+  const auto edges = edge_list(mesh);
+  std::vector<char> on_boundary(mesh.positions.size(), 0);
+  for (const auto& e : edges)
+    if (e.face_count == 1) on_boundary[e.a] = on_boundary[e.b] = 1;
+  std::vector<std::vector<int>> nb(mesh.positions.size());
+  for (const auto& e : edges) nb[e.a].push_back(e.b), nb[e.b].push_back(e.a);
+  std::vector<Vec3> target(mesh.positions.size());
+  parallel_for(mesh.positions.size(), params.threads, [&](std::size_t v) {
+    const Vec3& p = mesh.positions[v];
+    if (on_boundary[v] || nb[v].empty()) {
+      target[v] = p;
+      return;
+    }
+    Vec3 mean;
+    for (int w : nb[v]) mean += mesh.positions[w];
+    mean = mean / static_cast<double>(nb[v].size());
+    target[v] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
+  });
+  return target;
+}
+
+SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<double>* travel) {
+  const auto before = triangle_normals(mesh);
+  const auto target = smoothing_targets(mesh, params);
+  SmoothingStats s;
+  double sum = 0;
+  for (std::size_t v = 0; v < target.size(); ++v) {
+    const double d = norm(target[v] - mesh.positions[v]);
+    sum += d;
+    s.max_move_mm = std::max(s.max_move_mm, d);
+    if (travel) (*travel)[v] += d;
+    mesh.positions[v] = target[v];
+  }
+  s.mean_move_mm = target.empty() ? 0 : sum / static_cast<double>(target.size());
+  s.inverted = count_inverted_triangles(mesh, before);
+  return s;
+}
+
+}  // namespace refine

@@ -1,0 +1,33 @@
+#pragma once
+// S_L and S_C of METHOD.md section 2, both Jacobi: all new positions are computed from the
+// old ones, then applied. Boundary vertices of an open mesh stay fixed.
+#include <vector>
+
+#include "refine/mesh/mesh.h"
+
+namespace refine {
+
+enum class SmoothingKind {
+  Laplacian,  // S_L: v' = mean of the neighbours. Shrinks, can invert triangles.
+  Centroid,   // S_C: v' = v/3 + 2/3 S_L(v), the mean of the surrounding triangle centroids.
+};
+
+struct SmoothingParams {
+  SmoothingKind kind = SmoothingKind::Centroid;
+  int threads = 0;  // 0 = all cores; results do not depend on it
+};
+
+struct SmoothingStats {
+  double mean_move_mm = 0, max_move_mm = 0;
+  int inverted = 0;  // triangles whose normal turned by more than 90 degrees in this step
+};
+
+// One smoothing step. If `travel` is given (one entry per vertex) each vertex's displacement
+// is added to it, so that a caller can bound the travel since the last edge detection.
+SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params,
+                      std::vector<double>* travel = nullptr);
+
+// The displacements one step would make, without applying it.
+std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params);
+
+}  // namespace refine

@@ -1,0 +1,279 @@
+#include "refine/phantom/phantom.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include "refine/core/errors.h"
+
+namespace refine {
+namespace {
+
+// Deterministic across standard libraries (std::normal_distribution is not).
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double uniform() { return (engine_() >> 11) * (1.0 / 9007199254740992.0); }
+  double normal() {
+    double u1 = uniform();
+    while (u1 <= 0) u1 = uniform();
+    const double u2 = uniform();
+    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+// Separable Gaussian blur in place, sigma in voxels per axis, borders replicated.
+void blur(Volume& v, const Vec3& sigma_vox) {
+  const auto size = v.size();
+  std::vector<float>& data = v.data();
+  for (int axis = 0; axis < 3; ++axis) {
+    const double s = sigma_vox[axis];
+    if (s <= 0) continue;
+    const int r = static_cast<int>(std::ceil(4 * s));
+    std::vector<double> w(2 * r + 1);
+    double sum = 0;
+    for (int i = -r; i <= r; ++i) sum += w[i + r] = std::exp(-0.5 * i * i / (s * s));
+    for (double& x : w) x /= sum;
+    const int n = size[axis];
+    const std::size_t stride = axis == 0 ? 1 : (axis == 1 ? size[0] : std::size_t(size[0]) * size[1]);
+    const int o1 = axis == 0 ? size[1] : size[0];
+    const int o2 = axis == 2 ? size[1] : size[2];
+    std::vector<double> line(n);
+    for (int b = 0; b < o2; ++b)
+      for (int a = 0; a < o1; ++a) {
+        std::size_t base;
+        if (axis == 0) base = v.offset(0, a, b);
+        else if (axis == 1) base = v.offset(a, 0, b);
+        else base = v.offset(a, b, 0);
+        for (int i = 0; i < n; ++i) line[i] = data[base + i * stride];
+        for (int i = 0; i < n; ++i) {
+          double acc = 0;
+          for (int k = -r; k <= r; ++k) acc += w[k + r] * line[std::clamp(i + k, 0, n - 1)];
+          data[base + i * stride] = static_cast<float>(acc);
+        }
+      }
+  }
+}
+
+// Adds intensity * (fraction of each voxel inside e) to `acc`. Along grid axis 0 the chord
+// of each sub-row through the quadric is exact; over axes 1 and 2 a midpoint rule.
+void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector<double>& acc) {
+  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
+  // Quadric in index space u: q(u) = (A u + b)^T M (A u + b) - 1 with A = D S, b = o - c,
+  // M = R diag(1/a^2) R^T.
+  Mat3 A{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) A[r][c] = spec.direction[r][c] * spec.spacing[c];
+  Mat3 M{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      double s = 0;
+      for (int k = 0; k < 3; ++k)
+        s += e.rotation[r][k] * e.rotation[c][k] / (e.semi_axes[k] * e.semi_axes[k]);
+      M[r][c] = s;
+    }
+  const Vec3 b = spec.origin - e.centre;
+  const Vec3 ax{A[0][0], A[1][0], A[2][0]};  // world step of one index along axis 0
+  const Vec3 Max = mul(M, ax);
+  const double qa = dot(ax, Max);
+  const int N = spec.subsamples;
+  const double w = 1.0 / (N * N);
+  const auto& size = spec.size;
+  std::vector<double> diff(size[0] + 2);
+  for (int k = 0; k < size[2]; ++k)
+    for (int j = 0; j < size[1]; ++j) {
+      std::fill(diff.begin(), diff.end(), 0.0);
+      bool any = false;
+      const std::size_t row = grid.offset(0, j, k);
+      for (int sj = 0; sj < N; ++sj)
+        for (int sk = 0; sk < N; ++sk) {
+          const double uy = j - 0.5 + (sj + 0.5) / N, uz = k - 0.5 + (sk + 0.5) / N;
+          // Point on the sub-row at u_x = 0, in world relative to the centre.
+          const Vec3 p0 = b + Vec3{A[0][1] * uy + A[0][2] * uz, A[1][1] * uy + A[1][2] * uz,
+                                   A[2][1] * uy + A[2][2] * uz};
+          const double qb = 2 * dot(p0, Max);
+          const double qc = dot(p0, mul(M, p0)) - 1;
+          const double disc = qb * qb - 4 * qa * qc;
+          if (disc <= 0) continue;
+          const double sq = std::sqrt(disc);
+          const double x0 = (-qb - sq) / (2 * qa), x1 = (-qb + sq) / (2 * qa);
+          const double lo = std::max(x0, -0.5), hi = std::min(x1, size[0] - 0.5);
+          if (hi <= lo) continue;
+          any = true;
+          const int i0 = static_cast<int>(std::floor(lo + 0.5));
+          const int i1 = std::min(static_cast<int>(std::floor(hi + 0.5)), size[0] - 1);
+          if (i0 == i1) {
+            acc[row + i0] += w * e.intensity * (hi - lo);
+            continue;
+          }
+          acc[row + i0] += w * e.intensity * (i0 + 0.5 - lo);
+          acc[row + i1] += w * e.intensity * (hi - (i1 - 0.5));
+          diff[i0 + 1] += w;  // full voxels i0+1 .. i1-1
+          diff[i1] -= w;
+        }
+      if (!any) continue;
+      double run = 0;
+      for (int i = 0; i < size[0]; ++i) {
+        run += diff[i];
+        if (run != 0) acc[row + i] += run * e.intensity;
+      }
+    }
+}
+
+}  // namespace
+
+PhantomSpec paper_sphere_spec() {
+  PhantomSpec s;
+  Ellipsoid e;
+  e.centre = {49.5, 49.5, 49.5};  // the centre of the 100^3 grid
+  e.semi_axes = {12.5, 12.5, 12.5};
+  e.intensity = 100;
+  s.objects.push_back(e);
+  return s;
+}
+
+Volume render_phantom(const PhantomSpec& spec) {
+  for (int a = 0; a < 3; ++a)
+    if (spec.size[a] < 2 || spec.size[a] > 4096 || !(spec.spacing[a] > 0))
+      throw InvalidParameter("phantom size must be 2..4096 per axis and spacing > 0");
+  if (spec.subsamples < 1 || spec.subsamples > 64)
+    throw InvalidParameter("phantom subsamples must be 1..64");
+  Volume v(spec.size, spec.spacing, spec.origin, spec.direction);
+  std::vector<double> acc(v.voxel_count(), 0.0);
+  for (const auto& e : spec.objects) add_partial_volume(spec, e, acc);
+  // Bias multiplies the object before the PSF blurs it, as a receive-coil sensitivity does.
+  const auto& size = spec.size;
+  for (int k = 0; k < size[2]; ++k)
+    for (int j = 0; j < size[1]; ++j)
+      for (int i = 0; i < size[0]; ++i) {
+        const std::size_t o = v.offset(i, j, k);
+        double value = spec.background + acc[o];
+        if (spec.bias_amplitude != 0) {
+          const double xi = double(i) / (size[0] - 1), eta = double(j) / (size[1] - 1);
+          value *= 1 + spec.bias_amplitude * std::sin(M_PI * (2 * xi + eta - 1));
+        }
+        v.data()[o] = static_cast<float>(value);
+      }
+  if (spec.psf_sigma_mm > 0)
+    blur(v, {spec.psf_sigma_mm / spec.spacing.x, spec.psf_sigma_mm / spec.spacing.y,
+             spec.psf_sigma_mm / spec.spacing.z});
+  if (spec.noise_sigma > 0) {
+    Rng rng(spec.seed);
+    for (float& x : v.data()) x = static_cast<float>(x + spec.noise_sigma * rng.normal());
+  }
+  return v;
+}
+
+double signed_distance(const Ellipsoid& e, const Vec3& p) {
+  // Into the ellipsoid's frame, sorted to e0 >= e1 >= e2 with a point in the first octant.
+  const Vec3 local = mul_transposed(e.rotation, p - e.centre);
+  std::array<std::pair<double, double>, 3> ax{{{e.semi_axes.x, std::abs(local.x)},
+                                               {e.semi_axes.y, std::abs(local.y)},
+                                               {e.semi_axes.z, std::abs(local.z)}}};
+  std::sort(ax.begin(), ax.end(), [](auto a, auto b) { return a.first > b.first; });
+  const double inside_value = (local.x * local.x) / (e.semi_axes.x * e.semi_axes.x) +
+                              (local.y * local.y) / (e.semi_axes.y * e.semi_axes.y) +
+                              (local.z * local.z) / (e.semi_axes.z * e.semi_axes.z);
+  const double sign = inside_value < 1 ? -1.0 : 1.0;
+  if (ax[0].first == ax[2].first) {  // sphere: closed form
+    return norm(local) - ax[0].first;
+  }
+  // Closest point x_i = e_i^2 y_i / (t + e_i^2), with t the root of
+  // F(t) = sum (e_i y_i / (t + e_i^2))^2 - 1 in (-e2^2, inf) (Eberly, "Distance from a point
+  // to an ellipse, an ellipsoid, or a hyperellipsoid"). Bisection is slow but certain.
+  const double e2min = ax[2].first * ax[2].first;
+  auto F = [&](double t) {
+    double s = 0;
+    for (const auto& [a, y] : ax) {
+      const double r = a * y / (t + a * a);
+      s += r * r;
+    }
+    return s - 1;
+  };
+  double lo = -e2min, hi = ax[0].first * norm(local) + 1;
+  for (int i = 0; i < 100 && F(hi) > 0; ++i) hi *= 2;
+  // With y2 = 0 the root can lie below -e2^2; the closest point then leaves the plane.
+  const bool off_plane = ax[2].second == 0 && F(lo + 1e-9 * e2min) < 0;
+  Vec3 x;
+  if (!off_plane) {
+    for (int it = 0; it < 200; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (mid == lo || mid == hi) break;
+      (F(mid) > 0 ? lo : hi) = mid;
+    }
+    const double t = 0.5 * (lo + hi);
+    for (int i = 0; i < 3; ++i)
+      x[i] = ax[i].first * ax[i].first * ax[i].second / (t + ax[i].first * ax[i].first);
+  } else {
+    // t = -e2^2 exactly.
+    double s = 0;
+    for (int i = 0; i < 2; ++i) {
+      const double a = ax[i].first;
+      x[i] = a * a * ax[i].second / (a * a - e2min);
+      s += (x[i] / a) * (x[i] / a);
+    }
+    x[2] = ax[2].first * std::sqrt(std::max(0.0, 1 - s));
+  }
+  const Vec3 y{ax[0].second, ax[1].second, ax[2].second};
+  return sign * norm(y - x);
+}
+
+Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
+  if (spec.subdivisions < 0 || spec.subdivisions > 8)
+    throw InvalidParameter("initial mesh subdivisions must be 0..8");
+  // Icosahedron, then 1-to-4 subdivision on the unit sphere.
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  Mesh m;
+  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  for (auto& p : m.positions) p = normalized(p);
+  m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int s = 0; s < spec.subdivisions; ++s) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      m.positions.push_back(normalized(m.positions[a] + m.positions[b]));
+      return mid[key] = static_cast<int>(m.positions.size()) - 1;
+    };
+    std::vector<Triangle> next;
+    for (const auto& tr : m.triangles) {
+      const int ab = midpoint(tr[0], tr[1]), bc = midpoint(tr[1], tr[2]), ca = midpoint(tr[2], tr[0]);
+      next.push_back({tr[0], ab, ca});
+      next.push_back({tr[1], bc, ab});
+      next.push_back({tr[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    m.triangles = std::move(next);
+  }
+  Rng rng(spec.seed);
+  const double edge = 1.1 / std::pow(2.0, spec.subdivisions);  // unit-sphere edge length
+  for (auto& u : m.positions) {
+    // Tangential jitter on the unit sphere, then onto the ellipsoid.
+    Vec3 a = normalized(cross(u, std::abs(u.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
+    Vec3 b = cross(u, a);
+    const double r1 = (2 * rng.uniform() - 1) * spec.tangential_jitter * edge;
+    const double r2 = (2 * rng.uniform() - 1) * spec.tangential_jitter * edge;
+    u = normalized(u + a * r1 + b * r2);
+    const Vec3 local{u.x * e.semi_axes.x, u.y * e.semi_axes.y, u.z * e.semi_axes.z};
+    const Vec3 normal_local = normalized(
+        {local.x / (e.semi_axes.x * e.semi_axes.x), local.y / (e.semi_axes.y * e.semi_axes.y),
+         local.z / (e.semi_axes.z * e.semi_axes.z)});
+    // Smooth low-order pattern plus noise, clamped to [-1, 1]: |offset| <= D by construction.
+    const double smooth = std::sin(3 * u.x + 1) * std::cos(2 * u.y) + 0.5 * u.z;
+    const double f = std::clamp(0.7 * smooth + 0.3 * (2 * rng.uniform() - 1), -1.0, 1.0);
+    const Vec3 moved = local + normal_local * (f * spec.max_deviation_mm);
+    u = e.centre + mul(e.rotation, moved);
+  }
+  return m;
+}
+
+}  // namespace refine

@@ -1,0 +1,61 @@
+#pragma once
+// The ED/ES/S protocol of METHOD.md section 4, and explicit step sequences. The only module
+// that sequences operators; it decides from what they return.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "refine/mesh/mesh.h"
+#include "refine/ops/edge_detector.h"
+#include "refine/ops/smoothing.h"
+#include "refine/quality/quality.h"
+
+namespace refine {
+
+enum class Operation { EdgeDetection, EdgeSwap, CentroidSmoothing, LaplacianSmoothing };
+
+// "ED", "ES", "S" or "SC" (centroid), "SL" (Laplacian); throws InvalidParameter otherwise.
+std::vector<Operation> parse_steps(const std::string& comma_separated);
+std::string operation_name(Operation op);
+
+struct ProtocolParams {
+  double target_quality = 0.8;  // mean q_area to reach, 0-1
+  int max_cycles = 30;          // ED/ES/S cycles before giving up
+  int max_smoothing_per_cycle = 25;
+  // A cycle stops smoothing once a vertex's travel since the last ED would exceed this
+  // fraction of D: beyond D the next ED could not find the edge again.
+  double travel_fraction = 1.0;
+  // A cycle must raise mean q_area by at least this much, or the protocol has plateaued.
+  double min_progress = 1e-4;
+  SmoothingKind smoothing = SmoothingKind::Centroid;
+  std::vector<Operation> explicit_steps;  // non-empty: run exactly these instead
+  int threads = 0;
+  void validate() const;
+};
+
+// One row of the paper's table 1.
+struct StepRow {
+  std::string operation;
+  int vertices = 0, triangles = 0;
+  double mean_min_angle_deg = 0, mean_q_area = 0, min_q_area = 0;
+  double inaccuracy_mm = 0;
+  int swaps = 0;
+  double mean_move_mm = 0, max_move_mm = 0;
+  int inverted = 0;
+};
+
+struct ProtocolResult {
+  Mesh mesh;  // the final mesh, or the best one seen when the target was not reached
+  std::vector<StepRow> rows;
+  MeshQuality initial_quality, final_quality;
+  bool target_reached = false;
+  std::string stop_reason;
+  int inverted_total = 0;
+};
+
+using RowCallback = std::function<void(const StepRow&)>;
+
+ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& detector,
+                            const ProtocolParams& params, const RowCallback& on_row = {});
+
+}  // namespace refine

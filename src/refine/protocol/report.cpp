@@ -1,0 +1,114 @@
+#include "refine/protocol/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <ostream>
+#include <sstream>
+
+#include "refine/core/atomic_file.h"
+
+namespace refine {
+
+std::string table_header() {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %7s %7s %11s %6s %10s %10s %5s", "step",
+                "vertices", "tris", "minang°", "mean q", "min q", "inacc (mm)", "swaps",
+                "mean mv", "max mv", "inv");
+  return buf;
+}
+
+std::string table_row(const StepRow& r) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-8s %8d %8d %9.2f %7.4f %7.4f %11.5f %6d %10.5f %10.5f %5d",
+                r.operation.c_str(), r.vertices, r.triangles, r.mean_min_angle_deg, r.mean_q_area,
+                r.min_q_area, r.inaccuracy_mm, r.swaps, r.mean_move_mm, r.max_move_mm,
+                r.inverted);
+  return buf;
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char b[8];
+          std::snprintf(b, sizeof b, "\\u%04x", c);
+          out += b;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+namespace {
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+void write_quality(std::ostream& o, const MeshQuality& q) {
+  auto stat = [&](const char* name, const Statistic& s, bool last = false) {
+    o << "    \"" << name << "\": {\"mean\": " << num(s.mean) << ", \"min\": " << num(s.min)
+      << ", \"p5\": " << num(s.p5) << ", \"max\": " << num(s.max) << "}" << (last ? "\n" : ",\n");
+  };
+  o << "{\n";
+  stat("q_area", q.q_area);
+  stat("q_angle", q.q_angle);
+  stat("q_length", q.q_length);
+  stat("min_angle_deg", q.min_angle_deg);
+  stat("max_angle_deg", q.max_angle_deg);
+  o << "    \"q_area_histogram\": [";
+  for (int i = 0; i < 10; ++i) o << (i ? ", " : "") << q.q_area_histogram[i];
+  o << "],\n    \"valence_histogram\": {";
+  bool first = true;
+  for (const auto& [v, n] : q.valence_histogram) {
+    o << (first ? "" : ", ") << "\"" << v << "\": " << n;
+    first = false;
+  }
+  o << "}\n  }";
+}
+
+}  // namespace
+
+void write_report(const std::string& path, const ProtocolResult& result,
+                  const std::vector<std::pair<std::string, std::string>>& parameters) {
+  write_file_atomically(path, [&](std::ostream& o) {
+    o << "{\n  \"tool\": \"refine-mesh\",\n  \"version\": " << json_string(REFINE_VERSION)
+      << ",\n  \"parameters\": {";
+    for (std::size_t i = 0; i < parameters.size(); ++i)
+      o << (i ? ",\n    " : "\n    ") << json_string(parameters[i].first) << ": "
+        << parameters[i].second;
+    o << "\n  },\n  \"target_reached\": " << (result.target_reached ? "true" : "false")
+      << ",\n  \"stop_reason\": " << json_string(result.stop_reason)
+      << ",\n  \"inverted_triangles_total\": " << result.inverted_total << ",\n  \"steps\": [";
+    for (std::size_t i = 0; i < result.rows.size(); ++i) {
+      const StepRow& r = result.rows[i];
+      o << (i ? ",\n    " : "\n    ") << "{\"operation\": " << json_string(r.operation)
+        << ", \"vertices\": " << r.vertices << ", \"triangles\": " << r.triangles
+        << ", \"mean_min_angle_deg\": " << num(r.mean_min_angle_deg)
+        << ", \"mean_q_area\": " << num(r.mean_q_area) << ", \"min_q_area\": " << num(r.min_q_area)
+        << ", \"inaccuracy_mm\": " << num(r.inaccuracy_mm) << ", \"swaps\": " << r.swaps
+        << ", \"mean_move_mm\": " << num(r.mean_move_mm)
+        << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
+        << "}";
+    }
+    o << "\n  ],\n  \"quality_before\": ";
+    write_quality(o, result.initial_quality);
+    o << ",\n  \"quality_after\": ";
+    write_quality(o, result.final_quality);
+    o << "\n}\n";
+  });
+}
+
+}  // namespace refine

@@ -1,0 +1,77 @@
+#include "refine/quality/quality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "refine/mesh/topology.h"
+
+namespace refine {
+namespace {
+
+double angle_between(const Vec3& u, const Vec3& v) {
+  // atan2 of |u x v| and u.v stays accurate for angles near 0 and 180 degrees.
+  return std::atan2(norm(cross(u, v)), dot(u, v));
+}
+
+Statistic summarize(std::vector<double> values) {
+  Statistic s;
+  if (values.empty()) return s;
+  std::sort(values.begin(), values.end());
+  double sum = 0;
+  for (double v : values) sum += v;
+  s.mean = sum / static_cast<double>(values.size());
+  s.min = values.front();
+  s.max = values.back();
+  s.p5 = values[static_cast<std::size_t>(0.05 * static_cast<double>(values.size() - 1))];
+  return s;
+}
+
+}  // namespace
+
+TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
+  TriangleQuality q;
+  const Vec3 ab = b - a, bc = c - b, ca = a - c;
+  const double l2 = sqrnorm(ab) + sqrnorm(bc) + sqrnorm(ca);
+  const double area = 0.5 * norm(cross(ab, -ca));
+  q.q_area = l2 > 0 ? 4 * std::sqrt(3.0) * area / l2 : 0;
+  const double la = norm(ab), lb = norm(bc), lc = norm(ca);
+  const double lmax = std::max({la, lb, lc});
+  q.q_length = lmax > 0 ? std::min({la, lb, lc}) / lmax : 0;
+  if (la == 0 || lb == 0 || lc == 0) {
+    q.max_angle_deg = 180;
+    return q;
+  }
+  const double A = angle_between(ab, -ca), B = angle_between(bc, -ab), C = angle_between(ca, -bc);
+  const double amin = std::min({A, B, C}), amax = std::max({A, B, C});
+  q.min_angle_deg = amin * 180 / M_PI;
+  q.max_angle_deg = amax * 180 / M_PI;
+  q.q_angle = amax > 0 ? amin / amax : 0;
+  return q;
+}
+
+MeshQuality measure_quality(const Mesh& mesh) {
+  MeshQuality mq;
+  std::vector<double> qa, qg, ql, mn, mx;
+  for (const auto& t : mesh.triangles) {
+    const auto q = triangle_quality(mesh.positions[t[0]], mesh.positions[t[1]],
+                                    mesh.positions[t[2]]);
+    qa.push_back(q.q_area);
+    qg.push_back(q.q_angle);
+    ql.push_back(q.q_length);
+    mn.push_back(q.min_angle_deg);
+    mx.push_back(q.max_angle_deg);
+    ++mq.q_area_histogram[std::clamp(static_cast<int>(q.q_area * 10), 0, 9)];
+  }
+  mq.q_area = summarize(qa);
+  mq.q_angle = summarize(qg);
+  mq.q_length = summarize(ql);
+  mq.min_angle_deg = summarize(mn);
+  mq.max_angle_deg = summarize(mx);
+  std::vector<int> valence(mesh.positions.size(), 0);
+  for (const auto& e : edge_list(mesh)) ++valence[e.a], ++valence[e.b];
+  for (int v : valence) ++mq.valence_histogram[v];
+  return mq;
+}
+
+}  // namespace refine

@@ -1,0 +1,31 @@
+#pragma once
+// Triangle quality measures of METHOD.md section 3. Read-only.
+#include <array>
+#include <map>
+
+#include "refine/mesh/mesh.h"
+
+namespace refine {
+
+struct TriangleQuality {
+  double q_area = 0;    // 4 sqrt(3) A / (|e1|^2 + |e2|^2 + |e3|^2): 1 equilateral, 0 degenerate
+  double q_angle = 0;   // smallest / largest angle
+  double q_length = 0;  // shortest / longest edge
+  double min_angle_deg = 0, max_angle_deg = 0;
+};
+
+TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c);
+
+struct Statistic {
+  double mean = 0, min = 0, p5 = 0, max = 0;  // p5: 5th percentile
+};
+
+struct MeshQuality {
+  Statistic q_area, q_angle, q_length, min_angle_deg, max_angle_deg;
+  std::array<int, 10> q_area_histogram{};  // bins [0, 0.1), ..., [0.9, 1.0]
+  std::map<int, int> valence_histogram;    // valence -> number of vertices
+};
+
+MeshQuality measure_quality(const Mesh& mesh);
+
+}  // namespace refine

@@ -1,0 +1,29 @@
+#pragma once
+// Reading and writing volumes. The implementation is the only translation unit that includes
+// ITK; everything else sees refine::Volume.
+#include <cstdint>
+#include <string>
+
+#include "refine/volume/volume.h"
+
+namespace refine {
+
+struct VolumeReadOptions {
+  // Refuse headers claiming more voxels than this (2^30 = 1.07e9 voxels, 4.3 GB as float):
+  // a guard against corrupt or hostile headers, not a limit of the method.
+  std::uint64_t max_voxels = std::uint64_t{1} << 30;
+};
+
+// Reads NRRD (.nrrd/.nhdr), NIfTI-1 (.nii/.nii.gz), MetaImage (.mha/.mhd) or a DICOM series
+// directory into float voxels with spacing, origin and direction kept. Throws InvalidInput or
+// IoError with the path and the problem.
+Volume read_volume(const std::string& path, const VolumeReadOptions& options = {});
+
+enum class VoxelType { Float32, Int16 };
+
+// Writes a single-file volume (.nrrd, .nii, .nii.gz, .mha) through a temporary file that is
+// renamed onto `path` only after ITK reports success.
+void write_volume(const Volume& volume, const std::string& path,
+                  VoxelType type = VoxelType::Float32);
+
+}  // namespace refine

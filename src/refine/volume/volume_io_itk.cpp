@@ -1,0 +1,201 @@
+// The one translation unit that pays for ITK's templates.
+#include <itkCastImageFilter.h>
+#include <itkGDCMImageIO.h>
+#include <itkGDCMSeriesFileNames.h>
+#include <itkImage.h>
+#include <itkImageFileReader.h>
+#include <itkImageFileWriter.h>
+#include <itkImageIOFactory.h>
+#include <itkImageSeriesReader.h>
+#include <itkMetaImageIOFactory.h>
+#include <itkNiftiImageIOFactory.h>
+#include <itkNrrdImageIOFactory.h>
+#include <itkGDCMImageIOFactory.h>
+
+#include <cmath>
+#include <cstdio>
+#include <unistd.h>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include "refine/core/errors.h"
+#include "refine/core/log.h"
+#include "refine/volume/header_check.h"
+#include "refine/volume/volume_io.h"
+
+namespace refine {
+namespace {
+
+using FloatImage = itk::Image<float, 3>;
+using ShortImage = itk::Image<short, 3>;
+
+// Explicit registration: only the formats we document, without ITK's CMake-generated manager.
+void register_io_factories() {
+  static const bool done = [] {
+    itk::NrrdImageIOFactory::RegisterOneFactory();
+    itk::NiftiImageIOFactory::RegisterOneFactory();
+    itk::MetaImageIOFactory::RegisterOneFactory();
+    itk::GDCMImageIOFactory::RegisterOneFactory();
+    return true;
+  }();
+  (void)done;
+}
+
+std::string first_line(const itk::ExceptionObject& e) {
+  std::string d = e.GetDescription();
+  const auto nl = d.find('\n');
+  if (nl != std::string::npos) d = d.substr(0, nl);
+  return d;
+}
+
+void check_io_information(itk::ImageIOBase* io, const std::string& path,
+                          std::uint64_t max_voxels, std::uint64_t slices = 1) {
+  if (io->GetNumberOfDimensions() != 3 && !(slices > 1 && io->GetNumberOfDimensions() == 2)) {
+    std::ostringstream m;
+    m << path << ": has " << io->GetNumberOfDimensions()
+      << " dimensions; refine-mesh needs a 3D scalar volume";
+    throw InvalidInput(m.str());
+  }
+  if (io->GetNumberOfComponents() != 1) {
+    std::ostringstream m;
+    m << path << ": has " << io->GetNumberOfComponents()
+      << " components per voxel; refine-mesh needs a scalar volume";
+    throw InvalidInput(m.str());
+  }
+  long double count = slices;
+  for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d) count *= io->GetDimensions(d);
+  if (count > static_cast<long double>(max_voxels)) {
+    std::ostringstream m;
+    m << path << ": holds " << static_cast<double>(count) << " voxels, more than the cap of "
+      << max_voxels << " (raise it with --max-voxels)";
+    throw InvalidInput(m.str());
+  }
+}
+
+Volume to_volume(const FloatImage* image) {
+  const auto region = image->GetLargestPossibleRegion();
+  const auto size = region.GetSize();
+  Vec3 spacing{image->GetSpacing()[0], image->GetSpacing()[1], image->GetSpacing()[2]};
+  Vec3 origin{image->GetOrigin()[0], image->GetOrigin()[1], image->GetOrigin()[2]};
+  Mat3 direction{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) direction[r][c] = image->GetDirection()(r, c);
+  Volume v({static_cast<int>(size[0]), static_cast<int>(size[1]), static_cast<int>(size[2])},
+           spacing, origin, direction);
+  const float* buffer = image->GetBufferPointer();
+  std::copy(buffer, buffer + v.voxel_count(), v.data().begin());
+  return v;
+}
+
+Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
+  auto names = itk::GDCMSeriesFileNames::New();
+  names->SetUseSeriesDetails(true);
+  names->SetDirectory(dir);
+  const auto& uids = names->GetSeriesUIDs();
+  if (uids.empty()) throw InvalidInput(dir + ": directory holds no DICOM series");
+  if (uids.size() > 1)
+    logger()->warn("{}: holds {} DICOM series; reading the first ({})", dir, uids.size(),
+                   uids.front());
+  const auto files = names->GetFileNames(uids.front());
+  auto io = itk::GDCMImageIO::New();
+  io->SetFileName(files.front());
+  io->ReadImageInformation();
+  check_io_information(io, dir, max_voxels, files.size());
+  using Reader = itk::ImageSeriesReader<FloatImage>;
+  auto reader = Reader::New();
+  reader->SetImageIO(io);
+  reader->SetFileNames(files);
+  reader->Update();
+  return to_volume(reader->GetOutput());
+}
+
+Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
+  auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
+  if (!io) throw InvalidInput(path + ": ITK cannot read this file (unknown or corrupt format)");
+  io->SetFileName(path);
+  io->ReadImageInformation();
+  check_io_information(io, path, max_voxels);
+  auto reader = itk::ImageFileReader<FloatImage>::New();
+  reader->SetImageIO(io);
+  reader->SetFileName(path);
+  reader->Update();
+  return to_volume(reader->GetOutput());
+}
+
+}  // namespace
+
+Volume read_volume(const std::string& path, const VolumeReadOptions& options) {
+  check_volume_header(path, options.max_voxels);
+  register_io_factories();
+  Volume v;
+  try {
+    v = volume_format_of(path) == VolumeFormat::DicomDirectory
+            ? read_dicom_series(path, options.max_voxels)
+            : read_single_file(path, options.max_voxels);
+  } catch (const itk::ExceptionObject& e) {
+    throw IoError(path + ": cannot read volume: " + first_line(e));
+  } catch (const std::bad_alloc&) {
+    throw IoError(path + ": not enough memory to read the volume");
+  }
+  validate_volume(v, path);
+  return v;
+}
+
+void write_volume(const Volume& volume, const std::string& path, VoxelType type) {
+  const std::filesystem::path target(path);
+  std::string ext = target.extension().string();
+  if (ext == ".gz") ext = ".nii.gz";
+  if (ext != ".nrrd" && ext != ".nii" && ext != ".nii.gz" && ext != ".mha")
+    throw InvalidInput(path + ": volumes are written as .nrrd, .nii, .nii.gz or .mha");
+  register_io_factories();
+  auto image = FloatImage::New();
+  FloatImage::SizeType size;
+  FloatImage::SpacingType spacing;
+  FloatImage::PointType origin;
+  FloatImage::DirectionType direction;
+  for (int a = 0; a < 3; ++a) {
+    size[a] = static_cast<itk::SizeValueType>(volume.size()[a]);
+    spacing[a] = volume.spacing()[a];
+    origin[a] = volume.origin()[a];
+    for (int c = 0; c < 3; ++c) direction(a, c) = volume.direction()[a][c];
+  }
+  image->SetRegions(FloatImage::RegionType(size));
+  image->SetSpacing(spacing);
+  image->SetOrigin(origin);
+  image->SetDirection(direction);
+  image->Allocate();
+  std::copy(volume.data().begin(), volume.data().end(), image->GetBufferPointer());
+
+  std::filesystem::path dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  const std::string tmp =
+      (dir / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()) + ext))
+          .string();
+  try {
+    if (type == VoxelType::Int16) {
+      auto cast = itk::CastImageFilter<FloatImage, ShortImage>::New();
+      cast->SetInput(image);
+      auto writer = itk::ImageFileWriter<ShortImage>::New();
+      writer->SetInput(cast->GetOutput());
+      writer->SetFileName(tmp);
+      writer->SetUseCompression(ext == ".nii.gz");
+      writer->Update();
+    } else {
+      auto writer = itk::ImageFileWriter<FloatImage>::New();
+      writer->SetInput(image);
+      writer->SetFileName(tmp);
+      writer->SetUseCompression(ext == ".nii.gz");
+      writer->Update();
+    }
+  } catch (const itk::ExceptionObject& e) {
+    std::remove(tmp.c_str());
+    throw IoError(path + ": cannot write volume: " + first_line(e));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw IoError(path + ": cannot replace the output file");
+  }
+}
+
+}  // namespace refine

@@ -1,0 +1,10 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+function(refine_test name)
+  add_executable(${name} ${name}.cpp test_support.cpp)
+  target_compile_options(${name} PRIVATE ${REFINE_WARNINGS})
+  target_link_libraries(${name} PRIVATE refine_core GTest::gtest_main ${ARGN})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "REFINE_MESH_BIN=$<TARGET_FILE:refine-mesh>;MAKE_PHANTOM_BIN=$<TARGET_FILE:make-phantom>")
+endfunction()
+refine_test(test_edge_detector)

@@ -1,0 +1,122 @@
+// ED accuracy on analytic phantoms: the figures of issue 3, in voxel units.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "refine/ops/edge_detector.h"
+#include "refine/phantom/phantom.h"
+#include "test_support.h"
+
+using namespace refine;
+using refine::testing::vertex_error;
+
+namespace {
+
+struct Case {
+  PhantomSpec spec = paper_sphere_spec();
+  InitialMeshSpec mesh;
+  EdgeDetectorParams ed;
+};
+
+refine::testing::SurfaceError run_ed(const Case& c, Mesh* out = nullptr) {
+  const Volume v = render_phantom(c.spec);
+  Mesh m = initial_mesh(c.spec.objects[0], c.mesh);
+  EdgeDetectorParams p = c.ed;
+  if (p.max_distance_mm == 0) p.max_distance_mm = c.mesh.max_deviation_mm;
+  ScaleSpaceEdgeDetector ed(v, p);
+  ed.apply(m);
+  if (out) *out = m;
+  return vertex_error(m, c.spec.objects[0]);
+}
+
+}  // namespace
+
+TEST(EdgeDetector, ScalesAreLogarithmicFromDToOneVoxel) {
+  const Volume v = render_phantom(paper_sphere_spec());
+  EdgeDetectorParams p;
+  p.mode = EdgeMode::Paper;
+  p.max_distance_mm = 3;
+  ScaleSpaceEdgeDetector ed(v, p);
+  const auto s = ed.scales_mm(3);
+  ASSERT_GE(s.size(), 5u);
+  EXPECT_NEAR(s.back(), 1.0, 1e-12);
+  EXPECT_LE(s.front(), 3.0 + 1e-12);
+  EXPECT_GT(s.front(), 3.0 / std::pow(2.0, 1.0 / 3));
+  for (std::size_t i = 1; i < s.size(); ++i) EXPECT_NEAR(s[i - 1] / s[i], std::pow(2.0, 1.0 / 3), 1e-9);
+}
+
+TEST(EdgeDetector, PaperModeMeanRadiusWithinQuarterVoxel) {
+  Case c;
+  c.ed.mode = EdgeMode::Paper;
+  const auto e = run_ed(c);
+  EXPECT_LT(std::abs(e.signed_mean), 0.25);
+  EXPECT_LT(e.max_abs, 1.0);
+}
+
+TEST(EdgeDetector, AccurateModeCleanSphere) {
+  Case c;
+  const auto e = run_ed(c);
+  RecordProperty("mean_abs", std::to_string(e.mean_abs));
+  std::printf("clean sphere: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs, e.max_abs,
+              e.signed_mean);
+  EXPECT_LE(e.mean_abs, 0.015);
+  EXPECT_LE(e.max_abs, 0.1);
+}
+
+TEST(EdgeDetector, AccurateModeNoisySphere) {
+  Case c;
+  c.spec.noise_sigma = 10;
+  const auto e = run_ed(c);
+  std::printf("noise 10: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs, e.max_abs,
+              e.signed_mean);
+  EXPECT_LE(e.mean_abs, 0.03);
+}
+
+TEST(EdgeDetector, AccurateModeBlurBiasNoise) {
+  Case c;
+  c.spec.psf_sigma_mm = 1;
+  c.spec.bias_amplitude = 0.2;
+  c.spec.noise_sigma = 5;
+  c.ed.psf_sigma_mm = 1;
+  const auto e = run_ed(c);
+  std::printf("psf 1 bias 20%% noise 5: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs,
+              e.max_abs, e.signed_mean);
+  EXPECT_LE(e.mean_abs, 0.03);
+  EXPECT_LE(std::abs(e.signed_mean), 0.01);
+}
+
+class SmallSpheres : public ::testing::TestWithParam<double> {};
+
+TEST_P(SmallSpheres, SignedBiasWithPsf) {
+  const double r = GetParam();
+  Case c;
+  c.spec.size = {48, 48, 48};
+  c.spec.objects[0].centre = {23.5, 23.5, 23.5};
+  c.spec.objects[0].semi_axes = {r, r, r};
+  c.spec.psf_sigma_mm = 1;
+  c.ed.psf_sigma_mm = 1;
+  c.mesh.max_deviation_mm = std::min(3.0, r / 2);
+  c.mesh.subdivisions = r < 6 ? 2 : 3;
+  const auto e = run_ed(c);
+  std::printf("R %.0f psf 1: mean |d| %.4f signed %.4f voxel\n", r, e.mean_abs, e.signed_mean);
+  // The issue asks 0.02 for R >= 5; R = 3 reaches it too thanks to the small-object fallback.
+  EXPECT_LE(std::abs(e.signed_mean), 0.02);
+}
+INSTANTIATE_TEST_SUITE_P(Radii, SmallSpheres, ::testing::Values(3.0, 5.0, 8.0, 12.0));
+
+TEST(EdgeDetector, AnisotropicEllipsoidWithOriginAndRotation) {
+  Case c;
+  c.spec.size = {80, 80, 40};
+  c.spec.spacing = {0.8, 0.8, 2.0};
+  c.spec.origin = {-31.7, 12.25, 100.5};
+  Ellipsoid e;
+  const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
+  e.centre = grid.index_to_world({39.5, 39.5, 19.5});
+  e.semi_axes = {18, 13, 24};
+  c.spec.objects = {e};
+  c.mesh.max_deviation_mm = 4;
+  const auto err = run_ed(c);
+  std::printf("ellipsoid 0.8x0.8x2: mean |d| %.4f mm max %.4f signed %.4f\n", err.mean_abs,
+              err.max_abs, err.signed_mean);
+  EXPECT_LE(err.mean_abs, 0.03);
+}

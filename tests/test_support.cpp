@@ -1,0 +1,74 @@
+#include "test_support.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace refine::testing {
+
+std::string scratch_dir(const std::string& name) {
+  static std::atomic<int> counter{0};
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("refine-test-" + std::to_string(::getpid()) + "-" + name + "-" +
+                    std::to_string(counter++));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+namespace {
+CommandResult run(const char* env_var, const std::string& args) {
+  const char* bin = std::getenv(env_var);
+  if (!bin) throw std::runtime_error(std::string(env_var) + " is not set (run through ctest)");
+  const std::string cmd = std::string(bin) + " " + args + " 2>&1";
+  CommandResult r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("popen failed");
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+}  // namespace
+
+CommandResult run_refine_mesh(const std::string& args) { return run("REFINE_MESH_BIN", args); }
+CommandResult run_make_phantom(const std::string& args) { return run("MAKE_PHANTOM_BIN", args); }
+
+bool file_exists(const std::string& path) { return std::filesystem::exists(path); }
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
+  SurfaceError e;
+  for (const auto& p : mesh.positions) {
+    const double d = signed_distance(truth, p);
+    e.mean_abs += std::abs(d);
+    e.signed_mean += d;
+    e.max_abs = std::max(e.max_abs, std::abs(d));
+  }
+  const double n = static_cast<double>(mesh.positions.size());
+  e.mean_abs /= n;
+  e.signed_mean /= n;
+  return e;
+}
+
+}  // namespace refine::testing

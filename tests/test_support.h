@@ -1,0 +1,34 @@
+#pragma once
+// Shared helpers: scratch directories, running the executables, accuracy against the
+// analytic truth.
+#include <string>
+
+#include "refine/mesh/mesh.h"
+#include "refine/phantom/phantom.h"
+
+namespace refine::testing {
+
+// A fresh empty directory under the system temp dir, unique per call.
+std::string scratch_dir(const std::string& name);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs one of the built executables (REFINE_MESH_BIN / MAKE_PHANTOM_BIN from ctest) with the
+// given argument string.
+CommandResult run_refine_mesh(const std::string& args);
+CommandResult run_make_phantom(const std::string& args);
+
+bool file_exists(const std::string& path);
+std::string read_text(const std::string& path);
+void write_text(const std::string& path, const std::string& text);
+
+struct SurfaceError {
+  double mean_abs = 0, max_abs = 0, signed_mean = 0;
+};
+// Distances of the mesh vertices to the analytic surface (mm).
+SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
+
+}  // namespace refine::testing
