@@ -42,10 +42,14 @@ void register_io_factories() {
   (void)done;
 }
 
+// ITK's descriptions span lines and start with the object's address; keep one line.
 std::string first_line(const itk::ExceptionObject& e) {
   std::string d = e.GetDescription();
-  const auto nl = d.find('\n');
-  if (nl != std::string::npos) d = d.substr(0, nl);
+  for (char& c : d)
+    if (c == '\n' || c == '\r') c = ' ';
+  const auto colon = d.find("): ");
+  if (d.rfind("itk::ERROR", 0) == 0 && colon != std::string::npos) d = d.substr(colon + 3);
+  if (d.size() > 400) d = d.substr(0, 400) + "...";
   return d;
 }
 

@@ -1,0 +1,160 @@
+#include <gtest/gtest.h>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_io.h"
+#include "refine/mesh/topology.h"
+#include "refine/phantom/phantom.h"
+#include "test_support.h"
+
+using namespace refine;
+using namespace refine::testing;
+
+namespace {
+
+Mesh sample_mesh() {
+  Ellipsoid e;
+  e.centre = {-12.345678901234, 5.5, 100.25};
+  e.semi_axes = {7, 5, 3};
+  InitialMeshSpec s;
+  s.subdivisions = 2;
+  s.max_deviation_mm = 0.3;
+  s.tangential_jitter = 0.2;
+  return initial_mesh(e, s);
+}
+
+void expect_same(const Mesh& a, const Mesh& b, double tol) {
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  ASSERT_EQ(a.triangles.size(), b.triangles.size());
+  for (std::size_t i = 0; i < a.positions.size(); ++i)
+    EXPECT_LE(norm(a.positions[i] - b.positions[i]), tol);
+  if (tol == 0) EXPECT_EQ(a.triangles, b.triangles);
+}
+
+std::string expect_rejected(const std::string& name, const std::string& content) {
+  const std::string dir = scratch_dir("bad");
+  const std::string path = dir + "/" + name;
+  write_text(path, content);
+  try {
+    Mesh m = read_mesh(path);
+    validate_mesh(m, path);
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << name << " was accepted";
+  return {};
+}
+
+}  // namespace
+
+TEST(MeshIo, AsciiFormatsRoundTripExactly) {
+  const Mesh m = sample_mesh();
+  const std::string dir = scratch_dir("mesh");
+  for (const char* ext : {".off", ".obj", ".ply"}) {
+    const std::string path = dir + "/m" + ext;
+    write_mesh(m, path);
+    expect_same(m, read_mesh(path), 0.0);
+  }
+}
+
+TEST(MeshIo, BinaryPlyRoundTripsExactly) {
+  const Mesh m = sample_mesh();
+  const std::string path = scratch_dir("mesh") + "/m.ply";
+  MeshWriteOptions o;
+  o.binary = true;
+  write_mesh(m, path, o);
+  expect_same(m, read_mesh(path), 0.0);
+}
+
+TEST(MeshIo, StlRoundTripsAndWeldsVertices) {
+  const Mesh m = sample_mesh();
+  const std::string dir = scratch_dir("mesh");
+  for (bool binary : {false, true}) {
+    const std::string path = dir + (binary ? "/b.stl" : "/a.stl");
+    MeshWriteOptions o;
+    o.binary = binary;
+    write_mesh(m, path, o);
+    const Mesh r = read_mesh(path);
+    // Welding renumbers vertices, so compare corner by corner; binary STL is float32.
+    ASSERT_EQ(r.triangles.size(), m.triangles.size());
+    EXPECT_EQ(r.positions.size(), m.positions.size());
+    const double tol = binary ? 2e-5 : 0.0;
+    for (std::size_t f = 0; f < m.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c)
+        EXPECT_LE(norm(r.positions[r.triangles[f][c]] - m.positions[m.triangles[f][c]]), tol);
+    EXPECT_NO_THROW(validate_mesh(r, path));
+  }
+}
+
+TEST(MeshIo, PolygonsAreFanTriangulated) {
+  const std::string path = scratch_dir("mesh") + "/cube.obj";
+  write_text(path,
+             "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+             "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
+  const Mesh m = read_mesh(path);
+  EXPECT_EQ(m.triangles.size(), 12u);
+  EXPECT_NO_THROW(validate_mesh(m, path));
+  EXPECT_EQ(summarize_topology(m).genus, 0);
+}
+
+TEST(MeshIo, RejectsMalformedFiles) {
+  expect_rejected("noend.ply",
+                  "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                  "property float z\nelement face 1\nproperty list uchar int vertex_indices\n");
+  expect_rejected("huge.ply",
+                  "ply\nformat binary_little_endian 1.0\nelement vertex 2147483648\nproperty "
+                  "float x\nproperty float y\nproperty float z\nend_header\n");
+  expect_rejected("huge.off", "OFF\n2147483648 2147483648 0\n0 0 0\n");
+  const std::string tet = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  expect_rejected("badindex.off", tet + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 7\n");
+  expect_rejected("negative.off", tet + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 -1\n");
+  expect_rejected("nan.off",
+                  "OFF\n4 4 0\n0 0 0\n1 0 nan\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  expect_rejected("flipped.off", tet + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 3 2\n");
+  expect_rejected("degenerate.off",
+                  "OFF\n4 4 0\n0 0 0\n1 0 0\n2 0 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  expect_rejected("duplicate.off", "OFF\n4 5 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+                                   "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 2 1 0\n");
+  expect_rejected("short.off", tet + "3 0 2 1\n");
+  expect_rejected("notoff.off", "PLY\n");
+  expect_rejected("truncated.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n");
+  // Three triangles on one edge: OpenMesh would silently split it.
+  const std::string msg = expect_rejected(
+      "nonmanifold.off",
+      "OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n"
+      "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
+  EXPECT_FALSE(msg.empty());
+}
+
+TEST(MeshChecks, NonManifoldVertexIsRejected) {
+  // Two tetrahedra sharing one vertex: every edge is fine, the vertex is not.
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3},
+                 {0, 4, 5}, {0, 6, 4}, {0, 5, 6}, {4, 6, 5}};
+  try {
+    validate_mesh(m, "two-tets");
+    FAIL() << "accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("non-manifold vertex"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshChecks, SelfIntersectionCounter) {
+  Mesh m = sample_mesh();
+  EXPECT_EQ(count_self_intersections(m), 0);
+  // Push one vertex through the opposite side of the ellipsoid, well beyond it.
+  const Vec3 centre{-12.345678901234, 5.5, 100.25};
+  m.positions[0] = centre + (centre - m.positions[0]) * 1.5;
+  EXPECT_GT(count_self_intersections(m), 0);
+}
+
+TEST(MeshChecks, UnreferencedVerticesAreDropped) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {9, 9, 9}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 3, 2}, {0, 2, 4}, {0, 4, 3}, {2, 3, 4}};
+  EXPECT_EQ(remove_unreferenced_vertices(m), 1);
+  EXPECT_EQ(m.positions.size(), 4u);
+  EXPECT_NO_THROW(validate_mesh(m, "tet"));
+}

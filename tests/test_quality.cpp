@@ -1,0 +1,48 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "refine/quality/quality.h"
+
+using namespace refine;
+
+TEST(Quality, EquilateralIsOne) {
+  const auto q = triangle_quality({0, 0, 0}, {1, 0, 0}, {0.5, std::sqrt(3.0) / 2, 0});
+  EXPECT_NEAR(q.q_area, 1.0, 1e-12);
+  EXPECT_NEAR(q.q_angle, 1.0, 1e-12);
+  EXPECT_NEAR(q.q_length, 1.0, 1e-12);
+  EXPECT_NEAR(q.min_angle_deg, 60.0, 1e-9);
+}
+
+TEST(Quality, DegenerateIsZero) {
+  const auto q = triangle_quality({0, 0, 0}, {1, 0, 0}, {2, 0, 0});
+  EXPECT_NEAR(q.q_area, 0.0, 1e-12);
+  EXPECT_NEAR(q.min_angle_deg, 0.0, 1e-9);
+  EXPECT_NEAR(q.max_angle_deg, 180.0, 1e-9);
+}
+
+TEST(Quality, RightIsoscelesIsSqrt3Over2) {
+  const auto q = triangle_quality({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  EXPECT_NEAR(q.q_area, std::sqrt(3.0) / 2, 1e-12);  // 0.866
+  EXPECT_NEAR(q.q_angle, 45.0 / 90.0, 1e-12);
+  EXPECT_NEAR(q.q_length, 1 / std::sqrt(2.0), 1e-12);
+}
+
+TEST(Quality, InvariantToScaleAndPosition) {
+  const auto a = triangle_quality({0, 0, 0}, {3, 0, 0}, {1, 2, 0});
+  const auto b = triangle_quality({10, -5, 7}, {10 + 300, -5, 7}, {10 + 100, -5, 7 + 200});
+  EXPECT_NEAR(a.q_area, b.q_area, 1e-12);
+}
+
+TEST(Quality, MeshStatisticsAndHistograms) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  const auto q = measure_quality(m);
+  // Three right isosceles faces (0.866) and one equilateral (1).
+  EXPECT_NEAR(q.q_area.mean, (3 * std::sqrt(3.0) / 2 + 1) / 4, 1e-12);
+  EXPECT_NEAR(q.q_area.min, std::sqrt(3.0) / 2, 1e-12);
+  EXPECT_EQ(q.q_area_histogram[8], 3);
+  EXPECT_EQ(q.q_area_histogram[9], 1);
+  EXPECT_EQ(q.valence_histogram.at(3), 4);
+}
