@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   std::vector<int> size{100, 100, 100};
   std::vector<double> spacing{1, 1, 1}, origin{0, 0, 0}, semi_axes, centre;
   double radius = 12.5, contrast = 100, background = 0, psf = 0, bias = 0, noise = 0;
-  double rotate_deg = 0, max_dev = -1, jitter = 0.55;
+  double rotate_deg = 0, max_dev = -1, jitter = 0.4;
   bool dark_inside = false, flip_x = false, as_short = false;
   int subdivisions = 3;
   std::uint64_t seed = 1;

@@ -159,11 +159,30 @@ std::vector<Vec3> triangle_normals(const Mesh& mesh) {
   return normals;
 }
 
-int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& reference_normals) {
+std::vector<char> folded_triangles(const Mesh& mesh) {
+  const auto normals = triangle_normals(mesh);
+  std::map<std::pair<int, int>, int> edge_face;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c)
+      edge_face[{mesh.triangles[f][c], mesh.triangles[f][(c + 1) % 3]}] = static_cast<int>(f);
+  std::vector<char> folded(mesh.triangles.size(), 0);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    Vec3 around;
+    for (int c = 0; c < 3; ++c) {
+      const auto it = edge_face.find({mesh.triangles[f][(c + 1) % 3], mesh.triangles[f][c]});
+      if (it != edge_face.end()) around += normals[it->second];
+    }
+    folded[f] = dot(normals[f], around) < 0;
+  }
+  return folded;
+}
+
+int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_before,
+                             const std::vector<char>& folded_before) {
   const auto now = triangle_normals(mesh);
   int inverted = 0;
-  for (std::size_t f = 0; f < now.size() && f < reference_normals.size(); ++f)
-    if (dot(now[f], reference_normals[f]) < 0) ++inverted;
+  for (std::size_t f = 0; f < now.size() && f < normals_before.size(); ++f)
+    if (!folded_before[f] && dot(now[f], normals_before[f]) < 0) ++inverted;
   return inverted;
 }
 

@@ -18,9 +18,15 @@ int remove_unreferenced_vertices(Mesh& mesh);
 // Throws InvalidInput unless every vertex lies inside the volume's sampled grid.
 void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source);
 
-// Number of triangles whose normal points against the reference normal of the same triangle
-// (a "geometric error" in the paper's words). Sizes must match.
-int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& reference_normals);
+// Triangles folded over: the normal points against the mean normal of the triangles that
+// share its edges.
+std::vector<char> folded_triangles(const Mesh& mesh);
+
+// Geometric errors made by a vertex move (the paper's "inversion"): triangles that were not
+// folded before (per `folded_before`) and whose normal now points against its normal before.
+// Triangles already folded that a step unfolds are not errors. Sizes must match.
+int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_before,
+                             const std::vector<char>& folded_before);
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh);
 

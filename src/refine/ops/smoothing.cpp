@@ -32,7 +32,25 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
 
 SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<double>* travel) {
   const auto before = triangle_normals(mesh);
-  const auto target = smoothing_targets(mesh, params);
+  const auto folded = folded_triangles(mesh);
+  auto target = smoothing_targets(mesh, params);
+  if (params.kind == SmoothingKind::Centroid) {
+    // The centroid region keeps a vertex from inverting its triangles while its neighbours
+    // stand still; under simultaneous (Jacobi) moves on a curved, folded input a triangle can
+    // still flip. Halve the moves of the corners of any triangle that would, until none does.
+    for (int round = 0; round < 20; ++round) {
+      bool any = false;
+      for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+        if (folded[f]) continue;
+        const Triangle& t = mesh.triangles[f];
+        const Vec3 n = cross(target[t[1]] - target[t[0]], target[t[2]] - target[t[0]]);
+        if (dot(n, before[f]) > 0) continue;
+        any = true;
+        for (int c : t) target[c] = (target[c] + mesh.positions[c]) * 0.5;
+      }
+      if (!any) break;
+    }
+  }
   SmoothingStats s;
   double sum = 0;
   for (std::size_t v = 0; v < target.size(); ++v) {
@@ -43,7 +61,7 @@ SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<dou
     mesh.positions[v] = target[v];
   }
   s.mean_move_mm = target.empty() ? 0 : sum / static_cast<double>(target.size());
-  s.inverted = count_inverted_triangles(mesh, before);
+  s.inverted = count_inverted_triangles(mesh, before, folded);
   return s;
 }
 

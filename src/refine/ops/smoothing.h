@@ -19,7 +19,7 @@ struct SmoothingParams {
 
 struct SmoothingStats {
   double mean_move_mm = 0, max_move_mm = 0;
-  int inverted = 0;  // triangles whose normal turned by more than 90 degrees in this step
+  int inverted = 0;  // triangles this step folded over (see count_inverted_triangles)
 };
 
 // One smoothing step. If `travel` is given (one entry per vertex) each vertex's displacement

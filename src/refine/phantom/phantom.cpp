@@ -6,6 +6,7 @@
 #include <random>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh_checks.h"
 
 namespace refine {
 namespace {
@@ -255,14 +256,75 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     m.triangles = std::move(next);
   }
   Rng rng(spec.seed);
+  // Random legal edge flips spoil the valences (an icosphere has 6 almost everywhere), so
+  // that the edge swapper has real work, as on marching-cubes or hand-made meshes.
+  {
+    std::map<std::pair<int, int>, int> face_of;  // directed edge -> face
+    for (std::size_t f = 0; f < m.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c)
+        face_of[{m.triangles[f][c], m.triangles[f][(c + 1) % 3]}] = static_cast<int>(f);
+    std::vector<int> valence(m.positions.size(), 0);
+    for (const auto& [e, f] : face_of) ++valence[e.first];
+    const int flips = static_cast<int>(spec.flip_fraction * m.triangles.size() * 1.5);
+    for (int k = 0; k < flips; ++k) {
+      const int f = static_cast<int>(rng.uniform() * m.triangles.size());
+      const int c = static_cast<int>(rng.uniform() * 3) % 3;
+      const int a = m.triangles[f][c], b = m.triangles[f][(c + 1) % 3];
+      const int x = m.triangles[f][(c + 2) % 3];
+      const auto g_it = face_of.find({b, a});
+      if (g_it == face_of.end()) continue;
+      const int g = g_it->second;
+      int y = -1;
+      for (int d : m.triangles[g])
+        if (d != a && d != b) y = d;
+      if (valence[a] <= 4 || valence[b] <= 4 || face_of.count({x, y}) || face_of.count({y, x}))
+        continue;
+      // Only convex quads: the new triangles must face the way the old ones did.
+      const auto& P = m.positions;
+      const Vec3 n_old = cross(P[b] - P[a], P[x] - P[a]) + cross(P[a] - P[b], P[y] - P[b]);
+      if (dot(cross(P[a] - P[x], P[y] - P[x]), n_old) <= 0 ||
+          dot(cross(P[b] - P[y], P[x] - P[y]), n_old) <= 0)
+        continue;
+      auto drop = [&](int face) {
+        for (int q = 0; q < 3; ++q)
+          face_of.erase({m.triangles[face][q], m.triangles[face][(q + 1) % 3]});
+      };
+      drop(f);
+      drop(g);
+      m.triangles[f] = {x, a, y};
+      m.triangles[g] = {y, b, x};
+      for (int face : {f, g})
+        for (int q = 0; q < 3; ++q)
+          face_of[{m.triangles[face][q], m.triangles[face][(q + 1) % 3]}] = face;
+      --valence[a], --valence[b], ++valence[x], ++valence[y];
+    }
+  }
   const double edge = 1.1 / std::pow(2.0, spec.subdivisions);  // unit-sphere edge length
+  // Tangential jitter on the unit sphere; a vertex whose jitter folds a triangle over keeps
+  // its place, so that the mesh is poor but a valid embedded surface.
+  const std::vector<Vec3> regular = m.positions;
   for (auto& u : m.positions) {
-    // Tangential jitter on the unit sphere, then onto the ellipsoid.
     Vec3 a = normalized(cross(u, std::abs(u.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
     Vec3 b = cross(u, a);
     const double r1 = (2 * rng.uniform() - 1) * spec.tangential_jitter * edge;
     const double r2 = (2 * rng.uniform() - 1) * spec.tangential_jitter * edge;
     u = normalized(u + a * r1 + b * r2);
+  }
+  for (int round = 0; round < 10; ++round) {
+    const auto folded = folded_triangles(m);
+    bool any = false;
+    for (std::size_t f = 0; f < folded.size(); ++f) {
+      // On the unit sphere a triangle facing inward is folded, whatever its neighbours do.
+      const Triangle& tr = m.triangles[f];
+      const Vec3 n = cross(m.positions[tr[1]] - m.positions[tr[0]],
+                           m.positions[tr[2]] - m.positions[tr[0]]);
+      if (!folded[f] && dot(n, m.positions[tr[0]]) > 0) continue;
+      any = true;
+      for (int c : tr) m.positions[c] = regular[c];
+    }
+    if (!any) break;
+  }
+  for (auto& u : m.positions) {
     const Vec3 local{u.x * e.semi_axes.x, u.y * e.semi_axes.y, u.z * e.semi_axes.z};
     const Vec3 normal_local = normalized(
         {local.x / (e.semi_axes.x * e.semi_axes.x), local.y / (e.semi_axes.y * e.semi_axes.y),

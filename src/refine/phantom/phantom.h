@@ -46,7 +46,8 @@ double signed_distance(const Ellipsoid& e, const Vec3& p);
 struct InitialMeshSpec {
   int subdivisions = 3;          // icosahedron subdivisions (3: 642 vertices)
   double max_deviation_mm = 3;   // D: no vertex is farther than this from the surface
-  double tangential_jitter = 0.55;  // fraction of the edge length; spoils triangle quality
+  double tangential_jitter = 0.4;   // fraction of the edge length; spoils triangle quality
+  double flip_fraction = 0.2;        // random edge flips per triangle; spoils valences
   std::uint64_t seed = 7;
 };
 
