@@ -42,7 +42,8 @@ TEST(EdgeDetector, ScalesAreLogarithmicFromDToOneVoxel) {
   EXPECT_NEAR(s.back(), 1.0, 1e-12);
   EXPECT_LE(s.front(), 3.0 + 1e-12);
   EXPECT_GT(s.front(), 3.0 / std::pow(2.0, 1.0 / 3));
-  for (std::size_t i = 1; i < s.size(); ++i) EXPECT_NEAR(s[i - 1] / s[i], std::pow(2.0, 1.0 / 3), 1e-9);
+  for (std::size_t i = 1; i < s.size(); ++i)
+    EXPECT_NEAR(s[i - 1] / s[i], std::pow(2.0, 1.0 / 3), 1e-9);
 }
 
 TEST(EdgeDetector, PaperModeMeanRadiusWithinQuarterVoxel) {

@@ -114,16 +114,16 @@ TEST(MeshIo, RejectsMalformedFiles) {
   expect_rejected("flipped.off", tet + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 3 2\n");
   expect_rejected("degenerate.off",
                   "OFF\n4 4 0\n0 0 0\n1 0 0\n2 0 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
-  expect_rejected("duplicate.off", "OFF\n4 5 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
-                                   "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 2 1 0\n");
+  expect_rejected("duplicate.off",
+                  "OFF\n4 5 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+                  "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 2 1 0\n");
   expect_rejected("short.off", tet + "3 0 2 1\n");
   expect_rejected("notoff.off", "PLY\n");
   expect_rejected("truncated.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n");
   // Three triangles on one edge: OpenMesh would silently split it.
-  const std::string msg = expect_rejected(
-      "nonmanifold.off",
-      "OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n"
-      "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
+  const std::string msg = expect_rejected("nonmanifold.off",
+                                          "OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n"
+                                          "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
   EXPECT_FALSE(msg.empty());
 }
 

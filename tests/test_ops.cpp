@@ -87,9 +87,9 @@ TEST(EdgeSwap, BoundaryEdgesAreNeverSwapped) {
   const auto edges_after = edge_list(m);
   for (const auto& e : edges_before)
     if (e.face_count == 1) {
-      const bool kept = std::any_of(edges_after.begin(), edges_after.end(), [&](const EdgeRecord& f) {
-        return f.a == e.a && f.b == e.b && f.face_count == 1;
-      });
+      const bool kept = std::any_of(
+          edges_after.begin(), edges_after.end(),
+          [&](const EdgeRecord& f) { return f.a == e.a && f.b == e.b && f.face_count == 1; });
       EXPECT_TRUE(kept) << e.a << "-" << e.b;
     }
   EXPECT_NO_THROW(validate_mesh(m, "grid"));
@@ -110,8 +110,8 @@ TEST(Smoothing, LaplacianInvertsWhereCentroidDoesNot) {
   // the ring's kernel, so S_L folds a triangle; S_C moves only 2/3 of the way and stays inside
   // the region bounded by the triangle centroids. The ring is the open boundary (fixed).
   Mesh start;
-  start.positions = {{0, 0, 0}, {3.41, 3.65, 0}, {-0.3, 0.05, 0}, {-4.18, -2.75, 0},
-                     {0.26, -0.15, 0}};
+  start.positions = {
+      {0, 0, 0}, {3.41, 3.65, 0}, {-0.3, 0.05, 0}, {-4.18, -2.75, 0}, {0.26, -0.15, 0}};
   start.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}};
   ASSERT_EQ(count_folded(start), 0);
   Mesh laplacian = start, centroid = start;

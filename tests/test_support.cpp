@@ -16,18 +16,16 @@ namespace refine::testing {
 
 std::string scratch_dir(const std::string& name) {
   static std::atomic<int> counter{0};
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("refine-test-" + std::to_string(::getpid()) + "-" + name + "-" +
-                    std::to_string(counter++));
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("refine-test-" + std::to_string(::getpid()) + "-" + name + "-" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();
 }
 
 namespace {
-CommandResult run(const char* env_var, const std::string& args) {
-  const char* bin = std::getenv(env_var);
-  if (!bin) throw std::runtime_error(std::string(env_var) + " is not set (run through ctest)");
+CommandResult run(const char* bin, const std::string& args) {
   const std::string cmd = std::string(bin) + " " + args + " 2>&1";
   CommandResult r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
@@ -40,10 +38,16 @@ CommandResult run(const char* env_var, const std::string& args) {
 }
 }  // namespace
 
-CommandResult run_refine_mesh(const std::string& args) { return run("REFINE_MESH_BIN", args); }
-CommandResult run_make_phantom(const std::string& args) { return run("MAKE_PHANTOM_BIN", args); }
+CommandResult run_refine_mesh(const std::string& args) {
+  return run(REFINE_MESH_BIN, args);
+}
+CommandResult run_make_phantom(const std::string& args) {
+  return run(MAKE_PHANTOM_BIN, args);
+}
 
-bool file_exists(const std::string& path) { return std::filesystem::exists(path); }
+bool file_exists(const std::string& path) {
+  return std::filesystem::exists(path);
+}
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -16,10 +16,13 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs one of the built executables (REFINE_MESH_BIN / MAKE_PHANTOM_BIN from ctest) with the
-// given argument string.
+// Runs one of the built executables (paths compiled in by tests/CMakeLists.txt) with the
+// given argument string; stdout and stderr are captured together.
 CommandResult run_refine_mesh(const std::string& args);
 CommandResult run_make_phantom(const std::string& args);
+inline const char* refine_mesh_path() {
+  return REFINE_MESH_BIN;
+}
 
 bool file_exists(const std::string& path);
 std::string read_text(const std::string& path);

@@ -115,8 +115,9 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   EXPECT_NE(reject(dir + "/nan_sform.nii").find("sform"), std::string::npos);
 
   // MetaImage NDims = -3 (ITK 5.2 loops forever).
-  write_text(dir + "/ndims.mha", "ObjectType = Image\nNDims = -3\nDimSize = 2 2 2\n"
-                                 "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n");
+  write_text(dir + "/ndims.mha",
+             "ObjectType = Image\nNDims = -3\nDimSize = 2 2 2\n"
+             "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n");
   EXPECT_NE(reject(dir + "/ndims.mha").find("NDims"), std::string::npos);
 
   // Truncated data reads as zeros in ITK 5.2.
@@ -137,20 +138,25 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   }
 
   // A small header claiming 1400^3 voxels (ITK would allocate 11 GB).
-  write_text(dir + "/huge.nrrd", "NRRD0004\ntype: float\ndimension: 3\nsizes: 1400 1400 1400\n"
-                                 "encoding: raw\nendian: little\n\n" + std::string(4000, 'x'));
+  write_text(dir + "/huge.nrrd",
+             "NRRD0004\ntype: float\ndimension: 3\nsizes: 1400 1400 1400\n"
+             "encoding: raw\nendian: little\n\n" +
+                 std::string(4000, 'x'));
   EXPECT_NE(reject(dir + "/huge.nrrd").find("cap"), std::string::npos);
   // Below the cap it is still refused, as truncated.
   EXPECT_NE(reject(dir + "/huge.nrrd", std::uint64_t{1} << 40).find("truncated"),
             std::string::npos);
 
-  write_text(dir + "/4d.nrrd", "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 2 2 2\n"
-                               "encoding: raw\n\n" + std::string(96, '\0'));
+  write_text(dir + "/4d.nrrd",
+             "NRRD0004\ntype: float\ndimension: 4\nsizes: 3 2 2 2\n"
+             "encoding: raw\n\n" +
+                 std::string(96, '\0'));
   EXPECT_NE(reject(dir + "/4d.nrrd").find("3D"), std::string::npos);
 
-  write_text(dir + "/zero_spacing.nrrd", "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\n"
-                                         "spacings: 1 0 1\nencoding: raw\n\n" +
-                                             std::string(32, '\0'));
+  write_text(dir + "/zero_spacing.nrrd",
+             "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\n"
+             "spacings: 1 0 1\nencoding: raw\n\n" +
+                 std::string(32, '\0'));
   reject(dir + "/zero_spacing.nrrd");
 
   write_text(dir + "/skew.nrrd",
@@ -160,9 +166,11 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   // ITK's NRRD reader refuses non-orthogonal axes itself; our check backs up other formats.
   EXPECT_FALSE(reject(dir + "/skew.nrrd").empty());
 
-  write_text(dir + "/rgb.mha", "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\n"
-                               "ElementNumberOfChannels = 3\nElementType = MET_UCHAR\n"
-                               "ElementDataFile = LOCAL\n" + std::string(24, '\0'));
+  write_text(dir + "/rgb.mha",
+             "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\n"
+             "ElementNumberOfChannels = 3\nElementType = MET_UCHAR\n"
+             "ElementDataFile = LOCAL\n" +
+                 std::string(24, '\0'));
   EXPECT_NE(reject(dir + "/rgb.mha").find("components"), std::string::npos);
 
   Volume bad = reference_volume();

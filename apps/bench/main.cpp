@@ -1,2 +1,4 @@
 // refine-bench: placeholder replaced below.
-int main() { return 0; }
+int main() {
+  return 0;
+}

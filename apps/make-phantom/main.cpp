@@ -76,9 +76,10 @@ int main(int argc, char** argv) {
     spec.seed = seed;
     Ellipsoid e;
     const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
-    e.centre = centre.empty() ? grid.index_to_world({(size[0] - 1) / 2.0, (size[1] - 1) / 2.0,
-                                                     (size[2] - 1) / 2.0})
-                              : Vec3{centre[0], centre[1], centre[2]};
+    e.centre =
+        centre.empty()
+            ? grid.index_to_world({(size[0] - 1) / 2.0, (size[1] - 1) / 2.0, (size[2] - 1) / 2.0})
+            : Vec3{centre[0], centre[1], centre[2]};
     e.semi_axes = shape == "sphere" || semi_axes.empty()
                       ? Vec3{radius, radius, radius}
                       : Vec3{semi_axes[0], semi_axes[1], semi_axes[2]};
@@ -89,8 +90,8 @@ int main(int argc, char** argv) {
       for (float& x : v.data()) x = std::round(x);
     write_volume(v, volume_path, as_short ? VoxelType::Int16 : VoxelType::Float32);
     std::cout << "volume " << volume_path << ": centre (" << e.centre.x << ", " << e.centre.y
-              << ", " << e.centre.z << ") mm, semi-axes (" << e.semi_axes.x << ", "
-              << e.semi_axes.y << ", " << e.semi_axes.z << ") mm\n";
+              << ", " << e.centre.z << ") mm, semi-axes (" << e.semi_axes.x << ", " << e.semi_axes.y
+              << ", " << e.semi_axes.z << ") mm\n";
     if (!mesh_path.empty()) {
       InitialMeshSpec ms;
       ms.subdivisions = subdivisions;

@@ -70,8 +70,8 @@ int run(const RunConfig& c) {
   ProtocolParams pp = c.protocol;
   if (!c.steps.empty()) pp.explicit_steps = parse_steps(c.steps);
   const ScaleSpaceEdgeDetector detector(volume, ep);
-  log->debug("edge mode {}, D = {:.4g} mm, scales (mm):", ep.mode == EdgeMode::Paper ? "paper" : "accurate",
-             ep.max_distance_mm);
+  log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
+             ep.mode == EdgeMode::Paper ? "paper" : "accurate", ep.max_distance_mm);
   for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);
   log->debug("final sigma {:.4g} mm, psf {:.4g} mm, curvature correction {}, bias correction {}",
              detector.final_sigma_mm(), ep.psf_sigma_mm, ep.correct_curvature, ep.correct_bias);
@@ -113,12 +113,11 @@ int run(const RunConfig& c) {
         {"threads", std::to_string(c.threads)}};
     write_report(c.report_path, result, params);
   }
-  const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
   if (!result.target_reached) {
-    log->warn("quality target {} not reached: {}; the best mesh was written",
-              pp.target_quality, result.stop_reason);
+    log->warn("quality target {} not reached: {}; the best mesh was written", pp.target_quality,
+              result.stop_reason);
     return kTargetNotReached;
   }
   return kSuccess;

@@ -11,8 +11,8 @@ namespace refine {
 
 struct RunConfig {
   std::string volume_path, mesh_path, output_path, report_path;
-  std::string steps;               // empty: the protocol
-  double max_distance_mm = 0;      // 0: 3 voxel lengths
+  std::string steps;           // empty: the protocol
+  double max_distance_mm = 0;  // 0: 3 voxel lengths
   EdgeDetectorParams edge;
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

@@ -43,8 +43,8 @@ void write_file_atomically(const std::string& path,
   if (dir.empty()) dir = ".";
   std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
   const int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) throw IoError(path + ": cannot create a file in " + dir.string() + ": " +
-                            std::strerror(errno));
+  if (fd < 0)
+    throw IoError(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
   try {
     write_all(fd, bytes, path);
     if (::fsync(fd) != 0) throw IoError(path + ": cannot flush to disk: " + std::strerror(errno));

@@ -12,23 +12,56 @@ struct Vec3 {
   constexpr Vec3(double a, double b, double c) : x(a), y(b), z(c) {}
   double& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
   double operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
-  Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-  Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
+  Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  Vec3& operator*=(double s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
 };
 
-inline Vec3 operator+(Vec3 a, const Vec3& b) { return a += b; }
-inline Vec3 operator-(Vec3 a, const Vec3& b) { return a -= b; }
-inline Vec3 operator-(const Vec3& a) { return {-a.x, -a.y, -a.z}; }
-inline Vec3 operator*(Vec3 a, double s) { return a *= s; }
-inline Vec3 operator*(double s, Vec3 a) { return a *= s; }
-inline Vec3 operator/(Vec3 a, double s) { return a *= (1.0 / s); }
-inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 operator+(Vec3 a, const Vec3& b) {
+  return a += b;
+}
+inline Vec3 operator-(Vec3 a, const Vec3& b) {
+  return a -= b;
+}
+inline Vec3 operator-(const Vec3& a) {
+  return {-a.x, -a.y, -a.z};
+}
+inline Vec3 operator*(Vec3 a, double s) {
+  return a *= s;
+}
+inline Vec3 operator*(double s, Vec3 a) {
+  return a *= s;
+}
+inline Vec3 operator/(Vec3 a, double s) {
+  return a *= (1.0 / s);
+}
+inline double dot(const Vec3& a, const Vec3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
 inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-inline double sqrnorm(const Vec3& a) { return dot(a, a); }
+inline double norm(const Vec3& a) {
+  return std::sqrt(dot(a, a));
+}
+inline double sqrnorm(const Vec3& a) {
+  return dot(a, a);
+}
 inline Vec3 normalized(const Vec3& a) {
   const double n = norm(a);
   return n > 0 ? a / n : Vec3{};
@@ -50,6 +83,8 @@ inline Vec3 mul_transposed(const Mat3& m, const Vec3& v) {
           m[0][1] * v.x + m[1][1] * v.y + m[2][1] * v.z,
           m[0][2] * v.x + m[1][2] * v.y + m[2][2] * v.z};
 }
-constexpr Mat3 identity3() { return Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}; }
+constexpr Mat3 identity3() {
+  return Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+}
 
 }  // namespace refine

@@ -192,12 +192,14 @@ int count_self_intersections(const Mesh& mesh) {
   double mean_edge = 0;
   for (const auto& p : mesh.positions)
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
-  for (const auto& t : mesh.triangles) mean_edge += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
+  for (const auto& t : mesh.triangles)
+    mean_edge += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
   mean_edge /= static_cast<double>(mesh.triangles.size());
   const double cell = std::max(mean_edge * 2, 1e-9);
   auto cell_of = [&](double x, int a) { return static_cast<long long>((x - lo[a]) / cell); };
   std::unordered_map<long long, std::vector<int>> grid;
-  const long long dim = static_cast<long long>((std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z})) / cell) + 2;
+  const long long dim =
+      static_cast<long long>((std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z})) / cell) + 2;
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     Vec3 a = mesh.positions[mesh.triangles[f][0]], b = a;
     for (int c : mesh.triangles[f])

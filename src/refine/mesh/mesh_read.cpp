@@ -91,15 +91,15 @@ void add_polygon(Mesh& mesh, const std::vector<long long>& poly, const std::stri
                     std::to_string(mesh.positions.size()) + ")");
   if (poly.size() > 3) ++polygons_split;
   for (std::size_t k = 1; k + 1 < poly.size(); ++k)
-    mesh.triangles.push_back({static_cast<int>(poly[0]), static_cast<int>(poly[k]),
-                              static_cast<int>(poly[k + 1])});
+    mesh.triangles.push_back(
+        {static_cast<int>(poly[0]), static_cast<int>(poly[k]), static_cast<int>(poly[k + 1])});
 }
 
 void check_count(const std::string& path, const std::string& what, long long count,
                  std::size_t file_bytes, std::size_t min_bytes_each) {
   if (count < 0 || static_cast<unsigned long long>(count) * min_bytes_each > file_bytes + 16)
-    bad(path, "header claims " + std::to_string(count) + " " + what +
-                  ", more than the file can hold");
+    bad(path,
+        "header claims " + std::to_string(count) + " " + what + ", more than the file can hold");
 }
 
 Mesh read_off(const std::string& path, const std::string& text) {
@@ -185,10 +185,9 @@ struct PlyElement {
 
 int ply_type_size(const std::string& path, const std::string& t) {
   static const std::map<std::string, int> sizes = {
-      {"char", 1},  {"int8", 1},   {"uchar", 1},  {"uint8", 1},  {"short", 2},
-      {"int16", 2}, {"ushort", 2}, {"uint16", 2}, {"int", 4},    {"int32", 4},
-      {"uint", 4},  {"uint32", 4}, {"float", 4},  {"float32", 4}, {"double", 8},
-      {"float64", 8}};
+      {"char", 1},   {"int8", 1},    {"uchar", 1},  {"uint8", 1},  {"short", 2}, {"int16", 2},
+      {"ushort", 2}, {"uint16", 2},  {"int", 4},    {"int32", 4},  {"uint", 4},  {"uint32", 4},
+      {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
   const auto it = sizes.find(t);
   if (it == sizes.end()) bad(path, "PLY property type '" + t + "' is unknown");
   return it->second;
@@ -274,16 +273,14 @@ Mesh read_ply(const std::string& path, const std::string& text) {
                    [](const PlyElement& e) { return e.name == "face"; }))
     bad(path, "PLY has no face element");
   // Faces must come after vertices to be validated as they are read.
-  if (std::find_if(elements.begin(), elements.end(), [](const PlyElement& e) {
-        return e.name == "face";
-      }) < vertex_element)
+  if (std::find_if(elements.begin(), elements.end(),
+                   [](const PlyElement& e) { return e.name == "face"; }) < vertex_element)
     bad(path, "PLY lists faces before vertices; refine-mesh needs vertices first");
   for (const auto& e : elements)
     if (e.name == "vertex") {
       int found = 0;
       for (const auto& p : e.properties)
-        if (p.list_count_type.empty() && (p.name == "x" || p.name == "y" || p.name == "z"))
-          ++found;
+        if (p.list_count_type.empty() && (p.name == "x" || p.name == "y" || p.name == "z")) ++found;
       if (found != 3) bad(path, "PLY vertex element lacks x, y or z");
     }
 
@@ -350,8 +347,7 @@ Mesh read_ply(const std::string& path, const std::string& text) {
           }
         }
         if (e.name == "vertex") mesh.positions.push_back(p);
-        if (e.name == "face")
-          add_polygon(mesh, poly, path, "face " + std::to_string(r), split);
+        if (e.name == "face") add_polygon(mesh, poly, path, "face " + std::to_string(r), split);
       }
     }
   }

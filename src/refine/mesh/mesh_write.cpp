@@ -61,8 +61,8 @@ void write_ply(std::ostream& out, const Mesh& m, bool binary) {
 
 void write_stl(std::ostream& out, const Mesh& m, bool binary) {
   auto normal_of = [&](const Triangle& t) {
-    return normalized(cross(m.positions[t[1]] - m.positions[t[0]],
-                            m.positions[t[2]] - m.positions[t[0]]));
+    return normalized(
+        cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
   };
   if (!binary) {
     out.precision(kDigits);

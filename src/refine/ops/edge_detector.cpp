@@ -175,8 +175,10 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   for (double sigma : scales) {
     const double half = sigma;  // the window is 2 sigma wide
     // Keep the whole window inside the region of capture [-D, D] along the line.
-    if (half <= capture_mm) centre = std::clamp(centre, -capture_mm + half, capture_mm - half);
-    else centre = 0;
+    if (half <= capture_mm)
+      centre = std::clamp(centre, -capture_mm + half, capture_mm - half);
+    else
+      centre = 0;
     double best_t = centre;
     best_value = -1;
     for (int k = -2; k <= 2; ++k) {

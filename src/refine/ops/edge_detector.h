@@ -7,7 +7,8 @@
 //  * Paper: exactly the paper's rule: 5 samples 0.5 sigma apart in a 2 sigma window, the
 //    maximum of |grad L| becomes the next window's centre, down to sigma = 1 voxel length.
 //    Known to within half a step (0.25 voxel) and pulled toward the centre of curvature.
-//  * Accurate (default): the same capture down to 1.5 voxels (see final_sigma_voxels), then the gradient
+//  * Accurate (default): the same capture down to 1.5 voxels (see final_sigma_voxels), then the
+//  gradient
 //    maximum is refined to 1e-5 voxel along the line (root of d|grad L|/dt), and shifted by
 //    the exact blurred-ball dislocation s^2 H - (1 - sqrt(1 - 4 s^4 H^4)) / (2H), with the
 //    isophote curvature H measured at twice the scale and s^2 = sigma^2 + psf^2 + box^2/12.
@@ -50,8 +51,8 @@ enum class EdgeStatus { Found, Flat, Outside };
 
 struct EdgeLocation {
   Vec3 position;
-  Vec3 normal;            // unit grey-value gradient direction at the edge (towards bright)
-  double strength = 0;    // |grad L| at the finest scale, intensity per mm
+  Vec3 normal;          // unit grey-value gradient direction at the edge (towards bright)
+  double strength = 0;  // |grad L| at the finest scale, intensity per mm
   EdgeStatus status = EdgeStatus::Found;
 };
 

@@ -16,7 +16,9 @@ struct DoubleTraits : OpenMesh::DefaultTraits {
 };
 using HalfEdgeMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
 
-Vec3 to_vec(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
+Vec3 to_vec(const OpenMesh::Vec3d& p) {
+  return {p[0], p[1], p[2]};
+}
 
 Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return normalized(cross(b - a, c - a));

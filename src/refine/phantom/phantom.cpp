@@ -40,16 +40,20 @@ void blur(Volume& v, const Vec3& sigma_vox) {
     for (int i = -r; i <= r; ++i) sum += w[i + r] = std::exp(-0.5 * i * i / (s * s));
     for (double& x : w) x /= sum;
     const int n = size[axis];
-    const std::size_t stride = axis == 0 ? 1 : (axis == 1 ? size[0] : std::size_t(size[0]) * size[1]);
+    const std::size_t stride =
+        axis == 0 ? 1 : (axis == 1 ? size[0] : std::size_t(size[0]) * size[1]);
     const int o1 = axis == 0 ? size[1] : size[0];
     const int o2 = axis == 2 ? size[1] : size[2];
     std::vector<double> line(n);
     for (int b = 0; b < o2; ++b)
       for (int a = 0; a < o1; ++a) {
         std::size_t base;
-        if (axis == 0) base = v.offset(0, a, b);
-        else if (axis == 1) base = v.offset(a, 0, b);
-        else base = v.offset(a, b, 0);
+        if (axis == 0)
+          base = v.offset(0, a, b);
+        else if (axis == 1)
+          base = v.offset(a, 0, b);
+        else
+          base = v.offset(a, b, 0);
         for (int i = 0; i < n; ++i) line[i] = data[base + i * stride];
         for (int i = 0; i < n; ++i) {
           double acc = 0;
@@ -229,8 +233,8 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
   // Icosahedron, then 1-to-4 subdivision on the unit sphere.
   const double t = (1 + std::sqrt(5.0)) / 2;
   Mesh m;
-  m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  m.positions = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                 {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : m.positions) p = normalized(p);
   m.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                  {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -247,7 +251,8 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     };
     std::vector<Triangle> next;
     for (const auto& tr : m.triangles) {
-      const int ab = midpoint(tr[0], tr[1]), bc = midpoint(tr[1], tr[2]), ca = midpoint(tr[2], tr[0]);
+      const int ab = midpoint(tr[0], tr[1]), bc = midpoint(tr[1], tr[2]),
+                ca = midpoint(tr[2], tr[0]);
       next.push_back({tr[0], ab, ca});
       next.push_back({tr[1], bc, ab});
       next.push_back({tr[2], ca, bc});
@@ -316,8 +321,8 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     for (std::size_t f = 0; f < folded.size(); ++f) {
       // On the unit sphere a triangle facing inward is folded, whatever its neighbours do.
       const Triangle& tr = m.triangles[f];
-      const Vec3 n = cross(m.positions[tr[1]] - m.positions[tr[0]],
-                           m.positions[tr[2]] - m.positions[tr[0]]);
+      const Vec3 n =
+          cross(m.positions[tr[1]] - m.positions[tr[0]], m.positions[tr[2]] - m.positions[tr[0]]);
       if (!folded[f] && dot(n, m.positions[tr[0]]) > 0) continue;
       any = true;
       for (int c : tr) m.positions[c] = regular[c];
@@ -326,9 +331,9 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
   }
   for (auto& u : m.positions) {
     const Vec3 local{u.x * e.semi_axes.x, u.y * e.semi_axes.y, u.z * e.semi_axes.z};
-    const Vec3 normal_local = normalized(
-        {local.x / (e.semi_axes.x * e.semi_axes.x), local.y / (e.semi_axes.y * e.semi_axes.y),
-         local.z / (e.semi_axes.z * e.semi_axes.z)});
+    const Vec3 normal_local = normalized({local.x / (e.semi_axes.x * e.semi_axes.x),
+                                          local.y / (e.semi_axes.y * e.semi_axes.y),
+                                          local.z / (e.semi_axes.z * e.semi_axes.z)});
     // Smooth low-order pattern plus noise, clamped to [-1, 1]: |offset| <= D by construction.
     const double smooth = std::sin(3 * u.x + 1) * std::cos(2 * u.y) + 0.5 * u.z;
     const double f = std::clamp(0.7 * smooth + 0.3 * (2 * rng.uniform() - 1), -1.0, 1.0);

@@ -13,7 +13,7 @@
 namespace refine {
 
 struct Ellipsoid {
-  Vec3 centre;            // world mm
+  Vec3 centre;              // world mm
   Vec3 semi_axes{1, 1, 1};  // mm, along the columns of `rotation`
   Mat3 rotation = identity3();
   double intensity = 100;  // added to the background inside
@@ -30,7 +30,7 @@ struct PhantomSpec {
   double bias_amplitude = 0;       // b = 1 + A sin(pi (2 xi + eta - 1)), xi, eta in [0, 1]
   double noise_sigma = 0;          // additive Gaussian noise, intensity units
   std::uint64_t seed = 1;
-  int subsamples = 10;             // per axis, over the two axes integrated numerically
+  int subsamples = 10;  // per axis, over the two axes integrated numerically
 };
 
 // The paper's experiment: 100^3 unit voxels, a sphere of diameter 25 at the centre,
@@ -44,10 +44,10 @@ Volume render_phantom(const PhantomSpec& spec);
 double signed_distance(const Ellipsoid& e, const Vec3& p);
 
 struct InitialMeshSpec {
-  int subdivisions = 3;          // icosahedron subdivisions (3: 642 vertices)
-  double max_deviation_mm = 3;   // D: no vertex is farther than this from the surface
-  double tangential_jitter = 0.4;   // fraction of the edge length; spoils triangle quality
-  double flip_fraction = 0.2;        // random edge flips per triangle; spoils valences
+  int subdivisions = 3;            // icosahedron subdivisions (3: 642 vertices)
+  double max_deviation_mm = 3;     // D: no vertex is farther than this from the surface
+  double tangential_jitter = 0.4;  // fraction of the edge length; spoils triangle quality
+  double flip_fraction = 0.2;      // random edge flips per triangle; spoils valences
   std::uint64_t seed = 7;
 };
 

@@ -17,12 +17,17 @@ std::vector<Operation> parse_steps(const std::string& text) {
     std::string t;
     for (char c : tok)
       if (!std::isspace(static_cast<unsigned char>(c))) t += static_cast<char>(std::toupper(c));
-    if (t == "ED") ops.push_back(Operation::EdgeDetection);
-    else if (t == "ES") ops.push_back(Operation::EdgeSwap);
-    else if (t == "S" || t == "SC") ops.push_back(Operation::CentroidSmoothing);
-    else if (t == "SL") ops.push_back(Operation::LaplacianSmoothing);
-    else throw InvalidParameter("--steps: unknown operation '" + tok +
-                                "' (use ED, ES, S/SC or SL, comma-separated)");
+    if (t == "ED")
+      ops.push_back(Operation::EdgeDetection);
+    else if (t == "ES")
+      ops.push_back(Operation::EdgeSwap);
+    else if (t == "S" || t == "SC")
+      ops.push_back(Operation::CentroidSmoothing);
+    else if (t == "SL")
+      ops.push_back(Operation::LaplacianSmoothing);
+    else
+      throw InvalidParameter("--steps: unknown operation '" + tok +
+                             "' (use ED, ES, S/SC or SL, comma-separated)");
   }
   if (ops.empty()) throw InvalidParameter("--steps: empty sequence");
   return ops;
@@ -30,10 +35,14 @@ std::vector<Operation> parse_steps(const std::string& text) {
 
 std::string operation_name(Operation op) {
   switch (op) {
-    case Operation::EdgeDetection: return "ED";
-    case Operation::EdgeSwap: return "ES";
-    case Operation::CentroidSmoothing: return "S_C";
-    case Operation::LaplacianSmoothing: return "S_L";
+    case Operation::EdgeDetection:
+      return "ED";
+    case Operation::EdgeSwap:
+      return "ES";
+    case Operation::CentroidSmoothing:
+      return "S_C";
+    case Operation::LaplacianSmoothing:
+      return "S_L";
   }
   return "?";
 }
@@ -105,8 +114,8 @@ class Runner {
   // Would one more smoothing step keep every vertex within the region of capture?
   bool smoothing_fits(Operation op) const {
     SmoothingParams sp;
-    sp.kind = op == Operation::LaplacianSmoothing ? SmoothingKind::Laplacian
-                                                  : SmoothingKind::Centroid;
+    sp.kind =
+        op == Operation::LaplacianSmoothing ? SmoothingKind::Laplacian : SmoothingKind::Centroid;
     sp.threads = params_.threads;
     const auto target = smoothing_targets(mesh_, sp);
     const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
@@ -182,7 +191,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         best_q = last.mean_q_area;
         best = run.mesh_;
       }
-      if (last.mean_q_area < params.target_quality && last.mean_q_area < previous + params.min_progress) {
+      if (last.mean_q_area < params.target_quality &&
+          last.mean_q_area < previous + params.min_progress) {
         std::ostringstream m;
         m << "no progress: mean q_area " << last.mean_q_area << " after cycle " << cycle
           << " (best " << best_q << ", target " << params.target_quality

@@ -12,8 +12,8 @@ namespace refine {
 std::string table_header() {
   char buf[256];
   std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %7s %7s %11s %6s %10s %10s %5s", "step",
-                "vertices", "tris", "minang°", "mean q", "min q", "inacc (mm)", "swaps",
-                "mean mv", "max mv", "inv");
+                "vertices", "tris", "minang°", "mean q", "min q", "inacc (mm)", "swaps", "mean mv",
+                "max mv", "inv");
   return buf;
 }
 
@@ -21,8 +21,7 @@ std::string table_row(const StepRow& r) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "%-8s %8d %8d %9.2f %7.4f %7.4f %11.5f %6d %10.5f %10.5f %5d",
                 r.operation.c_str(), r.vertices, r.triangles, r.mean_min_angle_deg, r.mean_q_area,
-                r.min_q_area, r.inaccuracy_mm, r.swaps, r.mean_move_mm, r.max_move_mm,
-                r.inverted);
+                r.min_q_area, r.inaccuracy_mm, r.swaps, r.mean_move_mm, r.max_move_mm, r.inverted);
   return buf;
 }
 
@@ -30,10 +29,18 @@ std::string json_string(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char b[8];
@@ -100,8 +107,7 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"mean_q_area\": " << num(r.mean_q_area) << ", \"min_q_area\": " << num(r.min_q_area)
         << ", \"inaccuracy_mm\": " << num(r.inaccuracy_mm) << ", \"swaps\": " << r.swaps
         << ", \"mean_move_mm\": " << num(r.mean_move_mm)
-        << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
-        << "}";
+        << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted << "}";
     }
     o << "\n  ],\n  \"quality_before\": ";
     write_quality(o, result.initial_quality);

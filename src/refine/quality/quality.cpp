@@ -54,8 +54,8 @@ MeshQuality measure_quality(const Mesh& mesh) {
   MeshQuality mq;
   std::vector<double> qa, qg, ql, mn, mx;
   for (const auto& t : mesh.triangles) {
-    const auto q = triangle_quality(mesh.positions[t[0]], mesh.positions[t[1]],
-                                    mesh.positions[t[2]]);
+    const auto q =
+        triangle_quality(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
     qa.push_back(q.q_area);
     qg.push_back(q.q_angle);
     ql.push_back(q.q_length);

@@ -58,8 +58,8 @@ ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int or
   const int x0 = kx.first;
 
   // Names: d<x><y><z> is the derivative order along each local axis.
-  double d000 = 0, d100 = 0, d010 = 0, d001 = 0, d200 = 0, d020 = 0, d002 = 0, d110 = 0,
-         d101 = 0, d011 = 0;
+  double d000 = 0, d100 = 0, d010 = 0, d001 = 0, d200 = 0, d020 = 0, d002 = 0, d110 = 0, d101 = 0,
+         d011 = 0;
   const float* data = volume_.data().data();
   for (int c = 0; c < kz.count; ++c) {
     double a00 = 0, a10 = 0, a01 = 0, a20 = 0, a11 = 0, a02 = 0;

@@ -12,8 +12,8 @@ namespace refine {
 
 struct ScaleSpaceJet {
   double value = 0;
-  Vec3 gradient;     // world frame, intensity per mm
-  Mat3 hessian{};    // world frame, intensity per mm^2 (only when order 2 was asked)
+  Vec3 gradient;        // world frame, intensity per mm
+  Mat3 hessian{};       // world frame, intensity per mm^2 (only when order 2 was asked)
   bool inside = false;  // the point lies within the volume's sampled grid
 };
 

@@ -142,17 +142,46 @@ void require_data(const std::string& path, std::uint64_t available, std::uint64_
 }
 
 int nrrd_type_bytes(const std::string& t) {
-  static const std::map<std::string, int> types = {
-      {"signed char", 1}, {"int8", 1}, {"int8_t", 1}, {"uchar", 1}, {"unsigned char", 1},
-      {"uint8", 1}, {"uint8_t", 1}, {"short", 2}, {"short int", 2}, {"signed short", 2},
-      {"signed short int", 2}, {"int16", 2}, {"int16_t", 2}, {"ushort", 2},
-      {"unsigned short", 2}, {"unsigned short int", 2}, {"uint16", 2}, {"uint16_t", 2},
-      {"int", 4}, {"signed int", 4}, {"int32", 4}, {"int32_t", 4}, {"uint", 4},
-      {"unsigned int", 4}, {"uint32", 4}, {"uint32_t", 4}, {"longlong", 8},
-      {"long long", 8}, {"long long int", 8}, {"signed long long", 8},
-      {"signed long long int", 8}, {"int64", 8}, {"int64_t", 8}, {"ulonglong", 8},
-      {"unsigned long long", 8}, {"unsigned long long int", 8}, {"uint64", 8},
-      {"uint64_t", 8}, {"float", 4}, {"double", 8}};
+  static const std::map<std::string, int> types = {{"signed char", 1},
+                                                   {"int8", 1},
+                                                   {"int8_t", 1},
+                                                   {"uchar", 1},
+                                                   {"unsigned char", 1},
+                                                   {"uint8", 1},
+                                                   {"uint8_t", 1},
+                                                   {"short", 2},
+                                                   {"short int", 2},
+                                                   {"signed short", 2},
+                                                   {"signed short int", 2},
+                                                   {"int16", 2},
+                                                   {"int16_t", 2},
+                                                   {"ushort", 2},
+                                                   {"unsigned short", 2},
+                                                   {"unsigned short int", 2},
+                                                   {"uint16", 2},
+                                                   {"uint16_t", 2},
+                                                   {"int", 4},
+                                                   {"signed int", 4},
+                                                   {"int32", 4},
+                                                   {"int32_t", 4},
+                                                   {"uint", 4},
+                                                   {"unsigned int", 4},
+                                                   {"uint32", 4},
+                                                   {"uint32_t", 4},
+                                                   {"longlong", 8},
+                                                   {"long long", 8},
+                                                   {"long long int", 8},
+                                                   {"signed long long", 8},
+                                                   {"signed long long int", 8},
+                                                   {"int64", 8},
+                                                   {"int64_t", 8},
+                                                   {"ulonglong", 8},
+                                                   {"unsigned long long", 8},
+                                                   {"unsigned long long int", 8},
+                                                   {"uint64", 8},
+                                                   {"uint64_t", 8},
+                                                   {"float", 4},
+                                                   {"double", 8}};
   const auto it = types.find(lower(t));
   return it == types.end() ? 0 : it->second;
 }
@@ -298,9 +327,8 @@ void check_nifti(const std::string& path, std::uint64_t max_voxels) {
   const std::uint64_t voxels =
       checked_voxel_count(path, {double(dim[1]), double(dim[2]), double(dim[3])}, max_voxels);
   const int datatype = read_le<std::int16_t>(&h[70], swap);
-  static const std::map<int, int> bytes_of = {{2, 1},   {4, 2},    {8, 4},    {16, 4},
-                                              {64, 8},  {256, 1},  {512, 2},  {768, 4},
-                                              {1024, 8}, {1280, 8}};
+  static const std::map<int, int> bytes_of = {{2, 1},   {4, 2},   {8, 4},   {16, 4},   {64, 8},
+                                              {256, 1}, {512, 2}, {768, 4}, {1024, 8}, {1280, 8}};
   const auto bt = bytes_of.find(datatype);
   if (bt == bytes_of.end()) {
     std::ostringstream m;
@@ -381,8 +409,8 @@ void check_metaimage(const std::string& path, std::uint64_t max_voxels) {
       fail(path, "has " + channels + " components per voxel; refine-mesh needs a scalar volume");
   }
   static const std::map<std::string, int> bytes_of = {
-      {"met_char", 1},  {"met_uchar", 1},     {"met_short", 2},      {"met_ushort", 2},
-      {"met_int", 4},   {"met_uint", 4},      {"met_long", 4},       {"met_ulong", 4},
+      {"met_char", 1},      {"met_uchar", 1},      {"met_short", 2}, {"met_ushort", 2},
+      {"met_int", 4},       {"met_uint", 4},       {"met_long", 4},  {"met_ulong", 4},
       {"met_long_long", 8}, {"met_ulong_long", 8}, {"met_float", 4}, {"met_double", 8}};
   const auto bt = bytes_of.find(lower(get("elementtype")));
   if (bt == bytes_of.end())
@@ -437,10 +465,17 @@ void check_volume_header(const std::string& path, std::uint64_t max_voxels) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(path + ": no such file or directory");
   switch (volume_format_of(path)) {
-    case VolumeFormat::Nrrd: check_nrrd(path, max_voxels); break;
-    case VolumeFormat::Nifti: check_nifti(path, max_voxels); break;
-    case VolumeFormat::MetaImage: check_metaimage(path, max_voxels); break;
-    case VolumeFormat::DicomDirectory: break;  // checked through GDCM's own parsing
+    case VolumeFormat::Nrrd:
+      check_nrrd(path, max_voxels);
+      break;
+    case VolumeFormat::Nifti:
+      check_nifti(path, max_voxels);
+      break;
+    case VolumeFormat::MetaImage:
+      check_metaimage(path, max_voxels);
+      break;
+    case VolumeFormat::DicomDirectory:
+      break;  // checked through GDCM's own parsing
   }
 }
 

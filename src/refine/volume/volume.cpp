@@ -30,8 +30,12 @@ bool Volume::contains_index(const Vec3& index, double margin) const {
   return true;
 }
 
-double Volume::min_spacing() const { return std::min({spacing_.x, spacing_.y, spacing_.z}); }
-double Volume::max_spacing() const { return std::max({spacing_.x, spacing_.y, spacing_.z}); }
+double Volume::min_spacing() const {
+  return std::min({spacing_.x, spacing_.y, spacing_.z});
+}
+double Volume::max_spacing() const {
+  return std::max({spacing_.x, spacing_.y, spacing_.z});
+}
 
 void validate_volume(const Volume& v, const std::string& source) {
   for (int a = 0; a < 3; ++a) {

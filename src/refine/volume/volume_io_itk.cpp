@@ -1,6 +1,7 @@
 // The one translation unit that pays for ITK's templates.
 #include <itkCastImageFilter.h>
 #include <itkGDCMImageIO.h>
+#include <itkGDCMImageIOFactory.h>
 #include <itkGDCMSeriesFileNames.h>
 #include <itkImage.h>
 #include <itkImageFileReader.h>
@@ -10,11 +11,10 @@
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
 #include <itkNrrdImageIOFactory.h>
-#include <itkGDCMImageIOFactory.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
-#include <unistd.h>
 #include <filesystem>
 #include <limits>
 #include <sstream>
@@ -53,8 +53,8 @@ std::string first_line(const itk::ExceptionObject& e) {
   return d;
 }
 
-void check_io_information(itk::ImageIOBase* io, const std::string& path,
-                          std::uint64_t max_voxels, std::uint64_t slices = 1) {
+void check_io_information(itk::ImageIOBase* io, const std::string& path, std::uint64_t max_voxels,
+                          std::uint64_t slices = 1) {
   if (io->GetNumberOfDimensions() != 3 && !(slices > 1 && io->GetNumberOfDimensions() == 2)) {
     std::ostringstream m;
     m << path << ": has " << io->GetNumberOfDimensions()

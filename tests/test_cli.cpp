@@ -1,0 +1,131 @@
+// End-to-end runs of the executables, including the runs that must fail.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "test_support.h"
+
+using namespace refine::testing;
+
+namespace {
+
+class Cli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = scratch_dir("cli");
+    phantom_ = run_make_phantom("-o " + dir_ + "/sphere.nrrd --mesh " + dir_ + "/init.off");
+  }
+  void SetUp() override {
+    // A failed fixture must fail every test, not skip it.
+    ASSERT_EQ(phantom_.exit_code, 0) << phantom_.output;
+  }
+  static CommandResult phantom_;
+  static std::string dir_;
+  std::string vol() const { return dir_ + "/sphere.nrrd"; }
+  std::string mesh() const { return dir_ + "/init.off"; }
+
+  // A failing run: exit code, one message naming the culprit, and no output file.
+  void expect_failure(const std::string& args, int code, const std::string& needle,
+                      const std::string& out) {
+    const auto r = run_refine_mesh(args + " -o " + out);
+    EXPECT_EQ(r.exit_code, code) << r.output;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
+    EXPECT_FALSE(file_exists(out)) << out;
+    for (const auto& entry : std::filesystem::directory_iterator(dir_))
+      EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos)
+          << "temporary file left: " << entry.path();
+  }
+};
+std::string Cli::dir_;
+CommandResult Cli::phantom_;
+
+}  // namespace
+
+TEST_F(Cli, HelpAndVersion) {
+  const auto h = run_refine_mesh("--help");
+  EXPECT_EQ(h.exit_code, 0);
+  EXPECT_NE(h.output.find("--max-distance"), std::string::npos);
+  EXPECT_NE(h.output.find("Exit codes"), std::string::npos);
+  const auto v = run_refine_mesh("--version");
+  EXPECT_EQ(v.exit_code, 0);
+  EXPECT_NE(v.output.find("refine-mesh"), std::string::npos);
+}
+
+TEST_F(Cli, FullProtocolPrintsTableAndReport) {
+  const std::string out = dir_ + "/out.ply", report = dir_ + "/report.json";
+  const auto r =
+      run_refine_mesh(vol() + " " + mesh() + " --quality 0.8 -o " + out + " --report " + report);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("inacc (mm)"), std::string::npos);
+  EXPECT_NE(r.output.find("S_C"), std::string::npos);
+  ASSERT_TRUE(file_exists(out));
+  const std::string json = read_text(report);
+  EXPECT_NE(json.find("\"q_area_histogram\""), std::string::npos);
+  EXPECT_NE(json.find("\"max_distance_mm\""), std::string::npos);
+  EXPECT_NE(json.find("\"target_reached\": true"), std::string::npos);
+  const auto q = run_refine_mesh(vol() + " " + mesh() + " -q -o " + dir_ + "/quiet.off");
+  EXPECT_EQ(q.exit_code, 0);
+  EXPECT_TRUE(q.output.empty()) << q.output;
+}
+
+TEST_F(Cli, SameOutputForOneAndTwoThreads) {
+  const std::string a = dir_ + "/t1.off", b = dir_ + "/t2.off";
+  ASSERT_EQ(run_refine_mesh(vol() + " " + mesh() + " -q --threads 1 -o " + a).exit_code, 0);
+  ASSERT_EQ(run_refine_mesh(vol() + " " + mesh() + " -q --threads 2 -o " + b).exit_code, 0);
+  EXPECT_EQ(read_text(a), read_text(b));
+}
+
+TEST_F(Cli, UnreachableQualityExitsThreeWithBestMesh) {
+  const std::string out = dir_ + "/best.off";
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " --quality 0.99 --max-cycles 3 -o " + out);
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_TRUE(file_exists(out));
+  EXPECT_NE(r.output.find("not reached"), std::string::npos);
+}
+
+TEST_F(Cli, BadInputsFailCleanly) {
+  const std::string out = dir_ + "/never.off";
+  expect_failure(dir_ + "/missing.nrrd " + mesh(), 2, "missing.nrrd", out);
+  expect_failure(vol() + " " + dir_ + "/missing.off", 2, "missing.off", out);
+  write_text(dir_ + "/mesh.xyz", "1 2 3\n");
+  expect_failure(vol() + " " + dir_ + "/mesh.xyz", 2, "unsupported mesh format", out);
+  write_text(dir_ + "/nonmanifold.off",
+             "OFF\n5 6 0\n40 50 50\n60 50 50\n50 60 50\n50 40 50\n50 50 60\n"
+             "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
+  expect_failure(vol() + " " + dir_ + "/nonmanifold.off", 2, "non-manifold", out);
+  write_text(dir_ + "/outside.off",
+             "OFF\n4 4 0\n500 0 0\n501 0 0\n500 1 0\n500 0 1\n"
+             "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  expect_failure(vol() + " " + dir_ + "/outside.off", 2, "outside the volume", out);
+  write_text(dir_ + "/noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n");
+  expect_failure(vol() + " " + dir_ + "/noend.ply", 2, "end_header", out);
+  write_text(dir_ + "/ndims.mha",
+             "ObjectType = Image\nNDims = -3\nDimSize = 2 2 2\n"
+             "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n");
+  expect_failure(dir_ + "/ndims.mha " + mesh(), 2, "NDims", out);
+  expect_failure(vol() + " " + mesh() + " --quality 7", 1, "quality", out);
+  expect_failure(vol() + " " + mesh() + " --steps ED,XX", 1, "XX", out);
+  expect_failure(vol() + " " + mesh() + " --no-such-flag", 1, "no-such-flag", out);
+  expect_failure(vol() + " " + mesh(), 2, "does not exist", dir_ + "/no/dir/out.off");
+  expect_failure(vol() + " " + mesh(), 1, "unsupported output", dir_ + "/out.xyz");
+}
+
+TEST_F(Cli, NeverOverwritesAnInput) {
+  const std::string before = read_text(mesh());
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " -o " + mesh());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(read_text(mesh()), before);
+}
+
+TEST_F(Cli, FailedWriteLeavesExistingOutputIntact) {
+  const std::string out = dir_ + "/existing.off";
+  write_text(out, "precious");
+  // A 2-block file-size limit makes the write fail with EFBIG (SIGXFSZ ignored), as a full
+  // disk would.
+  const char* bin = refine_mesh_path();
+  const std::string cmd = "sh -c \"ulimit -f 2; trap '' XFSZ; exec " + std::string(bin) + " " +
+                          vol() + " " + mesh() + " -q -o " + out + "\" 2>&1";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_EQ(read_text(out), "precious");
+}

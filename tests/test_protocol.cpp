@@ -1,0 +1,143 @@
+// The ED/ES/S protocol on the paper's phantoms: the figures of issue 4.
+#include <gtest/gtest.h>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
+#include "refine/protocol/protocol.h"
+#include "test_support.h"
+
+using namespace refine;
+using refine::testing::vertex_error;
+
+namespace {
+
+struct Outcome {
+  ProtocolResult result;
+  double ed_only_mean_abs = 0;
+};
+
+Outcome run(const PhantomSpec& spec, double quality, double D = 3) {
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = D;
+  const Mesh initial = initial_mesh(spec.objects[0], ms);
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = D;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  Mesh ed_only = initial;
+  ed.apply(ed_only);
+  ProtocolParams pp;
+  pp.target_quality = quality;
+  Outcome o{run_protocol(initial, ed, pp), vertex_error(ed_only, spec.objects[0]).mean_abs};
+  return o;
+}
+
+void expect_sound(const ProtocolResult& r, const char* what) {
+  SCOPED_TRACE(what);
+  EXPECT_NO_THROW(validate_mesh(r.mesh, what));
+  const auto topo = summarize_topology(r.mesh);
+  EXPECT_TRUE(topo.closed());
+  EXPECT_EQ(topo.genus, 0);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  for (const auto& row : r.rows)
+    if (row.operation == "S_C") EXPECT_EQ(row.inverted, 0);
+}
+
+}  // namespace
+
+TEST(Protocol, ReachesQualityOnThePaperSphereKeepingAccuracy) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Outcome o = run(spec, 0.9);
+  const auto& r = o.result;
+  EXPECT_TRUE(r.target_reached) << r.stop_reason;
+  EXPECT_LT(r.initial_quality.q_area.mean, 0.8);
+  EXPECT_LT(r.initial_quality.min_angle_deg.min, 10);
+  EXPECT_GE(r.final_quality.q_area.mean, 0.9);
+  EXPECT_GE(r.final_quality.min_angle_deg.mean, 20);
+  EXPECT_EQ(r.rows.back().operation, "ES");
+  EXPECT_EQ(r.rows[r.rows.size() - 2].operation, "ED");
+  expect_sound(r, "clean");
+  const double final_err = vertex_error(r.mesh, spec.objects[0]).mean_abs;
+  std::printf("clean: q %.4f, mean min angle %.2f, |d| %.4f (ED alone %.4f)\n",
+              r.final_quality.q_area.mean, r.final_quality.min_angle_deg.mean, final_err,
+              o.ed_only_mean_abs);
+  EXPECT_LE(final_err, o.ed_only_mean_abs + 0.005);
+}
+
+TEST(Protocol, ReachesDefaultQualityOnNoisySpheres) {
+  for (double noise : {2.0, 10.0}) {
+    PhantomSpec spec = paper_sphere_spec();
+    spec.noise_sigma = noise;
+    const Outcome o = run(spec, 0.8);
+    EXPECT_TRUE(o.result.target_reached) << noise << ": " << o.result.stop_reason;
+    expect_sound(o.result, "noisy");
+    const double err = vertex_error(o.result.mesh, spec.objects[0]).mean_abs;
+    std::printf("noise %.0f: |d| %.4f (ED alone %.4f)\n", noise, err, o.ed_only_mean_abs);
+    EXPECT_LE(err, o.ed_only_mean_abs + 0.005);
+  }
+}
+
+TEST(Protocol, ReachesDefaultQualityOnAnisotropicEllipsoid) {
+  PhantomSpec spec;
+  spec.size = {80, 80, 40};
+  spec.spacing = {0.8, 0.8, 2.0};
+  spec.origin = {-31.7, 12.25, 100.5};
+  Ellipsoid e;
+  e.centre = Volume(spec.size, spec.spacing, spec.origin, spec.direction)
+                 .index_to_world({39.5, 39.5, 19.5});
+  e.semi_axes = {18, 13, 24};
+  spec.objects = {e};
+  const Outcome o = run(spec, 0.8, 4);
+  EXPECT_TRUE(o.result.target_reached) << o.result.stop_reason;
+  expect_sound(o.result, "ellipsoid");
+}
+
+TEST(Protocol, UnreachableTargetStopsHonestlyWithTheBestMesh) {
+  const Outcome o = run(paper_sphere_spec(), 0.99);
+  EXPECT_FALSE(o.result.target_reached);
+  EXPECT_FALSE(o.result.stop_reason.empty());
+  double best = 0;
+  for (const auto& row : o.result.rows)
+    if (row.operation == "ES") best = std::max(best, row.mean_q_area);
+  EXPECT_NEAR(o.result.final_quality.q_area.mean, best, 1e-12);
+  expect_sound(o.result, "plateau");
+}
+
+TEST(Protocol, ExplicitStepsRunExactly) {
+  const Volume v = render_phantom(paper_sphere_spec());
+  const Mesh initial = initial_mesh(paper_sphere_spec().objects[0], {});
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  ProtocolParams pp;
+  pp.explicit_steps = parse_steps("ED, es,S,SL,ED");
+  const auto r = run_protocol(initial, ed, pp);
+  ASSERT_EQ(r.rows.size(), 6u);
+  EXPECT_EQ(r.rows[1].operation, "ED");
+  EXPECT_EQ(r.rows[2].operation, "ES");
+  EXPECT_EQ(r.rows[3].operation, "S_C");
+  EXPECT_EQ(r.rows[4].operation, "S_L");
+  EXPECT_GT(r.rows[2].swaps, 0);
+  EXPECT_THROW(parse_steps("ED,XX"), InvalidParameter);
+}
+
+TEST(Protocol, ResultDoesNotDependOnThreadCount) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Volume v = render_phantom(spec);
+  const Mesh initial = initial_mesh(spec.objects[0], {});
+  Mesh out[2];
+  for (int k = 0; k < 2; ++k) {
+    EdgeDetectorParams ep;
+    ep.max_distance_mm = 3;
+    ep.threads = k + 1;
+    const ScaleSpaceEdgeDetector ed(v, ep);
+    ProtocolParams pp;
+    pp.threads = k + 1;
+    out[k] = run_protocol(initial, ed, pp).mesh;
+  }
+  ASSERT_EQ(out[0].positions.size(), out[1].positions.size());
+  for (std::size_t i = 0; i < out[0].positions.size(); ++i)
+    EXPECT_EQ(norm(out[0].positions[i] - out[1].positions[i]), 0.0);
+  EXPECT_EQ(out[0].triangles, out[1].triangles);
+}
