@@ -110,6 +110,8 @@ TEST(EdgeDetector, AnisotropicEllipsoidWithOriginAndRotation) {
   c.spec.size = {80, 80, 40};
   c.spec.spacing = {0.8, 0.8, 2.0};
   c.spec.origin = {-31.7, 12.25, 100.5};
+  const double co = std::cos(0.5), si = std::sin(0.5);
+  c.spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
   Ellipsoid e;
   const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
   e.centre = grid.index_to_world({39.5, 39.5, 19.5});
@@ -120,4 +122,27 @@ TEST(EdgeDetector, AnisotropicEllipsoidWithOriginAndRotation) {
   std::printf("ellipsoid 0.8x0.8x2: mean |d| %.4f mm max %.4f signed %.4f\n", err.mean_abs,
               err.max_abs, err.signed_mean);
   EXPECT_LE(err.mean_abs, 0.03);
+}
+
+TEST(EdgeDetector, DarkInsidePolarity) {
+  Case c;
+  c.spec.background = 100;
+  c.spec.objects[0].intensity = -100;
+  const auto e = run_ed(c);
+  std::printf("dark inside: mean |d| %.4f max %.4f voxel\n", e.mean_abs, e.max_abs);
+  EXPECT_LE(e.mean_abs, 0.015);
+  EXPECT_LE(e.max_abs, 0.1);
+}
+
+TEST(EdgeDetector, FlatVolumeLeavesVerticesInPlace) {
+  Case c;
+  c.spec.objects[0].intensity = 0;  // nothing to find
+  const Volume v = render_phantom(c.spec);
+  const Mesh before = initial_mesh(paper_sphere_spec().objects[0], c.mesh);
+  Mesh m = before;
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  const auto stats = ScaleSpaceEdgeDetector(v, p).apply(m);
+  EXPECT_EQ(stats.flat, static_cast<int>(m.positions.size()));
+  EXPECT_EQ(stats.max_move_mm, 0.0);
 }
