@@ -24,6 +24,13 @@ class Cli : public ::testing::Test {
   std::string vol() const { return dir_ + "/sphere.nrrd"; }
   std::string mesh() const { return dir_ + "/init.off"; }
 
+  // A mesh file with this content must be refused with exit 2 and a message holding needle.
+  void expect_mesh_rejected(const std::string& name, const std::string& content,
+                            const std::string& needle, const std::string& out) {
+    write_text(dir_ + "/" + name, content);
+    expect_failure(vol() + " " + dir_ + "/" + name, 2, needle, out);
+  }
+
   // A failing run: exit code, one message naming the culprit, and no output file.
   void expect_failure(const std::string& args, int code, const std::string& needle,
                       const std::string& out) {
@@ -87,18 +94,16 @@ TEST_F(Cli, BadInputsFailCleanly) {
   const std::string out = dir_ + "/never.off";
   expect_failure(dir_ + "/missing.nrrd " + mesh(), 2, "missing.nrrd", out);
   expect_failure(vol() + " " + dir_ + "/missing.off", 2, "missing.off", out);
-  write_text(dir_ + "/mesh.xyz", "1 2 3\n");
-  expect_failure(vol() + " " + dir_ + "/mesh.xyz", 2, "unsupported mesh format", out);
-  write_text(dir_ + "/nonmanifold.off",
-             "OFF\n5 6 0\n40 50 50\n60 50 50\n50 60 50\n50 40 50\n50 50 60\n"
-             "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
-  expect_failure(vol() + " " + dir_ + "/nonmanifold.off", 2, "non-manifold", out);
-  write_text(dir_ + "/outside.off",
-             "OFF\n4 4 0\n500 0 0\n501 0 0\n500 1 0\n500 0 1\n"
-             "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
-  expect_failure(vol() + " " + dir_ + "/outside.off", 2, "outside the volume", out);
-  write_text(dir_ + "/noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n");
-  expect_failure(vol() + " " + dir_ + "/noend.ply", 2, "end_header", out);
+  expect_mesh_rejected("mesh.xyz", "1 2 3\n", "unsupported mesh format", out);
+  expect_mesh_rejected("nonmanifold.off",
+                       "OFF\n5 6 0\n40 50 50\n60 50 50\n50 60 50\n50 40 50\n50 50 60\n"
+                       "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n",
+                       "non-manifold", out);
+  expect_mesh_rejected("outside.off",
+                       "OFF\n4 4 0\n500 0 0\n501 0 0\n500 1 0\n500 0 1\n"
+                       "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+                       "outside the volume", out);
+  expect_mesh_rejected("noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n", "end_header", out);
   write_text(dir_ + "/ndims.mha",
              "ObjectType = Image\nNDims = -3\nDimSize = 2 2 2\n"
              "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n");

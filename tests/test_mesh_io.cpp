@@ -28,7 +28,9 @@ void expect_same(const Mesh& a, const Mesh& b, double tol) {
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
   for (std::size_t i = 0; i < a.positions.size(); ++i)
     EXPECT_LE(norm(a.positions[i] - b.positions[i]), tol);
-  if (tol == 0) EXPECT_EQ(a.triangles, b.triangles);
+  if (tol == 0) {
+    EXPECT_EQ(a.triangles, b.triangles);
+  }
 }
 
 std::string expect_rejected(const std::string& name, const std::string& content) {

@@ -41,7 +41,9 @@ void expect_sound(const ProtocolResult& r, const char* what) {
   EXPECT_EQ(topo.genus, 0);
   EXPECT_EQ(count_self_intersections(r.mesh), 0);
   for (const auto& row : r.rows)
-    if (row.operation == "S_C") EXPECT_EQ(row.inverted, 0);
+    if (row.operation == "S_C") {
+      EXPECT_EQ(row.inverted, 0);
+    }
 }
 
 }  // namespace

@@ -159,8 +159,7 @@ std::vector<Vec3> triangle_normals(const Mesh& mesh) {
   return normals;
 }
 
-std::vector<char> folded_triangles(const Mesh& mesh) {
-  const auto normals = triangle_normals(mesh);
+std::vector<char> folded_triangles(const Mesh& mesh, const std::vector<Vec3>& normals) {
   std::map<std::pair<int, int>, int> edge_face;
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
     for (int c = 0; c < 3; ++c)

@@ -18,17 +18,20 @@ int remove_unreferenced_vertices(Mesh& mesh);
 // Throws InvalidInput unless every vertex lies inside the volume's sampled grid.
 void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source);
 
+std::vector<Vec3> triangle_normals(const Mesh& mesh);
+
 // Triangles folded over: the normal points against the mean normal of the triangles that
 // share its edges.
-std::vector<char> folded_triangles(const Mesh& mesh);
+std::vector<char> folded_triangles(const Mesh& mesh, const std::vector<Vec3>& normals);
+inline std::vector<char> folded_triangles(const Mesh& mesh) {
+  return folded_triangles(mesh, triangle_normals(mesh));
+}
 
 // Geometric errors made by a vertex move (the paper's "inversion"): triangles that were not
 // folded before (per `folded_before`) and whose normal now points against its normal before.
 // Triangles already folded that a step unfolds are not errors. Sizes must match.
 int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_before,
                              const std::vector<char>& folded_before);
-
-std::vector<Vec3> triangle_normals(const Mesh& mesh);
 
 // Pairs of non-adjacent triangles that intersect (uniform-grid broad phase).
 int count_self_intersections(const Mesh& mesh);

@@ -284,6 +284,32 @@ Mesh read_ply(const std::string& path, const std::string& text) {
       if (found != 3) bad(path, "PLY vertex element lacks x, y or z");
     }
 
+  // One decoder for both encodings; `next(type, integral)` supplies the record's numbers.
+  auto decode = [&](const PlyElement& e, const std::string& where, auto&& next) {
+    Vec3 p;
+    std::vector<long long> poly;
+    for (const auto& prop : e.properties) {
+      if (!prop.list_count_type.empty()) {
+        const double n = next(prop.list_count_type, true);
+        if (n < 0 || n > 1e6)
+          bad(path, where + ": PLY list length is invalid in element " + e.name);
+        for (int j = 0; j < static_cast<int>(n); ++j) {
+          const double idx = next(prop.type, true);
+          if (e.name == "face") poly.push_back(static_cast<long long>(idx));
+        }
+      } else {
+        const double v = next(prop.type, false);
+        if (e.name == "vertex") {
+          if (prop.name == "x") p.x = v;
+          if (prop.name == "y") p.y = v;
+          if (prop.name == "z") p.z = v;
+        }
+      }
+    }
+    if (e.name == "vertex") mesh.positions.push_back(p);
+    if (e.name == "face") add_polygon(mesh, poly, path, where, split);
+  };
+
   if (format == "ascii") {
     const AsciiLines body = split_lines(text, data_start);
     std::size_t li = 0;
@@ -294,30 +320,12 @@ Mesh read_ply(const std::string& path, const std::string& text) {
         const auto& t = body.tokens[li];
         const int ln = body.line_numbers[li];
         std::size_t k = 0;
-        Vec3 p;
-        std::vector<long long> poly;
-        auto next = [&]() -> const std::string& {
+        decode(e, "line " + std::to_string(ln), [&](const std::string&, bool integral) {
           if (k >= t.size()) bad(path, "line " + std::to_string(ln) + ": too few values");
-          return t[k++];
-        };
-        for (const auto& prop : e.properties) {
-          if (!prop.list_count_type.empty()) {
-            const long long n = to_integer(path, ln, next());
-            for (long long j = 0; j < n; ++j) {
-              const long long idx = to_integer(path, ln, next());
-              if (e.name == "face") poly.push_back(idx);
-            }
-          } else {
-            const double v = to_double(path, ln, next());
-            if (e.name == "vertex") {
-              if (prop.name == "x") p.x = v;
-              if (prop.name == "y") p.y = v;
-              if (prop.name == "z") p.z = v;
-            }
-          }
-        }
-        if (e.name == "vertex") mesh.positions.push_back(p);
-        if (e.name == "face") add_polygon(mesh, poly, path, "line " + std::to_string(ln), split);
+          const std::string& tok = t[k++];
+          return integral ? static_cast<double>(to_integer(path, ln, tok))
+                          : to_double(path, ln, tok);
+        });
       }
     }
   } else {
@@ -325,31 +333,10 @@ Mesh read_ply(const std::string& path, const std::string& text) {
     const std::uint16_t probe = 1;
     const bool host_little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
     PlyBinaryCursor cur(path, text, data_start, big == host_little);
-    for (const auto& e : elements) {
-      for (long long r = 0; r < e.count; ++r) {
-        Vec3 p;
-        std::vector<long long> poly;
-        for (const auto& prop : e.properties) {
-          if (!prop.list_count_type.empty()) {
-            const double n = cur.read(prop.list_count_type);
-            if (n < 0 || n > 1e6) bad(path, "PLY list length is invalid in element " + e.name);
-            for (int j = 0; j < static_cast<int>(n); ++j) {
-              const double idx = cur.read(prop.type);
-              if (e.name == "face") poly.push_back(static_cast<long long>(idx));
-            }
-          } else {
-            const double v = cur.read(prop.type);
-            if (e.name == "vertex") {
-              if (prop.name == "x") p.x = v;
-              if (prop.name == "y") p.y = v;
-              if (prop.name == "z") p.z = v;
-            }
-          }
-        }
-        if (e.name == "vertex") mesh.positions.push_back(p);
-        if (e.name == "face") add_polygon(mesh, poly, path, "face " + std::to_string(r), split);
-      }
-    }
+    for (const auto& e : elements)
+      for (long long r = 0; r < e.count; ++r)
+        decode(e, "face " + std::to_string(r),
+               [&](const std::string& type, bool) { return cur.read(type); });
   }
   if (split > 0) logger()->warn("{}: {} polygon faces fan-triangulated", path, split);
   return mesh;

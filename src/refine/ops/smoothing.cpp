@@ -32,7 +32,7 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
 
 SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<double>* travel) {
   const auto before = triangle_normals(mesh);
-  const auto folded = folded_triangles(mesh);
+  const auto folded = folded_triangles(mesh, before);
   auto target = smoothing_targets(mesh, params);
   if (params.kind == SmoothingKind::Centroid) {
     // The centroid region keeps a vertex from inverting its triangles while its neighbours

@@ -265,11 +265,17 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
   // that the edge swapper has real work, as on marching-cubes or hand-made meshes.
   {
     std::map<std::pair<int, int>, int> face_of;  // directed edge -> face
-    for (std::size_t f = 0; f < m.triangles.size(); ++f)
-      for (int c = 0; c < 3; ++c)
-        face_of[{m.triangles[f][c], m.triangles[f][(c + 1) % 3]}] = static_cast<int>(f);
+    auto add_edges = [&](int face) {
+      for (int q = 0; q < 3; ++q)
+        face_of[{m.triangles[face][q], m.triangles[face][(q + 1) % 3]}] = face;
+    };
+    auto drop_edges = [&](int face) {
+      for (int q = 0; q < 3; ++q)
+        face_of.erase({m.triangles[face][q], m.triangles[face][(q + 1) % 3]});
+    };
+    for (std::size_t f = 0; f < m.triangles.size(); ++f) add_edges(static_cast<int>(f));
     std::vector<int> valence(m.positions.size(), 0);
-    for (const auto& [e, f] : face_of) ++valence[e.first];
+    for (const auto& [edge, face] : face_of) ++valence[edge.first];
     const int flips = static_cast<int>(spec.flip_fraction * m.triangles.size() * 1.5);
     for (int k = 0; k < flips; ++k) {
       const int f = static_cast<int>(rng.uniform() * m.triangles.size());
@@ -290,17 +296,12 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
       if (dot(cross(P[a] - P[x], P[y] - P[x]), n_old) <= 0 ||
           dot(cross(P[b] - P[y], P[x] - P[y]), n_old) <= 0)
         continue;
-      auto drop = [&](int face) {
-        for (int q = 0; q < 3; ++q)
-          face_of.erase({m.triangles[face][q], m.triangles[face][(q + 1) % 3]});
-      };
-      drop(f);
-      drop(g);
+      drop_edges(f);
+      drop_edges(g);
       m.triangles[f] = {x, a, y};
       m.triangles[g] = {y, b, x};
-      for (int face : {f, g})
-        for (int q = 0; q < 3; ++q)
-          face_of[{m.triangles[face][q], m.triangles[face][(q + 1) % 3]}] = face;
+      add_edges(f);
+      add_edges(g);
       --valence[a], --valence[b], ++valence[x], ++valence[y];
     }
   }

@@ -83,11 +83,7 @@ class Runner {
       }
       case Operation::CentroidSmoothing:
       case Operation::LaplacianSmoothing: {
-        SmoothingParams sp;
-        sp.kind = op == Operation::LaplacianSmoothing ? SmoothingKind::Laplacian
-                                                      : SmoothingKind::Centroid;
-        sp.threads = params_.threads;
-        const auto s = smooth(mesh_, sp, &travel_);
+        const auto s = smooth(mesh_, smoothing_params(op), &travel_);
         row.mean_move_mm = s.mean_move_mm;
         row.max_move_mm = s.max_move_mm;
         row.inverted = s.inverted;
@@ -111,13 +107,17 @@ class Runner {
     return row;
   }
 
-  // Would one more smoothing step keep every vertex within the region of capture?
-  bool smoothing_fits(Operation op) const {
+  SmoothingParams smoothing_params(Operation op) const {
     SmoothingParams sp;
     sp.kind =
         op == Operation::LaplacianSmoothing ? SmoothingKind::Laplacian : SmoothingKind::Centroid;
     sp.threads = params_.threads;
-    const auto target = smoothing_targets(mesh_, sp);
+    return sp;
+  }
+
+  // Would one more smoothing step keep every vertex within the region of capture?
+  bool smoothing_fits(Operation op) const {
+    const auto target = smoothing_targets(mesh_, smoothing_params(op));
     const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
     for (std::size_t v = 0; v < target.size(); ++v)
       if (travel_[v] + norm(target[v] - mesh_.positions[v]) > limit) return false;
@@ -148,8 +148,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   if (!params.explicit_steps.empty()) {
     for (Operation op : params.explicit_steps) run.apply(op);
     result.mesh = run.mesh_;
-    result.final_quality = measure_quality(result.mesh);
-    result.target_reached = result.final_quality.q_area.mean >= params.target_quality;
     result.stop_reason = "explicit step sequence done";
   } else {
     const Operation smoothing = params.smoothing == SmoothingKind::Laplacian
@@ -167,7 +165,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         m << "target mean q_area " << params.target_quality << " reached after " << cycle
           << " cycle(s)";
         result.stop_reason = m.str();
-        best = run.mesh_;
         break;
       }
       if (cycle >= params.max_cycles) {

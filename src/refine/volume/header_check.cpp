@@ -141,6 +141,13 @@ void require_data(const std::string& path, std::uint64_t available, std::uint64_
   }
 }
 
+// The uncompressed data from `offset` in `data_path` must hold `needed` bytes.
+void require_raw_data(const std::string& path, const std::string& data_path, std::uint64_t offset,
+                      std::uint64_t needed) {
+  const std::uintmax_t total = file_size_of(data_path);
+  require_data(path, total > offset ? total - offset : 0, needed);
+}
+
 int nrrd_type_bytes(const std::string& t) {
   static const std::map<std::string, int> types = {{"signed char", 1},
                                                    {"int8", 1},
@@ -260,8 +267,7 @@ void check_nrrd(const std::string& path, std::uint64_t max_voxels) {
   }
   const std::uint64_t needed = voxels * static_cast<std::uint64_t>(bytes);
   if (encoding == "raw") {
-    const std::uintmax_t total = file_size_of(data_path);
-    require_data(path, total > offset ? total - offset : 0, needed);
+    require_raw_data(path, data_path, offset, needed);
   } else if (encoding == "gzip" || encoding == "gz") {
     require_data(path, inflated_size(data_path, offset, needed), needed);
   } else if (encoding != "ascii" && encoding != "text" && encoding != "txt") {
@@ -360,8 +366,7 @@ void check_nifti(const std::string& path, std::uint64_t max_voxels) {
     const std::uint64_t total = inflated_size(path, 0, offset + needed);
     require_data(path, total > offset ? total - offset : 0, needed);
   } else {
-    const std::uintmax_t total = file_size_of(path);
-    require_data(path, total > offset ? total - offset : 0, needed);
+    require_raw_data(path, path, offset, needed);
   }
 }
 
@@ -443,8 +448,7 @@ void check_metaimage(const std::string& path, std::uint64_t max_voxels) {
   if (compressed) {
     require_data(path, inflated_size(data_path, offset, needed), needed);
   } else {
-    const std::uintmax_t total = file_size_of(data_path);
-    require_data(path, total > offset ? total - offset : 0, needed);
+    require_raw_data(path, data_path, offset, needed);
   }
 }
 
