@@ -30,10 +30,11 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
   return target;
 }
 
-SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<double>* travel) {
+SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<double>* travel,
+                      const std::vector<Vec3>* targets) {
   const auto before = triangle_normals(mesh);
   const auto folded = folded_triangles(mesh, before);
-  auto target = smoothing_targets(mesh, params);
+  auto target = targets ? *targets : smoothing_targets(mesh, params);
   if (params.kind == SmoothingKind::Centroid) {
     // The centroid region keeps a vertex from inverting its triangles while its neighbours
     // stand still; under simultaneous (Jacobi) moves on a curved, folded input a triangle can

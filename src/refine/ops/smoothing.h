@@ -24,8 +24,10 @@ struct SmoothingStats {
 
 // One smoothing step. If `travel` is given (one entry per vertex) each vertex's displacement
 // is added to it, so that a caller can bound the travel since the last edge detection.
+// `targets`, if given, are smoothing_targets(mesh, params) already computed by the caller.
 SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params,
-                      std::vector<double>* travel = nullptr);
+                      std::vector<double>* travel = nullptr,
+                      const std::vector<Vec3>* targets = nullptr);
 
 // The displacements one step would make, without applying it.
 std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params);

@@ -64,7 +64,8 @@ class Runner {
          const RowCallback& cb)
       : mesh_(initial), ed_(ed), params_(p), on_row_(cb), travel_(initial.positions.size(), 0) {}
 
-  StepRow apply(Operation op) {
+  // `targets`: for smoothing, the step's targets when the caller already computed them.
+  StepRow apply(Operation op, const std::vector<Vec3>* targets = nullptr) {
     StepRow row;
     row.operation = operation_name(op);
     switch (op) {
@@ -83,7 +84,7 @@ class Runner {
       }
       case Operation::CentroidSmoothing:
       case Operation::LaplacianSmoothing: {
-        const auto s = smooth(mesh_, smoothing_params(op), &travel_);
+        const auto s = smooth(mesh_, smoothing_params(op), &travel_, targets);
         row.mean_move_mm = s.mean_move_mm;
         row.max_move_mm = s.max_move_mm;
         row.inverted = s.inverted;
@@ -115,9 +116,8 @@ class Runner {
     return sp;
   }
 
-  // Would one more smoothing step keep every vertex within the region of capture?
-  bool smoothing_fits(Operation op) const {
-    const auto target = smoothing_targets(mesh_, smoothing_params(op));
+  // Would a smoothing step to these targets keep every vertex within the region of capture?
+  bool smoothing_fits(const std::vector<Vec3>& target) const {
     const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
     for (std::size_t v = 0; v < target.size(); ++v)
       if (travel_[v] + norm(target[v] - mesh_.positions[v]) > limit) return false;
@@ -174,8 +174,10 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       ++cycle;
       int steps = 0;
       double q_before = last.mean_q_area;
-      while (steps < params.max_smoothing_per_cycle && run.smoothing_fits(smoothing)) {
-        const StepRow s = run.apply(smoothing);
+      while (steps < params.max_smoothing_per_cycle) {
+        const auto targets = smoothing_targets(run.mesh_, run.smoothing_params(smoothing));
+        if (!run.smoothing_fits(targets)) break;
+        const StepRow s = run.apply(smoothing, &targets);
         ++steps;
         // Smoothing past the target only costs accuracy; past a plateau it only shrinks.
         if (s.mean_q_area >= params.target_quality || s.mean_q_area < q_before + 1e-6) break;
