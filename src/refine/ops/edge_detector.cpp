@@ -10,6 +10,13 @@
 namespace refine {
 namespace {
 
+// Kernels truncated at 3 sigma (0.3 % of the mass) on the capture scales above the final
+// one: they choose a window, never the position. Halves their cost ((6 sigma)^3 taps
+// against (8 sigma)^3). The final localisation and the curvature estimate keep 4 sigma;
+// at 3 sigma the curvature shift moved the clean sphere's signed error from -0.0001 to
+// +0.0022 voxel and R = 12 from 0.0024 to 0.0057.
+constexpr double kCoarseTruncation = 3.0;
+
 // Variance (mm^2) of the partial-volume box along unit direction w: each voxel integrates
 // the object over its extent, a box of variance spacing^2 / 12 along each grid axis.
 double box_variance_along(const Volume& v, const Vec3& w_world) {
@@ -70,8 +77,12 @@ std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {
   return out;
 }
 
+double ScaleSpaceEdgeDetector::truncation_for(double sigma) const {
+  return sigma > final_sigma_ * (1 + 1e-9) ? kCoarseTruncation : 0.0;
+}
+
 double ScaleSpaceEdgeDetector::gradient_modulus(const Vec3& p, double sigma) const {
-  const ScaleSpaceJet j = sampler_.sample(p, sigma, 1);
+  const ScaleSpaceJet j = sampler_.sample(p, sigma, 1, truncation_for(sigma));
   return j.inside ? norm(j.gradient) : -1.0;
 }
 
@@ -159,7 +170,8 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   EdgeLocation out;
   out.position = start;
   const auto scales = scales_mm(capture_mm);
-  const ScaleSpaceJet j0 = sampler_.sample(start, scales.front(), 1);
+  const ScaleSpaceJet j0 =
+      sampler_.sample(start, scales.front(), 1, truncation_for(scales.front()));
   if (!j0.inside) {
     out.status = EdgeStatus::Outside;
     return out;
@@ -172,6 +184,7 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   const Vec3 dir = j0.gradient / g0;
   double centre = 0;
   double best_value = -1;
+  bool first = true;
   for (double sigma : scales) {
     const double half = sigma;  // the window is 2 sigma wide
     // Keep the whole window inside the region of capture [-D, D] along the line.
@@ -183,7 +196,9 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     best_value = -1;
     for (int k = -2; k <= 2; ++k) {
       const double t = centre + 0.5 * sigma * k;
-      const double m = gradient_modulus(start + dir * t, sigma);
+      // The coarsest window's centre is the start point, sampled already.
+      const double m =
+          first && k == 0 && centre == 0 ? g0 : gradient_modulus(start + dir * t, sigma);
       if (m > best_value) {
         best_value = m;
         best_t = t;
@@ -194,6 +209,7 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
       return out;
     }
     centre = best_t;
+    first = false;
   }
   Vec3 p = start + dir * centre;
   if (params_.mode == EdgeMode::Accurate) {
@@ -243,14 +259,16 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   return stats;
 }
 
-double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh) const {
-  const std::size_t n = mesh.triangles.size();
+double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh,
+                                                  std::size_t max_triangles) const {
+  const std::size_t total = mesh.triangles.size();
+  const std::size_t n = max_triangles && total > max_triangles ? max_triangles : total;
   std::vector<double> d(n, 0.0);
-  parallel_for(n, params_.threads, [&](std::size_t f) {
-    const Triangle& t = mesh.triangles[f];
+  parallel_for(n, params_.threads, [&](std::size_t i) {
+    const Triangle& t = mesh.triangles[i * total / n];
     const Vec3 c = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
     const EdgeLocation e = locate(c, final_sigma_);
-    d[f] = norm(e.position - c);
+    d[i] = norm(e.position - c);
   });
   double sum = 0;
   for (double x : d) sum += x;  // fixed order: independent of the thread count

@@ -77,8 +77,10 @@ class ScaleSpaceEdgeDetector {
                           std::vector<double>* strengths = nullptr) const;
 
   // METHOD.md section 3 inaccuracy: mean distance (mm) from the triangle centroids to the
-  // edge the detector finds from them (searched within one final sigma).
-  double mean_inaccuracy_mm(const Mesh& mesh) const;
+  // edge the detector finds from them (searched within one final sigma). With more than
+  // `max_triangles` triangles (0: no limit) it is the mean over an evenly strided subset of
+  // that many, an estimate whose standard error is about 1/sqrt(max_triangles) of the spread.
+  double mean_inaccuracy_mm(const Mesh& mesh, std::size_t max_triangles = 0) const;
 
   // The detection scales in mm, coarse to fine.
   std::vector<double> scales_mm(double capture_mm) const;
@@ -87,6 +89,7 @@ class ScaleSpaceEdgeDetector {
   const EdgeDetectorParams& params() const { return params_; }
 
  private:
+  double truncation_for(double sigma) const;  // 0: the sampler's default
   double gradient_modulus(const Vec3& p, double sigma) const;
   double refine_along_line(const Vec3& origin, const Vec3& dir, double t, double step,
                            double sigma) const;

@@ -102,7 +102,7 @@ class Runner {
     row.mean_min_angle_deg = q.min_angle_deg.mean;
     row.mean_q_area = q.q_area.mean;
     row.min_q_area = q.q_area.min;
-    row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_);
+    row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
     rows_.push_back(row);
     if (on_row_) on_row_(row);
     return row;

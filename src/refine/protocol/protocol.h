@@ -28,6 +28,9 @@ struct ProtocolParams {
   // A cycle must raise mean q_area by at least this much, or the protocol has plateaued.
   double min_progress = 1e-4;
   SmoothingKind smoothing = SmoothingKind::Centroid;
+  // Each row's inaccuracy is estimated on at most this many evenly strided triangles (0: all);
+  // on a 400k-triangle mesh the full measure would cost most of an ED per row.
+  std::size_t inaccuracy_triangles = 20000;
   std::vector<Operation> explicit_steps;  // non-empty: run exactly these instead
   int threads = 0;
   void validate() const;

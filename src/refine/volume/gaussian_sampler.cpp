@@ -6,28 +6,146 @@
 namespace refine {
 namespace {
 
+constexpr int kMaxTaps = 256;
+
 // Weights of the sampled Gaussian and its first two derivatives along one axis, in voxel
 // units, for taps first..first+count-1 around the continuous coordinate x.
+template <typename Real>
 struct AxisKernel {
   int first = 0;
   int count = 0;
-  double w0[256], w1[256], w2[256];
+  Real w0[kMaxTaps], w1[kMaxTaps], w2[kMaxTaps];
 };
 
-void build_axis(AxisKernel& k, double x, double sigma_vox, double truncation, int order) {
+// The sampled, truncated kernels are corrected to exact discrete moments: the smoothing
+// kernel sums to 1, the first derivative is exact on constants and ramps, the second on
+// constants, ramps and parabolas. Without this a 3 sigma truncation leaves a Laplacian of
+// about 1e-3 of the background level, which the curvature correction reads as a bend on
+// dark-inside objects; with it, truncation only drops the kernel's far tails.
+template <typename Real>
+void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncation, int order) {
   const double radius = std::min(truncation * sigma_vox, 120.0);
   k.first = static_cast<int>(std::floor(x - radius));
   const int last = static_cast<int>(std::ceil(x + radius));
   k.count = last - k.first + 1;
   const double inv_s2 = 1.0 / (sigma_vox * sigma_vox);
-  const double norm = 1.0 / (std::sqrt(2.0 * M_PI) * sigma_vox);
+  double g[kMaxTaps], u[kMaxTaps], w1[kMaxTaps], w2[kMaxTaps];
+  double sum_g = 0, sum_ug = 0, sum_uug = 0;
   for (int i = 0; i < k.count; ++i) {
-    const double t = x - (k.first + i);
-    const double g = norm * std::exp(-0.5 * t * t * inv_s2);
-    k.w0[i] = g;
-    if (order >= 1) k.w1[i] = -t * inv_s2 * g;
-    if (order >= 2) k.w2[i] = (t * t * inv_s2 - 1.0) * inv_s2 * g;
+    u[i] = (k.first + i) - x;  // tap position relative to the sample point
+    g[i] = std::exp(-0.5 * u[i] * u[i] * inv_s2);
+    w1[i] = u[i] * inv_s2 * g[i];
+    w2[i] = (u[i] * u[i] * inv_s2 - 1.0) * inv_s2 * g[i];
+    sum_g += g[i];
+    sum_ug += u[i] * g[i];
+    sum_uug += u[i] * u[i] * g[i];
   }
+  for (int i = 0; i < k.count; ++i) k.w0[i] = static_cast<Real>(g[i] / sum_g);
+  if (order >= 1) {
+    double c = 0, m = 0;
+    for (int i = 0; i < k.count; ++i) c += w1[i];
+    for (int i = 0; i < k.count; ++i) m += (w1[i] -= c * g[i] / sum_g) * u[i];
+    for (int i = 0; i < k.count; ++i) k.w1[i] = static_cast<Real>(w1[i] / m);
+  }
+  if (order >= 2) {
+    // Remove the constant and linear responses, then scale the quadratic one to 2.
+    double c = 0;
+    for (int i = 0; i < k.count; ++i) c += w2[i];
+    for (int i = 0; i < k.count; ++i) w2[i] -= c * g[i] / sum_g;
+    double l = 0;
+    for (int i = 0; i < k.count; ++i) l += w2[i] * u[i];
+    const double denom = sum_uug - sum_ug * sum_ug / sum_g;
+    double q = 0;
+    for (int i = 0; i < k.count; ++i) {
+      w2[i] -= l * (u[i] - sum_ug / sum_g) * g[i] / denom;
+      q += w2[i] * u[i] * u[i];
+    }
+    for (int i = 0; i < k.count; ++i) k.w2[i] = static_cast<Real>(2.0 * w2[i] / q);
+  }
+}
+
+// Derivatives in the grid's own axes, voxel units: d<x><y><z> = derivative order per axis.
+struct LocalJet {
+  double d000 = 0, d100 = 0, d010 = 0, d001 = 0;
+  double d200 = 0, d020 = 0, d002 = 0, d110 = 0, d101 = 0, d011 = 0;
+};
+
+// Nearly all of the work is the first pass (count^3 taps against count^2 and count for the
+// others). It runs along z and y with whole x-rows as the vector: every tap is one
+// vertical multiply-add over contiguous floats, no per-row horizontal sum, which the
+// compiler vectorises fully. It accumulates in float over the float voxels (sums of at most
+// a few hundred products, ~1e-6 relative, far below the noise of any scan); the last pass,
+// along x, is in double.
+template <int Order>
+LocalJet convolve(const float* data, const Volume& volume, const AxisKernel<double>& kx,
+                  const AxisKernel<float>& ky, const AxisKernel<float>& kz) {
+  const auto& size = volume.size();
+  const int n = kx.count;
+  int yi[kMaxTaps];
+  for (int i = 0; i < ky.count; ++i) yi[i] = std::clamp(ky.first + i, 0, size[1] - 1);
+  const bool x_clamped = kx.first < 0 || kx.first + n > size[0];
+  // q<y><z>[x]: the row after the y and z passes, with the derivative orders along y and z.
+  alignas(64) float q00[kMaxTaps] = {}, q10[kMaxTaps] = {}, q01[kMaxTaps] = {};
+  alignas(64) float q20[kMaxTaps] = {}, q11[kMaxTaps] = {}, q02[kMaxTaps] = {};
+  alignas(64) float p0[kMaxTaps], p1[kMaxTaps], p2[kMaxTaps], gathered[kMaxTaps];
+  // Memory order (z outer, y inner) keeps consecutive rows on the same pages.
+  for (int c = 0; c < kz.count; ++c) {
+    const int z = std::clamp(kz.first + c, 0, size[2] - 1);
+    std::fill(p0, p0 + n, 0.0f);
+    if constexpr (Order >= 1) std::fill(p1, p1 + n, 0.0f);
+    if constexpr (Order >= 2) std::fill(p2, p2 + n, 0.0f);
+    for (int b = 0; b < ky.count; ++b) {
+      const float* row = data + volume.offset(0, yi[b], z);
+      const float* r = row + kx.first;
+      if (x_clamped) {  // border voxels replicated
+        for (int a = 0; a < n; ++a) gathered[a] = row[std::clamp(kx.first + a, 0, size[0] - 1)];
+        r = gathered;
+      }
+      const float w0 = ky.w0[b];
+      const float w1 = Order >= 1 ? ky.w1[b] : 0.0f;
+      const float w2 = Order >= 2 ? ky.w2[b] : 0.0f;
+#pragma omp simd aligned(p0, p1, p2 : 64)
+      for (int a = 0; a < n; ++a) {
+        p0[a] += w0 * r[a];
+        if constexpr (Order >= 1) p1[a] += w1 * r[a];
+        if constexpr (Order >= 2) p2[a] += w2 * r[a];
+      }
+    }
+    const float z0 = kz.w0[c];
+    const float z1 = Order >= 1 ? kz.w1[c] : 0.0f;
+    const float z2 = Order >= 2 ? kz.w2[c] : 0.0f;
+#pragma omp simd
+    for (int a = 0; a < n; ++a) {
+      q00[a] += z0 * p0[a];
+      if constexpr (Order >= 1) {
+        q10[a] += z0 * p1[a];
+        q01[a] += z1 * p0[a];
+      }
+      if constexpr (Order >= 2) {
+        q20[a] += z0 * p2[a];
+        q11[a] += z1 * p1[a];
+        q02[a] += z2 * p0[a];
+      }
+    }
+  }
+  LocalJet j;
+  for (int a = 0; a < n; ++a) {
+    j.d000 += kx.w0[a] * q00[a];
+    if constexpr (Order >= 1) {
+      j.d100 += kx.w1[a] * q00[a];
+      j.d010 += kx.w0[a] * q10[a];
+      j.d001 += kx.w0[a] * q01[a];
+    }
+    if constexpr (Order >= 2) {
+      j.d200 += kx.w2[a] * q00[a];
+      j.d020 += kx.w0[a] * q20[a];
+      j.d002 += kx.w0[a] * q02[a];
+      j.d110 += kx.w1[a] * q10[a];
+      j.d101 += kx.w1[a] * q01[a];
+      j.d011 += kx.w0[a] * q11[a];
+    }
+  }
+  return j;
 }
 
 }  // namespace
@@ -35,7 +153,8 @@ void build_axis(AxisKernel& k, double x, double sigma_vox, double truncation, in
 GaussianSampler::GaussianSampler(const Volume& volume, double truncation)
     : volume_(volume), truncation_(truncation) {}
 
-ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int order) const {
+ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int order,
+                                      double truncation) const {
   ScaleSpaceJet jet;
   const Vec3 idx = volume_.world_to_index(world);
   jet.inside = volume_.contains_index(idx);
@@ -43,87 +162,35 @@ ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int or
   // Far outside the grid (or NaN) there is nothing to sample; keeps tap indices in range.
   for (int a = 0; a < 3; ++a)
     if (!(idx[a] > -200.0 && idx[a] < size[a] + 200.0)) return jet;
+  if (!(truncation > 0)) truncation = truncation_;
   const Vec3& sp = volume_.spacing();
-  AxisKernel kx, ky, kz;
-  build_axis(kx, idx.x, sigma_mm / sp.x, truncation_, order);
-  build_axis(ky, idx.y, sigma_mm / sp.y, truncation_, order);
-  build_axis(kz, idx.z, sigma_mm / sp.z, truncation_, order);
+  AxisKernel<double> kx;
+  AxisKernel<float> ky, kz;
+  build_axis(kx, idx.x, sigma_mm / sp.x, truncation, order);
+  build_axis(ky, idx.y, sigma_mm / sp.y, truncation, order);
+  build_axis(kz, idx.z, sigma_mm / sp.z, truncation, order);
 
-  // Border voxels are replicated: clamp every tap index once.
-  int xi[256], yi[256], zi[256];
-  for (int i = 0; i < kx.count; ++i) xi[i] = std::clamp(kx.first + i, 0, size[0] - 1);
-  for (int i = 0; i < ky.count; ++i) yi[i] = std::clamp(ky.first + i, 0, size[1] - 1);
-  for (int i = 0; i < kz.count; ++i) zi[i] = std::clamp(kz.first + i, 0, size[2] - 1);
-  const bool x_clamped = kx.first < 0 || kx.first + kx.count > size[0];
-  const int x0 = kx.first;
-
-  // Names: d<x><y><z> is the derivative order along each local axis.
-  double d000 = 0, d100 = 0, d010 = 0, d001 = 0, d200 = 0, d020 = 0, d002 = 0, d110 = 0, d101 = 0,
-         d011 = 0;
   const float* data = volume_.data().data();
-  for (int c = 0; c < kz.count; ++c) {
-    double a00 = 0, a10 = 0, a01 = 0, a20 = 0, a11 = 0, a02 = 0;
-    for (int b = 0; b < ky.count; ++b) {
-      const float* row = data + volume_.offset(0, yi[b], zi[c]);
-      double s0 = 0, s1 = 0, s2 = 0;
-      if (!x_clamped) {
-        const float* r = row + x0;
-        for (int a = 0; a < kx.count; ++a) {
-          const double v = r[a];
-          s0 += v * kx.w0[a];
-          if (order >= 1) s1 += v * kx.w1[a];
-          if (order >= 2) s2 += v * kx.w2[a];
-        }
-      } else {
-        for (int a = 0; a < kx.count; ++a) {
-          const double v = row[xi[a]];
-          s0 += v * kx.w0[a];
-          if (order >= 1) s1 += v * kx.w1[a];
-          if (order >= 2) s2 += v * kx.w2[a];
-        }
-      }
-      a00 += ky.w0[b] * s0;
-      if (order >= 1) {
-        a10 += ky.w0[b] * s1;
-        a01 += ky.w1[b] * s0;
-      }
-      if (order >= 2) {
-        a20 += ky.w0[b] * s2;
-        a11 += ky.w1[b] * s1;
-        a02 += ky.w2[b] * s0;
-      }
-    }
-    d000 += kz.w0[c] * a00;
-    if (order >= 1) {
-      d100 += kz.w0[c] * a10;
-      d010 += kz.w0[c] * a01;
-      d001 += kz.w1[c] * a00;
-    }
-    if (order >= 2) {
-      d200 += kz.w0[c] * a20;
-      d020 += kz.w0[c] * a02;
-      d002 += kz.w2[c] * a00;
-      d110 += kz.w0[c] * a11;
-      d101 += kz.w1[c] * a10;
-      d011 += kz.w1[c] * a01;
-    }
-  }
-  jet.value = d000;
+  const LocalJet j = order == 0   ? convolve<0>(data, volume_, kx, ky, kz)
+                     : order == 1 ? convolve<1>(data, volume_, kx, ky, kz)
+                                  : convolve<2>(data, volume_, kx, ky, kz);
+  jet.value = j.d000;
   if (order >= 1) {
     // Voxel-unit derivatives -> local millimetres -> world frame.
-    const Vec3 local{d100 / sp.x, d010 / sp.y, d001 / sp.z};
+    const Vec3 local{j.d100 / sp.x, j.d010 / sp.y, j.d001 / sp.z};
     jet.gradient = mul(volume_.direction(), local);
   }
   if (order >= 2) {
-    const double h[3][3] = {{d200 / (sp.x * sp.x), d110 / (sp.x * sp.y), d101 / (sp.x * sp.z)},
-                            {d110 / (sp.x * sp.y), d020 / (sp.y * sp.y), d011 / (sp.y * sp.z)},
-                            {d101 / (sp.x * sp.z), d011 / (sp.y * sp.z), d002 / (sp.z * sp.z)}};
+    const double h[3][3] = {
+        {j.d200 / (sp.x * sp.x), j.d110 / (sp.x * sp.y), j.d101 / (sp.x * sp.z)},
+        {j.d110 / (sp.x * sp.y), j.d020 / (sp.y * sp.y), j.d011 / (sp.y * sp.z)},
+        {j.d101 / (sp.x * sp.z), j.d011 / (sp.y * sp.z), j.d002 / (sp.z * sp.z)}};
     const Mat3& d = volume_.direction();
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) {
         double s = 0;
         for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) s += d[r][i] * h[i][j] * d[c][j];
+          for (int k = 0; k < 3; ++k) s += d[r][i] * h[i][k] * d[c][k];
         jet.hessian[r][c] = s;
       }
   }

@@ -24,8 +24,10 @@ class GaussianSampler {
 
   // order 0: value; 1: + gradient; 2: + Hessian. sigma_mm is isotropic in world space; on
   // anisotropic grids it becomes sigma_mm / spacing voxels along each axis. Outside the grid
-  // the volume is extended by its border voxels, and `inside` is false.
-  ScaleSpaceJet sample(const Vec3& world, double sigma_mm, int order) const;
+  // the volume is extended by its border voxels, and `inside` is false. `truncation` > 0
+  // overrides the constructor's for this call (coarse searches that need no 1e-3 accuracy).
+  ScaleSpaceJet sample(const Vec3& world, double sigma_mm, int order,
+                       double truncation = 0) const;
 
   const Volume& volume() const { return volume_; }
 
