@@ -18,7 +18,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI
-             ITKIOMeta ITKIOGDCM ITKImageIntensity)
+             ITKIOMeta ITKIOGDCM ITKImageIntensity ITKImageGradient)
 
 if(REFINE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
@@ -72,9 +72,15 @@ add_executable(make-phantom apps/make-phantom/main.cpp)
 target_compile_options(make-phantom PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(make-phantom PRIVATE refine_itkio CLI11::CLI11)
 
-add_executable(refine-bench apps/bench/main.cpp)
+# The benchmark; its ITK filter lives in one file of its own.
+add_library(refine_bench_itk STATIC apps/bench/itk_gradient_pass.cpp)
+target_include_directories(refine_bench_itk SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_link_libraries(refine_bench_itk PRIVATE ${ITK_LIBRARIES})
+add_executable(refine-bench apps/bench/main.cpp apps/bench/ct_scene.cpp
+                            apps/bench/child_process.cpp)
 target_compile_options(refine-bench PRIVATE ${REFINE_WARNINGS})
-target_link_libraries(refine-bench PRIVATE refine_itkio CLI11::CLI11)
+target_link_libraries(refine-bench PRIVATE refine_itkio refine_bench_itk CLI11::CLI11)
+add_dependencies(refine-bench refine-mesh)
 
 if(REFINE_BUILD_TESTS)
   enable_testing()

@@ -51,16 +51,22 @@ int run(const RunConfig& c) {
   if (!c.report_path.empty()) check_output_path(c, c.report_path, "report");
 
   const auto t0 = std::chrono::steady_clock::now();
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  };
   const Volume volume = read_volume(c.volume_path, c.volume_options);
+  const double read_volume_s = since(t0);
   log->info("volume {}: {} x {} x {} voxels, spacing {:.4g} x {:.4g} x {:.4g} mm", c.volume_path,
             volume.size()[0], volume.size()[1], volume.size()[2], volume.spacing().x,
             volume.spacing().y, volume.spacing().z);
+  const auto t_mesh = std::chrono::steady_clock::now();
   Mesh mesh = read_mesh(c.mesh_path);
   if (const int dropped = remove_unreferenced_vertices(mesh))
     log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
   validate_mesh(mesh, c.mesh_path);
   check_mesh_inside_volume(mesh, volume, c.mesh_path);
   const TopologySummary topo = summarize_topology(mesh);
+  const double read_mesh_s = since(t_mesh);
   log->info("mesh {}: {} vertices, {} triangles, {} component(s), genus {}{}", c.mesh_path,
             topo.vertices, topo.triangles, topo.components, topo.genus,
             topo.closed() ? "" : ", open");
@@ -79,6 +85,7 @@ int run(const RunConfig& c) {
              c.threads);
 
   if (!c.quiet) std::cout << table_header() << '\n';
+  const auto t_protocol = std::chrono::steady_clock::now();
   const auto result = run_protocol(mesh, detector, pp, [&](const StepRow& row) {
     if (!c.quiet) std::cout << table_row(row) << std::endl;
   });
@@ -92,9 +99,12 @@ int run(const RunConfig& c) {
   if (summarize_topology(result.mesh).genus != topo.genus)
     throw NumericalError("internal check failed: refinement changed the genus");
 
+  const double protocol_s = since(t_protocol);
+  const auto t_write = std::chrono::steady_clock::now();
   MeshWriteOptions wo;
   wo.binary = c.binary_output;
   write_mesh(result.mesh, c.output_path, wo);
+  const double write_mesh_s = since(t_write);
   if (!c.report_path.empty()) {
     std::vector<std::pair<std::string, std::string>> params = {
         {"volume", json_string(c.volume_path)},
@@ -111,9 +121,19 @@ int run(const RunConfig& c) {
         {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
         {"max_cycles", std::to_string(pp.max_cycles)},
         {"threads", std::to_string(c.threads)}};
-    write_report(c.report_path, result, params);
+    write_report(c.report_path, result, params,
+                 {{"read_volume", read_volume_s},
+                  {"read_mesh", read_mesh_s},
+                  {"protocol", protocol_s},
+                  {"write_mesh", write_mesh_s},
+                  {"total_before_report", since(t0)}});
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = since(t0);
+  log->debug(
+      "seconds: read volume {:.3f}, read and check mesh {:.3f}, ED {:.3f}, ES {:.3f}, "
+      "S {:.3f}, measure {:.3f}, write {:.3f}",
+      read_volume_s, read_mesh_s, result.seconds.edge_detection, result.seconds.edge_swap,
+      result.seconds.smoothing, result.seconds.measure, write_mesh_s);
   log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
   if (!result.target_reached) {
     log->warn("quality target {} not reached: {}; the best mesh was written", pp.target_quality,

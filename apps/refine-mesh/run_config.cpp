@@ -73,6 +73,10 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--max-cycles", c.protocol.max_cycles, "Give up after this many ED/ES/S cycles")
       ->default_val(30)
       ->check(CLI::Range(1, 1000));
+  app.add_option("--inaccuracy-triangles", c.protocol.inaccuracy_triangles,
+                 "The table's inaccuracy column is the mean over at most this many evenly spaced "
+                 "triangles (0 = all; the full measure costs about one ED step per row)")
+      ->default_val(5000);
   app.add_option("--max-voxels", c.volume_options.max_voxels,
                  "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
       ->default_val(std::uint64_t{1} << 30);

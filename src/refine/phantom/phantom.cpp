@@ -64,9 +64,11 @@ void blur(Volume& v, const Vec3& sigma_vox) {
   }
 }
 
-// Adds intensity * (fraction of each voxel inside e) to `acc`. Along grid axis 0 the chord
-// of each sub-row through the quadric is exact; over axes 1 and 2 a midpoint rule.
-void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector<double>& acc) {
+// Adds intensity * (fraction of each voxel inside e) to the voxels. Along grid axis 0 the
+// chord of each sub-row through the quadric is exact; over axes 1 and 2 a midpoint rule.
+// Each row accumulates in double and is added to the float voxels once, so a 512^3
+// phantom needs no volume-sized double buffer.
+void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector<float>& voxels) {
   const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
   // Quadric in index space u: q(u) = (A u + b)^T M (A u + b) - 1 with A = D S, b = o - c,
   // M = R diag(1/a^2) R^T.
@@ -88,10 +90,11 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
   const int N = spec.subsamples;
   const double w = 1.0 / (N * N);
   const auto& size = spec.size;
-  std::vector<double> diff(size[0] + 2);
+  std::vector<double> diff(size[0] + 2), acc(size[0]);
   for (int k = 0; k < size[2]; ++k)
     for (int j = 0; j < size[1]; ++j) {
       std::fill(diff.begin(), diff.end(), 0.0);
+      std::fill(acc.begin(), acc.end(), 0.0);
       bool any = false;
       const std::size_t row = grid.offset(0, j, k);
       for (int sj = 0; sj < N; ++sj)
@@ -112,11 +115,11 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
           const int i0 = static_cast<int>(std::floor(lo + 0.5));
           const int i1 = std::min(static_cast<int>(std::floor(hi + 0.5)), size[0] - 1);
           if (i0 == i1) {
-            acc[row + i0] += w * e.intensity * (hi - lo);
+            acc[i0] += w * e.intensity * (hi - lo);
             continue;
           }
-          acc[row + i0] += w * e.intensity * (i0 + 0.5 - lo);
-          acc[row + i1] += w * e.intensity * (hi - (i1 - 0.5));
+          acc[i0] += w * e.intensity * (i0 + 0.5 - lo);
+          acc[i1] += w * e.intensity * (hi - (i1 - 0.5));
           diff[i0 + 1] += w;  // full voxels i0+1 .. i1-1
           diff[i1] -= w;
         }
@@ -124,7 +127,7 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
       double run = 0;
       for (int i = 0; i < size[0]; ++i) {
         run += diff[i];
-        if (run != 0) acc[row + i] += run * e.intensity;
+        voxels[row + i] += static_cast<float>(acc[i] + run * e.intensity);
       }
     }
 }
@@ -148,15 +151,15 @@ Volume render_phantom(const PhantomSpec& spec) {
   if (spec.subsamples < 1 || spec.subsamples > 64)
     throw InvalidParameter("phantom subsamples must be 1..64");
   Volume v(spec.size, spec.spacing, spec.origin, spec.direction);
-  std::vector<double> acc(v.voxel_count(), 0.0);
-  for (const auto& e : spec.objects) add_partial_volume(spec, e, acc);
+  std::fill(v.data().begin(), v.data().end(), 0.0f);
+  for (const auto& e : spec.objects) add_partial_volume(spec, e, v.data());
   // Bias multiplies the object before the PSF blurs it, as a receive-coil sensitivity does.
   const auto& size = spec.size;
   for (int k = 0; k < size[2]; ++k)
     for (int j = 0; j < size[1]; ++j)
       for (int i = 0; i < size[0]; ++i) {
         const std::size_t o = v.offset(i, j, k);
-        double value = spec.background + acc[o];
+        double value = spec.background + v.data()[o];
         if (spec.bias_amplitude != 0) {
           const double xi = double(i) / (size[0] - 1), eta = double(j) / (size[1] - 1);
           value *= 1 + spec.bias_amplitude * std::sin(M_PI * (2 * xi + eta - 1));

@@ -1,6 +1,7 @@
 #include "refine/protocol/protocol.h"
 
 #include <algorithm>
+#include <chrono>
 #include <sstream>
 
 #include "refine/core/errors.h"
@@ -58,6 +59,16 @@ void ProtocolParams::validate() const {
 
 namespace {
 
+class Stopwatch {
+ public:
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
 class Runner {
  public:
   Runner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
@@ -68,6 +79,7 @@ class Runner {
   StepRow apply(Operation op, const std::vector<Vec3>* targets = nullptr) {
     StepRow row;
     row.operation = operation_name(op);
+    const Stopwatch watch;
     switch (op) {
       case Operation::EdgeDetection: {
         const auto s = ed_.apply(mesh_);
@@ -92,10 +104,16 @@ class Runner {
         break;
       }
     }
+    row.seconds = watch.seconds();
+    double& stage = op == Operation::EdgeDetection ? seconds_.edge_detection
+                    : op == Operation::EdgeSwap    ? seconds_.edge_swap
+                                                   : seconds_.smoothing;
+    stage += row.seconds;
     return record(row);
   }
 
   StepRow record(StepRow row) {
+    const Stopwatch watch;
     const MeshQuality q = measure_quality(mesh_);
     row.vertices = static_cast<int>(mesh_.positions.size());
     row.triangles = static_cast<int>(mesh_.triangles.size());
@@ -103,6 +121,7 @@ class Runner {
     row.mean_q_area = q.q_area.mean;
     row.min_q_area = q.q_area.min;
     row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
+    seconds_.measure += watch.seconds();
     rows_.push_back(row);
     if (on_row_) on_row_(row);
     return row;
@@ -131,6 +150,7 @@ class Runner {
   std::vector<double> travel_;
   std::vector<StepRow> rows_;
   int inverted_total_ = 0;
+  StageSeconds seconds_;
 };
 
 }  // namespace
@@ -175,7 +195,9 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       int steps = 0;
       double q_before = last.mean_q_area;
       while (steps < params.max_smoothing_per_cycle) {
+        const Stopwatch watch;
         const auto targets = smoothing_targets(run.mesh_, run.smoothing_params(smoothing));
+        run.seconds_.smoothing += watch.seconds();
         if (!run.smoothing_fits(targets)) break;
         const StepRow s = run.apply(smoothing, &targets);
         ++steps;
@@ -204,6 +226,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   }
   result.rows = run.rows_;
   result.inverted_total = run.inverted_total_;
+  result.seconds = run.seconds_;
   result.final_quality = measure_quality(result.mesh);
   if (!params.explicit_steps.empty())
     result.target_reached = result.final_quality.q_area.mean >= params.target_quality;

@@ -28,9 +28,10 @@ struct ProtocolParams {
   // A cycle must raise mean q_area by at least this much, or the protocol has plateaued.
   double min_progress = 1e-4;
   SmoothingKind smoothing = SmoothingKind::Centroid;
-  // Each row's inaccuracy is estimated on at most this many evenly strided triangles (0: all);
-  // on a 400k-triangle mesh the full measure would cost most of an ED per row.
-  std::size_t inaccuracy_triangles = 20000;
+  // Each row's inaccuracy is estimated on at most this many evenly strided triangles (0: all):
+  // the full measure costs about one ED step per row; 5000 give a standard error of about
+  // 1.4 % of the spread of the distances. Nothing in the protocol decides from it.
+  std::size_t inaccuracy_triangles = 5000;
   std::vector<Operation> explicit_steps;  // non-empty: run exactly these instead
   int threads = 0;
   void validate() const;
@@ -45,6 +46,12 @@ struct StepRow {
   int swaps = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   int inverted = 0;
+  double seconds = 0;  // wall time of the operation itself, without the row's measurements
+};
+
+// Wall time per stage over a whole run; `measure` is the per-row quality and inaccuracy.
+struct StageSeconds {
+  double edge_detection = 0, edge_swap = 0, smoothing = 0, measure = 0;
 };
 
 struct ProtocolResult {
@@ -54,6 +61,7 @@ struct ProtocolResult {
   bool target_reached = false;
   std::string stop_reason;
   int inverted_total = 0;
+  StageSeconds seconds;
 };
 
 using RowCallback = std::function<void(const StepRow&)>;

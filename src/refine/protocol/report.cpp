@@ -89,7 +89,8 @@ void write_quality(std::ostream& o, const MeshQuality& q) {
 }  // namespace
 
 void write_report(const std::string& path, const ProtocolResult& result,
-                  const std::vector<std::pair<std::string, std::string>>& parameters) {
+                  const std::vector<std::pair<std::string, std::string>>& parameters,
+                  const std::vector<std::pair<std::string, double>>& timings) {
   write_file_atomically(path, [&](std::ostream& o) {
     o << "{\n  \"tool\": \"refine-mesh\",\n  \"version\": " << json_string(REFINE_VERSION)
       << ",\n  \"parameters\": {";
@@ -98,7 +99,16 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << parameters[i].second;
     o << "\n  },\n  \"target_reached\": " << (result.target_reached ? "true" : "false")
       << ",\n  \"stop_reason\": " << json_string(result.stop_reason)
-      << ",\n  \"inverted_triangles_total\": " << result.inverted_total << ",\n  \"steps\": [";
+      << ",\n  \"inverted_triangles_total\": " << result.inverted_total;
+    std::vector<std::pair<std::string, double>> all = timings;
+    all.insert(all.end(), {{"edge_detection", result.seconds.edge_detection},
+                           {"edge_swap", result.seconds.edge_swap},
+                           {"smoothing", result.seconds.smoothing},
+                           {"measure", result.seconds.measure}});
+    o << ",\n  \"seconds\": {";
+    for (std::size_t i = 0; i < all.size(); ++i)
+      o << (i ? ", " : "") << json_string(all[i].first) << ": " << num(all[i].second);
+    o << "},\n  \"steps\": [";
     for (std::size_t i = 0; i < result.rows.size(); ++i) {
       const StepRow& r = result.rows[i];
       o << (i ? ",\n    " : "\n    ") << "{\"operation\": " << json_string(r.operation)
@@ -107,7 +117,8 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"mean_q_area\": " << num(r.mean_q_area) << ", \"min_q_area\": " << num(r.min_q_area)
         << ", \"inaccuracy_mm\": " << num(r.inaccuracy_mm) << ", \"swaps\": " << r.swaps
         << ", \"mean_move_mm\": " << num(r.mean_move_mm)
-        << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted << "}";
+        << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
+        << ", \"seconds\": " << num(r.seconds) << "}";
     }
     o << "\n  ],\n  \"quality_before\": ";
     write_quality(o, result.initial_quality);

@@ -11,9 +11,12 @@ namespace refine {
 std::string table_header();
 std::string table_row(const StepRow& row);
 
-// Parameters are (name, value-as-JSON) pairs so that the caller decides what to echo.
+// Parameters are (name, value-as-JSON) pairs so that the caller decides what to echo;
+// timings are (stage, seconds) pairs measured by the caller around the protocol (reading,
+// writing), written next to the protocol's own stage times.
 void write_report(const std::string& path, const ProtocolResult& result,
-                  const std::vector<std::pair<std::string, std::string>>& parameters);
+                  const std::vector<std::pair<std::string, std::string>>& parameters,
+                  const std::vector<std::pair<std::string, double>>& timings = {});
 
 std::string json_string(const std::string& s);
 

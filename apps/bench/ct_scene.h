@@ -1,0 +1,20 @@
+#pragma once
+// The benchmark's CT-like scene: three non-overlapping objects of different curvature in an
+// n^3 volume of 1 mm voxels, blurred, noisy and stored as 16-bit integers, with an initial
+// mesh per object whose subdivision level keeps the triangle size (about 0.6 mm^2) the same
+// at every volume size: about 13k vertices at 128^3, 52k at 256^3, 207k at 512^3.
+#include <string>
+
+#include "refine/mesh/mesh.h"
+#include "refine/volume/volume.h"
+
+namespace refine::bench {
+
+struct CtScene {
+  Volume volume;
+  Mesh initial;  // all objects' initial meshes in one file, one component each
+};
+
+CtScene make_ct_scene(int n, double max_deviation_mm);
+
+}  // namespace refine::bench
