@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -45,7 +44,8 @@ void validate_mesh(const Mesh& mesh, const std::string& source) {
   for (int v = 0; v < n; ++v)
     if (!is_finite(mesh.positions[v]))
       throw InvalidInput(source + ": vertex " + std::to_string(v) + " is not finite");
-  std::map<std::array<int, 3>, std::size_t> seen;
+  std::vector<std::pair<std::array<int, 3>, std::size_t>> sorted_corners;
+  sorted_corners.reserve(mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     const Triangle& t = mesh.triangles[f];
     for (int c : t)
@@ -59,27 +59,28 @@ void validate_mesh(const Mesh& mesh, const std::string& source) {
       throw InvalidInput(source + ": " + tri_name(f, t) + " is degenerate (zero area)");
     std::array<int, 3> key = t;
     std::sort(key.begin(), key.end());
-    const auto [it, inserted] = seen.emplace(key, f);
-    if (!inserted)
-      throw InvalidInput(source + ": " + tri_name(f, t) + " duplicates triangle " +
-                         std::to_string(it->second));
+    sorted_corners.emplace_back(key, f);
   }
+  std::sort(sorted_corners.begin(), sorted_corners.end());
+  for (std::size_t i = 1; i < sorted_corners.size(); ++i)
+    if (sorted_corners[i].first == sorted_corners[i - 1].first) {
+      const std::size_t f = sorted_corners[i].second;
+      throw InvalidInput(source + ": " + tri_name(f, mesh.triangles[f]) + " duplicates triangle " +
+                         std::to_string(sorted_corners[i - 1].second));
+    }
   // Each directed edge may occur once: twice means two triangles disagree on orientation
   // (or a non-manifold edge); an undirected edge on three or more triangles is non-manifold.
-  std::map<std::pair<int, int>, std::size_t> directed;
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const Triangle& t = mesh.triangles[f];
-    for (int c = 0; c < 3; ++c) {
-      const auto [it, inserted] = directed.emplace(std::make_pair(t[c], t[(c + 1) % 3]), f);
-      if (!inserted) {
-        std::ostringstream m;
-        m << source << ": edge (" << t[c] << ", " << t[(c + 1) % 3] << ") of " << tri_name(f, t)
-          << " runs the same way in triangle " << it->second
-          << " (inconsistent orientation or non-manifold edge)";
-        throw InvalidInput(m.str());
-      }
+  const auto directed = directed_edges(mesh);
+  for (std::size_t i = 1; i < directed.size(); ++i)
+    if (directed[i].key == directed[i - 1].key) {
+      const int f = directed[i].triangle;
+      std::ostringstream m;
+      m << source << ": edge (" << (directed[i].key >> 32) << ", "
+        << (directed[i].key & 0xffffffffu) << ") of " << tri_name(f, mesh.triangles[f])
+        << " runs the same way in triangle " << directed[i - 1].triangle
+        << " (inconsistent orientation or non-manifold edge)";
+      throw InvalidInput(m.str());
     }
-  }
   for (const auto& e : edge_list(mesh))
     if (e.face_count > 2)
       throw InvalidInput(source + ": edge (" + std::to_string(e.a) + ", " + std::to_string(e.b) +
@@ -160,16 +161,14 @@ std::vector<Vec3> triangle_normals(const Mesh& mesh) {
 }
 
 std::vector<char> folded_triangles(const Mesh& mesh, const std::vector<Vec3>& normals) {
-  std::map<std::pair<int, int>, int> edge_face;
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int c = 0; c < 3; ++c)
-      edge_face[{mesh.triangles[f][c], mesh.triangles[f][(c + 1) % 3]}] = static_cast<int>(f);
+  const auto edges = directed_edges(mesh);
   std::vector<char> folded(mesh.triangles.size(), 0);
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
     Vec3 around;
     for (int c = 0; c < 3; ++c) {
-      const auto it = edge_face.find({mesh.triangles[f][(c + 1) % 3], mesh.triangles[f][c]});
-      if (it != edge_face.end()) around += normals[it->second];
+      const int g = triangle_across(edges, t[c], t[(c + 1) % 3]);
+      if (g >= 0) around += normals[g];
     }
     folded[f] = dot(normals[f], around) < 0;
   }

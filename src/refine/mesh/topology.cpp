@@ -26,6 +26,24 @@ std::vector<EdgeRecord> edge_list(const Mesh& mesh) {
   return edges;
 }
 
+std::vector<DirectedEdge> directed_edges(const Mesh& mesh) {
+  std::vector<DirectedEdge> edges;
+  edges.reserve(mesh.triangles.size() * 3);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    for (int c = 0; c < 3; ++c)
+      edges.push_back({directed_key(t[c], t[(c + 1) % 3]), static_cast<int>(f)});
+  }
+  std::sort(edges.begin(), edges.end());
+  return edges;
+}
+
+int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to) {
+  const std::uint64_t key = directed_key(to, from);
+  const auto it = std::lower_bound(edges.begin(), edges.end(), DirectedEdge{key, -1});
+  return it != edges.end() && it->key == key ? it->triangle : -1;
+}
+
 std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh) {
   std::vector<std::vector<int>> nb(mesh.positions.size());
   for (const auto& e : edge_list(mesh)) {

@@ -16,6 +16,23 @@ struct EdgeRecord {
 // All undirected edges, sorted by (a, b): deterministic order for every caller.
 std::vector<EdgeRecord> edge_list(const Mesh& mesh);
 
+// Every triangle's directed edges t[c] -> t[c+1] as (from << 32 | to, triangle), sorted by
+// key then triangle: a repeated key is an orientation conflict or a non-manifold edge, and
+// the triangle across an edge is found by binary search for the reversed key.
+struct DirectedEdge {
+  std::uint64_t key;
+  int triangle;
+  bool operator<(const DirectedEdge& o) const {
+    return key != o.key ? key < o.key : triangle < o.triangle;
+  }
+};
+inline std::uint64_t directed_key(int from, int to) {
+  return (std::uint64_t{static_cast<std::uint32_t>(from)} << 32) | static_cast<std::uint32_t>(to);
+}
+std::vector<DirectedEdge> directed_edges(const Mesh& mesh);
+// The triangle on the other side of from -> to (the one holding to -> from), or -1.
+int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to);
+
 // Neighbours of every vertex, in increasing index order.
 std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh);
 

@@ -58,9 +58,14 @@ ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetecto
     // but never less than one voxel along the coarsest axis, where it would alias.
     final_sigma_ = std::max(1.5 * volume.min_spacing(), voxel_length_);
   }
-  const auto [lo, hi] = std::minmax_element(volume.data().begin(), volume.data().end());
+  // The select form below compiles to vector min/max (std::minmax_element does not).
+  float lo = volume.data().empty() ? 0.0f : volume.data()[0], hi = lo;
+  for (const float x : volume.data()) {
+    lo = x < lo ? x : lo;
+    hi = x > hi ? x : hi;
+  }
   // A gradient a million times weaker than a full-range step over one voxel is "no edge".
-  flat_threshold_ = volume.data().empty() ? 0 : 1e-6 * (*hi - *lo) / voxel_length_;
+  flat_threshold_ = 1e-6 * (static_cast<double>(hi) - lo) / voxel_length_;
 }
 
 std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {

@@ -24,14 +24,29 @@ Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return normalized(cross(b - a, c - a));
 }
 
-int ideal_valence(const HalfEdgeMesh& m, HalfEdgeMesh::VertexHandle v) {
-  return m.is_boundary(v) ? 4 : 6;
-}
-
-long long relaxation_term(const HalfEdgeMesh& m, HalfEdgeMesh::VertexHandle v, int delta) {
-  const long long d = static_cast<long long>(m.valence(v)) + delta - ideal_valence(m, v);
-  return d * d;
-}
+// Valences and ideal valences held per vertex and updated by each flip: OpenMesh's
+// valence() walks the one-ring, and the sweep asks for eight of them per edge.
+struct ValenceCache {
+  std::vector<int> valence, ideal;
+  explicit ValenceCache(const HalfEdgeMesh& m) {
+    for (auto v : m.vertices()) {
+      valence.push_back(static_cast<int>(m.valence(v)));
+      ideal.push_back(m.is_boundary(v) ? 4 : 6);
+    }
+  }
+  long long term(HalfEdgeMesh::VertexHandle v, int delta) const {
+    const long long d = valence[v.idx()] + delta - ideal[v.idx()];
+    return d * d;
+  }
+  long long total() const {
+    long long r = 0;
+    for (std::size_t v = 0; v < valence.size(); ++v) {
+      const long long d = valence[v] - ideal[v];
+      r += d * d;
+    }
+    return r;
+  }
+};
 
 struct Quad {
   HalfEdgeMesh::VertexHandle a, b, c, d;  // edge a-b; c opposite in a's face, d in b's face
@@ -80,7 +95,6 @@ long long total_relaxation_index(const Mesh& mesh) {
 
 EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
   EdgeSwapStats stats;
-  stats.relaxation_before = total_relaxation_index(mesh);
   HalfEdgeMesh m;
   std::vector<HalfEdgeMesh::VertexHandle> vh;
   vh.reserve(mesh.positions.size());
@@ -88,6 +102,8 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
   for (const auto& t : mesh.triangles)
     if (!m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid())
       throw InvalidInput("edge swap: the mesh is not a manifold triangle mesh");
+  ValenceCache vc(m);
+  stats.relaxation_before = vc.total();
   const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
   for (int pass = 0; pass < params.max_passes; ++pass) {
     int swapped = 0;
@@ -95,15 +111,17 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
       if (m.is_boundary(e)) continue;
       const Quad q = quad_of(m, e);
       // a and b lose an edge: valence 3 would become 2 (a degenerate fan).
-      if (m.valence(q.a) <= 3 || m.valence(q.b) <= 3) continue;
-      const long long before = relaxation_term(m, q.a, 0) + relaxation_term(m, q.b, 0) +
-                               relaxation_term(m, q.c, 0) + relaxation_term(m, q.d, 0);
-      const long long after = relaxation_term(m, q.a, -1) + relaxation_term(m, q.b, -1) +
-                              relaxation_term(m, q.c, 1) + relaxation_term(m, q.d, 1);
+      if (vc.valence[q.a.idx()] <= 3 || vc.valence[q.b.idx()] <= 3) continue;
+      const long long before =
+          vc.term(q.a, 0) + vc.term(q.b, 0) + vc.term(q.c, 0) + vc.term(q.d, 0);
+      const long long after =
+          vc.term(q.a, -1) + vc.term(q.b, -1) + vc.term(q.c, 1) + vc.term(q.d, 1);
       if (after >= before) continue;
       // Topological legality (no duplicate edge c-d), then geometry.
       if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
       m.flip(e);
+      --vc.valence[q.a.idx()], --vc.valence[q.b.idx()];
+      ++vc.valence[q.c.idx()], ++vc.valence[q.d.idx()];
       ++swapped;
     }
     stats.swaps += swapped;
@@ -118,7 +136,7 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
     for (auto v : m.fv_range(f)) t[k++] = v.idx();
     mesh.triangles.push_back(t);
   }
-  stats.relaxation_after = total_relaxation_index(mesh);
+  stats.relaxation_after = vc.total();
   return stats;
 }
 

@@ -17,13 +17,17 @@ double angle_between(const Vec3& u, const Vec3& v) {
 Statistic summarize(std::vector<double> values) {
   Statistic s;
   if (values.empty()) return s;
-  std::sort(values.begin(), values.end());
   double sum = 0;
   for (double v : values) sum += v;
   s.mean = sum / static_cast<double>(values.size());
-  s.min = values.front();
-  s.max = values.back();
-  s.p5 = values[static_cast<std::size_t>(0.05 * static_cast<double>(values.size() - 1))];
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  s.min = *lo;
+  s.max = *hi;
+  // The same order statistic a full sort would give, in linear time.
+  const auto p5 =
+      values.begin() + static_cast<std::ptrdiff_t>(0.05 * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), p5, values.end());
+  s.p5 = *p5;
   return s;
 }
 

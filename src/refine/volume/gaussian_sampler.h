@@ -26,8 +26,7 @@ class GaussianSampler {
   // anisotropic grids it becomes sigma_mm / spacing voxels along each axis. Outside the grid
   // the volume is extended by its border voxels, and `inside` is false. `truncation` > 0
   // overrides the constructor's for this call (coarse searches that need no 1e-3 accuracy).
-  ScaleSpaceJet sample(const Vec3& world, double sigma_mm, int order,
-                       double truncation = 0) const;
+  ScaleSpaceJet sample(const Vec3& world, double sigma_mm, int order, double truncation = 0) const;
 
   const Volume& volume() const { return volume_; }
 

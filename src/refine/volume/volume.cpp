@@ -13,6 +13,17 @@ Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 directio
   data_.assign(static_cast<std::size_t>(size[0]) * size[1] * size[2], 0.0f);
 }
 
+Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction,
+               std::vector<float>&& voxels)
+    : size_(size),
+      spacing_(spacing),
+      origin_(origin),
+      direction_(direction),
+      data_(std::move(voxels)) {
+  if (data_.size() != static_cast<std::size_t>(size[0]) * size[1] * size[2])
+    throw NumericalError("volume: voxel buffer does not match the size");
+}
+
 Vec3 Volume::index_to_world(const Vec3& index) const {
   const Vec3 scaled{index.x * spacing_.x, index.y * spacing_.y, index.z * spacing_.z};
   return origin_ + mul(direction_, scaled);

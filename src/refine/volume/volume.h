@@ -17,6 +17,9 @@ class Volume {
  public:
   Volume() = default;
   Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction);
+  // Geometry for voxels already read into `voxels` (size[0] * size[1] * size[2] of them).
+  Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction,
+         std::vector<float>&& voxels);
 
   const std::array<int, 3>& size() const { return size_; }
   const Vec3& spacing() const { return spacing_; }

@@ -11,6 +11,7 @@
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
 #include <itkNrrdImageIOFactory.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -77,19 +78,34 @@ void check_io_information(itk::ImageIOBase* io, const std::string& path, std::ui
   }
 }
 
-Volume to_volume(const FloatImage* image) {
-  const auto region = image->GetLargestPossibleRegion();
-  const auto size = region.GetSize();
+// Takes the image's geometry and its voxels; when the reader wrote into `voxels` (see
+// read_single_file) nothing is copied.
+Volume to_volume(const FloatImage* image, std::vector<float>&& voxels = {}) {
+  const auto size = image->GetLargestPossibleRegion().GetSize();
+  const std::array<int, 3> dims{static_cast<int>(size[0]), static_cast<int>(size[1]),
+                                static_cast<int>(size[2])};
   Vec3 spacing{image->GetSpacing()[0], image->GetSpacing()[1], image->GetSpacing()[2]};
   Vec3 origin{image->GetOrigin()[0], image->GetOrigin()[1], image->GetOrigin()[2]};
   Mat3 direction{};
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) direction[r][c] = image->GetDirection()(r, c);
-  Volume v({static_cast<int>(size[0]), static_cast<int>(size[1]), static_cast<int>(size[2])},
-           spacing, origin, direction);
+  const std::size_t count = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
   const float* buffer = image->GetBufferPointer();
-  std::copy(buffer, buffer + v.voxel_count(), v.data().begin());
-  return v;
+  if (voxels.size() != count || buffer != voxels.data()) voxels.assign(buffer, buffer + count);
+  return Volume(dims, spacing, origin, direction, std::move(voxels));
+}
+
+// A voxel buffer backed by transparent huge pages where the kernel offers them: a 512^3
+// float volume is 131072 page faults with 4 KB pages, about a second on this machine.
+std::vector<float> allocate_voxels(std::size_t count) {
+  std::vector<float> voxels;
+  voxels.reserve(count);
+  const std::uintptr_t huge = 2u << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(voxels.data()) + huge - 1) & ~(huge - 1);
+  const auto end = reinterpret_cast<std::uintptr_t>(voxels.data() + count) & ~(huge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  voxels.resize(count);
+  return voxels;
 }
 
 Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
@@ -123,8 +139,14 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
   auto reader = itk::ImageFileReader<FloatImage>::New();
   reader->SetImageIO(io);
   reader->SetFileName(path);
+  // The reader fills a buffer we own, converting from the file's type as it goes: no second
+  // copy of a 512^3 volume (0.5 GB as float) and no time spent making it.
+  std::size_t count = 1;
+  for (unsigned d = 0; d < 3; ++d) count *= io->GetDimensions(d);
+  std::vector<float> voxels = allocate_voxels(count);
+  reader->GetOutput()->GetPixelContainer()->SetImportPointer(voxels.data(), count, false);
   reader->Update();
-  return to_volume(reader->GetOutput());
+  return to_volume(reader->GetOutput(), std::move(voxels));
 }
 
 }  // namespace
