@@ -23,7 +23,7 @@ int levels(int n, int at_128) {
 
 }  // namespace
 
-CtScene make_ct_scene(int n, double max_deviation_mm) {
+CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift) {
   PhantomSpec spec;
   spec.size = {n, n, n};
   spec.background = 40;  // soft tissue, HU-like
@@ -44,8 +44,9 @@ CtScene make_ct_scene(int n, double max_deviation_mm) {
   spec.objects = {large, medium, small};
   CtScene scene{render_phantom(spec), {}};
   for (float& x : scene.volume.data()) x = std::round(x);  // what a 16-bit scanner stores
-  const std::pair<const Ellipsoid*, int> parts[] = {
-      {&large, levels(n, 5)}, {&medium, levels(n, 4)}, {&small, levels(n, 2)}};
+  const std::pair<const Ellipsoid*, int> parts[] = {{&large, levels(n, 5) + level_shift},
+                                                    {&medium, levels(n, 4) + level_shift},
+                                                    {&small, levels(n, 2) + level_shift}};
   std::uint64_t seed = 7;
   for (const auto& [e, subdivisions] : parts) {
     InitialMeshSpec ms;

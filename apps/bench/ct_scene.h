@@ -15,6 +15,8 @@ struct CtScene {
   Mesh initial;  // all objects' initial meshes in one file, one component each
 };
 
-CtScene make_ct_scene(int n, double max_deviation_mm);
+// `level_shift` changes every object's subdivision level: +1 is 4x the vertices of the
+// default for this n, -1 a quarter (the scaling rows hold the mesh or the volume fixed).
+CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift = 0);
 
 }  // namespace refine::bench

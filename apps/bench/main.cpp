@@ -2,7 +2,8 @@
 // 128^3, 256^3 and 512^3 voxels with ~13k, ~52k and ~207k-vertex initial meshes, one row per
 // run, beside one full-volume ITK gradient-magnitude pass on the same volume (what a naive
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
-// own. Run on demand; not part of the test suite.
+// own. --scaling adds rows at a fixed volume with 4x more or fewer vertices and at a fixed
+// mesh with the volume doubled per axis. Run on demand; not part of the test suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -37,9 +38,73 @@ double report_seconds(const std::string& report, const std::string& key) {
   return std::atof(report.c_str() + at + key.size() + 4);
 }
 
-fs::path own_directory() {
-  return fs::read_symlink("/proc/self/exe").parent_path();
-}
+struct Bench {
+  std::string work_dir, refine_mesh, self;
+  std::vector<int> thread_counts;
+
+  struct Files {
+    std::string volume, mesh, label;
+    std::size_t vertices = 0;
+  };
+
+  Files make(int n, int level_shift) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bench::CtScene scene = bench::make_ct_scene(n, 3.0, level_shift);
+    Files f;
+    f.label = std::to_string(n) + "^3";
+    const std::string stem =
+        work_dir + "/ct" + std::to_string(n) + "_" + std::to_string(level_shift);
+    f.volume = stem + ".nrrd";
+    f.mesh = stem + "-initial.ply";
+    write_volume(scene.volume, f.volume, VoxelType::Int16);
+    write_mesh(scene.initial, f.mesh, MeshWriteOptions{true});
+    f.vertices = scene.initial.positions.size();
+    std::fprintf(stderr, "phantom %s with %zu vertices made in %.1f s\n", f.label.c_str(),
+                 f.vertices,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return f;
+  }
+
+  // One refine-mesh run per thread count; returns the last run's wall time.
+  double run(const Files& f, bool ed_only) const {
+    double wall = 0;
+    for (int threads : thread_counts) {
+      const std::string report = work_dir + "/report.json";
+      std::vector<std::string> args{
+          refine_mesh, f.volume, f.mesh,     "-o",   work_dir + "/out.ply", "--binary",
+          "--quality", "0.8",    "--report", report, "--threads",           std::to_string(threads),
+          "--quiet"};
+      if (ed_only) args.insert(args.end(), {"--steps", "ED"});
+      fs::remove(report);
+      const bench::ChildRun r = bench::run_child(args, work_dir + "/stdout.txt");
+      const std::string text = slurp(report);
+      auto sec = [&](const char* key) { return report_seconds(text, key); };
+      const std::string result = r.exit_code == 0   ? "target reached"
+                                 : r.exit_code == 3 ? "target not reached (exit 3)"
+                                                    : "FAILED, exit " + std::to_string(r.exit_code);
+      std::printf("%-6s %8zu %-8s %3d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.2f %8.0f  %s\n",
+                  f.label.c_str(), f.vertices, ed_only ? "ED" : "protocol", threads,
+                  sec("read_volume") + sec("read_mesh"), sec("edge_detection"), sec("edge_swap"),
+                  sec("smoothing"), sec("measure"), sec("write_mesh"), r.wall_s, r.peak_rss_mb,
+                  ed_only ? "ED alone (--steps ED)" : result.c_str());
+      std::fflush(stdout);
+      wall = r.wall_s;
+    }
+    return wall;
+  }
+
+  void itk_pass(const Files& f, double protocol_s) const {
+    const std::string out = work_dir + "/itk.txt";
+    const bench::ChildRun r = bench::run_child({self, "--itk-pass", f.volume}, out);
+    const double itk_s = std::atof(slurp(out).c_str());
+    std::printf("%-6s %8s %-8s %3s %7s %7.2f %7s %7s %7s %7s %8.2f %8.0f  ", f.label.c_str(), "-",
+                "ITK pass", "all", "-", itk_s, "-", "-", "-", "-", r.wall_s, r.peak_rss_mb);
+    std::printf("GradientMagnitudeRecursiveGaussian, sigma 1 mm, filter time in the ED column");
+    if (protocol_s > 0) std::printf("; protocol total / filter = %.2f", protocol_s / itk_s);
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+};
 
 }  // namespace
 
@@ -48,15 +113,18 @@ int main(int argc, char** argv) {
       "refine-bench: wall time per stage and peak memory of refine-mesh on CT-like phantoms,\n"
       "against one full-volume ITK gradient-magnitude pass"};
   std::vector<int> sizes{128, 256, 512};
-  std::vector<int> thread_counts{1, 2};
-  std::string work_dir = (fs::temp_directory_path() / "refine-bench").string();
-  bool ed_only = false, skip_itk = false;
+  Bench b;
+  b.thread_counts = {1, 2};
+  b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
+  bool ed_only = false, skip_itk = false, scaling = false;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
-  app.add_option("--threads", thread_counts, "Thread counts to time");
-  app.add_option("--work-dir", work_dir, "Where the phantoms and outputs go");
-  app.add_flag("--ed-only", ed_only, "Time ED alone (--steps ED) instead of the protocol too");
+  app.add_option("--threads", b.thread_counts, "Thread counts to time");
+  app.add_option("--work-dir", b.work_dir, "Where the phantoms and outputs go");
+  app.add_flag("--ed-only", ed_only, "Time ED alone (--steps ED), not the protocol");
   app.add_flag("--no-itk", skip_itk, "Skip the ITK full-volume pass");
+  app.add_flag("--scaling", scaling,
+               "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")
       ->group("");
   CLI11_PARSE(app, argc, argv);
@@ -65,72 +133,32 @@ int main(int argc, char** argv) {
     std::printf("%.6f\n", bench::time_itk_gradient_magnitude(itk_pass_volume, 1.0));
     return 0;
   }
-  fs::create_directories(work_dir);
-  const std::string refine_mesh = (own_directory() / "refine-mesh").string();
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  fs::create_directories(b.work_dir);
+  const fs::path self = fs::read_symlink("/proc/self/exe");
+  b.self = self.string();
+  b.refine_mesh = (self.parent_path() / "refine-mesh").string();
 
   std::printf("%-6s %8s %-8s %3s %7s %7s %7s %7s %7s %7s %8s %8s  %s\n", "volume", "vertices",
               "run", "thr", "read s", "ED s", "ES s", "S s", "meas s", "write s", "total s",
               "RSS MB", "result");
   for (int n : sizes) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const bench::CtScene scene = bench::make_ct_scene(n, 3.0);
-    const std::string tag = std::to_string(n);
-    const std::string volume_path = work_dir + "/ct" + tag + ".nrrd";
-    const std::string mesh_path = work_dir + "/ct" + tag + "-initial.ply";
-    write_volume(scene.volume, volume_path, VoxelType::Int16);
-    write_mesh(scene.initial, mesh_path, MeshWriteOptions{true});
-    const std::size_t vertices = scene.initial.positions.size();
-    std::fprintf(stderr, "phantom %d^3 with %zu vertices made in %.1f s\n", n, vertices,
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-
-    double protocol_total = 0;
-    for (const char* run : {"ED", "protocol"}) {
-      const bool is_ed = std::string(run) == "ED";
-      if (!is_ed && ed_only) continue;
-      for (int threads : thread_counts) {
-        const std::string report = work_dir + "/report.json";
-        std::vector<std::string> args{refine_mesh,
-                                      volume_path,
-                                      mesh_path,
-                                      "-o",
-                                      work_dir + "/out.ply",
-                                      "--binary",
-                                      "--quality",
-                                      "0.8",
-                                      "--report",
-                                      report,
-                                      "--threads",
-                                      std::to_string(threads),
-                                      "--quiet"};
-        if (is_ed) args.insert(args.end(), {"--steps", "ED"});
-        fs::remove(report);
-        const bench::ChildRun r = bench::run_child(args, work_dir + "/stdout.txt");
-        const std::string text = slurp(report);
-        auto sec = [&](const char* key) { return report_seconds(text, key); };
-        std::printf("%-6s %8zu %-8s %3d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.2f %8.0f  %s\n",
-                    (tag + "^3").c_str(), vertices, run, threads,
-                    sec("read_volume") + sec("read_mesh"), sec("edge_detection"), sec("edge_swap"),
-                    sec("smoothing"), sec("measure"), sec("write_mesh"), r.wall_s, r.peak_rss_mb,
-                    r.exit_code == 0   ? "target reached"
-                    : r.exit_code == 3 ? "target not reached (exit 3)"
-                                       : ("FAILED, exit " + std::to_string(r.exit_code)).c_str());
-        std::fflush(stdout);
-        if (!is_ed) protocol_total = r.wall_s;
-      }
+    const Bench::Files f = b.make(n, 0);
+    b.run(f, true);
+    const double protocol_s = ed_only ? 0 : b.run(f, false);
+    if (!skip_itk) b.itk_pass(f, protocol_s);
+    fs::remove(f.volume);
+  }
+  if (scaling && !ed_only) {
+    std::printf("scaling: fixed 256^3 volume, vertices x4 per row; then a fixed mesh, volume x8\n");
+    for (int shift : {-1, 1}) {
+      const Bench::Files f = b.make(256, shift);
+      b.run(f, false);
+      fs::remove(f.volume);
     }
-    if (!skip_itk) {
-      const std::string out = work_dir + "/itk.txt";
-      const bench::ChildRun r = bench::run_child({self, "--itk-pass", volume_path}, out);
-      const double itk_s = std::atof(slurp(out).c_str());
-      std::printf("%-6s %8s %-8s %3s %7s %7.2f %7s %7s %7s %7s %8.2f %8.0f  ", (tag + "^3").c_str(),
-                  "-", "ITK pass", "all", "-", itk_s, "-", "-", "-", "-", r.wall_s, r.peak_rss_mb);
-      if (protocol_total > 0)
-        std::printf("one GradientMagnitudeRecursiveGaussian (sigma 1); protocol / pass = %.2f\n",
-                    protocol_total / itk_s);
-      else
-        std::printf("one GradientMagnitudeRecursiveGaussian (sigma 1)\n");
-      std::fflush(stdout);
+    for (int n : {128, 512}) {  // the 256^3 mesh level (~52k vertices) at other volume sizes
+      const Bench::Files f = b.make(n, n == 128 ? 1 : -1);
+      b.run(f, false);
+      fs::remove(f.volume);
     }
   }
   return 0;
