@@ -76,6 +76,29 @@ TEST(VolumeIo, EveryFormatKeepsPhysicalSpace) {
   }
 }
 
+TEST(VolumeIo, DicomSeriesKeepsPhysicalSpace) {
+  // DICOM holds right-handed grids only: anisotropic, rotated about z and tilted about x,
+  // with a non-zero origin.
+  const double c = std::cos(0.3), s = std::sin(0.3), ct = std::cos(0.2), st = std::sin(0.2);
+  Mat3 d{{{c, -s * ct, s * st}, {s, c * ct, -c * st}, {0, st, ct}}};
+  Volume v({7, 6, 5}, {0.7, 1.3, 2.5}, {-40.5, 12.25, 301.0}, d);
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 7; ++i) v.at(i, j, k) = static_cast<float>(i + 10 * j + 100 * k);
+  const std::string dir = scratch_dir("dicom") + "/series";
+  write_dicom_series(v, dir);
+  expect_same_geometry(v, read_volume(dir));
+  // A flipped grid cannot be stored and says so instead of writing a mirrored series.
+  EXPECT_THROW(write_dicom_series(reference_volume(), scratch_dir("dicom") + "/flipped"),
+               InvalidInput);
+}
+
+TEST(VolumeIo, EmptyDirectoryIsNotADicomSeries) {
+  const std::string dir = scratch_dir("dicom") + "/empty";
+  std::filesystem::create_directories(dir);
+  EXPECT_NE(reject(dir).find("no DICOM series"), std::string::npos);
+}
+
 TEST(VolumeIo, Int16VolumesReadAsFloat) {
   Volume v = reference_volume();
   const std::string path = scratch_dir("vol") + "/s.nrrd";

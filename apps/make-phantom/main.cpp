@@ -35,7 +35,9 @@ int main(int argc, char** argv) {
   bool dark_inside = false, flip_x = false, as_short = false;
   int subdivisions = 3;
   std::uint64_t seed = 1;
-  app.add_option("-o,--output", volume_path, "Volume to write (.nrrd, .nii, .nii.gz, .mha)")
+  app.add_option("-o,--output", volume_path,
+                 "Volume to write (.nrrd, .nii, .nii.gz, .mha), or a directory ending in / for a "
+                 "DICOM series of 16-bit CT slices")
       ->required();
   app.add_option("--mesh", mesh_path, "Initial mesh to write (.off, .obj, .ply, .stl)");
   app.add_option("--shape", shape, "sphere or ellipsoid")
@@ -88,7 +90,10 @@ int main(int argc, char** argv) {
     Volume v = render_phantom(spec);
     if (as_short)
       for (float& x : v.data()) x = std::round(x);
-    write_volume(v, volume_path, as_short ? VoxelType::Int16 : VoxelType::Float32);
+    if (volume_path.back() == '/')
+      write_dicom_series(v, volume_path);
+    else
+      write_volume(v, volume_path, as_short ? VoxelType::Int16 : VoxelType::Float32);
     std::cout << "volume " << volume_path << ": centre (" << e.centre.x << ", " << e.centre.y
               << ", " << e.centre.z << ") mm, semi-axes (" << e.semi_axes.x << ", " << e.semi_axes.y
               << ", " << e.semi_axes.z << ") mm\n";

@@ -26,4 +26,9 @@ enum class VoxelType { Float32, Int16 };
 void write_volume(const Volume& volume, const std::string& path,
                   VoxelType type = VoxelType::Float32);
 
+// Writes one 16-bit CT slice per file (slice00000.dcm, ...) into `directory` (created if
+// missing) with ImagePositionPatient / ImageOrientationPatient per slice, values rounded.
+// For tests and phantoms; DICOM cannot hold a left-handed direction matrix (InvalidInput).
+void write_dicom_series(const Volume& volume, const std::string& directory);
+
 }  // namespace refine

@@ -1,4 +1,5 @@
 // The one translation unit that pays for ITK's templates.
+#include <gdcmTrace.h>
 #include <itkCastImageFilter.h>
 #include <itkGDCMImageIO.h>
 #include <itkGDCMImageIOFactory.h>
@@ -32,8 +33,12 @@ using FloatImage = itk::Image<float, 3>;
 using ShortImage = itk::Image<short, 3>;
 
 // Explicit registration: only the formats we document, without ITK's CMake-generated manager.
+// ITK's and GDCM's warnings (e.g. "No Series were found") go straight to stderr in their own
+// format; every problem we act on reaches the user as our own one-line error instead.
 void register_io_factories() {
   static const bool done = [] {
+    itk::Object::GlobalWarningDisplayOff();
+    gdcm::Trace::WarningOff();
     itk::NrrdImageIOFactory::RegisterOneFactory();
     itk::NiftiImageIOFactory::RegisterOneFactory();
     itk::MetaImageIOFactory::RegisterOneFactory();
