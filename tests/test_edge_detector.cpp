@@ -146,3 +146,88 @@ TEST(EdgeDetector, FlatVolumeLeavesVerticesInPlace) {
   EXPECT_EQ(stats.flat, static_cast<int>(m.positions.size()));
   EXPECT_EQ(stats.max_move_mm, 0.0);
 }
+
+namespace {
+
+// A bright spherical wall of thickness `wall` (outer radius 20) between dark regions.
+struct Shell {
+  PhantomSpec spec;
+  Ellipsoid outer, inner;
+  explicit Shell(double wall) {
+    outer.centre = inner.centre = {49.5, 49.5, 49.5};
+    outer.semi_axes = {20, 20, 20};
+    inner.semi_axes = {20 - wall, 20 - wall, 20 - wall};
+    outer.intensity = 100;
+    inner.intensity = -100;  // intensities add: 0 inside the inner sphere
+    spec.objects = {outer, inner};
+  }
+};
+
+}  // namespace
+
+// Two edges in the region of capture: the detector follows the one the coarse scale leads
+// it to, which from a mesh near the outer surface is the outer edge. Edges closer than about
+// four final sigmas interact and push the found edge outward (documented in the README).
+TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
+  for (double wall : {3.0, 6.0}) {
+    const Shell shell(wall);
+    const Volume v = render_phantom(shell.spec);
+    Mesh m = initial_mesh(shell.outer, InitialMeshSpec{});
+    EdgeDetectorParams p;
+    p.max_distance_mm = 3;
+    ScaleSpaceEdgeDetector ed(v, p);
+    ed.apply(m);
+    const auto e = vertex_error(m, shell.outer);
+    std::printf("wall %.0f voxels: outer-surface mean |d| %.4f max %.4f signed %.4f voxel\n", wall,
+                e.mean_abs, e.max_abs, e.signed_mean);
+    for (const auto& x : m.positions)  // no vertex on the inner edge, none between
+      ASSERT_GT(norm(x - shell.outer.centre), 20 - 0.5) << "wall " << wall;
+    if (wall >= 6) {
+      EXPECT_LE(e.mean_abs, 0.015);
+    } else {
+      EXPECT_GT(e.signed_mean, 0.0);  // the known outward push, bounded
+      EXPECT_LE(e.max_abs, 0.4);
+    }
+  }
+}
+
+// Near the border the kernels read replicated border voxels; points outside the grid are
+// left where they are and counted, never moved by extrapolated data.
+TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
+  PhantomSpec spec = paper_sphere_spec();
+  // The surface comes within 1.5 voxels of x = 0, where the kernels (4 sigma = 6 voxels)
+  // read far past the border; the initial mesh crosses it.
+  spec.objects[0].centre = {14.0, 49.5, 49.5};
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 3;
+  Mesh start = initial_mesh(spec.objects[0], ms);
+  for (Vec3& x : start.positions)  // the side facing the border: 3 voxels further out
+    if (x.x < 4.5) x.x -= 3;
+  Mesh m = start;
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  ScaleSpaceEdgeDetector ed(v, p);
+  const auto stats = ed.apply(m);
+  int outside_grid = 0, found_near_border = 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < m.positions.size(); ++i) {
+    const Vec3 idx = v.world_to_index(start.positions[i]);
+    if (!v.contains_index(idx)) {
+      ++outside_grid;
+      EXPECT_EQ(norm(m.positions[i] - start.positions[i]), 0.0);  // left in place
+      continue;
+    }
+    const double d = std::abs(norm(m.positions[i] - spec.objects[0].centre) - 12.5);
+    if (v.world_to_index(m.positions[i]).x < 4) {
+      ++found_near_border;
+      sum += d;
+    }
+  }
+  std::printf("border: %d start outside the grid, %d found within 4 voxels of it, mean |d| %.4f\n",
+              outside_grid, found_near_border, sum / std::max(found_near_border, 1));
+  EXPECT_GT(outside_grid, 0);
+  EXPECT_GE(stats.outside, outside_grid);
+  ASSERT_GT(found_near_border, 10);
+  EXPECT_LE(sum / found_near_border, 0.05);
+}

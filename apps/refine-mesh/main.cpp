@@ -118,6 +118,10 @@ int run(const RunConfig& c) {
         {"psf_sigma_mm", std::to_string(ep.psf_sigma_mm)},
         {"curvature_correction", ep.correct_curvature ? "true" : "false"},
         {"bias_correction", ep.correct_bias ? "true" : "false"},
+        {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
+                                 : ep.polarity == Polarity::BrightInside ? "bright-inside"
+                                                                         : "dark-inside")},
+        {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
         {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
         {"max_cycles", std::to_string(pp.max_cycles)},
         {"threads", std::to_string(c.threads)}};

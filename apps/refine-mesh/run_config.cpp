@@ -48,6 +48,14 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "accurate (default): sub-voxel refinement plus curvature and bias correction;\n"
                  "paper: the paper's 5-sample rule, good to 0.25 voxel")
       ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case));
+  std::map<std::string, Polarity> polarities{{"auto", Polarity::Auto},
+                                             {"bright-inside", Polarity::BrightInside},
+                                             {"dark-inside", Polarity::DarkInside}};
+  app.add_option("--polarity", c.edge.polarity,
+                 "Which side of the mesh is bright: auto (vote of the image gradient against the "
+                 "mesh normals), bright-inside or dark-inside; keeps thin walls from capturing "
+                 "vertices on their far side")
+      ->transform(CLI::CheckedTransformer(polarities, CLI::ignore_case));
   app.add_option("--scales-per-octave", c.edge.scales_per_octave,
                  "n in sigma_i = 2^(i/n) voxel lengths")
       ->default_val(3)

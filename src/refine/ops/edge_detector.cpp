@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "refine/core/errors.h"
 #include "refine/core/parallel.h"
+#include "refine/mesh/mesh_checks.h"
 
 namespace refine {
 namespace {
@@ -86,9 +88,12 @@ double ScaleSpaceEdgeDetector::truncation_for(double sigma) const {
   return sigma > final_sigma_ * (1 + 1e-9) ? kCoarseTruncation : 0.0;
 }
 
-double ScaleSpaceEdgeDetector::gradient_modulus(const Vec3& p, double sigma) const {
+double ScaleSpaceEdgeDetector::edge_strength(const Vec3& p, const Vec3& dir, double sigma) const {
   const ScaleSpaceJet j = sampler_.sample(p, sigma, 1, truncation_for(sigma));
-  return j.inside ? norm(j.gradient) : -1.0;
+  if (!j.inside) return -std::numeric_limits<double>::infinity();
+  // Paper: the gradient modulus. Accurate: its component along the search line, so that an
+  // edge of the opposite polarity (the far side of a thin wall) never wins the window.
+  return params_.mode == EdgeMode::Paper ? norm(j.gradient) : dot(j.gradient, dir);
 }
 
 // The gradient maximum along the line lies where d|grad L|/dt = (g^T H d)/|g| changes sign;
@@ -150,6 +155,7 @@ Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
     }
   }
   if (params_.correct_bias && curvature_ok) {
+    const double g_edge = norm(sampler_.sample(p, sigma, 1).gradient);
     // A smooth multiplicative field b moves the gradient maximum by s^2 d(ln b)/dw. Far on
     // either side of the edge the image is c*b, so the difference of the directional
     // derivatives over the difference of the values estimates d(ln b)/dw; the edge's own
@@ -161,7 +167,12 @@ Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
       const ScaleSpaceJet plus = sampler_.sample(p + w * k, sb, 1);
       const ScaleSpaceJet minus = sampler_.sample(p - w * k, sb, 1);
       const double dv = plus.value - minus.value;
-      if (plus.inside && minus.inside && std::abs(dv) > 0) {
+      // A smooth field slopes the plateaus by a few percent of the edge's own gradient; a
+      // probe that sees a quarter of it is on another edge (a thin wall, a neighbour).
+      const double limit = 0.25 * g_edge;
+      const bool plateaus =
+          std::abs(dot(plus.gradient, w)) < limit && std::abs(dot(minus.gradient, w)) < limit;
+      if (plus.inside && minus.inside && plateaus && std::abs(dv) > 0) {
         const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
         // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
         if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2 * dlnb);
@@ -171,7 +182,39 @@ Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
   return shift;
 }
 
-EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm) const {
+std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
+  const std::size_t n = mesh.positions.size();
+  std::vector<Vec3> normal(n);
+  double volume6 = 0;  // six times the signed volume: negative when the normals face inward
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3 &a = mesh.positions[t[0]], &b = mesh.positions[t[1]], &c = mesh.positions[t[2]];
+    const Vec3 area2 = cross(b - a, c - a);
+    for (int v : t) normal[v] += area2;
+    volume6 += dot(a, cross(b, c));
+  }
+  const double outward = volume6 < 0 ? -1.0 : 1.0;
+  for (Vec3& x : normal) x = norm(x) > 0 ? normalized(x) * outward : Vec3{};
+  double sign = params_.polarity == Polarity::DarkInside ? 1.0 : -1.0;
+  if (params_.polarity == Polarity::Auto) {
+    // Vote on an evenly strided subset, weighted by gradient strength.
+    const std::size_t votes = std::min<std::size_t>(n, 2000);
+    const double sigma = scales_mm(params_.max_distance_mm).front();
+    std::vector<double> vote(votes, 0.0);
+    parallel_for(votes, params_.threads, [&](std::size_t i) {
+      const std::size_t v = i * n / votes;
+      vote[i] =
+          dot(sampler_.sample(mesh.positions[v], sigma, 1, kCoarseTruncation).gradient, normal[v]);
+    });
+    double sum = 0;
+    for (double x : vote) sum += x;  // fixed order
+    sign = sum > 0 ? 1.0 : -1.0;
+  }
+  for (Vec3& x : normal) x = x * sign;
+  return normal;
+}
+
+EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
+                                            const Vec3& bright_side) const {
   EdgeLocation out;
   out.position = start;
   const auto scales = scales_mm(capture_mm);
@@ -186,9 +229,12 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     out.status = EdgeStatus::Flat;
     return out;
   }
-  const Vec3 dir = j0.gradient / g0;
+  Vec3 dir = j0.gradient / g0;
+  // Against the object's polarity the nearest edge up the local gradient is the far side of
+  // a wall; search along the normal for an edge that rises the object's way instead.
+  if (params_.mode == EdgeMode::Accurate && dot(dir, bright_side) < 0) dir = bright_side;
+  const double start_strength = params_.mode == EdgeMode::Paper ? g0 : dot(j0.gradient, dir);
   double centre = 0;
-  double best_value = -1;
   bool first = true;
   for (double sigma : scales) {
     const double half = sigma;  // the window is 2 sigma wide
@@ -198,18 +244,18 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     else
       centre = 0;
     double best_t = centre;
-    best_value = -1;
+    double best_value = -std::numeric_limits<double>::infinity();
     for (int k = -2; k <= 2; ++k) {
       const double t = centre + 0.5 * sigma * k;
       // The coarsest window's centre is the start point, sampled already.
-      const double m =
-          first && k == 0 && centre == 0 ? g0 : gradient_modulus(start + dir * t, sigma);
+      const double m = first && k == 0 && centre == 0 ? start_strength
+                                                      : edge_strength(start + dir * t, dir, sigma);
       if (m > best_value) {
         best_value = m;
         best_t = t;
       }
     }
-    if (best_value < 0) {
+    if (best_value == -std::numeric_limits<double>::infinity()) {  // no sample inside
       out.status = EdgeStatus::Outside;
       return out;
     }
@@ -244,7 +290,11 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
                                                 std::vector<double>* strengths) const {
   const std::size_t n = mesh.positions.size();
   std::vector<EdgeLocation> found(n);
-  parallel_for(n, params_.threads, [&](std::size_t v) { found[v] = locate(mesh.positions[v]); });
+  const std::vector<Vec3> bright =
+      params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
+  parallel_for(n, params_.threads, [&](std::size_t v) {
+    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v]);
+  });
   EdgeDetectorStats stats;
   stats.vertices = static_cast<int>(n);
   if (normals) normals->assign(n, Vec3{});

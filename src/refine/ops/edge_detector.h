@@ -27,6 +27,10 @@ namespace refine {
 
 enum class EdgeMode { Paper, Accurate };
 
+// Which side of the mesh is bright. Auto votes with the coarse-scale gradient at the
+// vertices against the mesh's outward normals.
+enum class Polarity { Auto, BrightInside, DarkInside };
+
 struct EdgeDetectorParams {
   EdgeMode mode = EdgeMode::Accurate;
   // D: the largest distance (mm) between the initial mesh and the true boundary. It is both
@@ -43,6 +47,10 @@ struct EdgeDetectorParams {
   double psf_sigma_mm = 0;
   bool correct_curvature = true;  // Accurate mode only
   bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
+  // Accurate mode: where the local gradient at a vertex points against the object's polarity
+  // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
+  // only edges of the object's polarity.
+  Polarity polarity = Polarity::Auto;
   int threads = 0;                // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
 };
@@ -68,8 +76,14 @@ class ScaleSpaceEdgeDetector {
   ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params);
 
   // Tracks one point from sigma_max down; `capture_mm` bounds its travel along the line.
-  EdgeLocation locate(const Vec3& start, double capture_mm) const;
+  // `bright_side`, if non-zero, is the unit direction in which the object's edge rises
+  // (from the mesh normal and the polarity); see EdgeDetectorParams::polarity.
+  EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {}) const;
   EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
+
+  // Per vertex: the direction in which the object's edge rises (towards bright), from the
+  // outward area-weighted normals and the polarity (voted when Auto). Zero where undefined.
+  std::vector<Vec3> bright_sides(const Mesh& mesh) const;
 
   // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
   // vertex's edge normal (zero for vertices left in place).
@@ -90,7 +104,7 @@ class ScaleSpaceEdgeDetector {
 
  private:
   double truncation_for(double sigma) const;  // 0: the sampler's default
-  double gradient_modulus(const Vec3& p, double sigma) const;
+  double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
   double refine_along_line(const Vec3& origin, const Vec3& dir, double t, double step,
                            double sigma) const;
   Vec3 dislocation_correction(const Vec3& p, double sigma, double* s_times_h) const;
