@@ -165,9 +165,9 @@ struct Shell {
 
 }  // namespace
 
-// Two edges in the region of capture: the detector follows the one the coarse scale leads
-// it to, which from a mesh near the outer surface is the outer edge. Edges closer than about
-// four final sigmas interact and push the found edge outward (documented in the README).
+// Two edges in the region of capture: the detector takes only edges of the object's
+// polarity, so the wall's inner side never captures a vertex; a wall thin enough for its
+// edges to push each other apart is localised again at one voxel length.
 TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
   for (double wall : {3.0, 6.0}) {
     const Shell shell(wall);
@@ -182,12 +182,9 @@ TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
                 e.mean_abs, e.max_abs, e.signed_mean);
     for (const auto& x : m.positions)  // no vertex on the inner edge, none between
       ASSERT_GT(norm(x - shell.outer.centre), 20 - 0.5) << "wall " << wall;
-    if (wall >= 6) {
-      EXPECT_LE(e.mean_abs, 0.015);
-    } else {
-      EXPECT_GT(e.signed_mean, 0.0);  // the known outward push, bounded
-      EXPECT_LE(e.max_abs, 0.4);
-    }
+    // A 3-voxel wall is re-localised at one voxel length, where the push is small.
+    EXPECT_LE(e.mean_abs, wall >= 6 ? 0.015 : 0.06);
+    EXPECT_LE(e.max_abs, wall >= 6 ? 0.05 : 0.1);
   }
 }
 

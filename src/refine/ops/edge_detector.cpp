@@ -130,22 +130,22 @@ double ScaleSpaceEdgeDetector::refine_along_line(const Vec3& origin, const Vec3&
   return (a * fb - b * fa) / (fb - fa);
 }
 
-Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
-                                                    double* s_times_h) const {
+ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correction(
+    const Vec3& p, double sigma) const {
+  Dislocation out;
   const double psf2 = params_.psf_sigma_mm * params_.psf_sigma_mm;
   const ScaleSpaceJet j = sampler_.sample(p, 2 * sigma, 2);
   const double g = norm(j.gradient);
-  if (s_times_h) *s_times_h = 0;
-  if (!(g > flat_threshold_)) return {};
+  if (!(g > flat_threshold_)) return out;
   const Vec3 w = j.gradient / g;
   const double s2 = sigma * sigma + psf2 + box_variance_along(volume_, w);
-  Vec3 shift;
+  Vec3& shift = out.shift;
   const double lww = dot(w, mul(j.hessian, w));
   const double lap = j.hessian[0][0] + j.hessian[1][1] + j.hessian[2][2];
   // Mean isophote curvature, signed so that the gradient maximum lies at -s^2 H along w.
   const double h = (lap - lww) / (2 * g);
   const bool curvature_ok = std::isfinite(h);
-  if (s_times_h) *s_times_h = curvature_ok ? std::sqrt(s2) * std::abs(h) : 0;
+  out.s_times_h = curvature_ok ? std::sqrt(s2) * std::abs(h) : 0;
   if (params_.correct_curvature && curvature_ok) {
     const double ah = std::abs(h);
     if (ah > 0) {
@@ -154,32 +154,33 @@ Vec3 ScaleSpaceEdgeDetector::dislocation_correction(const Vec3& p, double sigma,
       shift += w * (h > 0 ? delta : -delta);
     }
   }
-  if (params_.correct_bias && curvature_ok) {
+  // Probes 2.5 s either side of the edge, on the plateaus of an isolated edge. They tell
+  // whether another edge is near (a thin wall, a neighbour) and, if not, estimate a smooth
+  // multiplicative bias field b, which moves the gradient maximum by s^2 d(ln b)/dw. On the
+  // plateaus the image is c*b, so the difference of the directional derivatives over the
+  // difference of the values estimates d(ln b)/dw; the edge's own tails cancel by symmetry.
+  const double k = 2.5 * std::sqrt(sigma * sigma + psf2);
+  // Only where the probes stay on this patch of surface (k well below the radius).
+  if (curvature_ok && k * std::abs(h) < 0.5) {
     const double g_edge = norm(sampler_.sample(p, sigma, 1).gradient);
-    // A smooth multiplicative field b moves the gradient maximum by s^2 d(ln b)/dw. Far on
-    // either side of the edge the image is c*b, so the difference of the directional
-    // derivatives over the difference of the values estimates d(ln b)/dw; the edge's own
-    // tails cancel in the difference by symmetry.
-    const double sb = sigma;
-    const double k = 2.5 * std::sqrt(sb * sb + psf2);
-    // Only where the probes stay on this patch of surface (k well below the radius).
-    if (k * std::abs(h) < 0.5) {
-      const ScaleSpaceJet plus = sampler_.sample(p + w * k, sb, 1);
-      const ScaleSpaceJet minus = sampler_.sample(p - w * k, sb, 1);
-      const double dv = plus.value - minus.value;
-      // A smooth field slopes the plateaus by a few percent of the edge's own gradient; a
-      // probe that sees a quarter of it is on another edge (a thin wall, a neighbour).
-      const double limit = 0.25 * g_edge;
-      const bool plateaus =
-          std::abs(dot(plus.gradient, w)) < limit && std::abs(dot(minus.gradient, w)) < limit;
-      if (plus.inside && minus.inside && plateaus && std::abs(dv) > 0) {
-        const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
-        // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
-        if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2 * dlnb);
-      }
+    const ScaleSpaceJet plus = sampler_.sample(p + w * k, sigma, 1);
+    const ScaleSpaceJet minus = sampler_.sample(p - w * k, sigma, 1);
+    // A smooth field slopes the plateaus by a few percent of the edge's own gradient; a
+    // probe that sees a quarter of it is near another edge, and one that sees half of it
+    // has the other edge close enough to push this maximum (by 0.1 voxel for a 4-voxel
+    // wall at sigma 1.5, 0.003 for 6).
+    const double slope =
+        std::max(std::abs(dot(plus.gradient, w)), std::abs(dot(minus.gradient, w)));
+    out.crowded = slope >= 0.5 * g_edge;
+    const double dv = plus.value - minus.value;
+    if (params_.correct_bias && plus.inside && minus.inside && slope < 0.25 * g_edge &&
+        std::abs(dv) > 0) {
+      const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
+      // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
+      if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2 * dlnb);
     }
   }
-  return shift;
+  return out;
 }
 
 std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
@@ -265,14 +266,16 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   Vec3 p = start + dir * centre;
   if (params_.mode == EdgeMode::Accurate) {
     double t = refine_along_line(start, dir, centre, 0.5 * final_sigma_, final_sigma_);
-    double sh = 0;
-    Vec3 shift = dislocation_correction(start + dir * t, final_sigma_, &sh);
-    // On very small objects (s H > 0.6) the blurred-ball shift itself grows unreliable;
-    // one voxel length localises with a smaller correction (EDGE-LOCALISATION.md).
-    if (sh > 0.6 && final_sigma_ > voxel_length_ * (1 + 1e-9)) {
+    Dislocation d = dislocation_correction(start + dir * t, final_sigma_);
+    // On very small objects (s H > 0.6) the blurred-ball shift itself grows unreliable, and
+    // next to another edge the two maxima push each other apart: one voxel length localises
+    // with a smaller correction and a smaller push (EDGE-LOCALISATION.md; a 3-voxel wall went
+    // from 0.32 to 0.04 voxel).
+    if ((d.s_times_h > 0.6 || d.crowded) && final_sigma_ > voxel_length_ * (1 + 1e-9)) {
       t = refine_along_line(start, dir, t, 0.5 * voxel_length_, voxel_length_);
-      shift = dislocation_correction(start + dir * t, voxel_length_, nullptr);
+      d = dislocation_correction(start + dir * t, voxel_length_);
     }
+    const Vec3 shift = d.shift;
     p = start + dir * t + shift;
   }
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);

@@ -51,7 +51,7 @@ struct EdgeDetectorParams {
   // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
   // only edges of the object's polarity.
   Polarity polarity = Polarity::Auto;
-  int threads = 0;                // 0 = all cores; results do not depend on it
+  int threads = 0;  // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
 };
 
@@ -107,7 +107,12 @@ class ScaleSpaceEdgeDetector {
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
   double refine_along_line(const Vec3& origin, const Vec3& dir, double t, double step,
                            double sigma) const;
-  Vec3 dislocation_correction(const Vec3& p, double sigma, double* s_times_h) const;
+  struct Dislocation {
+    Vec3 shift;            // add to the gradient maximum to reach the edge
+    double s_times_h = 0;  // blur times curvature: large on very small objects
+    bool crowded = false;  // another edge within 2.5 s: the maximum is pushed by it
+  };
+  Dislocation dislocation_correction(const Vec3& p, double sigma) const;
 
   const Volume& volume_;
   GaussianSampler sampler_;
