@@ -42,8 +42,10 @@ add_library(refine_core
   src/refine/ops/edge_detector.cpp
   src/refine/ops/edge_swap.cpp
   src/refine/ops/smoothing.cpp
+  src/refine/ops/remesh.cpp
   src/refine/quality/quality.cpp
   src/refine/protocol/protocol.cpp
+  src/refine/protocol/step_runner.cpp
   src/refine/protocol/report.cpp
   src/refine/phantom/phantom.cpp
 )

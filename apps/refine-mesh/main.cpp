@@ -1,6 +1,7 @@
 // refine-mesh: reads a volume and an initial mesh, runs the ED/ES/S protocol (or --steps),
 // writes the refined mesh. main() alone maps failures to exit codes; outputs are written only
 // on success, atomically.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/remesh.h"
 #include "refine/protocol/report.h"
 #include "run_config.h"
 
@@ -75,6 +77,15 @@ int run(const RunConfig& c) {
   ep.max_distance_mm = c.max_distance_mm > 0 ? c.max_distance_mm : 3 * volume.max_spacing();
   ProtocolParams pp = c.protocol;
   if (!c.steps.empty()) pp.explicit_steps = parse_steps(c.steps);
+  const bool uses_rm = std::find(pp.explicit_steps.begin(), pp.explicit_steps.end(),
+                                 Operation::Remesh) != pp.explicit_steps.end();
+  if (c.remesh || uses_rm) {
+    // Derived from the input, never an absolute constant: the mesh's own resolution.
+    pp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : mean_edge_length(mesh);
+    if (!c.smoothing_given) pp.smoothing = SmoothingKind::Tangential;
+    log->info("remeshing to edge length {:.4g} mm{}", pp.target_edge_mm,
+              c.edge_length_mm > 0 ? "" : " (the input's mean)");
+  }
   const ScaleSpaceEdgeDetector detector(volume, ep);
   log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
              ep.mode == EdgeMode::Paper ? "paper" : "accurate", ep.max_distance_mm);
@@ -96,8 +107,14 @@ int run(const RunConfig& c) {
   } catch (const InvalidInput& e) {
     throw NumericalError(std::string("internal check failed: ") + e.what());
   }
-  if (summarize_topology(result.mesh).genus != topo.genus)
-    throw NumericalError("internal check failed: refinement changed the genus");
+  const TopologySummary& topo_after = result.final_topology;
+  if (topo_after.genus != topo.genus || topo_after.components != topo.components)
+    throw NumericalError("internal check failed: refinement changed the topology");
+  log->info(
+      "refined mesh: {} vertices, {} triangles, {} component(s), genus {}, mean edge "
+      "{:.4g} mm (input {:.4g} mm)",
+      topo_after.vertices, topo_after.triangles, topo_after.components, topo_after.genus,
+      result.final_mean_edge_mm, result.initial_mean_edge_mm);
 
   const double protocol_s = since(t_protocol);
   const auto t_write = std::chrono::steady_clock::now();
@@ -122,6 +139,12 @@ int run(const RunConfig& c) {
                                  : ep.polarity == Polarity::BrightInside ? "bright-inside"
                                                                          : "dark-inside")},
         {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
+        {"min_angle_deg", std::to_string(pp.target_min_angle_deg)},
+        {"edge_length_mm", std::to_string(pp.target_edge_mm)},
+        {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
+                                  : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
+                                                                             : "tangential")},
+
         {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
         {"max_cycles", std::to_string(pp.max_cycles)},
         {"threads", std::to_string(c.threads)}};

@@ -39,7 +39,20 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--steps", c.steps,
                  "Run exactly this comma-separated sequence instead of the protocol, e.g.\n"
                  "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"
-                 "SL Laplacian smoothing)");
+                 "SL Laplacian smoothing, ST tangential smoothing, RM split/collapse to\n"
+                 "--edge-length)");
+  app.add_option("--min-angle", c.protocol.target_min_angle_deg,
+                 "Also require every triangle's smallest angle to reach this (degrees); the\n"
+                 "protocol stops when both targets hold, or exits 3 naming the one it missed")
+      ->default_val(0.0)
+      ->check(CLI::Range(0.0, 59.0));
+  app.add_flag("--remesh", c.remesh,
+               "Resolution control: each cycle also splits edges above 4/3 and collapses edges\n"
+               "below 4/5 of the target edge length (default: the input mesh's mean edge\n"
+               "length), and smooths tangentially unless --smoothing says otherwise");
+  app.add_option("--edge-length", c.edge_length_mm,
+                 "Target edge length (mm) for --remesh; implies --remesh")
+      ->check(CLI::PositiveNumber);
   app.add_option("--report", c.report_path,
                  "Write a JSON report: parameters, every step's row, q_area histograms");
   std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},
@@ -74,9 +87,11 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_flag("--no-bias-correction", no_bias,
                "Accurate mode: do not correct for a smooth multiplicative intensity bias");
   std::map<std::string, SmoothingKind> kinds{{"centroid", SmoothingKind::Centroid},
-                                             {"laplacian", SmoothingKind::Laplacian}};
+                                             {"laplacian", SmoothingKind::Laplacian},
+                                             {"tangential", SmoothingKind::Tangential}};
   app.add_option("--smoothing", c.protocol.smoothing,
-                 "Smoother used by the protocol: centroid (S_C, the paper's) or laplacian")
+                 "Smoother used by the protocol: centroid (S_C, the paper's), laplacian, or\n"
+                 "tangential (S_C within the tangent plane; default with --remesh)")
       ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case));
   app.add_option("--max-cycles", c.protocol.max_cycles, "Give up after this many ED/ES/S cycles")
       ->default_val(30)
@@ -104,6 +119,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     std::cerr << "refine-mesh: " << e.what() << " (see --help)\n";
     return kUsage;
   }
+  c.smoothing_given = app.count("--smoothing") > 0;
+  if (c.edge_length_mm > 0) c.remesh = true;
   c.edge.correct_curvature = !no_curvature;
   c.edge.correct_bias = !no_bias;
   c.edge.threads = c.threads;

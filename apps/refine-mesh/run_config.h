@@ -13,6 +13,9 @@ struct RunConfig {
   std::string volume_path, mesh_path, output_path, report_path;
   std::string steps;           // empty: the protocol
   double max_distance_mm = 0;  // 0: 3 voxel lengths
+  bool remesh = false;         // resolution control (set by --remesh or --edge-length)
+  double edge_length_mm = 0;   // 0 with remesh: the input mesh's mean edge length
+  bool smoothing_given = false;
   EdgeDetectorParams edge;
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

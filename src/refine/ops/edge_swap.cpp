@@ -1,24 +1,16 @@
-// The one translation unit that builds an OpenMesh half-edge structure.
+// One of the two translation units that build an OpenMesh half-edge structure.
 #include "refine/ops/edge_swap.h"
 
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 #include <cmath>
 
-#include "refine/core/errors.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/halfedge_mesh.h"
 
 namespace refine {
 namespace {
 
-struct DoubleTraits : OpenMesh::DefaultTraits {
-  using Point = OpenMesh::Vec3d;
-  using Normal = OpenMesh::Vec3d;
-};
-using HalfEdgeMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
-
-Vec3 to_vec(const OpenMesh::Vec3d& p) {
-  return {p[0], p[1], p[2]};
-}
+using halfedge::HalfEdgeMesh;
+using halfedge::to_vec;
 
 Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return normalized(cross(b - a, c - a));
@@ -95,13 +87,7 @@ long long total_relaxation_index(const Mesh& mesh) {
 
 EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
   EdgeSwapStats stats;
-  HalfEdgeMesh m;
-  std::vector<HalfEdgeMesh::VertexHandle> vh;
-  vh.reserve(mesh.positions.size());
-  for (const auto& p : mesh.positions) vh.push_back(m.add_vertex({p.x, p.y, p.z}));
-  for (const auto& t : mesh.triangles)
-    if (!m.add_face(vh[t[0]], vh[t[1]], vh[t[2]]).is_valid())
-      throw InvalidInput("edge swap: the mesh is not a manifold triangle mesh");
+  HalfEdgeMesh m = halfedge::build(mesh, "edge swap");
   ValenceCache vc(m);
   stats.relaxation_before = vc.total();
   const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
@@ -128,14 +114,7 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
     stats.passes = pass + 1;
     if (swapped == 0) break;
   }
-  mesh.triangles.clear();
-  mesh.triangles.reserve(m.n_faces());
-  for (auto f : m.faces()) {
-    Triangle t{};
-    int k = 0;
-    for (auto v : m.fv_range(f)) t[k++] = v.idx();
-    mesh.triangles.push_back(t);
-  }
+  halfedge::extract(m, mesh);
   stats.relaxation_after = vc.total();
   return stats;
 }

@@ -15,6 +15,16 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
     if (e.face_count == 1) on_boundary[e.a] = on_boundary[e.b] = 1;
   std::vector<std::vector<int>> nb(mesh.positions.size());
   for (const auto& e : edges) nb[e.a].push_back(e.b), nb[e.b].push_back(e.a);
+  std::vector<Vec3> normal;
+  if (params.kind == SmoothingKind::Tangential) {
+    normal.assign(mesh.positions.size(), Vec3{});
+    for (const Triangle& t : mesh.triangles) {
+      const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                               mesh.positions[t[2]] - mesh.positions[t[0]]);
+      for (int v : t) normal[v] += area2;
+    }
+    for (Vec3& n : normal) n = norm(n) > 0 ? normalized(n) : Vec3{};
+  }
   std::vector<Vec3> target(mesh.positions.size());
   parallel_for(mesh.positions.size(), params.threads, [&](std::size_t v) {
     const Vec3& p = mesh.positions[v];
@@ -26,6 +36,10 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
     for (int w : nb[v]) mean += mesh.positions[w];
     mean = mean / static_cast<double>(nb[v].size());
     target[v] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
+    if (params.kind == SmoothingKind::Tangential) {
+      const Vec3 move = target[v] - p;
+      target[v] = p + move - normal[v] * dot(move, normal[v]);
+    }
   });
   return target;
 }
@@ -35,7 +49,7 @@ SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<dou
   const auto before = triangle_normals(mesh);
   const auto folded = folded_triangles(mesh, before);
   auto target = targets ? *targets : smoothing_targets(mesh, params);
-  if (params.kind == SmoothingKind::Centroid) {
+  if (params.kind != SmoothingKind::Laplacian) {
     // The centroid region keeps a vertex from inverting its triangles while its neighbours
     // stand still; under simultaneous (Jacobi) moves on a curved, folded input a triangle can
     // still flip. Halve the moves of the corners of any triangle that would, until none does.

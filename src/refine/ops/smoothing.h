@@ -10,6 +10,10 @@ namespace refine {
 enum class SmoothingKind {
   Laplacian,  // S_L: v' = mean of the neighbours. Shrinks, can invert triangles.
   Centroid,   // S_C: v' = v/3 + 2/3 S_L(v), the mean of the surrounding triangle centroids.
+  // S_T: the S_C move projected onto the vertex's tangent plane (area-weighted normal), so
+  // that improving the triangles does not pull the vertex across the edge surface; ED stays
+  // the one step that moves vertices across it.
+  Tangential,
 };
 
 struct SmoothingParams {

@@ -1,12 +1,13 @@
 #include "refine/protocol/protocol.h"
 
 #include <algorithm>
-#include <chrono>
+#include <cmath>
 #include <sstream>
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
-#include "refine/ops/edge_swap.h"
+#include "refine/ops/remesh.h"
+#include "refine/protocol/step_runner.h"
 
 namespace refine {
 
@@ -26,9 +27,13 @@ std::vector<Operation> parse_steps(const std::string& text) {
       ops.push_back(Operation::CentroidSmoothing);
     else if (t == "SL")
       ops.push_back(Operation::LaplacianSmoothing);
+    else if (t == "ST")
+      ops.push_back(Operation::TangentialSmoothing);
+    else if (t == "RM")
+      ops.push_back(Operation::Remesh);
     else
       throw InvalidParameter("--steps: unknown operation '" + tok +
-                             "' (use ED, ES, S/SC or SL, comma-separated)");
+                             "' (use ED, ES, S/SC, SL, ST or RM, comma-separated)");
   }
   if (ops.empty()) throw InvalidParameter("--steps: empty sequence");
   return ops;
@@ -44,6 +49,10 @@ std::string operation_name(Operation op) {
       return "S_C";
     case Operation::LaplacianSmoothing:
       return "S_L";
+    case Operation::TangentialSmoothing:
+      return "S_T";
+    case Operation::Remesh:
+      return "RM";
   }
   return "?";
 }
@@ -55,103 +64,52 @@ void ProtocolParams::validate() const {
   if (max_cycles < 1 || max_cycles > 1000) fail("max cycles must be 1..1000");
   if (max_smoothing_per_cycle < 1) fail("smoothing steps per cycle must be >= 1");
   if (!(travel_fraction > 0 && travel_fraction <= 1)) fail("travel fraction must be in (0, 1]");
+  if (!(target_min_angle_deg >= 0 && target_min_angle_deg < 60))
+    fail("--min-angle must be between 0 and 60 degrees (exclusive); typical 20-30");
+  if (!(target_edge_mm >= 0) || !std::isfinite(target_edge_mm))
+    fail("--edge-length must be a positive length in mm");
 }
 
 namespace {
 
-class Stopwatch {
- public:
-  double seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+struct Targets {
+  const ProtocolParams& p;
+  bool quality(const StepRow& r) const { return r.mean_q_area >= p.target_quality; }
+  bool angle(const StepRow& r) const { return r.min_angle_deg >= p.target_min_angle_deg; }
+  bool met(const StepRow& r) const { return quality(r) && angle(r); }
+  // How close a row is to the targets: the smaller of its ratios to them.
+  double score(const StepRow& r) const {
+    double s = r.mean_q_area / p.target_quality;
+    if (p.target_min_angle_deg > 0) s = std::min(s, r.min_angle_deg / p.target_min_angle_deg);
+    return s;
   }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::string describe() const {
+    std::ostringstream m;
+    m << "mean q_area " << p.target_quality;
+    if (p.target_min_angle_deg > 0) m << " and min angle " << p.target_min_angle_deg << " deg";
+    return m.str();
+  }
+  std::string missed(const StepRow& r) const {
+    std::ostringstream m;
+    if (!quality(r)) m << "mean q_area " << r.mean_q_area << " < " << p.target_quality;
+    if (!angle(r))
+      m << (quality(r) ? "" : ", ") << "min angle " << r.min_angle_deg << " < "
+        << p.target_min_angle_deg << " deg";
+    return m.str();
+  }
 };
 
-class Runner {
- public:
-  Runner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
-         const RowCallback& cb)
-      : mesh_(initial), ed_(ed), params_(p), on_row_(cb), travel_(initial.positions.size(), 0) {}
-
-  // `targets`: for smoothing, the step's targets when the caller already computed them.
-  StepRow apply(Operation op, const std::vector<Vec3>* targets = nullptr) {
-    StepRow row;
-    row.operation = operation_name(op);
-    const Stopwatch watch;
-    switch (op) {
-      case Operation::EdgeDetection: {
-        const auto s = ed_.apply(mesh_);
-        row.mean_move_mm = s.mean_move_mm;
-        row.max_move_mm = s.max_move_mm;
-        std::fill(travel_.begin(), travel_.end(), 0.0);
-        break;
-      }
-      case Operation::EdgeSwap: {
-        const auto s = swap_edges(mesh_);
-        row.swaps = s.swaps;
-        travel_.assign(mesh_.positions.size(), 0.0);  // vertices are unchanged by swaps
-        break;
-      }
-      case Operation::CentroidSmoothing:
-      case Operation::LaplacianSmoothing: {
-        const auto s = smooth(mesh_, smoothing_params(op), &travel_, targets);
-        row.mean_move_mm = s.mean_move_mm;
-        row.max_move_mm = s.max_move_mm;
-        row.inverted = s.inverted;
-        inverted_total_ += s.inverted;
-        break;
-      }
-    }
-    row.seconds = watch.seconds();
-    double& stage = op == Operation::EdgeDetection ? seconds_.edge_detection
-                    : op == Operation::EdgeSwap    ? seconds_.edge_swap
-                                                   : seconds_.smoothing;
-    stage += row.seconds;
-    return record(row);
+Operation smoothing_operation(const ProtocolParams& p) {
+  switch (p.smoothing) {
+    case SmoothingKind::Laplacian:
+      return Operation::LaplacianSmoothing;
+    case SmoothingKind::Tangential:
+      return Operation::TangentialSmoothing;
+    case SmoothingKind::Centroid:
+      break;
   }
-
-  StepRow record(StepRow row) {
-    const Stopwatch watch;
-    const MeshQuality q = measure_quality(mesh_);
-    row.vertices = static_cast<int>(mesh_.positions.size());
-    row.triangles = static_cast<int>(mesh_.triangles.size());
-    row.mean_min_angle_deg = q.min_angle_deg.mean;
-    row.mean_q_area = q.q_area.mean;
-    row.min_q_area = q.q_area.min;
-    row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
-    seconds_.measure += watch.seconds();
-    rows_.push_back(row);
-    if (on_row_) on_row_(row);
-    return row;
-  }
-
-  SmoothingParams smoothing_params(Operation op) const {
-    SmoothingParams sp;
-    sp.kind =
-        op == Operation::LaplacianSmoothing ? SmoothingKind::Laplacian : SmoothingKind::Centroid;
-    sp.threads = params_.threads;
-    return sp;
-  }
-
-  // Would a smoothing step to these targets keep every vertex within the region of capture?
-  bool smoothing_fits(const std::vector<Vec3>& target) const {
-    const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
-    for (std::size_t v = 0; v < target.size(); ++v)
-      if (travel_[v] + norm(target[v] - mesh_.positions[v]) > limit) return false;
-    return true;
-  }
-
-  Mesh mesh_;
-  const ScaleSpaceEdgeDetector& ed_;
-  const ProtocolParams& params_;
-  const RowCallback& on_row_;
-  std::vector<double> travel_;
-  std::vector<StepRow> rows_;
-  int inverted_total_ = 0;
-  StageSeconds seconds_;
-};
+  return Operation::CentroidSmoothing;
+}
 
 }  // namespace
 
@@ -160,76 +118,87 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   params.validate();
   ProtocolResult result;
   result.initial_quality = measure_quality(initial);
-  Runner run(initial, detector, params, on_row);
+  result.initial_topology = summarize_topology(initial);
+  result.initial_mean_edge_mm = mean_edge_length(initial);
+  StepRunner run(initial, detector, params, on_row);
   StepRow init;
   init.operation = "initial";
   run.record(init);
+  const Targets targets{params};
 
   if (!params.explicit_steps.empty()) {
     for (Operation op : params.explicit_steps) run.apply(op);
-    result.mesh = run.mesh_;
+    result.mesh = run.mesh();
     result.stop_reason = "explicit step sequence done";
+    result.target_reached = targets.met(run.rows().back());
   } else {
-    const Operation smoothing = params.smoothing == SmoothingKind::Laplacian
-                                    ? Operation::LaplacianSmoothing
-                                    : Operation::CentroidSmoothing;
+    const Operation smoothing = smoothing_operation(params);
+    const bool remeshing = params.target_edge_mm > 0;
     run.apply(Operation::EdgeDetection);
     StepRow last = run.apply(Operation::EdgeSwap);
-    Mesh best = run.mesh_;
-    double best_q = last.mean_q_area;
+    Mesh best = run.mesh();
+    double best_score = targets.score(last);
     int cycle = 0;
     while (true) {
-      if (last.mean_q_area >= params.target_quality) {
+      if (targets.met(last)) {
         result.target_reached = true;
         std::ostringstream m;
-        m << "target mean q_area " << params.target_quality << " reached after " << cycle
-          << " cycle(s)";
+        m << "target " << targets.describe() << " reached after " << cycle << " cycle(s)";
         result.stop_reason = m.str();
         break;
       }
       if (cycle >= params.max_cycles) {
-        result.stop_reason = "cycle cap of " + std::to_string(params.max_cycles) + " reached";
+        result.stop_reason = "cycle cap of " + std::to_string(params.max_cycles) +
+                             " reached: " + targets.missed(last);
         break;
       }
       ++cycle;
+      // Resolution first, so that smoothing works on the triangles that will stay.
+      if (remeshing) {
+        const StepRow rm = run.apply(Operation::Remesh);
+        if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
+      }
       int steps = 0;
-      double q_before = last.mean_q_area;
+      double score_before = targets.score(run.rows().back());
       while (steps < params.max_smoothing_per_cycle) {
-        const Stopwatch watch;
-        const auto targets = smoothing_targets(run.mesh_, run.smoothing_params(smoothing));
-        run.seconds_.smoothing += watch.seconds();
-        if (!run.smoothing_fits(targets)) break;
-        const StepRow s = run.apply(smoothing, &targets);
+        const auto step_targets = run.smoothing_targets_for(smoothing);
+        if (!run.smoothing_fits(step_targets)) break;
+        const StepRow s = run.apply(smoothing, &step_targets);
         ++steps;
-        // Smoothing past the target only costs accuracy; past a plateau it only shrinks.
-        if (s.mean_q_area >= params.target_quality || s.mean_q_area < q_before + 1e-6) break;
-        q_before = s.mean_q_area;
+        // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
+        const double score = targets.score(s);
+        if (targets.met(s) || score < score_before + 1e-6) break;
+        score_before = score;
       }
       run.apply(Operation::EdgeDetection);
-      const double previous = best_q;
+      const double previous = best_score;
       last = run.apply(Operation::EdgeSwap);
-      if (last.mean_q_area > best_q) {
-        best_q = last.mean_q_area;
-        best = run.mesh_;
+      const double score = targets.score(last);
+      if (score > best_score) {
+        best_score = score;
+        best = run.mesh();
       }
-      if (last.mean_q_area < params.target_quality &&
-          last.mean_q_area < previous + params.min_progress) {
+      // Remeshing changes the vertex count for a few cycles before it settles; give it
+      // those cycles before calling a plateau.
+      const bool settling = remeshing && cycle <= 3;
+      if (!targets.met(last) && !settling && score < previous + params.min_progress) {
         std::ostringstream m;
-        m << "no progress: mean q_area " << last.mean_q_area << " after cycle " << cycle
-          << " (best " << best_q << ", target " << params.target_quality
-          << "); swaps and smoothing without changing the vertex count have plateaued";
+        m << "no progress after cycle " << cycle << ": " << targets.missed(last)
+          << "; swaps and smoothing"
+          << (remeshing ? " with remeshing" : " without changing the vertex count")
+          << " have plateaued";
         result.stop_reason = m.str();
         break;
       }
     }
-    result.mesh = result.target_reached ? run.mesh_ : best;
+    result.mesh = result.target_reached ? run.mesh() : best;
   }
-  result.rows = run.rows_;
-  result.inverted_total = run.inverted_total_;
-  result.seconds = run.seconds_;
+  result.rows = run.rows();
+  result.inverted_total = run.inverted_total();
+  result.seconds = run.seconds();
   result.final_quality = measure_quality(result.mesh);
-  if (!params.explicit_steps.empty())
-    result.target_reached = result.final_quality.q_area.mean >= params.target_quality;
+  result.final_topology = summarize_topology(result.mesh);
+  result.final_mean_edge_mm = mean_edge_length(result.mesh);
   return result;
 }
 

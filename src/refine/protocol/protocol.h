@@ -6,21 +6,35 @@
 #include <vector>
 
 #include "refine/mesh/mesh.h"
+#include "refine/mesh/topology.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/ops/smoothing.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
 
-enum class Operation { EdgeDetection, EdgeSwap, CentroidSmoothing, LaplacianSmoothing };
+enum class Operation {
+  EdgeDetection,
+  EdgeSwap,
+  CentroidSmoothing,
+  LaplacianSmoothing,
+  TangentialSmoothing,
+  Remesh,
+};
 
-// "ED", "ES", "S" or "SC" (centroid), "SL" (Laplacian); throws InvalidParameter otherwise.
+// "ED", "ES", "S" or "SC" (centroid), "SL" (Laplacian), "ST" (tangential), "RM" (split and
+// collapse to the target edge length); throws InvalidParameter otherwise.
 std::vector<Operation> parse_steps(const std::string& comma_separated);
 std::string operation_name(Operation op);
 
 struct ProtocolParams {
   double target_quality = 0.8;  // mean q_area to reach, 0-1
-  int max_cycles = 30;          // ED/ES/S cycles before giving up
+  // Smallest angle (degrees) every triangle must reach as well; 0: no angle target.
+  double target_min_angle_deg = 0;
+  // > 0: resolution control. Each cycle starts with RM (splits above 4/3 and collapses below
+  // 4/5 of this length, mm) and ES; 0: the paper's protocol at a fixed vertex count.
+  double target_edge_mm = 0;
+  int max_cycles = 30;  // ED/ES/S cycles before giving up
   int max_smoothing_per_cycle = 25;
   // A cycle stops smoothing once a vertex's travel since the last ED would exceed this
   // fraction of D: beyond D the next ED could not find the edge again.
@@ -41,9 +55,10 @@ struct ProtocolParams {
 struct StepRow {
   std::string operation;
   int vertices = 0, triangles = 0;
-  double mean_min_angle_deg = 0, mean_q_area = 0, min_q_area = 0;
+  double mean_min_angle_deg = 0, min_angle_deg = 0, mean_q_area = 0, min_q_area = 0;
+  double mean_edge_mm = 0;
   double inaccuracy_mm = 0;
-  int swaps = 0;
+  int swaps = 0, splits = 0, collapses = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   int inverted = 0;
   double seconds = 0;  // wall time of the operation itself, without the row's measurements
@@ -51,13 +66,15 @@ struct StepRow {
 
 // Wall time per stage over a whole run; `measure` is the per-row quality and inaccuracy.
 struct StageSeconds {
-  double edge_detection = 0, edge_swap = 0, smoothing = 0, measure = 0;
+  double edge_detection = 0, edge_swap = 0, smoothing = 0, remesh = 0, measure = 0;
 };
 
 struct ProtocolResult {
   Mesh mesh;  // the final mesh, or the best one seen when the target was not reached
   std::vector<StepRow> rows;
   MeshQuality initial_quality, final_quality;
+  TopologySummary initial_topology, final_topology;
+  double initial_mean_edge_mm = 0, final_mean_edge_mm = 0;
   bool target_reached = false;
   std::string stop_reason;
   int inverted_total = 0;

@@ -9,19 +9,22 @@
 
 namespace refine {
 
+// "changes" counts connectivity changes: swaps for ES, splits + collapses for RM.
 std::string table_header() {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %7s %7s %11s %6s %10s %10s %5s", "step",
-                "vertices", "tris", "minang°", "mean q", "min q", "inacc (mm)", "swaps", "mean mv",
-                "max mv", "inv");
+  std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %8s %7s %7s %8s %11s %7s %10s %10s %5s", "step",
+                "vertices", "tris", "minang°", "min°", "mean q", "min q", "edge mm", "inacc (mm)",
+                "changes", "mean mv", "max mv", "inv");
   return buf;
 }
 
 std::string table_row(const StepRow& r) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %8d %8d %9.2f %7.4f %7.4f %11.5f %6d %10.5f %10.5f %5d",
-                r.operation.c_str(), r.vertices, r.triangles, r.mean_min_angle_deg, r.mean_q_area,
-                r.min_q_area, r.inaccuracy_mm, r.swaps, r.mean_move_mm, r.max_move_mm, r.inverted);
+  std::snprintf(buf, sizeof buf,
+                "%-8s %8d %8d %9.2f %8.2f %7.4f %7.4f %8.4f %11.5f %7d %10.5f %10.5f %5d",
+                r.operation.c_str(), r.vertices, r.triangles, r.mean_min_angle_deg, r.min_angle_deg,
+                r.mean_q_area, r.min_q_area, r.mean_edge_mm, r.inaccuracy_mm,
+                r.swaps + r.splits + r.collapses, r.mean_move_mm, r.max_move_mm, r.inverted);
   return buf;
 }
 
@@ -104,6 +107,7 @@ void write_report(const std::string& path, const ProtocolResult& result,
     all.insert(all.end(), {{"edge_detection", result.seconds.edge_detection},
                            {"edge_swap", result.seconds.edge_swap},
                            {"smoothing", result.seconds.smoothing},
+                           {"remesh", result.seconds.remesh},
                            {"measure", result.seconds.measure}});
     o << ",\n  \"seconds\": {";
     for (std::size_t i = 0; i < all.size(); ++i)
@@ -114,13 +118,26 @@ void write_report(const std::string& path, const ProtocolResult& result,
       o << (i ? ",\n    " : "\n    ") << "{\"operation\": " << json_string(r.operation)
         << ", \"vertices\": " << r.vertices << ", \"triangles\": " << r.triangles
         << ", \"mean_min_angle_deg\": " << num(r.mean_min_angle_deg)
+        << ", \"min_angle_deg\": " << num(r.min_angle_deg)
+        << ", \"mean_edge_mm\": " << num(r.mean_edge_mm)
         << ", \"mean_q_area\": " << num(r.mean_q_area) << ", \"min_q_area\": " << num(r.min_q_area)
         << ", \"inaccuracy_mm\": " << num(r.inaccuracy_mm) << ", \"swaps\": " << r.swaps
+        << ", \"splits\": " << r.splits << ", \"collapses\": " << r.collapses
         << ", \"mean_move_mm\": " << num(r.mean_move_mm)
         << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
         << ", \"seconds\": " << num(r.seconds) << "}";
     }
-    o << "\n  ],\n  \"quality_before\": ";
+    auto topology = [&](const TopologySummary& t, double mean_edge) {
+      o << "{\"vertices\": " << t.vertices << ", \"triangles\": " << t.triangles
+        << ", \"components\": " << t.components << ", \"genus\": " << t.genus
+        << ", \"closed\": " << (t.closed() ? "true" : "false")
+        << ", \"mean_edge_mm\": " << num(mean_edge) << "}";
+    };
+    o << "\n  ],\n  \"topology_before\": ";
+    topology(result.initial_topology, result.initial_mean_edge_mm);
+    o << ",\n  \"topology_after\": ";
+    topology(result.final_topology, result.final_mean_edge_mm);
+    o << ",\n  \"quality_before\": ";
     write_quality(o, result.initial_quality);
     o << ",\n  \"quality_after\": ";
     write_quality(o, result.final_quality);

@@ -1,0 +1,130 @@
+// One of the two translation units that build an OpenMesh half-edge structure.
+#include "refine/ops/remesh.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "refine/mesh/topology.h"
+#include "refine/ops/halfedge_mesh.h"
+#include "refine/quality/quality.h"
+
+namespace refine {
+namespace {
+
+using halfedge::HalfEdgeMesh;
+using halfedge::to_point;
+using halfedge::to_vec;
+using VH = HalfEdgeMesh::VertexHandle;
+using HH = HalfEdgeMesh::HalfedgeHandle;
+
+double edge_length(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
+  const HH h = m.halfedge_handle(e, 0);
+  return norm(to_vec(m.point(m.to_vertex_handle(h))) - to_vec(m.point(m.from_vertex_handle(h))));
+}
+
+int split_long_edges(HalfEdgeMesh& m, double high) {
+  int splits = 0;
+  // Edges added by a split are not revisited in this sweep; they are shorter than `high`
+  // unless the original was over twice as long, which the next pass handles.
+  const std::size_t n_edges = m.n_edges();
+  for (std::size_t i = 0; i < n_edges; ++i) {
+    const auto e = m.edge_handle(static_cast<int>(i));
+    if (m.status(e).deleted() || edge_length(m, e) <= high) continue;
+    const HH h = m.halfedge_handle(e, 0);
+    const Vec3 mid =
+        (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
+    m.split(e, to_point(mid));
+    ++splits;
+  }
+  return splits;
+}
+
+// Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
+// around the two vertices sound?
+bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, double high,
+                             const RemeshParams& p) {
+  const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
+  const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+  const double min_cos = std::cos(p.max_normal_change_deg * M_PI / 180.0);
+  double worst_before = 1, worst_after = 1;
+  for (const VH v : {from, to}) {
+    // New edges from the merged vertex: not longer than the split threshold.
+    for (const VH w : m.vv_range(v))
+      if (w != from && w != to && norm(to_vec(m.point(w)) - target) > high) return false;
+    for (const auto f : m.vf_range(v)) {
+      if (f == f_left || f == f_right) continue;
+      Vec3 before[3], after[3];
+      int k = 0;
+      for (const VH c : m.fv_range(f)) {
+        before[k] = to_vec(m.point(c));
+        after[k] = c == from || c == to ? target : before[k];
+        ++k;
+      }
+      const Vec3 n0 = cross(before[1] - before[0], before[2] - before[0]);
+      const Vec3 n1 = cross(after[1] - after[0], after[2] - after[0]);
+      if (!(norm(n1) > 0) || dot(normalized(n0), normalized(n1)) < min_cos) return false;
+      worst_before =
+          std::min(worst_before, triangle_quality(before[0], before[1], before[2]).q_area);
+      worst_after = std::min(worst_after, triangle_quality(after[0], after[1], after[2]).q_area);
+    }
+  }
+  for (const auto f : {f_left, f_right}) {
+    if (!f.is_valid()) continue;
+    Vec3 c[3];
+    int k = 0;
+    for (const VH v : m.fv_range(f)) c[k++] = to_vec(m.point(v));
+    worst_before = std::min(worst_before, triangle_quality(c[0], c[1], c[2]).q_area);
+  }
+  return worst_after >= std::min(p.min_q_area, worst_before);
+}
+
+int collapse_short_edges(HalfEdgeMesh& m, double low, double high, const RemeshParams& p) {
+  int collapses = 0;
+  const std::size_t n_edges = m.n_edges();
+  for (std::size_t i = 0; i < n_edges; ++i) {
+    const auto e = m.edge_handle(static_cast<int>(i));
+    if (m.status(e).deleted() || m.is_boundary(e) || edge_length(m, e) >= low) continue;
+    HH h = m.halfedge_handle(e, 0);
+    if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
+    const Vec3 mid =
+        (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
+    if (!m.is_collapse_ok(h)) {
+      h = m.opposite_halfedge_handle(h);
+      if (!m.is_collapse_ok(h)) continue;
+    }
+    if (!collapse_keeps_geometry(m, h, mid, high, p)) continue;
+    m.set_point(m.to_vertex_handle(h), to_point(mid));
+    m.collapse(h);
+    ++collapses;
+  }
+  return collapses;
+}
+
+}  // namespace
+
+double mean_edge_length(const Mesh& mesh) {
+  const auto edges = edge_list(mesh);
+  double sum = 0;
+  for (const auto& e : edges) sum += norm(mesh.positions[e.b] - mesh.positions[e.a]);
+  return edges.empty() ? 0 : sum / static_cast<double>(edges.size());
+}
+
+RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
+  if (!(params.target_edge_mm > 0) || !std::isfinite(params.target_edge_mm))
+    throw InvalidParameter("remeshing needs a target edge length > 0");
+  RemeshStats s;
+  s.vertices_before = static_cast<int>(mesh.positions.size());
+  HalfEdgeMesh m = halfedge::build(mesh, "remeshing");
+  m.request_vertex_status();
+  m.request_edge_status();
+  m.request_face_status();
+  const double high = 4.0 / 3.0 * params.target_edge_mm, low = 4.0 / 5.0 * params.target_edge_mm;
+  s.splits = split_long_edges(m, high);
+  s.collapses = collapse_short_edges(m, low, high, params);
+  m.garbage_collection();
+  halfedge::extract(m, mesh);
+  s.vertices_after = static_cast<int>(mesh.positions.size());
+  return s;
+}
+
+}  // namespace refine

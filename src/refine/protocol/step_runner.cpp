@@ -1,0 +1,115 @@
+#include "refine/protocol/step_runner.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "refine/ops/edge_swap.h"
+#include "refine/ops/remesh.h"
+
+namespace refine {
+namespace {
+
+class Stopwatch {
+ public:
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace
+
+StepRunner::StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed,
+                       const ProtocolParams& p, const RowCallback& on_row)
+    : mesh_(initial), ed_(ed), params_(p), on_row_(on_row), travel_(initial.positions.size(), 0) {}
+
+StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
+  StepRow row;
+  row.operation = operation_name(op);
+  const Stopwatch watch;
+  double* stage = &seconds_.smoothing;
+  switch (op) {
+    case Operation::EdgeDetection: {
+      const auto s = ed_.apply(mesh_);
+      row.mean_move_mm = s.mean_move_mm;
+      row.max_move_mm = s.max_move_mm;
+      std::fill(travel_.begin(), travel_.end(), 0.0);
+      stage = &seconds_.edge_detection;
+      break;
+    }
+    case Operation::EdgeSwap: {
+      row.swaps = swap_edges(mesh_).swaps;
+      stage = &seconds_.edge_swap;
+      break;
+    }
+    case Operation::Remesh: {
+      RemeshParams rp;
+      rp.target_edge_mm = params_.target_edge_mm;
+      const auto s = remesh_resolution(mesh_, rp);
+      row.splits = s.splits;
+      row.collapses = s.collapses;
+      // Split vertices sit on chords and merged ones moved by under half an edge, along the
+      // surface: their travel starts again from zero, and the next ED puts them on the edge.
+      travel_.assign(mesh_.positions.size(), 0.0);
+      stage = &seconds_.remesh;
+      break;
+    }
+    case Operation::CentroidSmoothing:
+    case Operation::LaplacianSmoothing:
+    case Operation::TangentialSmoothing: {
+      const auto s = smooth(mesh_, smoothing_params(op), &travel_, targets);
+      row.mean_move_mm = s.mean_move_mm;
+      row.max_move_mm = s.max_move_mm;
+      row.inverted = s.inverted;
+      inverted_total_ += s.inverted;
+      break;
+    }
+  }
+  row.seconds = watch.seconds();
+  *stage += row.seconds;
+  return record(row);
+}
+
+StepRow StepRunner::record(StepRow row) {
+  const Stopwatch watch;
+  const MeshQuality q = measure_quality(mesh_);
+  row.vertices = static_cast<int>(mesh_.positions.size());
+  row.triangles = static_cast<int>(mesh_.triangles.size());
+  row.mean_min_angle_deg = q.min_angle_deg.mean;
+  row.min_angle_deg = q.min_angle_deg.min;
+  row.mean_q_area = q.q_area.mean;
+  row.min_q_area = q.q_area.min;
+  row.mean_edge_mm = mean_edge_length(mesh_);
+  row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
+  seconds_.measure += watch.seconds();
+  rows_.push_back(row);
+  if (on_row_) on_row_(row);
+  return row;
+}
+
+SmoothingParams StepRunner::smoothing_params(Operation op) const {
+  SmoothingParams sp;
+  sp.kind = op == Operation::LaplacianSmoothing    ? SmoothingKind::Laplacian
+            : op == Operation::TangentialSmoothing ? SmoothingKind::Tangential
+                                                   : SmoothingKind::Centroid;
+  sp.threads = params_.threads;
+  return sp;
+}
+
+std::vector<Vec3> StepRunner::smoothing_targets_for(Operation op) {
+  const Stopwatch watch;
+  auto targets = smoothing_targets(mesh_, smoothing_params(op));
+  seconds_.smoothing += watch.seconds();
+  return targets;
+}
+
+bool StepRunner::smoothing_fits(const std::vector<Vec3>& target) const {
+  const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
+  for (std::size_t v = 0; v < target.size(); ++v)
+    if (travel_[v] + norm(target[v] - mesh_.positions[v]) > limit) return false;
+  return true;
+}
+
+}  // namespace refine

@@ -1,0 +1,43 @@
+#pragma once
+// Applies one operator at a time to the protocol's working mesh and records the row of the
+// step table after it (quality, inaccuracy, timings), tracking how far each vertex has
+// travelled since the last edge detection.
+#include <vector>
+
+#include "refine/protocol/protocol.h"
+
+namespace refine {
+
+class StepRunner {
+ public:
+  StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
+             const RowCallback& on_row);
+
+  // `targets`: for smoothing, the step's targets when the caller already computed them.
+  StepRow apply(Operation op, const std::vector<Vec3>* targets = nullptr);
+  // Measures the mesh as it is and appends the row.
+  StepRow record(StepRow row);
+
+  SmoothingParams smoothing_params(Operation op) const;
+  // The targets of one smoothing step (timed as smoothing).
+  std::vector<Vec3> smoothing_targets_for(Operation op);
+  // Would a smoothing step to these targets keep every vertex within the region of capture?
+  bool smoothing_fits(const std::vector<Vec3>& target) const;
+
+  const Mesh& mesh() const { return mesh_; }
+  const std::vector<StepRow>& rows() const { return rows_; }
+  int inverted_total() const { return inverted_total_; }
+  const StageSeconds& seconds() const { return seconds_; }
+
+ private:
+  Mesh mesh_;
+  const ScaleSpaceEdgeDetector& ed_;
+  const ProtocolParams& params_;
+  const RowCallback& on_row_;
+  std::vector<double> travel_;
+  std::vector<StepRow> rows_;
+  int inverted_total_ = 0;
+  StageSeconds seconds_;
+};
+
+}  // namespace refine
