@@ -8,6 +8,7 @@
 #include "test_support.h"
 
 using namespace refine;
+using refine::testing::expect_sound;
 using refine::testing::vertex_error;
 
 namespace {
@@ -31,19 +32,6 @@ Outcome run(const PhantomSpec& spec, double quality, double D = 3) {
   pp.target_quality = quality;
   Outcome o{run_protocol(initial, ed, pp), vertex_error(ed_only, spec.objects[0]).mean_abs};
   return o;
-}
-
-void expect_sound(const ProtocolResult& r, const char* what) {
-  SCOPED_TRACE(what);
-  EXPECT_NO_THROW(validate_mesh(r.mesh, what));
-  const auto topo = summarize_topology(r.mesh);
-  EXPECT_TRUE(topo.closed());
-  EXPECT_EQ(topo.genus, 0);
-  EXPECT_EQ(count_self_intersections(r.mesh), 0);
-  for (const auto& row : r.rows)
-    if (row.operation == "S_C") {
-      EXPECT_EQ(row.inverted, 0);
-    }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "test_support.h"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -11,6 +12,9 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 
 namespace refine::testing {
 
@@ -73,6 +77,19 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
   e.mean_abs /= n;
   e.signed_mean /= n;
   return e;
+}
+
+void expect_sound(const ProtocolResult& r, const char* what) {
+  SCOPED_TRACE(what);
+  EXPECT_NO_THROW(validate_mesh(r.mesh, what));
+  const auto topo = summarize_topology(r.mesh);
+  EXPECT_TRUE(topo.closed());
+  EXPECT_EQ(topo.genus, 0);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  for (const auto& row : r.rows)
+    if (row.operation.rfind("S_", 0) == 0) {
+      EXPECT_EQ(row.inverted, 0) << row.operation;
+    }
 }
 
 }  // namespace refine::testing

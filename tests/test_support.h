@@ -5,6 +5,7 @@
 
 #include "refine/mesh/mesh.h"
 #include "refine/phantom/phantom.h"
+#include "refine/protocol/protocol.h"
 
 namespace refine::testing {
 
@@ -33,5 +34,9 @@ struct SurfaceError {
 };
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
+
+// GoogleTest expectations on a protocol result: a valid closed genus-0 manifold without
+// self-intersections, and no smoothing step that inverted a triangle.
+void expect_sound(const ProtocolResult& r, const char* what);
 
 }  // namespace refine::testing

@@ -139,8 +139,12 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     Mesh best = run.mesh();
     double best_score = targets.score(last);
     int cycle = 0;
+    // With remeshing the vertex count must settle too: an RM step that changes it by at most
+    // 1 % says the resolution has reached its target (a few edges near the thresholds keep
+    // being split and collapsed in turn; that is not a change of resolution).
+    bool resolution_settled = !remeshing;
     while (true) {
-      if (targets.met(last)) {
+      if (targets.met(last) && resolution_settled) {
         result.target_reached = true;
         std::ostringstream m;
         m << "target " << targets.describe() << " reached after " << cycle << " cycle(s)";
@@ -157,6 +161,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       if (remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
+        resolution_settled = std::abs(rm.splits - rm.collapses) <= 0.01 * rm.vertices;
       }
       int steps = 0;
       double score_before = targets.score(run.rows().back());
@@ -167,7 +172,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         ++steps;
         // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
         const double score = targets.score(s);
-        if (targets.met(s) || score < score_before + 1e-6) break;
+        if ((targets.met(s) && resolution_settled) || score < score_before + 1e-6) break;
         score_before = score;
       }
       run.apply(Operation::EdgeDetection);
@@ -181,9 +186,12 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       // Remeshing changes the vertex count for a few cycles before it settles; give it
       // those cycles before calling a plateau.
       const bool settling = remeshing && cycle <= 3;
-      if (!targets.met(last) && !settling && score < previous + params.min_progress) {
+      if (!(targets.met(last) && resolution_settled) && !settling &&
+          score < previous + params.min_progress) {
         std::ostringstream m;
-        m << "no progress after cycle " << cycle << ": " << targets.missed(last)
+        m << "no progress after cycle " << cycle << ": "
+          << (targets.met(last) ? "the vertex count is still changing by over 1 % per cycle"
+                                : targets.missed(last))
           << "; swaps and smoothing"
           << (remeshing ? " with remeshing" : " without changing the vertex count")
           << " have plateaued";

@@ -1,0 +1,182 @@
+// Resolution control (RM), tangential smoothing (S_T) and the two-target protocol: issue 7.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
+#include "refine/ops/remesh.h"
+#include "refine/ops/smoothing.h"
+#include "refine/protocol/protocol.h"
+#include "test_support.h"
+
+using namespace refine;
+using refine::testing::expect_sound;
+using refine::testing::vertex_error;
+
+namespace {
+
+double mesh_area(const Mesh& m) {
+  double a = 0;
+  for (const auto& t : m.triangles)
+    a += 0.5 *
+         norm(cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
+  return a;
+}
+
+// Vertices of a closed genus-0 mesh of equilateral triangles with this edge over this area.
+double expected_vertices(double area, double edge) {
+  return area / (std::sqrt(3.0) / 4 * edge * edge) / 2 + 2;
+}
+
+struct RemeshRun {
+  ProtocolResult result;
+  double ed_only_mean_abs = 0;
+};
+
+RemeshRun remeshing_protocol(const PhantomSpec& spec, double D, double edge_mm, double quality,
+                       double min_angle) {
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = D;
+  const Mesh initial = initial_mesh(spec.objects[0], ms);
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = D;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  Mesh ed_only = initial;
+  ed.apply(ed_only);
+  ProtocolParams pp;
+  pp.target_quality = quality;
+  pp.target_min_angle_deg = min_angle;
+  pp.target_edge_mm = edge_mm > 0 ? edge_mm : mean_edge_length(initial);
+  pp.smoothing = SmoothingKind::Tangential;
+  return {run_protocol(initial, ed, pp), vertex_error(ed_only, spec.objects[0]).mean_abs};
+}
+
+}  // namespace
+
+TEST(Remesh, SplitsAndCollapsesKeepAValidClosedMesh) {
+  const Ellipsoid e = paper_sphere_spec().objects[0];
+  Mesh m = initial_mesh(e, InitialMeshSpec{});
+  const double L = mean_edge_length(m);
+  for (double target : {0.6 * L, 1.8 * L}) {
+    Mesh r = m;
+    RemeshParams p;
+    p.target_edge_mm = target;
+    const auto s = remesh_resolution(r, p);
+    EXPECT_NO_THROW(validate_mesh(r, "remeshed"));
+    const auto topo = summarize_topology(r);
+    EXPECT_TRUE(topo.closed());
+    EXPECT_EQ(topo.genus, 0);
+    EXPECT_EQ(topo.components, 1);
+    if (target < L) {
+      EXPECT_GT(s.splits, 0);
+      EXPECT_GT(r.positions.size(), m.positions.size());
+    } else {
+      EXPECT_GT(s.collapses, 0);
+      EXPECT_LT(r.positions.size(), m.positions.size());
+    }
+    EXPECT_EQ(s.vertices_after, static_cast<int>(r.positions.size()));
+  }
+}
+
+TEST(Remesh, TetrahedronCannotCollapse) {
+  // Every collapse of a tetrahedron violates the link condition (it would leave two
+  // triangles glued back to back); the operator must refuse them all.
+  Mesh t;
+  t.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  t.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+  RemeshParams p;
+  p.target_edge_mm = 100;
+  const auto s = remesh_resolution(t, p);
+  EXPECT_EQ(s.collapses, 0);
+  EXPECT_EQ(t.positions.size(), 4u);
+  EXPECT_NO_THROW(validate_mesh(t, "tetrahedron"));
+}
+
+TEST(Smoothing, TangentialMovesStayInTheTangentPlane) {
+  const Ellipsoid e = paper_sphere_spec().objects[0];
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 0;  // on the sphere, jittered along it
+  const Mesh m = initial_mesh(e, ms);
+  SmoothingParams tangential, centroid;
+  tangential.kind = SmoothingKind::Tangential;
+  const auto t = smoothing_targets(m, tangential);
+  const auto c = smoothing_targets(m, centroid);
+  double radial_t = 0, radial_c = 0;
+  for (std::size_t v = 0; v < m.positions.size(); ++v) {
+    radial_t += std::abs(norm(t[v] - e.centre) - 12.5);
+    radial_c += std::abs(norm(c[v] - e.centre) - 12.5);
+  }
+  radial_t /= static_cast<double>(m.positions.size());
+  radial_c /= static_cast<double>(m.positions.size());
+  std::printf("off the sphere after one step: tangential %.4f mm, centroid %.4f mm\n", radial_t,
+              radial_c);
+  // S_C shrinks the sphere by a fraction of the edge; S_T leaves only the second-order
+  // lift of a tangent move off a curved surface.
+  EXPECT_LT(radial_t, 0.25 * radial_c);
+}
+
+TEST(Protocol, RemeshingReachesBothTargetsKeepingAccuracy) {
+  struct Case {
+    const char* name;
+    PhantomSpec spec;
+    double D;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"clean sphere", paper_sphere_spec(), 3});
+  cases.push_back({"noisy sphere", paper_sphere_spec(), 3});
+  cases.back().spec.noise_sigma = 10;
+  PhantomSpec ell;
+  ell.size = {80, 80, 40};
+  ell.spacing = {0.8, 0.8, 2.0};
+  ell.origin = {-31.7, 12.25, 100.5};
+  Ellipsoid e;
+  e.centre =
+      Volume(ell.size, ell.spacing, ell.origin, ell.direction).index_to_world({39.5, 39.5, 19.5});
+  e.semi_axes = {18, 13, 24};
+  ell.objects = {e};
+  cases.push_back({"anisotropic ellipsoid", ell, 4});
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    const RemeshRun run = remeshing_protocol(c.spec, c.D, 0, 0.95, 30);
+    const auto& r = run.result;
+    EXPECT_TRUE(r.target_reached) << r.stop_reason;
+    expect_sound(r, c.name);
+    const double voxel = c.spec.spacing.x > c.spec.spacing.z ? c.spec.spacing.x : c.spec.spacing.z;
+    const double err = vertex_error(r.mesh, c.spec.objects[0]).mean_abs / voxel;
+    const double ed_err = run.ed_only_mean_abs / voxel;
+    const double edge = r.initial_mean_edge_mm;
+    const double expected = expected_vertices(mesh_area(r.mesh), edge);
+    std::printf(
+        "%s: q %.4f, min angle %.2f, |d| %.4f voxel (ED alone %.4f), %zu vertices for "
+        "%.0f expected\n",
+        c.name, r.final_quality.q_area.mean, r.final_quality.min_angle_deg.min, err, ed_err,
+        r.mesh.positions.size(), expected);
+    EXPECT_GE(r.final_quality.q_area.mean, 0.95);
+    EXPECT_GE(r.final_quality.min_angle_deg.min, 30);
+    EXPECT_LE(err, ed_err + 0.005);
+    EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), expected, 0.15 * expected);
+    EXPECT_EQ(r.rows[r.rows.size() - 2].operation, "ED");  // accuracy is ED's last word
+  }
+}
+
+TEST(Protocol, VertexCountFollowsTheTargetEdgeLength) {
+  for (double edge : {1.6, 3.0}) {
+    const RemeshRun run = remeshing_protocol(paper_sphere_spec(), 3, edge, 0.9, 0);
+    const auto& r = run.result;
+    EXPECT_TRUE(r.target_reached) << r.stop_reason;
+    const double expected = expected_vertices(4 * M_PI * 12.5 * 12.5, edge);
+    std::printf("edge %.1f mm: %zu vertices for %.0f expected, mean edge %.3f mm\n", edge,
+                r.mesh.positions.size(), expected, r.final_mean_edge_mm);
+    EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), expected, 0.15 * expected);
+    EXPECT_NEAR(r.final_mean_edge_mm, edge, 0.15 * edge);
+  }
+}
+
+TEST(Protocol, UnreachableAngleTargetIsNamed) {
+  const RemeshRun run = remeshing_protocol(paper_sphere_spec(), 3, 0, 0.8, 55);
+  EXPECT_FALSE(run.result.target_reached);
+  EXPECT_NE(run.result.stop_reason.find("min angle"), std::string::npos) << run.result.stop_reason;
+  expect_sound(run.result, "unreachable angle");
+}
