@@ -13,25 +13,12 @@ using refine::testing::vertex_error;
 
 namespace {
 
-struct Outcome {
-  ProtocolResult result;
-  double ed_only_mean_abs = 0;
-};
+using Outcome = refine::testing::PhantomRun;
 
 Outcome run(const PhantomSpec& spec, double quality, double D = 3) {
-  const Volume v = render_phantom(spec);
-  InitialMeshSpec ms;
-  ms.max_deviation_mm = D;
-  const Mesh initial = initial_mesh(spec.objects[0], ms);
-  EdgeDetectorParams ep;
-  ep.max_distance_mm = D;
-  const ScaleSpaceEdgeDetector ed(v, ep);
-  Mesh ed_only = initial;
-  ed.apply(ed_only);
   ProtocolParams pp;
   pp.target_quality = quality;
-  Outcome o{run_protocol(initial, ed, pp), vertex_error(ed_only, spec.objects[0]).mean_abs};
-  return o;
+  return refine::testing::run_protocol_on_phantom(spec, D, pp);
 }
 
 }  // namespace

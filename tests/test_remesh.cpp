@@ -29,28 +29,16 @@ double expected_vertices(double area, double edge) {
   return area / (std::sqrt(3.0) / 4 * edge * edge) / 2 + 2;
 }
 
-struct RemeshRun {
-  ProtocolResult result;
-  double ed_only_mean_abs = 0;
-};
+using RemeshRun = refine::testing::PhantomRun;
 
 RemeshRun remeshing_protocol(const PhantomSpec& spec, double D, double edge_mm, double quality,
-                       double min_angle) {
-  const Volume v = render_phantom(spec);
-  InitialMeshSpec ms;
-  ms.max_deviation_mm = D;
-  const Mesh initial = initial_mesh(spec.objects[0], ms);
-  EdgeDetectorParams ep;
-  ep.max_distance_mm = D;
-  const ScaleSpaceEdgeDetector ed(v, ep);
-  Mesh ed_only = initial;
-  ed.apply(ed_only);
+                             double min_angle) {
   ProtocolParams pp;
   pp.target_quality = quality;
   pp.target_min_angle_deg = min_angle;
-  pp.target_edge_mm = edge_mm > 0 ? edge_mm : mean_edge_length(initial);
+  pp.target_edge_mm = edge_mm;
   pp.smoothing = SmoothingKind::Tangential;
-  return {run_protocol(initial, ed, pp), vertex_error(ed_only, spec.objects[0]).mean_abs};
+  return refine::testing::run_protocol_on_phantom(spec, D, pp, edge_mm == 0);
 }
 
 }  // namespace

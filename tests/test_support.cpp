@@ -15,6 +15,7 @@
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/remesh.h"
 
 namespace refine::testing {
 
@@ -77,6 +78,21 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
   e.mean_abs /= n;
   e.signed_mean /= n;
   return e;
+}
+
+PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolParams params,
+                                   bool edge_from_input) {
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = D;
+  const Mesh initial = initial_mesh(spec.objects[0], ms);
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = D;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  Mesh ed_only = initial;
+  ed.apply(ed_only);
+  if (edge_from_input) params.target_edge_mm = mean_edge_length(initial);
+  return {run_protocol(initial, ed, params), vertex_error(ed_only, spec.objects[0]).mean_abs};
 }
 
 void expect_sound(const ProtocolResult& r, const char* what) {

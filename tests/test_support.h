@@ -35,6 +35,16 @@ struct SurfaceError {
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
 
+// The protocol on a phantom's first object from its poor initial mesh (deviation D), and
+// what one ED step alone achieves from the same mesh (mean |d| to the truth, mm).
+struct PhantomRun {
+  ProtocolResult result;
+  double ed_only_mean_abs = 0;
+};
+// `edge_from_input`: set the target edge length to the initial mesh's mean edge length.
+PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolParams params,
+                                   bool edge_from_input = false);
+
 // GoogleTest expectations on a protocol result: a valid closed genus-0 manifold without
 // self-intersections, and no smoothing step that inverted a triangle.
 void expect_sound(const ProtocolResult& r, const char* what);
