@@ -48,6 +48,8 @@ add_library(refine_core
   src/refine/protocol/step_runner.cpp
   src/refine/protocol/report.cpp
   src/refine/phantom/phantom.cpp
+  src/refine/phantom/mesh_spoiling.cpp
+  src/refine/phantom/torus.cpp
 )
 target_include_directories(refine_core PUBLIC src)
 target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})

@@ -7,6 +7,7 @@
 #include "refine/mesh/topology.h"
 #include "refine/ops/remesh.h"
 #include "refine/ops/smoothing.h"
+#include "refine/phantom/torus.h"
 #include "refine/protocol/protocol.h"
 #include "test_support.h"
 
@@ -167,4 +168,60 @@ TEST(Protocol, UnreachableAngleTargetIsNamed) {
   EXPECT_FALSE(run.result.target_reached);
   EXPECT_NE(run.result.stop_reason.find("min angle"), std::string::npos) << run.result.stop_reason;
   expect_sound(run.result, "unreachable angle");
+}
+
+namespace {
+
+// A torus (R 20, r 7 voxels) tilted out of the grid axes, blurred, biased and noisy.
+PhantomSpec biased_torus(Torus& t) {
+  PhantomSpec spec;
+  spec.size = {80, 80, 50};
+  spec.psf_sigma_mm = 1;
+  spec.bias_amplitude = 0.2;
+  spec.noise_sigma = 5;
+  spec.subsamples = 6;
+  const double c = std::cos(0.4), s = std::sin(0.4);
+  t.centre = {39.5, 39.5, 24.5};
+  t.rotation = Mat3{{{1, 0, 0}, {0, c, -s}, {0, s, c}}};
+  t.major_radius = 20;
+  t.minor_radius = 7;
+  spec.tori = {t};
+  return spec;
+}
+
+}  // namespace
+
+TEST(Protocol, BiasedTorusKeepsGenusAndReachesBothTargets) {
+  Torus t;
+  const PhantomSpec spec = biased_torus(t);
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 3;
+  const Mesh initial = initial_mesh(t, ms);
+  ASSERT_EQ(summarize_topology(initial).genus, 1);
+  EXPECT_LE(vertex_error(initial, t).max_abs, 3 + 1e-9);
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  ep.psf_sigma_mm = 1;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  Mesh ed_only = initial;
+  ed.apply(ed_only);
+  const auto e_ed = vertex_error(ed_only, t);
+  ProtocolParams pp;
+  pp.target_quality = 0.95;
+  pp.target_min_angle_deg = 30;
+  pp.target_edge_mm = mean_edge_length(initial);
+  pp.smoothing = SmoothingKind::Tangential;
+  const auto r = run_protocol(initial, ed, pp);
+  const auto e = vertex_error(r.mesh, t);
+  std::printf(
+      "biased torus: ED alone |d| %.4f signed %.4f; remeshed q %.4f min angle %.2f "
+      "|d| %.4f voxel, %zu -> %zu vertices\n",
+      e_ed.mean_abs, e_ed.signed_mean, r.final_quality.q_area.mean,
+      r.final_quality.min_angle_deg.min, e.mean_abs, initial.positions.size(),
+      r.mesh.positions.size());
+  EXPECT_LE(e_ed.mean_abs, 0.03);
+  EXPECT_TRUE(r.target_reached) << r.stop_reason;
+  expect_sound(r, "biased torus", 1);
+  EXPECT_LE(e.mean_abs, e_ed.mean_abs + 0.005);
 }

@@ -16,6 +16,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/remesh.h"
+#include "refine/phantom/torus.h"
 
 namespace refine::testing {
 
@@ -66,7 +67,9 @@ void write_text(const std::string& path, const std::string& text) {
   out << text;
 }
 
-SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
+namespace {
+template <typename Shape>
+SurfaceError surface_error(const Mesh& mesh, const Shape& truth) {
   SurfaceError e;
   for (const auto& p : mesh.positions) {
     const double d = signed_distance(truth, p);
@@ -78,6 +81,14 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
   e.mean_abs /= n;
   e.signed_mean /= n;
   return e;
+}
+}  // namespace
+
+SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
+  return surface_error(mesh, truth);
+}
+SurfaceError vertex_error(const Mesh& mesh, const Torus& truth) {
+  return surface_error(mesh, truth);
 }
 
 PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolParams params,
@@ -95,12 +106,12 @@ PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolPa
   return {run_protocol(initial, ed, params), vertex_error(ed_only, spec.objects[0]).mean_abs};
 }
 
-void expect_sound(const ProtocolResult& r, const char* what) {
+void expect_sound(const ProtocolResult& r, const char* what, int genus) {
   SCOPED_TRACE(what);
   EXPECT_NO_THROW(validate_mesh(r.mesh, what));
   const auto topo = summarize_topology(r.mesh);
   EXPECT_TRUE(topo.closed());
-  EXPECT_EQ(topo.genus, 0);
+  EXPECT_EQ(topo.genus, genus);
   EXPECT_EQ(count_self_intersections(r.mesh), 0);
   for (const auto& row : r.rows)
     if (row.operation.rfind("S_", 0) == 0) {

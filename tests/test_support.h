@@ -34,6 +34,7 @@ struct SurfaceError {
 };
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
+SurfaceError vertex_error(const Mesh& mesh, const Torus& truth);
 
 // The protocol on a phantom's first object from its poor initial mesh (deviation D), and
 // what one ED step alone achieves from the same mesh (mean |d| to the truth, mm).
@@ -47,6 +48,6 @@ PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolPa
 
 // GoogleTest expectations on a protocol result: a valid closed genus-0 manifold without
 // self-intersections, and no smoothing step that inverted a triangle.
-void expect_sound(const ProtocolResult& r, const char* what);
+void expect_sound(const ProtocolResult& r, const char* what, int genus = 0);
 
 }  // namespace refine::testing

@@ -3,29 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <random>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/phantom/mesh_spoiling.h"
+#include "refine/phantom/torus.h"
 
 namespace refine {
 namespace {
 
-// Deterministic across standard libraries (std::normal_distribution is not).
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double uniform() { return (engine_() >> 11) * (1.0 / 9007199254740992.0); }
-  double normal() {
-    double u1 = uniform();
-    while (u1 <= 0) u1 = uniform();
-    const double u2 = uniform();
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
+using phantom_detail::random_convex_flips;
+using phantom_detail::Rng;
 
 // Separable Gaussian blur in place, sigma in voxels per axis, borders replicated.
 void blur(Volume& v, const Vec3& sigma_vox) {
@@ -153,6 +141,7 @@ Volume render_phantom(const PhantomSpec& spec) {
   Volume v(spec.size, spec.spacing, spec.origin, spec.direction);
   std::fill(v.data().begin(), v.data().end(), 0.0f);
   for (const auto& e : spec.objects) add_partial_volume(spec, e, v.data());
+  for (const auto& t : spec.tori) add_torus_partial_volume(spec, t, v.data());
   // Bias multiplies the object before the PSF blurs it, as a receive-coil sensitivity does.
   const auto& size = spec.size;
   for (int k = 0; k < size[2]; ++k)
@@ -264,50 +253,7 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     m.triangles = std::move(next);
   }
   Rng rng(spec.seed);
-  // Random legal edge flips spoil the valences (an icosphere has 6 almost everywhere), so
-  // that the edge swapper has real work, as on marching-cubes or hand-made meshes.
-  {
-    std::map<std::pair<int, int>, int> face_of;  // directed edge -> face
-    auto add_edges = [&](int face) {
-      for (int q = 0; q < 3; ++q)
-        face_of[{m.triangles[face][q], m.triangles[face][(q + 1) % 3]}] = face;
-    };
-    auto drop_edges = [&](int face) {
-      for (int q = 0; q < 3; ++q)
-        face_of.erase({m.triangles[face][q], m.triangles[face][(q + 1) % 3]});
-    };
-    for (std::size_t f = 0; f < m.triangles.size(); ++f) add_edges(static_cast<int>(f));
-    std::vector<int> valence(m.positions.size(), 0);
-    for (const auto& [edge, face] : face_of) ++valence[edge.first];
-    const int flips = static_cast<int>(spec.flip_fraction * m.triangles.size() * 1.5);
-    for (int k = 0; k < flips; ++k) {
-      const int f = static_cast<int>(rng.uniform() * m.triangles.size());
-      const int c = static_cast<int>(rng.uniform() * 3) % 3;
-      const int a = m.triangles[f][c], b = m.triangles[f][(c + 1) % 3];
-      const int x = m.triangles[f][(c + 2) % 3];
-      const auto g_it = face_of.find({b, a});
-      if (g_it == face_of.end()) continue;
-      const int g = g_it->second;
-      int y = -1;
-      for (int d : m.triangles[g])
-        if (d != a && d != b) y = d;
-      if (valence[a] <= 4 || valence[b] <= 4 || face_of.count({x, y}) || face_of.count({y, x}))
-        continue;
-      // Only convex quads: the new triangles must face the way the old ones did.
-      const auto& P = m.positions;
-      const Vec3 n_old = cross(P[b] - P[a], P[x] - P[a]) + cross(P[a] - P[b], P[y] - P[b]);
-      if (dot(cross(P[a] - P[x], P[y] - P[x]), n_old) <= 0 ||
-          dot(cross(P[b] - P[y], P[x] - P[y]), n_old) <= 0)
-        continue;
-      drop_edges(f);
-      drop_edges(g);
-      m.triangles[f] = {x, a, y};
-      m.triangles[g] = {y, b, x};
-      add_edges(f);
-      add_edges(g);
-      --valence[a], --valence[b], ++valence[x], ++valence[y];
-    }
-  }
+  random_convex_flips(m, spec.flip_fraction, rng);
   const double edge = 1.1 / std::pow(2.0, spec.subdivisions);  // unit-sphere edge length
   // Tangential jitter on the unit sphere; a vertex whose jitter folds a triangle over keeps
   // its place, so that the mesh is poor but a valid embedded surface.

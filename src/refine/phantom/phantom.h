@@ -19,6 +19,15 @@ struct Ellipsoid {
   double intensity = 100;  // added to the background inside
 };
 
+// A genus-1 object with convex and saddle-shaped parts (functions in torus.h).
+struct Torus {
+  Vec3 centre;                  // world mm
+  Mat3 rotation = identity3();  // its axis is the third column
+  double major_radius = 20;     // centre to tube centre, mm
+  double minor_radius = 6;      // tube radius, mm
+  double intensity = 100;       // added to the background inside
+};
+
 struct PhantomSpec {
   std::array<int, 3> size{100, 100, 100};
   Vec3 spacing{1, 1, 1};
@@ -26,6 +35,7 @@ struct PhantomSpec {
   Mat3 direction = identity3();
   double background = 0;
   std::vector<Ellipsoid> objects;  // must not overlap
+  std::vector<Torus> tori;         // nor these
   double psf_sigma_mm = 0;         // Gaussian point-spread function
   double bias_amplitude = 0;       // b = 1 + A sin(pi (2 xi + eta - 1)), xi, eta in [0, 1]
   double noise_sigma = 0;          // additive Gaussian noise, intensity units
