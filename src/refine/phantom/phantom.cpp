@@ -7,6 +7,7 @@
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/phantom/mesh_spoiling.h"
+#include "refine/phantom/row_coverage.h"
 #include "refine/phantom/torus.h"
 
 namespace refine {
@@ -14,6 +15,7 @@ namespace {
 
 using phantom_detail::random_convex_flips;
 using phantom_detail::Rng;
+using phantom_detail::RowCoverage;
 
 // Separable Gaussian blur in place, sigma in voxels per axis, borders replicated.
 void blur(Volume& v, const Vec3& sigma_vox) {
@@ -54,8 +56,8 @@ void blur(Volume& v, const Vec3& sigma_vox) {
 
 // Adds intensity * (fraction of each voxel inside e) to the voxels. Along grid axis 0 the
 // chord of each sub-row through the quadric is exact; over axes 1 and 2 a midpoint rule.
-// Each row accumulates in double and is added to the float voxels once, so a 512^3
-// phantom needs no volume-sized double buffer.
+// Each row accumulates in double and is added to the float voxels once (RowCoverage), so a
+// 512^3 phantom needs no volume-sized double buffer.
 void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector<float>& voxels) {
   const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
   // Quadric in index space u: q(u) = (A u + b)^T M (A u + b) - 1 with A = D S, b = o - c,
@@ -78,13 +80,10 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
   const int N = spec.subsamples;
   const double w = 1.0 / (N * N);
   const auto& size = spec.size;
-  std::vector<double> diff(size[0] + 2), acc(size[0]);
+  RowCoverage coverage(size[0]);
   for (int k = 0; k < size[2]; ++k)
     for (int j = 0; j < size[1]; ++j) {
-      std::fill(diff.begin(), diff.end(), 0.0);
-      std::fill(acc.begin(), acc.end(), 0.0);
-      bool any = false;
-      const std::size_t row = grid.offset(0, j, k);
+      coverage.clear();
       for (int sj = 0; sj < N; ++sj)
         for (int sk = 0; sk < N; ++sk) {
           const double uy = j - 0.5 + (sj + 0.5) / N, uz = k - 0.5 + (sk + 0.5) / N;
@@ -97,26 +96,9 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
           if (disc <= 0) continue;
           const double sq = std::sqrt(disc);
           const double x0 = (-qb - sq) / (2 * qa), x1 = (-qb + sq) / (2 * qa);
-          const double lo = std::max(x0, -0.5), hi = std::min(x1, size[0] - 0.5);
-          if (hi <= lo) continue;
-          any = true;
-          const int i0 = static_cast<int>(std::floor(lo + 0.5));
-          const int i1 = std::min(static_cast<int>(std::floor(hi + 0.5)), size[0] - 1);
-          if (i0 == i1) {
-            acc[i0] += w * e.intensity * (hi - lo);
-            continue;
-          }
-          acc[i0] += w * e.intensity * (i0 + 0.5 - lo);
-          acc[i1] += w * e.intensity * (hi - (i1 - 0.5));
-          diff[i0 + 1] += w;  // full voxels i0+1 .. i1-1
-          diff[i1] -= w;
+          coverage.add(std::max(x0, -0.5), std::min(x1, size[0] - 0.5), w);
         }
-      if (!any) continue;
-      double run = 0;
-      for (int i = 0; i < size[0]; ++i) {
-        run += diff[i];
-        voxels[row + i] += static_cast<float>(acc[i] + run * e.intensity);
-      }
+      coverage.flush(voxels, grid.offset(0, j, k), e.intensity);
     }
 }
 

@@ -6,32 +6,18 @@
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/phantom/mesh_spoiling.h"
+#include "refine/phantom/row_coverage.h"
 
 namespace refine {
 namespace {
 
 using phantom_detail::random_convex_flips;
 using phantom_detail::Rng;
+using phantom_detail::RowCoverage;
 
 double local_distance(const Torus& t, const Vec3& local) {
   const double q = std::hypot(local.x, local.y) - t.major_radius;
   return std::hypot(q, local.z) - t.minor_radius;
-}
-
-// Coverage of [lo, hi] (index units along axis 0) added to the voxels of one row: partial
-// voxels at the ends in `acc`, full ones through the running sum `diff`.
-void add_interval(double lo, double hi, double weight, std::vector<double>& acc,
-                  std::vector<double>& diff) {
-  const int i0 = static_cast<int>(std::floor(lo + 0.5));
-  const int i1 = static_cast<int>(std::floor(hi + 0.5));
-  if (i0 == i1) {
-    acc[i0] += weight * (hi - lo);
-    return;
-  }
-  acc[i0] += weight * (i0 + 0.5 - lo);
-  acc[i1] += weight * (hi - (i1 - 0.5));
-  diff[i0 + 1] += weight;
-  diff[i1] -= weight;
 }
 
 }  // namespace
@@ -51,12 +37,10 @@ void add_torus_partial_volume(const PhantomSpec& spec, const Torus& t, std::vect
   // Bracketing step along a row: a chord shorter than this (a grazing sub-row) is missed,
   // which moves no edge measurably.
   const double step = std::min(0.5, 0.25 * t.minor_radius / spec.spacing.x);
-  std::vector<double> diff(size[0] + 2), acc(size[0]);
+  RowCoverage coverage(size[0]);
   for (int k = 0; k < size[2]; ++k)
     for (int j = 0; j < size[1]; ++j) {
-      std::fill(diff.begin(), diff.end(), 0.0);
-      std::fill(acc.begin(), acc.end(), 0.0);
-      bool any = false;
+      coverage.clear();
       for (int sj = 0; sj < N; ++sj)
         for (int sk = 0; sk < N; ++sk) {
           const double uy = j - 0.5 + (sj + 0.5) / N, uz = k - 0.5 + (sk + 0.5) / N;
@@ -90,25 +74,13 @@ void add_torus_partial_volume(const PhantomSpec& spec, const Torus& t, std::vect
             const double x = s == steps ? hi : lo + s * step;
             const double fx = f(x);
             if (f_prev >= 0 && fx < 0) enter = root(x_prev, x);
-            if (f_prev < 0 && fx >= 0) {
-              add_interval(enter, root(x_prev, x), w, acc, diff);
-              any = true;
-            }
+            if (f_prev < 0 && fx >= 0) coverage.add(enter, root(x_prev, x), w);
             x_prev = x;
             f_prev = fx;
           }
-          if (f_prev < 0) {
-            add_interval(enter, hi, w, acc, diff);
-            any = true;
-          }
+          if (f_prev < 0) coverage.add(enter, hi, w);
         }
-      if (!any) continue;
-      double run = 0;
-      const std::size_t row = grid.offset(0, j, k);
-      for (int i = 0; i < size[0]; ++i) {
-        run += diff[i];
-        voxels[row + i] += static_cast<float>((acc[i] + run) * t.intensity);
-      }
+      coverage.flush(voxels, grid.offset(0, j, k), t.intensity);
     }
 }
 

@@ -1,0 +1,55 @@
+#pragma once
+// Partial-volume bookkeeping for one grid row along axis 0: the renderers find where each
+// sub-row enters and leaves an object (exact chords) and add those intervals here; the row
+// is added to the voxels once, from double accumulators.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace refine::phantom_detail {
+
+class RowCoverage {
+ public:
+  explicit RowCoverage(int n) : n_(n), diff_(n + 2), acc_(n) {}
+
+  void clear() {
+    std::fill(diff_.begin(), diff_.end(), 0.0);
+    std::fill(acc_.begin(), acc_.end(), 0.0);
+    any_ = false;
+  }
+
+  // Adds `weight` times the covered length of [lo, hi] (index units, within
+  // [-0.5, n - 0.5]) to each voxel of the row.
+  void add(double lo, double hi, double weight) {
+    if (!(hi > lo)) return;
+    any_ = true;
+    const int i0 = std::clamp(static_cast<int>(std::floor(lo + 0.5)), 0, n_ - 1);
+    const int i1 = std::clamp(static_cast<int>(std::floor(hi + 0.5)), 0, n_ - 1);
+    if (i0 == i1) {
+      acc_[i0] += weight * (hi - lo);
+      return;
+    }
+    acc_[i0] += weight * (i0 + 0.5 - lo);
+    acc_[i1] += weight * (hi - (i1 - 0.5));
+    diff_[i0 + 1] += weight;  // full voxels i0+1 .. i1-1
+    diff_[i1] -= weight;
+  }
+
+  // voxels[row + i] += intensity * coverage of voxel i.
+  void flush(std::vector<float>& voxels, std::size_t row, double intensity) const {
+    if (!any_) return;
+    double run = 0;
+    for (int i = 0; i < n_; ++i) {
+      run += diff_[i];
+      voxels[row + i] += static_cast<float>((acc_[i] + run) * intensity);
+    }
+  }
+
+ private:
+  int n_;
+  std::vector<double> diff_, acc_;
+  bool any_ = false;
+};
+
+}  // namespace refine::phantom_detail
