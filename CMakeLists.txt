@@ -39,6 +39,7 @@ add_library(refine_core
   src/refine/mesh/mesh_write.cpp
   src/refine/mesh/mesh_checks.cpp
   src/refine/mesh/topology.cpp
+  src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
   src/refine/ops/edge_swap.cpp
   src/refine/ops/smoothing.cpp
@@ -46,6 +47,7 @@ add_library(refine_core
   src/refine/quality/quality.cpp
   src/refine/protocol/protocol.cpp
   src/refine/protocol/step_runner.cpp
+  src/refine/protocol/mesh_from_scan.cpp
   src/refine/protocol/report.cpp
   src/refine/phantom/phantom.cpp
   src/refine/phantom/mesh_spoiling.cpp
@@ -71,7 +73,8 @@ target_include_directories(refine_itkio SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDC
 target_compile_options(refine_itkio PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} ${GDCM_COMMON_LIBRARY})
 
-add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp)
+add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
+                           apps/refine-mesh/input_mesh.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 

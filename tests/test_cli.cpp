@@ -134,3 +134,36 @@ TEST_F(Cli, FailedWriteLeavesExistingOutputIntact) {
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_EQ(read_text(out), "precious");
 }
+
+TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
+  const std::string out = dir_ + "/from_threshold.off", report = dir_ + "/from_threshold.json";
+  auto r = run_refine_mesh(vol() + " --init-threshold 50 --quality 0.95 --min-angle 30 -o " + out +
+                           " --report " + report);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("iso-surface of"), std::string::npos) << r.output;
+  EXPECT_TRUE(file_exists(out));
+  EXPECT_NE(read_text(report).find("\"genus\": 0"), std::string::npos);
+
+  ASSERT_EQ(run_make_phantom("-o " + dir_ + "/labels.nrrd --contrast 3 --short").exit_code, 0);
+  const std::string from_labels = dir_ + "/from_labels.ply";
+  r = run_refine_mesh(vol() + " --init-labels " + dir_ + "/labels.nrrd --label 3 -o " +
+                      from_labels);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(file_exists(from_labels));
+  expect_failure(vol() + " --init-labels " + dir_ + "/labels.nrrd --label 7", 2, "label 7",
+                 dir_ + "/no_label.off");
+  expect_failure(vol() + " --init-threshold 1000", 2, "no voxel", dir_ + "/nothing.off");
+  expect_failure(vol() + " " + mesh() + " --init-threshold 50", 1, "exactly one",
+                 dir_ + "/both.off");
+  expect_failure(vol() + " --init-labels " + dir_ + "/labels.nrrd", 1, "--label",
+                 dir_ + "/nolabel.off");
+  expect_failure(vol(), 1, "exactly one", dir_ + "/none.off");
+}
+
+TEST_F(Cli, UnreachableAngleTargetExitsThreeNamingIt) {
+  const std::string out = dir_ + "/angle.off";
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " --remesh --min-angle 55 -o " + out);
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("min angle"), std::string::npos) << r.output;
+  EXPECT_TRUE(file_exists(out));
+}

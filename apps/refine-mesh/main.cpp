@@ -8,6 +8,7 @@
 #include <iostream>
 #include <new>
 
+#include "input_mesh.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_checks.h"
@@ -62,14 +63,11 @@ int run(const RunConfig& c) {
             volume.size()[0], volume.size()[1], volume.size()[2], volume.spacing().x,
             volume.spacing().y, volume.spacing().z);
   const auto t_mesh = std::chrono::steady_clock::now();
-  Mesh mesh = read_mesh(c.mesh_path);
-  if (const int dropped = remove_unreferenced_vertices(mesh))
-    log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
-  validate_mesh(mesh, c.mesh_path);
-  check_mesh_inside_volume(mesh, volume, c.mesh_path);
+  const InputMesh input = load_input_mesh(c, volume);
+  const Mesh& mesh = input.mesh;
   const TopologySummary topo = summarize_topology(mesh);
   const double read_mesh_s = since(t_mesh);
-  log->info("mesh {}: {} vertices, {} triangles, {} component(s), genus {}{}", c.mesh_path,
+  log->info("mesh {}: {} vertices, {} triangles, {} component(s), genus {}{}", input.name,
             topo.vertices, topo.triangles, topo.components, topo.genus,
             topo.closed() ? "" : ", open");
 
@@ -79,12 +77,13 @@ int run(const RunConfig& c) {
   if (!c.steps.empty()) pp.explicit_steps = parse_steps(c.steps);
   const bool uses_rm = std::find(pp.explicit_steps.begin(), pp.explicit_steps.end(),
                                  Operation::Remesh) != pp.explicit_steps.end();
-  if (c.remesh || uses_rm) {
-    // Derived from the input, never an absolute constant: the mesh's own resolution.
-    pp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : mean_edge_length(mesh);
+  if (c.remesh || uses_rm || input.from_scan) {
+    pp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : input.default_edge_mm;
     if (!c.smoothing_given) pp.smoothing = SmoothingKind::Tangential;
     log->info("remeshing to edge length {:.4g} mm{}", pp.target_edge_mm,
-              c.edge_length_mm > 0 ? "" : " (the input's mean)");
+              c.edge_length_mm > 0 ? ""
+              : input.from_scan    ? " (2 voxel lengths)"
+                                   : " (the input's mean)");
   }
   const ScaleSpaceEdgeDetector detector(volume, ep);
   log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
@@ -125,7 +124,7 @@ int run(const RunConfig& c) {
   if (!c.report_path.empty()) {
     std::vector<std::pair<std::string, std::string>> params = {
         {"volume", json_string(c.volume_path)},
-        {"mesh", json_string(c.mesh_path)},
+        {"mesh", json_string(input.name)},
         {"output", json_string(c.output_path)},
         {"quality", std::to_string(pp.target_quality)},
         {"max_distance_mm", std::to_string(ep.max_distance_mm)},

@@ -22,8 +22,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
       ->required();
   app.add_option("MESH", c.mesh_path,
                  "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply or .stl; a closed or\n"
-                 "open 2-manifold, consistently oriented. Polygons are fan-triangulated.")
-      ->required();
+                 "open 2-manifold, consistently oriented. Polygons are fan-triangulated.\n"
+                 "Leave out with --init-threshold or --init-labels.");
   app.add_option("-o,--output", c.output_path,
                  "Output mesh; the format follows the extension (.off, .obj, .ply, .stl)")
       ->required();
@@ -41,6 +41,18 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"
                  "SL Laplacian smoothing, ST tangential smoothing, RM split/collapse to\n"
                  "--edge-length)");
+  app.add_option("--init-threshold", c.init_threshold,
+                 "No MESH: start from the iso-surface of VOLUME at this value (inside: values\n"
+                 ">= it; <= with --polarity dark-inside), a closed 2-manifold coarsened to\n"
+                 "--edge-length (default 2 voxel lengths); implies --remesh");
+  app.add_option("--init-labels", c.init_labels_path,
+                 "No MESH: start from the surface of --label N in this label map (any\n"
+                 "geometry, in the same world space); implies --remesh");
+  app.add_option("--label", c.init_label, "The label value for --init-labels");
+  std::map<std::string, bool> components{{"largest", false}, {"all", true}};
+  app.add_option("--init-components", c.init_all_components,
+                 "With --init-*: keep the largest connected surface (default) or all")
+      ->transform(CLI::CheckedTransformer(components, CLI::ignore_case));
   app.add_option("--min-angle", c.protocol.target_min_angle_deg,
                  "Also require every triangle's smallest angle to reach this (degrees); the\n"
                  "protocol stops when both targets hold, or exits 3 naming the one it missed")
@@ -120,6 +132,17 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   c.smoothing_given = app.count("--smoothing") > 0;
+  const int sources =
+      !c.mesh_path.empty() + c.init_threshold.has_value() + !c.init_labels_path.empty();
+  if (sources != 1) {
+    std::cerr << "refine-mesh: give exactly one of MESH, --init-threshold T or --init-labels "
+                 "FILE (see --help)\n";
+    return kUsage;
+  }
+  if (!c.init_labels_path.empty() != c.init_label.has_value()) {
+    std::cerr << "refine-mesh: --init-labels and --label N go together (see --help)\n";
+    return kUsage;
+  }
   if (c.edge_length_mm > 0) c.remesh = true;
   c.edge.correct_curvature = !no_curvature;
   c.edge.correct_bias = !no_bias;

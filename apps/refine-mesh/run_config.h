@@ -16,6 +16,11 @@ struct RunConfig {
   bool remesh = false;         // resolution control (set by --remesh or --edge-length)
   double edge_length_mm = 0;   // 0 with remesh: the input mesh's mean edge length
   bool smoothing_given = false;
+  // Starting without a mesh (MESH empty): a threshold of VOLUME, or a label of a label map.
+  std::optional<double> init_threshold;
+  std::string init_labels_path;
+  std::optional<double> init_label;
+  bool init_all_components = false;
   EdgeDetectorParams edge;
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

@@ -1,0 +1,66 @@
+#include "input_mesh.h"
+
+#include "refine/core/errors.h"
+#include "refine/core/log.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_io.h"
+#include "refine/ops/remesh.h"
+#include "refine/protocol/mesh_from_scan.h"
+#include "refine/volume/volume_io.h"
+
+namespace refine {
+
+InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
+  auto log = logger();
+  InputMesh in;
+  if (!c.mesh_path.empty()) {
+    in.name = c.mesh_path;
+    in.mesh = read_mesh(c.mesh_path);
+    if (const int dropped = remove_unreferenced_vertices(in.mesh))
+      log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
+    validate_mesh(in.mesh, c.mesh_path);
+    check_mesh_inside_volume(in.mesh, volume, c.mesh_path);
+    // The mesh's own resolution, never an absolute constant.
+    in.default_edge_mm = mean_edge_length(in.mesh);
+    return in;
+  }
+  in.from_scan = true;
+  // Two voxel lengths: fine enough for the surface's curvature on anatomy, coarse enough
+  // that ED's windows of neighbouring vertices do not all overlap.
+  in.default_edge_mm = 2 * volume.max_spacing();
+  ScanMeshParams sp;
+  sp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : in.default_edge_mm;
+  sp.keep_all_components = c.init_all_components;
+  sp.threads = c.threads;
+  ScanMeshStats stats;
+  if (c.init_threshold) {
+    sp.threshold = *c.init_threshold;
+    sp.inside_below = c.edge.polarity == Polarity::DarkInside;
+    in.name = "threshold " + std::to_string(sp.threshold) + " of " + c.volume_path;
+    try {
+      in.mesh = mesh_from_threshold(volume, sp, &stats);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(c.volume_path + ": " + e.what());
+    }
+  } else {
+    const Volume labels = read_volume(c.init_labels_path, c.volume_options);
+    sp.threshold = 0.5;
+    in.name = "label " + std::to_string(*c.init_label) + " of " + c.init_labels_path;
+    try {
+      in.mesh = mesh_from_threshold(label_indicator(labels, *c.init_label), sp, &stats);
+    } catch (const InvalidInput&) {
+      throw InvalidInput(c.init_labels_path + ": no voxel has label " +
+                         std::to_string(*c.init_label));
+    }
+  }
+  log->info("{}: iso-surface of {} vertices{}, coarsened in {} passes to {} vertices", in.name,
+            stats.isosurface_vertices,
+            stats.components_dropped
+                ? " (" + std::to_string(stats.components_dropped) + " smaller components dropped)"
+                : std::string(),
+            stats.coarsening_passes, in.mesh.positions.size());
+  validate_mesh(in.mesh, in.name);  // by construction; a failure here is a bug
+  return in;
+}
+
+}  // namespace refine

@@ -1,0 +1,21 @@
+#pragma once
+// Initial meshes from a scan alone: the iso-surface of a volume at a threshold, by marching
+// tetrahedra over the Kuhn decomposition of every cube (six tetrahedra around its main
+// diagonal, the same split on shared faces). Tetrahedra have no ambiguous configurations, so
+// the result is a closed, consistently oriented 2-manifold, unlike marching cubes' output,
+// whose ambiguous faces can pinch edges and vertices. Voxels beyond the grid count as
+// outside, so surfaces that reach the border are closed there.
+#include "refine/mesh/mesh.h"
+#include "refine/volume/volume.h"
+
+namespace refine {
+
+// Inside: voxel value >= threshold (or <= with `inside_below`). Vertices are placed by
+// linear interpolation along the tetrahedron edges (kept 2 % away from the corners, so no
+// triangle degenerates), in world coordinates; normals face the outside.
+Mesh isosurface(const Volume& field, double threshold, bool inside_below = false);
+
+// Keeps the connected component with the most triangles; returns how many were dropped.
+int keep_largest_component(Mesh& mesh);
+
+}  // namespace refine

@@ -1,0 +1,51 @@
+#include "refine/protocol/mesh_from_scan.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/isosurface.h"
+#include "refine/ops/edge_swap.h"
+#include "refine/ops/remesh.h"
+#include "refine/ops/smoothing.h"
+
+namespace refine {
+
+Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, ScanMeshStats* stats) {
+  if (!(params.target_edge_mm > 0))
+    throw InvalidParameter("the initial mesh needs a target edge length > 0");
+  Mesh m = isosurface(field, params.threshold, params.inside_below);
+  if (m.triangles.empty())
+    throw InvalidInput("no voxel lies on the inside of threshold " +
+                       std::to_string(params.threshold));
+  ScanMeshStats s;
+  s.isosurface_vertices = static_cast<int>(m.positions.size());
+  if (!params.keep_all_components) s.components_dropped = keep_largest_component(m);
+  // The iso-surface has edges of a fraction of a voxel: collapse towards the target, with
+  // swaps and tangential smoothing between passes so that collapses keep finding room,
+  // until the vertex count settles (2 % per pass) or 20 passes.
+  RemeshParams rp;
+  rp.target_edge_mm = params.target_edge_mm;
+  SmoothingParams sp;
+  sp.kind = SmoothingKind::Tangential;
+  sp.threads = params.threads;
+  for (int pass = 0; pass < 20; ++pass) {
+    const int before = static_cast<int>(m.positions.size());
+    remesh_resolution(m, rp);
+    swap_edges(m);
+    for (int k = 0; k < 3; ++k) smooth(m, sp);
+    ++s.coarsening_passes;
+    if (std::abs(static_cast<int>(m.positions.size()) - before) <= 0.02 * before) break;
+  }
+  if (stats) *stats = s;
+  return m;
+}
+
+Volume label_indicator(const Volume& labels, double label) {
+  Volume v(labels.size(), labels.spacing(), labels.origin(), labels.direction());
+  for (std::size_t i = 0; i < v.voxel_count(); ++i)
+    v.data()[i] = std::abs(labels.data()[i] - label) < 0.5 ? 1.0f : 0.0f;
+  return v;
+}
+
+}  // namespace refine
