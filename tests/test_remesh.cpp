@@ -225,3 +225,43 @@ TEST(Protocol, BiasedTorusKeepsGenusAndReachesBothTargets) {
   expect_sound(r, "biased torus", 1);
   EXPECT_LE(e.mean_abs, e_ed.mean_abs + 0.005);
 }
+
+TEST(Protocol, RemeshStepThatWouldCrossANearbySheetIsUndone) {
+  // Two concentric spheres 0.05 mm apart: collapsing edges of the outer one puts midpoints
+  // of its chords inside the inner one.
+  Ellipsoid inner;
+  inner.centre = {20, 20, 20};
+  inner.semi_axes = {10, 10, 10};
+  Ellipsoid outer = inner;
+  outer.semi_axes = {10.05, 10.05, 10.05};
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 0;
+  ms.tangential_jitter = 0;
+  ms.flip_fraction = 0;
+  Mesh m = initial_mesh(inner, ms);
+  const Mesh o = initial_mesh(outer, ms);
+  const int offset = static_cast<int>(m.positions.size());
+  m.positions.insert(m.positions.end(), o.positions.begin(), o.positions.end());
+  for (Triangle t : o.triangles) {
+    for (int& v : t) v += offset;
+    m.triangles.push_back(t);
+  }
+  ASSERT_EQ(count_self_intersections(m), 0);
+  Mesh direct = m;
+  RemeshParams rp;
+  rp.target_edge_mm = 3 * mean_edge_length(m);
+  remesh_resolution(direct, rp);
+  ASSERT_GT(count_self_intersections(direct), 0) << "the fixture no longer provokes a crossing";
+
+  const Volume flat({40, 40, 40}, {1, 1, 1}, {0, 0, 0}, identity3());
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(flat, ep);
+  ProtocolParams pp;
+  pp.explicit_steps = {Operation::Remesh};
+  pp.target_edge_mm = rp.target_edge_mm;
+  const auto r = run_protocol(m, ed, pp);
+  EXPECT_TRUE(r.rows.back().rejected);
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+  EXPECT_EQ(r.mesh.positions.size(), m.positions.size());
+}

@@ -59,6 +59,7 @@ struct StepRow {
   double mean_edge_mm = 0;
   double inaccuracy_mm = 0;
   int swaps = 0, splits = 0, collapses = 0;
+  bool rejected = false;  // RM only: the step made triangles cross and was undone
   double mean_move_mm = 0, max_move_mm = 0;
   int inverted = 0;
   double seconds = 0;  // wall time of the operation itself, without the row's measurements

@@ -123,6 +123,7 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"mean_q_area\": " << num(r.mean_q_area) << ", \"min_q_area\": " << num(r.min_q_area)
         << ", \"inaccuracy_mm\": " << num(r.inaccuracy_mm) << ", \"swaps\": " << r.swaps
         << ", \"splits\": " << r.splits << ", \"collapses\": " << r.collapses
+        << ", \"rejected\": " << (r.rejected ? "true" : "false")
         << ", \"mean_move_mm\": " << num(r.mean_move_mm)
         << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
         << ", \"seconds\": " << num(r.seconds) << "}";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
 
@@ -47,9 +48,18 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
     case Operation::Remesh: {
       RemeshParams rp;
       rp.target_edge_mm = params_.target_edge_mm;
+      // The collapse guards are local; a collapse can still make a triangle cut a nearby
+      // sheet (a thin wall, a close neighbour). Such a step is undone as a whole.
+      const int crossings_before = count_self_intersections(mesh_);
+      Mesh before = mesh_;
       const auto s = remesh_resolution(mesh_, rp);
-      row.splits = s.splits;
-      row.collapses = s.collapses;
+      if (count_self_intersections(mesh_) > crossings_before) {
+        mesh_ = std::move(before);
+        row.rejected = true;
+      } else {
+        row.splits = s.splits;
+        row.collapses = s.collapses;
+      }
       // Split vertices sit on chords and merged ones moved by under half an edge, along the
       // surface: their travel starts again from zero, and the next ED puts them on the edge.
       travel_.assign(mesh_.positions.size(), 0.0);
