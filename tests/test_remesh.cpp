@@ -265,3 +265,47 @@ TEST(Protocol, RemeshStepThatWouldCrossANearbySheetIsUndone) {
   EXPECT_EQ(count_self_intersections(r.mesh), 0);
   EXPECT_EQ(r.mesh.positions.size(), m.positions.size());
 }
+
+TEST(Protocol, AdaptiveSizingBoundsTheDeviationWithFewerVertices) {
+  PhantomSpec spec;
+  spec.size = {40, 40, 70};
+  Ellipsoid e;
+  e.centre = {19.5, 19.5, 34.5};
+  e.semi_axes = {8, 8, 24};  // curvature 0.375/mm at the tips, 0.014-0.125 at the waist
+  spec.objects = {e};
+  // The chord error of each triangle apart from ED's error at its corners: how far its
+  // centroid lies from the surface beyond the mean of its corners' distances.
+  auto centroid_deviation = [&](const Mesh& m) {
+    double worst = 0;
+    for (const auto& t : m.triangles) {
+      const Vec3& a = m.positions[t[0]];
+      const Vec3& b = m.positions[t[1]];
+      const Vec3& c = m.positions[t[2]];
+      const double corners =
+          (signed_distance(e, a) + signed_distance(e, b) + signed_distance(e, c)) / 3;
+      worst = std::max(worst, std::abs(signed_distance(e, (a + b + c) / 3.0) - corners));
+    }
+    return worst;
+  };
+  const double delta = 0.02;
+  ProtocolParams adaptive;
+  adaptive.target_quality = 0.9;
+  adaptive.max_deviation_mm = delta;
+  adaptive.smoothing = SmoothingKind::Tangential;
+  const auto a = refine::testing::run_protocol_on_phantom(spec, 3, adaptive, true);
+  EXPECT_TRUE(a.result.target_reached) << a.result.stop_reason;
+  expect_sound(a.result, "adaptive");
+  // A uniform mesh with the adaptive mesh's smallest edges everywhere would need far more
+  // vertices; one with as many vertices as the adaptive mesh strays farther at the tips.
+  ProtocolParams uniform = adaptive;
+  uniform.max_deviation_mm = 0;
+  uniform.target_edge_mm = a.result.final_mean_edge_mm;
+  const auto u = refine::testing::run_protocol_on_phantom(spec, 3, uniform);
+  const double dev_a = centroid_deviation(a.result.mesh), dev_u = centroid_deviation(u.result.mesh);
+  std::printf(
+      "adaptive (max deviation %.3f mm): %zu vertices, worst centroid %.4f mm; uniform "
+      "at its mean edge: %zu vertices, worst centroid %.4f mm\n",
+      delta, a.result.mesh.positions.size(), dev_a, u.result.mesh.positions.size(), dev_u);
+  EXPECT_LE(dev_a, 2 * delta);
+  EXPECT_LT(dev_a, 0.75 * dev_u);
+}

@@ -162,8 +162,7 @@ int run(const RunConfig& c) {
       result.seconds.smoothing, result.seconds.measure, write_mesh_s);
   log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
   if (!result.target_reached) {
-    log->warn("quality target {} not reached: {}; the best mesh was written", pp.target_quality,
-              result.stop_reason);
+    log->warn("target not reached ({}); the best mesh was written", result.stop_reason);
     return kTargetNotReached;
   }
   return kSuccess;

@@ -65,6 +65,11 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--edge-length", c.edge_length_mm,
                  "Target edge length (mm) for --remesh; implies --remesh")
       ->check(CLI::PositiveNumber);
+  app.add_option("--max-deviation", c.protocol.max_deviation_mm,
+                 "Adaptive sizing for --remesh (implies it): shorter edges where the surface\n"
+                 "bends, so that no edge strays more than this (mm) from the surface; the\n"
+                 "target edge length stays the largest, a quarter of it the smallest")
+      ->check(CLI::PositiveNumber);
   app.add_option("--report", c.report_path,
                  "Write a JSON report: parameters, every step's row, q_area histograms");
   std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},
@@ -143,7 +148,7 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     std::cerr << "refine-mesh: --init-labels and --label N go together (see --help)\n";
     return kUsage;
   }
-  if (c.edge_length_mm > 0) c.remesh = true;
+  if (c.edge_length_mm > 0 || c.protocol.max_deviation_mm > 0) c.remesh = true;
   c.edge.correct_curvature = !no_curvature;
   c.edge.correct_bias = !no_bias;
   c.edge.threads = c.threads;

@@ -22,18 +22,28 @@ double edge_length(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
   return norm(to_vec(m.point(m.to_vertex_handle(h))) - to_vec(m.point(m.from_vertex_handle(h))));
 }
 
-int split_long_edges(HalfEdgeMesh& m, double high) {
+// Per-vertex target edge lengths (a vertex property); an edge's target is its ends' smaller.
+using TargetProperty = OpenMesh::VPropHandleT<double>;
+
+double edge_target(const HalfEdgeMesh& m, TargetProperty target, HH h) {
+  return std::min(m.property(target, m.from_vertex_handle(h)),
+                  m.property(target, m.to_vertex_handle(h)));
+}
+
+int split_long_edges(HalfEdgeMesh& m, TargetProperty target) {
   int splits = 0;
-  // Edges added by a split are not revisited in this sweep; they are shorter than `high`
+  // Edges added by a split are not revisited in this sweep; they are below the threshold
   // unless the original was over twice as long, which the next pass handles.
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
     const auto e = m.edge_handle(static_cast<int>(i));
-    if (m.status(e).deleted() || edge_length(m, e) <= high) continue;
     const HH h = m.halfedge_handle(e, 0);
+    const double t = edge_target(m, target, h);
+    if (m.status(e).deleted() || edge_length(m, e) <= 4.0 / 3.0 * t) continue;
     const Vec3 mid =
         (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
-    m.split(e, to_point(mid));
+    const VH v = m.split(e, to_point(mid));
+    m.property(target, v) = t;
     ++splits;
   }
   return splits;
@@ -78,13 +88,16 @@ bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, do
   return worst_after >= std::min(p.min_q_area, worst_before);
 }
 
-int collapse_short_edges(HalfEdgeMesh& m, double low, double high, const RemeshParams& p) {
+int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshParams& p) {
   int collapses = 0;
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
     const auto e = m.edge_handle(static_cast<int>(i));
-    if (m.status(e).deleted() || m.is_boundary(e) || edge_length(m, e) >= low) continue;
+    if (m.status(e).deleted() || m.is_boundary(e)) continue;
     HH h = m.halfedge_handle(e, 0);
+    const double t = edge_target(m, target, h);
+    if (edge_length(m, e) >= 4.0 / 5.0 * t) continue;
+    const double high = 4.0 / 3.0 * t;
     if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
     const Vec3 mid =
         (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
@@ -94,6 +107,7 @@ int collapse_short_edges(HalfEdgeMesh& m, double low, double high, const RemeshP
     }
     if (!collapse_keeps_geometry(m, h, mid, high, p)) continue;
     m.set_point(m.to_vertex_handle(h), to_point(mid));
+    m.property(target, m.to_vertex_handle(h)) = t;
     m.collapse(h);
     ++collapses;
   }
@@ -109,6 +123,49 @@ double mean_edge_length(const Mesh& mesh) {
   return edges.empty() ? 0 : sum / static_cast<double>(edges.size());
 }
 
+std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& params) {
+  const std::size_t n = mesh.positions.size();
+  std::vector<Vec3> normal(n);
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                             mesh.positions[t[2]] - mesh.positions[t[0]]);
+    for (int v : t) normal[v] += area2;
+  }
+  for (Vec3& x : normal) x = norm(x) > 0 ? normalized(x) : Vec3{};
+  std::vector<double> target(n, params.target_edge_mm);
+  const double floor_mm = 0.25 * params.target_edge_mm;
+  const auto edges = edge_list(mesh);
+  for (const auto& e : edges) {
+    const Vec3 d = mesh.positions[e.b] - mesh.positions[e.a];
+    const double l2 = dot(d, d);
+    if (!(l2 > 0)) continue;
+    // Normal curvature along the edge: how fast the normal turns per unit length.
+    const double kappa = std::abs(dot(normal[e.b] - normal[e.a], d)) / l2;
+    if (!(kappa > 0)) continue;
+    // A triangle strays farther than its edges: its centroid sits L^2 kappa / 6 off.
+    const double allowed = std::max(floor_mm, std::sqrt(6 * params.max_deviation_mm / kappa));
+    target[e.a] = std::min(target[e.a], allowed);
+    target[e.b] = std::min(target[e.b], allowed);
+  }
+  // Graded sizing: the target may grow by at most a quarter of the distance between
+  // neighbours, or the transition from small to large triangles leaves slivers.
+  for (int pass = 0; pass < 50; ++pass) {
+    bool changed = false;
+    for (const auto& e : edges) {
+      const double l = norm(mesh.positions[e.b] - mesh.positions[e.a]);
+      for (const auto [from, to] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
+        const double bound = target[from] + 0.25 * l;
+        if (target[to] > bound * (1 + 1e-12)) {
+          target[to] = bound;
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  return target;
+}
+
 RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
   if (!(params.target_edge_mm > 0) || !std::isfinite(params.target_edge_mm))
     throw InvalidParameter("remeshing needs a target edge length > 0");
@@ -118,9 +175,15 @@ RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
   m.request_vertex_status();
   m.request_edge_status();
   m.request_face_status();
-  const double high = 4.0 / 3.0 * params.target_edge_mm, low = 4.0 / 5.0 * params.target_edge_mm;
-  s.splits = split_long_edges(m, high);
-  s.collapses = collapse_short_edges(m, low, high, params);
+  TargetProperty target;
+  m.add_property(target);
+  const std::vector<double> targets =
+      params.max_deviation_mm > 0
+          ? adaptive_edge_targets(mesh, params)
+          : std::vector<double>(mesh.positions.size(), params.target_edge_mm);
+  for (auto v : m.vertices()) m.property(target, v) = targets[v.idx()];
+  s.splits = split_long_edges(m, target);
+  s.collapses = collapse_short_edges(m, target, params);
   m.garbage_collection();
   halfedge::extract(m, mesh);
   s.vertices_after = static_cast<int>(mesh.positions.size());

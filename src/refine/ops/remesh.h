@@ -9,12 +9,21 @@
 // an edge longer than 4/3 of the target (the split would undo it), turn a surrounding
 // triangle by more than `max_normal_change_deg` (a fold-over), or leave a triangle worse
 // than `min_q_area` or than the worst triangle it replaces.
+#include <vector>
+
 #include "refine/mesh/mesh.h"
 
 namespace refine {
 
 struct RemeshParams {
   double target_edge_mm = 0;  // required, > 0
+  // Adaptive sizing: > 0 bounds the distance (mm) between each triangle and the curved
+  // surface through its corners, from the normal curvature kappa along its edges (an
+  // equilateral triangle's centroid lies L^2 kappa / 6 off), so edges shrink where the
+  // surface bends: the target at a vertex is min(target_edge_mm, sqrt(6 max_deviation /
+  // kappa)) over its edges, at least a quarter of target_edge_mm, graded so that it grows
+  // by at most a quarter of the distance between neighbours.
+  double max_deviation_mm = 0;
   double max_normal_change_deg = 30;
   double min_q_area = 0.2;
 };
@@ -28,5 +37,8 @@ RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params);
 
 // Mean edge length (mm) of the mesh.
 double mean_edge_length(const Mesh& mesh);
+
+// The per-vertex target edge lengths adaptive sizing uses (see RemeshParams).
+std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& params);
 
 }  // namespace refine

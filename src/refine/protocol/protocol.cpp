@@ -62,12 +62,15 @@ void ProtocolParams::validate() const {
   if (!(target_quality > 0 && target_quality < 1))
     fail("--quality must be between 0 and 1 (exclusive); typical 0.8-0.95");
   if (max_cycles < 1 || max_cycles > 1000) fail("max cycles must be 1..1000");
-  if (max_smoothing_per_cycle < 1) fail("smoothing steps per cycle must be >= 1");
+  if (max_smoothing_per_cycle < 1 || max_smoothing_per_remesh_cycle < 1)
+    fail("smoothing steps per cycle must be >= 1");
   if (!(travel_fraction > 0 && travel_fraction <= 1)) fail("travel fraction must be in (0, 1]");
   if (!(target_min_angle_deg >= 0 && target_min_angle_deg < 60))
     fail("--min-angle must be between 0 and 60 degrees (exclusive); typical 20-30");
   if (!(target_edge_mm >= 0) || !std::isfinite(target_edge_mm))
     fail("--edge-length must be a positive length in mm");
+  if (!(max_deviation_mm >= 0) || !std::isfinite(max_deviation_mm))
+    fail("--max-deviation must be a positive length in mm");
 }
 
 namespace {
@@ -165,7 +168,9 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       }
       int steps = 0;
       double score_before = targets.score(run.rows().back());
-      while (steps < params.max_smoothing_per_cycle) {
+      const int max_steps =
+          remeshing ? params.max_smoothing_per_remesh_cycle : params.max_smoothing_per_cycle;
+      while (steps < max_steps) {
         const auto step_targets = run.smoothing_targets_for(smoothing);
         if (!run.smoothing_fits(step_targets)) break;
         const StepRow s = run.apply(smoothing, &step_targets);

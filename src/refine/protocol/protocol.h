@@ -34,8 +34,14 @@ struct ProtocolParams {
   // > 0: resolution control. Each cycle starts with RM (splits above 4/3 and collapses below
   // 4/5 of this length, mm) and ES; 0: the paper's protocol at a fixed vertex count.
   double target_edge_mm = 0;
+  // With remeshing, > 0: adaptive sizing, edges shorter where the surface bends so that no
+  // edge is farther than this (mm) from the surface (see RemeshParams::max_deviation_mm).
+  double max_deviation_mm = 0;
   int max_cycles = 30;  // ED/ES/S cycles before giving up
   int max_smoothing_per_cycle = 25;
+  // With remeshing: few smoothing steps between resolution changes (Botsch and Kobbelt use
+  // one); every row is measured, and most of a run's time would be measuring otherwise.
+  int max_smoothing_per_remesh_cycle = 5;
   // A cycle stops smoothing once a vertex's travel since the last ED would exceed this
   // fraction of D: beyond D the next ED could not find the edge again.
   double travel_fraction = 1.0;

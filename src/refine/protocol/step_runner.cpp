@@ -48,6 +48,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
     case Operation::Remesh: {
       RemeshParams rp;
       rp.target_edge_mm = params_.target_edge_mm;
+      rp.max_deviation_mm = params_.max_deviation_mm;
       // The collapse guards are local; a collapse can still make a triangle cut a nearby
       // sheet (a thin wall, a close neighbour). Such a step is undone as a whole.
       const int crossings_before = count_self_intersections(mesh_);
