@@ -1,4 +1,4 @@
-// make-phantom: writes an analytic test volume (sphere or ellipsoid with exact partial-volume
+// make-phantom: writes an analytic test volume (sphere, ellipsoid or torus with partial-volume
 // intensities, optional PSF blur, bias and noise) and a poor initial mesh whose deviation
 // from the true surface is at most D. Defaults reproduce the paper's experiment.
 #include <CLI/CLI.hpp>
@@ -8,6 +8,7 @@
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/phantom/phantom.h"
+#include "refine/phantom/torus.h"
 #include "refine/volume/volume_io.h"
 
 using namespace refine;
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   std::vector<int> size{100, 100, 100};
   std::vector<double> spacing{1, 1, 1}, origin{0, 0, 0}, semi_axes, centre;
   double radius = 12.5, contrast = 100, background = 0, psf = 0, bias = 0, noise = 0;
-  double rotate_deg = 0, max_dev = -1, jitter = 0.4;
+  double rotate_deg = 0, max_dev = -1, jitter = 0.4, major = 20, minor = 7, tilt_deg = 0;
   bool dark_inside = false, flip_x = false, as_short = false;
   int subdivisions = 3;
   std::uint64_t seed = 1;
@@ -40,8 +41,11 @@ int main(int argc, char** argv) {
                  "DICOM series of 16-bit CT slices")
       ->required();
   app.add_option("--mesh", mesh_path, "Initial mesh to write (.off, .obj, .ply, .stl)");
-  app.add_option("--shape", shape, "sphere or ellipsoid")
-      ->check(CLI::IsMember({"sphere", "ellipsoid"}));
+  app.add_option("--shape", shape, "sphere, ellipsoid or torus (genus 1)")
+      ->check(CLI::IsMember({"sphere", "ellipsoid", "torus"}));
+  app.add_option("--major", major, "Torus: centre to tube centre (mm)");
+  app.add_option("--minor", minor, "Torus: tube radius (mm)");
+  app.add_option("--tilt", tilt_deg, "Torus: tilt of its axis about x (degrees)");
   app.add_option("--size", size, "Voxels per axis: NX NY NZ")->expected(3);
   app.add_option("--spacing", spacing, "Voxel spacing in mm: SX SY SZ")->expected(3);
   app.add_option("--origin", origin, "World position of voxel (0,0,0) in mm")->expected(3);
@@ -86,7 +90,19 @@ int main(int argc, char** argv) {
                       ? Vec3{radius, radius, radius}
                       : Vec3{semi_axes[0], semi_axes[1], semi_axes[2]};
     e.intensity = dark_inside ? -contrast : contrast;
-    spec.objects.push_back(e);
+    Torus torus;
+    if (shape == "torus") {
+      const double a = tilt_deg * M_PI / 180;
+      torus.centre = e.centre;
+      torus.rotation =
+          Mat3{{{1, 0, 0}, {0, std::cos(a), -std::sin(a)}, {0, std::sin(a), std::cos(a)}}};
+      torus.major_radius = major;
+      torus.minor_radius = minor;
+      torus.intensity = e.intensity;
+      spec.tori.push_back(torus);
+    } else {
+      spec.objects.push_back(e);
+    }
     Volume v = render_phantom(spec);
     if (as_short)
       for (float& x : v.data()) x = std::round(x);
@@ -95,15 +111,19 @@ int main(int argc, char** argv) {
     else
       write_volume(v, volume_path, as_short ? VoxelType::Int16 : VoxelType::Float32);
     std::cout << "volume " << volume_path << ": centre (" << e.centre.x << ", " << e.centre.y
-              << ", " << e.centre.z << ") mm, semi-axes (" << e.semi_axes.x << ", " << e.semi_axes.y
-              << ", " << e.semi_axes.z << ") mm\n";
+              << ", " << e.centre.z << ") mm, ";
+    if (shape == "torus")
+      std::cout << "torus radii " << major << " and " << minor << " mm\n";
+    else
+      std::cout << "semi-axes (" << e.semi_axes.x << ", " << e.semi_axes.y << ", " << e.semi_axes.z
+                << ") mm\n";
     if (!mesh_path.empty()) {
       InitialMeshSpec ms;
       ms.subdivisions = subdivisions;
       ms.max_deviation_mm = max_dev >= 0 ? max_dev : 3 * grid.max_spacing();
       ms.tangential_jitter = jitter;
       ms.seed = seed + 1000;
-      const Mesh m = initial_mesh(e, ms);
+      const Mesh m = shape == "torus" ? initial_mesh(torus, ms) : initial_mesh(e, ms);
       write_mesh(m, mesh_path);
       std::cout << "mesh " << mesh_path << ": " << m.positions.size() << " vertices, "
                 << m.triangles.size() << " triangles, max deviation " << ms.max_deviation_mm
