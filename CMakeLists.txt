@@ -37,6 +37,8 @@ add_library(refine_core
   src/refine/volume/gaussian_sampler.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_write.cpp
+  src/refine/mesh/mesh_write_vtk.cpp
+  src/refine/mesh/mesh_space.cpp
   src/refine/mesh/mesh_checks.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp

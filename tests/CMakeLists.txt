@@ -6,7 +6,8 @@ function(refine_test name)
   target_link_libraries(${name} PRIVATE refine_core GTest::gtest_main ${ARGN})
   # The end-to-end tests run the real executables, found through these paths.
   target_compile_definitions(${name} PRIVATE
-    REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>")
+    REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>"
+    TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(${name} refine-mesh make-phantom)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

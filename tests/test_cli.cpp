@@ -1,11 +1,18 @@
 // End-to-end runs of the executables, including the runs that must fail.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
+#include "refine/mesh/mesh_io.h"
 #include "test_support.h"
 
 using namespace refine::testing;
+using refine::Mesh;
+using refine::MeshWriteOptions;
+using refine::read_mesh;
 
 namespace {
 
@@ -166,4 +173,89 @@ TEST_F(Cli, UnreachableAngleTargetExitsThreeNamingIt) {
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("min angle"), std::string::npos) << r.output;
   EXPECT_TRUE(file_exists(out));
+}
+
+namespace {
+
+// What VTK's own readers (python3-vtk9) see in a file, as the JSON tests/vtk_read_back.py
+// prints; empty when VTK is not installed.
+std::string vtk_sees(const std::string& path) {
+  return run_command("/usr/bin/python3 " + std::string(TESTS_DIR) + "/vtk_read_back.py " + path)
+      .output;
+}
+
+}  // namespace
+
+// The first point VTK reports in vtk_sees' JSON.
+std::array<double, 3> first_point(const std::string& seen) {
+  std::array<double, 3> p{NAN, NAN, NAN};
+  const auto at = seen.find("\"first_point\": [");
+  if (at != std::string::npos)
+    std::sscanf(seen.c_str() + at + 16, "%lf, %lf, %lf", &p[0], &p[1], &p[2]);
+  return p;
+}
+
+TEST_F(Cli, EveryOutputFormatReadsBackInVtkWithArraysAndSpace) {
+  if (run_command("/usr/bin/python3 -c 'import vtk'").exit_code != 0)
+    GTEST_SKIP() << "python3-vtk9 is not installed (the test command of .ci/build.sh installs it)";
+  for (const std::string ext : {".vtk", ".vtp", ".ply", ".stl", ".obj"}) {
+    SCOPED_TRACE(ext);
+    std::array<double, 3> p[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string space = k ? "ras" : "lps";
+      const std::string out = dir_ + "/formats_" + space + ext;
+      const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --quality 0.5 -q " +
+                                     "--output-space " + space + " -o " + out);
+      ASSERT_EQ(r.exit_code, 0) << r.output;
+      const std::string seen = vtk_sees(out);
+      EXPECT_NE(seen.find("\"points\": 642"), std::string::npos) << seen;
+      EXPECT_NE(seen.find("\"cells\": 1280"), std::string::npos) << seen;
+      p[k] = first_point(seen);
+      if (ext == ".vtk" || ext == ".vtp") {
+        for (const char* array : {"edge_strength", "distance_moved", "q_area", "min_angle_deg"})
+          EXPECT_NE(seen.find(array), std::string::npos) << array << " in " << seen;
+        EXPECT_NE(seen.find(k ? "RAS" : "LPS"), std::string::npos) << seen;
+      } else {  // our own reader finds the tag
+        std::optional<refine::CoordinateSpace> tag;
+        read_mesh(out, &tag);
+        ASSERT_TRUE(tag.has_value());
+        EXPECT_EQ(*tag, k ? refine::CoordinateSpace::RAS : refine::CoordinateSpace::LPS);
+      }
+    }
+    // RAS is LPS with the first two axes negated (float formats: 1e-5 mm).
+    EXPECT_NEAR(p[1][0], -p[0][0], 1e-5);
+    EXPECT_NEAR(p[1][1], -p[0][1], 1e-5);
+    EXPECT_NEAR(p[1][2], p[0][2], 1e-5);
+  }
+}
+
+TEST_F(Cli, RasTaggedInputIsConvertedToLps) {
+  // The phantom's mesh in RAS, tagged as Slicer tags it: the same run as the LPS original.
+  Mesh ras = read_mesh(mesh());
+  refine::convert_space(ras, refine::CoordinateSpace::LPS, refine::CoordinateSpace::RAS);
+  MeshWriteOptions wo;
+  wo.space = refine::CoordinateSpace::LPS;  // written as is, then tagged by hand below
+  const std::string plain = dir_ + "/ras_plain.ply";
+  write_mesh(ras, plain, wo);
+  std::string text = read_text(plain);
+  text.replace(text.find("SPACE=LPS"), 9, "SPACE=RAS");
+  const std::string tagged = dir_ + "/ras_tagged.ply";
+  write_text(tagged, text);
+  const auto a =
+      run_refine_mesh(vol() + " " + mesh() + " --steps ED --quality 0.5 -q -o " + dir_ + "/a.off");
+  const auto b =
+      run_refine_mesh(vol() + " " + tagged + " --steps ED --quality 0.5 -q -o " + dir_ + "/b.off");
+  const auto c = run_refine_mesh(
+      vol() + " " + plain + " --mesh-space ras --steps ED --quality 0.5 -q -o " + dir_ + "/c.off");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  const Mesh ma = read_mesh(dir_ + "/a.off"), mb = read_mesh(dir_ + "/b.off"),
+             mc = read_mesh(dir_ + "/c.off");
+  for (std::size_t v = 0; v < ma.positions.size(); ++v) {
+    EXPECT_LT(norm(ma.positions[v] - mb.positions[v]), 1e-9);
+    EXPECT_LT(norm(ma.positions[v] - mc.positions[v]), 1e-9);
+  }
+  // Untagged RAS read as LPS lies outside the volume: refused, not silently misplaced.
+  expect_failure(vol() + " " + plain, 2, "outside the volume", dir_ + "/wrong.off");
 }

@@ -50,6 +50,9 @@ CommandResult run_refine_mesh(const std::string& args) {
 CommandResult run_make_phantom(const std::string& args) {
   return run(MAKE_PHANTOM_BIN, args);
 }
+CommandResult run_command(const std::string& command_line) {
+  return run(command_line.c_str(), "");
+}
 
 bool file_exists(const std::string& path) {
   return std::filesystem::exists(path);

@@ -20,6 +20,7 @@ struct CommandResult {
 // Runs one of the built executables (paths compiled in by tests/CMakeLists.txt) with the
 // given argument string; stdout and stderr are captured together.
 CommandResult run_refine_mesh(const std::string& args);
+CommandResult run_command(const std::string& command_line);
 CommandResult run_make_phantom(const std::string& args);
 inline const char* refine_mesh_path() {
   return REFINE_MESH_BIN;

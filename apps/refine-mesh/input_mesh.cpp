@@ -15,7 +15,14 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   InputMesh in;
   if (!c.mesh_path.empty()) {
     in.name = c.mesh_path;
-    in.mesh = read_mesh(c.mesh_path);
+    std::optional<CoordinateSpace> tag;
+    in.mesh = read_mesh(c.mesh_path, &tag);
+    const CoordinateSpace space = c.mesh_space.value_or(tag.value_or(CoordinateSpace::LPS));
+    if (c.mesh_space && tag && *tag != *c.mesh_space)
+      log->warn("{}: tagged SPACE={} but read as {} (--mesh-space)", c.mesh_path, space_name(*tag),
+                space_name(space));
+    convert_space(in.mesh, space, CoordinateSpace::LPS);
+    if (space != CoordinateSpace::LPS) log->info("{}: read as RAS, converted to LPS", c.mesh_path);
     if (const int dropped = remove_unreferenced_vertices(in.mesh))
       log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
     validate_mesh(in.mesh, c.mesh_path);

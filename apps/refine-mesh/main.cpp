@@ -16,6 +16,7 @@
 #include "refine/mesh/topology.h"
 #include "refine/ops/remesh.h"
 #include "refine/protocol/report.h"
+#include "refine/quality/quality.h"
 #include "run_config.h"
 
 namespace fs = std::filesystem;
@@ -46,9 +47,11 @@ int run(const RunConfig& c) {
   // Fail on a bad output path before the expensive work.
   {
     const std::string ext = fs::path(c.output_path).extension().string();
-    if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
-      throw InvalidParameter(c.output_path +
-                             ": unsupported output mesh format (use .off, .obj, .ply or .stl)");
+    if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk" &&
+        ext != ".vtp")
+      throw InvalidParameter(
+          c.output_path +
+          ": unsupported output mesh format (use .vtk, .vtp, .ply, .stl, .obj or .off)");
   }
   check_output_path(c, c.output_path, "output mesh");
   if (!c.report_path.empty()) check_output_path(c, c.report_path, "report");
@@ -119,6 +122,22 @@ int run(const RunConfig& c) {
   const auto t_write = std::chrono::steady_clock::now();
   MeshWriteOptions wo;
   wo.binary = c.binary_output;
+  wo.space = c.output_space;
+  wo.vertex_arrays = {{"edge_strength", detector.edge_strengths(result.mesh)}};
+  if (result.mesh.positions.size() == mesh.positions.size()) {  // no remeshing: same vertices
+    NamedArray moved{"distance_moved", {}};
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v)
+      moved.values.push_back(norm(result.mesh.positions[v] - mesh.positions[v]));
+    wo.vertex_arrays.push_back(std::move(moved));
+  }
+  NamedArray q_area{"q_area", {}}, min_angle{"min_angle_deg", {}};
+  for (const auto& t : result.mesh.triangles) {
+    const auto q = triangle_quality(result.mesh.positions[t[0]], result.mesh.positions[t[1]],
+                                    result.mesh.positions[t[2]]);
+    q_area.values.push_back(q.q_area);
+    min_angle.values.push_back(q.min_angle_deg);
+  }
+  wo.triangle_arrays = {std::move(q_area), std::move(min_angle)};
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   if (!c.report_path.empty()) {

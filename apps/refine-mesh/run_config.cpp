@@ -25,8 +25,20 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "open 2-manifold, consistently oriented. Polygons are fan-triangulated.\n"
                  "Leave out with --init-threshold or --init-labels.");
   app.add_option("-o,--output", c.output_path,
-                 "Output mesh; the format follows the extension (.off, .obj, .ply, .stl)")
+                 "Output mesh; the format follows the extension: .vtk or .vtp (ParaView,\n"
+                 "Slicer; with per-vertex and per-triangle arrays), .ply (float quality\n"
+                 "properties for MeshLab), .stl, .obj, .off")
       ->required();
+  std::string mesh_space = "auto";
+  app.add_option("--mesh-space", mesh_space,
+                 "Coordinates of MESH: auto (its SPACE=LPS/RAS tag as 3D Slicer writes it,\n"
+                 "else LPS), lps, or ras (ITK-SNAP and FreeSurfer meshes are RAS, untagged)")
+      ->check(CLI::IsMember({"auto", "lps", "ras"}, CLI::ignore_case));
+  std::map<std::string, CoordinateSpace> spaces{{"lps", CoordinateSpace::LPS},
+                                                {"ras", CoordinateSpace::RAS}};
+  app.add_option("--output-space", c.output_space,
+                 "Coordinates of the output (default lps); the file is tagged SPACE=...")
+      ->transform(CLI::CheckedTransformer(spaces, CLI::ignore_case));
   app.add_option("--quality", c.protocol.target_quality,
                  "Target mean triangle quality q_area (1 = equilateral)")
       ->default_val(0.8)
@@ -137,6 +149,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   c.smoothing_given = app.count("--smoothing") > 0;
+  if (mesh_space == "lps" || mesh_space == "LPS") c.mesh_space = CoordinateSpace::LPS;
+  if (mesh_space == "ras" || mesh_space == "RAS") c.mesh_space = CoordinateSpace::RAS;
   const int sources =
       !c.mesh_path.empty() + c.init_threshold.has_value() + !c.init_labels_path.empty();
   if (sources != 1) {

@@ -3,6 +3,7 @@
 #include <optional>
 #include <string>
 
+#include "refine/mesh/mesh_space.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/protocol/protocol.h"
 #include "refine/volume/volume_io.h"
@@ -21,6 +22,9 @@ struct RunConfig {
   std::string init_labels_path;
   std::optional<double> init_label;
   bool init_all_components = false;
+  // Coordinate systems of the files (the work is in LPS): auto reads the input's SPACE tag.
+  std::optional<CoordinateSpace> mesh_space;  // empty: auto
+  CoordinateSpace output_space = CoordinateSpace::LPS;
   EdgeDetectorParams edge;
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

@@ -410,7 +410,7 @@ Mesh read_stl(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-Mesh read_mesh(const std::string& path) {
+Mesh read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
     throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply or .stl)");
@@ -424,6 +424,7 @@ Mesh read_mesh(const std::string& path) {
     if (!is_finite(mesh.positions[i]))
       bad(path, "vertex " + std::to_string(i) + " has a non-finite coordinate");
   if (mesh.triangles.empty()) bad(path, "mesh has no faces");
+  if (space_tag) *space_tag = find_space_tag(text, ext);
   return mesh;
 }
 

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -8,6 +9,7 @@
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_io.h"
+#include "refine/mesh/mesh_write_vtk.h"
 
 namespace refine {
 namespace {
@@ -20,53 +22,82 @@ void put(std::ostream& out, T v) {
   out.write(reinterpret_cast<const char*>(&v), sizeof(T));  // little-endian hosts only
 }
 
-void write_off(std::ostream& out, const Mesh& m) {
+void write_off(std::ostream& out, const Mesh& m, const char* space) {
   out.precision(kDigits);
-  out << "OFF\n" << m.positions.size() << ' ' << m.triangles.size() << " 0\n";
+  out << "OFF\n# refine-mesh SPACE=" << space << "\n"
+      << m.positions.size() << ' ' << m.triangles.size() << " 0\n";
   for (const auto& p : m.positions) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
   for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
 }
 
-void write_obj(std::ostream& out, const Mesh& m) {
+void write_obj(std::ostream& out, const Mesh& m, const char* space) {
   out.precision(kDigits);
-  out << "# refine-mesh\n";
+  out << "# refine-mesh SPACE=" << space << "\n";
   for (const auto& p : m.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
   for (const auto& t : m.triangles)
     out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
 }
 
-void write_ply(std::ostream& out, const Mesh& m, bool binary) {
+void write_ply(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, const char* space) {
+  const bool binary = o.binary;
+  auto properties = [&](const std::vector<NamedArray>& arrays) {
+    for (const auto& a : arrays) out << "property float " << a.name << "\n";
+    if (!arrays.empty()) out << "property float quality\n";
+  };
   out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n"
-      << "comment refine-mesh\n"
+      << "comment refine-mesh SPACE=" << space << "\n"
       << "element vertex " << m.positions.size() << "\n"
-      << "property double x\nproperty double y\nproperty double z\n"
-      << "element face " << m.triangles.size() << "\n"
-      << "property list uchar int vertex_indices\nend_header\n";
+      << "property double x\nproperty double y\nproperty double z\n";
+  properties(o.vertex_arrays);
+  out << "element face " << m.triangles.size() << "\n"
+      << "property list uchar int vertex_indices\n";
+  properties(o.triangle_arrays);
+  out << "end_header\n";
+  // The values of element i: each array, then the first again as `quality`.
+  auto values = [](const std::vector<NamedArray>& arrays, std::size_t i) {
+    std::vector<float> v;
+    for (const auto& a : arrays) v.push_back(static_cast<float>(a.values[i]));
+    if (!arrays.empty()) v.push_back(v.front());
+    return v;
+  };
   if (binary) {
-    for (const auto& p : m.positions) {
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      const auto& p = m.positions[i];
       put(out, p.x);
       put(out, p.y);
       put(out, p.z);
+      for (float x : values(o.vertex_arrays, i)) put(out, x);
     }
-    for (const auto& t : m.triangles) {
+    for (std::size_t f = 0; f < m.triangles.size(); ++f) {
       put<std::uint8_t>(out, 3);
-      for (int c : t) put<std::int32_t>(out, c);
+      for (int c : m.triangles[f]) put<std::int32_t>(out, c);
+      for (float x : values(o.triangle_arrays, f)) put(out, x);
     }
   } else {
     out.precision(kDigits);
-    for (const auto& p : m.positions) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-    for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      const auto& p = m.positions[i];
+      out << p.x << ' ' << p.y << ' ' << p.z;
+      for (float x : values(o.vertex_arrays, i)) out << ' ' << x;
+      out << '\n';
+    }
+    for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+      const auto& t = m.triangles[f];
+      out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2];
+      for (float x : values(o.triangle_arrays, f)) out << ' ' << x;
+      out << '\n';
+    }
   }
 }
 
-void write_stl(std::ostream& out, const Mesh& m, bool binary) {
+void write_stl(std::ostream& out, const Mesh& m, bool binary, const char* space) {
   auto normal_of = [&](const Triangle& t) {
     return normalized(
         cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
   };
   if (!binary) {
     out.precision(kDigits);
-    out << "solid refine-mesh\n";
+    out << "solid refine-mesh SPACE=" << space << "\n";
     for (const auto& t : m.triangles) {
       const Vec3 n = normal_of(t);
       out << " facet normal " << n.x << ' ' << n.y << ' ' << n.z << "\n  outer loop\n";
@@ -80,7 +111,7 @@ void write_stl(std::ostream& out, const Mesh& m, bool binary) {
     return;
   }
   char header[80] = {};
-  std::strncpy(header, "binary STL written by refine-mesh", sizeof(header) - 1);
+  std::snprintf(header, sizeof header, "binary STL written by refine-mesh SPACE=%s", space);
   out.write(header, 80);
   put<std::uint32_t>(out, static_cast<std::uint32_t>(m.triangles.size()));
   for (const auto& t : m.triangles) {
@@ -94,17 +125,29 @@ void write_stl(std::ostream& out, const Mesh& m, bool binary) {
 
 }  // namespace
 
-void write_mesh(const Mesh& mesh, const std::string& path, const MeshWriteOptions& options) {
+void write_mesh(const Mesh& lps_mesh, const std::string& path, const MeshWriteOptions& options) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
-  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
-    throw InvalidInput(path + ": unsupported output mesh format (use .off, .obj, .ply or .stl)");
+  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk" &&
+      ext != ".vtp")
+    throw InvalidInput(
+        path + ": unsupported output mesh format (use .off, .obj, .ply, .stl, .vtk or .vtp)");
+  for (const auto* arrays : {&options.vertex_arrays, &options.triangle_arrays})
+    for (const auto& a : *arrays)
+      if (a.values.size() != (arrays == &options.vertex_arrays ? lps_mesh.positions.size()
+                                                               : lps_mesh.triangles.size()))
+        throw NumericalError(path + ": array " + a.name + " does not match the mesh");
+  Mesh mesh = lps_mesh;
+  convert_space(mesh, CoordinateSpace::LPS, options.space);
+  const char* space = space_name(options.space);
   write_file_atomically(path, [&](std::ostream& out) {
-    if (ext == ".off") write_off(out, mesh);
-    if (ext == ".obj") write_obj(out, mesh);
-    if (ext == ".ply") write_ply(out, mesh, options.binary);
-    if (ext == ".stl") write_stl(out, mesh, options.binary);
+    if (ext == ".off") write_off(out, mesh, space);
+    if (ext == ".obj") write_obj(out, mesh, space);
+    if (ext == ".ply") write_ply(out, mesh, options, space);
+    if (ext == ".stl") write_stl(out, mesh, options.binary, space);
+    if (ext == ".vtk") write_vtk_legacy(out, mesh, options, space);
+    if (ext == ".vtp") write_vtk_xml(out, mesh, options, space);
   });
 }
 

@@ -317,6 +317,14 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   return stats;
 }
 
+std::vector<double> ScaleSpaceEdgeDetector::edge_strengths(const Mesh& mesh) const {
+  std::vector<double> g(mesh.positions.size(), 0.0);
+  parallel_for(g.size(), params_.threads, [&](std::size_t v) {
+    g[v] = norm(sampler_.sample(mesh.positions[v], final_sigma_, 1).gradient);
+  });
+  return g;
+}
+
 double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh,
                                                   std::size_t max_triangles) const {
   const std::size_t total = mesh.triangles.size();

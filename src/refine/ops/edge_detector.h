@@ -90,6 +90,9 @@ class ScaleSpaceEdgeDetector {
   EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
                           std::vector<double>* strengths = nullptr) const;
 
+  // |grad L| (intensity per mm) at the final scale at every vertex, as it is.
+  std::vector<double> edge_strengths(const Mesh& mesh) const;
+
   // METHOD.md section 3 inaccuracy: mean distance (mm) from the triangle centroids to the
   // edge the detector finds from them (searched within one final sigma). With more than
   // `max_triangles` triangles (0: no limit) it is the mean over an evenly strided subset of

@@ -1,0 +1,76 @@
+#include "refine/mesh/mesh_write_vtk.h"
+
+#include <limits>
+
+namespace refine {
+namespace {
+
+constexpr int kDigits = std::numeric_limits<double>::max_digits10;
+
+// FIELD arrays rather than SCALARS: VTK's legacy reader reads every FIELD array by default but
+// only the first SCALARS.
+void legacy_arrays(std::ostream& out, const char* kind, std::size_t count,
+                   const std::vector<NamedArray>& arrays) {
+  if (arrays.empty()) return;
+  out << kind << ' ' << count << "\nFIELD FieldData " << arrays.size() << '\n';
+  for (const auto& a : arrays) {
+    out << a.name << " 1 " << count << " double\n";
+    for (double v : a.values) out << v << '\n';
+  }
+}
+
+void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray>& arrays) {
+  if (arrays.empty()) return;
+  out << "      <" << tag << " Scalars=\"" << arrays.front().name << "\">\n";
+  for (const auto& a : arrays) {
+    out << "        <DataArray type=\"Float64\" Name=\"" << a.name << "\" format=\"ascii\">\n";
+    for (double v : a.values) out << ' ' << v;
+    out << "\n        </DataArray>\n";
+  }
+  out << "      </" << tag << ">\n";
+}
+
+}  // namespace
+
+void write_vtk_legacy(std::ostream& out, const Mesh& m, const MeshWriteOptions& o,
+                      const char* space) {
+  out.precision(kDigits);
+  // Slicer reads the coordinate system from the header line.
+  out << "# vtk DataFile Version 4.2\nrefine-mesh SPACE=" << space
+      << "\nASCII\nDATASET POLYDATA\nPOINTS " << m.positions.size() << " double\n";
+  for (const auto& p : m.positions) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  out << "POLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << '\n';
+  for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  legacy_arrays(out, "POINT_DATA", m.positions.size(), o.vertex_arrays);
+  legacy_arrays(out, "CELL_DATA", m.triangles.size(), o.triangle_arrays);
+}
+
+void write_vtk_xml(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, const char* space) {
+  out.precision(kDigits);
+  out << "<?xml version=\"1.0\"?>\n"
+      << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+         "header_type=\"UInt64\">\n  <PolyData>\n";
+  // Slicer's convention: a string array SPACE in the field data (ASCII strings are written
+  // as their character codes, each string ending in 0).
+  out << "    <FieldData>\n      <DataArray type=\"String\" Name=\"SPACE\" NumberOfTuples=\"1\" "
+         "format=\"ascii\">\n       ";
+  for (const char* c = space; *c; ++c) out << ' ' << static_cast<int>(*c);
+  out << " 0\n      </DataArray>\n    </FieldData>\n";
+  out << "    <Piece NumberOfPoints=\"" << m.positions.size() << "\" NumberOfPolys=\""
+      << m.triangles.size() << "\">\n";
+  xml_arrays(out, "PointData", o.vertex_arrays);
+  xml_arrays(out, "CellData", o.triangle_arrays);
+  out << "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+         "format=\"ascii\">\n";
+  for (const auto& p : m.positions) out << "          " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  out << "        </DataArray>\n      </Points>\n      <Polys>\n"
+      << "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  for (const auto& t : m.triangles)
+    out << "          " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  out << "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" "
+         "format=\"ascii\">\n         ";
+  for (std::size_t f = 1; f <= m.triangles.size(); ++f) out << ' ' << 3 * f;
+  out << "\n        </DataArray>\n      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+}
+
+}  // namespace refine

@@ -1,0 +1,15 @@
+#pragma once
+// The VTK formats ParaView and 3D Slicer open: legacy ASCII polydata (.vtk) and VTK XML
+// PolyData (.vtp, ASCII), both with point and cell data arrays and Slicer's SPACE tag.
+#include <ostream>
+
+#include "refine/mesh/mesh_io.h"
+
+namespace refine {
+
+void write_vtk_legacy(std::ostream& out, const Mesh& mesh, const MeshWriteOptions& options,
+                      const char* space);
+void write_vtk_xml(std::ostream& out, const Mesh& mesh, const MeshWriteOptions& options,
+                   const char* space);
+
+}  // namespace refine
