@@ -76,7 +76,8 @@ target_compile_options(refine_itkio PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} ${GDCM_COMMON_LIBRARY})
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
-                           apps/refine-mesh/input_mesh.cpp)
+                           apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
+                           apps/refine-mesh/slicer_xml.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 

@@ -259,3 +259,44 @@ TEST_F(Cli, RasTaggedInputIsConvertedToLps) {
   // Untagged RAS read as LPS lies outside the volume: refused, not silently misplaced.
   expect_failure(vol() + " " + plain, 2, "outside the volume", dir_ + "/wrong.off");
 }
+
+TEST_F(Cli, SlicerModuleDescriptionAndInvocation) {
+  const auto xml = run_refine_mesh("--xml");
+  EXPECT_EQ(xml.exit_code, 0);
+  write_text(dir_ + "/module.xml", xml.output);
+  // Well-formed, with the parameter kinds Slicer needs (checked by Python's own XML parser).
+  const auto parsed = run_command(
+      "/usr/bin/python3 -c \"import sys, xml.etree.ElementTree as E; r = E.parse('" + dir_ +
+      "/module.xml').getroot(); print(' '.join(sorted({e.tag for p in r.iter('parameters') for "
+      "e in p if e.tag != 'label'})), [g.get('fileExtensions') for g in r.iter('geometry')])\"");
+  EXPECT_EQ(parsed.exit_code, 0) << parsed.output;
+  EXPECT_NE(parsed.output.find("boolean file float geometry image integer"), std::string::npos)
+      << parsed.output;
+  EXPECT_NE(parsed.output.find("['.ply', '.vtk']"), std::string::npos) << parsed.output;
+  // As Slicer calls it: every parameter with its value, defaults included, progress tags.
+  Mesh m = read_mesh(mesh());
+  MeshWriteOptions wo;
+  write_mesh(m, dir_ + "/slicer_in.ply", wo);
+  const auto r = run_refine_mesh(vol() + " " + dir_ + "/slicer_in.ply --output " + dir_ +
+                                 "/slicer_out.vtk --quality 0.8 --min-angle 0 --edge-length 0 "
+                                 "--max-distance 0 --psf 0 --threads 0 --progress slicer");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  const auto start = r.output.find("<filter-start>"), progress = r.output.find("<filter-progress>"),
+             end = r.output.find("<filter-end>");
+  EXPECT_NE(start, std::string::npos);
+  EXPECT_LT(start, progress);
+  EXPECT_LT(progress, end);
+  EXPECT_NE(end, std::string::npos);
+  EXPECT_NE(read_text(dir_ + "/slicer_out.vtk").find("SPACE=LPS"), std::string::npos);
+}
+
+TEST_F(Cli, LogProgressNeverWritesCarriageReturns) {
+  const auto r =
+      run_refine_mesh(vol() + " " + mesh() + " --progress log -o " + dir_ + "/progress.off");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find('\r'), std::string::npos);
+  // A bar asked for explicitly is a bar, even when redirected.
+  const auto bar =
+      run_refine_mesh(vol() + " " + mesh() + " --progress bar -o " + dir_ + "/progress_bar.off");
+  EXPECT_NE(bar.output.find('\r'), std::string::npos);
+}

@@ -9,6 +9,7 @@
 #include <new>
 
 #include "input_mesh.h"
+#include "progress.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_checks.h"
@@ -99,9 +100,30 @@ int run(const RunConfig& c) {
 
   if (!c.quiet) std::cout << table_header() << '\n';
   const auto t_protocol = std::chrono::steady_clock::now();
+  Progress progress(c.quiet && c.progress == ProgressMode::Auto ? ProgressMode::None : c.progress,
+                    "refine-mesh");
+  // Explicit steps: the share done. Protocol: how far the mean quality (and min angle) have
+  // come from the first row towards their targets.
+  double q0 = -1, a0 = -1;
+  std::size_t rows = 0;
   const auto result = run_protocol(mesh, detector, pp, [&](const StepRow& row) {
     if (!c.quiet) std::cout << table_row(row) << std::endl;
+    ++rows;
+    if (q0 < 0) q0 = row.mean_q_area, a0 = row.min_angle_deg;
+    double f = 0;
+    if (!pp.explicit_steps.empty()) {
+      f = static_cast<double>(rows - 1) / static_cast<double>(pp.explicit_steps.size());
+    } else {
+      f = std::clamp((row.mean_q_area - q0) / std::max(pp.target_quality - q0, 1e-9), 0.0, 1.0);
+      if (pp.target_min_angle_deg > 0)
+        f = std::min(
+            f, std::clamp((row.min_angle_deg - a0) / std::max(pp.target_min_angle_deg - a0, 1e-9),
+                          0.0, 1.0));
+      f *= 0.99;  // done only when the protocol says so
+    }
+    progress.update(f, row.operation);
   });
+  progress.finish(result.target_reached ? "done" : "target not reached");
 
   // The output must be as valid as the input was; anything else is a bug, not a result.
   try {

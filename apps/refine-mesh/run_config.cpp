@@ -4,9 +4,16 @@
 #include <iostream>
 #include <map>
 
+#include "slicer_xml.h"
+
 namespace refine {
 
 std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--xml") {
+      std::cout << slicer_module_xml();
+      return kSuccess;
+    }
   CLI::App app{
       "refine-mesh " REFINE_VERSION
       ": moves a coarse triangle mesh onto the grey-value edges of a 3D scan and improves its\n"
@@ -17,6 +24,17 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
       "3 quality target not reached (best mesh still written); 4 internal failure.",
       "refine-mesh"};
   app.set_version_flag("--version", std::string("refine-mesh ") + REFINE_VERSION);
+  // Handled before parsing (it needs no VOLUME); listed here for --help.
+  app.add_flag("--xml", "Print the 3D Slicer CLI module description (SlicerExecutionModel XML)");
+  std::map<std::string, ProgressMode> progress_modes{{"auto", ProgressMode::Auto},
+                                                     {"bar", ProgressMode::Bar},
+                                                     {"log", ProgressMode::Log},
+                                                     {"slicer", ProgressMode::Slicer},
+                                                     {"none", ProgressMode::None}};
+  app.add_option("--progress", c.progress,
+                 "auto (a bar on a terminal, else throttled log lines), bar, log, slicer\n"
+                 "(<filter-progress> tags on stdout) or none")
+      ->transform(CLI::CheckedTransformer(progress_modes, CLI::ignore_case));
   app.add_option("VOLUME", c.volume_path,
                  "Grey-scale volume: .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd or a DICOM directory")
       ->required();
@@ -46,8 +64,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--max-distance", c.max_distance_mm,
                  "D, the region of capture (mm): an upper bound on the distance between the\n"
                  "initial mesh and the true boundary; also the coarsest scale. Default: 3 voxel\n"
-                 "lengths (the largest spacing)")
-      ->check(CLI::PositiveNumber);
+                 "lengths (the largest spacing), also when 0 is given")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--steps", c.steps,
                  "Run exactly this comma-separated sequence instead of the protocol, e.g.\n"
                  "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"
@@ -75,8 +93,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                "below 4/5 of the target edge length (default: the input mesh's mean edge\n"
                "length), and smooths tangentially unless --smoothing says otherwise");
   app.add_option("--edge-length", c.edge_length_mm,
-                 "Target edge length (mm) for --remesh; implies --remesh")
-      ->check(CLI::PositiveNumber);
+                 "Target edge length (mm) for --remesh; implies --remesh unless 0 (the default)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--max-deviation", c.protocol.max_deviation_mm,
                  "Adaptive sizing for --remesh (implies it): shorter edges where the surface\n"
                  "bends, so that no edge strays more than this (mm) from the surface; the\n"

@@ -3,6 +3,7 @@
 #include <optional>
 #include <string>
 
+#include "progress.h"
 #include "refine/mesh/mesh_space.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/protocol/protocol.h"
@@ -25,6 +26,7 @@ struct RunConfig {
   // Coordinate systems of the files (the work is in LPS): auto reads the input's SPACE tag.
   std::optional<CoordinateSpace> mesh_space;  // empty: auto
   CoordinateSpace output_space = CoordinateSpace::LPS;
+  ProgressMode progress = ProgressMode::Auto;
   EdgeDetectorParams edge;
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

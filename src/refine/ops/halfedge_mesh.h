@@ -2,6 +2,7 @@
 // OpenMesh's half-edge structure for the operators that change connectivity (ES, remeshing).
 // Included only by their translation units: everything else exchanges refine::Mesh.
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include <OpenMesh/Core/System/omstream.hh>
 #include <string>
 
 #include "refine/core/errors.h"
@@ -25,6 +26,15 @@ inline OpenMesh::Vec3d to_point(const Vec3& p) {
 // Vertex i of `mesh` becomes vertex handle i. Throws InvalidInput naming `who` if OpenMesh
 // refuses a face (the mesh is not a manifold triangle mesh).
 inline HalfEdgeMesh build(const Mesh& mesh, const std::string& who) {
+  // OpenMesh reports refused faces and collapses on its own streams; we act on its return
+  // values and report through ours.
+  static const bool silenced = [] {
+    omerr().disable();
+    omlog().disable();
+    omout().disable();
+    return true;
+  }();
+  (void)silenced;
   HalfEdgeMesh m;
   std::vector<HalfEdgeMesh::VertexHandle> vh;
   vh.reserve(mesh.positions.size());
