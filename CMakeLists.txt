@@ -32,6 +32,7 @@ add_library(refine_core
   src/refine/core/log.cpp
   src/refine/core/parallel.cpp
   src/refine/core/atomic_file.cpp
+  src/refine/core/sha256.cpp
   src/refine/volume/volume.cpp
   src/refine/volume/header_check.cpp
   src/refine/volume/gaussian_sampler.cpp

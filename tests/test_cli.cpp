@@ -300,3 +300,25 @@ TEST_F(Cli, LogProgressNeverWritesCarriageReturns) {
       run_refine_mesh(vol() + " " + mesh() + " --progress bar -o " + dir_ + "/progress_bar.off");
   EXPECT_NE(bar.output.find('\r'), std::string::npos);
 }
+
+TEST_F(Cli, ReportCarriesProvenanceAndFollowsItsSchema) {
+  if (run_command("/usr/bin/python3 -c 'import jsonschema'").exit_code != 0)
+    GTEST_SKIP() << "python3-jsonschema is not installed (the test command installs it)";
+  const std::string schema = std::string(TESTS_DIR) + "/../src/refine/protocol/report.schema.json";
+  for (const std::string extra : {"", " --remesh --min-angle 25", " --steps ED,ES,ST,RM,ED"}) {
+    SCOPED_TRACE(extra);
+    const std::string report = dir_ + "/schema.json";
+    const auto r = run_refine_mesh(vol() + " " + mesh() + extra + " -q -o " + dir_ +
+                                   "/schema.off --report " + report);
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
+    const auto v =
+        run_command("/usr/bin/python3 -c \"import json, jsonschema; s = json.load(open('" + schema +
+                    "')); jsonschema.Draft202012Validator.check_schema(s); "
+                    "jsonschema.validate(json.load(open('" +
+                    report + "')), s); print('valid')\"");
+    EXPECT_NE(v.output.find("valid"), std::string::npos) << v.output;
+    // The volume's digest is the file's SHA-256 (coreutils' sha256sum agrees).
+    const auto sum = run_command("sha256sum " + vol());
+    EXPECT_NE(read_text(report).find(sum.output.substr(0, 64)), std::string::npos);
+  }
+}

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "refine/core/sha256.h"
 #include "refine/quality/quality.h"
 
 using namespace refine;
@@ -45,4 +46,15 @@ TEST(Quality, MeshStatisticsAndHistograms) {
   EXPECT_EQ(q.q_area_histogram[8], 3);
   EXPECT_EQ(q.q_area_histogram[9], 1);
   EXPECT_EQ(q.valence_histogram.at(3), 4);
+}
+
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(refine::sha256_hex(""),
+            "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(refine::sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(refine::sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(refine::sha256_hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }

@@ -12,6 +12,7 @@
 #include "progress.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/core/sha256.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
@@ -187,13 +188,32 @@ int run(const RunConfig& c) {
 
         {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
         {"max_cycles", std::to_string(pp.max_cycles)},
-        {"threads", std::to_string(c.threads)}};
+        {"threads", std::to_string(c.threads)},
+        {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
+        {"max_deviation_mm", std::to_string(pp.max_deviation_mm)},
+        {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
+        {"output_space", json_string(space_name(c.output_space))},
+        {"binary_output", c.binary_output ? "true" : "false"}};
+    std::string scales = "[";
+    for (double s : detector.scales_mm(ep.max_distance_mm))
+      scales += (scales.size() > 1 ? ", " : "") + std::to_string(s);
+    params.emplace_back("scales_mm", scales + "]");
+    std::vector<ReportInput> inputs;
+    auto add_input = [&](const char* role, const std::string& path) {
+      ReportInput in{role, path, 0, {}};
+      in.sha256 = sha256_of_path(path, &in.bytes);
+      inputs.push_back(in);
+    };
+    add_input("volume", c.volume_path);
+    if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
+    if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
     write_report(c.report_path, result, params,
                  {{"read_volume", read_volume_s},
                   {"read_mesh", read_mesh_s},
                   {"protocol", protocol_s},
                   {"write_mesh", write_mesh_s},
-                  {"total_before_report", since(t0)}});
+                  {"total_before_report", since(t0)}},
+                 inputs);
   }
   const double secs = since(t0);
   log->debug(

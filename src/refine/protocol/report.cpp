@@ -93,14 +93,20 @@ void write_quality(std::ostream& o, const MeshQuality& q) {
 
 void write_report(const std::string& path, const ProtocolResult& result,
                   const std::vector<std::pair<std::string, std::string>>& parameters,
-                  const std::vector<std::pair<std::string, double>>& timings) {
+                  const std::vector<std::pair<std::string, double>>& timings,
+                  const std::vector<ReportInput>& inputs) {
   write_file_atomically(path, [&](std::ostream& o) {
     o << "{\n  \"tool\": \"refine-mesh\",\n  \"version\": " << json_string(REFINE_VERSION)
       << ",\n  \"parameters\": {";
     for (std::size_t i = 0; i < parameters.size(); ++i)
       o << (i ? ",\n    " : "\n    ") << json_string(parameters[i].first) << ": "
         << parameters[i].second;
-    o << "\n  },\n  \"target_reached\": " << (result.target_reached ? "true" : "false")
+    o << "\n  },\n  \"inputs\": [";
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+      o << (i ? ",\n    " : "\n    ") << "{\"role\": " << json_string(inputs[i].role)
+        << ", \"path\": " << json_string(inputs[i].path) << ", \"bytes\": " << inputs[i].bytes
+        << ", \"sha256\": " << json_string(inputs[i].sha256) << "}";
+    o << "\n  ],\n  \"target_reached\": " << (result.target_reached ? "true" : "false")
       << ",\n  \"stop_reason\": " << json_string(result.stop_reason)
       << ",\n  \"inverted_triangles_total\": " << result.inverted_total;
     std::vector<std::pair<std::string, double>> all = timings;

@@ -1,5 +1,6 @@
 #pragma once
 // The per-step table (the paper's table 1) and the JSON report.
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -11,12 +12,21 @@ namespace refine {
 std::string table_header();
 std::string table_row(const StepRow& row);
 
+// An input file of the run, for provenance.
+struct ReportInput {
+  std::string role, path;  // role: volume, mesh, labels
+  std::uint64_t bytes = 0;
+  std::string sha256;  // of the file, or of a DICOM directory's listing (see sha256.h)
+};
+
 // Parameters are (name, value-as-JSON) pairs so that the caller decides what to echo;
 // timings are (stage, seconds) pairs measured by the caller around the protocol (reading,
-// writing), written next to the protocol's own stage times.
+// writing), written next to the protocol's own stage times. The format is described by
+// report.schema.json beside this file.
 void write_report(const std::string& path, const ProtocolResult& result,
                   const std::vector<std::pair<std::string, std::string>>& parameters,
-                  const std::vector<std::pair<std::string, double>>& timings = {});
+                  const std::vector<std::pair<std::string, double>>& timings = {},
+                  const std::vector<ReportInput>& inputs = {});
 
 std::string json_string(const std::string& s);
 

@@ -1,0 +1,14 @@
+#pragma once
+// SHA-256 (FIPS 180-4) for the report's provenance: which exact inputs made a mesh.
+#include <cstdint>
+#include <string>
+
+namespace refine {
+
+std::string sha256_hex(const std::string& bytes);
+
+// A file's digest; for a directory (a DICOM series) the digest of its sorted file names and
+// their digests. `bytes` receives the total size. Throws IoError when unreadable.
+std::string sha256_of_path(const std::string& path, std::uint64_t* bytes = nullptr);
+
+}  // namespace refine
