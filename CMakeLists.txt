@@ -100,3 +100,20 @@ if(REFINE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Installing and packaging: the two tools, the man page, and a .deb that declares the Debian
+# libraries it links (found by dpkg-shlibdeps).
+include(GNUInstallDirs)
+install(TARGETS refine-mesh make-phantom RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES apps/refine-mesh/refine-mesh.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES src/refine/protocol/report.schema.json
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/refine-mesh)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME refine-mesh)
+set(CPACK_PACKAGE_CONTACT "refine-mesh developers <refine-mesh@example.org>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "accurate, high-quality triangle meshes from 3D grey-scale scans")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+include(CPack)

@@ -7,7 +7,7 @@ function(refine_test name)
   # The end-to-end tests run the real executables, found through these paths.
   target_compile_definitions(${name} PRIVATE
     REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>"
-    TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}" BUILD_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(${name} refine-mesh make-phantom)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

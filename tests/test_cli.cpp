@@ -322,3 +322,20 @@ TEST_F(Cli, ReportCarriesProvenanceAndFollowsItsSchema) {
     EXPECT_NE(read_text(report).find(sum.output.substr(0, 64)), std::string::npos);
   }
 }
+
+TEST(Install, InstallsToolsManPageAndBuildsADebWithItsDependencies) {
+  const std::string dir = scratch_dir("install");
+  const auto inst =
+      run_command("cmake --install " + std::string(BUILD_DIR) + " --prefix " + dir + "/prefix");
+  ASSERT_EQ(inst.exit_code, 0) << inst.output;
+  for (const char* f : {"bin/refine-mesh", "bin/make-phantom", "share/man/man1/refine-mesh.1",
+                        "share/refine-mesh/report.schema.json"})
+    EXPECT_TRUE(file_exists(dir + "/prefix/" + f)) << f;
+  EXPECT_NE(read_text(dir + "/prefix/share/man/man1/refine-mesh.1").find(".SH EXIT STATUS"),
+            std::string::npos);
+  const auto pack = run_command("cd " + std::string(BUILD_DIR) + " && cpack -B " + dir + "/pkg");
+  ASSERT_EQ(pack.exit_code, 0) << pack.output;
+  const auto info = run_command("dpkg-deb -I " + dir + "/pkg/refine-mesh_*.deb");
+  for (const char* dep : {"libinsighttoolkit5.2", "libopenmesh1", "libspdlog1.10"})
+    EXPECT_NE(info.output.find(dep), std::string::npos) << dep << " in " << info.output;
+}
