@@ -13,8 +13,10 @@ jobs="${JOBS:-$(nproc)}"
 packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev libspdlog-dev
           libgtest-dev libgdcm-tools zlib1g-dev)
 # The tests read every output format back with VTK's own readers and validate the report
-# against its JSON schema; the packaging test needs dpkg-shlibdeps and file.
-[[ "$mode" == test ]] && packages+=(python3-vtk9 python3-jsonschema dpkg-dev file)
+# against its JSON schema, lint the Slicer XML and run the Snakemake workflow; the packaging
+# test needs dpkg-shlibdeps and file.
+[[ "$mode" == test ]] &&
+  packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

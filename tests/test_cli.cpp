@@ -1,6 +1,8 @@
 // End-to-end runs of the executables, including the runs that must fail.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -276,6 +278,7 @@ TEST_F(Cli, SlicerModuleDescriptionAndInvocation) {
   // As Slicer calls it: every parameter with its value, defaults included, progress tags.
   Mesh m = read_mesh(mesh());
   MeshWriteOptions wo;
+  wo.binary = true;  // Slicer hands models over as binary PLY
   write_mesh(m, dir_ + "/slicer_in.ply", wo);
   const auto r = run_refine_mesh(vol() + " " + dir_ + "/slicer_in.ply --output " + dir_ +
                                  "/slicer_out.vtk --quality 0.8 --min-angle 0 --edge-length 0 "
@@ -338,4 +341,59 @@ TEST(Install, InstallsToolsManPageAndBuildsADebWithItsDependencies) {
   const auto info = run_command("dpkg-deb -I " + dir + "/pkg/refine-mesh_*.deb");
   for (const char* dep : {"libinsighttoolkit5.2", "libopenmesh1", "libspdlog1.10"})
     EXPECT_NE(info.output.find(dep), std::string::npos) << dep << " in " << info.output;
+  // The package installs and its tool runs (root machines only; removed again afterwards).
+  if (::geteuid() != 0) GTEST_SKIP() << "installing a .deb needs root";
+  const auto install = run_command("dpkg -i " + dir + "/pkg/refine-mesh_*.deb");
+  ASSERT_EQ(install.exit_code, 0) << install.output;
+  const auto version = run_command("/usr/bin/refine-mesh --version");
+  EXPECT_EQ(version.exit_code, 0) << version.output;
+  EXPECT_NE(version.output.find("refine-mesh"), std::string::npos);
+  run_command("dpkg -r refine-mesh");
+}
+
+TEST_F(Cli, SlicerXmlIsValidAndNamesOnlyRealOptions) {
+  const std::string path = dir_ + "/module_lint.xml";
+  write_text(path, run_refine_mesh("--xml").output);
+  if (run_command("xmllint --version").exit_code != 0)
+    GTEST_SKIP() << "xmllint (libxml2-utils) is not installed (the test command installs it)";
+  const auto lint = run_command("xmllint --noout " + path);
+  EXPECT_EQ(lint.exit_code, 0) << lint.output;
+  // Every flag Slicer will pass is one --help lists.
+  const std::string help = run_refine_mesh("--help").output, xml = read_text(path);
+  int flags = 0;
+  for (std::size_t at = xml.find("<longflag>"); at != std::string::npos;
+       at = xml.find("<longflag>", at + 1)) {
+    const auto end = xml.find("</longflag>", at);
+    const std::string flag = "--" + xml.substr(at + 10, end - at - 10);
+    EXPECT_NE(help.find(flag), std::string::npos) << flag;
+    ++flags;
+  }
+  EXPECT_GE(flags, 12);
+}
+
+TEST_F(Cli, SnakemakeWorkflowOverThreePhantoms) {
+  if (run_command("snakemake --version").exit_code != 0)
+    GTEST_SKIP() << "snakemake is not installed (the test command installs it)";
+  const std::string root = scratch_dir("workflow");
+  std::filesystem::create_directories(root + "/scans");
+  for (int i = 1; i <= 3; ++i)
+    ASSERT_EQ(run_make_phantom("-o " + root + "/scans/sub-0" + std::to_string(i) + ".nrrd --mesh " +
+                               root + "/scans/sub-0" + std::to_string(i) + ".ply --radius " +
+                               std::to_string(9 + i) + " --seed " + std::to_string(i))
+                  .exit_code,
+              0);
+  const auto r =
+      run_command("cd " + root + " && snakemake -s " + std::string(TESTS_DIR) +
+                  "/../apps/workflow/Snakefile -j 2 -q --config scans=" + root +
+                  "/scans out=" + root + "/derivatives refine_mesh=" + refine_mesh_path());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string out = root + "/derivatives/refine-mesh/";
+  for (int i = 1; i <= 3; ++i) {
+    const std::string s = "sub-0" + std::to_string(i);
+    EXPECT_TRUE(file_exists(out + s + "_desc-refined_mesh.vtk")) << s;
+    EXPECT_TRUE(file_exists(out + s + "_desc-refined_report.json")) << s;
+  }
+  EXPECT_NE(read_text(out + "dataset_description.json").find("\"GeneratedBy\""), std::string::npos);
+  const std::string csv = read_text(out + "reports.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;  // header + three rows
 }

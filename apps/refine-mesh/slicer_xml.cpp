@@ -95,6 +95,49 @@ std::string slicer_module_xml() {
       <default>0</default>
       <description><![CDATA[The scanner's blur, for the curvature correction; 0 if unknown.]]></description>
     </float>
+    <string-enumeration>
+      <name>polarity</name>
+      <label>Polarity</label>
+      <longflag>polarity</longflag>
+      <default>auto</default>
+      <element>auto</element>
+      <element>bright-inside</element>
+      <element>dark-inside</element>
+      <description><![CDATA[Which side of the model is bright; auto votes with the image.]]></description>
+    </string-enumeration>
+    <string-enumeration>
+      <name>edgeMode</name>
+      <label>Edge detector</label>
+      <longflag>edge-mode</longflag>
+      <default>accurate</default>
+      <element>accurate</element>
+      <element>paper</element>
+      <description><![CDATA[accurate: sub-voxel with curvature and bias corrections; paper: the paper's rule.]]></description>
+    </string-enumeration>
+    <float>
+      <name>maxDeviation</name>
+      <label>Adaptive sizing: max deviation (mm)</label>
+      <longflag>max-deviation</longflag>
+      <default>0</default>
+      <description><![CDATA[With remeshing: smaller triangles where the surface bends; 0 for uniform sizes.]]></description>
+    </float>
+    <string-enumeration>
+      <name>smoothing</name>
+      <label>Smoothing</label>
+      <longflag>smoothing</longflag>
+      <default>centroid</default>
+      <element>centroid</element>
+      <element>laplacian</element>
+      <element>tangential</element>
+      <description><![CDATA[The smoother of the protocol.]]></description>
+    </string-enumeration>
+    <integer>
+      <name>maxCycles</name>
+      <label>Maximum cycles</label>
+      <longflag>max-cycles</longflag>
+      <default>30</default>
+      <description><![CDATA[Give up after this many ED/ES/S cycles.]]></description>
+    </integer>
     <integer>
       <name>threads</name>
       <label>Threads</label>
