@@ -52,6 +52,8 @@ add_library(refine_core
   src/refine/protocol/step_runner.cpp
   src/refine/protocol/mesh_from_scan.cpp
   src/refine/protocol/report.cpp
+  src/refine/qc/png.cpp
+  src/refine/qc/qc_pictures.cpp
   src/refine/phantom/phantom.cpp
   src/refine/phantom/mesh_spoiling.cpp
   src/refine/phantom/torus.cpp

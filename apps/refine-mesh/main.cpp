@@ -18,6 +18,7 @@
 #include "refine/mesh/topology.h"
 #include "refine/ops/remesh.h"
 #include "refine/protocol/report.h"
+#include "refine/qc/qc_pictures.h"
 #include "refine/quality/quality.h"
 #include "run_config.h"
 
@@ -163,6 +164,8 @@ int run(const RunConfig& c) {
   wo.triangle_arrays = {std::move(q_area), std::move(min_angle)};
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
+  if (!c.qc_dir.empty())
+    write_qc_pictures(c.qc_dir, volume, result.mesh, result.initial_quality, result.final_quality);
   if (!c.report_path.empty()) {
     std::vector<std::pair<std::string, std::string>> params = {
         {"volume", json_string(c.volume_path)},

@@ -100,6 +100,9 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "bends, so that no edge strays more than this (mm) from the surface; the\n"
                  "target edge length stays the largest, a quarter of it the smallest")
       ->check(CLI::PositiveNumber);
+  app.add_option("--qc", c.qc_dir,
+                 "Write QC pictures into this directory: q_area histogram before/after and the\n"
+                 "mesh contour over axial, coronal and sagittal slices (SVG)");
   app.add_option("--report", c.report_path,
                  "Write a JSON report: parameters, every step's row, q_area histograms");
   std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},

@@ -12,7 +12,7 @@
 namespace refine {
 
 struct RunConfig {
-  std::string volume_path, mesh_path, output_path, report_path;
+  std::string volume_path, mesh_path, output_path, report_path, qc_dir;
   std::string steps;           // empty: the protocol
   double max_distance_mm = 0;  // 0: 3 voxel lengths
   bool remesh = false;         // resolution control (set by --remesh or --edge-length)
