@@ -123,6 +123,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.initial_quality = measure_quality(initial);
   result.initial_topology = summarize_topology(initial);
   result.initial_mean_edge_mm = mean_edge_length(initial);
+  result.initial_edge_mm = edge_length_statistic(initial);
   StepRunner run(initial, detector, params, on_row);
   StepRow init;
   init.operation = "initial";
@@ -212,6 +213,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.final_quality = measure_quality(result.mesh);
   result.final_topology = summarize_topology(result.mesh);
   result.final_mean_edge_mm = mean_edge_length(result.mesh);
+  result.final_edge_mm = edge_length_statistic(result.mesh);
   return result;
 }
 

@@ -78,4 +78,11 @@ MeshQuality measure_quality(const Mesh& mesh) {
   return mq;
 }
 
+Statistic edge_length_statistic(const Mesh& mesh) {
+  std::vector<double> lengths;
+  for (const auto& e : edge_list(mesh))
+    lengths.push_back(norm(mesh.positions[e.b] - mesh.positions[e.a]));
+  return summarize(std::move(lengths));
+}
+
 }  // namespace refine

@@ -28,4 +28,7 @@ struct MeshQuality {
 
 MeshQuality measure_quality(const Mesh& mesh);
 
+// Lengths (mm) of the mesh's edges.
+Statistic edge_length_statistic(const Mesh& mesh);
+
 }  // namespace refine
