@@ -137,10 +137,11 @@ int run(const RunConfig& c) {
   if (topo_after.genus != topo.genus || topo_after.components != topo.components)
     throw NumericalError("internal check failed: refinement changed the topology");
   log->info(
-      "refined mesh: {} vertices, {} triangles, {} component(s), genus {}, mean edge "
-      "{:.4g} mm (input {:.4g} mm)",
+      "refined mesh: {} vertices, {} triangles, {} component(s), genus {}; edges {:.4g} mm "
+      "mean, {:.4g} to {:.4g} (input {:.4g} mean, {:.4g} to {:.4g})",
       topo_after.vertices, topo_after.triangles, topo_after.components, topo_after.genus,
-      result.final_mean_edge_mm, result.initial_mean_edge_mm);
+      result.final_edge_mm.mean, result.final_edge_mm.min, result.final_edge_mm.max,
+      result.initial_edge_mm.mean, result.initial_edge_mm.min, result.initial_edge_mm.max);
 
   const double protocol_s = since(t_protocol);
   const auto t_write = std::chrono::steady_clock::now();
