@@ -397,3 +397,32 @@ TEST_F(Cli, SnakemakeWorkflowOverThreePhantoms) {
   const std::string csv = read_text(out + "reports.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;  // header + three rows
 }
+
+TEST_F(Cli, ReadsLegacyVtkAsParaViewAndSlicerWriteIt) {
+  if (run_command("/usr/bin/python3 -c 'import vtk'").exit_code != 0)
+    GTEST_SKIP() << "python3-vtk9 is not installed (the test command of .ci/build.sh installs it)";
+  const Mesh original = read_mesh(mesh());
+  const std::string ply = dir_ + "/for_vtk.ply";
+  write_mesh(original, ply, MeshWriteOptions{});
+  for (const char* version : {"42", "51"})
+    for (const char* type : {"ASCII", "Binary"}) {
+      SCOPED_TRACE(std::string(version) + " " + type);
+      const std::string out = dir_ + "/written_by_vtk_" + version + type + ".vtk";
+      const auto w = run_command(
+          "/usr/bin/python3 -c \"import vtk; r = vtk.vtkPLYReader(); r.SetFileName('" + ply +
+          "'); w = vtk.vtkPolyDataWriter(); w.SetInputConnection(r.GetOutputPort()); "
+          "w.SetFileVersion(" +
+          version + "); w.SetFileTypeTo" + type +
+          "(); w.SetHeader('vtk output SPACE=RAS'); w.SetFileName('" + out + "'); w.Write()\"");
+      ASSERT_EQ(w.exit_code, 0) << w.output;
+      std::optional<refine::CoordinateSpace> tag;
+      const Mesh back = read_mesh(out, &tag);
+      ASSERT_EQ(back.positions.size(), original.positions.size());
+      ASSERT_EQ(back.triangles.size(), original.triangles.size());
+      EXPECT_EQ(back.triangles, original.triangles);
+      for (std::size_t v = 0; v < back.positions.size(); ++v)
+        EXPECT_LT(norm(back.positions[v] - original.positions[v]), 1e-4);  // VTK writes float
+      ASSERT_TRUE(tag.has_value());
+      EXPECT_EQ(*tag, refine::CoordinateSpace::RAS);
+    }
+}

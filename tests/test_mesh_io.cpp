@@ -160,3 +160,26 @@ TEST(MeshChecks, UnreferencedVerticesAreDropped) {
   EXPECT_EQ(m.positions.size(), 4u);
   EXPECT_NO_THROW(validate_mesh(m, "tet"));
 }
+
+TEST(MeshIo, LegacyVtkReadsAndRejectsMalformed) {
+  const std::string head = "# vtk DataFile Version 4.2\nmodel SPACE=LPS\nASCII\nDATASET POLYDATA\n";
+  const std::string dir = scratch_dir("vtk");
+  write_text(dir + "/tet.vtk",
+             head +
+                 "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
+                 "POLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
+                 "POINT_DATA 4\nSCALARS s float 1\nLOOKUP_TABLE default\n1 2 3 4\n");
+  const Mesh t = read_mesh(dir + "/tet.vtk");
+  EXPECT_EQ(t.positions.size(), 4u);
+  EXPECT_EQ(t.triangles.size(), 4u);
+  EXPECT_NO_THROW(validate_mesh(t, "tet.vtk"));
+  expect_rejected("grid.vtk", "# vtk DataFile Version 4.2\nx\nASCII\nDATASET STRUCTURED_POINTS\n");
+  expect_rejected("huge.vtk", head + "POINTS 2147483648 float\n0 0 0\n");
+  expect_rejected("badindex.vtk",
+                  head + "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 1 4\n3 0 1 9\n");
+  expect_rejected("short.vtk", head + "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 2 8\n3 0 1 2\n");
+  expect_rejected("binary_short.vtk",
+                  "# vtk DataFile Version 4.2\nx\nBINARY\nDATASET POLYDATA\n"
+                  "POINTS 100 float\nabc");
+  expect_rejected("notvtk.vtk", "hello\n");
+}

@@ -39,8 +39,9 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "Grey-scale volume: .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd or a DICOM directory")
       ->required();
   app.add_option("MESH", c.mesh_path,
-                 "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply or .stl; a closed or\n"
-                 "open 2-manifold, consistently oriented. Polygons are fan-triangulated.\n"
+                 "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply, .stl or legacy .vtk;\n"
+                 "a closed or open 2-manifold, consistently oriented. Polygons are\n"
+                 "fan-triangulated.\n"
                  "Leave out with --init-threshold or --init-labels.");
   app.add_option("-o,--output", c.output_path,
                  "Output mesh; the format follows the extension: .vtk or .vtp (ParaView,\n"

@@ -10,9 +10,14 @@
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_io.h"
+#include "refine/mesh/mesh_read_detail.h"
 
 namespace refine {
 namespace {
+
+using mesh_read_detail::add_polygon;
+using mesh_read_detail::bad;
+using mesh_read_detail::check_count;
 
 std::string lower_extension(const std::string& path) {
   std::string e = std::filesystem::path(path).extension().string();
@@ -29,10 +34,6 @@ std::string slurp(const std::string& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
-}
-
-[[noreturn]] void bad(const std::string& path, const std::string& what) {
-  throw InvalidInput(path + ": " + what);
 }
 
 // Splits ASCII content into lines of whitespace-separated tokens, skipping blank lines and
@@ -79,27 +80,6 @@ long long to_integer(const std::string& path, int line, const std::string& tok) 
   if (end == tok.c_str() || *end != '\0')
     bad(path, "line " + std::to_string(line) + ": '" + tok + "' is not an integer");
   return v;
-}
-
-// Adds a polygon, fan-triangulating it; indices are checked here so that none is dropped.
-void add_polygon(Mesh& mesh, const std::vector<long long>& poly, const std::string& path,
-                 const std::string& where, int& polygons_split) {
-  if (poly.size() < 3) bad(path, where + ": a face needs at least 3 vertices");
-  for (long long i : poly)
-    if (i < 0 || i >= static_cast<long long>(mesh.positions.size()))
-      bad(path, where + ": vertex index " + std::to_string(i) + " is out of range [0, " +
-                    std::to_string(mesh.positions.size()) + ")");
-  if (poly.size() > 3) ++polygons_split;
-  for (std::size_t k = 1; k + 1 < poly.size(); ++k)
-    mesh.triangles.push_back(
-        {static_cast<int>(poly[0]), static_cast<int>(poly[k]), static_cast<int>(poly[k + 1])});
-}
-
-void check_count(const std::string& path, const std::string& what, long long count,
-                 std::size_t file_bytes, std::size_t min_bytes_each) {
-  if (count < 0 || static_cast<unsigned long long>(count) * min_bytes_each > file_bytes + 16)
-    bad(path,
-        "header claims " + std::to_string(count) + " " + what + ", more than the file can hold");
 }
 
 Mesh read_off(const std::string& path, const std::string& text) {
@@ -412,14 +392,15 @@ Mesh read_stl(const std::string& path, const std::string& text) {
 
 Mesh read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
-  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl")
-    throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply or .stl)");
+  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
+    throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
   const std::string text = slurp(path);
   Mesh mesh;
   if (ext == ".off") mesh = read_off(path, text);
   if (ext == ".obj") mesh = read_obj(path, text);
   if (ext == ".ply") mesh = read_ply(path, text);
   if (ext == ".stl") mesh = read_stl(path, text);
+  if (ext == ".vtk") mesh = mesh_read_detail::read_vtk_legacy(path, text);
   for (std::size_t i = 0; i < mesh.positions.size(); ++i)
     if (!is_finite(mesh.positions[i]))
       bad(path, "vertex " + std::to_string(i) + " has a non-finite coordinate");
