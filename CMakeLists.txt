@@ -35,6 +35,10 @@ add_library(refine_core
   src/refine/core/sha256.cpp
   src/refine/volume/volume.cpp
   src/refine/volume/header_check.cpp
+  src/refine/volume/header_check_common.cpp
+  src/refine/volume/header_check_nrrd.cpp
+  src/refine/volume/header_check_nifti.cpp
+  src/refine/volume/header_check_metaimage.cpp
   src/refine/volume/gaussian_sampler.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_vtk.cpp
