@@ -41,6 +41,7 @@ add_library(refine_core
   src/refine/volume/header_check_metaimage.cpp
   src/refine/volume/gaussian_sampler.cpp
   src/refine/mesh/mesh_read.cpp
+  src/refine/mesh/mesh_read_ply.cpp
   src/refine/mesh/mesh_read_vtk.cpp
   src/refine/mesh/mesh_write.cpp
   src/refine/mesh/mesh_write_vtk.cpp

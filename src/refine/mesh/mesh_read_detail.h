@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the mesh readers (mesh_read.cpp, mesh_read_vtk.cpp).
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,55 @@ inline void check_count(const std::string& path, const std::string& what, long l
     bad(path,
         "header claims " + std::to_string(count) + " " + what + ", more than the file can hold");
 }
+
+// Splits ASCII content into lines of whitespace-separated tokens, skipping blank lines and
+// lines starting with '#'; remembers line numbers for messages.
+struct AsciiLines {
+  std::vector<std::vector<std::string>> tokens;
+  std::vector<int> line_numbers;
+};
+
+inline AsciiLines split_lines(const std::string& text, std::size_t start = 0) {
+  AsciiLines out;
+  int line_no = 1;
+  for (std::size_t i = 0; i < start; ++i)
+    if (text[i] == '\n') ++line_no;
+  std::size_t pos = start;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::istringstream in(text.substr(pos, end - pos));
+    std::vector<std::string> toks;
+    std::string t;
+    while (in >> t) toks.push_back(t);
+    if (!toks.empty() && toks[0][0] != '#') {
+      out.tokens.push_back(std::move(toks));
+      out.line_numbers.push_back(line_no);
+    }
+    ++line_no;
+    pos = end + 1;
+  }
+  return out;
+}
+
+inline double to_double(const std::string& path, int line, const std::string& tok) {
+  char* end = nullptr;
+  const double v = std::strtod(tok.c_str(), &end);
+  if (end == tok.c_str() || *end != '\0')
+    bad(path, "line " + std::to_string(line) + ": '" + tok + "' is not a number");
+  return v;
+}
+
+inline long long to_integer(const std::string& path, int line, const std::string& tok) {
+  char* end = nullptr;
+  const long long v = std::strtoll(tok.c_str(), &end, 10);
+  if (end == tok.c_str() || *end != '\0')
+    bad(path, "line " + std::to_string(line) + ": '" + tok + "' is not an integer");
+  return v;
+}
+
+// PLY, ASCII and binary (mesh_read_ply.cpp).
+Mesh read_ply(const std::string& path, const std::string& text);
 
 // The legacy VTK polydata reader (ASCII and binary, file versions 4.2 and 5.1).
 Mesh read_vtk_legacy(const std::string& path, const std::string& text);

@@ -1,0 +1,185 @@
+// PLY meshes: ASCII and binary (little or big endian), any element and property layout;
+// counts are checked against the file size before anything is allocated.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
+
+#include "refine/core/log.h"
+#include "refine/mesh/mesh_read_detail.h"
+
+namespace refine::mesh_read_detail {
+namespace {
+
+struct PlyProperty {
+  std::string name, type, list_count_type;  // list_count_type empty for scalars
+};
+struct PlyElement {
+  std::string name;
+  long long count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+int ply_type_size(const std::string& path, const std::string& t) {
+  static const std::map<std::string, int> sizes = {
+      {"char", 1},   {"int8", 1},    {"uchar", 1},  {"uint8", 1},  {"short", 2}, {"int16", 2},
+      {"ushort", 2}, {"uint16", 2},  {"int", 4},    {"int32", 4},  {"uint", 4},  {"uint32", 4},
+      {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
+  const auto it = sizes.find(t);
+  if (it == sizes.end()) bad(path, "PLY property type '" + t + "' is unknown");
+  return it->second;
+}
+
+class PlyBinaryCursor {
+ public:
+  PlyBinaryCursor(const std::string& path, const std::string& data, std::size_t pos, bool swap)
+      : path_(path), data_(data), pos_(pos), swap_(swap) {}
+  double read(const std::string& type) {
+    const int n = ply_type_size(path_, type);
+    if (pos_ + n > data_.size()) bad(path_, "binary data ends early (truncated file)");
+    unsigned char b[8];
+    std::memcpy(b, data_.data() + pos_, n);
+    pos_ += n;
+    if (swap_) std::reverse(b, b + n);
+    if (type == "char" || type == "int8") return static_cast<std::int8_t>(b[0]);
+    if (type == "uchar" || type == "uint8") return b[0];
+    if (type == "short" || type == "int16") return as<std::int16_t>(b);
+    if (type == "ushort" || type == "uint16") return as<std::uint16_t>(b);
+    if (type == "int" || type == "int32") return as<std::int32_t>(b);
+    if (type == "uint" || type == "uint32") return as<std::uint32_t>(b);
+    if (type == "float" || type == "float32") return as<float>(b);
+    return as<double>(b);
+  }
+
+ private:
+  template <typename T>
+  static double as(const unsigned char* b) {
+    T v;
+    std::memcpy(&v, b, sizeof(T));
+    return static_cast<double>(v);
+  }
+  const std::string& path_;
+  const std::string& data_;
+  std::size_t pos_;
+  bool swap_;
+};
+
+}  // namespace
+
+Mesh read_ply(const std::string& path, const std::string& text) {
+  if (text.rfind("ply", 0) != 0) bad(path, "not a PLY file (must start with 'ply')");
+  const std::size_t header_end = text.find("end_header");
+  if (header_end == std::string::npos || header_end > (1u << 20))
+    bad(path, "PLY header has no 'end_header' line");
+  std::size_t data_start = text.find('\n', header_end);
+  data_start = data_start == std::string::npos ? text.size() : data_start + 1;
+  const AsciiLines header = split_lines(text.substr(0, header_end));
+  std::string format;
+  std::vector<PlyElement> elements;
+  for (std::size_t li = 1; li < header.tokens.size(); ++li) {
+    const auto& t = header.tokens[li];
+    if (t[0] == "format" && t.size() >= 2) {
+      format = t[1];
+    } else if (t[0] == "element" && t.size() >= 3) {
+      PlyElement e;
+      e.name = t[1];
+      e.count = to_integer(path, header.line_numbers[li], t[2]);
+      check_count(path, e.name + " elements", e.count, text.size(), 1);
+      elements.push_back(e);
+    } else if (t[0] == "property" && !elements.empty()) {
+      PlyProperty p;
+      if (t.size() >= 5 && t[1] == "list") {
+        p.list_count_type = t[2];
+        p.type = t[3];
+        p.name = t[4];
+      } else if (t.size() >= 3) {
+        p.type = t[1];
+        p.name = t[2];
+      } else {
+        bad(path, "malformed PLY property line " + std::to_string(header.line_numbers[li]));
+      }
+      elements.back().properties.push_back(p);
+    }
+  }
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+    bad(path, "PLY format '" + format + "' is unknown");
+  Mesh mesh;
+  int split = 0;
+  auto vertex_element = std::find_if(elements.begin(), elements.end(),
+                                     [](const PlyElement& e) { return e.name == "vertex"; });
+  if (vertex_element == elements.end()) bad(path, "PLY has no vertex element");
+  if (std::none_of(elements.begin(), elements.end(),
+                   [](const PlyElement& e) { return e.name == "face"; }))
+    bad(path, "PLY has no face element");
+  // Faces must come after vertices to be validated as they are read.
+  if (std::find_if(elements.begin(), elements.end(),
+                   [](const PlyElement& e) { return e.name == "face"; }) < vertex_element)
+    bad(path, "PLY lists faces before vertices; refine-mesh needs vertices first");
+  for (const auto& e : elements)
+    if (e.name == "vertex") {
+      int found = 0;
+      for (const auto& p : e.properties)
+        if (p.list_count_type.empty() && (p.name == "x" || p.name == "y" || p.name == "z")) ++found;
+      if (found != 3) bad(path, "PLY vertex element lacks x, y or z");
+    }
+
+  // One decoder for both encodings; `next(type, integral)` supplies the record's numbers.
+  auto decode = [&](const PlyElement& e, const std::string& where, auto&& next) {
+    Vec3 p;
+    std::vector<long long> poly;
+    for (const auto& prop : e.properties) {
+      if (!prop.list_count_type.empty()) {
+        const double n = next(prop.list_count_type, true);
+        if (n < 0 || n > 1e6)
+          bad(path, where + ": PLY list length is invalid in element " + e.name);
+        for (int j = 0; j < static_cast<int>(n); ++j) {
+          const double idx = next(prop.type, true);
+          if (e.name == "face") poly.push_back(static_cast<long long>(idx));
+        }
+      } else {
+        const double v = next(prop.type, false);
+        if (e.name == "vertex") {
+          if (prop.name == "x") p.x = v;
+          if (prop.name == "y") p.y = v;
+          if (prop.name == "z") p.z = v;
+        }
+      }
+    }
+    if (e.name == "vertex") mesh.positions.push_back(p);
+    if (e.name == "face") add_polygon(mesh, poly, path, where, split);
+  };
+
+  if (format == "ascii") {
+    const AsciiLines body = split_lines(text, data_start);
+    std::size_t li = 0;
+    for (const auto& e : elements) {
+      for (long long r = 0; r < e.count; ++r, ++li) {
+        if (li >= body.tokens.size())
+          bad(path, "file ends early in element '" + e.name + "' (truncated?)");
+        const auto& t = body.tokens[li];
+        const int ln = body.line_numbers[li];
+        std::size_t k = 0;
+        decode(e, "line " + std::to_string(ln), [&](const std::string&, bool integral) {
+          if (k >= t.size()) bad(path, "line " + std::to_string(ln) + ": too few values");
+          const std::string& tok = t[k++];
+          return integral ? static_cast<double>(to_integer(path, ln, tok))
+                          : to_double(path, ln, tok);
+        });
+      }
+    }
+  } else {
+    const bool big = format == "binary_big_endian";
+    const std::uint16_t probe = 1;
+    const bool host_little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
+    PlyBinaryCursor cur(path, text, data_start, big == host_little);
+    for (const auto& e : elements)
+      for (long long r = 0; r < e.count; ++r)
+        decode(e, "face " + std::to_string(r),
+               [&](const std::string& type, bool) { return cur.read(type); });
+  }
+  if (split > 0) logger()->warn("{}: {} polygon faces fan-triangulated", path, split);
+  return mesh;
+}
+
+}  // namespace refine::mesh_read_detail
