@@ -85,10 +85,17 @@ TEST_F(Cli, FullProtocolPrintsTableAndReport) {
 }
 
 TEST_F(Cli, SameOutputForOneAndTwoThreads) {
-  const std::string a = dir_ + "/t1.off", b = dir_ + "/t2.off";
-  ASSERT_EQ(run_refine_mesh(vol() + " " + mesh() + " -q --threads 1 -o " + a).exit_code, 0);
-  ASSERT_EQ(run_refine_mesh(vol() + " " + mesh() + " -q --threads 2 -o " + b).exit_code, 0);
-  EXPECT_EQ(read_text(a), read_text(b));
+  // The paper's protocol, remeshing with adaptive sizing and both targets, and a start from
+  // a threshold: byte-identical outputs (with their per-vertex arrays) for 1 and 2 threads.
+  for (const std::string run :
+       {vol() + " " + mesh(), vol() + " " + mesh() + " --max-deviation 0.05 --min-angle 30",
+        vol() + " --init-threshold 50"}) {
+    SCOPED_TRACE(run);
+    const std::string a = dir_ + "/t1.vtk", b = dir_ + "/t2.vtk";
+    ASSERT_EQ(run_refine_mesh(run + " -q --threads 1 -o " + a).exit_code, 0);
+    ASSERT_EQ(run_refine_mesh(run + " -q --threads 2 -o " + b).exit_code, 0);
+    EXPECT_EQ(read_text(a), read_text(b));
+  }
 }
 
 TEST_F(Cli, UnreachableQualityExitsThreeWithBestMesh) {
