@@ -16,6 +16,7 @@ namespace {
 using phantom_detail::random_convex_flips;
 using phantom_detail::Rng;
 using phantom_detail::RowCoverage;
+using phantom_detail::sweep_rows;
 
 // Separable Gaussian blur in place, sigma in voxels per axis, borders replicated.
 void blur(Volume& v, const Vec3& sigma_vox) {
@@ -77,29 +78,20 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
   const Vec3 ax{A[0][0], A[1][0], A[2][0]};  // world step of one index along axis 0
   const Vec3 Max = mul(M, ax);
   const double qa = dot(ax, Max);
-  const int N = spec.subsamples;
-  const double w = 1.0 / (N * N);
-  const auto& size = spec.size;
-  RowCoverage coverage(size[0]);
-  for (int k = 0; k < size[2]; ++k)
-    for (int j = 0; j < size[1]; ++j) {
-      coverage.clear();
-      for (int sj = 0; sj < N; ++sj)
-        for (int sk = 0; sk < N; ++sk) {
-          const double uy = j - 0.5 + (sj + 0.5) / N, uz = k - 0.5 + (sk + 0.5) / N;
-          // Point on the sub-row at u_x = 0, in world relative to the centre.
-          const Vec3 p0 = b + Vec3{A[0][1] * uy + A[0][2] * uz, A[1][1] * uy + A[1][2] * uz,
-                                   A[2][1] * uy + A[2][2] * uz};
-          const double qb = 2 * dot(p0, Max);
-          const double qc = dot(p0, mul(M, p0)) - 1;
-          const double disc = qb * qb - 4 * qa * qc;
-          if (disc <= 0) continue;
-          const double sq = std::sqrt(disc);
-          const double x0 = (-qb - sq) / (2 * qa), x1 = (-qb + sq) / (2 * qa);
-          coverage.add(std::max(x0, -0.5), std::min(x1, size[0] - 0.5), w);
-        }
-      coverage.flush(voxels, grid.offset(0, j, k), e.intensity);
-    }
+  const double row_end = spec.size[0] - 0.5;
+  sweep_rows(grid, spec.subsamples, voxels, e.intensity,
+             [&](double uy, double uz, RowCoverage& coverage, double w) {
+               // Point on the sub-row at u_x = 0, in world relative to the centre.
+               const Vec3 p0 = b + Vec3{A[0][1] * uy + A[0][2] * uz, A[1][1] * uy + A[1][2] * uz,
+                                        A[2][1] * uy + A[2][2] * uz};
+               const double qb = 2 * dot(p0, Max);
+               const double qc = dot(p0, mul(M, p0)) - 1;
+               const double disc = qb * qb - 4 * qa * qc;
+               if (disc <= 0) return;
+               const double sq = std::sqrt(disc);
+               const double x0 = (-qb - sq) / (2 * qa), x1 = (-qb + sq) / (2 * qa);
+               coverage.add(std::max(x0, -0.5), std::min(x1, row_end), w);
+             });
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "refine/volume/volume.h"
+
 namespace refine::phantom_detail {
 
 class RowCoverage {
@@ -51,5 +53,25 @@ class RowCoverage {
   std::vector<double> diff_, acc_;
   bool any_ = false;
 };
+
+// Sweeps every grid row along axis 0 and its N x N sub-rows (a midpoint rule over axes 1 and
+// 2, N = subsamples): `chords(uy, uz, coverage, weight)` adds the sub-row at continuous
+// indices (., uy, uz) where it is inside the object; each row is then added to the voxels.
+template <typename Chords>
+void sweep_rows(const Volume& grid, int subsamples, std::vector<float>& voxels, double intensity,
+                Chords&& chords) {
+  const auto& size = grid.size();
+  const int N = subsamples;
+  const double weight = 1.0 / (N * N);
+  RowCoverage coverage(size[0]);
+  for (int k = 0; k < size[2]; ++k)
+    for (int j = 0; j < size[1]; ++j) {
+      coverage.clear();
+      for (int sj = 0; sj < N; ++sj)
+        for (int sk = 0; sk < N; ++sk)
+          chords(j - 0.5 + (sj + 0.5) / N, k - 0.5 + (sk + 0.5) / N, coverage, weight);
+      coverage.flush(voxels, grid.offset(0, j, k), intensity);
+    }
+}
 
 }  // namespace refine::phantom_detail
