@@ -160,6 +160,17 @@ std::vector<Vec3> triangle_normals(const Mesh& mesh) {
   return normals;
 }
 
+std::vector<Vec3> vertex_normals(const Mesh& mesh) {
+  std::vector<Vec3> normal(mesh.positions.size());
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                             mesh.positions[t[2]] - mesh.positions[t[0]]);
+    for (int v : t) normal[v] += area2;
+  }
+  for (Vec3& n : normal) n = norm(n) > 0 ? normalized(n) : Vec3{};
+  return normal;
+}
+
 std::vector<char> folded_triangles(const Mesh& mesh, const std::vector<Vec3>& normals) {
   const auto edges = directed_edges(mesh);
   std::vector<char> folded(mesh.triangles.size(), 0);

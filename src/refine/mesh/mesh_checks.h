@@ -19,6 +19,8 @@ int remove_unreferenced_vertices(Mesh& mesh);
 void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source);
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh);
+// Area-weighted unit vertex normals (the mesh's orientation); zero where they cancel.
+std::vector<Vec3> vertex_normals(const Mesh& mesh);
 
 // Triangles folded over: the normal points against the mean normal of the triangles that
 // share its edges.

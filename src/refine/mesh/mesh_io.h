@@ -1,7 +1,7 @@
 #pragma once
 // Mesh files: OFF, OBJ, PLY (ASCII and binary), STL (ASCII and binary) and legacy VTK
-// polydata in and out, VTK XML PolyData (.vtp) out, chosen by the extension. Our own parsers rather than
-// OpenMesh's readers, which on Debian's 9.0 loop on a PLY without end_header, allocate 2^31
+// polydata in and out, VTK XML PolyData (.vtp) out, chosen by the extension. Our own parsers rather
+// than OpenMesh's readers, which on Debian's 9.0 loop on a PLY without end_header, allocate 2^31
 // elements on a hostile count, and silently drop bad faces. Polygons with more than three corners
 // are fan-triangulated (logged as a warning).
 #include <optional>

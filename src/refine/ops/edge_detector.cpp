@@ -185,16 +185,12 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
 
 std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
   const std::size_t n = mesh.positions.size();
-  std::vector<Vec3> normal(n);
+  std::vector<Vec3> normal = vertex_normals(mesh);
   double volume6 = 0;  // six times the signed volume: negative when the normals face inward
-  for (const Triangle& t : mesh.triangles) {
-    const Vec3 &a = mesh.positions[t[0]], &b = mesh.positions[t[1]], &c = mesh.positions[t[2]];
-    const Vec3 area2 = cross(b - a, c - a);
-    for (int v : t) normal[v] += area2;
-    volume6 += dot(a, cross(b, c));
-  }
-  const double outward = volume6 < 0 ? -1.0 : 1.0;
-  for (Vec3& x : normal) x = norm(x) > 0 ? normalized(x) * outward : Vec3{};
+  for (const Triangle& t : mesh.triangles)
+    volume6 += dot(mesh.positions[t[0]], cross(mesh.positions[t[1]], mesh.positions[t[2]]));
+  if (volume6 < 0)
+    for (Vec3& x : normal) x = x * -1.0;
   double sign = params_.polarity == Polarity::DarkInside ? 1.0 : -1.0;
   if (params_.polarity == Polarity::Auto) {
     // Vote on an evenly strided subset, weighted by gradient strength.

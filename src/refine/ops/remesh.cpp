@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/halfedge_mesh.h"
 #include "refine/quality/quality.h"
@@ -124,15 +125,8 @@ double mean_edge_length(const Mesh& mesh) {
 }
 
 std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& params) {
-  const std::size_t n = mesh.positions.size();
-  std::vector<Vec3> normal(n);
-  for (const Triangle& t : mesh.triangles) {
-    const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
-                             mesh.positions[t[2]] - mesh.positions[t[0]]);
-    for (int v : t) normal[v] += area2;
-  }
-  for (Vec3& x : normal) x = norm(x) > 0 ? normalized(x) : Vec3{};
-  std::vector<double> target(n, params.target_edge_mm);
+  const std::vector<Vec3> normal = vertex_normals(mesh);
+  std::vector<double> target(mesh.positions.size(), params.target_edge_mm);
   const double floor_mm = 0.25 * params.target_edge_mm;
   const auto edges = edge_list(mesh);
   for (const auto& e : edges) {
@@ -153,7 +147,7 @@ std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& 
     bool changed = false;
     for (const auto& e : edges) {
       const double l = norm(mesh.positions[e.b] - mesh.positions[e.a]);
-      for (const auto [from, to] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
+      for (const auto& [from, to] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
         const double bound = target[from] + 0.25 * l;
         if (target[to] > bound * (1 + 1e-12)) {
           target[to] = bound;

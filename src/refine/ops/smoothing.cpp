@@ -15,16 +15,8 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
     if (e.face_count == 1) on_boundary[e.a] = on_boundary[e.b] = 1;
   std::vector<std::vector<int>> nb(mesh.positions.size());
   for (const auto& e : edges) nb[e.a].push_back(e.b), nb[e.b].push_back(e.a);
-  std::vector<Vec3> normal;
-  if (params.kind == SmoothingKind::Tangential) {
-    normal.assign(mesh.positions.size(), Vec3{});
-    for (const Triangle& t : mesh.triangles) {
-      const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
-                               mesh.positions[t[2]] - mesh.positions[t[0]]);
-      for (int v : t) normal[v] += area2;
-    }
-    for (Vec3& n : normal) n = norm(n) > 0 ? normalized(n) : Vec3{};
-  }
+  const std::vector<Vec3> normal =
+      params.kind == SmoothingKind::Tangential ? vertex_normals(mesh) : std::vector<Vec3>{};
   std::vector<Vec3> target(mesh.positions.size());
   parallel_for(mesh.positions.size(), params.threads, [&](std::size_t v) {
     const Vec3& p = mesh.positions[v];

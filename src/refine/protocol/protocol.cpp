@@ -6,7 +6,6 @@
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
-#include "refine/ops/remesh.h"
 #include "refine/protocol/step_runner.h"
 
 namespace refine {
@@ -122,7 +121,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   ProtocolResult result;
   result.initial_quality = measure_quality(initial);
   result.initial_topology = summarize_topology(initial);
-  result.initial_mean_edge_mm = mean_edge_length(initial);
   result.initial_edge_mm = edge_length_statistic(initial);
   StepRunner run(initial, detector, params, on_row);
   StepRow init;
@@ -212,7 +210,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.seconds = run.seconds();
   result.final_quality = measure_quality(result.mesh);
   result.final_topology = summarize_topology(result.mesh);
-  result.final_mean_edge_mm = mean_edge_length(result.mesh);
   result.final_edge_mm = edge_length_statistic(result.mesh);
   return result;
 }

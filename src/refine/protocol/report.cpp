@@ -134,18 +134,18 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
         << ", \"seconds\": " << num(r.seconds) << "}";
     }
-    auto topology = [&](const TopologySummary& t, double mean_edge, const Statistic& edge) {
+    auto topology = [&](const TopologySummary& t, const Statistic& edge) {
       o << "{\"vertices\": " << t.vertices << ", \"triangles\": " << t.triangles
         << ", \"components\": " << t.components << ", \"genus\": " << t.genus
         << ", \"closed\": " << (t.closed() ? "true" : "false")
-        << ", \"mean_edge_mm\": " << num(mean_edge)
+        << ", \"mean_edge_mm\": " << num(edge.mean)
         << ", \"edge_mm\": {\"mean\": " << num(edge.mean) << ", \"min\": " << num(edge.min)
         << ", \"p5\": " << num(edge.p5) << ", \"max\": " << num(edge.max) << "}}";
     };
     o << "\n  ],\n  \"topology_before\": ";
-    topology(result.initial_topology, result.initial_mean_edge_mm, result.initial_edge_mm);
+    topology(result.initial_topology, result.initial_edge_mm);
     o << ",\n  \"topology_after\": ";
-    topology(result.final_topology, result.final_mean_edge_mm, result.final_edge_mm);
+    topology(result.final_topology, result.final_edge_mm);
     o << ",\n  \"quality_before\": ";
     write_quality(o, result.initial_quality);
     o << ",\n  \"quality_after\": ";
