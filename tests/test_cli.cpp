@@ -87,7 +87,7 @@ TEST_F(Cli, FullProtocolPrintsTableAndReport) {
 TEST_F(Cli, SameOutputForOneAndTwoThreads) {
   // The paper's protocol, remeshing with adaptive sizing and both targets, and a start from
   // a threshold: byte-identical outputs (with their per-vertex arrays) for 1 and 2 threads.
-  for (const std::string run :
+  for (const std::string& run :
        {vol() + " " + mesh(), vol() + " " + mesh() + " --max-deviation 0.05 --min-angle 30",
         vol() + " --init-threshold 50"}) {
     SCOPED_TRACE(run);

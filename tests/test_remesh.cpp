@@ -135,7 +135,7 @@ TEST(Protocol, RemeshingReachesBothTargetsKeepingAccuracy) {
     const double voxel = c.spec.spacing.x > c.spec.spacing.z ? c.spec.spacing.x : c.spec.spacing.z;
     const double err = vertex_error(r.mesh, c.spec.objects[0]).mean_abs / voxel;
     const double ed_err = run.ed_only_mean_abs / voxel;
-    const double edge = r.initial_edge_mm.mean;
+    const double edge = r.initial_quality.edge_mm.mean;
     const double expected = expected_vertices(mesh_area(r.mesh), edge);
     std::printf(
         "%s: q %.4f, min angle %.2f, |d| %.4f voxel (ED alone %.4f), %zu vertices for "
@@ -157,9 +157,9 @@ TEST(Protocol, VertexCountFollowsTheTargetEdgeLength) {
     EXPECT_TRUE(r.target_reached) << r.stop_reason;
     const double expected = expected_vertices(4 * M_PI * 12.5 * 12.5, edge);
     std::printf("edge %.1f mm: %zu vertices for %.0f expected, mean edge %.3f mm\n", edge,
-                r.mesh.positions.size(), expected, r.final_edge_mm.mean);
+                r.mesh.positions.size(), expected, r.final_quality.edge_mm.mean);
     EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), expected, 0.15 * expected);
-    EXPECT_NEAR(r.final_edge_mm.mean, edge, 0.15 * edge);
+    EXPECT_NEAR(r.final_quality.edge_mm.mean, edge, 0.15 * edge);
   }
 }
 
@@ -299,7 +299,7 @@ TEST(Protocol, AdaptiveSizingBoundsTheDeviationWithFewerVertices) {
   // vertices; one with as many vertices as the adaptive mesh strays farther at the tips.
   ProtocolParams uniform = adaptive;
   uniform.max_deviation_mm = 0;
-  uniform.target_edge_mm = a.result.final_edge_mm.mean;
+  uniform.target_edge_mm = a.result.final_quality.edge_mm.mean;
   const auto u = refine::testing::run_protocol_on_phantom(spec, 3, uniform);
   const double dev_a = centroid_deviation(a.result.mesh), dev_u = centroid_deviation(u.result.mesh);
   std::printf(

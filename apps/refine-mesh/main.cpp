@@ -140,8 +140,9 @@ int run(const RunConfig& c) {
       "refined mesh: {} vertices, {} triangles, {} component(s), genus {}; edges {:.4g} mm "
       "mean, {:.4g} to {:.4g} (input {:.4g} mean, {:.4g} to {:.4g})",
       topo_after.vertices, topo_after.triangles, topo_after.components, topo_after.genus,
-      result.final_edge_mm.mean, result.final_edge_mm.min, result.final_edge_mm.max,
-      result.initial_edge_mm.mean, result.initial_edge_mm.min, result.initial_edge_mm.max);
+      result.final_quality.edge_mm.mean, result.final_quality.edge_mm.min,
+      result.final_quality.edge_mm.max, result.initial_quality.edge_mm.mean,
+      result.initial_quality.edge_mm.min, result.initial_quality.edge_mm.max);
 
   const double protocol_s = since(t_protocol);
   const auto t_write = std::chrono::steady_clock::now();

@@ -121,7 +121,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   ProtocolResult result;
   result.initial_quality = measure_quality(initial);
   result.initial_topology = summarize_topology(initial);
-  result.initial_edge_mm = edge_length_statistic(initial);
   StepRunner run(initial, detector, params, on_row);
   StepRow init;
   init.operation = "initial";
@@ -210,7 +209,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.seconds = run.seconds();
   result.final_quality = measure_quality(result.mesh);
   result.final_topology = summarize_topology(result.mesh);
-  result.final_edge_mm = edge_length_statistic(result.mesh);
   return result;
 }
 

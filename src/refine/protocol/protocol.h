@@ -81,7 +81,6 @@ struct ProtocolResult {
   std::vector<StepRow> rows;
   MeshQuality initial_quality, final_quality;
   TopologySummary initial_topology, final_topology;
-  Statistic initial_edge_mm, final_edge_mm;  // edge lengths: mean, min, p5, max
   bool target_reached = false;
   std::string stop_reason;
   int inverted_total = 0;

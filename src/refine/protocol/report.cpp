@@ -143,9 +143,9 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"p5\": " << num(edge.p5) << ", \"max\": " << num(edge.max) << "}}";
     };
     o << "\n  ],\n  \"topology_before\": ";
-    topology(result.initial_topology, result.initial_edge_mm);
+    topology(result.initial_topology, result.initial_quality.edge_mm);
     o << ",\n  \"topology_after\": ";
-    topology(result.final_topology, result.final_edge_mm);
+    topology(result.final_topology, result.final_quality.edge_mm);
     o << ",\n  \"quality_before\": ";
     write_quality(o, result.initial_quality);
     o << ",\n  \"quality_after\": ";

@@ -92,7 +92,7 @@ StepRow StepRunner::record(StepRow row) {
   row.min_angle_deg = q.min_angle_deg.min;
   row.mean_q_area = q.q_area.mean;
   row.min_q_area = q.q_area.min;
-  row.mean_edge_mm = mean_edge_length(mesh_);
+  row.mean_edge_mm = q.edge_mm.mean;
   row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
   seconds_.measure += watch.seconds();
   rows_.push_back(row);

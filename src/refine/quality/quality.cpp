@@ -73,16 +73,14 @@ MeshQuality measure_quality(const Mesh& mesh) {
   mq.min_angle_deg = summarize(mn);
   mq.max_angle_deg = summarize(mx);
   std::vector<int> valence(mesh.positions.size(), 0);
-  for (const auto& e : edge_list(mesh)) ++valence[e.a], ++valence[e.b];
-  for (int v : valence) ++mq.valence_histogram[v];
-  return mq;
-}
-
-Statistic edge_length_statistic(const Mesh& mesh) {
   std::vector<double> lengths;
-  for (const auto& e : edge_list(mesh))
+  for (const auto& e : edge_list(mesh)) {
+    ++valence[e.a], ++valence[e.b];
     lengths.push_back(norm(mesh.positions[e.b] - mesh.positions[e.a]));
-  return summarize(std::move(lengths));
+  }
+  for (int v : valence) ++mq.valence_histogram[v];
+  mq.edge_mm = summarize(std::move(lengths));
+  return mq;
 }
 
 }  // namespace refine

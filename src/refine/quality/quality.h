@@ -24,11 +24,9 @@ struct MeshQuality {
   Statistic q_area, q_angle, q_length, min_angle_deg, max_angle_deg;
   std::array<int, 10> q_area_histogram{};  // bins [0, 0.1), ..., [0.9, 1.0]
   std::map<int, int> valence_histogram;    // valence -> number of vertices
+  Statistic edge_mm;                       // edge lengths, mm
 };
 
 MeshQuality measure_quality(const Mesh& mesh);
-
-// Lengths (mm) of the mesh's edges.
-Statistic edge_length_statistic(const Mesh& mesh);
 
 }  // namespace refine
