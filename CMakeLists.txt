@@ -31,6 +31,7 @@ set(REFINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 add_library(refine_core
   src/refine/core/log.cpp
   src/refine/core/parallel.cpp
+  src/refine/core/cpu_quota.cpp
   src/refine/core/atomic_file.cpp
   src/refine/core/sha256.cpp
   src/refine/volume/volume.cpp
@@ -47,6 +48,8 @@ add_library(refine_core
   src/refine/mesh/mesh_write_vtk.cpp
   src/refine/mesh/mesh_space.cpp
   src/refine/mesh/mesh_checks.cpp
+  src/refine/mesh/crossing_guard.cpp
+  src/refine/mesh/mesh_repair.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp

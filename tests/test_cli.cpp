@@ -111,14 +111,15 @@ TEST_F(Cli, BadInputsFailCleanly) {
   expect_failure(dir_ + "/missing.nrrd " + mesh(), 2, "missing.nrrd", out);
   expect_failure(vol() + " " + dir_ + "/missing.off", 2, "missing.off", out);
   expect_mesh_rejected("mesh.xyz", "1 2 3\n", "unsupported mesh format", out);
-  expect_mesh_rejected("nonmanifold.off",
-                       "OFF\n5 6 0\n40 50 50\n60 50 50\n50 60 50\n50 40 50\n50 50 60\n"
-                       "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n",
-                       "non-manifold", out);
+  // --strict refuses what the repair stage would mend.
+  write_text(dir_ + "/nonmanifold.off",
+             "OFF\n5 6 0\n40 50 50\n60 50 50\n50 60 50\n50 40 50\n50 50 60\n"
+             "3 0 1 2\n3 1 0 3\n3 0 1 4\n3 0 2 4\n3 1 4 2\n3 0 4 3\n");
+  expect_failure(vol() + " " + dir_ + "/nonmanifold.off --strict", 2, "non-manifold", out);
   expect_mesh_rejected("outside.off",
                        "OFF\n4 4 0\n500 0 0\n501 0 0\n500 1 0\n500 0 1\n"
                        "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
-                       "outside the volume", out);
+                       "no vertex lies inside the volume", out);
   expect_mesh_rejected("noend.ply", "ply\nformat ascii 1.0\nelement vertex 3\n", "end_header", out);
   write_text(dir_ + "/ndims.mha",
              "ObjectType = Image\nNDims = -3\nDimSize = 2 2 2\n"
@@ -266,7 +267,7 @@ TEST_F(Cli, RasTaggedInputIsConvertedToLps) {
     EXPECT_LT(norm(ma.positions[v] - mc.positions[v]), 1e-9);
   }
   // Untagged RAS read as LPS lies outside the volume: refused, not silently misplaced.
-  expect_failure(vol() + " " + plain, 2, "outside the volume", dir_ + "/wrong.off");
+  expect_failure(vol() + " " + plain, 2, "no vertex lies inside the volume", dir_ + "/wrong.off");
 }
 
 TEST_F(Cli, SlicerModuleDescriptionAndInvocation) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
@@ -143,7 +144,7 @@ TEST(EdgeDetector, FlatVolumeLeavesVerticesInPlace) {
   EdgeDetectorParams p;
   p.max_distance_mm = 3;
   const auto stats = ScaleSpaceEdgeDetector(v, p).apply(m);
-  EXPECT_EQ(stats.flat, static_cast<int>(m.positions.size()));
+  EXPECT_EQ(stats.status.flat, static_cast<int>(m.positions.size()));
   EXPECT_EQ(stats.max_move_mm, 0.0);
 }
 
@@ -175,6 +176,10 @@ TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
     Mesh m = initial_mesh(shell.outer, InitialMeshSpec{});
     EdgeDetectorParams p;
     p.max_distance_mm = 3;
+    // Localisation alone: the poor initial mesh has folded triangles, which cross their
+    // neighbours once all vertices are on the sphere; the guard (tested below) would hold
+    // those back until ES has untangled them.
+    p.prevent_crossings = false;
     ScaleSpaceEdgeDetector ed(v, p);
     ed.apply(m);
     const auto e = vertex_error(m, shell.outer);
@@ -204,6 +209,7 @@ TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
   Mesh m = start;
   EdgeDetectorParams p;
   p.max_distance_mm = 3;
+  p.prevent_crossings = false;  // localisation alone: the vertices left outside stretch triangles
   ScaleSpaceEdgeDetector ed(v, p);
   const auto stats = ed.apply(m);
   int outside_grid = 0, found_near_border = 0;
@@ -224,7 +230,43 @@ TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
   std::printf("border: %d start outside the grid, %d found within 4 voxels of it, mean |d| %.4f\n",
               outside_grid, found_near_border, sum / std::max(found_near_border, 1));
   EXPECT_GT(outside_grid, 0);
-  EXPECT_GE(stats.outside, outside_grid);
+  EXPECT_GE(stats.status.outside, outside_grid);
   ASSERT_GT(found_near_border, 10);
   EXPECT_LE(sum / found_near_border, 0.05);
+}
+
+// The guard: on the thin wall's poor initial mesh, ED alone makes folded triangles cross
+// their neighbours; with the guard those vertices go part of the way and nothing crosses.
+TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
+  const Shell shell(3.0);
+  const Volume v = render_phantom(shell.spec);
+  const Mesh start = initial_mesh(shell.outer, InitialMeshSpec{});
+  ASSERT_EQ(count_self_intersections(start), 0);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  p.prevent_crossings = false;
+  Mesh free_moves = start;
+  ScaleSpaceEdgeDetector(v, p).apply(free_moves);
+  const int crossings_unguarded = count_self_intersections(free_moves);
+  ASSERT_GT(crossings_unguarded, 0) << "the phantom no longer exercises the guard";
+  p.prevent_crossings = true;
+  Mesh guarded = start;
+  const auto stats = ScaleSpaceEdgeDetector(v, p).apply(guarded);
+  EXPECT_EQ(count_self_intersections(guarded), 0);
+  EXPECT_GT(stats.held_back, 0);
+  int differ = 0;
+  for (std::size_t i = 0; i < start.positions.size(); ++i) {
+    const double to_free = norm(guarded.positions[i] - free_moves.positions[i]);
+    differ += to_free > 0;
+    // A held-back vertex lies on its own move's segment, short of the end.
+    const Vec3 move = free_moves.positions[i] - start.positions[i];
+    const Vec3 taken = guarded.positions[i] - start.positions[i];
+    EXPECT_LE(norm(taken), norm(move) + 1e-12);
+    EXPECT_LT(norm(cross(taken, move)), 1e-9 * (1 + sqrnorm(move)));
+  }
+  EXPECT_EQ(differ, stats.held_back);
+  std::printf("guard: %d crossings unguarded, 0 guarded, %d of %zu vertices held back\n",
+              crossings_unguarded, stats.held_back, start.positions.size());
+  // A few vertices at most: the rest of the mesh reaches the edge.
+  EXPECT_LT(stats.held_back, static_cast<int>(start.positions.size()) / 20);
 }

@@ -23,10 +23,25 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
                 space_name(space));
     convert_space(in.mesh, space, CoordinateSpace::LPS);
     if (space != CoordinateSpace::LPS) log->info("{}: read as RAS, converted to LPS", c.mesh_path);
-    if (const int dropped = remove_unreferenced_vertices(in.mesh))
-      log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
-    validate_mesh(in.mesh, c.mesh_path);
-    check_mesh_inside_volume(in.mesh, volume, c.mesh_path);
+    if (c.strict) {
+      if (const int dropped = remove_unreferenced_vertices(in.mesh))
+        log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
+      validate_mesh(in.mesh, c.mesh_path);
+    } else {
+      RepairParams rp;
+      rp.min_component_triangles = c.min_component_triangles;
+      in.repair = repair_mesh(in.mesh, rp, c.mesh_path);
+      if (in.repair.changed()) log->warn("{}: repaired: {}", c.mesh_path, in.repair.summary());
+    }
+    in.beyond_capture =
+        check_mesh_inside_volume(in.mesh, volume, capture_distance_mm(c, volume), c.mesh_path);
+    if (in.beyond_capture)
+      log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
+                c.mesh_path, in.beyond_capture);
+    in.self_intersections = count_self_intersections(in.mesh);
+    if (in.self_intersections)
+      log->warn("{}: {} pairs of triangles cross already; refinement never adds to them",
+                c.mesh_path, in.self_intersections);
     // The mesh's own resolution, never an absolute constant.
     in.default_edge_mm = mean_edge_length(in.mesh);
     return in;

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_repair.h"
 #include "refine/volume/volume.h"
 #include "run_config.h"
 
@@ -14,6 +15,9 @@ struct InputMesh {
   std::string name;            // the file, or how it was made
   bool from_scan = false;      // built here: remeshing and tangential smoothing by default
   double default_edge_mm = 0;  // for --remesh without --edge-length
+  RepairStats repair;          // what the repair stage changed (nothing with --strict)
+  int self_intersections = 0;  // crossing triangle pairs of the mesh as it starts
+  int beyond_capture = 0;      // vertices more than D outside the grid: they stay in place
 };
 
 InputMesh load_input_mesh(const RunConfig& config, const Volume& volume);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <initializer_list>
 #include <iostream>
 #include <new>
 
@@ -12,6 +13,7 @@
 #include "progress.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/core/parallel.h"
 #include "refine/core/sha256.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
@@ -27,6 +29,23 @@ using namespace refine;
 
 namespace {
 
+std::string repair_json(const RepairStats& r, bool ran) {
+  std::string out = std::string("{\"ran\": ") + (ran ? "true" : "false");
+  for (const auto& [key, n] : std::initializer_list<std::pair<const char*, int>>{
+           {"merged_vertices", r.merged_vertices},
+           {"collapsed_degenerate", r.collapsed_degenerate},
+           {"dropped_repeated", r.dropped_repeated},
+           {"dropped_duplicates", r.dropped_duplicates},
+           {"split_vertices", r.split_vertices},
+           {"flipped_triangles", r.flipped_triangles},
+           {"reversed_components", r.reversed_components},
+           {"dropped_components", r.dropped_components},
+           {"dropped_component_triangles", r.dropped_component_triangles},
+           {"dropped_unreferenced", r.dropped_unreferenced}})
+    out += std::string(", \"") + key + "\": " + std::to_string(n);
+  return out + "}";
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
   if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
@@ -34,7 +53,8 @@ bool same_file(const std::string& a, const std::string& b) {
 }
 
 void check_output_path(const RunConfig& c, const std::string& path, const char* what) {
-  if (same_file(path, c.volume_path) || same_file(path, c.mesh_path))
+  if (same_file(path, c.volume_path) || same_file(path, c.mesh_path) ||
+      (!c.init_labels_path.empty() && same_file(path, c.init_labels_path)))
     throw InvalidParameter(path + ": the " + std::string(what) +
                            " would overwrite an input; choose another path");
   const fs::path dir = fs::path(path).parent_path();
@@ -57,7 +77,11 @@ int run(const RunConfig& c) {
           ": unsupported output mesh format (use .vtk, .vtp, .ply, .stl, .obj or .off)");
   }
   check_output_path(c, c.output_path, "output mesh");
-  if (!c.report_path.empty()) check_output_path(c, c.report_path, "report");
+  if (!c.report_path.empty()) {
+    check_output_path(c, c.report_path, "report");
+    if (same_file(c.report_path, c.output_path))
+      throw InvalidParameter(c.report_path + ": --report and -o name the same file");
+  }
 
   const auto t0 = std::chrono::steady_clock::now();
   auto since = [](std::chrono::steady_clock::time_point t) {
@@ -78,7 +102,7 @@ int run(const RunConfig& c) {
             topo.closed() ? "" : ", open");
 
   EdgeDetectorParams ep = c.edge;
-  ep.max_distance_mm = c.max_distance_mm > 0 ? c.max_distance_mm : 3 * volume.max_spacing();
+  ep.max_distance_mm = capture_distance_mm(c, volume);
   ProtocolParams pp = c.protocol;
   if (!c.steps.empty()) pp.explicit_steps = parse_steps(c.steps);
   const bool uses_rm = std::find(pp.explicit_steps.begin(), pp.explicit_steps.end(),
@@ -97,8 +121,9 @@ int run(const RunConfig& c) {
   for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);
   log->debug("final sigma {:.4g} mm, psf {:.4g} mm, curvature correction {}, bias correction {}",
              detector.final_sigma_mm(), ep.psf_sigma_mm, ep.correct_curvature, ep.correct_bias);
-  log->debug("target q_area {}, max cycles {}, threads {}", pp.target_quality, pp.max_cycles,
-             c.threads);
+  log->debug("target q_area {}, max cycles {}", pp.target_quality, pp.max_cycles);
+  log->info("{} worker thread(s){}", effective_threads(c.threads),
+            c.threads > 0 ? "" : " (the CPUs this process may use: affinity and cgroup quota)");
 
   if (!c.quiet) std::cout << table_header() << '\n';
   const auto t_protocol = std::chrono::steady_clock::now();
@@ -126,6 +151,9 @@ int run(const RunConfig& c) {
     progress.update(f, row.operation);
   });
   progress.finish(result.target_reached ? "done" : "target not reached");
+  if (!c.quiet) std::cout << table_footer(result) << std::endl;
+  for (const StepRow& row : result.rows)
+    if (row.operation == "ED") log->debug("ED: {}", edge_status_summary(row.edge_status));
 
   // The output must be as valid as the input was; anything else is a bug, not a result.
   try {
@@ -133,6 +161,10 @@ int run(const RunConfig& c) {
   } catch (const InvalidInput& e) {
     throw NumericalError(std::string("internal check failed: ") + e.what());
   }
+  const int crossings_after = count_self_intersections(result.mesh);
+  if (crossings_after > input.self_intersections)
+    log->warn("the refined mesh has {} crossing triangle pairs, the input {}", crossings_after,
+              input.self_intersections);
   const TopologySummary& topo_after = result.final_topology;
   if (topo_after.genus != topo.genus || topo_after.components != topo.components)
     throw NumericalError("internal check failed: refinement changed the topology");
@@ -173,20 +205,20 @@ int run(const RunConfig& c) {
         {"volume", json_string(c.volume_path)},
         {"mesh", json_string(input.name)},
         {"output", json_string(c.output_path)},
-        {"quality", std::to_string(pp.target_quality)},
-        {"max_distance_mm", std::to_string(ep.max_distance_mm)},
+        {"quality", json_number(pp.target_quality)},
+        {"max_distance_mm", json_number(ep.max_distance_mm)},
         {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
         {"scales_per_octave", std::to_string(ep.scales_per_octave)},
-        {"final_sigma_mm", std::to_string(detector.final_sigma_mm())},
-        {"psf_sigma_mm", std::to_string(ep.psf_sigma_mm)},
+        {"final_sigma_mm", json_number(detector.final_sigma_mm())},
+        {"psf_sigma_mm", json_number(ep.psf_sigma_mm)},
         {"curvature_correction", ep.correct_curvature ? "true" : "false"},
         {"bias_correction", ep.correct_bias ? "true" : "false"},
         {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
                                  : ep.polarity == Polarity::BrightInside ? "bright-inside"
                                                                          : "dark-inside")},
         {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
-        {"min_angle_deg", std::to_string(pp.target_min_angle_deg)},
-        {"edge_length_mm", std::to_string(pp.target_edge_mm)},
+        {"min_angle_deg", json_number(pp.target_min_angle_deg)},
+        {"edge_length_mm", json_number(pp.target_edge_mm)},
         {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
                                   : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
                                                                              : "tangential")},
@@ -195,13 +227,13 @@ int run(const RunConfig& c) {
         {"max_cycles", std::to_string(pp.max_cycles)},
         {"threads", std::to_string(c.threads)},
         {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
-        {"max_deviation_mm", std::to_string(pp.max_deviation_mm)},
+        {"max_deviation_mm", json_number(pp.max_deviation_mm)},
         {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
         {"output_space", json_string(space_name(c.output_space))},
         {"binary_output", c.binary_output ? "true" : "false"}};
     std::string scales = "[";
     for (double s : detector.scales_mm(ep.max_distance_mm))
-      scales += (scales.size() > 1 ? ", " : "") + std::to_string(s);
+      scales += (scales.size() > 1 ? ", " : "") + json_number(s);
     params.emplace_back("scales_mm", scales + "]");
     std::vector<ReportInput> inputs;
     auto add_input = [&](const char* role, const std::string& path) {
@@ -212,13 +244,18 @@ int run(const RunConfig& c) {
     add_input("volume", c.volume_path);
     if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
     if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
-    write_report(c.report_path, result, params,
-                 {{"read_volume", read_volume_s},
-                  {"read_mesh", read_mesh_s},
-                  {"protocol", protocol_s},
-                  {"write_mesh", write_mesh_s},
-                  {"total_before_report", since(t0)}},
-                 inputs);
+    write_report(
+        c.report_path, result, params,
+        {{"read_volume", read_volume_s},
+         {"read_mesh", read_mesh_s},
+         {"protocol", protocol_s},
+         {"write_mesh", write_mesh_s},
+         {"total_before_report", since(t0)}},
+        inputs,
+        {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
+         {"self_intersections", "{\"before\": " + std::to_string(input.self_intersections) +
+                                    ", \"after\": " + std::to_string(crossings_after) + "}"},
+         {"vertices_beyond_capture", std::to_string(input.beyond_capture)}});
   }
   const double secs = since(t0);
   log->debug(
@@ -228,7 +265,8 @@ int run(const RunConfig& c) {
       result.seconds.smoothing, result.seconds.measure, write_mesh_s);
   log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
   if (!result.target_reached) {
-    log->warn("target not reached ({}); the best mesh was written", result.stop_reason);
+    log->warn("target not reached ({}); {} was written", result.stop_reason,
+              pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step");
     return kTargetNotReached;
   }
   return kSuccess;

@@ -1,6 +1,7 @@
 #include "run_config.h"
 
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <iostream>
 #include <map>
 
@@ -99,8 +100,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--max-deviation", c.protocol.max_deviation_mm,
                  "Adaptive sizing for --remesh (implies it): shorter edges where the surface\n"
                  "bends, so that no edge strays more than this (mm) from the surface; the\n"
-                 "target edge length stays the largest, a quarter of it the smallest")
-      ->check(CLI::PositiveNumber);
+                 "target edge length stays the largest, a quarter of it the smallest; 0: uniform")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--qc", c.qc_dir,
                  "Write QC pictures into this directory: q_area histogram before/after and the\n"
                  "mesh contour over axial, coronal and sagittal slices (SVG)");
@@ -137,13 +138,13 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                "Accurate mode: do not correct the curvature dislocation of the edge");
   app.add_flag("--no-bias-correction", no_bias,
                "Accurate mode: do not correct for a smooth multiplicative intensity bias");
-  std::map<std::string, SmoothingKind> kinds{{"centroid", SmoothingKind::Centroid},
-                                             {"laplacian", SmoothingKind::Laplacian},
-                                             {"tangential", SmoothingKind::Tangential}};
-  app.add_option("--smoothing", c.protocol.smoothing,
-                 "Smoother used by the protocol: centroid (S_C, the paper's), laplacian, or\n"
-                 "tangential (S_C within the tangent plane; default with --remesh)")
-      ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case));
+  std::string smoothing = "default";
+  app.add_option(
+         "--smoothing", smoothing,
+         "Smoother used by the protocol: default (centroid, or tangential with remeshing),\n"
+         "centroid (S_C, the paper's), laplacian, or tangential (S_C within the tangent\n"
+         "plane)")
+      ->check(CLI::IsMember({"default", "centroid", "laplacian", "tangential"}, CLI::ignore_case));
   app.add_option("--max-cycles", c.protocol.max_cycles, "Give up after this many ED/ES/S cycles")
       ->default_val(30)
       ->check(CLI::Range(1, 1000));
@@ -155,6 +156,16 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
       ->default_val(std::uint64_t{1} << 30);
   app.add_flag("--binary", c.binary_output, "Write PLY and STL outputs in binary");
+  app.add_flag("--strict", c.strict,
+               "Refuse a MESH that is not a consistently oriented 2-manifold instead of\n"
+               "repairing it (by default coincident vertices are welded, zero-area and duplicate\n"
+               "triangles removed, non-manifold edges and vertices split into sheets, triangles\n"
+               "oriented, closed components turned outward and small components dropped)");
+  app.add_option("--min-component", c.min_component_triangles,
+                 "Repair: drop components of MESH with fewer triangles than this (the largest\n"
+                 "is always kept; marching-cubes specks have 2-30)")
+      ->default_val(50)
+      ->check(CLI::Range(1, 1 << 30));
   app.add_option("--threads", c.threads, "Worker threads (0 = all cores); results do not change")
       ->default_val(0)
       ->check(CLI::Range(0, 256));
@@ -170,7 +181,15 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     std::cerr << "refine-mesh: " << e.what() << " (see --help)\n";
     return kUsage;
   }
-  c.smoothing_given = app.count("--smoothing") > 0;
+  for (char& ch : smoothing) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  // "default" (what 3D Slicer passes when the user chose nothing) keeps the protocol's choice.
+  c.smoothing_given = smoothing != "default";
+  if (smoothing == "centroid") c.protocol.smoothing = SmoothingKind::Centroid;
+  if (smoothing == "laplacian") c.protocol.smoothing = SmoothingKind::Laplacian;
+  if (smoothing == "tangential") c.protocol.smoothing = SmoothingKind::Tangential;
+  // An explicit sequence is judged by a target only when one was asked for.
+  c.protocol.targets_apply_to_steps =
+      app.count("--quality") > 0 || c.protocol.target_min_angle_deg > 0;
   if (mesh_space == "lps" || mesh_space == "LPS") c.mesh_space = CoordinateSpace::LPS;
   if (mesh_space == "ras" || mesh_space == "RAS") c.mesh_space = CoordinateSpace::RAS;
   const int sources =
@@ -194,6 +213,10 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   return std::nullopt;
+}
+
+double capture_distance_mm(const RunConfig& c, const Volume& volume) {
+  return c.max_distance_mm > 0 ? c.max_distance_mm : 3 * volume.max_spacing();
 }
 
 }  // namespace refine

@@ -31,6 +31,10 @@ struct RunConfig {
   ProtocolParams protocol;
   VolumeReadOptions volume_options;
   bool binary_output = false;
+  // The input mesh as given: refuse what is not a consistently oriented 2-manifold instead of
+  // repairing it.
+  bool strict = false;
+  int min_component_triangles = 50;  // repair: smaller components are dropped
   bool quiet = false, verbose = false;
   int threads = 0;
 };
@@ -41,5 +45,8 @@ enum ExitCode { kSuccess = 0, kUsage = 1, kBadInput = 2, kTargetNotReached = 3, 
 // Parses argv. Returns an exit code when the program should stop now (--help, --version,
 // usage errors, which are printed here), otherwise fills `config`.
 std::optional<int> parse_command_line(int argc, char** argv, RunConfig& config);
+
+// D in mm: --max-distance, or 3 voxel lengths (the largest spacing) when it is 0.
+double capture_distance_mm(const RunConfig& config, const Volume& volume);
 
 }  // namespace refine

@@ -12,7 +12,6 @@ std::string slicer_module_xml() {
   <title>Refine Mesh</title>
   <description><![CDATA[Moves a coarse triangle mesh onto the grey-value edges of the scan it came from (scale-space edge detection, accurate to a small fraction of a voxel) and improves its triangles (edge swaps, centroid smoothing, optional remeshing) until a target mean quality is reached.]]></description>
   <version>)" REFINE_VERSION R"(</version>
-  <documentation-url>https://github.com/refine-mesh/refine-mesh</documentation-url>
   <license>see the project's README</license>
   <contributor>refine-mesh developers</contributor>
   <parameters>
@@ -125,11 +124,12 @@ std::string slicer_module_xml() {
       <name>smoothing</name>
       <label>Smoothing</label>
       <longflag>smoothing</longflag>
-      <default>centroid</default>
+      <default>default</default>
+      <element>default</element>
       <element>centroid</element>
       <element>laplacian</element>
       <element>tangential</element>
-      <description><![CDATA[The smoother of the protocol.]]></description>
+      <description><![CDATA[The smoother of the protocol; default: centroid, or tangential with remeshing.]]></description>
     </string-enumeration>
     <integer>
       <name>maxCycles</name>

@@ -6,12 +6,14 @@
 #include <thread>
 #include <vector>
 
+#include "refine/core/cpu_quota.h"
+
 namespace refine {
 
 int effective_threads(int requested) {
   if (requested > 0) return requested;
-  const unsigned hw = std::thread::hardware_concurrency();
-  return hw == 0 ? 1 : static_cast<int>(hw);
+  static const int available = available_cpus();
+  return available;
 }
 
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn) {

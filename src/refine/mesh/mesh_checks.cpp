@@ -8,6 +8,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
 namespace {
@@ -21,19 +22,6 @@ std::string tri_name(std::size_t f, const Triangle& t) {
 int root_of(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
-}
-
-bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, const Vec3& b,
-                           const Vec3& c) {
-  const Vec3 n = cross(b - a, c - a);
-  const double dp = dot(p - a, n), dq = dot(q - a, n);
-  if ((dp > 0 && dq > 0) || (dp < 0 && dq < 0) || dp == dq) return false;
-  const double t = dp / (dp - dq);
-  const Vec3 x = p + (q - p) * t;
-  const double s1 = dot(cross(b - a, x - a), n);
-  const double s2 = dot(cross(c - b, x - b), n);
-  const double s3 = dot(cross(a - c, x - c), n);
-  return (s1 >= 0 && s2 >= 0 && s3 >= 0) || (s1 <= 0 && s2 <= 0 && s3 <= 0);
 }
 
 }  // namespace
@@ -137,18 +125,34 @@ int remove_unreferenced_vertices(Mesh& mesh) {
   return dropped;
 }
 
-void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source) {
-  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
-    const Vec3 idx = volume.world_to_index(mesh.positions[v]);
-    if (!volume.contains_index(idx)) {
-      const Vec3& p = mesh.positions[v];
-      std::ostringstream m;
-      m << source << ": vertex " << v << " at (" << p.x << ", " << p.y << ", " << p.z
-        << ") mm lies outside the volume (continuous index " << idx.x << ", " << idx.y << ", "
-        << idx.z << "); is the mesh in the volume's world (LPS) coordinates?";
-      throw InvalidInput(m.str());
+int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capture_mm,
+                             const std::string& source) {
+  int inside = 0, beyond = 0;
+  const Vec3 spacing = volume.spacing();
+  for (const Vec3& p : mesh.positions) {
+    const Vec3 idx = volume.world_to_index(p);
+    if (volume.contains_index(idx)) {
+      ++inside;
+      continue;
     }
+    // Distance (mm) outside the grid, per axis in the grid's own frame.
+    Vec3 out;
+    for (int a = 0; a < 3; ++a) {
+      const double below = -idx[a], above = idx[a] - (volume.size()[a] - 1);
+      out[a] = std::max({0.0, below, above}) * spacing[a];
+    }
+    beyond += norm(out) > capture_mm;
   }
+  if (inside == 0 && !mesh.positions.empty()) {
+    const Vec3& p = mesh.positions[0];
+    const Vec3 idx = volume.world_to_index(p);
+    std::ostringstream m;
+    m << source << ": no vertex lies inside the volume (vertex 0 at (" << p.x << ", " << p.y << ", "
+      << p.z << ") mm, continuous index " << idx.x << ", " << idx.y << ", " << idx.z
+      << "); is the mesh in the volume's world (LPS) coordinates?";
+    throw InvalidInput(m.str());
+  }
+  return beyond;
 }
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh) {
@@ -224,17 +228,8 @@ int count_self_intersections(const Mesh& mesh) {
     for (std::size_t x = 0; x < faces.size(); ++x)
       for (std::size_t y = x + 1; y < faces.size(); ++y) {
         const Triangle &s = mesh.triangles[faces[x]], &t = mesh.triangles[faces[y]];
-        bool shares = false;
-        for (int c : s)
-          for (int d : t) shares |= c == d;
-        if (shares) continue;
-        const auto& P = mesh.positions;
-        bool hit = false;
-        for (int e = 0; e < 3 && !hit; ++e) {
-          hit |= segment_hits_triangle(P[s[e]], P[s[(e + 1) % 3]], P[t[0]], P[t[1]], P[t[2]]);
-          hit |= segment_hits_triangle(P[t[e]], P[t[(e + 1) % 3]], P[s[0]], P[s[1]], P[s[2]]);
-        }
-        if (hit) hits.emplace_back(std::min(faces[x], faces[y]), std::max(faces[x], faces[y]));
+        if (triangles_cross(mesh.positions, s, t))
+          hits.emplace_back(std::min(faces[x], faces[y]), std::max(faces[x], faces[y]));
       }
   }
   std::sort(hits.begin(), hits.end());

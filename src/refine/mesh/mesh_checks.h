@@ -15,8 +15,13 @@ void validate_mesh(const Mesh& mesh, const std::string& source);
 // Drops vertices no triangle uses (renumbering the rest); returns how many were dropped.
 int remove_unreferenced_vertices(Mesh& mesh);
 
-// Throws InvalidInput unless every vertex lies inside the volume's sampled grid.
-void check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, const std::string& source);
+// Objects touching the scan's border have iso-surfaces half a voxel beyond the first voxel
+// centre, and ED keeps a vertex in place whose search leaves the volume: so vertices outside
+// the sampled grid are accepted. Throws InvalidInput when no vertex lies inside the grid (a
+// mesh in the wrong place or coordinate system); returns how many lie more than
+// `capture_mm` outside it.
+int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capture_mm,
+                             const std::string& source);
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh);
 // Area-weighted unit vertex normals (the mesh's orientation); zero where they cancel.
@@ -35,7 +40,8 @@ inline std::vector<char> folded_triangles(const Mesh& mesh) {
 int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_before,
                              const std::vector<char>& folded_before);
 
-// Pairs of non-adjacent triangles that intersect (uniform-grid broad phase).
+// Pairs of triangles that cross (see triangles_cross: pairs sharing an edge never count;
+// pairs sharing a vertex count when they meet beyond it), uniform-grid broad phase.
 int count_self_intersections(const Mesh& mesh);
 
 }  // namespace refine

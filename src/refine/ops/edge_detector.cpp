@@ -7,6 +7,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/core/parallel.h"
+#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
 
 namespace refine {
@@ -98,8 +99,9 @@ double ScaleSpaceEdgeDetector::edge_strength(const Vec3& p, const Vec3& dir, dou
 
 // The gradient maximum along the line lies where d|grad L|/dt = (g^T H d)/|g| changes sign;
 // the discrete maximum brackets it within half a step on either side.
-double ScaleSpaceEdgeDetector::refine_along_line(const Vec3& origin, const Vec3& dir, double t,
-                                                 double step, double sigma) const {
+std::optional<double> ScaleSpaceEdgeDetector::refine_along_line(const Vec3& origin, const Vec3& dir,
+                                                                double t, double step,
+                                                                double sigma) const {
   auto slope = [&](double s) {
     const ScaleSpaceJet j = sampler_.sample(origin + dir * s, sigma, 2);
     const Vec3 hd = mul(j.hessian, dir);
@@ -107,7 +109,7 @@ double ScaleSpaceEdgeDetector::refine_along_line(const Vec3& origin, const Vec3&
   };
   double a = t - step, b = t + step;
   double fa = slope(a), fb = slope(b);
-  if (!(fa > 0 && fb < 0)) return t;
+  if (!(fa > 0 && fb < 0)) return std::nullopt;
   // Illinois variant of regula falsi: superlinear and always bracketed.
   int side = 0;
   const double tol = 1e-5 * voxel_length_;
@@ -261,18 +263,37 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   }
   Vec3 p = start + dir * centre;
   if (params_.mode == EdgeMode::Accurate) {
-    double t = refine_along_line(start, dir, centre, 0.5 * final_sigma_, final_sigma_);
-    Dislocation d = dislocation_correction(start + dir * t, final_sigma_);
-    // On very small objects (s H > 0.6) the blurred-ball shift itself grows unreliable, and
-    // next to another edge the two maxima push each other apart: one voxel length localises
-    // with a smaller correction and a smaller push (EDGE-LOCALISATION.md; a 3-voxel wall went
-    // from 0.32 to 0.04 voxel).
-    if ((d.s_times_h > 0.6 || d.crowded) && final_sigma_ > voxel_length_ * (1 + 1e-9)) {
-      t = refine_along_line(start, dir, t, 0.5 * voxel_length_, voxel_length_);
-      d = dislocation_correction(start + dir * t, voxel_length_);
+    const std::optional<double> t =
+        refine_along_line(start, dir, centre, 0.5 * final_sigma_, final_sigma_);
+    if (!t) {
+      // The finest window holds no maximum: the edge is beyond the region of capture when the
+      // window sits at its end, else the profile has none (a ramp). No correction applies.
+      out.status = std::abs(centre) + 0.5 * final_sigma_ >= capture_mm * (1 - 1e-9)
+                       ? EdgeStatus::CaptureLimit
+                       : EdgeStatus::Unbracketed;
+    } else {
+      double at = *t;
+      Dislocation d = dislocation_correction(start + dir * at, final_sigma_);
+      // On very small objects (s H > 0.6) the blurred-ball shift itself grows unreliable, and
+      // next to another edge the two maxima push each other apart: one voxel length localises
+      // with a smaller correction and a smaller push (EDGE-LOCALISATION.md; a 3-voxel wall
+      // went from 0.32 to 0.04 voxel).
+      if ((d.s_times_h > 0.6 || d.crowded) && final_sigma_ > voxel_length_ * (1 + 1e-9)) {
+        if (const auto fine =
+                refine_along_line(start, dir, at, 0.5 * voxel_length_, voxel_length_)) {
+          at = *fine;
+          d = dislocation_correction(start + dir * at, voxel_length_);
+        }
+      }
+      if (d.crowded) out.status = EdgeStatus::Crowded;
+      p = start + dir * at + d.shift;
     }
-    const Vec3 shift = d.shift;
-    p = start + dir * t + shift;
+  }
+  // The region of capture bounds every move: the corrections above may point past it.
+  const double moved = norm(p - start);
+  if (moved > capture_mm) {
+    p = start + (p - start) * (capture_mm / moved);
+    out.status = EdgeStatus::CaptureLimit;
   }
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
   if (!jf.inside) {
@@ -283,6 +304,29 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   out.strength = norm(jf.gradient);
   out.normal = normalized(jf.gradient);
   return out;
+}
+
+void EdgeStatusCounts::add(EdgeStatus s) {
+  switch (s) {
+    case EdgeStatus::Found:
+      ++found;
+      break;
+    case EdgeStatus::Crowded:
+      ++crowded;
+      break;
+    case EdgeStatus::Flat:
+      ++flat;
+      break;
+    case EdgeStatus::Outside:
+      ++outside;
+      break;
+    case EdgeStatus::Unbracketed:
+      ++unbracketed;
+      break;
+    case EdgeStatus::CaptureLimit:
+      ++capture_limit;
+      break;
+  }
 }
 
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
@@ -296,18 +340,23 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   });
   EdgeDetectorStats stats;
   stats.vertices = static_cast<int>(n);
+  std::vector<Vec3> target(n);
+  for (std::size_t v = 0; v < n; ++v) target[v] = found[v].position;
+  std::vector<char> held;
+  if (params_.prevent_crossings)
+    stats.held_back = hold_back_crossing_moves(mesh, target, params_.threads, &held).held_back;
   if (normals) normals->assign(n, Vec3{});
   if (strengths) strengths->assign(n, 0.0);
   double sum = 0;
   for (std::size_t v = 0; v < n; ++v) {
-    if (found[v].status == EdgeStatus::Flat) ++stats.flat;
-    if (found[v].status == EdgeStatus::Outside) ++stats.outside;
-    const double d = norm(found[v].position - mesh.positions[v]);
+    stats.status.add(found[v].status);
+    const double d = norm(target[v] - mesh.positions[v]);
     sum += d;
     stats.max_move_mm = std::max(stats.max_move_mm, d);
-    mesh.positions[v] = found[v].position;
-    if (normals) (*normals)[v] = found[v].normal;
-    if (strengths) (*strengths)[v] = found[v].strength;
+    mesh.positions[v] = target[v];
+    const bool on_edge = held.empty() || !held[v];
+    if (normals && on_edge) (*normals)[v] = found[v].normal;
+    if (strengths && on_edge) (*strengths)[v] = found[v].strength;
   }
   stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
   return stats;

@@ -17,6 +17,7 @@
 // Anisotropic voxels: "one voxel length" is the largest spacing, so that the sampled
 // Gaussian has at least one voxel of standard deviation along every axis; a smaller sigma
 // would alias along the coarse axis.
+#include <optional>
 #include <vector>
 
 #include "refine/mesh/mesh.h"
@@ -51,11 +52,23 @@ struct EdgeDetectorParams {
   // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
   // only edges of the object's polarity.
   Polarity polarity = Polarity::Auto;
+  // Moves that would make triangles cross are held back (see crossing_guard.h); the vertices
+  // concerned go part of the way or stay, and the next ED tries again.
+  bool prevent_crossings = true;
   int threads = 0;  // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
 };
 
-enum class EdgeStatus { Found, Flat, Outside };
+// What ED did with a vertex. Found and Crowded move it onto the edge; the others leave it at
+// the best position the search could justify (its start, or the coarse maximum).
+enum class EdgeStatus {
+  Found,
+  Crowded,       // found next to another edge (thin wall): localised again at one voxel length
+  Flat,          // no grey-value gradient at the start: left where it was
+  Outside,       // the start or the search left the volume: left where it was
+  Unbracketed,   // no gradient maximum inside the final window: kept at the coarse maximum
+  CaptureLimit,  // the edge lies beyond D along the line: moved to D towards it, no further
+};
 
 struct EdgeLocation {
   Vec3 position;
@@ -64,10 +77,16 @@ struct EdgeLocation {
   EdgeStatus status = EdgeStatus::Found;
 };
 
+// Vertices per EdgeStatus (see there), and the moves made.
+struct EdgeStatusCounts {
+  int found = 0, crowded = 0, flat = 0, outside = 0, unbracketed = 0, capture_limit = 0;
+  void add(EdgeStatus s);
+};
+
 struct EdgeDetectorStats {
   int vertices = 0;
-  int flat = 0;     // no grey-value gradient at the start: left where they were
-  int outside = 0;  // search could not stay inside the volume: left where they were
+  EdgeStatusCounts status;
+  int held_back = 0;  // moved less than found, so that no triangles cross
   double mean_move_mm = 0, max_move_mm = 0;
 };
 
@@ -108,8 +127,9 @@ class ScaleSpaceEdgeDetector {
  private:
   double truncation_for(double sigma) const;  // 0: the sampler's default
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
-  double refine_along_line(const Vec3& origin, const Vec3& dir, double t, double step,
-                           double sigma) const;
+  // The root of d|grad L|/dt bracketed within t +- step, or nothing when there is none.
+  std::optional<double> refine_along_line(const Vec3& origin, const Vec3& dir, double t,
+                                          double step, double sigma) const;
   struct Dislocation {
     Vec3 shift;            // add to the gradient maximum to reach the edge
     double s_times_h = 0;  // blur times curvature: large on very small objects

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 
@@ -59,6 +60,8 @@ SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<dou
     }
   }
   SmoothingStats s;
+  if (params.prevent_crossings)
+    s.held_back = hold_back_crossing_moves(mesh, target, params.threads).held_back;
   double sum = 0;
   for (std::size_t v = 0; v < target.size(); ++v) {
     const double d = norm(target[v] - mesh.positions[v]);

@@ -19,11 +19,14 @@ enum class SmoothingKind {
 struct SmoothingParams {
   SmoothingKind kind = SmoothingKind::Centroid;
   int threads = 0;  // 0 = all cores; results do not depend on it
+  // Moves that would make triangles cross are held back (see crossing_guard.h).
+  bool prevent_crossings = true;
 };
 
 struct SmoothingStats {
   double mean_move_mm = 0, max_move_mm = 0;
-  int inverted = 0;  // triangles this step folded over (see count_inverted_triangles)
+  int inverted = 0;   // triangles this step folded over (see count_inverted_triangles)
+  int held_back = 0;  // vertices that moved less than proposed, so that no triangles cross
 };
 
 // One smoothing step. If `travel` is given (one entry per vertex) each vertex's displacement

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "refine/core/errors.h"
@@ -113,6 +114,59 @@ Operation smoothing_operation(const ProtocolParams& p) {
   return Operation::CentroidSmoothing;
 }
 
+// Stop rules of the protocol loop, each a named function that returns its reason when it
+// holds. They are checked in this order at the end of every cycle (after its ED and ES).
+struct LoopState {
+  int cycle = 0;
+  StepRow last;              // the row after the cycle's final ES
+  StepRow best;              // the best row of those, by Targets::score
+  double best_score_before;  // the best score before this cycle
+  bool remeshing = false;
+  bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
+};
+
+// A remeshing run has reached its resolution when an RM step, not undone, split and collapsed
+// at most this fraction of the vertex count: a few edges near the 4/5 and 4/3 thresholds keep
+// flipping; a step that splits 500 and collapses 495 has not settled, whatever its net change.
+constexpr double kSettledChangeFraction = 0.01;
+// Remeshing changes the vertex count for a few cycles before it settles; no plateau is called
+// before this many cycles.
+constexpr int kSettlingCycles = 3;
+// A smoothing step that raises the score by less than this has stopped helping.
+constexpr double kMinSmoothingGain = 1e-6;
+
+bool rm_step_settled(const StepRow& rm) {
+  return !rm.rejected && rm.splits + rm.collapses <= kSettledChangeFraction * rm.vertices;
+}
+
+std::optional<std::string> targets_met_on_best(const LoopState& s, const Targets& t) {
+  if (!t.met(s.best) || (s.remeshing && !s.resolution_settled)) return std::nullopt;
+  std::ostringstream m;
+  m << "target " << t.describe() << " reached after " << s.cycle << " cycle(s)";
+  return m.str();
+}
+
+std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams& p,
+                                       const Targets& t) {
+  if (s.cycle < p.max_cycles) return std::nullopt;
+  return "cycle cap of " + std::to_string(p.max_cycles) + " reached: " + t.missed(s.best) +
+         (s.remeshing && !s.resolution_settled ? "; the resolution never settled" : "");
+}
+
+std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
+  if (s.remeshing && s.cycle <= kSettlingCycles) return std::nullopt;
+  if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
+  std::ostringstream m;
+  m << "no progress after cycle " << s.cycle << ": "
+    << (t.met(s.best) ? "the resolution has not settled (every RM step changed over 1 % of the "
+                        "vertices or was undone)"
+                      : t.missed(s.best))
+    << "; swaps and smoothing"
+    << (s.remeshing ? " with remeshing" : " without changing the vertex count")
+    << " have plateaued";
+  return m.str();
+}
+
 }  // namespace
 
 ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& detector,
@@ -131,78 +185,54 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     for (Operation op : params.explicit_steps) run.apply(op);
     result.mesh = run.mesh();
     result.stop_reason = "explicit step sequence done";
-    result.target_reached = targets.met(run.rows().back());
+    // Without a target asked for, the sequence itself is the request: done is success.
+    result.target_reached = !params.targets_apply_to_steps || targets.met(run.rows().back());
+    if (!result.target_reached) result.stop_reason += ": " + targets.missed(run.rows().back());
   } else {
+    // Each cycle: [RM, ES,] smoothing steps while they help and keep every vertex within the
+    // region of capture, then ED and ES, so that every cycle ends with the vertices on the edge.
     const Operation smoothing = smoothing_operation(params);
-    const bool remeshing = params.target_edge_mm > 0;
+    LoopState s;
+    s.remeshing = params.target_edge_mm > 0;
     run.apply(Operation::EdgeDetection);
-    StepRow last = run.apply(Operation::EdgeSwap);
+    s.last = s.best = run.apply(Operation::EdgeSwap);
     Mesh best = run.mesh();
-    double best_score = targets.score(last);
-    int cycle = 0;
-    // With remeshing the vertex count must settle too: an RM step that changes it by at most
-    // 1 % says the resolution has reached its target (a few edges near the thresholds keep
-    // being split and collapsed in turn; that is not a change of resolution).
-    bool resolution_settled = !remeshing;
-    while (true) {
-      if (targets.met(last) && resolution_settled) {
-        result.target_reached = true;
-        std::ostringstream m;
-        m << "target " << targets.describe() << " reached after " << cycle << " cycle(s)";
-        result.stop_reason = m.str();
-        break;
-      }
-      if (cycle >= params.max_cycles) {
-        result.stop_reason = "cycle cap of " + std::to_string(params.max_cycles) +
-                             " reached: " + targets.missed(last);
-        break;
-      }
-      ++cycle;
+    std::optional<std::string> stop;
+    while (!(stop = targets_met_on_best(s, targets)) && !(stop = cycle_limit(s, params, targets))) {
+      ++s.cycle;
+      s.best_score_before = targets.score(s.best);
       // Resolution first, so that smoothing works on the triangles that will stay.
-      if (remeshing) {
+      if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
-        resolution_settled = std::abs(rm.splits - rm.collapses) <= 0.01 * rm.vertices;
+        s.resolution_settled = s.resolution_settled || rm_step_settled(rm);
       }
-      int steps = 0;
       double score_before = targets.score(run.rows().back());
       const int max_steps =
-          remeshing ? params.max_smoothing_per_remesh_cycle : params.max_smoothing_per_cycle;
-      while (steps < max_steps) {
+          s.remeshing ? params.max_smoothing_per_remesh_cycle : params.max_smoothing_per_cycle;
+      for (int steps = 0; steps < max_steps; ++steps) {
         const auto step_targets = run.smoothing_targets_for(smoothing);
         if (!run.smoothing_fits(step_targets)) break;
-        const StepRow s = run.apply(smoothing, &step_targets);
-        ++steps;
+        const StepRow row = run.apply(smoothing, &step_targets);
         // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
-        const double score = targets.score(s);
-        if ((targets.met(s) && resolution_settled) || score < score_before + 1e-6) break;
+        const double score = targets.score(row);
+        if ((targets.met(row) && (!s.remeshing || s.resolution_settled)) ||
+            score < score_before + kMinSmoothingGain)
+          break;
         score_before = score;
       }
       run.apply(Operation::EdgeDetection);
-      const double previous = best_score;
-      last = run.apply(Operation::EdgeSwap);
-      const double score = targets.score(last);
-      if (score > best_score) {
-        best_score = score;
+      s.last = run.apply(Operation::EdgeSwap);
+      if (targets.score(s.last) > targets.score(s.best)) {
+        s.best = s.last;
         best = run.mesh();
       }
-      // Remeshing changes the vertex count for a few cycles before it settles; give it
-      // those cycles before calling a plateau.
-      const bool settling = remeshing && cycle <= 3;
-      if (!(targets.met(last) && resolution_settled) && !settling &&
-          score < previous + params.min_progress) {
-        std::ostringstream m;
-        m << "no progress after cycle " << cycle << ": "
-          << (targets.met(last) ? "the vertex count is still changing by over 1 % per cycle"
-                                : targets.missed(last))
-          << "; swaps and smoothing"
-          << (remeshing ? " with remeshing" : " without changing the vertex count")
-          << " have plateaued";
-        result.stop_reason = m.str();
-        break;
-      }
+      if ((stop = targets_met_on_best(s, targets)) || (stop = plateau(s, params, targets))) break;
     }
-    result.mesh = result.target_reached ? run.mesh() : best;
+    result.stop_reason = *stop;
+    result.target_reached = targets.met(s.best) && (!s.remeshing || s.resolution_settled);
+    // The mesh written is the best seen: every candidate ends with ED and ES.
+    result.mesh = std::move(best);
   }
   result.rows = run.rows();
   result.inverted_total = run.inverted_total();

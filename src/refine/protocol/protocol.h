@@ -53,6 +53,9 @@ struct ProtocolParams {
   // 1.4 % of the spread of the distances. Nothing in the protocol decides from it.
   std::size_t inaccuracy_triangles = 5000;
   std::vector<Operation> explicit_steps;  // non-empty: run exactly these instead
+  // With explicit steps: judge the last row by the targets (the user asked for one); else an
+  // explicit sequence that ran is a success.
+  bool targets_apply_to_steps = false;
   int threads = 0;
   void validate() const;
 };
@@ -68,6 +71,9 @@ struct StepRow {
   bool rejected = false;  // RM only: the step made triangles cross and was undone
   double mean_move_mm = 0, max_move_mm = 0;
   int inverted = 0;
+  // Vertices whose move was held back so that no triangles cross (ED and smoothing).
+  int held_back = 0;
+  EdgeStatusCounts edge_status;  // ED only
   double seconds = 0;  // wall time of the operation itself, without the row's measurements
 };
 

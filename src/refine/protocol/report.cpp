@@ -10,22 +10,61 @@
 namespace refine {
 
 // "changes" counts connectivity changes: swaps for ES, splits + collapses for RM.
+namespace {
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(17);  // every double reads back exactly
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::string json_number(double v) {
+  return num(v);
+}
+
 std::string table_header() {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %8s %7s %7s %8s %11s %7s %10s %10s %5s", "step",
-                "vertices", "tris", "minang°", "min°", "mean q", "min q", "edge mm", "inacc (mm)",
-                "changes", "mean mv", "max mv", "inv");
+  std::snprintf(buf, sizeof buf, "%-8s %8s %8s %9s %8s %7s %7s %8s %11s %7s %10s %10s %5s %6s",
+                "step", "vertices", "tris", "minang°", "min°", "mean q", "min q", "edge mm",
+                "inacc (mm)", "changes", "mean mv", "max mv", "inv", "held");
   return buf;
 }
 
 std::string table_row(const StepRow& r) {
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "%-8s %8d %8d %9.2f %8.2f %7.4f %7.4f %8.4f %11.5f %7d %10.5f %10.5f %5d",
+                "%-8s %8d %8d %9.2f %8.2f %7.4f %7.4f %8.4f %11.5f %7d %10.5f %10.5f %5d %6d",
                 r.operation.c_str(), r.vertices, r.triangles, r.mean_min_angle_deg, r.min_angle_deg,
                 r.mean_q_area, r.min_q_area, r.mean_edge_mm, r.inaccuracy_mm,
-                r.swaps + r.splits + r.collapses, r.mean_move_mm, r.max_move_mm, r.inverted);
+                r.swaps + r.splits + r.collapses, r.mean_move_mm, r.max_move_mm, r.inverted,
+                r.held_back);
   return buf;
+}
+
+std::string edge_status_summary(const EdgeStatusCounts& c) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%d found, %d crowded (thin wall), %d flat, %d outside the volume, %d without a "
+                "maximum, %d at the capture limit",
+                c.found, c.crowded, c.flat, c.outside, c.unbracketed, c.capture_limit);
+  return buf;
+}
+
+std::string table_footer(const ProtocolResult& result) {
+  const StepRow* last_ed = nullptr;
+  int held = 0;
+  for (const StepRow& r : result.rows) {
+    if (r.operation == "ED") last_ed = &r;
+    held += r.held_back;
+  }
+  const std::string ed =
+      last_ed ? edge_status_summary(last_ed->edge_status) : std::string("no ED step");
+  return "last ED: " + ed +
+         "; moves held back so that no triangles cross: " + std::to_string(held) + " over the run";
 }
 
 std::string json_string(const std::string& s) {
@@ -59,14 +98,6 @@ std::string json_string(const std::string& s) {
 
 namespace {
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
-
 void write_quality(std::ostream& o, const MeshQuality& q) {
   auto stat = [&](const char* name, const Statistic& s, bool last = false) {
     o << "    \"" << name << "\": {\"mean\": " << num(s.mean) << ", \"min\": " << num(s.min)
@@ -94,7 +125,8 @@ void write_quality(std::ostream& o, const MeshQuality& q) {
 void write_report(const std::string& path, const ProtocolResult& result,
                   const std::vector<std::pair<std::string, std::string>>& parameters,
                   const std::vector<std::pair<std::string, double>>& timings,
-                  const std::vector<ReportInput>& inputs) {
+                  const std::vector<ReportInput>& inputs,
+                  const std::vector<std::pair<std::string, std::string>>& sections) {
   write_file_atomically(path, [&](std::ostream& o) {
     o << "{\n  \"tool\": \"refine-mesh\",\n  \"version\": " << json_string(REFINE_VERSION)
       << ",\n  \"parameters\": {";
@@ -109,6 +141,7 @@ void write_report(const std::string& path, const ProtocolResult& result,
     o << "\n  ],\n  \"target_reached\": " << (result.target_reached ? "true" : "false")
       << ",\n  \"stop_reason\": " << json_string(result.stop_reason)
       << ",\n  \"inverted_triangles_total\": " << result.inverted_total;
+    for (const auto& [key, value] : sections) o << ",\n  " << json_string(key) << ": " << value;
     std::vector<std::pair<std::string, double>> all = timings;
     all.insert(all.end(), {{"edge_detection", result.seconds.edge_detection},
                            {"edge_swap", result.seconds.edge_swap},
@@ -132,7 +165,15 @@ void write_report(const std::string& path, const ProtocolResult& result,
         << ", \"rejected\": " << (r.rejected ? "true" : "false")
         << ", \"mean_move_mm\": " << num(r.mean_move_mm)
         << ", \"max_move_mm\": " << num(r.max_move_mm) << ", \"inverted\": " << r.inverted
-        << ", \"seconds\": " << num(r.seconds) << "}";
+        << ", \"held_back\": " << r.held_back;
+      if (r.operation == "ED") {
+        const EdgeStatusCounts& c = r.edge_status;
+        o << ", \"edge_status\": {\"found\": " << c.found << ", \"crowded\": " << c.crowded
+          << ", \"flat\": " << c.flat << ", \"outside\": " << c.outside
+          << ", \"unbracketed\": " << c.unbracketed << ", \"capture_limit\": " << c.capture_limit
+          << "}";
+      }
+      o << ", \"seconds\": " << num(r.seconds) << "}";
     }
     auto topology = [&](const TopologySummary& t, const Statistic& edge) {
       o << "{\"vertices\": " << t.vertices << ", \"triangles\": " << t.triangles

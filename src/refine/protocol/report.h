@@ -11,6 +11,9 @@ namespace refine {
 
 std::string table_header();
 std::string table_row(const StepRow& row);
+// The line under the table: the last ED's vertex statuses and the held-back moves.
+std::string table_footer(const ProtocolResult& result);
+std::string edge_status_summary(const EdgeStatusCounts& counts);
 
 // An input file of the run, for provenance.
 struct ReportInput {
@@ -21,13 +24,17 @@ struct ReportInput {
 
 // Parameters are (name, value-as-JSON) pairs so that the caller decides what to echo;
 // timings are (stage, seconds) pairs measured by the caller around the protocol (reading,
-// writing), written next to the protocol's own stage times. The format is described by
-// report.schema.json beside this file.
+// writing), written next to the protocol's own stage times; `sections` are further top-level
+// (key, value-as-JSON) pairs of the caller (the input's repair, self-intersections). The format is
+// described by report.schema.json beside this file.
 void write_report(const std::string& path, const ProtocolResult& result,
                   const std::vector<std::pair<std::string, std::string>>& parameters,
                   const std::vector<std::pair<std::string, double>>& timings = {},
-                  const std::vector<ReportInput>& inputs = {});
+                  const std::vector<ReportInput>& inputs = {},
+                  const std::vector<std::pair<std::string, std::string>>& sections = {});
 
 std::string json_string(const std::string& s);
+// A JSON number with 17 significant digits (reads back exactly); null when not finite.
+std::string json_number(double v);
 
 }  // namespace refine

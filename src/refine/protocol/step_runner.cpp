@@ -36,6 +36,8 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       const auto s = ed_.apply(mesh_);
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
+      row.held_back = s.held_back;
+      row.edge_status = s.status;
       std::fill(travel_.begin(), travel_.end(), 0.0);
       stage = &seconds_.edge_detection;
       break;
@@ -74,6 +76,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.inverted = s.inverted;
+      row.held_back = s.held_back;
       inverted_total_ += s.inverted;
       break;
     }

@@ -1,0 +1,177 @@
+#include "refine/mesh/crossing_guard.h"
+
+#include <algorithm>
+#include <cstdint>
+
+#include "refine/core/parallel.h"
+#include "refine/mesh/triangle_intersection.h"
+
+namespace refine {
+namespace {
+
+// A move is taken whole, then halved three times, then dropped: five states per vertex, so
+// the rounds end after at most five changes of any vertex.
+constexpr int kHalvings = 3;
+
+struct Box {
+  Vec3 lo, hi;
+};
+
+bool overlaps(const Box& a, const Box& b) {
+  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y &&
+         a.lo.z <= b.hi.z && b.lo.z <= a.hi.z;
+}
+
+Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
+  Box b{p[t[0]], p[t[0]]};
+  for (int c : t)
+    for (int a = 0; a < 3; ++a)
+      b.lo[a] = std::min(b.lo[a], p[c][a]), b.hi[a] = std::max(b.hi[a], p[c][a]);
+  return b;
+}
+
+// Triangles binned by the cells their boxes touch: every position a triangle takes while its
+// corners move between the current and the proposed positions lies in its swept box, so one
+// grid serves every round.
+class SweptGrid {
+ public:
+  SweptGrid(const std::vector<Box>& boxes, double cell) : cell_(cell) {
+    lo_ = boxes.empty() ? Vec3{} : boxes[0].lo;
+    for (const Box& b : boxes)
+      for (int a = 0; a < 3; ++a) lo_[a] = std::min(lo_[a], b.lo[a]);
+    for (std::size_t f = 0; f < boxes.size(); ++f)
+      for_cells(boxes[f], [&](std::uint64_t key) {
+        entries_.push_back({key, static_cast<int>(f)});
+      });
+    std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
+      return a.key != b.key ? a.key < b.key : a.triangle < b.triangle;
+    });
+  }
+
+  // Calls fn(g) for every triangle sharing a cell with `box` (a triangle may come twice).
+  template <class Fn>
+  void near(const Box& box, Fn&& fn) const {
+    for_cells(box, [&](std::uint64_t key) {
+      auto it = std::lower_bound(entries_.begin(), entries_.end(), key,
+                                 [](const Entry& e, std::uint64_t k) { return e.key < k; });
+      for (; it != entries_.end() && it->key == key; ++it) fn(it->triangle);
+    });
+  }
+
+ private:
+  struct Entry {
+    std::uint64_t key;
+    int triangle;
+  };
+  template <class Fn>
+  void for_cells(const Box& b, Fn&& fn) const {
+    auto cell = [&](double x, int a) {
+      return static_cast<std::uint64_t>(std::max(0.0, (x - lo_[a]) / cell_)) & 0x1fffff;
+    };
+    for (std::uint64_t i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
+      for (std::uint64_t j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
+        for (std::uint64_t k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
+          fn((i << 42) | (j << 21) | k);
+  }
+  double cell_;
+  Vec3 lo_;
+  std::vector<Entry> entries_;
+};
+
+}  // namespace
+
+CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>& target,
+                                            int threads, std::vector<char>* held) {
+  CrossingGuardStats stats;
+  const std::vector<Vec3>& from = mesh.positions;
+  const std::size_t nv = from.size(), nt = mesh.triangles.size();
+  if (held) held->assign(nv, 0);
+  std::vector<char> moving_vertex(nv, 0);
+  bool any = false;
+  for (std::size_t v = 0; v < nv; ++v)
+    any |= (moving_vertex[v] = !(target[v].x == from[v].x && target[v].y == from[v].y &&
+                                 target[v].z == from[v].z));
+  if (!any || nt == 0) return stats;
+  const std::vector<Vec3> proposed = target;
+  std::vector<Box> swept(nt);
+  std::vector<char> moving(nt, 0);
+  double edge_sum = 0;
+  for (std::size_t f = 0; f < nt; ++f) {
+    const Triangle& t = mesh.triangles[f];
+    Box a = box_of(from, t);
+    const Box b = box_of(proposed, t);
+    for (int k = 0; k < 3; ++k)
+      a.lo[k] = std::min(a.lo[k], b.lo[k]), a.hi[k] = std::max(a.hi[k], b.hi[k]);
+    swept[f] = a;
+    moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
+    edge_sum += norm(from[t[1]] - from[t[0]]);
+  }
+  // Two mean edge lengths: a triangle's box touches a few cells, a cell holds a few dozen.
+  const SweptGrid grid(swept, std::max(2 * edge_sum / static_cast<double>(nt), 1e-9));
+  std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
+  std::vector<int> check;         // triangles to test this round
+  for (std::size_t f = 0; f < nt; ++f)
+    if (moving[f]) check.push_back(static_cast<int>(f));
+  std::vector<std::vector<int>> vertex_faces;
+  while (!check.empty()) {
+    ++stats.rounds;
+    std::vector<std::vector<int>> partners(check.size());
+    parallel_for(check.size(), threads, [&](std::size_t i) {
+      const int f = check[i];
+      const Triangle& s = mesh.triangles[f];
+      const Box now = box_of(target, s);
+      std::vector<int> candidates;
+      grid.near(swept[f], [&](int g) {
+        if (g != f) candidates.push_back(g);
+      });
+      std::sort(candidates.begin(), candidates.end());
+      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+      for (int g : candidates) {
+        const Triangle& t = mesh.triangles[g];
+        if (!overlaps(now, box_of(target, t))) continue;
+        if (triangles_cross(target, s, t) && !triangles_cross(from, s, t)) partners[i].push_back(g);
+      }
+    });
+    std::vector<char> step_back(nv, 0);
+    bool crossing = false;
+    for (std::size_t i = 0; i < check.size(); ++i)
+      for (int g : partners[i]) {
+        crossing = true;
+        for (int c : mesh.triangles[check[i]]) step_back[c] = 1;
+        for (int c : mesh.triangles[g]) step_back[c] = 1;
+      }
+    if (!crossing) break;
+    // Every vertex of a crossing pair that still moves goes back by half its move (or all
+    // of it); the triangles around the vertices that changed are tested again.
+    std::vector<char> retest(nt, 0);
+    if (vertex_faces.empty()) {
+      vertex_faces.assign(nv, {});
+      for (std::size_t f = 0; f < nt; ++f)
+        for (int c : mesh.triangles[f]) vertex_faces[c].push_back(static_cast<int>(f));
+    }
+    bool changed = false;
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (!step_back[v] || !moving_vertex[v] || level[v] > kHalvings) continue;
+      ++level[v];
+      const double keep = level[v] > kHalvings ? 0.0 : 1.0 / static_cast<double>(1 << level[v]);
+      target[v] = from[v] + (proposed[v] - from[v]) * keep;
+      changed = true;
+      for (int f : vertex_faces[v]) retest[f] = 1;
+    }
+    // A pair whose every moving corner is back at its start crosses as it did before: the
+    // loop cannot end with a new crossing, and it ends, since each vertex changes at most
+    // kHalvings + 1 times.
+    if (!changed) break;
+    check.clear();
+    for (std::size_t f = 0; f < nt; ++f)
+      if (retest[f]) check.push_back(static_cast<int>(f));
+  }
+  for (std::size_t v = 0; v < nv; ++v)
+    if (level[v] > 0) {
+      ++stats.held_back;
+      if (held) (*held)[v] = 1;
+    }
+  return stats;
+}
+
+}  // namespace refine

@@ -1,0 +1,343 @@
+#include "refine/mesh/mesh_repair.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/mesh_checks.h"
+
+namespace refine {
+namespace {
+
+// Zero area, as validate_mesh defines it: twice the area below 1e-6 of the longest edge
+// squared (a corner angle under about 1e-6 rad).
+bool degenerate(const Mesh& m, const Triangle& t) {
+  const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+  const double longest2 = std::max({sqrnorm(b - a), sqrnorm(c - b), sqrnorm(a - c)});
+  return !(norm(cross(b - a, c - a)) > 1e-12 * longest2);
+}
+
+bool repeats(const Triangle& t) {
+  return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+}
+
+int root(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+// Renumbers triangle corners through the union-find `parent`, drops the triangles that then
+// repeat a vertex and returns how many.
+int relabel(Mesh& m, std::vector<int>& parent) {
+  int dropped = 0;
+  std::vector<Triangle> kept;
+  kept.reserve(m.triangles.size());
+  for (Triangle t : m.triangles) {
+    for (int& c : t) c = root(parent, c);
+    if (repeats(t))
+      ++dropped;
+    else
+      kept.push_back(t);
+  }
+  m.triangles = std::move(kept);
+  return dropped;
+}
+
+int weld_coincident(Mesh& m, double tolerance, std::vector<int>& parent) {
+  Vec3 lo = m.positions[0], hi = lo;
+  for (const Vec3& p : m.positions)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  const double eps = std::max(tolerance * norm(hi - lo), 1e-300);
+  auto key = [&](long long i, long long j, long long k) {
+    return (static_cast<std::uint64_t>(i) * 73856093u) ^
+           (static_cast<std::uint64_t>(j) * 19349663u) ^
+           (static_cast<std::uint64_t>(k) * 83492791u);
+  };
+  std::unordered_multimap<std::uint64_t, int> cells;
+  cells.reserve(m.positions.size());
+  int merged = 0;
+  for (int v = 0; v < static_cast<int>(m.positions.size()); ++v) {
+    const Vec3& p = m.positions[v];
+    const long long ci = static_cast<long long>(std::floor((p.x - lo.x) / eps));
+    const long long cj = static_cast<long long>(std::floor((p.y - lo.y) / eps));
+    const long long ck = static_cast<long long>(std::floor((p.z - lo.z) / eps));
+    int found = -1;
+    for (long long i = ci - 1; i <= ci + 1 && found < 0; ++i)
+      for (long long j = cj - 1; j <= cj + 1 && found < 0; ++j)
+        for (long long k = ck - 1; k <= ck + 1 && found < 0; ++k) {
+          auto range = cells.equal_range(key(i, j, k));
+          for (auto it = range.first; it != range.second; ++it)
+            if (norm(m.positions[it->second] - p) <= eps) {
+              found = it->second;
+              break;
+            }
+        }
+    if (found >= 0) {
+      parent[v] = found;
+      ++merged;
+    } else {
+      cells.emplace(key(ci, cj, ck), v);
+    }
+  }
+  return merged;
+}
+
+// A zero-area triangle has a vertex on (or near) its longest edge, or two vertices nearly
+// together: collapsing its shortest edge removes it and the sliver on its other side, and
+// moves a vertex by at most that edge. Rounds, because a collapse can leave a neighbour flat.
+int collapse_degenerates(Mesh& m, std::vector<int>& parent, int& repeated) {
+  int collapsed = 0;
+  for (int round = 0; round < 10; ++round) {
+    bool any = false;
+    for (const Triangle& t : m.triangles) {
+      Triangle r{root(parent, t[0]), root(parent, t[1]), root(parent, t[2])};
+      if (repeats(r) || !degenerate(m, r)) continue;
+      int best = 0;
+      double shortest = INFINITY;
+      for (int c = 0; c < 3; ++c) {
+        const double l = norm(m.positions[r[(c + 1) % 3]] - m.positions[r[c]]);
+        if (l < shortest) shortest = l, best = c;
+      }
+      const int a = r[best], b = r[(best + 1) % 3];
+      parent[std::max(a, b)] = std::min(a, b);
+      ++collapsed;
+      any = true;
+    }
+    repeated += relabel(m, parent);
+    if (!any) break;
+  }
+  return collapsed;
+}
+
+int drop_duplicates(Mesh& m) {
+  std::vector<std::pair<Triangle, int>> keys;
+  keys.reserve(m.triangles.size());
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    Triangle k = m.triangles[f];
+    std::sort(k.begin(), k.end());
+    keys.emplace_back(k, static_cast<int>(f));
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<char> drop(m.triangles.size(), 0);
+  int dropped = 0;
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    if (keys[i].first == keys[i - 1].first) drop[keys[i].second] = 1, ++dropped;
+  std::vector<Triangle> kept;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    if (!drop[f]) kept.push_back(m.triangles[f]);
+  m.triangles = std::move(kept);
+  return dropped;
+}
+
+std::uint64_t edge_key(int a, int b) {
+  return (std::uint64_t{static_cast<std::uint32_t>(std::min(a, b))} << 32) |
+         static_cast<std::uint32_t>(std::max(a, b));
+}
+
+// Triangles on each undirected edge.
+std::unordered_map<std::uint64_t, std::vector<int>> edge_faces(const Mesh& m) {
+  std::unordered_map<std::uint64_t, std::vector<int>> faces;
+  faces.reserve(m.triangles.size() * 2);
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c)
+      faces[edge_key(m.triangles[f][c], m.triangles[f][(c + 1) % 3])].push_back(
+          static_cast<int>(f));
+  return faces;
+}
+
+// Around every vertex, triangles are one fan when they connect through edges of exactly two
+// triangles. Every fan after the first gets a copy of the vertex: a vertex joining two cones
+// becomes two vertices, and an edge on three or more triangles comes apart into sheets (each
+// fan holds at most two of its triangles).
+int split_fans(Mesh& m) {
+  const auto faces = edge_faces(m);
+  std::vector<std::vector<int>> around(m.positions.size());
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c : m.triangles[f]) around[c].push_back(static_cast<int>(f));
+  int added = 0;
+  struct Renumber {
+    int face, from, to;
+  };
+  std::vector<Renumber> renumber;
+  for (int v = 0; v < static_cast<int>(around.size()); ++v) {
+    const auto& fs = around[v];
+    if (fs.size() < 2) continue;
+    std::vector<int> parent(fs.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    auto local = [&](int f) {
+      return static_cast<int>(std::lower_bound(fs.begin(), fs.end(), f) - fs.begin());
+    };
+    for (int f : fs)
+      for (int w : m.triangles[f]) {
+        if (w == v) continue;
+        const auto& on = faces.at(edge_key(v, w));
+        if (on.size() == 2) parent[root(parent, local(on[0]))] = root(parent, local(on[1]));
+      }
+    std::unordered_map<int, int> copy_of_root;
+    for (std::size_t i = 0; i < fs.size(); ++i) {
+      const int r = root(parent, static_cast<int>(i));
+      if (r == root(parent, 0)) continue;
+      auto [it, fresh] = copy_of_root.emplace(r, -1);
+      if (fresh) {
+        it->second = static_cast<int>(m.positions.size());
+        m.positions.push_back(m.positions[v]);
+        ++added;
+      }
+      renumber.push_back({fs[i], v, it->second});
+    }
+  }
+  // Applied after every vertex was decided on the input's edges, so that each decision sees
+  // the same connectivity.
+  for (const auto& r : renumber)
+    for (int& c : m.triangles[r.face])
+      if (c == r.from) c = r.to;
+  return added;
+}
+
+// Orients every component like its first triangle (breadth first across edges of two
+// triangles), then turns closed components outward. Returns the component of each triangle.
+std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) {
+  const auto faces = edge_faces(m);
+  const std::size_t nt = m.triangles.size();
+  std::vector<int> component(nt, -1);
+  int components = 0;
+  auto has_directed = [&](int f, int a, int b) {
+    const Triangle& t = m.triangles[f];
+    for (int c = 0; c < 3; ++c)
+      if (t[c] == a && t[(c + 1) % 3] == b) return true;
+    return false;
+  };
+  for (std::size_t seed = 0; seed < nt; ++seed) {
+    if (component[seed] >= 0) continue;
+    const int id = components++;
+    std::vector<int> queue{static_cast<int>(seed)};
+    component[seed] = id;
+    bool closed = true;
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      const int f = queue[q];
+      for (int c = 0; c < 3; ++c) {
+        const int a = m.triangles[f][c], b = m.triangles[f][(c + 1) % 3];
+        const auto& on = faces.at(edge_key(a, b));
+        if (on.size() != 2) {
+          closed = false;
+          continue;
+        }
+        const int g = on[0] == f ? on[1] : on[0];
+        const bool agrees = has_directed(g, b, a);
+        if (component[g] < 0) {
+          component[g] = id;
+          if (!agrees) {
+            std::swap(m.triangles[g][1], m.triangles[g][2]);
+            ++stats.flipped_triangles;
+          }
+          queue.push_back(g);
+        } else if (!agrees) {
+          throw InvalidInput(source +
+                             ": a component is not orientable (a Moebius strip) at edge (" +
+                             std::to_string(a) + ", " + std::to_string(b) + ")");
+        }
+      }
+    }
+    if (closed) {
+      double volume6 = 0;
+      for (int f : queue) {
+        const Triangle& t = m.triangles[f];
+        volume6 += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
+      }
+      if (volume6 < 0) {
+        for (int f : queue) std::swap(m.triangles[f][1], m.triangles[f][2]);
+        ++stats.reversed_components;
+      }
+    }
+  }
+  return component;
+}
+
+void drop_small_components(Mesh& m, const std::vector<int>& component, int min_triangles,
+                           RepairStats& stats) {
+  const int n = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
+  std::vector<int> size(n, 0);
+  for (int c : component) ++size[c];
+  const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
+  std::vector<Triangle> kept;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const int c = component[f];
+    if (c == largest || size[c] >= min_triangles)
+      kept.push_back(m.triangles[f]);
+    else
+      ++stats.dropped_component_triangles;
+  }
+  for (int c = 0; c < n; ++c) stats.dropped_components += c != largest && size[c] < min_triangles;
+  m.triangles = std::move(kept);
+}
+
+}  // namespace
+
+bool RepairStats::changed() const {
+  return merged_vertices || collapsed_degenerate || dropped_repeated || dropped_duplicates ||
+         split_vertices || flipped_triangles || reversed_components || dropped_components ||
+         dropped_unreferenced;
+}
+
+std::string RepairStats::summary() const {
+  std::ostringstream s;
+  const char* sep = "";
+  auto item = [&](int n, const char* what) {
+    if (n == 0) return;
+    s << sep << n << ' ' << what;
+    sep = ", ";
+  };
+  item(merged_vertices, "coincident vertices welded");
+  item(collapsed_degenerate, "zero-area triangles collapsed");
+  item(dropped_repeated, "triangles with a repeated vertex dropped");
+  item(dropped_duplicates, "duplicate triangles dropped");
+  item(split_vertices, "vertices added to split non-manifold vertices and edges");
+  item(flipped_triangles, "triangles turned to agree with their neighbours");
+  item(reversed_components, "closed components turned outward");
+  if (dropped_components)
+    s << sep << dropped_components << " components under the size limit dropped ("
+      << dropped_component_triangles << " triangles)",
+        sep = ", ";
+  item(dropped_unreferenced, "unused vertices dropped");
+  return changed() ? s.str() : "nothing to repair";
+}
+
+RepairStats repair_mesh(Mesh& m, const RepairParams& params, const std::string& source) {
+  RepairStats stats;
+  const int n = static_cast<int>(m.positions.size());
+  for (int v = 0; v < n; ++v)
+    if (!is_finite(m.positions[v]))
+      throw InvalidInput(source + ": vertex " + std::to_string(v) + " is not finite");
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c : m.triangles[f])
+      if (c < 0 || c >= n)
+        throw InvalidInput(source + ": triangle " + std::to_string(f) + " has a bad index");
+  if (m.triangles.empty()) throw InvalidInput(source + ": the mesh has no triangles");
+  {
+    std::vector<char> used(n, 0);
+    for (const Triangle& t : m.triangles)
+      for (int c : t) used[c] = 1;
+    stats.dropped_unreferenced = static_cast<int>(std::count(used.begin(), used.end(), 0));
+  }
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  stats.merged_vertices = weld_coincident(m, params.merge_tolerance, parent);
+  stats.dropped_repeated = relabel(m, parent);
+  stats.collapsed_degenerate = collapse_degenerates(m, parent, stats.dropped_repeated);
+  stats.dropped_duplicates = drop_duplicates(m);
+  remove_unreferenced_vertices(m);  // the welded ones and those no triangle used
+  if (m.triangles.size() < 4)
+    throw InvalidInput(source + ": fewer than 4 triangles are left after removing degenerate ones");
+  stats.split_vertices = split_fans(m);
+  const std::vector<int> component = orient(m, stats, source);
+  drop_small_components(m, component, params.min_component_triangles, stats);
+  remove_unreferenced_vertices(m);  // those of the dropped components
+  validate_mesh(m, source + " (after repair)");
+  return stats;
+}
+
+}  // namespace refine

@@ -1,0 +1,164 @@
+// What the README and the exit codes promise, checked by running the binary as users and
+// other programs (3D Slicer, schedulers) run it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_io.h"
+#include "refine/mesh/topology.h"
+#include "refine/quality/quality.h"
+#include "test_support.h"
+
+using namespace refine;
+using namespace refine::testing;
+
+namespace {
+
+class Contract : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = scratch_dir("contract");
+    phantom_ = run_make_phantom("-o " + dir_ + "/sphere.nrrd --mesh " + dir_ + "/init.off");
+  }
+  void SetUp() override { ASSERT_EQ(phantom_.exit_code, 0) << phantom_.output; }
+  static std::string vol() { return dir_ + "/sphere.nrrd"; }
+  static std::string mesh() { return dir_ + "/init.off"; }
+  static std::string dir_;
+  static CommandResult phantom_;
+};
+std::string Contract::dir_;
+CommandResult Contract::phantom_;
+
+double json_field(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return NAN;
+  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
+}
+
+}  // namespace
+
+// Slicer runs a CLI module with every parameter of its XML at its default (booleans only
+// when true); that invocation must work as it is, whatever the defaults are.
+TEST_F(Contract, SlicerInvocationWithEveryDefaultSucceeds) {
+  const auto xml = run_refine_mesh("--xml");
+  ASSERT_EQ(xml.exit_code, 0);
+  write_text(dir_ + "/module.xml", xml.output);
+  const auto args = run_command(
+      "/usr/bin/python3 -c \"import xml.etree.ElementTree as E\n"
+      "r = E.parse('" +
+      dir_ +
+      "/module.xml').getroot()\nout = []\n"
+      "for p in r.iter('parameters'):\n"
+      "  for e in p:\n"
+      "    f, d = e.findtext('longflag'), e.findtext('default')\n"
+      "    if f is None or d is None: continue\n"
+      "    if e.tag == 'boolean':\n"
+      "      if d == 'true': out.append('--' + f)\n"
+      "    else: out += ['--' + f, d]\n"
+      "print(' '.join(out))\"");
+  ASSERT_EQ(args.exit_code, 0) << args.output;
+  EXPECT_NE(args.output.find("--max-deviation 0"), std::string::npos) << args.output;
+  EXPECT_NE(args.output.find("--smoothing"), std::string::npos) << args.output;
+  const Mesh m = read_mesh(mesh());
+  MeshWriteOptions wo;
+  wo.binary = true;
+  write_mesh(m, dir_ + "/slicer_in.ply", wo);
+  const std::string out = dir_ + "/slicer_out.vtk";
+  std::string flags = args.output;
+  while (!flags.empty() && (flags.back() == '\n' || flags.back() == ' ')) flags.pop_back();
+  const auto r = run_refine_mesh(vol() + " " + dir_ + "/slicer_in.ply --output " + out + " " +
+                                 flags + " --progress slicer");
+  EXPECT_EQ(r.exit_code, 0) << flags << "\n" << r.output;
+  EXPECT_TRUE(file_exists(out));
+  // No documentation URL that does not exist.
+  EXPECT_EQ(xml.output.find("http"), std::string::npos);
+}
+
+// An explicit sequence without a target is done when it ran; with one, it is judged by it.
+TEST_F(Contract, ExplicitStepsExitZeroUnlessATargetWasAsked) {
+  const auto ed = run_refine_mesh(vol() + " " + mesh() + " --steps ED -o " + dir_ + "/ed.off");
+  EXPECT_EQ(ed.exit_code, 0) << ed.output;
+  const Mesh after_ed = read_mesh(dir_ + "/ed.off");
+  ASSERT_LT(measure_quality(after_ed).q_area.mean, 0.8);  // a target would not be met
+  const auto asked =
+      run_refine_mesh(vol() + " " + mesh() + " --steps ED --quality 0.8 -o " + dir_ + "/ed2.off");
+  EXPECT_EQ(asked.exit_code, 3) << asked.output;
+  EXPECT_NE(asked.output.find("after the last step"), std::string::npos) << asked.output;
+}
+
+// Exit 0 exactly when the written mesh meets the targets; exit 3 writes the best mesh seen.
+TEST_F(Contract, ExitCodeAgreesWithTheWrittenMesh) {
+  for (const std::string& run :
+       {std::string(" --quality 0.95 --min-angle 30 --remesh"), std::string(" --quality 0.97"),
+        std::string(" --quality 0.9 --min-angle 35 --max-cycles 4"),
+        std::string(" --quality 0.99 --max-cycles 3")}) {
+    SCOPED_TRACE(run);
+    const std::string out = dir_ + "/judged.off";
+    const auto r = run_refine_mesh(vol() + " " + mesh() + run + " -o " + out);
+    ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
+    const MeshQuality q = measure_quality(read_mesh(out));
+    const double want_q = std::strtod(run.c_str() + run.find("--quality") + 10, nullptr);
+    const auto angle_at = run.find("--min-angle");
+    const double want_angle =
+        angle_at == std::string::npos ? 0 : std::strtod(run.c_str() + angle_at + 12, nullptr);
+    // ASCII output keeps 17 digits: the written mesh is measured as the protocol measured it.
+    const bool met = q.q_area.mean >= want_q && q.min_angle_deg.min >= want_angle;
+    std::printf("%s: exit %d, q %.4f, min angle %.2f\n", run.c_str(), r.exit_code, q.q_area.mean,
+                q.min_angle_deg.min);
+    if (r.exit_code == 0) EXPECT_TRUE(met);
+    if (r.exit_code == 3) EXPECT_FALSE(met);
+  }
+}
+
+// No vertex moves farther than D, even from a mesh that starts farther than D from the edge.
+TEST_F(Contract, NoVertexTravelsFartherThanD) {
+  Mesh m = read_mesh(mesh());
+  Vec3 c;
+  for (const Vec3& p : m.positions) c += p;
+  c = c / static_cast<double>(m.positions.size());
+  for (Vec3& p : m.positions) p = c + (p - c) * 1.8;  // the sphere's mesh scaled 1.8x
+  write_mesh(m, dir_ + "/far.off", {});
+  const std::string report = dir_ + "/far.json";
+  const auto r = run_refine_mesh(vol() + " " + dir_ + "/far.off --steps ED --max-distance 3 -o " +
+                                 dir_ + "/far_ed.vtk --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Mesh after = read_mesh(dir_ + "/far_ed.vtk");
+  ASSERT_EQ(after.positions.size(), m.positions.size());
+  double worst = 0;
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    worst = std::max(worst, norm(after.positions[v] - m.positions[v]));
+  EXPECT_LE(worst, 3 + 1e-9);
+  EXPECT_GT(worst, 2.5);  // the far vertices did go towards the edge
+  const std::string json = read_text(report);
+  EXPECT_GT(json_field(json, "capture_limit"), 0) << json.substr(0, 2000);
+  EXPECT_NE(r.output.find("at the capture limit"), std::string::npos) << r.output;
+}
+
+// Threads follow the CPUs the process may use (affinity), not the machine's core count.
+TEST_F(Contract, ThreadsFollowTheAffinityMask) {
+  if (run_command("taskset -c 0 true").exit_code != 0) GTEST_SKIP() << "taskset is missing";
+  const auto r = run_command("taskset -c 0 " + std::string(refine_mesh_path()) + " " + vol() + " " +
+                             mesh() + " --steps ED -o " + dir_ + "/one_cpu.off");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 worker thread(s)"), std::string::npos) << r.output;
+}
+
+// Parameters are written with full precision; a report or an output may not be an input or
+// each other.
+TEST_F(Contract, ReportKeepsFullPrecisionAndPathsStayApart) {
+  const std::string report = dir_ + "/precise.json";
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --psf 1e-7 -o " + dir_ +
+                                 "/precise.off --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_DOUBLE_EQ(json_field(read_text(report), "psf_sigma_mm"), 1e-7);
+  const std::string same = dir_ + "/same.off";
+  const auto clash = run_refine_mesh(vol() + " " + mesh() + " -o " + same + " --report " + same);
+  EXPECT_EQ(clash.exit_code, 1) << clash.output;
+  EXPECT_NE(clash.output.find("same file"), std::string::npos) << clash.output;
+  const auto onto_input =
+      run_refine_mesh(vol() + " " + mesh() + " -o " + dir_ + "/x.off --report " + mesh());
+  EXPECT_EQ(onto_input.exit_code, 1) << onto_input.output;
+  EXPECT_NE(read_text(mesh()).find("OFF"), std::string::npos);  // the input is untouched
+}

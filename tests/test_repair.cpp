@@ -1,0 +1,266 @@
+// The repair stage (meshes as real tools write them) and the crossing guard.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_repair.h"
+#include "refine/mesh/topology.h"
+#include "refine/phantom/phantom.h"
+
+using namespace refine;
+
+namespace {
+
+Mesh sphere(const Vec3& centre, double radius, int subdivisions = 2) {
+  Ellipsoid e;
+  e.centre = centre;
+  e.semi_axes = {radius, radius, radius};
+  InitialMeshSpec spec;
+  spec.subdivisions = subdivisions;
+  spec.max_deviation_mm = 0;
+  spec.tangential_jitter = 0;
+  spec.flip_fraction = 0;
+  return initial_mesh(e, spec);
+}
+
+double volume6(const Mesh& m) {
+  double v = 0;
+  for (const Triangle& t : m.triangles)
+    v += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
+  return v;
+}
+
+// Every triangle with its own three vertices, as STL stores them.
+Mesh as_soup(const Mesh& m) {
+  Mesh soup;
+  for (const Triangle& t : m.triangles) {
+    const int base = static_cast<int>(soup.positions.size());
+    for (int c : t) soup.positions.push_back(m.positions[c]);
+    soup.triangles.push_back({base, base + 1, base + 2});
+  }
+  return soup;
+}
+
+Mesh join(Mesh a, const Mesh& b) {
+  const int base = static_cast<int>(a.positions.size());
+  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+  for (Triangle t : b.triangles) {
+    for (int& c : t) c += base;
+    a.triangles.push_back(t);
+  }
+  return a;
+}
+
+RepairParams keep_all() {
+  RepairParams p;
+  p.min_component_triangles = 1;
+  return p;
+}
+
+}  // namespace
+
+TEST(Repair, CleanMeshIsLeftAlone) {
+  Mesh m = sphere({0, 0, 0}, 10);
+  const Mesh before = m;
+  const RepairStats s = repair_mesh(m, RepairParams{}, "clean");
+  EXPECT_FALSE(s.changed()) << s.summary();
+  EXPECT_EQ(m.triangles, before.triangles);
+  EXPECT_EQ(m.positions.size(), before.positions.size());
+}
+
+TEST(Repair, TriangleSoupIsWeldedIntoOneClosedSurface) {
+  const Mesh clean = sphere({5, -3, 2}, 10);
+  Mesh m = as_soup(clean);
+  const RepairStats s = repair_mesh(m, RepairParams{}, "soup");
+  EXPECT_EQ(m.positions.size(), clean.positions.size());
+  EXPECT_EQ(s.merged_vertices,
+            static_cast<int>(3 * clean.triangles.size() - clean.positions.size()));
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus, 0);
+}
+
+TEST(Repair, WrongWayTrianglesAndInwardSurfacesAreTurned) {
+  Mesh m = sphere({0, 0, 0}, 10);
+  for (auto& t : m.triangles) std::swap(t[1], t[2]);  // all inward
+  for (std::size_t f = 0; f < m.triangles.size(); f += 7)
+    std::swap(m.triangles[f][1], m.triangles[f][2]);
+  EXPECT_THROW(validate_mesh(m, "x"), InvalidInput);
+  const RepairStats s = repair_mesh(m, RepairParams{}, "flipped");
+  EXPECT_GT(s.flipped_triangles, 0);
+  EXPECT_GT(volume6(m), 0);  // outward
+  validate_mesh(m, "repaired");
+}
+
+TEST(Repair, VertexJoiningTwoSurfacesBecomesTwoVertices) {
+  // Two spheres touching in one shared vertex (a "bow tie"), as marching cubes makes them
+  // where two objects meet at a voxel corner.
+  Mesh a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
+  const auto top = std::max_element(a.positions.begin(), a.positions.end(),
+                                    [](const Vec3& p, const Vec3& q) { return p.z < q.z; }) -
+                   a.positions.begin();
+  const auto bottom = std::min_element(b.positions.begin(), b.positions.end(),
+                                       [](const Vec3& p, const Vec3& q) { return p.z < q.z; }) -
+                      b.positions.begin();
+  const Vec3 shift = a.positions[top] - b.positions[bottom];
+  for (Vec3& p : b.positions) p += shift;  // b's bottom vertex now coincides with a's top
+  Mesh m = join(a, b);
+  const RepairStats s = repair_mesh(m, keep_all(), "bow tie");
+  EXPECT_EQ(s.merged_vertices, 1);
+  EXPECT_EQ(s.split_vertices, 1);
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_EQ(t.components, 2);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.genus, 0);
+}
+
+TEST(Repair, EdgeOnFourTrianglesComesApartIntoSheets) {
+  // Two closed surfaces sharing one edge: four triangles on it.
+  Mesh a = sphere({0, 0, 0}, 10);
+  Mesh b = a;
+  const Triangle& t = a.triangles[0];
+  const Vec3 p = a.positions[t[0]], q = a.positions[t[1]];
+  // Reflect b through the plane that holds the edge pq and the sphere's centre's tangent
+  // direction, so b sits outside a and shares exactly the edge pq.
+  const Vec3 mid = (p + q) * 0.5, n = normalized(mid);
+  for (Vec3& x : b.positions) x = x + n * (-2 * dot(x - mid, n));
+  for (auto& tri : b.triangles) std::swap(tri[1], tri[2]);
+  Mesh m = join(a, b);
+  const RepairStats s = repair_mesh(m, keep_all(), "shared edge");
+  EXPECT_GE(s.merged_vertices, 2);
+  EXPECT_GE(s.split_vertices, 2);
+  validate_mesh(m, "repaired");
+  EXPECT_EQ(summarize_topology(m).components, 2);
+}
+
+TEST(Repair, ZeroAreaAndDuplicateTrianglesAreRemoved) {
+  Mesh m = sphere({0, 0, 0}, 10);
+  const std::size_t n = m.triangles.size();
+  m.triangles.push_back(m.triangles[3]);  // duplicate
+  // A zero-area sliver: a new vertex on the middle of edge (a, b) of triangle 0, and the
+  // triangle (a, b, mid) of zero area that marching cubes leaves at a vertex on the iso-value.
+  const Triangle t = m.triangles[0];
+  m.positions.push_back((m.positions[t[0]] + m.positions[t[1]]) * 0.5);
+  const int mid = static_cast<int>(m.positions.size()) - 1;
+  m.triangles.push_back({t[0], t[1], mid});
+  const RepairStats s = repair_mesh(m, RepairParams{}, "slivers");
+  EXPECT_EQ(s.dropped_duplicates, 1);
+  EXPECT_EQ(s.collapsed_degenerate, 1);
+  validate_mesh(m, "repaired");
+  EXPECT_LE(m.triangles.size(), n);
+}
+
+TEST(Repair, SpecksAreDroppedButNeverTheLargestComponent) {
+  Mesh m = join(sphere({0, 0, 0}, 10), sphere({30, 0, 0}, 1, 0));  // 320 and 20 triangles
+  const RepairStats s = repair_mesh(m, RepairParams{}, "specks");
+  EXPECT_EQ(s.dropped_components, 1);
+  EXPECT_EQ(s.dropped_component_triangles, 20);
+  EXPECT_EQ(summarize_topology(m).components, 1);
+  Mesh only_small = sphere({0, 0, 0}, 1, 0);
+  repair_mesh(only_small, RepairParams{}, "small");
+  EXPECT_EQ(only_small.triangles.size(), 20u);
+}
+
+TEST(Repair, OpenSurfaceKeepsItsBoundary) {
+  Mesh m = sphere({0, 0, 0}, 10);
+  std::vector<Triangle> upper;
+  for (const Triangle& t : m.triangles)
+    if (m.positions[t[0]].z + m.positions[t[1]].z + m.positions[t[2]].z > 0) upper.push_back(t);
+  m.triangles = upper;
+  for (std::size_t f = 0; f < m.triangles.size(); f += 5)
+    std::swap(m.triangles[f][1], m.triangles[f][2]);
+  const RepairStats s = repair_mesh(m, RepairParams{}, "open");
+  EXPECT_GT(s.flipped_triangles, 0);
+  validate_mesh(m, "repaired");
+  EXPECT_FALSE(summarize_topology(m).closed());
+}
+
+TEST(Repair, MoebiusStripIsRefusedNamingTheProblem) {
+  Mesh m;
+  const int n = 12;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n, half = a / 2;
+    for (double s : {-1.0, 1.0})
+      m.positions.push_back({(10 + s * 2 * std::cos(half)) * std::cos(a),
+                             (10 + s * 2 * std::cos(half)) * std::sin(a), s * 2 * std::sin(half)});
+  }
+  for (int i = 0; i < n; ++i) {
+    const int a0 = 2 * i, a1 = 2 * i + 1;
+    int b0 = 2 * ((i + 1) % n), b1 = b0 + 1;
+    if (i == n - 1) std::swap(b0, b1);  // the half twist
+    m.triangles.push_back({a0, b0, a1});
+    m.triangles.push_back({a1, b0, b1});
+  }
+  try {
+    repair_mesh(m, keep_all(), "strip.off");
+    FAIL() << "a Moebius strip was accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("strip.off"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("not orientable"), std::string::npos) << e.what();
+  }
+}
+
+// The guard: a bump pushed up through another sheet's edge is held back where it would cut
+// the sheet; the part of it that does not reach the other sheet moves freely; crossings that
+// existed are no reason to stop.
+TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
+  auto grid = [](double z, double x0, int n) {
+    Mesh s;
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) s.positions.push_back({x0 + i, static_cast<double>(j), z});
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const int a = j * (n + 1) + i;
+        s.triangles.push_back({a, a + 1, a + n + 2});
+        s.triangles.push_back({a, a + n + 2, a + n + 1});
+      }
+    return s;
+  };
+  const Mesh lower = grid(0, 0, 10), upper = grid(1, 4.5, 10);  // upper covers x in [4.5, 14.5]
+  const Mesh m = join(lower, upper);
+  ASSERT_EQ(count_self_intersections(m), 0);
+  auto bump = [&] {
+    std::vector<Vec3> t = m.positions;
+    for (std::size_t v = 0; v < lower.positions.size(); ++v)
+      if (t[v].x <= 7) t[v].z += 2;
+    return t;
+  };
+  Mesh unguarded = m;
+  unguarded.positions = bump();
+  ASSERT_GT(count_self_intersections(unguarded), 0);
+  std::vector<Vec3> target = bump();
+  const CrossingGuardStats s = hold_back_crossing_moves(m, target, 2);
+  Mesh after = m;
+  after.positions = target;
+  EXPECT_EQ(count_self_intersections(after), 0);
+  EXPECT_GT(s.held_back, 0);
+  int free_moves = 0;
+  for (std::size_t v = 0; v < lower.positions.size(); ++v) {
+    EXPECT_LE(target[v].z, 2.0);
+    EXPECT_GE(target[v].z, 0.0);
+    if (m.positions[v].x <= 3) free_moves += target[v].z == 2.0;
+  }
+  EXPECT_EQ(free_moves, 4 * 11);  // x = 0, 1, 2, 3: a triangle's reach from the upper sheet
+  // Same answer on one thread.
+  std::vector<Vec3> target1 = bump();
+  hold_back_crossing_moves(m, target1, 1);
+  for (std::size_t v = 0; v < target.size(); ++v) EXPECT_EQ(norm(target[v] - target1[v]), 0.0);
+}
+
+TEST(CrossingGuard, ExistingCrossingsDoNotBlockMoves) {
+  Mesh a = sphere({0, 0, 0}, 10), b = sphere({5, 0, 0}, 10);  // two spheres cutting each other
+  const Mesh m = join(a, b);
+  const int before = count_self_intersections(m);
+  ASSERT_GT(before, 0);
+  std::vector<Vec3> target = m.positions;
+  for (Vec3& p : target) p = p * 1.01;  // a small scaling keeps the same pairs crossing
+  const CrossingGuardStats s = hold_back_crossing_moves(m, target, 2);
+  Mesh after = m;
+  after.positions = target;
+  EXPECT_LE(s.held_back, static_cast<int>(m.positions.size()) / 10);
+  EXPECT_LE(count_self_intersections(after), before + 0);
+}
