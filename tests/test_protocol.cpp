@@ -118,3 +118,27 @@ TEST(Protocol, ResultDoesNotDependOnThreadCount) {
     EXPECT_EQ(norm(out[0].positions[i] - out[1].positions[i]), 0.0);
   EXPECT_EQ(out[0].triangles, out[1].triangles);
 }
+
+// A mesh much coarser than D (edges of 8 mm, D = 3 mm): smoothing moves reach the travel
+// budget, each vertex stops at it, the cycle ends and ED brings them back; no move exceeds D.
+TEST(Protocol, CoarseMeshImprovesWithinTheTravelBudget) {
+  const PhantomSpec spec = paper_sphere_spec();
+  InitialMeshSpec ms;
+  ms.subdivisions = 1;
+  ms.max_deviation_mm = 2;
+  const Mesh initial = initial_mesh(spec.objects[0], ms);
+  const Volume v = render_phantom(spec);
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  ProtocolParams pp;
+  pp.target_quality = 0.8;
+  const auto r = run_protocol(initial, ed, pp);
+  ASSERT_LT(r.initial_quality.q_area.mean, 0.8);
+  EXPECT_TRUE(r.target_reached) << r.stop_reason;
+  for (const auto& row : r.rows) EXPECT_LE(row.max_move_mm, 3 + 1e-9) << row.operation;
+  int smoothing = 0;
+  for (const auto& row : r.rows) smoothing += row.operation == "S_C";
+  EXPECT_GT(smoothing, 0);
+  expect_sound(r, "coarse");
+}

@@ -264,3 +264,47 @@ TEST(CrossingGuard, ExistingCrossingsDoNotBlockMoves) {
   EXPECT_LE(s.held_back, static_cast<int>(m.positions.size()) / 10);
   EXPECT_LE(count_self_intersections(after), before + 0);
 }
+
+// The index behind ES's check: a swap from the "valley" diagonal to the "ridge" one would
+// cut a small triangle standing under the ridge; the valley itself does not.
+TEST(CrossingGuard, TriangleIndexSeesWhatANewTriangleWouldCut) {
+  const std::vector<Vec3> p = {{0, -1, 0},     {0, 1, 0},     {-1, 0, 2}, {1, 0, 2},
+                               {0, -0.2, 1.7}, {0, 0.2, 1.7}, {0, 0, 2.4}};
+  const Triangle valley0{0, 1, 2}, valley1{1, 0, 3}, obstacle{4, 5, 6};
+  const TriangleIndex index(p, {valley0, valley1, obstacle});
+  EXPECT_FALSE(index.crosses_any(valley0, 0, 1));
+  EXPECT_FALSE(index.crosses_any(valley1, 0, 1));
+  const Triangle ridge0{2, 0, 3}, ridge1{3, 1, 2};
+  EXPECT_TRUE(index.crosses_any(ridge0, 0, 1) || index.crosses_any(ridge1, 0, 1));
+  EXPECT_FALSE(index.crosses_any(ridge0, 0, 2) && index.crosses_any(ridge1, 0, 2));  // skipped
+}
+
+// Split sheets are moved apart: after repair nothing touches where the bow tie was.
+TEST(Repair, SplitSheetsNoLongerTouch) {
+  Mesh a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
+  for (Vec3& x : b.positions) x.z = -x.z + 20;  // mirrored above a: poles meet at z = 10
+  for (auto& t : b.triangles) std::swap(t[1], t[2]);
+  Mesh m = join(a, b);
+  const RepairStats s = repair_mesh(m, keep_all(), "touching poles");
+  ASSERT_EQ(s.split_vertices, 1);
+  EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+// A shell (a sphere inside a sphere) bounds one solid: the outer surface faces out, the
+// cavity's wall faces into the cavity, however the input had them.
+TEST(Repair, CavityWallFacesIntoTheCavity) {
+  Mesh outer = sphere({0, 0, 0}, 10), inner = sphere({0, 0, 0}, 6);
+  for (auto& t : outer.triangles) std::swap(t[1], t[2]);  // both written inward
+  for (auto& t : inner.triangles) std::swap(t[1], t[2]);
+  Mesh m = join(outer, inner);
+  const RepairStats s = repair_mesh(m, keep_all(), "shell");
+  EXPECT_EQ(s.reversed_components, 1);  // the outer one; the inner already faced the cavity
+  const std::size_t n_outer = outer.triangles.size();
+  Mesh a, b;
+  a.positions = b.positions = m.positions;
+  a.triangles.assign(m.triangles.begin(), m.triangles.begin() + n_outer);
+  b.triangles.assign(m.triangles.begin() + n_outer, m.triangles.end());
+  // Components keep their order of first appearance.
+  EXPECT_GT(volume6(a), 0);
+  EXPECT_LT(volume6(b), 0);
+}

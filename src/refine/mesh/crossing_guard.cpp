@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <unordered_map>
 
 #include "refine/core/parallel.h"
 #include "refine/mesh/triangle_intersection.h"
@@ -172,6 +173,75 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
       if (held) (*held)[v] = 1;
     }
   return stats;
+}
+
+}  // namespace refine
+
+namespace refine {
+
+struct TriangleIndex::Cells {
+  double size = 1;
+  Vec3 lo;
+  std::unordered_map<std::uint64_t, std::vector<int>> faces;
+  template <class Fn>
+  void for_cells(const Box& b, Fn&& fn) const {
+    auto cell = [&](double x, int a) {
+      return static_cast<std::uint64_t>(std::max(0.0, (x - lo[a]) / size)) & 0x1fffff;
+    };
+    for (std::uint64_t i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
+      for (std::uint64_t j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
+        for (std::uint64_t k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
+          fn((i << 42) | (j << 21) | k);
+  }
+};
+
+TriangleIndex::TriangleIndex(const std::vector<Vec3>& positions, std::vector<Triangle> triangles)
+    : positions_(positions), triangles_(std::move(triangles)), cells_(new Cells) {
+  double edge_sum = 0;
+  cells_->lo = positions_.empty() ? Vec3{} : positions_[0];
+  for (const Vec3& p : positions_)
+    for (int a = 0; a < 3; ++a) cells_->lo[a] = std::min(cells_->lo[a], p[a]);
+  for (const Triangle& t : triangles_) edge_sum += norm(positions_[t[1]] - positions_[t[0]]);
+  cells_->size = std::max(
+      2 * edge_sum / static_cast<double>(std::max<std::size_t>(1, triangles_.size())), 1e-9);
+  cells_->faces.reserve(triangles_.size());
+  for (std::size_t f = 0; f < triangles_.size(); ++f)
+    cells_->for_cells(box_of(positions_, triangles_[f]), [&](std::uint64_t key) {
+      cells_->faces[key].push_back(static_cast<int>(f));
+    });
+}
+
+TriangleIndex::~TriangleIndex() {
+  delete cells_;
+}
+
+bool TriangleIndex::crosses_any(const Triangle& t, int skip_a, int skip_b) const {
+  const Box box = box_of(positions_, t);
+  bool hit = false;
+  cells_->for_cells(box, [&](std::uint64_t key) {
+    if (hit) return;
+    const auto it = cells_->faces.find(key);
+    if (it == cells_->faces.end()) return;
+    for (int g : it->second) {
+      if (g == skip_a || g == skip_b) continue;
+      const Triangle& other = triangles_[g];
+      if (!overlaps(box, box_of(positions_, other))) continue;
+      if (triangles_cross(positions_, t, other)) {
+        hit = true;
+        return;
+      }
+    }
+  });
+  return hit;
+}
+
+void TriangleIndex::replace(int face, const Triangle& t) {
+  triangles_[face] = t;
+  // Stale cells of the old corners stay: they only cost a box test.
+  cells_->for_cells(box_of(positions_, t), [&](std::uint64_t key) {
+    auto& list = cells_->faces[key];
+    if (std::find(list.begin(), list.end(), face) == list.end()) list.push_back(face);
+  });
 }
 
 }  // namespace refine

@@ -25,3 +25,28 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
                                             int threads, std::vector<char>* held = nullptr);
 
 }  // namespace refine
+
+namespace refine {
+
+// The triangles of a mesh whose vertices stay put while its connectivity changes (edge
+// swaps): would a new triangle cross any of them? Faces keep their numbers; a face whose
+// corners change is re-registered with replace().
+class TriangleIndex {
+ public:
+  TriangleIndex(const std::vector<Vec3>& positions, std::vector<Triangle> triangles);
+  ~TriangleIndex();
+  TriangleIndex(const TriangleIndex&) = delete;
+  TriangleIndex& operator=(const TriangleIndex&) = delete;
+
+  // Does `t` cross an indexed triangle other than faces `skip_a` and `skip_b`?
+  bool crosses_any(const Triangle& t, int skip_a, int skip_b) const;
+  void replace(int face, const Triangle& t);
+
+ private:
+  struct Cells;
+  const std::vector<Vec3>& positions_;
+  std::vector<Triangle> triangles_;
+  Cells* cells_;
+};
+
+}  // namespace refine

@@ -192,10 +192,86 @@ int split_fans(Mesh& m) {
   }
   // Applied after every vertex was decided on the input's edges, so that each decision sees
   // the same connectivity.
-  for (const auto& r : renumber)
+  std::vector<char> split(m.positions.size(), 0);
+  for (const auto& r : renumber) {
     for (int& c : m.triangles[r.face])
       if (c == r.from) c = r.to;
+    split[r.from] = split[r.to] = 1;
+  }
+  // The sheets still touch where they were joined, and touching is crossing (for CGAL too):
+  // every copy moves a tenth of the way towards the centroid of its own fan, a few percent of
+  // an edge, so that the sheets part.
+  std::vector<Vec3> toward(m.positions.size());
+  std::vector<int> count(m.positions.size(), 0);
+  for (const Triangle& t : m.triangles) {
+    const Vec3 c = (m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]]) / 3.0;
+    for (int v : t)
+      if (split[v]) toward[v] += c, ++count[v];
+  }
+  for (std::size_t v = 0; v < split.size(); ++v)
+    if (split[v] && count[v])
+      m.positions[v] += (toward[v] / static_cast<double>(count[v]) - m.positions[v]) * 0.1;
   return added;
+}
+
+// Winding number of the closed surface `faces` around p: the sum of its triangles' solid
+// angles over 4 pi (Van Oosterom and Strackee): 1 inside an outward surface, 0 outside.
+double winding_number(const Mesh& m, const std::vector<int>& faces, const Vec3& p) {
+  double sum = 0;
+  for (int f : faces) {
+    const Triangle& t = m.triangles[f];
+    const Vec3 a = m.positions[t[0]] - p, b = m.positions[t[1]] - p, c = m.positions[t[2]] - p;
+    const double la = norm(a), lb = norm(b), lc = norm(c);
+    sum += 2 * std::atan2(dot(a, cross(b, c)),
+                          la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la);
+  }
+  return sum / (4 * M_PI);
+}
+
+// Closed components face away from the object: outward (positive volume) when they lie
+// inside an even number of others, inward when odd (the wall of a cavity, the inner surface
+// of a shell), which is the orientation of the solid they bound.
+void orient_closed_components(Mesh& m, const std::vector<std::vector<int>>& closed,
+                              RepairStats& stats) {
+  const std::size_t n = closed.size();
+  std::vector<double> volume6(n, 0);
+  std::vector<Vec3> lo(n), hi(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    lo[c] = hi[c] = m.positions[m.triangles[closed[c][0]][0]];
+    for (int f : closed[c]) {
+      const Triangle& t = m.triangles[f];
+      volume6[c] += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
+      for (int v : t)
+        for (int a = 0; a < 3; ++a)
+          lo[c][a] = std::min(lo[c][a], m.positions[v][a]),
+          hi[c][a] = std::max(hi[c][a], m.positions[v][a]);
+    }
+  }
+  // Outward first (the winding numbers below need it), then the depth of every component.
+  std::vector<char> was_outward(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    was_outward[c] = volume6[c] > 0;
+    if (!was_outward[c]) {
+      for (int f : closed[c]) std::swap(m.triangles[f][1], m.triangles[f][2]);
+      volume6[c] = -volume6[c];
+    }
+  }
+  std::vector<int> depth(n, 0);
+  for (std::size_t c = 0; c < n; ++c) {
+    const Vec3 p = m.positions[m.triangles[closed[c][0]][0]];
+    for (std::size_t d = 0; d < n; ++d) {
+      if (d == c || volume6[d] <= volume6[c]) continue;
+      bool inside_box = true;
+      for (int a = 0; a < 3; ++a) inside_box = inside_box && p[a] >= lo[d][a] && p[a] <= hi[d][a];
+      if (inside_box && winding_number(m, closed[d], p) > 0.5) ++depth[c];
+    }
+  }
+  for (std::size_t c = 0; c < n; ++c) {
+    const bool outward = depth[c] % 2 == 0;
+    if (!outward)
+      for (int f : closed[c]) std::swap(m.triangles[f][1], m.triangles[f][2]);
+    stats.reversed_components += outward != static_cast<bool>(was_outward[c]);
+  }
 }
 
 // Orients every component like its first triangle (breadth first across edges of two
@@ -211,6 +287,7 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) 
       if (t[c] == a && t[(c + 1) % 3] == b) return true;
     return false;
   };
+  std::vector<std::vector<int>> closed_faces;
   for (std::size_t seed = 0; seed < nt; ++seed) {
     if (component[seed] >= 0) continue;
     const int id = components++;
@@ -242,18 +319,9 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) 
         }
       }
     }
-    if (closed) {
-      double volume6 = 0;
-      for (int f : queue) {
-        const Triangle& t = m.triangles[f];
-        volume6 += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
-      }
-      if (volume6 < 0) {
-        for (int f : queue) std::swap(m.triangles[f][1], m.triangles[f][2]);
-        ++stats.reversed_components;
-      }
-    }
+    if (closed) closed_faces.push_back(std::move(queue));
   }
+  orient_closed_components(m, closed_faces, stats);
   return component;
 }
 
@@ -297,7 +365,7 @@ std::string RepairStats::summary() const {
   item(dropped_duplicates, "duplicate triangles dropped");
   item(split_vertices, "vertices added to split non-manifold vertices and edges");
   item(flipped_triangles, "triangles turned to agree with their neighbours");
-  item(reversed_components, "closed components turned outward");
+  item(reversed_components, "closed components turned to face away from the solid");
   if (dropped_components)
     s << sep << dropped_components << " components under the size limit dropped ("
       << dropped_component_triangles << " triangles)",

@@ -3,7 +3,8 @@
 // viewers, STL exports): coincident vertices, zero-area and duplicate triangles, edges on
 // three or more triangles, vertices joining several fans, triangles the wrong way round,
 // specks of a few triangles. repair_mesh turns such a triangle soup into a consistently
-// oriented 2-manifold mesh (open where the input was open), counting every change.
+// oriented 2-manifold mesh (open where the input was open), counting every change. Closed
+// components face away from the solid: outward, and into a cavity for a cavity's wall.
 #include <string>
 
 #include "refine/mesh/mesh.h"

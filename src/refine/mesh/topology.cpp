@@ -68,6 +68,25 @@ int find_root(std::vector<int>& parent, int x) {
 }
 }  // namespace
 
+std::vector<int> vertex_components(const Mesh& mesh, int* count) {
+  const int n = static_cast<int>(mesh.positions.size());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const auto& t : mesh.triangles) {
+    parent[find_root(parent, t[0])] = find_root(parent, t[1]);
+    parent[find_root(parent, t[1])] = find_root(parent, t[2]);
+  }
+  std::vector<int> id(n, -1), component(n);
+  int next = 0;
+  for (int v = 0; v < n; ++v) {
+    const int r = find_root(parent, v);
+    if (id[r] < 0) id[r] = next++;
+    component[v] = id[r];
+  }
+  if (count) *count = next;
+  return component;
+}
+
 TopologySummary summarize_topology(const Mesh& mesh) {
   TopologySummary s;
   const int n = static_cast<int>(mesh.positions.size());

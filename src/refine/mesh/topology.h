@@ -50,4 +50,8 @@ struct TopologySummary {
 
 TopologySummary summarize_topology(const Mesh& mesh);
 
+// The connected component of every vertex, numbered 0.. in order of their smallest vertex;
+// `count` receives how many there are.
+std::vector<int> vertex_components(const Mesh& mesh, int* count = nullptr);
+
 }  // namespace refine

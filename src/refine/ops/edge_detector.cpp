@@ -9,6 +9,7 @@
 #include "refine/core/parallel.h"
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 
 namespace refine {
 namespace {
@@ -193,22 +194,35 @@ std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
     volume6 += dot(mesh.positions[t[0]], cross(mesh.positions[t[1]], mesh.positions[t[2]]));
   if (volume6 < 0)
     for (Vec3& x : normal) x = x * -1.0;
-  double sign = params_.polarity == Polarity::DarkInside ? 1.0 : -1.0;
-  if (params_.polarity == Polarity::Auto) {
-    // Vote on an evenly strided subset, weighted by gradient strength.
-    const std::size_t votes = std::min<std::size_t>(n, 2000);
-    const double sigma = scales_mm(params_.max_distance_mm).front();
-    std::vector<double> vote(votes, 0.0);
-    parallel_for(votes, params_.threads, [&](std::size_t i) {
-      const std::size_t v = i * n / votes;
-      vote[i] =
-          dot(sampler_.sample(mesh.positions[v], sigma, 1, kCoarseTruncation).gradient, normal[v]);
-    });
-    double sum = 0;
-    for (double x : vote) sum += x;  // fixed order
-    sign = sum > 0 ? 1.0 : -1.0;
+  if (params_.polarity != Polarity::Auto) {
+    const double sign = params_.polarity == Polarity::DarkInside ? 1.0 : -1.0;
+    for (Vec3& x : normal) x = x * sign;
+    return normal;
   }
-  for (Vec3& x : normal) x = x * sign;
+  // Auto: one vote per connected component (a bright bone and a dark airway in one mesh), on
+  // at most kVotesPerComponent evenly strided vertices, weighted by gradient strength.
+  constexpr std::size_t kVotesPerComponent = 500;
+  int components = 0;
+  const std::vector<int> component = vertex_components(mesh, &components);
+  std::vector<std::vector<int>> members(components);
+  for (std::size_t v = 0; v < n; ++v) members[component[v]].push_back(static_cast<int>(v));
+  std::vector<int> voters;
+  for (const auto& m : members) {
+    const std::size_t k = std::min(m.size(), kVotesPerComponent);
+    for (std::size_t i = 0; i < k; ++i) voters.push_back(m[i * m.size() / k]);
+  }
+  const double sigma = scales_mm(params_.max_distance_mm).front();
+  std::vector<double> vote(voters.size(), 0.0);
+  parallel_for(voters.size(), params_.threads, [&](std::size_t i) {
+    const int v = voters[i];
+    vote[i] =
+        dot(sampler_.sample(mesh.positions[v], sigma, 1, kCoarseTruncation).gradient, normal[v]);
+  });
+  std::vector<double> sum(components, 0.0);
+  for (std::size_t i = 0; i < voters.size(); ++i)
+    sum[component[voters[i]]] += vote[i];  // fixed order
+  for (std::size_t v = 0; v < n; ++v)
+    if (!(sum[component[v]] > 0)) normal[v] = normal[v] * -1.0;
   return normal;
 }
 

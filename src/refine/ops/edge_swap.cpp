@@ -2,7 +2,9 @@
 #include "refine/ops/edge_swap.h"
 
 #include <cmath>
+#include <memory>
 
+#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/halfedge_mesh.h"
 
@@ -89,6 +91,16 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
   EdgeSwapStats stats;
   HalfEdgeMesh m = halfedge::build(mesh, "edge swap");
   ValenceCache vc(m);
+  // Faces keep their handles through flips, so the index can follow them by number.
+  std::unique_ptr<TriangleIndex> index;
+  if (params.prevent_crossings)
+    index = std::make_unique<TriangleIndex>(mesh.positions, mesh.triangles);
+  auto corners = [&](HalfEdgeMesh::FaceHandle f) {
+    Triangle t{};
+    int k = 0;
+    for (auto v : m.fv_range(f)) t[k++] = v.idx();
+    return t;
+  };
   stats.relaxation_before = vc.total();
   const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
   for (int pass = 0; pass < params.max_passes; ++pass) {
@@ -105,7 +117,22 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
       if (after >= before) continue;
       // Topological legality (no duplicate edge c-d), then geometry.
       if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
+      const auto f0 = m.face_handle(m.halfedge_handle(e, 0)),
+                 f1 = m.face_handle(m.halfedge_handle(e, 1));
+      if (index) {
+        const Triangle t0{q.c.idx(), q.a.idx(), q.d.idx()}, t1{q.d.idx(), q.b.idx(), q.c.idx()};
+        if (index->crosses_any(t0, f0.idx(), f1.idx()) ||
+            index->crosses_any(t1, f0.idx(), f1.idx())) {
+          ++stats.refused_crossing;
+          continue;
+        }
+      }
       m.flip(e);
+      if (index) {
+        for (auto f :
+             {m.face_handle(m.halfedge_handle(e, 0)), m.face_handle(m.halfedge_handle(e, 1))})
+          index->replace(f.idx(), corners(f));
+      }
       --vc.valence[q.a.idx()], --vc.valence[q.b.idx()];
       ++vc.valence[q.c.idx()], ++vc.valence[q.d.idx()];
       ++swapped;

@@ -13,10 +13,14 @@ struct EdgeSwapParams {
   // A swap must not turn either new triangle by more than this from the old pair's normals:
   // it rejects swaps across creases that would fold the surface (degrees, 0-90).
   double max_normal_change_deg = 60;
+  // A swap whose new triangles would cross another part of the mesh (a fold, a nearby sheet)
+  // is not made.
+  bool prevent_crossings = true;
 };
 
 struct EdgeSwapStats {
   int swaps = 0;
+  int refused_crossing = 0;  // swaps not made because a new triangle would cross the mesh
   long long relaxation_before = 0, relaxation_after = 0;  // sum over vertices (d - ideal)^2
   int passes = 0;
 };

@@ -189,8 +189,9 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     result.target_reached = !params.targets_apply_to_steps || targets.met(run.rows().back());
     if (!result.target_reached) result.stop_reason += ": " + targets.missed(run.rows().back());
   } else {
-    // Each cycle: [RM, ES,] smoothing steps while they help and keep every vertex within the
-    // region of capture, then ED and ES, so that every cycle ends with the vertices on the edge.
+    // Each cycle: [RM, ES,] smoothing steps while they help, until a vertex's travel since the
+    // last ED reaches the region of capture, then ED and ES, so that every cycle ends with the
+    // vertices on the edge.
     const Operation smoothing = smoothing_operation(params);
     LoopState s;
     s.remeshing = params.target_edge_mm > 0;
@@ -211,9 +212,13 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       const int max_steps =
           s.remeshing ? params.max_smoothing_per_remesh_cycle : params.max_smoothing_per_cycle;
       for (int steps = 0; steps < max_steps; ++steps) {
-        const auto step_targets = run.smoothing_targets_for(smoothing);
-        if (!run.smoothing_fits(step_targets)) break;
+        auto step_targets = run.smoothing_targets_for(smoothing);
+        // Vertices at the end of their travel budget go only that far; the cycle then ends,
+        // so that ED brings them back onto the edge (coarse meshes, whose smoothing moves
+        // exceed D, still improve, a budget per cycle).
+        const bool at_budget = run.limit_to_capture(step_targets) > 0;
         const StepRow row = run.apply(smoothing, &step_targets);
+        if (at_budget) break;
         // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
         const double score = targets.score(row);
         if ((targets.met(row) && (!s.remeshing || s.resolution_settled)) ||

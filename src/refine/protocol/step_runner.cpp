@@ -119,11 +119,18 @@ std::vector<Vec3> StepRunner::smoothing_targets_for(Operation op) {
   return targets;
 }
 
-bool StepRunner::smoothing_fits(const std::vector<Vec3>& target) const {
+int StepRunner::limit_to_capture(std::vector<Vec3>& target) const {
   const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
-  for (std::size_t v = 0; v < target.size(); ++v)
-    if (travel_[v] + norm(target[v] - mesh_.positions[v]) > limit) return false;
-  return true;
+  int limited = 0;
+  for (std::size_t v = 0; v < target.size(); ++v) {
+    const Vec3 move = target[v] - mesh_.positions[v];
+    const double length = norm(move), left = std::max(0.0, limit - travel_[v]);
+    if (length > left) {
+      target[v] = mesh_.positions[v] + move * (left / length);
+      ++limited;
+    }
+  }
+  return limited;
 }
 
 }  // namespace refine

@@ -21,8 +21,10 @@ class StepRunner {
   SmoothingParams smoothing_params(Operation op) const;
   // The targets of one smoothing step (timed as smoothing).
   std::vector<Vec3> smoothing_targets_for(Operation op);
-  // Would a smoothing step to these targets keep every vertex within the region of capture?
-  bool smoothing_fits(const std::vector<Vec3>& target) const;
+  // Shortens the moves of the vertices whose travel since the last ED would exceed the region
+  // of capture (beyond it the next ED could not find the edge again) to end at that limit.
+  // Returns how many were shortened.
+  int limit_to_capture(std::vector<Vec3>& target) const;
 
   const Mesh& mesh() const { return mesh_; }
   const std::vector<StepRow>& rows() const { return rows_; }
