@@ -1,0 +1,329 @@
+#!/usr/bin/python3
+"""Builds the real-scan test inputs (issue 11) into OUTDIR from two Debian packages:
+
+  mricron-data   /usr/share/mricron/templates/ch2.nii.gz  1 mm T1 MR head (181x217x181, uint8)
+  libcgal-demo   /usr/share/doc/libcgal-dev/data.tar.gz   data/images/skull_2.9.inr, a 64^3 CT
+                                                          (3.94 x 3.94 x 3.65 mm, float, bone ~2.9)
+
+and writes
+  skull.nrrd                 the INRIMAGE-4 skull as NRRD (LPS, origin 0, identity directions)
+  ch2_flying_edges.ply       (a) vtkFlyingEdges3D at 40, largest component, vtkQuadricDecimation
+                                 to about 4k vertices, triangles only
+  skull_mc.ply               (b) vtkMarchingCubes at 2.9, all components, raw
+  skull_mc_sinc.ply          (c) (b) through vtkWindowedSincPolyDataFilter (3D Slicer's defaults)
+  skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
+  skull_skimage.ply          (e) skimage.measure.marching_cubes of the skull at 2.9 (if installed)
+  inputs.json                what was written, with the volume each mesh belongs to
+
+Every mesh is in world LPS millimetres exactly as refine-mesh (ITK) reads the volume, and is
+tagged `comment SPACE=LPS`. The meshes are kept as the tools make them: no cleaning, no merging,
+no re-orientation. For each one this prints points, triangles and what a quick edge count finds
+(an independent CGAL check is tests/tools/cgal_mesh_check.cpp).
+
+Usage: make_real_inputs.py OUTDIR [--ch2 PATH] [--cgal-data PATH]
+"""
+import argparse
+import gzip
+import json
+import os
+import sys
+import tarfile
+
+import numpy as np
+import nibabel
+import vtk
+from vtk.util import numpy_support
+
+CH2 = "/usr/share/mricron/templates/ch2.nii.gz"
+CGAL_DATA = "/usr/share/doc/libcgal-dev/data.tar.gz"
+SKULL_MEMBER = "data/images/skull_2.9.inr"
+RAS_TO_LPS = np.diag([-1.0, -1.0, 1.0])
+
+
+# --- volumes ----------------------------------------------------------------------------------
+
+def read_inrimage(raw):
+    """INRIMAGE-4: a text header of 256 bytes (or a multiple) '#INRIMAGE-4#{ ... ##}', then the
+    voxels, x fastest. Returns (array [z, y, x], spacing (x, y, z), origin (x, y, z))."""
+    if not raw.startswith(b"#INRIMAGE-4#{"):
+        raise ValueError("not an INRIMAGE-4 file")
+    end = raw.index(b"##}") + 4  # '##}\n'
+    header_len = ((end + 255) // 256) * 256
+    fields = {}
+    for line in raw[:end].decode("ascii").splitlines():
+        if "=" in line:
+            k, v = line.split("=", 1)
+            fields[k.strip()] = v.strip()
+    nx, ny, nz = (int(fields[k]) for k in ("XDIM", "YDIM", "ZDIM"))
+    if int(fields.get("VDIM", "1")) != 1:
+        raise ValueError("only scalar INRIMAGE files")
+    bits = int(fields["PIXSIZE"].split()[0])
+    kind = fields["TYPE"]
+    big = fields.get("CPU", "decm") in ("sun", "sgi")
+    if kind == "float":
+        dtype = {32: "f4", 64: "f8"}[bits]
+    elif kind == "unsigned fixed":
+        dtype = {8: "u1", 16: "u2", 32: "u4"}[bits]
+    elif kind == "signed fixed":
+        dtype = {8: "i1", 16: "i2", 32: "i4"}[bits]
+    else:
+        raise ValueError("INRIMAGE TYPE " + kind)
+    dtype = np.dtype((">" if big else "<") + dtype)
+    data = np.frombuffer(raw, dtype=dtype, count=nx * ny * nz, offset=header_len)
+    spacing = tuple(float(fields.get(k, "1")) for k in ("VX", "VY", "VZ"))
+    origin = tuple(float(fields.get(k, "0")) for k in ("XO", "YO", "ZO"))
+    return data.reshape(nz, ny, nx), spacing, origin
+
+
+def write_nrrd(path, zyx, spacing, origin):
+    """A NRRD that ITK reads as LPS with the given spacing and origin, identity directions."""
+    zyx = np.ascontiguousarray(zyx, dtype=zyx.dtype.newbyteorder("<"))
+    kind = {"f4": "float", "f8": "double", "u1": "uchar", "i1": "char", "i2": "short",
+            "u2": "ushort", "i4": "int", "u4": "uint"}[zyx.dtype.str[1:]]
+    nz, ny, nx = zyx.shape
+    sx, sy, sz = spacing
+    header = (
+        "NRRD0004\n"
+        "# skull_2.9.inr of CGAL's data (libcgal-demo), converted by make_real_inputs.py\n"
+        f"type: {kind}\n"
+        "dimension: 3\n"
+        "space: left-posterior-superior\n"
+        f"sizes: {nx} {ny} {nz}\n"
+        f"space directions: ({sx!r},0,0) (0,{sy!r},0) (0,0,{sz!r})\n"
+        "kinds: domain domain domain\n"
+        "endian: little\n"
+        "encoding: gzip\n"
+        f"space origin: ({origin[0]!r},{origin[1]!r},{origin[2]!r})\n"
+        "\n")
+    with open(path, "wb") as f:
+        f.write(header.encode("ascii"))
+        f.write(gzip.compress(zyx.tobytes(), 6))
+
+
+def image_data(xyz_major, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0)):
+    """vtkImageData from an array indexed [z, y, x] (x fastest in memory, as VTK wants)."""
+    zyx = np.ascontiguousarray(xyz_major)
+    img = vtk.vtkImageData()
+    img.SetDimensions(zyx.shape[2], zyx.shape[1], zyx.shape[0])
+    img.SetSpacing(*spacing)
+    img.SetOrigin(*origin)
+    arr = numpy_support.numpy_to_vtk(zyx.ravel(), deep=True)
+    arr.SetName("scalars")
+    img.GetPointData().SetScalars(arr)
+    return img
+
+
+# --- meshes -----------------------------------------------------------------------------------
+
+def transform_points(poly, matrix4):
+    """Applies a 4x4 (index -> LPS) to the points of poly in place."""
+    pts = numpy_support.vtk_to_numpy(poly.GetPoints().GetData()).astype(np.float64)
+    out = pts @ matrix4[:3, :3].T + matrix4[:3, 3]
+    poly.GetPoints().SetData(numpy_support.numpy_to_vtk(out.astype(np.float32), deep=True))
+    return poly
+
+
+def triangles_of(poly):
+    """(points Nx3 float64, triangles Mx3 int64) of a polydata of triangles only."""
+    pts = numpy_support.vtk_to_numpy(poly.GetPoints().GetData()).astype(np.float64)
+    polys = poly.GetPolys()
+    offsets = numpy_support.vtk_to_numpy(polys.GetOffsetsArray())
+    conn = numpy_support.vtk_to_numpy(polys.GetConnectivityArray())
+    sizes = np.diff(offsets)
+    if poly.GetNumberOfStrips() or poly.GetNumberOfLines() or poly.GetNumberOfVerts():
+        raise ValueError("expected triangles only")
+    if len(sizes) and not np.all(sizes == 3):
+        raise ValueError("expected triangles only, found polygons of %s corners" %
+                         sorted(set(sizes.tolist())))
+    return pts, conn.reshape(-1, 3).astype(np.int64)
+
+
+def write_ply(path, points, tris, comments):
+    """Binary little-endian PLY, float32 points, uchar/int faces, tagged SPACE=LPS."""
+    points = np.asarray(points, dtype="<f4")
+    tris = np.asarray(tris, dtype="<i4")
+    header = ["ply", "format binary_little_endian 1.0", "comment SPACE=LPS"]
+    header += ["comment " + c for c in comments]
+    header += [f"element vertex {len(points)}", "property float x", "property float y",
+               "property float z", f"element face {len(tris)}",
+               "property list uchar int vertex_indices", "end_header"]
+    faces = np.zeros(len(tris), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    faces["n"] = 3
+    faces["v"] = tris
+    with open(path, "wb") as f:
+        f.write(("\n".join(header) + "\n").encode("ascii"))
+        f.write(points.tobytes())
+        f.write(faces.tobytes())
+
+
+def quick_check(points, tris):
+    """Edge-use counts with numpy only: what a user would see before any CGAL tool."""
+    tris = np.asarray(tris, dtype=np.int64)
+    directed = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    und = np.sort(directed, axis=1)
+    keys, inverse, counts = np.unique(und, axis=0, return_inverse=True, return_counts=True)
+    forward = np.bincount(inverse.ravel(), weights=(directed[:, 0] < directed[:, 1]),
+                          minlength=len(keys))
+    used = np.unique(tris)
+    _, dup_counts = np.unique(np.asarray(points)[used], axis=0, return_counts=True)
+    return {
+        "points": int(len(points)),
+        "triangles": int(len(tris)),
+        "unused_points": int(len(points) - len(used)),
+        "duplicate_points": int((dup_counts - 1).sum()),
+        "boundary_edges": int((counts == 1).sum()),
+        "non_manifold_edges": int((counts > 2).sum()),
+        "inconsistent_edges": int(((counts == 2) & (forward != 1)).sum()),
+        "euler": int(len(used) - len(keys) + len(tris)),
+        "bounds_lps_mm": [[round(float(v), 2) for v in np.asarray(points)[used].min(0)],
+                          [round(float(v), 2) for v in np.asarray(points)[used].max(0)]],
+    }
+
+
+def nifti_index_to_lps(path):
+    """The voxel-index -> LPS 4x4 that ITK 5.2 uses for this NIfTI: nibabel's affine (the sform
+    when sform_code > 0, else the qform, which is what ITK picks for the files here) in RAS,
+    flipped to LPS."""
+    img = nibabel.load(path)
+    flip = np.diag([-1.0, -1.0, 1.0, 1.0])
+    return img, flip @ img.affine
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("outdir")
+    ap.add_argument("--ch2", default=CH2)
+    ap.add_argument("--cgal-data", default=CGAL_DATA)
+    ap.add_argument("--target-vertices", type=int, default=4000)
+    args = ap.parse_args()
+    os.makedirs(args.outdir, exist_ok=True)
+    out = lambda name: os.path.join(args.outdir, name)
+    manifest = {"volumes": {}, "meshes": {}}
+
+    def save(name, poly_or_arrays, volume, tool, comments=()):
+        if isinstance(poly_or_arrays, tuple):
+            pts, tris = poly_or_arrays
+        else:
+            pts, tris = triangles_of(poly_or_arrays)
+        write_ply(out(name), pts, tris, [tool] + list(comments))
+        check = quick_check(pts, tris)
+        manifest["meshes"][name] = {"volume": volume, "tool": tool, "check": check}
+        print(f"{name}: {check['points']} points, {check['triangles']} triangles; "
+              f"boundary edges {check['boundary_edges']}, non-manifold edges "
+              f"{check['non_manifold_edges']}, inconsistently oriented edges "
+              f"{check['inconsistent_edges']}, duplicate points {check['duplicate_points']}, "
+              f"unused points {check['unused_points']}, Euler {check['euler']}; "
+              f"LPS bounds {check['bounds_lps_mm']}")
+
+    # ch2: 1 mm T1 head, uint8, RAS affine from the sform (qform_code 0, sform_code 4).
+    ch2_img, ch2_to_lps = nifti_index_to_lps(args.ch2)
+    ch2 = np.asarray(ch2_img.dataobj)  # [i, j, k]
+    manifest["volumes"]["ch2"] = {"path": os.path.abspath(args.ch2),
+                                  "index_to_lps": ch2_to_lps.tolist(),
+                                  "shape_ijk": list(ch2.shape)}
+    ch2_vtk = image_data(np.transpose(ch2, (2, 1, 0)))  # index space: spacing 1, origin 0
+
+    fe = vtk.vtkFlyingEdges3D()
+    fe.SetInputData(ch2_vtk)
+    fe.SetValue(0, 40)
+    fe.ComputeNormalsOff()
+    fe.ComputeGradientsOff()
+    fe.ComputeScalarsOff()
+    conn = vtk.vtkPolyDataConnectivityFilter()
+    conn.SetInputConnection(fe.GetOutputPort())
+    conn.SetExtractionModeToLargestRegion()
+    conn.Update()
+    largest = transform_points(conn.GetOutput(), ch2_to_lps)
+    raw_check = quick_check(*triangles_of(largest))
+    # What a user does before decimating: vtkCleanPolyData with its defaults. Flying edges on
+    # this uint8 volume at the integer level 40 puts several vertices on a voxel whose value is
+    # exactly 40; vtkQuadricDecimation leaves such a mesh untouched, so they must be merged
+    # (the triangles this collapses become lines and points, dropped below).
+    clean = vtk.vtkCleanPolyData()
+    clean.SetInputData(largest)
+    clean.Update()
+    dec = vtk.vtkQuadricDecimation()
+    dec.SetInputConnection(clean.GetOutputPort())
+    n = clean.GetOutput().GetNumberOfPolys()
+    # A closed surface has about twice as many triangles as vertices.
+    dec.SetTargetReduction(max(0.0, 1.0 - 2.0 * args.target_vertices / float(n)))
+    tri = vtk.vtkTriangleFilter()
+    tri.SetInputConnection(dec.GetOutputPort())
+    tri.PassVertsOff()
+    tri.PassLinesOff()
+    tri.Update()
+    save("ch2_flying_edges.ply", tri.GetOutput(), "ch2",
+         "vtkFlyingEdges3D 40, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation",
+         ["largest component as flying edges wrote it: %(points)d points, %(triangles)d "
+          "triangles, %(duplicate_points)d duplicate points, %(unused_points)d unused" %
+          raw_check])
+    print("  (before vtkCleanPolyData and decimation: %s)" % json.dumps(raw_check))
+
+    # Skull CT: INRIMAGE-4 out of CGAL's data tarball.
+    with tarfile.open(args.cgal_data) as tar:
+        raw = tar.extractfile(SKULL_MEMBER).read()
+    skull, spacing, origin = read_inrimage(raw)
+    write_nrrd(out("skull.nrrd"), skull, spacing, origin)
+    skull_to_lps = np.eye(4)
+    skull_to_lps[:3, :3] = np.diag(spacing)
+    skull_to_lps[:3, 3] = origin
+    manifest["volumes"]["skull"] = {"path": os.path.abspath(out("skull.nrrd")),
+                                    "index_to_lps": skull_to_lps.tolist(),
+                                    "shape_ijk": [skull.shape[2], skull.shape[1], skull.shape[0]],
+                                    "threshold": 2.9}
+    skull_vtk = image_data(skull.astype(np.float32), spacing, origin)  # LPS = VTK world here
+
+    mc = vtk.vtkMarchingCubes()
+    mc.SetInputData(skull_vtk)
+    mc.SetValue(0, 2.9)
+    mc.ComputeNormalsOff()
+    mc.ComputeGradientsOff()
+    mc.ComputeScalarsOff()
+    mc.Update()
+    save("skull_mc.ply", mc.GetOutput(), "skull", "vtkMarchingCubes 2.9, all components, raw")
+
+    # 3D Slicer's closed-surface smoothing (vtkClosedSurfaceConversion... / model maker):
+    # 20 iterations, pass band 10^(-4 * 0.5), no boundary/feature smoothing, non-manifold on.
+    sinc = vtk.vtkWindowedSincPolyDataFilter()
+    sinc.SetInputConnection(mc.GetOutputPort())
+    sinc.SetNumberOfIterations(20)
+    sinc.SetPassBand(10 ** (-4.0 * 0.5))
+    sinc.BoundarySmoothingOff()
+    sinc.FeatureEdgeSmoothingOff()
+    sinc.NonManifoldSmoothingOn()
+    sinc.NormalizeCoordinatesOn()
+    sinc.Update()
+    save("skull_mc_sinc.ply", sinc.GetOutput(), "skull",
+         "vtkMarchingCubes 2.9 + vtkWindowedSincPolyDataFilter (20 it., pass band 0.01)")
+
+    labels = (skull >= 2.9).astype(np.uint8)
+    write_nrrd(out("skull_labels.nrrd"), labels, spacing, origin)
+    dmc = vtk.vtkDiscreteMarchingCubes()
+    dmc.SetInputData(image_data(labels, spacing, origin))
+    dmc.SetValue(0, 1)
+    dmc.ComputeNormalsOff()
+    dmc.ComputeGradientsOff()
+    dmc.ComputeScalarsOff()
+    dmc.Update()
+    save("skull_discrete_mc.ply", dmc.GetOutput(), "skull",
+         "vtkDiscreteMarchingCubes of label map skull >= 2.9")
+
+    try:
+        from skimage import measure
+    except ImportError:
+        print("skimage not installed: no skull_skimage.ply")
+    else:
+        # skimage indexes the array as given: pass it [x, y, z] with the spacing, so that its
+        # vertices come out as (x, y, z) mm = LPS here (origin 0, identity directions).
+        xyz = np.ascontiguousarray(np.transpose(skull, (2, 1, 0)), dtype=np.float32)
+        verts, faces, _, _ = measure.marching_cubes(xyz, level=2.9, spacing=spacing)
+        save("skull_skimage.ply", (verts + np.asarray(origin), faces), "skull",
+             "skimage.measure.marching_cubes 2.9 (Lewiner), all components")
+
+    with open(out("inputs.json"), "w") as f:
+        json.dump(manifest, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
