@@ -13,6 +13,8 @@ and writes
   skull_mc_sinc.ply          (c) (b) through vtkWindowedSincPolyDataFilter (3D Slicer's defaults)
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
   skull_skimage.ply          (e) skimage.measure.marching_cubes of the skull at 2.9 (if installed)
+  skull_labels.nrrd          the label map of (d)
+  frame_ch2.nii.gz, frame_skull.nrrd  a bright block at voxel (30, 50, 40) in each geometry
   inputs.json                what was written, with the volume each mesh belongs to
 
 Every mesh is in world LPS millimetres exactly as refine-mesh (ITK) reads the volume, and is
@@ -319,6 +321,30 @@ def main():
         verts, faces, _, _ = measure.marching_cubes(xyz, level=2.9, spacing=spacing)
         save("skull_skimage.ply", (verts + np.asarray(origin), faces), "skull",
              "skimage.measure.marching_cubes 2.9 (Lewiner), all components")
+
+    # Frame checks: a bright block at a known voxel in each volume's own geometry (the ch2
+    # header as it is, the skull NRRD header), with the LPS centre this script assumes. The
+    # harness runs refine-mesh --init-threshold on them: its surface must be centred there.
+    # ch2's head is nearly symmetric, so a left-right flip would not show in the real cases.
+    block = (slice(25, 36), slice(45, 56), slice(35, 46))  # [i, j, k], centre (30, 50, 40)
+    centre = np.array([30.0, 50.0, 40.0, 1.0])
+    ch2_block = np.zeros(ch2.shape, np.uint8)
+    ch2_block[block] = 200
+    frame = nibabel.Nifti1Image(ch2_block, None, header=ch2_img.header.copy())
+    frame.set_sform(ch2_img.get_sform(), code=int(ch2_img.header["sform_code"]))
+    frame.set_qform(ch2_img.get_qform(), code=int(ch2_img.header["qform_code"]))
+    nibabel.save(frame, out("frame_ch2.nii.gz"))
+    skull_block = np.zeros(skull.shape, np.uint8)
+    skull_block[tuple(reversed(block))] = 200  # skull arrays are [z, y, x]
+    write_nrrd(out("frame_skull.nrrd"), skull_block, spacing, origin)
+    manifest["frames"] = {
+        "frame_ch2.nii.gz": {"like": "ch2", "threshold": 100,
+                             "centre_lps": (ch2_to_lps @ centre)[:3].tolist()},
+        "frame_skull.nrrd": {"like": "skull", "threshold": 100,
+                             "centre_lps": (skull_to_lps @ centre)[:3].tolist()},
+    }
+    for name, fr in manifest["frames"].items():
+        print(f"{name}: block at voxel (30, 50, 40) = LPS {np.round(fr['centre_lps'], 3).tolist()}")
 
     with open(out("inputs.json"), "w") as f:
         json.dump(manifest, f, indent=1)
