@@ -14,9 +14,12 @@ packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev lib
           libgtest-dev libgdcm-tools zlib1g-dev)
 # The tests read every output format back with VTK's own readers and validate the report
 # against its JSON schema, lint the Slicer XML and run the Snakemake workflow; the packaging
-# test needs dpkg-shlibdeps and file.
+# test needs dpkg-shlibdeps and file. The real-scan bench (tests/real_scans, REFINE_REAL_SCAN_TESTS)
+# reads Debian's ch2 MR head and CGAL's skull CT, meshes them with VTK, nibabel and scikit-image,
+# and checks the meshes with CGAL.
 [[ "$mode" == test ]] &&
-  packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file)
+  packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file
+             libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
