@@ -40,13 +40,21 @@ FRAMES = {"frame_ch2": "frame_ch2.nii.gz", "frame_skull": "frame_skull.nrrd"}
 FRAME_TOLERANCE_MM = 1.0
 
 
-def cgal_check(tool, path):
+_cgal_cache = {}
+
+
+def cgal_check(tool, path, cache=False):
+    if cache and path in _cgal_cache:
+        return _cgal_cache[path]
     if not os.path.exists(path):
         return None
     r = subprocess.run([tool, path], capture_output=True, text=True)
     if r.returncode != 0:
         return {"error": (r.stderr or r.stdout).strip()}
-    return json.loads(r.stdout.strip().splitlines()[-1])
+    result = json.loads(r.stdout.strip().splitlines()[-1])
+    if cache:
+        _cgal_cache[path] = result
+    return result
 
 
 def run_refine(args, volume, mesh, options, out_mesh, report, log):
@@ -161,7 +169,7 @@ def main():
         report_path = os.path.join(outputs, name + ".report.json")
         code, seconds, output = run_refine(args, volume, mesh, options, out_mesh, report_path,
                                            os.path.join(outputs, name + ".log"))
-        before = cgal_check(args.cgal_mesh_check, mesh) if mesh else None
+        before = cgal_check(args.cgal_mesh_check, mesh, cache=True) if mesh else None
         after = cgal_check(args.cgal_mesh_check, out_mesh) if code in (0, 3) else None
         report = None
         if code in (0, 3) and os.path.exists(report_path):
@@ -222,6 +230,23 @@ def main():
             print(f"  {name}: exit {code}, expected LPS {[round(v, 2) for v in want]}, "
                   f"surface centre {None if got is None else [round(v, 2) for v in got]}, "
                   f"off {fmt(off, '{:.3f}')} mm")
+    if _cgal_cache:
+        print("\ninputs as the tools wrote them (cgal-mesh-check):")
+        keys = [("vertices", "vertices"), ("triangles", "triangles"),
+                ("polygon_mesh", "polygon mesh"), ("non_manifold_edges", "NM edges"),
+                ("non_manifold_vertices", "NM vertices"), ("inconsistent_edges", "inconsistent"),
+                ("boundary_edges", "boundary"), ("duplicate_points", "dup. points"),
+                ("degenerate_triangles", "degenerate"), ("components", "components"),
+                ("genus", "genus"), ("self_intersections", "SI")]
+        head = ["input"] + [k[1] for k in keys]
+        table = [[os.path.basename(p)] + [fmt(c.get(k[0])) for k in keys]
+                 for p, c in _cgal_cache.items() if c and "error" not in c]
+        widths = [max(len(x) for x in col) for col in zip(head, *table)]
+        line = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"
+        print(line(head))
+        print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+        for t in table:
+            print(line(t))
     if rows:
         head = ["case", "exit", "s", "vertices", "mean q", "min angle", "SI before", "SI after",
                 "manifold", "closed", "genus before", "genus after"]
