@@ -183,10 +183,15 @@ def quick_check(points, tris):
 
 
 def nifti_index_to_lps(path):
-    """The voxel-index -> LPS 4x4 that ITK 5.2 uses for this NIfTI: nibabel's affine (the sform
-    when sform_code > 0, else the qform, which is what ITK picks for the files here) in RAS,
-    flipped to LPS."""
+    """The voxel-index -> LPS 4x4 that ITK gives this NIfTI: nibabel's affine (index -> RAS)
+    flipped to LPS. ch2 has qform_code 0 and sform_code 4, so both nibabel and ITK 5.2 take the
+    sform; a file with both codes set and different transforms is refused here, since the two
+    libraries need not agree on it. The frame case checks the result against refine-mesh."""
     img = nibabel.load(path)
+    h = img.header
+    if int(h["qform_code"]) > 0 and int(h["sform_code"]) > 0 and not np.allclose(
+            h.get_qform(), h.get_sform(), atol=1e-4):
+        raise ValueError(path + ": qform and sform differ; which one ITK uses is not checked")
     flip = np.diag([-1.0, -1.0, 1.0, 1.0])
     return img, flip @ img.affine
 
