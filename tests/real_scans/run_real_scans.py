@@ -178,7 +178,10 @@ def main():
         qa = report["quality_after"] if report else None
         mean_q = qa["q_area"]["mean"] if qa else None
         min_angle = qa["min_angle_deg"]["min"] if qa else None
-        genus_before = (before or {}).get("genus")
+        # Genus means something only on a polygon mesh ("n/m": not a manifold mesh).
+        genus_of = lambda c: (None if not c or "error" in c else
+                              c["genus"] if c["polygon_mesh"] else "n/m")
+        genus_before = genus_of(before)
         if genus_before is None and report:  # from a threshold: refine-mesh's own surface
             genus_before = report["topology_before"]["genus"]
         row = {
@@ -189,7 +192,7 @@ def main():
             "manifold": None if not after or "error" in after else
                         after["manifold"] and after["polygon_mesh"],
             "closed": (after or {}).get("closed"),
-            "genus_before": genus_before, "genus_after": (after or {}).get("genus"),
+            "genus_before": genus_before, "genus_after": genus_of(after),
             "message": last_line(output),
         }
         rows.append(row)
@@ -239,7 +242,8 @@ def main():
                 ("degenerate_triangles", "degenerate"), ("components", "components"),
                 ("genus", "genus"), ("self_intersections", "SI")]
         head = ["input"] + [k[1] for k in keys]
-        table = [[os.path.basename(p)] + [fmt(c.get(k[0])) for k in keys]
+        table = [[os.path.basename(p)] +
+                 [fmt(c[k[0]] if k[0] != "genus" or c["polygon_mesh"] else "n/m") for k in keys]
                  for p, c in _cgal_cache.items() if c and "error" not in c]
         widths = [max(len(x) for x in col) for col in zip(head, *table)]
         line = lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"
