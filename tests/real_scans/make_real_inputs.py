@@ -168,6 +168,10 @@ def quick_check(points, tris):
                           minlength=len(keys))
     used = np.unique(tris)
     _, dup_counts = np.unique(np.asarray(points)[used], axis=0, return_counts=True)
+    p = np.asarray(points, dtype=np.float64)
+    # Divergence theorem: > 0 when a closed surface's triangles face outwards.
+    signed_volume = np.einsum("ij,ij->i", p[tris[:, 0]],
+                              np.cross(p[tris[:, 1]], p[tris[:, 2]])).sum() / 6.0
     return {
         "points": int(len(points)),
         "triangles": int(len(tris)),
@@ -177,6 +181,7 @@ def quick_check(points, tris):
         "non_manifold_edges": int((counts > 2).sum()),
         "inconsistent_edges": int(((counts == 2) & (forward != 1)).sum()),
         "euler": int(len(used) - len(keys) + len(tris)),
+        "signed_volume_ml": round(float(signed_volume) / 1000.0, 3),
         "bounds_lps_mm": [[round(float(v), 2) for v in np.asarray(points)[used].min(0)],
                           [round(float(v), 2) for v in np.asarray(points)[used].max(0)]],
     }
@@ -219,7 +224,8 @@ def main():
               f"boundary edges {check['boundary_edges']}, non-manifold edges "
               f"{check['non_manifold_edges']}, inconsistently oriented edges "
               f"{check['inconsistent_edges']}, duplicate points {check['duplicate_points']}, "
-              f"unused points {check['unused_points']}, Euler {check['euler']}; "
+              f"unused points {check['unused_points']}, Euler {check['euler']}, signed volume "
+              f"{check['signed_volume_ml']} ml; "
               f"LPS bounds {check['bounds_lps_mm']}")
 
     # ch2: 1 mm T1 head, uint8, RAS affine from the sform (qform_code 0, sform_code 4).
