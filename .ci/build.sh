@@ -14,9 +14,9 @@ packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev lib
           libgtest-dev libgdcm-tools zlib1g-dev)
 # The tests read every output format back with VTK's own readers and validate the report
 # against its JSON schema, lint the Slicer XML and run the Snakemake workflow; the packaging
-# test needs dpkg-shlibdeps and file. The real-scan bench (tests/real_scans, REFINE_REAL_SCAN_TESTS)
-# reads Debian's ch2 MR head and CGAL's skull CT, meshes them with VTK, nibabel and scikit-image,
-# and checks the meshes with CGAL.
+# test needs dpkg-shlibdeps and file. The real-scan bench (tests/real_scans, on with
+# -DREFINE_REAL_SCAN_TESTS=ON) reads Debian's ch2 MR head and CGAL's skull CT, meshes them with
+# VTK, nibabel and scikit-image, and checks the meshes with CGAL (cgal-mesh-check).
 [[ "$mode" == test ]] &&
   packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file
              libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage)
