@@ -226,9 +226,9 @@ TEST(Protocol, BiasedTorusKeepsGenusAndReachesBothTargets) {
   EXPECT_LE(e.mean_abs, e_ed.mean_abs + 0.005);
 }
 
-TEST(Protocol, RemeshStepThatWouldCrossANearbySheetIsUndone) {
+TEST(Protocol, RemeshCollapseThatWouldCrossANearbySheetIsRefused) {
   // Two concentric spheres 0.05 mm apart: collapsing edges of the outer one puts midpoints
-  // of its chords inside the inner one.
+  // of its chords inside the inner one; each such collapse is refused, the others are made.
   Ellipsoid inner;
   inner.centre = {20, 20, 20};
   inner.semi_axes = {10, 10, 10};
@@ -250,8 +250,15 @@ TEST(Protocol, RemeshStepThatWouldCrossANearbySheetIsUndone) {
   Mesh direct = m;
   RemeshParams rp;
   rp.target_edge_mm = 3 * mean_edge_length(m);
+  rp.prevent_crossings = false;
   remesh_resolution(direct, rp);
   ASSERT_GT(count_self_intersections(direct), 0) << "the fixture no longer provokes a crossing";
+  Mesh guarded = m;
+  rp.prevent_crossings = true;
+  const RemeshStats gs = remesh_resolution(guarded, rp);
+  EXPECT_EQ(count_self_intersections(guarded), 0);
+  EXPECT_GT(gs.refused_crossing, 0);
+  EXPECT_GT(gs.collapses, 0);
 
   const Volume flat({40, 40, 40}, {1, 1, 1}, {0, 0, 0}, identity3());
   EdgeDetectorParams ep;
@@ -261,9 +268,9 @@ TEST(Protocol, RemeshStepThatWouldCrossANearbySheetIsUndone) {
   pp.explicit_steps = {Operation::Remesh};
   pp.target_edge_mm = rp.target_edge_mm;
   const auto r = run_protocol(m, ed, pp);
-  EXPECT_TRUE(r.rows.back().rejected);
+  EXPECT_FALSE(r.rows.back().rejected);
+  EXPECT_GT(r.rows.back().collapses, 0);
   EXPECT_EQ(count_self_intersections(r.mesh), 0);
-  EXPECT_EQ(r.mesh.positions.size(), m.positions.size());
 }
 
 TEST(Protocol, AdaptiveSizingBoundsTheDeviationWithFewerVertices) {

@@ -272,11 +272,11 @@ TEST(CrossingGuard, TriangleIndexSeesWhatANewTriangleWouldCut) {
                                {0, -0.2, 1.7}, {0, 0.2, 1.7}, {0, 0, 2.4}};
   const Triangle valley0{0, 1, 2}, valley1{1, 0, 3}, obstacle{4, 5, 6};
   const TriangleIndex index(p, {valley0, valley1, obstacle});
-  EXPECT_FALSE(index.crosses_any(valley0, 0, 1));
-  EXPECT_FALSE(index.crosses_any(valley1, 0, 1));
+  EXPECT_FALSE(index.crosses_any(valley0, {0, 1}));
+  EXPECT_FALSE(index.crosses_any(valley1, {0, 1}));
   const Triangle ridge0{2, 0, 3}, ridge1{3, 1, 2};
-  EXPECT_TRUE(index.crosses_any(ridge0, 0, 1) || index.crosses_any(ridge1, 0, 1));
-  EXPECT_FALSE(index.crosses_any(ridge0, 0, 2) && index.crosses_any(ridge1, 0, 2));  // skipped
+  EXPECT_TRUE(index.crosses_any(ridge0, {0, 1}) || index.crosses_any(ridge1, {0, 1}));
+  EXPECT_FALSE(index.crosses_any(ridge0, {0, 2}) || index.crosses_any(ridge1, {0, 2}));  // skipped
 }
 
 // Split sheets are moved apart: after repair nothing touches where the bow tie was.

@@ -31,52 +31,69 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
   return b;
 }
 
-// Triangles binned by the cells their boxes touch: every position a triangle takes while its
-// corners move between the current and the proposed positions lies in its swept box, so one
-// grid serves every round.
+// Triangles binned by the cells their boxes touch, in one compressed array (cell -> its
+// triangles): every position a triangle takes while its corners move between the current and
+// the proposed positions lies in its swept box, so one grid serves every round.
 class SweptGrid {
  public:
   SweptGrid(const std::vector<Box>& boxes, double cell) : cell_(cell) {
     lo_ = boxes.empty() ? Vec3{} : boxes[0].lo;
+    Vec3 hi = lo_;
     for (const Box& b : boxes)
-      for (int a = 0; a < 3; ++a) lo_[a] = std::min(lo_[a], b.lo[a]);
+      for (int a = 0; a < 3; ++a)
+        lo_[a] = std::min(lo_[a], b.lo[a]), hi[a] = std::max(hi[a], b.hi[a]);
+    // At most about 8 cells per triangle overall: a coarser grid for sparse, far-flung meshes.
+    const double cells_wanted = 8.0 * static_cast<double>(boxes.size()) + 64;
+    for (;;) {
+      for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>((hi[a] - lo_[a]) / cell_) + 1;
+      if (static_cast<double>(dim_[0]) * dim_[1] * dim_[2] <= cells_wanted) break;
+      cell_ *= 1.5;
+    }
+    const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
+    start_.assign(cells + 1, 0);
+    for (const Box& b : boxes) for_cells(b, [&](std::size_t c) { ++start_[c + 1]; });
+    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
+    entries_.resize(start_[cells]);
+    std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
     for (std::size_t f = 0; f < boxes.size(); ++f)
-      for_cells(boxes[f], [&](std::uint64_t key) {
-        entries_.push_back({key, static_cast<int>(f)});
-      });
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) {
-      return a.key != b.key ? a.key < b.key : a.triangle < b.triangle;
-    });
+      for_cells(boxes[f], [&](std::size_t c) { entries_[fill[c]++] = static_cast<int>(f); });
   }
 
-  // Calls fn(g) for every triangle sharing a cell with `box` (a triangle may come twice).
+  // Calls fn(g) once for every triangle g whose box overlaps `box` in some cell: in the cell
+  // holding the lowest corner of the two boxes' overlap.
   template <class Fn>
-  void near(const Box& box, Fn&& fn) const {
-    for_cells(box, [&](std::uint64_t key) {
-      auto it = std::lower_bound(entries_.begin(), entries_.end(), key,
-                                 [](const Entry& e, std::uint64_t k) { return e.key < k; });
-      for (; it != entries_.end() && it->key == key; ++it) fn(it->triangle);
+  void near(const Box& box, const std::vector<Box>& boxes, Fn&& fn) const {
+    for_cells(box, [&](std::size_t c) {
+      for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
+        const int g = entries_[i];
+        const Box& other = boxes[g];
+        Vec3 corner;
+        for (int a = 0; a < 3; ++a) corner[a] = std::max(box.lo[a], other.lo[a]);
+        if (cell_of(corner) == c) fn(g);
+      }
     });
   }
 
  private:
-  struct Entry {
-    std::uint64_t key;
-    int triangle;
-  };
+  long long axis_cell(double x, int a) const {
+    return std::clamp(static_cast<long long>((x - lo_[a]) / cell_), 0LL, dim_[a] - 1);
+  }
+  std::size_t cell_of(const Vec3& p) const {
+    return static_cast<std::size_t>((axis_cell(p.z, 2) * dim_[1] + axis_cell(p.y, 1)) * dim_[0] +
+                                    axis_cell(p.x, 0));
+  }
   template <class Fn>
   void for_cells(const Box& b, Fn&& fn) const {
-    auto cell = [&](double x, int a) {
-      return static_cast<std::uint64_t>(std::max(0.0, (x - lo_[a]) / cell_)) & 0x1fffff;
-    };
-    for (std::uint64_t i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
-      for (std::uint64_t j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
-        for (std::uint64_t k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
-          fn((i << 42) | (j << 21) | k);
+    for (long long k = axis_cell(b.lo.z, 2); k <= axis_cell(b.hi.z, 2); ++k)
+      for (long long j = axis_cell(b.lo.y, 1); j <= axis_cell(b.hi.y, 1); ++j)
+        for (long long i = axis_cell(b.lo.x, 0); i <= axis_cell(b.hi.x, 0); ++i)
+          fn(static_cast<std::size_t>((k * dim_[1] + j) * dim_[0] + i));
   }
   double cell_;
   Vec3 lo_;
-  std::vector<Entry> entries_;
+  long long dim_[3] = {1, 1, 1};
+  std::vector<std::size_t> start_;
+  std::vector<int> entries_;
 };
 
 }  // namespace
@@ -117,21 +134,19 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
   while (!check.empty()) {
     ++stats.rounds;
     std::vector<std::vector<int>> partners(check.size());
+    std::vector<char> in_check(nt, 0);
+    for (int f : check) in_check[f] = 1;
     parallel_for(check.size(), threads, [&](std::size_t i) {
       const int f = check[i];
       const Triangle& s = mesh.triangles[f];
       const Box now = box_of(target, s);
-      std::vector<int> candidates;
-      grid.near(swept[f], [&](int g) {
-        if (g != f) candidates.push_back(g);
-      });
-      std::sort(candidates.begin(), candidates.end());
-      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-      for (int g : candidates) {
+      grid.near(swept[f], swept, [&](int g) {
+        // A pair of triangles both under test is tested once, by the lower number.
+        if (g == f || (in_check[g] && g < f)) return;
         const Triangle& t = mesh.triangles[g];
-        if (!overlaps(now, box_of(target, t))) continue;
+        if (!overlaps(now, box_of(target, t))) return;
         if (triangles_cross(target, s, t) && !triangles_cross(from, s, t)) partners[i].push_back(g);
-      }
+      });
     });
     std::vector<char> step_back(nv, 0);
     bool crossing = false;
@@ -195,8 +210,11 @@ struct TriangleIndex::Cells {
   }
 };
 
-TriangleIndex::TriangleIndex(const std::vector<Vec3>& positions, std::vector<Triangle> triangles)
-    : positions_(positions), triangles_(std::move(triangles)), cells_(new Cells) {
+TriangleIndex::TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> triangles)
+    : positions_(std::move(positions)),
+      triangles_(std::move(triangles)),
+      removed_(triangles_.size(), 0),
+      cells_(new Cells) {
   double edge_sum = 0;
   cells_->lo = positions_.empty() ? Vec3{} : positions_[0];
   for (const Vec3& p : positions_)
@@ -215,7 +233,7 @@ TriangleIndex::~TriangleIndex() {
   delete cells_;
 }
 
-bool TriangleIndex::crosses_any(const Triangle& t, int skip_a, int skip_b) const {
+bool TriangleIndex::crosses_any(const Triangle& t, const std::vector<int>& skip) const {
   const Box box = box_of(positions_, t);
   bool hit = false;
   cells_->for_cells(box, [&](std::uint64_t key) {
@@ -223,7 +241,7 @@ bool TriangleIndex::crosses_any(const Triangle& t, int skip_a, int skip_b) const
     const auto it = cells_->faces.find(key);
     if (it == cells_->faces.end()) return;
     for (int g : it->second) {
-      if (g == skip_a || g == skip_b) continue;
+      if (removed_[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) continue;
       const Triangle& other = triangles_[g];
       if (!overlaps(box, box_of(positions_, other))) continue;
       if (triangles_cross(positions_, t, other)) {
@@ -235,8 +253,17 @@ bool TriangleIndex::crosses_any(const Triangle& t, int skip_a, int skip_b) const
   return hit;
 }
 
+void TriangleIndex::remove(int face) {
+  removed_[face] = 1;
+}
+
 void TriangleIndex::replace(int face, const Triangle& t) {
+  if (face >= static_cast<int>(triangles_.size())) {
+    triangles_.resize(face + 1, t);
+    removed_.resize(face + 1, 0);
+  }
   triangles_[face] = t;
+  removed_[face] = 0;
   // Stale cells of the old corners stay: they only cost a box test.
   cells_->for_cells(box_of(positions_, t), [&](std::uint64_t key) {
     auto& list = cells_->faces[key];

@@ -28,24 +28,29 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
 
 namespace refine {
 
-// The triangles of a mesh whose vertices stay put while its connectivity changes (edge
-// swaps): would a new triangle cross any of them? Faces keep their numbers; a face whose
-// corners change is re-registered with replace().
+// The triangles of a mesh while its connectivity changes (edge swaps, collapses): would a
+// new triangle cross any of them? Vertices and faces keep their numbers (OpenMesh handles
+// before garbage collection); a face whose corners change is re-registered with replace().
 class TriangleIndex {
  public:
-  TriangleIndex(const std::vector<Vec3>& positions, std::vector<Triangle> triangles);
+  TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> triangles);
   ~TriangleIndex();
   TriangleIndex(const TriangleIndex&) = delete;
   TriangleIndex& operator=(const TriangleIndex&) = delete;
 
-  // Does `t` cross an indexed triangle other than faces `skip_a` and `skip_b`?
-  bool crosses_any(const Triangle& t, int skip_a, int skip_b) const;
+  // Does `t` cross an indexed triangle other than the faces in `skip`?
+  bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
   void replace(int face, const Triangle& t);
+  void remove(int face);
+  // Moves a vertex; the caller replaces (or skips) every face that uses it.
+  void move_vertex(int v, const Vec3& p) { positions_[v] = p; }
+  const Vec3& position(int v) const { return positions_[v]; }
 
  private:
   struct Cells;
-  const std::vector<Vec3>& positions_;
+  std::vector<Vec3> positions_;
   std::vector<Triangle> triangles_;
+  std::vector<char> removed_;
   Cells* cells_;
 };
 

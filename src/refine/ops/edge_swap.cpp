@@ -121,8 +121,8 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
                  f1 = m.face_handle(m.halfedge_handle(e, 1));
       if (index) {
         const Triangle t0{q.c.idx(), q.a.idx(), q.d.idx()}, t1{q.d.idx(), q.b.idx(), q.c.idx()};
-        if (index->crosses_any(t0, f0.idx(), f1.idx()) ||
-            index->crosses_any(t1, f0.idx(), f1.idx())) {
+        const std::vector<int> skip{f0.idx(), f1.idx()};
+        if (index->crosses_any(t0, skip) || index->crosses_any(t1, skip)) {
           ++stats.refused_crossing;
           continue;
         }

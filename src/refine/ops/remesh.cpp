@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
+#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/halfedge_mesh.h"
@@ -89,8 +91,49 @@ bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, do
   return worst_after >= std::min(p.min_q_area, worst_before);
 }
 
-int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshParams& p) {
+Triangle corners(const HalfEdgeMesh& m, HalfEdgeMesh::FaceHandle f) {
+  Triangle t{};
+  int k = 0;
+  for (auto v : m.fv_range(f)) t[k++] = v.idx();
+  return t;
+}
+
+// Would the triangles around the merged vertex, at `mid`, cross the rest of the mesh (a
+// nearby sheet, a fold)? On a refusal the index is left as it was.
+bool collapse_crosses(const HalfEdgeMesh& m, HH h, const Vec3& mid, TriangleIndex& index) {
+  const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
+  std::vector<int> around;
+  for (const VH v : {from, to})
+    for (const auto f : m.vf_range(v)) around.push_back(f.idx());
+  const Vec3 keep_from = index.position(from.idx()), keep_to = index.position(to.idx());
+  index.move_vertex(from.idx(), mid);
+  index.move_vertex(to.idx(), mid);
+  const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+  bool crosses = false;
+  for (const VH v : {from, to})
+    for (const auto f : m.vf_range(v)) {
+      if (crosses || f == f_left || f == f_right) continue;
+      Triangle t = corners(m, f);
+      for (int& c : t)
+        if (c == from.idx()) c = to.idx();
+      crosses = index.crosses_any(t, around);
+    }
+  index.move_vertex(from.idx(), keep_from);
+  index.move_vertex(to.idx(), keep_to);
+  return crosses;
+}
+
+int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshParams& p,
+                         int* refused_crossing) {
   int collapses = 0;
+  std::unique_ptr<TriangleIndex> index;
+  if (p.prevent_crossings) {
+    std::vector<Vec3> positions;
+    for (auto v : m.vertices()) positions.push_back(to_vec(m.point(v)));
+    std::vector<Triangle> faces;
+    for (auto f : m.faces()) faces.push_back(corners(m, f));
+    index = std::make_unique<TriangleIndex>(std::move(positions), std::move(faces));
+  }
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
     const auto e = m.edge_handle(static_cast<int>(i));
@@ -107,10 +150,22 @@ int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshPar
       if (!m.is_collapse_ok(h)) continue;
     }
     if (!collapse_keeps_geometry(m, h, mid, high, p)) continue;
-    m.set_point(m.to_vertex_handle(h), to_point(mid));
-    m.property(target, m.to_vertex_handle(h)) = t;
+    if (index && collapse_crosses(m, h, mid, *index)) {
+      ++*refused_crossing;
+      continue;
+    }
+    const VH kept = m.to_vertex_handle(h);
+    const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+    m.set_point(kept, to_point(mid));
+    m.property(target, kept) = t;
     m.collapse(h);
     ++collapses;
+    if (index) {
+      for (const auto f : {f_left, f_right})
+        if (f.is_valid()) index->remove(f.idx());
+      index->move_vertex(kept.idx(), mid);
+      for (const auto f : m.vf_range(kept)) index->replace(f.idx(), corners(m, f));
+    }
   }
   return collapses;
 }
@@ -177,7 +232,7 @@ RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
           : std::vector<double>(mesh.positions.size(), params.target_edge_mm);
   for (auto v : m.vertices()) m.property(target, v) = targets[v.idx()];
   s.splits = split_long_edges(m, target);
-  s.collapses = collapse_short_edges(m, target, params);
+  s.collapses = collapse_short_edges(m, target, params, &s.refused_crossing);
   m.garbage_collection();
   halfedge::extract(m, mesh);
   s.vertices_after = static_cast<int>(mesh.positions.size());

@@ -26,10 +26,14 @@ struct RemeshParams {
   double max_deviation_mm = 0;
   double max_normal_change_deg = 30;
   double min_q_area = 0.2;
+  // A collapse whose surviving triangles would cross another part of the mesh is not made
+  // (splits keep the geometry as it is).
+  bool prevent_crossings = true;
 };
 
 struct RemeshStats {
   int splits = 0, collapses = 0;
+  int refused_crossing = 0;  // collapses not made because they would make triangles cross
   int vertices_before = 0, vertices_after = 0;
 };
 

@@ -125,9 +125,10 @@ struct LoopState {
   bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
 };
 
-// A remeshing run has reached its resolution when an RM step, not undone, split and collapsed
-// at most this fraction of the vertex count: a few edges near the 4/5 and 4/3 thresholds keep
-// flipping; a step that splits 500 and collapses 495 has not settled, whatever its net change.
+// A remeshing run has reached its resolution when two RM steps in a row, neither undone, each
+// changed the vertex count by at most this fraction. With ED moving vertices between them,
+// splits and collapses near the 4/5 and 4/3 thresholds never stop (a CT skull from its
+// threshold: 10 % of the vertices per step at a constant count); one quiet step is chance.
 constexpr double kSettledChangeFraction = 0.01;
 // Remeshing changes the vertex count for a few cycles before it settles; no plateau is called
 // before this many cycles.
@@ -135,8 +136,8 @@ constexpr int kSettlingCycles = 3;
 // A smoothing step that raises the score by less than this has stopped helping.
 constexpr double kMinSmoothingGain = 1e-6;
 
-bool rm_step_settled(const StepRow& rm) {
-  return !rm.rejected && rm.splits + rm.collapses <= kSettledChangeFraction * rm.vertices;
+bool rm_step_quiet(const StepRow& rm) {
+  return !rm.rejected && std::abs(rm.splits - rm.collapses) <= kSettledChangeFraction * rm.vertices;
 }
 
 std::optional<std::string> targets_met_on_best(const LoopState& s, const Targets& t) {
@@ -158,8 +159,8 @@ std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, 
   if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
   std::ostringstream m;
   m << "no progress after cycle " << s.cycle << ": "
-    << (t.met(s.best) ? "the resolution has not settled (every RM step changed over 1 % of the "
-                        "vertices or was undone)"
+    << (t.met(s.best) ? "the resolution has not settled (no two RM steps in a row changed the "
+                        "vertex count by at most 1 % without being undone)"
                       : t.missed(s.best))
     << "; swaps and smoothing"
     << (s.remeshing ? " with remeshing" : " without changing the vertex count")
@@ -198,6 +199,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     run.apply(Operation::EdgeDetection);
     s.last = s.best = run.apply(Operation::EdgeSwap);
     Mesh best = run.mesh();
+    bool previous_rm_quiet = false;
     std::optional<std::string> stop;
     while (!(stop = targets_met_on_best(s, targets)) && !(stop = cycle_limit(s, params, targets))) {
       ++s.cycle;
@@ -206,7 +208,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
-        s.resolution_settled = s.resolution_settled || rm_step_settled(rm);
+        s.resolution_settled = s.resolution_settled || (rm_step_quiet(rm) && previous_rm_quiet);
+        previous_rm_quiet = rm_step_quiet(rm);
       }
       double score_before = targets.score(run.rows().back());
       const int max_steps =
