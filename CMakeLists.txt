@@ -33,12 +33,14 @@ add_library(refine_core
   src/refine/core/parallel.cpp
   src/refine/core/atomic_file.cpp
   src/refine/core/sha256.cpp
+  src/refine/core/input_file.cpp
   src/refine/volume/volume.cpp
   src/refine/volume/header_check.cpp
   src/refine/volume/header_check_common.cpp
   src/refine/volume/header_check_nrrd.cpp
   src/refine/volume/header_check_nifti.cpp
   src/refine/volume/header_check_metaimage.cpp
+  src/refine/volume/nrrd_ascii.cpp
   src/refine/volume/gaussian_sampler.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_ply.cpp

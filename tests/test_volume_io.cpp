@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <zlib.h>
 
 #include <chrono>
@@ -6,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "refine/core/errors.h"
 #include "refine/volume/volume_io.h"
@@ -206,4 +208,215 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   EXPECT_NE(reject(dir + "/x.png").find("unsupported"), std::string::npos);
   write_text(dir + "/garbage.nii", std::string(400, 'g'));
   reject(dir + "/garbage.nii");
+}
+
+namespace {
+
+// The header of an ITK-written NRRD with `encoding: ascii` and the values as text.
+std::string as_ascii_nrrd(const std::string& raw_nrrd, const Volume& v) {
+  const std::string text = read_text(raw_nrrd);
+  std::string header = text.substr(0, text.find("\n\n") + 1), out;
+  std::istringstream lines(header);
+  for (std::string l; std::getline(lines, l);) {
+    if (l.rfind("encoding:", 0) == 0) l = "encoding: ascii";
+    if (l.rfind("endian:", 0) != 0) out += l + "\n";
+  }
+  out += "\n";
+  for (float x : v.data()) out += std::to_string(x) + (out.size() % 7 ? " " : ",\n");
+  return out;
+}
+
+std::string expect_refused(const std::string& path, const std::string& needle,
+                           const VolumeReadOptions& o = {}) {
+  try {
+    read_volume(path, o);
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << path << " was accepted";
+  return {};
+}
+
+}  // namespace
+
+TEST(VolumeIo, AsciiNrrdIsReadByRefineMesh) {
+  const std::string dir = scratch_dir("ascii");
+  const Volume v = reference_volume();
+  write_volume(v, dir + "/raw.nrrd");
+  write_text(dir + "/a.nrrd", as_ascii_nrrd(dir + "/raw.nrrd", v));
+  const Volume a = read_volume(dir + "/a.nrrd");
+  expect_same_geometry(read_volume(dir + "/raw.nrrd"), a);
+  EXPECT_EQ(a.data(), v.data());
+  // Detached, after skipped lines.
+  write_text(dir + "/a.txt", "comment\n1 2 3 4 5 6 7 -8\n");
+  write_text(dir + "/a.nhdr",
+             "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nencoding: text\n"
+             "line skip: 1\ndata file: a.txt\n");
+  EXPECT_EQ(read_volume(dir + "/a.nhdr").at(1, 1, 1), -8.0f);
+}
+
+TEST(VolumeIo, RejectsMalformedAsciiNrrd) {
+  // ITK 5.2 smashes its stack on a long token (a data file of NUL bytes) and misreads others.
+  const std::string dir = scratch_dir("ascii");
+  const std::string head = "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n";
+  write_text(dir + "/blank.nrrd", head + "\n" + std::string(20, ' ') + "\n");
+  expect_refused(dir + "/blank.nrrd", "truncated");
+  write_text(dir + "/nul.raw", std::string(4000, '\0'));
+  write_text(dir + "/nul.nhdr", head + "data file: nul.raw\n");
+  expect_refused(dir + "/nul.nhdr", "element 0 is");
+  write_text(dir + "/word.nrrd", head + "\n1 2 3 4 five 6 7 8\n");
+  expect_refused(dir + "/word.nrrd", "element 4 is 'five'");
+  write_text(dir + "/long.nrrd", head + "\n1 2 3 " + std::string(500, '7') + " 5 6 7 8\n");
+  expect_refused(dir + "/long.nrrd", "element 3 is");
+  write_text(dir + "/nine.nrrd", head + "\n1 2 3 4 5 6 7 8 9\n");
+  expect_refused(dir + "/nine.nrrd", "more values than the 8");
+  write_text(dir + "/seven.nrrd", head + "\n1 2 3 4 5 6 7 \n\n\n\n\n\n");
+  expect_refused(dir + "/seven.nrrd", "the data holds 7");
+  write_text(dir + "/uchar.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: txt\n\n"
+             "1 2 3 4 5 6 7 256\n");
+  expect_refused(dir + "/uchar.nrrd", "element 7 is '256', not a value of type uchar");
+  write_text(dir + "/nan.nrrd", head + "\n1 2 3 4 nan 6 7 8\n");
+  expect_refused(dir + "/nan.nrrd", "voxel (0, 0, 1)");
+  // A device as the data file never ends: refused before it is opened.
+  write_text(dir + "/dev.nhdr", head + "data file: /dev/zero\n");
+  VolumeReadOptions anywhere;
+  anywhere.allow_data_file_anywhere = true;
+  expect_refused(dir + "/dev.nhdr", "character device", anywhere);
+}
+
+TEST(VolumeIo, DetachedDataFilesMustBeRegularFilesBesideTheHeader) {
+  const std::string dir = scratch_dir("detached"), elsewhere = scratch_dir("elsewhere");
+  const Volume v = reference_volume();
+  const std::string bytes(reinterpret_cast<const char*>(v.data().data()), v.data().size() * 4);
+  std::filesystem::create_directories(dir + "/sub");
+  write_text(dir + "/sub/v.raw", bytes);
+  write_text(elsewhere + "/v.raw", bytes);
+  std::filesystem::create_symlink(elsewhere + "/v.raw", dir + "/link.raw");
+  ASSERT_EQ(::mkfifo((dir + "/fifo.raw").c_str(), 0600), 0);
+  auto nhdr = [&](const std::string& name, const std::string& data_file) {
+    write_text(dir + "/" + name,
+               "NRRD0004\ntype: float\ndimension: 3\nsizes: 7 6 5\nencoding: raw\n"
+               "endian: little\ndata file: " +
+                   data_file + "\n");
+    return dir + "/" + name;
+  };
+  auto mhd = [&](const std::string& name, const std::string& data_file) {
+    write_text(dir + "/" + name,
+               "ObjectType = Image\nNDims = 3\nDimSize = 7 6 5\nElementType = MET_FLOAT\n"
+               "ElementDataFile = " +
+                   data_file + "\n");
+    return dir + "/" + name;
+  };
+  EXPECT_EQ(read_volume(nhdr("sub.nhdr", "sub/v.raw")).at(4, 3, 2), 234.0f);
+  EXPECT_EQ(read_volume(mhd("sub.mhd", "sub/v.raw")).at(4, 3, 2), 234.0f);
+  for (const auto& [name, file] : std::vector<std::pair<std::string, std::string>>{
+           {"passwd", "/etc/passwd"},
+           {"up", "../" + std::filesystem::path(elsewhere).filename().string() + "/v.raw"},
+           {"abs", elsewhere + "/v.raw"},
+           {"link", "link.raw"}}) {
+    SCOPED_TRACE(name);
+    expect_refused(nhdr(name + ".nhdr", file), "outside the header's directory");
+    expect_refused(mhd(name + ".mhd", file), "outside the header's directory");
+  }
+  expect_refused(nhdr("fifo.nhdr", "fifo.raw"), "is a FIFO");
+  expect_refused(mhd("fifo.mhd", "fifo.raw"), "is a FIFO");
+  expect_refused(nhdr("dir.nhdr", "sub"), "is a directory");
+  expect_refused(mhd("proc.mhd", "/proc/self/status"), "outside the header's directory");
+  VolumeReadOptions anywhere;
+  anywhere.allow_data_file_anywhere = true;
+  EXPECT_EQ(read_volume(dir + "/link.nhdr", anywhere).at(4, 3, 2), 234.0f);
+  EXPECT_EQ(read_volume(dir + "/abs.mhd", anywhere).at(4, 3, 2), 234.0f);
+  expect_refused(dir + "/fifo.nhdr", "is a FIFO", anywhere);
+  // The volume path itself.
+  ASSERT_EQ(::mkfifo((dir + "/fifo.nrrd").c_str(), 0600), 0);
+  expect_refused(dir + "/fifo.nrrd", "is a FIFO");
+  expect_refused(dir + "/sub.nrrd", "no such file");
+}
+
+namespace {
+
+std::string gzip(const std::string& data) {
+  z_stream zs{};
+  deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+  std::string out(deflateBound(&zs, data.size()), '\0');
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  zs.avail_in = static_cast<uInt>(data.size());
+  zs.next_out = reinterpret_cast<Bytef*>(out.data());
+  zs.avail_out = static_cast<uInt>(out.size());
+  deflate(&zs, Z_FINISH);
+  out.resize(zs.total_out);
+  deflateEnd(&zs);
+  return out;
+}
+
+}  // namespace
+
+TEST(VolumeIo, CorruptOrOversizedCompressedStreamsAreRefused) {
+  const std::string dir = scratch_dir("gz");
+  const Volume v = reference_volume();
+  const std::string bytes(reinterpret_cast<const char*>(v.data().data()), v.data().size() * 4);
+  const std::string head =
+      "NRRD0004\ntype: float\ndimension: 3\nsizes: 7 6 5\nencoding: gzip\nendian: little\n\n";
+  const std::string z = gzip(bytes);
+  write_text(dir + "/ok.nrrd", head + z);
+  EXPECT_EQ(read_volume(dir + "/ok.nrrd").at(4, 3, 2), 234.0f);
+  // Cut inside the 8-byte trailer: every voxel is there, the stream is not complete.
+  write_text(dir + "/cut.nrrd", head + z.substr(0, z.size() - 3));
+  expect_refused(dir + "/cut.nrrd", "truncated");
+  std::string crc = z;
+  crc[crc.size() - 6] ^= 0x55;
+  write_text(dir + "/crc.nrrd", head + crc);
+  expect_refused(dir + "/crc.nrrd", "corrupt");
+  // A NIfTI whose stream expands far beyond its header's size: refused after header + slack.
+  write_volume(v, dir + "/v.nii");
+  const std::string bomb = read_text(dir + "/v.nii") + std::string(std::size_t{64} << 20, '\0');
+  write_text(dir + "/bomb.nii.gz", gzip(bomb));
+  expect_refused(dir + "/bomb.nii.gz", "expands beyond");
+}
+
+TEST(VolumeIo, NonFiniteScalingAndVoxelsAreRefusedInEveryFormat) {
+  const std::string dir = scratch_dir("nonfinite");
+  const Volume v = reference_volume();
+  write_volume(v, dir + "/v.nii");
+  const std::string nii = read_text(dir + "/v.nii");
+  auto with_float = [&](const std::string& name, std::size_t at, float value) {
+    std::string t = nii;
+    std::memcpy(t.data() + at, &value, 4);
+    write_text(dir + "/" + name, t);
+    return dir + "/" + name;
+  };
+  expect_refused(with_float("slope.nii", 112, std::nanf("")), "scl_slope");
+  expect_refused(with_float("inter.nii", 116, INFINITY), "scl_inter");
+  // Finite scaling that overflows float: caught on the scaled voxels.
+  expect_refused(with_float("overflow.nii", 112, 3e38f), "voxel (2, 0, 0)");
+  Volume bad = reference_volume();
+  bad.at(1, 2, 3) = INFINITY;
+  // ITK's NIfTI reader turns them into zeros without a word; MetaImage passes them on.
+  for (const char* ext : {".mha", ".nii", ".nii.gz"}) {
+    write_volume(bad, dir + "/inf" + ext);
+    expect_refused(dir + "/inf" + ext, "voxel (1, 2, 3)");
+  }
+}
+
+TEST(VolumeIo, MetaIoFailuresBecomeErrors) {
+  // CompressedDataSize smaller than the stream: MetaIO reads zeros without a word.
+  const std::string dir = scratch_dir("metaio");
+  const Volume v = reference_volume();
+  const std::string bytes(reinterpret_cast<const char*>(v.data().data()), v.data().size() * 4);
+  const std::string z = gzip(bytes);
+  auto mha = [&](const std::string& name, std::size_t declared) {
+    write_text(dir + "/" + name,
+               "ObjectType = Image\nNDims = 3\nDimSize = 7 6 5\nElementType = MET_FLOAT\n"
+               "CompressedData = True\nCompressedDataSize = " +
+                   std::to_string(declared) + "\nElementDataFile = LOCAL\n" + z);
+    return dir + "/" + name;
+  };
+  EXPECT_EQ(read_volume(mha("ok.mha", z.size())).at(4, 3, 2), 234.0f);
+  expect_refused(mha("small.mha", z.size() / 2), "smaller than the compressed stream");
+  // Larger than the file: MetaIO prints "data not read completely" and returns zeros; the
+  // message it prints becomes the error.
+  expect_refused(mha("large.mha", 2 * z.size()), "data not read completely");
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "refine/core/errors.h"
+#include "refine/core/input_file.h"
 #include "refine/volume/header_check_detail.h"
 
 namespace fs = std::filesystem;
@@ -22,22 +23,37 @@ VolumeFormat volume_format_of(const std::string& path) {
                      ".mhd or a DICOM series directory)");
 }
 
-void check_volume_header(const std::string& path, std::uint64_t max_voxels) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw IoError(path + ": no such file or directory");
-  switch (volume_format_of(path)) {
+std::optional<NrrdAsciiData> check_volume_header(const std::string& path,
+                                                 const VolumeReadOptions& options) {
+  const std::string kind = non_regular_kind(path);  // throws if missing
+  if (!kind.empty() && kind != "a directory")
+    throw IoError(path + ": is " + kind + ", not a regular file");
+  const VolumeFormat format = volume_format_of(path);
+  if (format == VolumeFormat::DicomDirectory) {
+    // GDCM opens every entry; a FIFO among them would block it.
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(path, ec)) {
+      const std::string k = non_regular_kind(entry.path().string());
+      if (!k.empty() && k != "a directory")
+        throw IoError(path + ": DICOM directory holds '" + entry.path().filename().string() +
+                      "', which is " + k + ", not a regular file");
+    }
+    if (ec) throw IoError(path + ": cannot list the directory: " + ec.message());
+    return std::nullopt;  // the slices are checked through GDCM's own parsing
+  }
+  switch (format) {
     case VolumeFormat::Nrrd:
-      check_nrrd(path, max_voxels);
-      break;
+      return check_nrrd(path, options);
     case VolumeFormat::Nifti:
-      check_nifti(path, max_voxels);
+      check_nifti(path, options);
       break;
     case VolumeFormat::MetaImage:
-      check_metaimage(path, max_voxels);
+      check_metaimage(path, options);
       break;
     case VolumeFormat::DicomDirectory:
-      break;  // checked through GDCM's own parsing
+      break;
   }
+  return std::nullopt;
 }
 
 }  // namespace refine

@@ -4,7 +4,11 @@
 // README), so we parse the few fields that matter ourselves and refuse such files with a
 // message naming the file and the field.
 #include <cstdint>
+#include <optional>
 #include <string>
+
+#include "refine/volume/nrrd_ascii.h"
+#include "refine/volume/volume_io.h"
 
 namespace refine {
 
@@ -14,8 +18,12 @@ enum class VolumeFormat { Nrrd, Nifti, MetaImage, DicomDirectory };
 // extension refine-mesh does not read.
 VolumeFormat volume_format_of(const std::string& path);
 
-// Throws InvalidInput or IoError unless the header describes one 3D scalar volume of at most
-// `max_voxels` voxels with finite geometry, and the data present in the file(s) covers it.
-void check_volume_header(const std::string& path, std::uint64_t max_voxels);
+// Throws InvalidInput or IoError unless the path is a regular file (or a directory for DICOM)
+// whose header describes one 3D scalar volume of at most `options.max_voxels` voxels with
+// finite geometry, any detached data file is a regular file in the header's directory tree
+// (unless `options.allow_data_file_anywhere`), and the data (compressed streams intact)
+// covers it. For an ASCII NRRD it returns where the values are, for read_nrrd_ascii.
+std::optional<NrrdAsciiData> check_volume_header(const std::string& path,
+                                                 const VolumeReadOptions& options);
 
 }  // namespace refine

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "refine/core/errors.h"
+#include "refine/core/input_file.h"
 #include "refine/volume/header_check_detail.h"
 
 namespace fs = std::filesystem;
@@ -38,6 +39,29 @@ std::string lower(std::string s) {
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) {
   throw InvalidInput(path + ": " + what);
+}
+
+std::string data_file_path(const std::string& header, const std::string& name, bool anywhere) {
+  fs::path dir = fs::path(header).parent_path();
+  if (dir.empty()) dir = ".";
+  const fs::path data = fs::path(name).is_absolute() ? fs::path(name) : dir / name;
+  std::error_code ec;
+  if (!fs::exists(data, ec)) fail(header, "data file '" + data.string() + "' does not exist");
+  const std::string kind = non_regular_kind(data.string());
+  if (!kind.empty())
+    fail(header, "data file '" + data.string() + "' is " + kind + ", not a regular file");
+  if (!anywhere) {
+    // Symbolic links and '..' resolved: the data must lie in the header's directory tree.
+    std::error_code ec_dir, ec_data;
+    const fs::path root = fs::canonical(dir, ec_dir), real = fs::canonical(data, ec_data);
+    if (ec_dir || ec_data)
+      throw IoError(header + ": cannot resolve data file '" + data.string() + "'");
+    const auto mismatch = std::mismatch(root.begin(), root.end(), real.begin(), real.end());
+    if (mismatch.first != root.end())
+      fail(header, "data file '" + data.string() + "' lies outside the header's directory (" +
+                       root.string() + "); refused unless --allow-data-file-anywhere is given");
+  }
+  return data.string();
 }
 
 std::uintmax_t file_size_of(const std::string& path) {
@@ -90,43 +114,84 @@ std::uint64_t checked_voxel_count(const std::string& path, const std::vector<dou
   return static_cast<std::uint64_t>(count);
 }
 
-// Decompresses (gzip or zlib) from `offset` and returns how many bytes it yields, stopping
-// once `wanted` is reached so that a huge stream costs no more than needed.
-std::uint64_t inflated_size(const std::string& path, std::uint64_t offset, std::uint64_t wanted) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open");
+// Decompresses (gzip or zlib) from `offset` and returns how many bytes it yields (and how
+// many compressed bytes it spans); the stream must be intact (zlib checks its CRC) and end
+// with its end marker, and may yield at most kInflateSlack bytes more than `wanted`, so a
+// stream that expands to gigabytes costs no more than the header's size. Output goes through
+// a fixed buffer to `sink` (its first `wanted` bytes); nothing is kept.
+Inflated inflated_size(const std::string& path, const std::string& data_path, std::uint64_t offset,
+                       std::uint64_t wanted, const ByteSink& sink) {
+  const std::string where = data_path == path ? std::string() : "data file '" + data_path + "': ";
+  std::ifstream in(data_path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot open " + where + "for reading");
   in.seekg(static_cast<std::streamoff>(offset));
   z_stream zs{};
   if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path + ": zlib init failed");
   std::vector<unsigned char> inbuf(1 << 16), outbuf(1 << 18);
+  std::uint64_t read = 0;
+  auto refill = [&] {
+    if (zs.avail_in == 0 && in) {
+      in.read(reinterpret_cast<char*>(inbuf.data()), static_cast<std::streamsize>(inbuf.size()));
+      zs.next_in = inbuf.data();
+      zs.avail_in = static_cast<uInt>(in.gcount());
+      read += zs.avail_in;
+    }
+    return zs.avail_in > 0;
+  };
+  auto stop = [&](const std::string& what) {
+    inflateEnd(&zs);
+    fail(path, where + what);
+  };
   std::uint64_t produced = 0;
-  int ret = Z_OK;
-  while (produced < wanted && ret != Z_STREAM_END) {
-    in.read(reinterpret_cast<char*>(inbuf.data()), static_cast<std::streamsize>(inbuf.size()));
-    const auto got = in.gcount();
-    if (got <= 0) break;
-    zs.next_in = inbuf.data();
-    zs.avail_in = static_cast<uInt>(got);
-    while (zs.avail_in > 0 && produced < wanted) {
-      zs.next_out = outbuf.data();
-      zs.avail_out = static_cast<uInt>(outbuf.size());
-      ret = inflate(&zs, Z_NO_FLUSH);
-      if (ret == Z_STREAM_END) {
-        produced += outbuf.size() - zs.avail_out;
-        if (zs.avail_in > 0) inflateReset(&zs);  // concatenated gzip members
-        ret = Z_OK;
-        continue;
+  bool ended = false;
+  while (refill()) {
+    zs.next_out = outbuf.data();
+    zs.avail_out = static_cast<uInt>(outbuf.size());
+    const int ret = inflate(&zs, Z_NO_FLUSH);
+    const std::size_t got = outbuf.size() - zs.avail_out;
+    if (sink && produced < wanted)
+      sink(outbuf.data(),
+           static_cast<std::size_t>(std::min<std::uint64_t>(got, wanted - produced)));
+    produced += got;
+    if (produced > wanted + kInflateSlack) {
+      std::ostringstream m;
+      m << "compressed data expands beyond the " << wanted << " bytes the header declares";
+      stop(m.str());
+    }
+    if (ret == Z_STREAM_END) {
+      // Another gzip member may follow; other trailing bytes are ignored, as gzread does.
+      if (!refill() || zs.next_in[0] != 0x1f) {
+        ended = true;
+        break;
       }
-      if (ret != Z_OK && ret != Z_BUF_ERROR) {
-        inflateEnd(&zs);
-        fail(path, "compressed data is corrupt");
-      }
-      produced += outbuf.size() - zs.avail_out;
-      if (ret == Z_BUF_ERROR) break;
+      inflateReset(&zs);
+    } else if (ret != Z_OK && !(ret == Z_BUF_ERROR && zs.avail_in == 0)) {
+      stop("compressed data is corrupt (" + std::string(zs.msg ? zs.msg : "zlib error") + ")");
     }
   }
+  if (!ended) {
+    std::ostringstream m;
+    m << "compressed data is truncated: the stream breaks off without its end marker after "
+      << produced << " bytes (the header needs " << wanted << ")";
+    stop(m.str());
+  }
   inflateEnd(&zs);
-  return produced;
+  return {produced, read - zs.avail_in};
+}
+
+void scan_raw(const std::string& path, const std::string& data_path, std::uint64_t offset,
+              std::uint64_t length, const ByteSink& sink) {
+  std::ifstream in(data_path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot open " + data_path + " for reading");
+  in.seekg(static_cast<std::streamoff>(offset));
+  std::vector<unsigned char> buf(1 << 18);
+  while (length > 0 && in) {
+    in.read(reinterpret_cast<char*>(buf.data()),
+            static_cast<std::streamsize>(std::min<std::uint64_t>(buf.size(), length)));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    sink(buf.data(), got);
+    length -= got;
+  }
 }
 
 void require_data(const std::string& path, std::uint64_t available, std::uint64_t needed) {

@@ -1,24 +1,14 @@
 // MetaImage (.mha, .mhd) header check.
-#include <zlib.h>
-
-#include <algorithm>
-#include <array>
-#include <cmath>
-#include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <vector>
 
 #include "refine/core/errors.h"
 #include "refine/volume/header_check_detail.h"
 
-namespace fs = std::filesystem;
-
 namespace refine::header_check_detail {
 
-void check_metaimage(const std::string& path, std::uint64_t max_voxels) {
+void check_metaimage(const std::string& path, const VolumeReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading");
   std::map<std::string, std::string> fields;
@@ -54,7 +44,7 @@ void check_metaimage(const std::string& path, std::uint64_t max_voxels) {
   }
   const auto sizes = parse_numbers(path, "DimSize", get("dimsize"));
   if (sizes.size() != 3) fail(path, "field 'DimSize' must list 3 sizes");
-  const std::uint64_t voxels = checked_voxel_count(path, sizes, max_voxels);
+  const std::uint64_t voxels = checked_voxel_count(path, sizes, options.max_voxels);
   const std::string channels = get("elementnumberofchannels");
   if (!channels.empty()) {
     const auto c = parse_numbers(path, "ElementNumberOfChannels", channels);
@@ -88,13 +78,25 @@ void check_metaimage(const std::string& path, std::uint64_t max_voxels) {
   if (lower(data_file) != "local") {
     if (lower(data_file).rfind("list", 0) == 0 || data_file.find('%') != std::string::npos)
       fail(path, "multi-file MetaImage data ('" + data_file + "') is not supported");
-    data_path = (fs::path(path).parent_path() / data_file).string();
-    if (!fs::exists(data_path)) fail(path, "data file '" + data_path + "' does not exist");
+    data_path = data_file_path(path, data_file, options.allow_data_file_anywhere);
     offset = 0;
   }
   const std::uint64_t needed = voxels * static_cast<std::uint64_t>(bt->second);
   if (compressed) {
-    require_data(path, inflated_size(data_path, offset, needed), needed);
+    const Inflated z = inflated_size(path, data_path, offset, needed);
+    require_data(path, z.bytes, needed);
+    // MetaIO inflates only CompressedDataSize bytes and fills the rest with zeros, silently.
+    // (A size beyond the file MetaIO reports itself; read_volume turns that into an error.)
+    const std::string declared = get("compresseddatasize");
+    if (!declared.empty()) {
+      const auto d = parse_numbers(path, "CompressedDataSize", declared);
+      if (d.size() != 1 || d[0] < static_cast<double>(z.compressed)) {
+        std::ostringstream m;
+        m << "CompressedDataSize " << declared << " is smaller than the compressed stream ("
+          << z.compressed << " bytes)";
+        fail(path, m.str());
+      }
+    }
   } else {
     require_raw_data(path, data_path, offset, needed);
   }

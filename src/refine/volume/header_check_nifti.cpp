@@ -5,16 +5,12 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <vector>
 
 #include "refine/core/errors.h"
 #include "refine/volume/header_check_detail.h"
-
-namespace fs = std::filesystem;
 
 namespace refine::header_check_detail {
 
@@ -28,7 +24,58 @@ T read_le(const unsigned char* p, bool swap) {
   return v;
 }
 
-void check_nifti(const std::string& path, std::uint64_t max_voxels) {
+namespace {
+
+// nifti1_io (inside ITK) silently replaces NaN and infinite float voxels with 0, so
+// refine-mesh looks at them first: fed the data bytes in order (`skip` bytes of header
+// first), it refuses the first non-finite voxel.
+class NonFiniteScan {
+ public:
+  NonFiniteScan(const std::string& path, std::uint64_t skip, int bytes, bool swap,
+                std::array<int, 3> dims)
+      : path_(path), skip_(skip), bytes_(bytes), swap_(swap), dims_(dims) {}
+  void feed(const unsigned char* data, std::size_t n) {
+    std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(skip_, n));
+    skip_ -= k;
+    while (k < n) {
+      if (filled_ == 0 && n - k >= static_cast<std::size_t>(bytes_)) {
+        check(data + k);
+        k += bytes_;
+        continue;
+      }
+      element_[filled_++] = data[k++];
+      if (filled_ == bytes_) {
+        filled_ = 0;
+        check(element_);
+      }
+    }
+  }
+
+ private:
+  void check(const unsigned char* e) {
+    const double v = bytes_ == 4 ? read_le<float>(e, swap_) : read_le<double>(e, swap_);
+    if (!std::isfinite(v)) {
+      const std::uint64_t i = index_, nx = dims_[0], ny = dims_[1];
+      std::ostringstream m;
+      m << "voxel (" << i % nx << ", " << (i / nx) % ny << ", " << i / (nx * ny) << ") is " << v
+        << "; all voxels must be finite";
+      fail(path_, m.str());
+    }
+    ++index_;
+  }
+  const std::string& path_;
+  std::uint64_t skip_;
+  int bytes_;
+  bool swap_;
+  std::array<int, 3> dims_;
+  unsigned char element_[8] = {};
+  int filled_ = 0;
+  std::uint64_t index_ = 0;
+};
+
+}  // namespace
+
+void check_nifti(const std::string& path, const VolumeReadOptions& options) {
   const bool gz = ends_with(path, ".gz");
   std::array<unsigned char, 348> h{};
   if (gz) {
@@ -73,8 +120,8 @@ void check_nifti(const std::string& path, std::uint64_t max_voxels) {
         << "; refine-mesh needs a 3D scalar volume (no time or component axis)";
       fail(path, m.str());
     }
-  const std::uint64_t voxels =
-      checked_voxel_count(path, {double(dim[1]), double(dim[2]), double(dim[3])}, max_voxels);
+  const std::uint64_t voxels = checked_voxel_count(
+      path, {double(dim[1]), double(dim[2]), double(dim[3])}, options.max_voxels);
   const int datatype = read_le<std::int16_t>(&h[70], swap);
   static const std::map<int, int> bytes_of = {{2, 1},   {4, 2},   {8, 4},   {16, 4},   {64, 8},
                                               {256, 1}, {512, 2}, {768, 4}, {1024, 8}, {1280, 8}};
@@ -103,13 +150,28 @@ void check_nifti(const std::string& path, std::uint64_t max_voxels) {
                                 : "unused sform (srow_x/y/z) has a non-finite value");
   const float vox_offset = read_le<float>(&h[108], swap);
   if (!std::isfinite(vox_offset) || vox_offset < 0) fail(path, "vox_offset is invalid");
+  // nifti1_io treats a non-finite scl_slope as "no scaling" and ITK then applies the rest: a
+  // NaN or infinite slope or intercept is a corrupt header, not unscaled data.
+  for (const auto& [at, name] : {std::pair{112, "scl_slope"}, std::pair{116, "scl_inter"}}) {
+    const float v = read_le<float>(&h[at], swap);
+    if (!std::isfinite(v)) {
+      std::ostringstream m;
+      m << name << " (intensity scaling) is " << v << "; it must be finite";
+      fail(path, m.str());
+    }
+  }
   const std::uint64_t offset = static_cast<std::uint64_t>(vox_offset);
   const std::uint64_t needed = voxels * static_cast<std::uint64_t>(bt->second);
+  const bool floating = datatype == 16 || datatype == 64;
+  NonFiniteScan scan(path, gz ? offset : 0, bt->second, swap, {dim[1], dim[2], dim[3]});
+  const ByteSink sink = [&scan](const unsigned char* d, std::size_t n) { scan.feed(d, n); };
   if (gz) {
-    const std::uint64_t total = inflated_size(path, 0, offset + needed);
+    const std::uint64_t total =
+        inflated_size(path, path, 0, offset + needed, floating ? sink : ByteSink{}).bytes;
     require_data(path, total > offset ? total - offset : 0, needed);
   } else {
     require_raw_data(path, path, offset, needed);
+    if (floating) scan_raw(path, path, offset, needed, sink);
   }
 }
 

@@ -1,69 +1,16 @@
 // NRRD (.nrrd, .nhdr) header check.
-#include <zlib.h>
-
-#include <algorithm>
-#include <array>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <vector>
 
 #include "refine/core/errors.h"
 #include "refine/volume/header_check_detail.h"
-
-namespace fs = std::filesystem;
+#include "refine/volume/nrrd_ascii.h"
 
 namespace refine::header_check_detail {
 
-int nrrd_type_bytes(const std::string& t) {
-  static const std::map<std::string, int> types = {{"signed char", 1},
-                                                   {"int8", 1},
-                                                   {"int8_t", 1},
-                                                   {"uchar", 1},
-                                                   {"unsigned char", 1},
-                                                   {"uint8", 1},
-                                                   {"uint8_t", 1},
-                                                   {"short", 2},
-                                                   {"short int", 2},
-                                                   {"signed short", 2},
-                                                   {"signed short int", 2},
-                                                   {"int16", 2},
-                                                   {"int16_t", 2},
-                                                   {"ushort", 2},
-                                                   {"unsigned short", 2},
-                                                   {"unsigned short int", 2},
-                                                   {"uint16", 2},
-                                                   {"uint16_t", 2},
-                                                   {"int", 4},
-                                                   {"signed int", 4},
-                                                   {"int32", 4},
-                                                   {"int32_t", 4},
-                                                   {"uint", 4},
-                                                   {"unsigned int", 4},
-                                                   {"uint32", 4},
-                                                   {"uint32_t", 4},
-                                                   {"longlong", 8},
-                                                   {"long long", 8},
-                                                   {"long long int", 8},
-                                                   {"signed long long", 8},
-                                                   {"signed long long int", 8},
-                                                   {"int64", 8},
-                                                   {"int64_t", 8},
-                                                   {"ulonglong", 8},
-                                                   {"unsigned long long", 8},
-                                                   {"unsigned long long int", 8},
-                                                   {"uint64", 8},
-                                                   {"uint64_t", 8},
-                                                   {"float", 4},
-                                                   {"double", 8}};
-  const auto it = types.find(lower(t));
-  return it == types.end() ? 0 : it->second;
-}
-
-void check_nrrd(const std::string& path, std::uint64_t max_voxels) {
+std::optional<NrrdAsciiData> check_nrrd(const std::string& path, const VolumeReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading");
   std::string line;
@@ -103,10 +50,11 @@ void check_nrrd(const std::string& path, std::uint64_t max_voxels) {
   }
   const auto sizes = parse_numbers(path, "sizes", get("sizes"));
   if (sizes.size() != 3) fail(path, "field 'sizes' must list 3 sizes");
-  const std::uint64_t voxels = checked_voxel_count(path, sizes, max_voxels);
+  const std::uint64_t voxels = checked_voxel_count(path, sizes, options.max_voxels);
   const std::string type = get("type");
-  const int bytes = nrrd_type_bytes(type);
-  if (bytes == 0) fail(path, "field 'type' is '" + type + "', not a scalar type refine-mesh reads");
+  const NrrdScalar scalar = nrrd_scalar(type);
+  if (scalar.bytes == 0)
+    fail(path, "field 'type' is '" + type + "', not a scalar type refine-mesh reads");
   for (const char* key : {"spacings", "space origin", "space directions", "thicknesses"}) {
     std::string v = get(key);
     std::string no_none;
@@ -124,25 +72,47 @@ void check_nrrd(const std::string& path, std::uint64_t max_voxels) {
   if (!data_file.empty()) {
     if (data_file.find('%') != std::string::npos || lower(data_file).rfind("list", 0) == 0)
       fail(path, "multi-file NRRD data ('" + data_file + "') is not supported");
-    data_path = (fs::path(path).parent_path() / data_file).string();
-    if (!fs::exists(data_path)) fail(path, "data file '" + data_path + "' does not exist");
+    data_path = data_file_path(path, data_file, options.allow_data_file_anywhere);
   } else {
     if (!ended) fail(path, "header does not end with a blank line and names no data file");
     offset = consumed;
   }
+  std::uint64_t byte_skip = 0;
   const std::string skip = get("byte skip");
   if (!skip.empty() && skip != "-1") {
     const auto s = parse_numbers(path, "byte skip", skip);
-    if (s.size() == 1 && s[0] > 0) offset += static_cast<std::uint64_t>(s[0]);
+    if (s.size() == 1 && s[0] > 0) byte_skip = static_cast<std::uint64_t>(s[0]);
   }
-  const std::uint64_t needed = voxels * static_cast<std::uint64_t>(bytes);
+  const std::uint64_t needed = voxels * static_cast<std::uint64_t>(scalar.bytes);
   if (encoding == "raw") {
-    require_raw_data(path, data_path, offset, needed);
+    require_raw_data(path, data_path, offset + byte_skip, needed);
   } else if (encoding == "gzip" || encoding == "gz") {
-    require_data(path, inflated_size(data_path, offset, needed), needed);
-  } else if (encoding != "ascii" && encoding != "text" && encoding != "txt") {
+    require_data(path, inflated_size(path, data_path, offset + byte_skip, needed).bytes, needed);
+  } else if (encoding == "ascii" || encoding == "text" || encoding == "txt") {
+    if (skip == "-1") fail(path, "'byte skip: -1' is meaningless for ASCII data");
+    std::uint64_t line_skip = 0;
+    const std::string lines = get("line skip");
+    if (!lines.empty()) {
+      const auto l = parse_numbers(path, "line skip", lines);
+      if (l.size() != 1 || l[0] < 0 || l[0] != std::floor(l[0]))
+        fail(path, "field 'line skip' must be one integer >= 0");
+      line_skip = static_cast<std::uint64_t>(l[0]);
+    }
+    // At least one character and one separator per value, checked before any allocation.
+    const std::uintmax_t total = file_size_of(data_path);
+    const std::uint64_t available = total > offset ? total - offset : 0;
+    if (available + 1 < 2 * voxels) {
+      std::ostringstream m;
+      m << "data is truncated: " << voxels << " ASCII values need at least " << 2 * voxels - 1
+        << " bytes, the " << (data_path == path ? "file" : "data file '" + data_path + "'")
+        << " holds " << available;
+      fail(path, m.str());
+    }
+    return NrrdAsciiData{path, data_path, offset, line_skip, byte_skip, voxels, scalar, type};
+  } else {
     fail(path, "encoding '" + encoding + "' is not supported (use raw, gzip or ascii)");
   }
+  return std::nullopt;
 }
 
 }  // namespace refine::header_check_detail

@@ -12,6 +12,10 @@ struct VolumeReadOptions {
   // Refuse headers claiming more voxels than this (2^30 = 1.07e9 voxels, 4.3 GB as float):
   // a guard against corrupt or hostile headers, not a limit of the method.
   std::uint64_t max_voxels = std::uint64_t{1} << 30;
+  // A detached header's data file (NRRD `data file`, MetaImage `ElementDataFile`) must lie
+  // in the header's directory or below it (symbolic links resolved), so that a header cannot
+  // make refine-mesh read /etc/passwd or another user's files; this lifts that rule.
+  bool allow_data_file_anywhere = false;
 };
 
 // Reads NRRD (.nrrd/.nhdr), NIfTI-1 (.nii/.nii.gz), MetaImage (.mha/.mhd) or a DICOM series

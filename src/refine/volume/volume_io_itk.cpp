@@ -11,6 +11,7 @@
 #include <itkImageSeriesReader.h>
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
+#include <itkNrrdImageIO.h>
 #include <itkNrrdImageIOFactory.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <sstream>
 
@@ -47,6 +49,34 @@ void register_io_factories() {
   }();
   (void)done;
 }
+
+// MetaIO and GDCM report some read failures ("data not read completely", "Uncompress failed")
+// only as text on std::cerr or GDCM's error stream, and ITK then returns zero-filled voxels.
+// While a reader runs, that text is collected here; any of it fails the read.
+class CapturedDiagnostics {
+ public:
+  CapturedDiagnostics() : saved_(std::cerr.rdbuf(text_.rdbuf())) {
+    gdcm::Trace::SetErrorStream(text_);
+  }
+  ~CapturedDiagnostics() {
+    std::cerr.rdbuf(saved_);
+    gdcm::Trace::SetErrorStream(std::cerr);
+  }
+  CapturedDiagnostics(const CapturedDiagnostics&) = delete;
+  CapturedDiagnostics& operator=(const CapturedDiagnostics&) = delete;
+  // The first non-blank line printed, empty if none.
+  std::string first_line() const {
+    std::istringstream in(text_.str());
+    std::string line;
+    while (std::getline(in, line))
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return line;
+    return {};
+  }
+
+ private:
+  std::ostringstream text_;
+  std::streambuf* saved_;
+};
 
 // ITK's descriptions span lines and start with the object's address; keep one line.
 std::string first_line(const itk::ExceptionObject& e) {
@@ -135,6 +165,28 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   return to_volume(reader->GetOutput());
 }
 
+// ASCII NRRD: ITK reads the header only (it skips the data), refine-mesh the values.
+Volume read_nrrd_ascii_volume(const std::string& path, const NrrdAsciiData& ascii,
+                              std::uint64_t max_voxels) {
+  auto io = itk::NrrdImageIO::New();
+  io->SetFileName(path);
+  io->ReadImageInformation();
+  check_io_information(io, path, max_voxels);
+  std::array<int, 3> dims{};
+  Vec3 spacing, origin;
+  Mat3 direction{};
+  for (unsigned a = 0; a < 3; ++a) {
+    dims[a] = static_cast<int>(io->GetDimensions(a));
+    spacing[a] = io->GetSpacing(a);
+    origin[a] = io->GetOrigin(a);
+    for (unsigned r = 0; r < 3; ++r) direction[r][a] = io->GetDirection(a)[r];
+  }
+  std::vector<float> voxels = read_nrrd_ascii(ascii);
+  if (voxels.size() != static_cast<std::size_t>(dims[0]) * dims[1] * dims[2])
+    throw InvalidInput(path + ": ITK reads other sizes from the header than refine-mesh does");
+  return Volume(dims, spacing, origin, direction, std::move(voxels));
+}
+
 Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
   auto io = itk::ImageIOFactory::CreateImageIO(path.c_str(), itk::IOFileModeEnum::ReadMode);
   if (!io) throw InvalidInput(path + ": ITK cannot read this file (unknown or corrupt format)");
@@ -157,13 +209,19 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
 }  // namespace
 
 Volume read_volume(const std::string& path, const VolumeReadOptions& options) {
-  check_volume_header(path, options.max_voxels);
+  const std::optional<NrrdAsciiData> ascii = check_volume_header(path, options);
   register_io_factories();
   Volume v;
   try {
-    v = volume_format_of(path) == VolumeFormat::DicomDirectory
-            ? read_dicom_series(path, options.max_voxels)
-            : read_single_file(path, options.max_voxels);
+    CapturedDiagnostics diagnostics;
+    if (ascii)
+      v = read_nrrd_ascii_volume(path, *ascii, options.max_voxels);
+    else if (volume_format_of(path) == VolumeFormat::DicomDirectory)
+      v = read_dicom_series(path, options.max_voxels);
+    else
+      v = read_single_file(path, options.max_voxels);
+    const std::string message = diagnostics.first_line();
+    if (!message.empty()) throw IoError(path + ": cannot read volume: " + message);
   } catch (const itk::ExceptionObject& e) {
     throw IoError(path + ": cannot read volume: " + first_line(e));
   } catch (const std::bad_alloc&) {
