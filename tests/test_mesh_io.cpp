@@ -1,4 +1,8 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cstdint>
+#include <filesystem>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
@@ -182,4 +186,129 @@ TEST(MeshIo, LegacyVtkReadsAndRejectsMalformed) {
                   "# vtk DataFile Version 4.2\nx\nBINARY\nDATASET POLYDATA\n"
                   "POINTS 100 float\nabc");
   expect_rejected("notvtk.vtk", "hello\n");
+}
+
+namespace {
+
+std::string be32(std::int32_t v) {
+  std::string s(4, '\0');
+  for (int k = 0; k < 4; ++k)
+    s[k] = static_cast<char>((static_cast<std::uint32_t>(v) >> (24 - 8 * k)) & 0xff);
+  return s;
+}
+
+std::string be16(std::int16_t v) {
+  return {static_cast<char>((v >> 8) & 0xff), static_cast<char>(v & 0xff)};
+}
+
+Mesh read_valid(const std::string& name, const std::string& content) {
+  const std::string path = scratch_dir("vtk") + "/" + name;
+  write_text(path, content);
+  Mesh m = read_mesh(path);
+  EXPECT_NO_THROW(validate_mesh(m, path)) << name;
+  return m;
+}
+
+}  // namespace
+
+TEST(MeshIo, LegacyVtkAsVtk9WritesIt) {
+  // VTK 9.1: FIELD data before POINTS, with a METADATA block after an array (5.1).
+  const Mesh a = read_valid("field51.vtk",
+                            "# vtk DataFile Version 5.1\nvtk output\nASCII\nDATASET POLYDATA\n"
+                            "FIELD FieldData 2\nSPACE 1 1 string\nLPS\nStamp 2 1 double\n1.5 2.5\n"
+                            "METADATA\nINFORMATION 0\n\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\n"
+                            "POLYGONS 5 12\nOFFSETS vtktypeint64\n0 3 6 9 12\n"
+                            "CONNECTIVITY vtktypeint64\n0 2 1 0 1 3 0 3 2 1 2 3\n");
+  EXPECT_EQ(a.triangles.size(), 4u);
+  // Binary, with a string array (length-prefixed) and short points.
+  std::string bin =
+      "# vtk DataFile Version 4.2\nvtk output\nBINARY\nDATASET POLYDATA\n"
+      "FIELD FieldData 1\nSPACE 1 1 string\n\xc3LPS\nPOINTS 4 short\n";
+  for (int c : {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}) bin += be16(static_cast<std::int16_t>(c));
+  bin += "\nPOLYGONS 4 16\n";
+  for (int c : {3, 0, 2, 1, 3, 0, 1, 3, 3, 0, 3, 2, 3, 1, 2, 3}) bin += be32(c);
+  const Mesh b = read_valid("field42.vtk", bin + "\n");
+  EXPECT_EQ(b.positions[3].z, 1.0);
+  // Lowercase keywords, int and unsigned_char points.
+  for (const char* type : {"int", "unsigned_char"}) {
+    const Mesh l = read_valid(std::string("lower_") + type + ".vtk",
+                              "# vtk DataFile Version 4.2\nx\nascii\ndataset polydata\npoints 4 " +
+                                  std::string(type) +
+                                  "\n0 0 0 1 0 0 0 1 0 0 0 1\npolygons 4 16\n"
+                                  "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+    EXPECT_EQ(l.triangles.size(), 4u);
+  }
+  std::string uc =
+      "# vtk DataFile Version 4.2\nx\nBINARY\nDATASET POLYDATA\nPOINTS 4 unsigned_char\n";
+  for (int c : {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}) uc += static_cast<char>(c);
+  uc += "\nPOLYGONS 4 16\n";
+  for (int c : {3, 0, 2, 1, 3, 0, 1, 3, 3, 0, 3, 2, 3, 1, 2, 3}) uc += be32(c);
+  EXPECT_EQ(read_valid("uchar.vtk", uc + "\n").positions[1].x, 1.0);
+  // A tetrahedron as one strip starting with a zero-area turn (a repeated index): the turn
+  // is dropped, the orientation still alternates by position.
+  const Mesh s = read_valid("strip.vtk",
+                            "# vtk DataFile Version 4.2\nx\nASCII\nDATASET POLYDATA\n"
+                            "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
+                            "TRIANGLE_STRIPS 1 8\n7 0 0 1 2 3 0 1\n");
+  EXPECT_EQ(s.triangles.size(), 4u);
+}
+
+TEST(MeshIo, LegacyVtkRejectsHostileCells) {
+  const std::string head =
+      "# vtk DataFile Version 4.2\nm\nASCII\nDATASET POLYDATA\n"
+      "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
+  // A cell size of -1 wrapped around to 2^64 - 1 and read before the indices.
+  EXPECT_NE(
+      expect_rejected("minus1.vtk", head + "POLYGONS 2 8\n-1 0 2 1\n3 0 1 3\n").find("size -1"),
+      std::string::npos);
+  EXPECT_NE(expect_rejected("fraction.vtk", head + "POLYGONS 1 4\n3 0 2.5 1\n").find("2.5"),
+            std::string::npos);
+  const std::string head5 =
+      "# vtk DataFile Version 5.1\nm\nASCII\nDATASET POLYDATA\n"
+      "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
+  const std::string conn = "CONNECTIVITY vtktypeint64\n0 2 1 0 1 3 0 3 2 1 2 3\n";
+  EXPECT_NE(expect_rejected("backwards.vtk", head5 +
+                                                 "POLYGONS 5 12\nOFFSETS vtktypeint64\n"
+                                                 "0 3 12 0 12\n" +
+                                                 conn)
+                .find("backwards"),
+            std::string::npos);
+  EXPECT_NE(expect_rejected("jump.vtk",
+                            head5 + "POLYGONS 5 12\nOFFSETS vtktypeint64\n0 3 6 9 99\n" + conn)
+                .find("last offset"),
+            std::string::npos);
+  EXPECT_NE(expect_rejected("start.vtk",
+                            head5 + "POLYGONS 5 12\nOFFSETS vtktypeint64\n3 3 6 9 12\n" + conn)
+                .find("first offset"),
+            std::string::npos);
+  // Counts that the rest of the file cannot hold, refused before any allocation.
+  expect_rejected("manycells.vtk", head + "POLYGONS 4 2000000000\n3 0 2 1\n");
+  expect_rejected("manybinary.vtk",
+                  "# vtk DataFile Version 4.2\nm\nBINARY\nDATASET POLYDATA\n"
+                  "POINTS 2147483647 float\n" +
+                      std::string(64, 'x'));
+  expect_rejected("field.vtk",
+                  "# vtk DataFile Version 4.2\nm\nASCII\nDATASET POLYDATA\n"
+                  "FIELD f 1\nA 1000000 1000000 float\n1 2 3\n");
+  expect_rejected("type.vtk",
+                  "# vtk DataFile Version 4.2\nm\nBINARY\nDATASET POLYDATA\n"
+                  "POINTS 1 bit\n\x01\x02\x03\n");
+}
+
+TEST(MeshIo, OnlyRegularFilesAreRead) {
+  const std::string dir = scratch_dir("fifo");
+  ASSERT_EQ(::mkfifo((dir + "/fifo.off").c_str(), 0600), 0);  // nobody writes: open would block
+  std::filesystem::create_directories(dir + "/dir.ply");
+  std::filesystem::create_symlink("/dev/zero", dir + "/zero.stl");
+  for (const auto& [name, kind] :
+       std::vector<std::pair<std::string, std::string>>{{"fifo.off", "a FIFO"},
+                                                        {"dir.ply", "a directory"},
+                                                        {"zero.stl", "a character device"}}) {
+    try {
+      read_mesh(dir + "/" + name);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const IoError& e) {
+      EXPECT_EQ(std::string(e.what()), dir + "/" + name + ": is " + kind + ", not a regular file");
+    }
+  }
 }

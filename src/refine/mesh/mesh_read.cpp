@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "refine/core/errors.h"
+#include "refine/core/input_file.h"
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/mesh_read_detail.h"
@@ -28,17 +29,6 @@ std::string lower_extension(const std::string& path) {
   std::string e = std::filesystem::path(path).extension().string();
   std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
   return e;
-}
-
-std::string slurp(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw IoError(path + ": is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open for reading");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 Mesh read_off(const std::string& path, const std::string& text) {
@@ -185,7 +175,7 @@ Mesh read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_ta
   const std::string ext = lower_extension(path);
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
     throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
-  const std::string text = slurp(path);
+  const std::string text = read_regular_file(path);
   Mesh mesh;
   if (ext == ".off") mesh = read_off(path, text);
   if (ext == ".obj") mesh = read_obj(path, text);
