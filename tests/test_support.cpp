@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <zlib.h>
 
 #include <array>
 #include <atomic>
@@ -52,6 +53,33 @@ CommandResult run_make_phantom(const std::string& args) {
 }
 CommandResult run_command(const std::string& command_line) {
   return run(command_line.c_str(), "");
+}
+
+std::string gzip(const std::string& data, std::size_t zeros) {
+  z_stream zs{};
+  deflateInit2(&zs, Z_BEST_SPEED, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
+  std::string out;
+  std::vector<char> chunk(1 << 20);
+  const std::string zero_block(1 << 20, '\0');
+  auto pump = [&](const char* in, std::size_t n, int flush) {
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in));
+    zs.avail_in = static_cast<uInt>(n);
+    do {
+      zs.next_out = reinterpret_cast<Bytef*>(chunk.data());
+      zs.avail_out = static_cast<uInt>(chunk.size());
+      deflate(&zs, flush);
+      out.append(chunk.data(), chunk.size() - zs.avail_out);
+    } while (zs.avail_out == 0);
+  };
+  pump(data.data(), data.size(), Z_NO_FLUSH);
+  for (std::size_t left = zeros; left > 0;) {
+    const std::size_t n = std::min(left, zero_block.size());
+    pump(zero_block.data(), n, Z_NO_FLUSH);
+    left -= n;
+  }
+  pump(nullptr, 0, Z_FINISH);
+  deflateEnd(&zs);
+  return out;
 }
 
 bool file_exists(const std::string& path) {

@@ -29,6 +29,9 @@ inline const char* refine_mesh_path() {
 bool file_exists(const std::string& path);
 std::string read_text(const std::string& path);
 void write_text(const std::string& path, const std::string& text);
+// A gzip stream of `data` followed by `zeros` zero bytes (streamed: a gigabyte of zeros costs
+// about a megabyte of memory).
+std::string gzip(const std::string& data, std::size_t zeros = 0);
 
 struct SurfaceError {
   double mean_abs = 0, max_abs = 0, signed_mean = 0;

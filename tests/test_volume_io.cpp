@@ -336,24 +336,6 @@ TEST(VolumeIo, DetachedDataFilesMustBeRegularFilesBesideTheHeader) {
   expect_refused(dir + "/sub.nrrd", "no such file");
 }
 
-namespace {
-
-std::string gzip(const std::string& data) {
-  z_stream zs{};
-  deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-  std::string out(deflateBound(&zs, data.size()), '\0');
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-  zs.avail_in = static_cast<uInt>(data.size());
-  zs.next_out = reinterpret_cast<Bytef*>(out.data());
-  zs.avail_out = static_cast<uInt>(out.size());
-  deflate(&zs, Z_FINISH);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
-}
-
-}  // namespace
-
 TEST(VolumeIo, CorruptOrOversizedCompressedStreamsAreRefused) {
   const std::string dir = scratch_dir("gz");
   const Volume v = reference_volume();
@@ -372,8 +354,7 @@ TEST(VolumeIo, CorruptOrOversizedCompressedStreamsAreRefused) {
   expect_refused(dir + "/crc.nrrd", "corrupt");
   // A NIfTI whose stream expands far beyond its header's size: refused after header + slack.
   write_volume(v, dir + "/v.nii");
-  const std::string bomb = read_text(dir + "/v.nii") + std::string(std::size_t{64} << 20, '\0');
-  write_text(dir + "/bomb.nii.gz", gzip(bomb));
+  write_text(dir + "/bomb.nii.gz", gzip(read_text(dir + "/v.nii"), std::size_t{1} << 30));
   expect_refused(dir + "/bomb.nii.gz", "expands beyond");
 }
 
