@@ -295,6 +295,16 @@ TEST(MeshIo, LegacyVtkRejectsHostileCells) {
                   "POINTS 1 bit\n\x01\x02\x03\n");
 }
 
+TEST(MeshIo, PlyFloatIndicesMustBeIntegers) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar float vertex_indices\nend_header\n" +
+      std::string(36, '\0') + "\x03";
+  for (float f : {0.0f, 1.0f, 1e30f}) ply.append(reinterpret_cast<const char*>(&f), 4);
+  EXPECT_NE(expect_rejected("float_index.ply", ply).find("not an integer"), std::string::npos);
+}
+
 TEST(MeshIo, OnlyRegularFilesAreRead) {
   const std::string dir = scratch_dir("fifo");
   ASSERT_EQ(::mkfifo((dir + "/fifo.off").c_str(), 0600), 0);  // nobody writes: open would block

@@ -401,3 +401,22 @@ TEST(VolumeIo, MetaIoFailuresBecomeErrors) {
   // message it prints becomes the error.
   expect_refused(mha("large.mha", 2 * z.size()), "data not read completely");
 }
+
+TEST(VolumeIo, OffsetsBeyondAnyFileAreRefused) {
+  // Casting them to integers was undefined behaviour.
+  const std::string dir = scratch_dir("offsets");
+  write_text(dir + "/skip.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+             "byte skip: 1e300\n\n12345678");
+  expect_refused(dir + "/skip.nrrd", "byte skip");
+  write_text(dir + "/lines.nrrd",
+             "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n"
+             "line skip: 1e300\n\n1 2 3 4 5 6 7 8\n");
+  expect_refused(dir + "/lines.nrrd", "line skip");
+  write_volume(reference_volume(), dir + "/v.nii");
+  std::string nii = read_text(dir + "/v.nii");
+  const float far = 1e30f;
+  std::memcpy(nii.data() + 108, &far, 4);
+  write_text(dir + "/offset.nii", nii);
+  expect_refused(dir + "/offset.nii", "vox_offset");
+}

@@ -135,7 +135,10 @@ Mesh read_ply(const std::string& path, const std::string& text) {
           bad(path, where + ": PLY list length is invalid in element " + e.name);
         for (int j = 0; j < static_cast<int>(n); ++j) {
           const double idx = next(prop.type, true);
-          if (e.name == "face") poly.push_back(static_cast<long long>(idx));
+          if (e.name != "face") continue;
+          if (!(std::floor(idx) == idx && std::abs(idx) < 9e18))
+            bad(path, where + ": vertex index " + std::to_string(idx) + " is not an integer");
+          poly.push_back(static_cast<long long>(idx));
         }
       } else {
         const double v = next(prop.type, false);

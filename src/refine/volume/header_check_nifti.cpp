@@ -149,7 +149,8 @@ void check_nifti(const std::string& path, const VolumeReadOptions& options) {
       fail(path, sform_code > 0 ? "sform (srow_x/y/z) has a non-finite value"
                                 : "unused sform (srow_x/y/z) has a non-finite value");
   const float vox_offset = read_le<float>(&h[108], swap);
-  if (!std::isfinite(vox_offset) || vox_offset < 0) fail(path, "vox_offset is invalid");
+  if (!std::isfinite(vox_offset) || vox_offset < 0 || vox_offset > 0x1p40f)
+    fail(path, "vox_offset is invalid");
   // nifti1_io treats a non-finite scl_slope as "no scaling" and ITK then applies the rest: a
   // NaN or infinite slope or intercept is a corrupt header, not unscaled data.
   for (const auto& [at, name] : {std::pair{112, "scl_slope"}, std::pair{116, "scl_inter"}}) {

@@ -81,7 +81,9 @@ std::optional<NrrdAsciiData> check_nrrd(const std::string& path, const VolumeRea
   const std::string skip = get("byte skip");
   if (!skip.empty() && skip != "-1") {
     const auto s = parse_numbers(path, "byte skip", skip);
-    if (s.size() == 1 && s[0] > 0) byte_skip = static_cast<std::uint64_t>(s[0]);
+    if (s.size() != 1 || s[0] < 0 || s[0] != std::floor(s[0]) || s[0] > 0x1p50)
+      fail(path, "field 'byte skip' must be -1 or one integer >= 0");
+    byte_skip = static_cast<std::uint64_t>(s[0]);
   }
   const std::uint64_t needed = voxels * static_cast<std::uint64_t>(scalar.bytes);
   if (encoding == "raw") {
@@ -94,7 +96,7 @@ std::optional<NrrdAsciiData> check_nrrd(const std::string& path, const VolumeRea
     const std::string lines = get("line skip");
     if (!lines.empty()) {
       const auto l = parse_numbers(path, "line skip", lines);
-      if (l.size() != 1 || l[0] < 0 || l[0] != std::floor(l[0]))
+      if (l.size() != 1 || l[0] < 0 || l[0] != std::floor(l[0]) || l[0] > 0x1p50)
         fail(path, "field 'line skip' must be one integer >= 0");
       line_skip = static_cast<std::uint64_t>(l[0]);
     }
