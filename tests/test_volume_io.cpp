@@ -420,3 +420,12 @@ TEST(VolumeIo, OffsetsBeyondAnyFileAreRefused) {
   write_text(dir + "/offset.nii", nii);
   expect_refused(dir + "/offset.nii", "vox_offset");
 }
+
+TEST(VolumeIo, TruncatedDicomSliceIsRefused) {
+  const std::string dir = scratch_dir("dicom") + "/series";
+  Volume v({7, 6, 5}, {0.7, 1.3, 2.5}, {0, 0, 0}, Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}});
+  std::fill(v.data().begin(), v.data().end(), 100.0f);
+  write_dicom_series(v, dir);
+  truncate_file(dir + "/slice00002.dcm", std::filesystem::file_size(dir + "/slice00002.dcm") - 30);
+  expect_refused(dir, "slice00002.dcm': pixel data is truncated");
+}
