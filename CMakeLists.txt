@@ -11,6 +11,7 @@ endif()
 
 option(REFINE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(REFINE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(REFINE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -23,6 +24,10 @@ find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKI
 if(REFINE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(REFINE_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
 endif()
 
 set(REFINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
@@ -111,6 +116,9 @@ add_dependencies(refine-bench refine-mesh)
 if(REFINE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(REFINE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installing and packaging: the two tools, the man page, and a .deb that declares the Debian

@@ -127,3 +127,22 @@ TEST_F(HostileInputs, LegacyVtkCellSizeMinusOne) {
                                 "POLYGONS 2 8\n-1 0 2 1\n3 0 1 3\n");
   expect_refused(path("sphere.nrrd"), vtk, vtk, "size -1");
 }
+
+TEST_F(HostileInputs, FuzzFindingsStayFixed) {
+  // Inputs on which a fuzz target (tests/fuzz) once failed: refused cleanly now.
+  const std::filesystem::path root = std::filesystem::path(TESTS_DIR) / "fuzz" / "regressions";
+  int cases = 0;
+  for (const auto& kind : std::filesystem::directory_iterator(root)) {
+    const std::string k = kind.path().filename().string();
+    const bool volume = k == "nrrd" || k == "nifti" || k == "metaimage";
+    for (const auto& input : std::filesystem::directory_iterator(kind.path())) {
+      const std::string p = input.path().string();
+      if (volume)
+        expect_volume_refused(p, "");
+      else
+        expect_refused(path("sphere.nrrd"), p, p, "");
+      ++cases;
+    }
+  }
+  EXPECT_GT(cases, 0);
+}

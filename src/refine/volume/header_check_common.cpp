@@ -43,8 +43,8 @@ std::string lower(std::string s) {
 
 std::string data_file_path(const std::string& header, const std::string& name, bool anywhere) {
   fs::path dir = fs::path(header).parent_path();
+  const fs::path data = fs::path(name).is_absolute() || dir.empty() ? fs::path(name) : dir / name;
   if (dir.empty()) dir = ".";
-  const fs::path data = fs::path(name).is_absolute() ? fs::path(name) : dir / name;
   std::error_code ec;
   if (!fs::exists(data, ec)) fail(header, "data file '" + data.string() + "' does not exist");
   const std::string kind = non_regular_kind(data.string());
@@ -125,7 +125,11 @@ Inflated inflated_size(const std::string& path, const std::string& data_path, st
   std::ifstream in(data_path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open " + where + "for reading");
   in.seekg(static_cast<std::streamoff>(offset));
-  z_stream zs{};
+  // Ended however the function is left (the sink throws on a bad voxel).
+  struct Stream : z_stream {
+    Stream() : z_stream{} {}
+    ~Stream() { inflateEnd(this); }
+  } zs;
   if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path + ": zlib init failed");
   std::vector<unsigned char> inbuf(1 << 16), outbuf(1 << 18);
   std::uint64_t read = 0;
@@ -138,10 +142,7 @@ Inflated inflated_size(const std::string& path, const std::string& data_path, st
     }
     return zs.avail_in > 0;
   };
-  auto stop = [&](const std::string& what) {
-    inflateEnd(&zs);
-    fail(path, where + what);
-  };
+  auto stop = [&](const std::string& what) { fail(path, where + what); };
   std::uint64_t produced = 0;
   bool ended = false;
   while (refill()) {
@@ -175,7 +176,6 @@ Inflated inflated_size(const std::string& path, const std::string& data_path, st
       << produced << " bytes (the header needs " << wanted << ")";
     stop(m.str());
   }
-  inflateEnd(&zs);
   return {produced, read - zs.avail_in};
 }
 
