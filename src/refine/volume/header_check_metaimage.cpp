@@ -1,4 +1,5 @@
 // MetaImage (.mha, .mhd) header check.
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -82,6 +83,15 @@ void check_metaimage(const std::string& path, const VolumeReadOptions& options) 
     offset = 0;
   }
   const std::uint64_t needed = voxels * static_cast<std::uint64_t>(bt->second);
+  // HeaderSize: bytes to skip in a data file, or -1 for "the data end the file". MetaIO reads
+  // other values (negative, beyond int) from wherever they land.
+  const std::string header_size = get("headersize");
+  if (!header_size.empty()) {
+    const auto h = parse_numbers(path, "HeaderSize", header_size);
+    if (h.size() != 1 || h[0] != std::floor(h[0]) || h[0] < -1 || h[0] > 0x1p31 - 1)
+      fail(path, "field 'HeaderSize' must be -1 or one integer >= 0");
+    if (h[0] > 0 && data_path != path) offset = static_cast<std::uint64_t>(h[0]);
+  }
   if (compressed) {
     const Inflated z = inflated_size(path, data_path, offset, needed);
     require_data(path, z.bytes, needed);
