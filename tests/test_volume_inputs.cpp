@@ -67,6 +67,10 @@ TEST(VolumeInputs, RejectsMalformedAsciiNrrd) {
              "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: txt\n\n"
              "1 2 3 4 5 6 7 256\n");
   expect_refused(dir + "/uchar.nrrd", "element 7 is '256', not a value of type uchar");
+  write_text(dir + "/big.nrrd",
+             "NRRD0004\ntype: double\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n"
+             "1 2 3 4 5 6 1e300 8\n");
+  expect_refused(dir + "/big.nrrd", "element 6 is '1e300'");
   write_text(dir + "/nan.nrrd", head + "\n1 2 3 4 nan 6 7 8\n");
   expect_refused(dir + "/nan.nrrd", "voxel (0, 0, 1)");
   // A device as the data file never ends: refused before it is opened.

@@ -87,7 +87,9 @@ std::vector<float> read_nrrd_ascii(const NrrdAsciiData& d) {
     char* end = nullptr;
     const double v = std::strtod(token.c_str(), &end);
     const bool integral = d.type.floating || (std::floor(v) == v && v >= lo && v <= hi);
-    if (token.size() > kMaxToken || end == token.c_str() || *end != '\0' || !integral) {
+    // Voxels are floats: a finite value beyond their range has no float to become.
+    const bool fits = !std::isfinite(v) || std::abs(v) <= std::numeric_limits<float>::max();
+    if (token.size() > kMaxToken || end == token.c_str() || *end != '\0' || !integral || !fits) {
       std::string shown;
       for (char c : token.substr(0, 20))
         shown += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
