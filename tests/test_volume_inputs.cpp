@@ -224,6 +224,15 @@ TEST(VolumeInputs, TruncatedDicomSliceIsRefused) {
   expect_refused(dir, "slice00002.dcm': pixel data is truncated");
 }
 
+TEST(VolumeInputs, FifoInADicomDirectoryIsRefused) {
+  // GDCM opens every file of the directory; a FIFO would block it.
+  const std::string dir = scratch_dir("dicom") + "/series";
+  Volume v({7, 6, 5}, {1, 1, 1}, {0, 0, 0}, Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}});
+  write_dicom_series(v, dir);
+  ASSERT_EQ(::mkfifo((dir + "/pipe").c_str(), 0600), 0);
+  expect_refused(dir, "'pipe', which is a FIFO");
+}
+
 TEST(VolumeInputs, MetaImageHeaderSizeIsChecked) {
   const std::string dir = scratch_dir("headersize");
   const Volume v = reference_volume();
