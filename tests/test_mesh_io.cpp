@@ -273,6 +273,14 @@ TEST(MeshIo, LegacyVtkRejectsHostileCells) {
                                                  conn)
                 .find("backwards"),
             std::string::npos);
+  // Found by fuzz_vtk: the first cell ran past the connectivity before the second offset
+  // was seen to go backwards.
+  EXPECT_NE(expect_rejected("overrun.vtk", head5 +
+                                               "POLYGONS 5 12\nOFFSETS vtktypeint64\n"
+                                               "0 31 2 0 12\n" +
+                                               conn)
+                .find("backwards"),
+            std::string::npos);
   EXPECT_NE(expect_rejected("jump.vtk",
                             head5 + "POLYGONS 5 12\nOFFSETS vtktypeint64\n0 3 6 9 99\n" + conn)
                 .find("last offset"),

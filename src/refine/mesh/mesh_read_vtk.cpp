@@ -240,12 +240,13 @@ void for_each_cell(Cursor& c, const std::string& path, const std::string& k, lon
   if (offsets.front() != 0) bad(path, k + ": the first offset is not 0");
   if (offsets.back() != static_cast<double>(b))
     bad(path, k + ": the last offset is not the connectivity size " + std::to_string(b));
-  for (std::size_t i = 0; i + 1 < offsets.size(); ++i) {
+  // All checked before any cell is read: with the last offset at `b`, none can overrun.
+  for (std::size_t i = 0; i + 1 < offsets.size(); ++i)
     if (!(offsets[i + 1] >= offsets[i]) || std::floor(offsets[i + 1]) != offsets[i + 1])
       bad(path, k + ": offset " + std::to_string(i + 1) + " goes backwards or is not an integer");
+  for (std::size_t i = 0; i + 1 < offsets.size(); ++i)
     cell(conn.data() + static_cast<std::size_t>(offsets[i]),
          static_cast<std::size_t>(offsets[i + 1] - offsets[i]));
-  }
 }
 
 // Skips `FIELD name n` and its n arrays (name, components, tuples, type, values; VTK 5.1
