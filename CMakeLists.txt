@@ -11,6 +11,7 @@ endif()
 
 option(REFINE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(REFINE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(REFINE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the fuzz preset)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
@@ -24,6 +25,10 @@ if(REFINE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(REFINE_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+endif()
 
 set(REFINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 
@@ -34,12 +39,14 @@ add_library(refine_core
   src/refine/core/cpu_quota.cpp
   src/refine/core/atomic_file.cpp
   src/refine/core/sha256.cpp
+  src/refine/core/input_file.cpp
   src/refine/volume/volume.cpp
   src/refine/volume/header_check.cpp
   src/refine/volume/header_check_common.cpp
   src/refine/volume/header_check_nrrd.cpp
   src/refine/volume/header_check_nifti.cpp
   src/refine/volume/header_check_metaimage.cpp
+  src/refine/volume/nrrd_ascii.cpp
   src/refine/volume/gaussian_sampler.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_ply.cpp
@@ -80,12 +87,14 @@ set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
 
 # The only translation units that include ITK: reading and writing volumes.
 add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/dicom_write_itk.cpp)
-# GDCM (a dependency of Debian's ITK) for silencing its warnings.
+# GDCM (a dependency of Debian's ITK) for silencing its warnings and checking slice files.
 find_path(GDCM_INCLUDE_DIR gdcmTrace.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
 find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
+find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
 target_include_directories(refine_itkio SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIR})
 target_compile_options(refine_itkio PRIVATE ${REFINE_WARNINGS})
-target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} ${GDCM_COMMON_LIBRARY})
+target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} ${GDCM_COMMON_LIBRARY}
+                                          ${GDCM_DSED_LIBRARY})
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
@@ -110,6 +119,9 @@ add_dependencies(refine-bench refine-mesh)
 if(REFINE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(REFINE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installing and packaging: the two tools, the man page, and a .deb that declares the Debian

@@ -3,7 +3,7 @@ include(GoogleTest)
 function(refine_test name)
   add_executable(${name} ${name}.cpp test_support.cpp)
   target_compile_options(${name} PRIVATE ${REFINE_WARNINGS})
-  target_link_libraries(${name} PRIVATE refine_core GTest::gtest_main ${ARGN})
+  target_link_libraries(${name} PRIVATE refine_core GTest::gtest_main ZLIB::ZLIB ${ARGN})
   # The end-to-end tests run the real executables, found through these paths.
   target_compile_definitions(${name} PRIVATE
     REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>"
@@ -15,7 +15,8 @@ endfunction()
 refine_test(test_edge_detector)
 refine_test(test_quality)
 refine_test(test_mesh_io)
-refine_test(test_volume_io refine_itkio ZLIB::ZLIB)
+refine_test(test_volume_io refine_itkio)
+refine_test(test_volume_inputs refine_itkio)
 refine_test(test_ops)
 refine_test(test_protocol)
 refine_test(test_cli)
@@ -24,6 +25,7 @@ refine_test(test_isosurface)
 refine_test(test_qc)
 refine_test(test_repair)
 refine_test(test_cli_contract)
+refine_test(test_cli_inputs refine_itkio)
 
 add_subdirectory(tools)
 

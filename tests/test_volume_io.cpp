@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "refine/core/errors.h"
 #include "refine/volume/volume_io.h"
@@ -206,4 +207,38 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   EXPECT_NE(reject(dir + "/x.png").find("unsupported"), std::string::npos);
   write_text(dir + "/garbage.nii", std::string(400, 'g'));
   reject(dir + "/garbage.nii");
+}
+
+namespace {
+
+// The header of an ITK-written NRRD with `encoding: ascii` and the values as text.
+std::string as_ascii_nrrd(const std::string& raw_nrrd, const Volume& v) {
+  const std::string text = read_text(raw_nrrd);
+  std::string header = text.substr(0, text.find("\n\n") + 1), out;
+  std::istringstream lines(header);
+  for (std::string l; std::getline(lines, l);) {
+    if (l.rfind("encoding:", 0) == 0) l = "encoding: ascii";
+    if (l.rfind("endian:", 0) != 0) out += l + "\n";
+  }
+  out += "\n";
+  for (float x : v.data()) out += std::to_string(x) + (out.size() % 7 ? " " : ",\n");
+  return out;
+}
+
+}  // namespace
+
+TEST(VolumeIo, AsciiNrrdIsReadByRefineMesh) {
+  const std::string dir = scratch_dir("ascii");
+  const Volume v = reference_volume();
+  write_volume(v, dir + "/raw.nrrd");
+  write_text(dir + "/a.nrrd", as_ascii_nrrd(dir + "/raw.nrrd", v));
+  const Volume a = read_volume(dir + "/a.nrrd");
+  expect_same_geometry(read_volume(dir + "/raw.nrrd"), a);
+  EXPECT_EQ(a.data(), v.data());
+  // Detached, after skipped lines.
+  write_text(dir + "/a.txt", "comment\n1 2 3 4 5 6 7 -8\n");
+  write_text(dir + "/a.nhdr",
+             "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nencoding: text\n"
+             "line skip: 1\ndata file: a.txt\n");
+  EXPECT_EQ(read_volume(dir + "/a.nhdr").at(1, 1, 1), -8.0f);
 }

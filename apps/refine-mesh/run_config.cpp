@@ -156,6 +156,10 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
       ->default_val(std::uint64_t{1} << 30);
   app.add_flag("--binary", c.binary_output, "Write PLY and STL outputs in binary");
+  app.add_flag("--allow-data-file-anywhere", c.volume_options.allow_data_file_anywhere,
+               "Read a detached header's data file (NRRD 'data file', MetaImage\n"
+               "ElementDataFile) even outside the header's directory (by default a header may\n"
+               "not make refine-mesh read files elsewhere)");
   app.add_flag("--strict", c.strict,
                "Refuse a MESH that is not a consistently oriented 2-manifold instead of\n"
                "repairing it (by default coincident vertices are welded, zero-area and duplicate\n"

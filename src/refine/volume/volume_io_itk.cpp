@@ -1,4 +1,6 @@
 // The one translation unit that pays for ITK's templates.
+#include <gdcmAttribute.h>
+#include <gdcmReader.h>
 #include <gdcmTrace.h>
 #include <itkCastImageFilter.h>
 #include <itkGDCMImageIO.h>
@@ -11,6 +13,7 @@
 #include <itkImageSeriesReader.h>
 #include <itkMetaImageIOFactory.h>
 #include <itkNiftiImageIOFactory.h>
+#include <itkNrrdImageIO.h>
 #include <itkNrrdImageIOFactory.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -18,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <sstream>
 
@@ -47,6 +51,34 @@ void register_io_factories() {
   }();
   (void)done;
 }
+
+// MetaIO and GDCM report some read failures ("data not read completely", "Uncompress failed")
+// only as text on std::cerr or GDCM's error stream, and ITK then returns zero-filled voxels.
+// While a reader runs, that text is collected here; any of it fails the read.
+class CapturedDiagnostics {
+ public:
+  CapturedDiagnostics() : saved_(std::cerr.rdbuf(text_.rdbuf())) {
+    gdcm::Trace::SetErrorStream(text_);
+  }
+  ~CapturedDiagnostics() {
+    std::cerr.rdbuf(saved_);
+    gdcm::Trace::SetErrorStream(std::cerr);
+  }
+  CapturedDiagnostics(const CapturedDiagnostics&) = delete;
+  CapturedDiagnostics& operator=(const CapturedDiagnostics&) = delete;
+  // The first non-blank line printed, empty if none.
+  std::string first_line() const {
+    std::istringstream in(text_.str());
+    std::string line;
+    while (std::getline(in, line))
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return line;
+    return {};
+  }
+
+ private:
+  std::ostringstream text_;
+  std::streambuf* saved_;
+};
 
 // ITK's descriptions span lines and start with the object's address; keep one line.
 std::string first_line(const itk::ExceptionObject& e) {
@@ -113,6 +145,57 @@ std::vector<float> allocate_voxels(std::size_t count) {
   return voxels;
 }
 
+// GDCM reads a slice whose pixel data is cut short as zeros without a word: each slice file
+// must be long enough for everything before its pixel data plus the pixel bytes its header
+// declares (uncompressed transfer syntaxes; GDCM's decoders fail on a truncated compressed
+// stream themselves). Only the header is parsed here.
+void check_dicom_slices(const std::string& dir, const std::vector<std::string>& files) {
+  const gdcm::Tag pixel_data(0x7fe0, 0x0010);
+  for (const std::string& f : files) {
+    gdcm::Reader r;
+    r.SetFileName(f.c_str());
+    if (!r.ReadUpToTag(pixel_data))
+      throw InvalidInput(dir + ": DICOM file '" + f + "' cannot be parsed");
+    const gdcm::FileMetaInformation& meta = r.GetFile().GetHeader();
+    const gdcm::TransferSyntax ts = meta.GetDataSetTransferSyntax();
+    if (ts.IsEncapsulated()) continue;
+    gdcm::DataSet ds = r.GetFile().GetDataSet();
+    gdcm::Attribute<0x0028, 0x0010> rows{};
+    gdcm::Attribute<0x0028, 0x0011> columns{};
+    gdcm::Attribute<0x0028, 0x0100> bits{};
+    gdcm::Attribute<0x0028, 0x0002> samples{};
+    rows.SetFromDataSet(ds);
+    columns.SetFromDataSet(ds);
+    bits.SetFromDataSet(ds);
+    samples.SetFromDataSet(ds);
+    std::uint64_t frames = 1;
+    if (ds.FindDataElement(gdcm::Tag(0x0028, 0x0008))) {
+      gdcm::Attribute<0x0028, 0x0008> n{};
+      n.SetFromDataSet(ds);
+      frames = n.GetValue() > 0 ? static_cast<std::uint64_t>(n.GetValue()) : 1;
+    }
+    const std::uint64_t needed = std::uint64_t{rows.GetValue()} * columns.GetValue() *
+                                 std::max<unsigned>(samples.GetValue(), 1) * bits.GetValue() / 8 *
+                                 frames;
+    ds.Remove(pixel_data);
+    const bool implicit = ts.GetNegociatedType() == gdcm::TransferSyntax::Implicit;
+    // Preamble and meta header, the elements before the pixel data, its element header.
+    std::uint64_t before = std::uint64_t{meta.GetFullLength()};
+    if (meta.GetPreamble().IsEmpty()) before -= meta.GetPreamble().GetLength();
+    before += implicit ? std::uint64_t{ds.GetLength<gdcm::ImplicitDataElement>()} + 8
+                       : std::uint64_t{ds.GetLength<gdcm::ExplicitDataElement>()} + 12;
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(f, ec);
+    const std::uint64_t held = size > before ? size - before : 0;
+    if (ec || held < needed) {
+      std::ostringstream m;
+      m << dir << ": DICOM file '" << f << "': pixel data is truncated: the header needs " << needed
+        << " bytes, the file holds " << held;
+      throw InvalidInput(m.str());
+    }
+  }
+}
+
 Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   auto names = itk::GDCMSeriesFileNames::New();
   names->SetUseSeriesDetails(true);
@@ -123,6 +206,7 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
     logger()->warn("{}: holds {} DICOM series; reading the first ({})", dir, uids.size(),
                    uids.front());
   const auto files = names->GetFileNames(uids.front());
+  check_dicom_slices(dir, files);
   auto io = itk::GDCMImageIO::New();
   io->SetFileName(files.front());
   io->ReadImageInformation();
@@ -133,6 +217,28 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   reader->SetFileNames(files);
   reader->Update();
   return to_volume(reader->GetOutput());
+}
+
+// ASCII NRRD: ITK reads the header only (it skips the data), refine-mesh the values.
+Volume read_nrrd_ascii_volume(const std::string& path, const NrrdAsciiData& ascii,
+                              std::uint64_t max_voxels) {
+  auto io = itk::NrrdImageIO::New();
+  io->SetFileName(path);
+  io->ReadImageInformation();
+  check_io_information(io, path, max_voxels);
+  std::array<int, 3> dims{};
+  Vec3 spacing, origin;
+  Mat3 direction{};
+  for (unsigned a = 0; a < 3; ++a) {
+    dims[a] = static_cast<int>(io->GetDimensions(a));
+    spacing[a] = io->GetSpacing(a);
+    origin[a] = io->GetOrigin(a);
+    for (unsigned r = 0; r < 3; ++r) direction[r][a] = io->GetDirection(a)[r];
+  }
+  std::vector<float> voxels = read_nrrd_ascii(ascii);
+  if (voxels.size() != static_cast<std::size_t>(dims[0]) * dims[1] * dims[2])
+    throw InvalidInput(path + ": ITK reads other sizes from the header than refine-mesh does");
+  return Volume(dims, spacing, origin, direction, std::move(voxels));
 }
 
 Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
@@ -157,13 +263,19 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
 }  // namespace
 
 Volume read_volume(const std::string& path, const VolumeReadOptions& options) {
-  check_volume_header(path, options.max_voxels);
+  const std::optional<NrrdAsciiData> ascii = check_volume_header(path, options);
   register_io_factories();
   Volume v;
   try {
-    v = volume_format_of(path) == VolumeFormat::DicomDirectory
-            ? read_dicom_series(path, options.max_voxels)
-            : read_single_file(path, options.max_voxels);
+    CapturedDiagnostics diagnostics;
+    if (ascii)
+      v = read_nrrd_ascii_volume(path, *ascii, options.max_voxels);
+    else if (volume_format_of(path) == VolumeFormat::DicomDirectory)
+      v = read_dicom_series(path, options.max_voxels);
+    else
+      v = read_single_file(path, options.max_voxels);
+    const std::string message = diagnostics.first_line();
+    if (!message.empty()) throw IoError(path + ": cannot read volume: " + message);
   } catch (const itk::ExceptionObject& e) {
     throw IoError(path + ": cannot read volume: " + first_line(e));
   } catch (const std::bad_alloc&) {
