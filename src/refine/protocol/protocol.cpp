@@ -80,11 +80,15 @@ struct Targets {
   bool quality(const StepRow& r) const { return r.mean_q_area >= p.target_quality; }
   bool angle(const StepRow& r) const { return r.min_angle_deg >= p.target_min_angle_deg; }
   bool met(const StepRow& r) const { return quality(r) && angle(r); }
-  // How close a row is to the targets: the smaller of its ratios to them.
+  // How close a row is to the targets: with both met, the smaller of its ratios to them (>= 1);
+  // else the mean of the two ratios capped at 1 (< 1), so that a mesh whose smallest angle is
+  // stuck still counts its gains in quality.
   double score(const StepRow& r) const {
-    double s = r.mean_q_area / p.target_quality;
-    if (p.target_min_angle_deg > 0) s = std::min(s, r.min_angle_deg / p.target_min_angle_deg);
-    return s;
+    const double q = r.mean_q_area / p.target_quality;
+    if (!(p.target_min_angle_deg > 0)) return q;
+    const double a = r.min_angle_deg / p.target_min_angle_deg;
+    if (q >= 1 && a >= 1) return std::min(q, a);
+    return 0.5 * (std::min(q, 1.0) + std::min(a, 1.0));
   }
   std::string describe() const {
     std::ostringstream m;
@@ -118,9 +122,13 @@ Operation smoothing_operation(const ProtocolParams& p) {
 // holds. They are checked in this order at the end of every cycle (after its ED and ES).
 struct LoopState {
   int cycle = 0;
-  StepRow last;              // the row after the cycle's final ES
-  StepRow best;              // the best row of those, by Targets::score
-  double best_score_before;  // the best score before this cycle
+  StepRow last;                  // the row after the cycle's final ES
+  StepRow best;                  // the best row of those, by Targets::score
+  double best_score_before = 0;  // the best score before this cycle
+  // The best mean q_area and smallest angle of the cycle-end rows before this cycle: progress
+  // in either is progress (the smallest angle of a real mesh moves in jumps).
+  double best_q_before = 0, best_angle_before = 0;
+  double best_q = 0, best_angle = 0;
   bool remeshing = false;
   bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
 };
@@ -133,6 +141,8 @@ constexpr double kSettledChangeFraction = 0.01;
 // Remeshing changes the vertex count for a few cycles before it settles; no plateau is called
 // before this many cycles.
 constexpr int kSettlingCycles = 3;
+// A cycle that raises the smallest angle by this much (degrees) has made progress.
+constexpr double kMinAngleProgressDeg = 0.1;
 // A smoothing step that raises the score by less than this has stopped helping.
 constexpr double kMinSmoothingGain = 1e-6;
 
@@ -157,6 +167,9 @@ std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams&
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
   if (s.remeshing && s.cycle <= kSettlingCycles) return std::nullopt;
   if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
+  if (s.best_q >= s.best_q_before + p.min_progress) return std::nullopt;
+  if (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg)
+    return std::nullopt;
   std::ostringstream m;
   m << "no progress after cycle " << s.cycle << ": "
     << (t.met(s.best) ? "the resolution has not settled (no two RM steps in a row changed the "
@@ -198,12 +211,16 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     s.remeshing = params.target_edge_mm > 0;
     run.apply(Operation::EdgeDetection);
     s.last = s.best = run.apply(Operation::EdgeSwap);
+    s.best_q = s.last.mean_q_area;
+    s.best_angle = s.last.min_angle_deg;
     Mesh best = run.mesh();
     bool previous_rm_quiet = false;
     std::optional<std::string> stop;
     while (!(stop = targets_met_on_best(s, targets)) && !(stop = cycle_limit(s, params, targets))) {
       ++s.cycle;
       s.best_score_before = targets.score(s.best);
+      s.best_q_before = s.best_q;
+      s.best_angle_before = s.best_angle;
       // Resolution first, so that smoothing works on the triangles that will stay.
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
@@ -219,7 +236,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         // Vertices at the end of their travel budget go only that far; the cycle then ends,
         // so that ED brings them back onto the edge (coarse meshes, whose smoothing moves
         // exceed D, still improve, a budget per cycle).
-        const bool at_budget = run.limit_to_capture(step_targets) > 0;
+        const bool at_budget = run.limit_to_capture(step_targets, smoothing) > 0;
         const StepRow row = run.apply(smoothing, &step_targets);
         if (at_budget) break;
         // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
@@ -231,6 +248,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       }
       run.apply(Operation::EdgeDetection);
       s.last = run.apply(Operation::EdgeSwap);
+      s.best_q = std::max(s.best_q, s.last.mean_q_area);
+      s.best_angle = std::max(s.best_angle, s.last.min_angle_deg);
       if (targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best = run.mesh();

@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
 
@@ -72,7 +73,10 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
     case Operation::CentroidSmoothing:
     case Operation::LaplacianSmoothing:
     case Operation::TangentialSmoothing: {
-      const auto s = smooth(mesh_, smoothing_params(op), &travel_, targets);
+      const std::vector<Vec3> before = mesh_.positions;
+      const auto s = smooth(mesh_, smoothing_params(op), nullptr, targets);
+      const std::vector<double> off = off_surface(before, mesh_.positions, op);
+      for (std::size_t v = 0; v < off.size(); ++v) travel_[v] += off[v];
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.inverted = s.inverted;
@@ -119,14 +123,47 @@ std::vector<Vec3> StepRunner::smoothing_targets_for(Operation op) {
   return targets;
 }
 
-int StepRunner::limit_to_capture(std::vector<Vec3>& target) const {
+std::vector<double> StepRunner::off_surface(const std::vector<Vec3>& from,
+                                            const std::vector<Vec3>& to, Operation op) const {
+  std::vector<double> off(from.size(), 0.0);
+  if (op != Operation::TangentialSmoothing) {
+    for (std::size_t v = 0; v < off.size(); ++v) off[v] = norm(to[v] - from[v]);
+    return off;
+  }
+  // S_T moves in the tangent plane: the vertex leaves the surface by the move's normal part
+  // plus the sagitta of its tangential part, t^2 kappa / 2, kappa the largest normal curvature
+  // along the vertex's edges (how fast the normal turns per unit length).
+  Mesh at_start;
+  at_start.positions = from;
+  at_start.triangles = mesh_.triangles;
+  const std::vector<Vec3> normal = vertex_normals(at_start);
+  std::vector<double> kappa(from.size(), 0.0);
+  for (const auto& e : edge_list(at_start)) {
+    const Vec3 d = from[e.b] - from[e.a];
+    const double l2 = dot(d, d);
+    if (!(l2 > 0)) continue;
+    const double k = std::abs(dot(normal[e.b] - normal[e.a], d)) / l2;
+    kappa[e.a] = std::max(kappa[e.a], k);
+    kappa[e.b] = std::max(kappa[e.b], k);
+  }
+  for (std::size_t v = 0; v < off.size(); ++v) {
+    const Vec3 move = to[v] - from[v];
+    const double along = std::abs(dot(move, normal[v]));
+    const double tangential2 = std::max(0.0, dot(move, move) - along * along);
+    off[v] = std::min(norm(move), along + 0.5 * tangential2 * kappa[v]);
+  }
+  return off;
+}
+
+int StepRunner::limit_to_capture(std::vector<Vec3>& target, Operation op) const {
   const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
+  const std::vector<double> off = off_surface(mesh_.positions, target, op);
   int limited = 0;
   for (std::size_t v = 0; v < target.size(); ++v) {
-    const Vec3 move = target[v] - mesh_.positions[v];
-    const double length = norm(move), left = std::max(0.0, limit - travel_[v]);
-    if (length > left) {
-      target[v] = mesh_.positions[v] + move * (left / length);
+    const double left = std::max(0.0, limit - travel_[v]);
+    // off(f move) <= f off(move) for f <= 1 (the sagitta grows like f^2): a safe shortening.
+    if (off[v] > left) {
+      target[v] = mesh_.positions[v] + (target[v] - mesh_.positions[v]) * (left / off[v]);
       ++limited;
     }
   }

@@ -24,7 +24,7 @@ class StepRunner {
   // Shortens the moves of the vertices whose travel since the last ED would exceed the region
   // of capture (beyond it the next ED could not find the edge again) to end at that limit.
   // Returns how many were shortened.
-  int limit_to_capture(std::vector<Vec3>& target) const;
+  int limit_to_capture(std::vector<Vec3>& target, Operation op) const;
 
   const Mesh& mesh() const { return mesh_; }
   const std::vector<StepRow>& rows() const { return rows_; }
@@ -32,6 +32,9 @@ class StepRunner {
   const StageSeconds& seconds() const { return seconds_; }
 
  private:
+  // How far each move from `from` to `to` takes a vertex off the edge surface (see .cpp).
+  std::vector<double> off_surface(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
+                                  Operation op) const;
   Mesh mesh_;
   const ScaleSpaceEdgeDetector& ed_;
   const ProtocolParams& params_;
