@@ -107,8 +107,13 @@ TEST_F(Contract, ExitCodeAgreesWithTheWrittenMesh) {
     const bool met = q.q_area.mean >= want_q && q.min_angle_deg.min >= want_angle;
     std::printf("%s: exit %d, q %.4f, min angle %.2f\n", run.c_str(), r.exit_code, q.q_area.mean,
                 q.min_angle_deg.min);
-    if (r.exit_code == 0) EXPECT_TRUE(met);
-    if (r.exit_code == 3) EXPECT_FALSE(met);
+    if (r.exit_code == 0) {
+      EXPECT_TRUE(met);
+    }
+    // With remeshing a mesh can meet both while the resolution has not settled: exit 3 says so.
+    if (r.exit_code == 3 && r.output.find("resolution") == std::string::npos) {
+      EXPECT_FALSE(met);
+    }
   }
 }
 

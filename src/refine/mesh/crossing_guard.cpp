@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
@@ -32,11 +33,10 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
 }
 
 // Triangles binned by the cells their boxes touch, in one compressed array (cell -> its
-// triangles): every position a triangle takes while its corners move between the current and
-// the proposed positions lies in its swept box, so one grid serves every round.
-class SweptGrid {
+// triangles).
+class BoxGrid {
  public:
-  SweptGrid(const std::vector<Box>& boxes, double cell) : cell_(cell) {
+  BoxGrid(const std::vector<Box>& boxes, double cell) : cell_(cell) {
     lo_ = boxes.empty() ? Vec3{} : boxes[0].lo;
     Vec3 hi = lo_;
     for (const Box& b : boxes)
@@ -44,11 +44,10 @@ class SweptGrid {
         lo_[a] = std::min(lo_[a], b.lo[a]), hi[a] = std::max(hi[a], b.hi[a]);
     // At most about 8 cells per triangle overall: a coarser grid for sparse, far-flung meshes.
     const double cells_wanted = 8.0 * static_cast<double>(boxes.size()) + 64;
-    for (;;) {
-      for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>((hi[a] - lo_[a]) / cell_) + 1;
-      if (static_cast<double>(dim_[0]) * dim_[1] * dim_[2] <= cells_wanted) break;
-      cell_ *= 1.5;
-    }
+    // Sized in doubles first: a far-flung vertex must not overflow the integer cell counts.
+    auto cells_along = [&](int a) { return std::floor((hi[a] - lo_[a]) / cell_) + 1; };
+    while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted)) cell_ *= 1.5;
+    for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>(cells_along(a));
     const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
     start_.assign(cells + 1, 0);
     for (const Box& b : boxes) for_cells(b, [&](std::size_t c) { ++start_[c + 1]; });
@@ -67,6 +66,7 @@ class SweptGrid {
       for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
         const int g = entries_[i];
         const Box& other = boxes[g];
+        if (!overlaps(box, other)) continue;
         Vec3 corner;
         for (int a = 0; a < 3; ++a) corner[a] = std::max(box.lo[a], other.lo[a]);
         if (cell_of(corner) == c) fn(g);
@@ -98,6 +98,29 @@ class SweptGrid {
 
 }  // namespace
 
+int count_self_intersections(const Mesh& mesh) {
+  const std::size_t nt = mesh.triangles.size();
+  if (nt == 0) return 0;
+  std::vector<Box> boxes(nt);
+  double edge_sum = 0;
+  for (std::size_t f = 0; f < nt; ++f) {
+    boxes[f] = box_of(mesh.positions, mesh.triangles[f]);
+    edge_sum += norm(mesh.positions[mesh.triangles[f][1]] - mesh.positions[mesh.triangles[f][0]]);
+  }
+  const BoxGrid grid(boxes, std::max(edge_sum / static_cast<double>(nt), 1e-9));
+  std::vector<int> hits(nt, 0);
+  parallel_for(nt, 0, [&](std::size_t f) {
+    grid.near(boxes[f], boxes, [&](int g) {
+      if (g > static_cast<int>(f) &&
+          triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]))
+        ++hits[f];
+    });
+  });
+  int total = 0;
+  for (int h : hits) total += h;
+  return total;
+}
+
 CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>& target,
                                             int threads, std::vector<char>* held) {
   CrossingGuardStats stats;
@@ -111,40 +134,40 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
                                  target[v].z == from[v].z));
   if (!any || nt == 0) return stats;
   const std::vector<Vec3> proposed = target;
-  std::vector<Box> swept(nt);
   std::vector<char> moving(nt, 0);
   double edge_sum = 0;
   for (std::size_t f = 0; f < nt; ++f) {
     const Triangle& t = mesh.triangles[f];
-    Box a = box_of(from, t);
-    const Box b = box_of(proposed, t);
-    for (int k = 0; k < 3; ++k)
-      a.lo[k] = std::min(a.lo[k], b.lo[k]), a.hi[k] = std::max(a.hi[k], b.hi[k]);
-    swept[f] = a;
     moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
     edge_sum += norm(from[t[1]] - from[t[0]]);
   }
-  // Two mean edge lengths: a triangle's box touches a few cells, a cell holds a few dozen.
-  const SweptGrid grid(swept, std::max(2 * edge_sum / static_cast<double>(nt), 1e-9));
+  // One mean edge length: a triangle's box touches a few cells, a cell holds a dozen.
+  const double cell = std::max(edge_sum / static_cast<double>(nt), 1e-9);
   std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
   std::vector<std::vector<int>> vertex_faces;
+  std::vector<Box> current;  // every triangle's box at the positions of this round
   while (!check.empty()) {
     ++stats.rounds;
     std::vector<std::vector<int>> partners(check.size());
     std::vector<char> in_check(nt, 0);
     for (int f : check) in_check[f] = 1;
+    // The boxes at this round's positions, binned afresh: a grid of the boxes swept by whole
+    // moves (ED's reach D is several edges) would pair far more triangles than ever meet.
+    if (current.empty()) current.resize(nt);
+    parallel_for(nt, threads,
+                 [&](std::size_t f) { current[f] = box_of(target, mesh.triangles[f]); });
+    const BoxGrid grid(current, cell);
     parallel_for(check.size(), threads, [&](std::size_t i) {
       const int f = check[i];
       const Triangle& s = mesh.triangles[f];
-      const Box now = box_of(target, s);
-      grid.near(swept[f], swept, [&](int g) {
+      const Box& now = current[f];
+      grid.near(now, current, [&](int g) {
         // A pair of triangles both under test is tested once, by the lower number.
         if (g == f || (in_check[g] && g < f)) return;
         const Triangle& t = mesh.triangles[g];
-        if (!overlaps(now, box_of(target, t))) return;
         if (triangles_cross(target, s, t) && !triangles_cross(from, s, t)) partners[i].push_back(g);
       });
     });
@@ -197,11 +220,14 @@ namespace refine {
 struct TriangleIndex::Cells {
   double size = 1;
   Vec3 lo;
+  long long dim[3] = {1, 1, 1};
   std::unordered_map<std::uint64_t, std::vector<int>> faces;
   template <class Fn>
   void for_cells(const Box& b, Fn&& fn) const {
+    // Clamped to the grid (never wrapped): a point outside it belongs to the border cell.
     auto cell = [&](double x, int a) {
-      return static_cast<std::uint64_t>(std::max(0.0, (x - lo[a]) / size)) & 0x1fffff;
+      return static_cast<std::uint64_t>(
+          std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1));
     };
     for (std::uint64_t i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
       for (std::uint64_t j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
@@ -217,11 +243,21 @@ TriangleIndex::TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> 
       cells_(new Cells) {
   double edge_sum = 0;
   cells_->lo = positions_.empty() ? Vec3{} : positions_[0];
+  Vec3 hi = cells_->lo;
   for (const Vec3& p : positions_)
-    for (int a = 0; a < 3; ++a) cells_->lo[a] = std::min(cells_->lo[a], p[a]);
+    for (int a = 0; a < 3; ++a)
+      cells_->lo[a] = std::min(cells_->lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
   for (const Triangle& t : triangles_) edge_sum += norm(positions_[t[1]] - positions_[t[0]]);
   cells_->size = std::max(
       2 * edge_sum / static_cast<double>(std::max<std::size_t>(1, triangles_.size())), 1e-9);
+  // At most about 8 cells per triangle over the mesh's box, so that one huge triangle (or a
+  // far vertex) cannot make a triangle touch billions of cells.
+  const double cells_wanted = 8.0 * static_cast<double>(triangles_.size()) + 64;
+  auto cells_along = [&](int a) { return std::floor((hi[a] - cells_->lo[a]) / cells_->size) + 1; };
+  while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted &&
+           std::max({cells_along(0), cells_along(1), cells_along(2)}) < (1 << 21)))
+    cells_->size *= 1.5;
+  for (int a = 0; a < 3; ++a) cells_->dim[a] = static_cast<long long>(cells_along(a));
   cells_->faces.reserve(triangles_.size());
   for (std::size_t f = 0; f < triangles_.size(); ++f)
     cells_->for_cells(box_of(positions_, triangles_[f]), [&](std::uint64_t key) {

@@ -8,7 +8,6 @@
 
 #include "refine/core/errors.h"
 #include "refine/mesh/topology.h"
-#include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
 namespace {
@@ -30,8 +29,10 @@ void validate_mesh(const Mesh& mesh, const std::string& source) {
   const int n = static_cast<int>(mesh.positions.size());
   if (mesh.triangles.size() < 4) throw InvalidInput(source + ": fewer than 4 triangles");
   for (int v = 0; v < n; ++v)
-    if (!is_finite(mesh.positions[v]))
-      throw InvalidInput(source + ": vertex " + std::to_string(v) + " is not finite");
+    if (!is_finite(mesh.positions[v]) || std::abs(mesh.positions[v].x) > 1e12 ||
+        std::abs(mesh.positions[v].y) > 1e12 || std::abs(mesh.positions[v].z) > 1e12)
+      throw InvalidInput(source + ": vertex " + std::to_string(v) +
+                         " is not finite or beyond 1e12 mm");
   std::vector<std::pair<std::array<int, 3>, std::size_t>> sorted_corners;
   sorted_corners.reserve(mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
@@ -197,43 +198,6 @@ int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_
   for (std::size_t f = 0; f < now.size() && f < normals_before.size(); ++f)
     if (!folded_before[f] && dot(now[f], normals_before[f]) < 0) ++inverted;
   return inverted;
-}
-
-int count_self_intersections(const Mesh& mesh) {
-  if (mesh.triangles.empty()) return 0;
-  Vec3 lo = mesh.positions[0], hi = lo;
-  double mean_edge = 0;
-  for (const auto& p : mesh.positions)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
-  for (const auto& t : mesh.triangles)
-    mean_edge += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
-  mean_edge /= static_cast<double>(mesh.triangles.size());
-  const double cell = std::max(mean_edge * 2, 1e-9);
-  auto cell_of = [&](double x, int a) { return static_cast<long long>((x - lo[a]) / cell); };
-  std::unordered_map<long long, std::vector<int>> grid;
-  const long long dim =
-      static_cast<long long>((std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z})) / cell) + 2;
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    Vec3 a = mesh.positions[mesh.triangles[f][0]], b = a;
-    for (int c : mesh.triangles[f])
-      for (int k = 0; k < 3; ++k)
-        a[k] = std::min(a[k], mesh.positions[c][k]), b[k] = std::max(b[k], mesh.positions[c][k]);
-    for (long long i = cell_of(a.x, 0); i <= cell_of(b.x, 0); ++i)
-      for (long long j = cell_of(a.y, 1); j <= cell_of(b.y, 1); ++j)
-        for (long long k = cell_of(a.z, 2); k <= cell_of(b.z, 2); ++k)
-          grid[(i * dim + j) * dim + k].push_back(static_cast<int>(f));
-  }
-  std::vector<std::pair<int, int>> hits;
-  for (const auto& [key, faces] : grid) {
-    for (std::size_t x = 0; x < faces.size(); ++x)
-      for (std::size_t y = x + 1; y < faces.size(); ++y) {
-        const Triangle &s = mesh.triangles[faces[x]], &t = mesh.triangles[faces[y]];
-        if (triangles_cross(mesh.positions, s, t))
-          hits.emplace_back(std::min(faces[x], faces[y]), std::max(faces[x], faces[y]));
-      }
-  }
-  std::sort(hits.begin(), hits.end());
-  return static_cast<int>(std::unique(hits.begin(), hits.end()) - hits.begin());
 }
 
 }  // namespace refine

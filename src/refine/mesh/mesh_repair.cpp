@@ -9,12 +9,13 @@
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 
 namespace refine {
 namespace {
 
-// Zero area, as validate_mesh defines it: twice the area below 1e-6 of the longest edge
-// squared (a corner angle under about 1e-6 rad).
+// Zero area, as validate_mesh defines it: twice the area below 1e-12 of the longest edge
+// squared (a corner angle under about 1e-12 rad).
 bool degenerate(const Mesh& m, const Triangle& t) {
   const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
   const double longest2 = std::max({sqrnorm(b - a), sqrnorm(c - b), sqrnorm(a - c)});
@@ -138,23 +139,45 @@ std::uint64_t edge_key(int a, int b) {
          static_cast<std::uint32_t>(std::max(a, b));
 }
 
-// Triangles on each undirected edge.
-std::unordered_map<std::uint64_t, std::vector<int>> edge_faces(const Mesh& m) {
-  std::unordered_map<std::uint64_t, std::vector<int>> faces;
-  faces.reserve(m.triangles.size() * 2);
-  for (std::size_t f = 0; f < m.triangles.size(); ++f)
-    for (int c = 0; c < 3; ++c)
-      faces[edge_key(m.triangles[f][c], m.triangles[f][(c + 1) % 3])].push_back(
-          static_cast<int>(f));
-  return faces;
-}
+// Triangles on each undirected edge, as one sorted array (a hash map of vectors costs ten
+// times as much on a 400k-triangle mesh).
+class EdgeFaces {
+ public:
+  explicit EdgeFaces(const Mesh& m) {
+    entries_.reserve(3 * m.triangles.size());
+    for (std::size_t f = 0; f < m.triangles.size(); ++f)
+      for (int c = 0; c < 3; ++c)
+        entries_.push_back(
+            {edge_key(m.triangles[f][c], m.triangles[f][(c + 1) % 3]), static_cast<int>(f)});
+    std::sort(entries_.begin(), entries_.end());
+  }
+  // The triangles on edge (a, b), in increasing order: how many, and the first two.
+  struct On {
+    int count = 0, first = -1, second = -1;
+  };
+  On on(int a, int b) const {
+    const std::uint64_t key = edge_key(a, b);
+    auto it =
+        std::lower_bound(entries_.begin(), entries_.end(), std::pair<std::uint64_t, int>{key, -1});
+    On out;
+    for (; it != entries_.end() && it->first == key; ++it) {
+      if (out.count == 0) out.first = it->second;
+      if (out.count == 1) out.second = it->second;
+      ++out.count;
+    }
+    return out;
+  }
+
+ private:
+  std::vector<std::pair<std::uint64_t, int>> entries_;
+};
 
 // Around every vertex, triangles are one fan when they connect through edges of exactly two
 // triangles. Every fan after the first gets a copy of the vertex: a vertex joining two cones
 // becomes two vertices, and an edge on three or more triangles comes apart into sheets (each
 // fan holds at most two of its triangles).
 int split_fans(Mesh& m) {
-  const auto faces = edge_faces(m);
+  const EdgeFaces faces(m);
   std::vector<std::vector<int>> around(m.positions.size());
   for (std::size_t f = 0; f < m.triangles.size(); ++f)
     for (int c : m.triangles[f]) around[c].push_back(static_cast<int>(f));
@@ -174,8 +197,8 @@ int split_fans(Mesh& m) {
     for (int f : fs)
       for (int w : m.triangles[f]) {
         if (w == v) continue;
-        const auto& on = faces.at(edge_key(v, w));
-        if (on.size() == 2) parent[root(parent, local(on[0]))] = root(parent, local(on[1]));
+        const auto on = faces.on(v, w);
+        if (on.count == 2) parent[root(parent, local(on.first))] = root(parent, local(on.second));
       }
     std::unordered_map<int, int> copy_of_root;
     for (std::size_t i = 0; i < fs.size(); ++i) {
@@ -256,14 +279,21 @@ void orient_closed_components(Mesh& m, const std::vector<std::vector<int>>& clos
       volume6[c] = -volume6[c];
     }
   }
+  // Inside another when most of five corners spread over it are (components that cross
+  // each other are not nested, whatever one corner says).
+  constexpr std::size_t kSamples = 5;
   std::vector<int> depth(n, 0);
   for (std::size_t c = 0; c < n; ++c) {
-    const Vec3 p = m.positions[m.triangles[closed[c][0]][0]];
     for (std::size_t d = 0; d < n; ++d) {
       if (d == c || volume6[d] <= volume6[c]) continue;
-      bool inside_box = true;
-      for (int a = 0; a < 3; ++a) inside_box = inside_box && p[a] >= lo[d][a] && p[a] <= hi[d][a];
-      if (inside_box && winding_number(m, closed[d], p) > 0.5) ++depth[c];
+      std::size_t inside = 0;
+      for (std::size_t k = 0; k < kSamples; ++k) {
+        const Vec3 p = m.positions[m.triangles[closed[c][k * closed[c].size() / kSamples]][0]];
+        bool in_box = true;
+        for (int a = 0; a < 3; ++a) in_box = in_box && p[a] >= lo[d][a] && p[a] <= hi[d][a];
+        inside += in_box && winding_number(m, closed[d], p) > 0.5;
+      }
+      depth[c] += inside * 2 > kSamples;
     }
   }
   for (std::size_t c = 0; c < n; ++c) {
@@ -275,9 +305,11 @@ void orient_closed_components(Mesh& m, const std::vector<std::vector<int>>& clos
 }
 
 // Orients every component like its first triangle (breadth first across edges of two
-// triangles), then turns closed components outward. Returns the component of each triangle.
-std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) {
-  const auto faces = edge_faces(m);
+// triangles). Returns the component of each triangle; `closed` receives, per component,
+// whether it has no boundary.
+std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source,
+                        std::vector<char>& closed_component) {
+  const EdgeFaces faces(m);
   const std::size_t nt = m.triangles.size();
   std::vector<int> component(nt, -1);
   int components = 0;
@@ -287,7 +319,6 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) 
       if (t[c] == a && t[(c + 1) % 3] == b) return true;
     return false;
   };
-  std::vector<std::vector<int>> closed_faces;
   for (std::size_t seed = 0; seed < nt; ++seed) {
     if (component[seed] >= 0) continue;
     const int id = components++;
@@ -298,12 +329,12 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) 
       const int f = queue[q];
       for (int c = 0; c < 3; ++c) {
         const int a = m.triangles[f][c], b = m.triangles[f][(c + 1) % 3];
-        const auto& on = faces.at(edge_key(a, b));
-        if (on.size() != 2) {
+        const auto on = faces.on(a, b);
+        if (on.count != 2) {
           closed = false;
           continue;
         }
-        const int g = on[0] == f ? on[1] : on[0];
+        const int g = on.first == f ? on.second : on.first;
         const bool agrees = has_directed(g, b, a);
         if (component[g] < 0) {
           component[g] = id;
@@ -319,28 +350,65 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source) 
         }
       }
     }
-    if (closed) closed_faces.push_back(std::move(queue));
+    closed_component.push_back(closed);
   }
-  orient_closed_components(m, closed_faces, stats);
   return component;
 }
 
-void drop_small_components(Mesh& m, const std::vector<int>& component, int min_triangles,
-                           RepairStats& stats) {
+// Returns the component of each surviving triangle.
+std::vector<int> drop_small_components(Mesh& m, const std::vector<int>& component,
+                                       int min_triangles, RepairStats& stats) {
   const int n = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
   std::vector<int> size(n, 0);
   for (int c : component) ++size[c];
   const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
   std::vector<Triangle> kept;
+  std::vector<int> kept_component;
   for (std::size_t f = 0; f < m.triangles.size(); ++f) {
     const int c = component[f];
-    if (c == largest || size[c] >= min_triangles)
+    if (c == largest || size[c] >= min_triangles) {
       kept.push_back(m.triangles[f]);
-    else
+      kept_component.push_back(c);
+    } else {
       ++stats.dropped_component_triangles;
+    }
   }
   for (int c = 0; c < n; ++c) stats.dropped_components += c != largest && size[c] < min_triangles;
   m.triangles = std::move(kept);
+  return kept_component;
+}
+
+bool has_coincident_vertices(const Mesh& m) {
+  std::vector<Vec3> p = m.positions;
+  std::sort(p.begin(), p.end(), [](const Vec3& a, const Vec3& b) {
+    return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
+  });
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (p[i].x == p[i - 1].x && p[i].y == p[i - 1].y && p[i].z == p[i - 1].z) return true;
+  return false;
+}
+
+// The component of every triangle (numbered in order of first appearance, as orient does)
+// and, per component, whether it is closed; for a mesh that is a manifold already.
+std::vector<int> triangle_components(const Mesh& m, std::vector<char>& closed) {
+  const int n = static_cast<int>(m.positions.size());
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const Triangle& t : m.triangles) {
+    parent[root(parent, t[0])] = root(parent, t[1]);
+    parent[root(parent, t[1])] = root(parent, t[2]);
+  }
+  std::vector<int> id(n, -1), component(m.triangles.size());
+  int next = 0;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    const int r = root(parent, m.triangles[f][0]);
+    if (id[r] < 0) id[r] = next++;
+    component[f] = id[r];
+  }
+  closed.assign(next, 1);
+  for (const auto& e : edge_list(m))
+    if (e.face_count == 1) closed[id[root(parent, e.a)]] = 0;
+  return component;
 }
 
 }  // namespace
@@ -376,35 +444,62 @@ std::string RepairStats::summary() const {
 
 RepairStats repair_mesh(Mesh& m, const RepairParams& params, const std::string& source) {
   RepairStats stats;
-  const int n = static_cast<int>(m.positions.size());
-  for (int v = 0; v < n; ++v)
-    if (!is_finite(m.positions[v]))
-      throw InvalidInput(source + ": vertex " + std::to_string(v) + " is not finite");
   for (std::size_t f = 0; f < m.triangles.size(); ++f)
     for (int c : m.triangles[f])
-      if (c < 0 || c >= n)
+      if (c < 0 || c >= static_cast<int>(m.positions.size()))
         throw InvalidInput(source + ": triangle " + std::to_string(f) + " has a bad index");
   if (m.triangles.empty()) throw InvalidInput(source + ": the mesh has no triangles");
-  {
-    std::vector<char> used(n, 0);
-    for (const Triangle& t : m.triangles)
-      for (int c : t) used[c] = 1;
-    stats.dropped_unreferenced = static_cast<int>(std::count(used.begin(), used.end(), 0));
+  // Unused vertices first: a stray one far away (or not finite) must not set the welding
+  // tolerance or fail the mesh.
+  stats.dropped_unreferenced = remove_unreferenced_vertices(m);
+  const int n = static_cast<int>(m.positions.size());
+  for (int v = 0; v < n; ++v)
+    if (!is_finite(m.positions[v]) || std::abs(m.positions[v].x) > 1e12 ||
+        std::abs(m.positions[v].y) > 1e12 || std::abs(m.positions[v].z) > 1e12)
+      throw InvalidInput(source + ": vertex " + std::to_string(v) +
+                         " is not finite or beyond 1e12 mm");
+  // A consistently oriented 2-manifold without coincident vertices needs only the steps on
+  // whole components (specks, orientation of closed ones): one validation, as --strict costs.
+  bool valid = !has_coincident_vertices(m);
+  if (valid) {
+    try {
+      validate_mesh(m, source);
+    } catch (const InvalidInput&) {
+      valid = false;
+    }
   }
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  stats.merged_vertices = weld_coincident(m, params.merge_tolerance, parent);
-  stats.dropped_repeated = relabel(m, parent);
-  stats.collapsed_degenerate = collapse_degenerates(m, parent, stats.dropped_repeated);
-  stats.dropped_duplicates = drop_duplicates(m);
-  remove_unreferenced_vertices(m);  // the welded ones and those no triangle used
-  if (m.triangles.size() < 4)
-    throw InvalidInput(source + ": fewer than 4 triangles are left after removing degenerate ones");
-  stats.split_vertices = split_fans(m);
-  const std::vector<int> component = orient(m, stats, source);
-  drop_small_components(m, component, params.min_component_triangles, stats);
+  std::vector<char> closed;
+  std::vector<int> component;
+  if (valid) {
+    component = triangle_components(m, closed);
+  } else {
+    std::vector<int> parent(n);
+    std::iota(parent.begin(), parent.end(), 0);
+    stats.merged_vertices = weld_coincident(m, params.merge_tolerance, parent);
+    stats.dropped_repeated = relabel(m, parent);
+    stats.collapsed_degenerate = collapse_degenerates(m, parent, stats.dropped_repeated);
+    stats.dropped_duplicates = drop_duplicates(m);
+    remove_unreferenced_vertices(m);  // the welded ones and those no triangle used
+    if (m.triangles.size() < 4)
+      throw InvalidInput(source +
+                         ": fewer than 4 triangles are left after removing degenerate ones");
+    stats.split_vertices = split_fans(m);
+    component = orient(m, stats, source, closed);
+  }
+  // Specks go before the nesting test, which compares every pair of closed components.
+  const std::vector<int> kept =
+      drop_small_components(m, component, params.min_component_triangles, stats);
+  {
+    std::vector<std::vector<int>> faces_of(closed.size());
+    for (std::size_t f = 0; f < kept.size(); ++f)
+      if (closed[kept[f]]) faces_of[kept[f]].push_back(static_cast<int>(f));
+    std::vector<std::vector<int>> closed_faces;
+    for (auto& f : faces_of)
+      if (!f.empty()) closed_faces.push_back(std::move(f));
+    orient_closed_components(m, closed_faces, stats);
+  }
   remove_unreferenced_vertices(m);  // those of the dropped components
-  validate_mesh(m, source + " (after repair)");
+  if (!valid) validate_mesh(m, source + " (after repair)");
   return stats;
 }
 

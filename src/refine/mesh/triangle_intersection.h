@@ -26,6 +26,22 @@ inline bool segment_hits_triangle(const Vec3& p, const Vec3& q, const Vec3& a, c
 // exactly when the edge of one opposite v meets the other (the intersection is a segment
 // from v whose far end lies on such an edge). Disjoint ones cross when any edge of either
 // meets the other.
+// Is every corner of t not in s strictly on one side of s's plane? Then t meets that plane
+// at most in the corners they share, and the two cannot cross (Moeller's first rejection).
+template <class Positions>
+bool one_side_of_plane(const Positions& P, const Triangle& s, const Triangle& t) {
+  const Vec3 n = cross(P[s[1]] - P[s[0]], P[s[2]] - P[s[0]]);
+  int above = 0, below = 0;
+  for (int c : t) {
+    if (c == s[0] || c == s[1] || c == s[2]) continue;
+    const double d = dot(P[c] - P[s[0]], n);
+    above += d > 0;
+    below += d < 0;
+    if (!(d > 0) && !(d < 0)) return false;  // on the plane (or NaN): decide the long way
+  }
+  return above == 0 || below == 0;
+}
+
 template <class Positions>
 bool triangles_cross(const Positions& P, const Triangle& s, const Triangle& t) {
   int shared = 0, sv = -1, tv = -1;
@@ -33,6 +49,7 @@ bool triangles_cross(const Positions& P, const Triangle& s, const Triangle& t) {
     for (int j = 0; j < 3; ++j)
       if (s[i] == t[j]) ++shared, sv = i, tv = j;
   if (shared >= 2) return false;
+  if (one_side_of_plane(P, s, t) || one_side_of_plane(P, t, s)) return false;
   if (shared == 1)
     return segment_hits_triangle(P[s[(sv + 1) % 3]], P[s[(sv + 2) % 3]], P[t[0]], P[t[1]],
                                  P[t[2]]) ||

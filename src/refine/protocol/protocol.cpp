@@ -218,6 +218,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     std::optional<std::string> stop;
     while (!(stop = targets_met_on_best(s, targets)) && !(stop = cycle_limit(s, params, targets))) {
       ++s.cycle;
+      bool settled_now = false;
       s.best_score_before = targets.score(s.best);
       s.best_q_before = s.best_q;
       s.best_angle_before = s.best_angle;
@@ -225,7 +226,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
-        s.resolution_settled = s.resolution_settled || (rm_step_quiet(rm) && previous_rm_quiet);
+        settled_now = !s.resolution_settled && rm_step_quiet(rm) && previous_rm_quiet;
+        s.resolution_settled = s.resolution_settled || settled_now;
         previous_rm_quiet = rm_step_quiet(rm);
       }
       double score_before = targets.score(run.rows().back());
@@ -250,11 +252,15 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       s.last = run.apply(Operation::EdgeSwap);
       s.best_q = std::max(s.best_q, s.last.mean_q_area);
       s.best_angle = std::max(s.best_angle, s.last.min_angle_deg);
-      if (targets.score(s.last) > targets.score(s.best)) {
+      // With remeshing, the meshes from before the resolution settled are not at the asked
+      // resolution: the first cycle end after it starts the choice afresh.
+      if (settled_now || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best = run.mesh();
       }
-      if ((stop = targets_met_on_best(s, targets)) || (stop = plateau(s, params, targets))) break;
+      if ((stop = targets_met_on_best(s, targets)) ||
+          (!settled_now && (stop = plateau(s, params, targets))))
+        break;
     }
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && (!s.remeshing || s.resolution_settled);
