@@ -1,10 +1,15 @@
 // What the README and the exit codes promise, checked by running the binary as users and
 // other programs (3D Slicer, schedulers) run it.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
+#include "refine/core/atomic_file.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
@@ -166,4 +171,46 @@ TEST_F(Contract, ReportKeepsFullPrecisionAndPathsStayApart) {
       run_refine_mesh(vol() + " " + mesh() + " -o " + dir_ + "/x.off --report " + mesh());
   EXPECT_EQ(onto_input.exit_code, 1) << onto_input.output;
   EXPECT_NE(read_text(mesh()).find("OFF"), std::string::npos);  // the input is untouched
+}
+
+// SIGTERM while an output is being written: exit 143 at once, the temporary file removed, the
+// existing output untouched. The parent signals the child as soon as the temporary file exists.
+TEST_F(Contract, TerminationDuringAWriteLeavesNoTemporaryFile) {
+  const std::string sub = dir_ + "/signal";
+  std::filesystem::create_directories(sub);
+  const std::string out = sub + "/kept.off";
+  write_text(out, "previous result\n");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    remove_temporary_files_on_signals();
+    write_file_atomically(out, [](std::ostream& o) {
+      const std::string block(1 << 20, 'x');
+      for (int i = 0; i < 400; ++i) o << block;  // 400 MB: the write takes a while
+    });
+    ::_exit(0);
+  }
+  bool seen = false;
+  for (int i = 0; i < 60000 && !seen; ++i) {
+    for (const auto& entry : std::filesystem::directory_iterator(sub))
+      seen |= entry.path().filename().string().find(".tmp") != std::string::npos;
+    if (!seen) ::usleep(1000);
+  }
+  ::kill(child, SIGTERM);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(seen) << "the temporary file never appeared";
+  ASSERT_TRUE(WIFEXITED(status)) << "killed instead of exiting by itself";
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  EXPECT_EQ(read_text(out), "previous result\n");
+  for (const auto& entry : std::filesystem::directory_iterator(sub))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+// The temporary name does not grow with the output's: a 250-character name works.
+TEST_F(Contract, LongOutputNamesWork) {
+  const std::string out = dir_ + "/" + std::string(246, 'n') + ".off";
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ES -q -o " + out);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(file_exists(out));
 }

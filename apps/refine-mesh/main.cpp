@@ -11,6 +11,7 @@
 
 #include "input_mesh.h"
 #include "progress.h"
+#include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/core/parallel.h"
@@ -275,6 +276,7 @@ int run(const RunConfig& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  remove_temporary_files_on_signals();
   RunConfig config;
   if (const auto code = parse_command_line(argc, argv, config)) return *code;
   try {

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -14,6 +16,21 @@
 
 namespace refine {
 namespace {
+
+// The temporary file being written, for the signal handler: unlink() is async-signal-safe.
+char pending_tmp[PATH_MAX];
+volatile std::sig_atomic_t pending = 0;
+
+extern "C" void remove_pending_and_exit(int sig) {
+  if (pending) ::unlink(pending_tmp);
+  ::_exit(128 + sig);
+}
+
+void set_pending(const std::string& tmp) {
+  pending = 0;
+  std::snprintf(pending_tmp, sizeof pending_tmp, "%s", tmp.c_str());
+  pending = 1;
+}
 
 void write_all(int fd, const std::string& bytes, const std::string& path) {
   std::size_t done = 0;
@@ -41,10 +58,13 @@ void write_file_atomically(const std::string& path,
   const std::filesystem::path target(path);
   std::filesystem::path dir = target.parent_path();
   if (dir.empty()) dir = ".";
-  std::string tmpl = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
-  const int fd = ::mkstemp(tmpl.data());
+  // A short name of its own, so that it fits wherever the target's name does.
+  std::string tmpl = (dir / ".refine-mesh-XXXXXX.tmp").string();
+  const int fd = ::mkstemps(tmpl.data(), 4);
   if (fd < 0)
     throw IoError(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
+  set_pending(tmpl);
+  bool open = true;
   try {
     write_all(fd, bytes, path);
     if (::fsync(fd) != 0) throw IoError(path + ": cannot flush to disk: " + std::strerror(errno));
@@ -52,19 +72,34 @@ void write_file_atomically(const std::string& path,
     if (::fstat(fd, &st) != 0 || static_cast<std::size_t>(st.st_size) != bytes.size())
       throw IoError(path + ": written size does not match (disk full?)");
     ::fchmod(fd, 0644);
-    if (::close(fd) != 0) {
-      throw IoError(path + ": cannot close: " + std::strerror(errno));
-    }
+    open = false;  // close() is called once, whatever it returns
+    if (::close(fd) != 0) throw IoError(path + ": cannot close: " + std::strerror(errno));
   } catch (...) {
-    ::close(fd);
+    if (open) ::close(fd);
     std::remove(tmpl.c_str());
+    pending = 0;
     throw;
   }
   if (std::rename(tmpl.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(tmpl.c_str());
+    pending = 0;
     throw IoError(path + ": cannot replace: " + why);
   }
+  pending = 0;
+  // The rename itself reaches the disk only with the directory.
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+void remove_temporary_files_on_signals() {
+  struct sigaction action {};
+  action.sa_handler = remove_pending_and_exit;
+  sigemptyset(&action.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &action, nullptr);
 }
 
 }  // namespace refine

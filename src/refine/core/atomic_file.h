@@ -13,4 +13,8 @@ namespace refine {
 void write_file_atomically(const std::string& path,
                            const std::function<void(std::ostream&)>& write);
 
+// SIGINT, SIGTERM and SIGHUP end the process at once with 128 + the signal (130, 143, 129),
+// removing a temporary file being written; existing outputs stay as they were.
+void remove_temporary_files_on_signals();
+
 }  // namespace refine
