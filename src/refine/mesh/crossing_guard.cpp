@@ -1,6 +1,7 @@
 #include "refine/mesh/crossing_guard.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <unordered_map>
 
@@ -217,22 +218,51 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
 
 namespace refine {
 
+// A dense grid of linked lists in one array: no allocation per cell (a hash map of vectors
+// cost 36 s for the first coarsening pass of a 1.9M-vertex iso-surface).
 struct TriangleIndex::Cells {
   double size = 1;
   Vec3 lo;
   long long dim[3] = {1, 1, 1};
-  std::unordered_map<std::uint64_t, std::vector<int>> faces;
+  std::vector<int> head;                     // per cell: its newest entry, or -1
+  std::vector<std::pair<int, int>> entries;  // (face, next entry of the same cell)
+  // Per face, the cell range it was last registered in: a face that changes is added only to
+  // the cells it did not hold already (ES and RM change the same faces over and over).
+  std::vector<std::array<long long, 6>> range;
+  std::array<long long, 6> range_of(const Box& b) const {
+    auto cell = [&](double x, int a) {
+      return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
+    };
+    return {cell(b.lo.x, 0), cell(b.hi.x, 0), cell(b.lo.y, 1),
+            cell(b.hi.y, 1), cell(b.lo.z, 2), cell(b.hi.z, 2)};
+  }
+  void register_face(int face, const Box& b) {
+    const auto r = range_of(b);
+    if (face >= static_cast<int>(range.size())) range.resize(face + 1, {1, 0, 1, 0, 1, 0});
+    const auto& old = range[face];
+    for (long long k = r[4]; k <= r[5]; ++k)
+      for (long long j = r[2]; j <= r[3]; ++j)
+        for (long long i = r[0]; i <= r[1]; ++i) {
+          const bool held = i >= old[0] && i <= old[1] && j >= old[2] && j <= old[3] &&
+                            k >= old[4] && k <= old[5];
+          if (!held) add(static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i), face);
+        }
+    range[face] = r;
+  }
+  void add(std::size_t cell, int face) {
+    entries.push_back({face, head[cell]});
+    head[cell] = static_cast<int>(entries.size() - 1);
+  }
   template <class Fn>
   void for_cells(const Box& b, Fn&& fn) const {
     // Clamped to the grid (never wrapped): a point outside it belongs to the border cell.
     auto cell = [&](double x, int a) {
-      return static_cast<std::uint64_t>(
-          std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1));
+      return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
     };
-    for (std::uint64_t i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
-      for (std::uint64_t j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
-        for (std::uint64_t k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
-          fn((i << 42) | (j << 21) | k);
+    for (long long k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
+      for (long long j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
+        for (long long i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
+          fn(static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i));
   }
 };
 
@@ -252,31 +282,56 @@ TriangleIndex::TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> 
       2 * edge_sum / static_cast<double>(std::max<std::size_t>(1, triangles_.size())), 1e-9);
   // At most about 8 cells per triangle over the mesh's box, so that one huge triangle (or a
   // far vertex) cannot make a triangle touch billions of cells.
-  const double cells_wanted = 8.0 * static_cast<double>(triangles_.size()) + 64;
+  const double cells_wanted = 4.0 * static_cast<double>(triangles_.size()) + 64;
   auto cells_along = [&](int a) { return std::floor((hi[a] - cells_->lo[a]) / cells_->size) + 1; };
   while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted &&
            std::max({cells_along(0), cells_along(1), cells_along(2)}) < (1 << 21)))
     cells_->size *= 1.5;
   for (int a = 0; a < 3; ++a) cells_->dim[a] = static_cast<long long>(cells_along(a));
-  cells_->faces.reserve(triangles_.size());
+  cells_->head.assign(static_cast<std::size_t>(cells_->dim[0] * cells_->dim[1] * cells_->dim[2]),
+                      -1);
+  cells_->entries.reserve(4 * triangles_.size());
   for (std::size_t f = 0; f < triangles_.size(); ++f)
-    cells_->for_cells(box_of(positions_, triangles_[f]), [&](std::uint64_t key) {
-      cells_->faces[key].push_back(static_cast<int>(f));
-    });
+    cells_->register_face(static_cast<int>(f), box_of(positions_, triangles_[f]));
 }
 
 TriangleIndex::~TriangleIndex() {
   delete cells_;
 }
 
+bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
+                                const std::vector<int>& skip) const {
+  if (ts.empty()) return false;
+  std::vector<Box> boxes;
+  Box all = box_of(positions_, ts[0]);
+  for (const Triangle& t : ts) {
+    boxes.push_back(box_of(positions_, t));
+    for (int a = 0; a < 3; ++a)
+      all.lo[a] = std::min(all.lo[a], boxes.back().lo[a]),
+      all.hi[a] = std::max(all.hi[a], boxes.back().hi[a]);
+  }
+  bool hit = false;
+  cells_->for_cells(all, [&](std::size_t c) {
+    for (int e = cells_->head[c]; e >= 0 && !hit; e = cells_->entries[e].second) {
+      const int g = cells_->entries[e].first;
+      if (removed_[g]) continue;
+      const Triangle& other = triangles_[g];
+      const Box other_box = box_of(positions_, other);
+      if (!overlaps(all, other_box) || std::find(skip.begin(), skip.end(), g) != skip.end())
+        continue;
+      for (std::size_t i = 0; i < ts.size() && !hit; ++i)
+        hit = overlaps(boxes[i], other_box) && triangles_cross(positions_, ts[i], other);
+    }
+  });
+  return hit;
+}
+
 bool TriangleIndex::crosses_any(const Triangle& t, const std::vector<int>& skip) const {
   const Box box = box_of(positions_, t);
   bool hit = false;
-  cells_->for_cells(box, [&](std::uint64_t key) {
-    if (hit) return;
-    const auto it = cells_->faces.find(key);
-    if (it == cells_->faces.end()) return;
-    for (int g : it->second) {
+  cells_->for_cells(box, [&](std::size_t c) {
+    for (int e = cells_->head[c]; e >= 0 && !hit; e = cells_->entries[e].second) {
+      const int g = cells_->entries[e].first;
       if (removed_[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) continue;
       const Triangle& other = triangles_[g];
       if (!overlaps(box, box_of(positions_, other))) continue;
@@ -300,11 +355,8 @@ void TriangleIndex::replace(int face, const Triangle& t) {
   }
   triangles_[face] = t;
   removed_[face] = 0;
-  // Stale cells of the old corners stay: they only cost a box test.
-  cells_->for_cells(box_of(positions_, t), [&](std::uint64_t key) {
-    auto& list = cells_->faces[key];
-    if (std::find(list.begin(), list.end(), face) == list.end()) list.push_back(face);
-  });
+  // Stale entries of the old corners stay: they only cost a box test.
+  cells_->register_face(face, box_of(positions_, t));
 }
 
 }  // namespace refine

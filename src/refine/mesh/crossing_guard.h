@@ -40,6 +40,8 @@ class TriangleIndex {
 
   // Does `t` cross an indexed triangle other than the faces in `skip`?
   bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
+  // Does any of `ts` cross? One walk over the cells of their common box.
+  bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;
   void replace(int face, const Triangle& t);
   void remove(int face);
   // Moves a vertex; the caller replaces (or skips) every face that uses it.

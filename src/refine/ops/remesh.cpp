@@ -109,15 +109,16 @@ bool collapse_crosses(const HalfEdgeMesh& m, HH h, const Vec3& mid, TriangleInde
   index.move_vertex(from.idx(), mid);
   index.move_vertex(to.idx(), mid);
   const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
-  bool crosses = false;
+  std::vector<Triangle> after;
   for (const VH v : {from, to})
     for (const auto f : m.vf_range(v)) {
-      if (crosses || f == f_left || f == f_right) continue;
+      if (f == f_left || f == f_right) continue;
       Triangle t = corners(m, f);
       for (int& c : t)
         if (c == from.idx()) c = to.idx();
-      crosses = index.crosses_any(t, around);
+      after.push_back(t);
     }
+  const bool crosses = index.crosses_any(after, around);
   index.move_vertex(from.idx(), keep_from);
   index.move_vertex(to.idx(), keep_to);
   return crosses;

@@ -1,9 +1,11 @@
 #include "refine/protocol/mesh_from_scan.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 
 #include "refine/core/errors.h"
+#include "refine/core/log.h"
 #include "refine/mesh/isosurface.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
@@ -29,11 +31,19 @@ Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, Scan
   SmoothingParams sp;
   sp.kind = SmoothingKind::Tangential;
   sp.threads = params.threads;
+  auto log = logger();
   for (int pass = 0; pass < 20; ++pass) {
     const int before = static_cast<int>(m.positions.size());
+    const auto t0 = std::chrono::steady_clock::now();
     remesh_resolution(m, rp);
+    const auto t1 = std::chrono::steady_clock::now();
     swap_edges(m);
+    const auto t2 = std::chrono::steady_clock::now();
     for (int k = 0; k < 3; ++k) smooth(m, sp);
+    const auto t3 = std::chrono::steady_clock::now();
+    auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    log->debug("coarsening pass {}: {} -> {} vertices (RM {:.2f} s, ES {:.2f} s, 3 S_T {:.2f} s)",
+               pass + 1, before, m.positions.size(), secs(t0, t1), secs(t1, t2), secs(t2, t3));
     ++s.coarsening_passes;
     if (std::abs(static_cast<int>(m.positions.size()) - before) <= 0.02 * before) break;
   }

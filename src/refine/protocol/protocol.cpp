@@ -131,6 +131,7 @@ struct LoopState {
   double best_q = 0, best_angle = 0;
   bool remeshing = false;
   bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
+  bool resolution_moving = false;   // the last RM step changed the vertex count by over 1 %
 };
 
 // A remeshing run has reached its resolution when two RM steps in a row, neither undone, each
@@ -165,7 +166,9 @@ std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams&
 }
 
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
-  if (s.remeshing && s.cycle <= kSettlingCycles) return std::nullopt;
+  // While remeshing still changes the vertex count (real anatomy takes several cycles),
+  // quality has not had its chance.
+  if (s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving)) return std::nullopt;
   if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
   if (s.best_q >= s.best_q_before + p.min_progress) return std::nullopt;
   if (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg)
@@ -229,6 +232,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         settled_now = !s.resolution_settled && rm_step_quiet(rm) && previous_rm_quiet;
         s.resolution_settled = s.resolution_settled || settled_now;
         previous_rm_quiet = rm_step_quiet(rm);
+        s.resolution_moving = !rm.rejected && std::abs(rm.splits - rm.collapses) >
+                                                  kSettledChangeFraction * rm.vertices;
       }
       double score_before = targets.score(run.rows().back());
       const int max_steps =
