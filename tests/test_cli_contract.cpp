@@ -214,3 +214,37 @@ TEST_F(Contract, LongOutputNamesWork) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(file_exists(out));
 }
+
+// Checked before any work, one line naming the file or the option: an output that is a FIFO,
+// a volume without any edge, kernels wider than the sampler evaluates exactly.
+TEST_F(Contract, HopelessRunsAreRefusedUpFront) {
+  const std::string fifo = dir_ + "/out_fifo.off";
+  ASSERT_EQ(run_command("mkfifo " + fifo).exit_code, 0);
+  const auto f = run_refine_mesh(vol() + " " + mesh() + " -o " + fifo);
+  EXPECT_EQ(f.exit_code, 2) << f.output;
+  EXPECT_NE(f.output.find("not a regular file"), std::string::npos) << f.output;
+  write_text(
+      dir_ + "/constant.nrrd",
+      "NRRD0004\ntype: float\ndimension: 3\nsizes: 20 20 20\nspace: "
+      "left-posterior-superior\nspace directions: (1,0,0) (0,1,0) (0,0,1)\nspace origin: "
+      "(40,40,40)\nencoding: ascii\n\n" +
+          [] {
+            std::string zeros;
+            for (int i = 0; i < 8000; ++i) zeros += "7 ";
+            return zeros;
+          }());
+  const auto c = run_refine_mesh(dir_ + "/constant.nrrd " + mesh() + " -o " + dir_ + "/c.off");
+  EXPECT_EQ(c.exit_code, 2) << c.output;
+  EXPECT_NE(c.output.find("no edge"), std::string::npos) << c.output;
+  EXPECT_FALSE(file_exists(dir_ + "/c.off"));
+  ASSERT_EQ(run_make_phantom("-o " + dir_ +
+                             "/thin.nrrd --spacing 0.3 0.3 6 --size 100 100 10 "
+                             "--mesh " +
+                             dir_ + "/thin.off")
+                .exit_code,
+            0);
+  const auto k = run_refine_mesh(dir_ + "/thin.nrrd " + dir_ + "/thin.off -o " + dir_ + "/k.off");
+  EXPECT_EQ(k.exit_code, 1) << k.output;
+  EXPECT_NE(k.output.find("--max-distance"), std::string::npos) << k.output;
+  EXPECT_NE(k.output.find("resample"), std::string::npos) << k.output;
+}

@@ -1,6 +1,8 @@
 // refine-mesh: reads a volume and an initial mesh, runs the ED/ES/S protocol (or --steps),
 // writes the refined mesh. main() alone maps failures to exit codes; outputs are written only
 // on success, atomically.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -62,6 +64,15 @@ void check_output_path(const RunConfig& c, const std::string& path, const char* 
   std::error_code ec;
   if (!dir.empty() && !fs::is_directory(dir, ec))
     throw IoError(path + ": directory " + dir.string() + " does not exist");
+  // Checked before the work, not found after it: the directory must take a new file (the
+  // output is written beside the target and renamed), and an existing target must be a
+  // regular file. A symbolic link is replaced by the regular file, as mv would.
+  if (::access(dir.empty() ? "." : dir.c_str(), W_OK | X_OK) != 0)
+    throw IoError(path + ": directory " + (dir.empty() ? std::string(".") : dir.string()) +
+                  " is not writable");
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (!ec && fs::exists(st) && !fs::is_regular_file(st) && !fs::is_symlink(st))
+    throw IoError(path + ": exists and is not a regular file (a FIFO, device or directory)");
 }
 
 int run(const RunConfig& c) {
@@ -117,6 +128,9 @@ int run(const RunConfig& c) {
                                    : " (the input's mean)");
   }
   const ScaleSpaceEdgeDetector detector(volume, ep);
+  if (detector.volume_is_constant())
+    throw InvalidInput(c.volume_path +
+                       ": every voxel has the same value; there is no edge to find");
   log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
              ep.mode == EdgeMode::Paper ? "paper" : "accurate", ep.max_distance_mm);
   for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);

@@ -20,6 +20,8 @@ namespace {
 // at 3 sigma the curvature shift moved the clean sphere's signed error from -0.0001 to
 // +0.0022 voxel and R = 12 from 0.0024 to 0.0057.
 constexpr double kCoarseTruncation = 3.0;
+// The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
+constexpr double kMaxKernelRadius = 120.0;
 
 // Variance (mm^2) of the partial-volume box along unit direction w: each voxel integrates
 // the object over its extent, a box of variance spacing^2 / 12 along each grid axis.
@@ -61,6 +63,29 @@ ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetecto
     // 1.5 voxels along the finest axis balances noise against partial-volume phase error,
     // but never less than one voxel along the coarsest axis, where it would alias.
     final_sigma_ = std::max(1.5 * volume.min_spacing(), voxel_length_);
+  }
+  // The sampler's kernels reach at most kMaxKernelRadius voxels (a larger radius would be cut
+  // to a box): the capture scales (up to D, 3 sigma) and the curvature estimate (twice the
+  // final sigma, 4 sigma) along the finest axis must fit, or the result would be wrong.
+  const double finest = volume.min_spacing();
+  const double capture_radius = kCoarseTruncation * params_.max_distance_mm / finest;
+  const double curvature_radius = 4 * 2 * final_sigma_ / finest;
+  if (capture_radius > kMaxKernelRadius || curvature_radius > kMaxKernelRadius) {
+    std::ostringstream m;
+    m << "the Gaussian kernels would reach "
+      << static_cast<int>(std::ceil(std::max(capture_radius, curvature_radius)))
+      << " voxels along the finest axis (" << finest << " mm), more than the " << kMaxKernelRadius
+      << " the sampler evaluates exactly:";
+    if (capture_radius > kMaxKernelRadius)
+      m << " give a smaller --max-distance (at most "
+        << kMaxKernelRadius * finest / kCoarseTruncation << " mm)"
+        << (curvature_radius > kMaxKernelRadius ? ";" : "");
+    if (curvature_radius > kMaxKernelRadius)
+      m << " the final scale (" << final_sigma_
+        << " mm, one voxel length along the coarsest axis) is too wide for the finest axis: "
+           "resample the volume to spacings within 1:"
+        << static_cast<int>(kMaxKernelRadius / 8) << " of each other";
+    throw InvalidParameter(m.str());
   }
   // The select form below compiles to vector min/max (std::minmax_element does not).
   float lo = volume.data().empty() ? 0.0f : volume.data()[0], hi = lo;

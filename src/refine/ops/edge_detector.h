@@ -122,6 +122,8 @@ class ScaleSpaceEdgeDetector {
   std::vector<double> scales_mm(double capture_mm) const;
   double voxel_length_mm() const { return voxel_length_; }
   double final_sigma_mm() const { return final_sigma_; }
+  // Every voxel has the same value: there is no edge anywhere.
+  bool volume_is_constant() const { return !(flat_threshold_ > 0); }
   const EdgeDetectorParams& params() const { return params_; }
 
  private:

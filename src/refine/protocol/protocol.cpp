@@ -132,6 +132,7 @@ struct LoopState {
   bool remeshing = false;
   bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
   bool resolution_moving = false;   // the last RM step changed the vertex count by over 1 %
+  bool last_rm_rejected = false;    // the last RM step was undone
 };
 
 // A remeshing run has reached its resolution when two RM steps in a row, neither undone, each
@@ -166,9 +167,11 @@ std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams&
 }
 
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
-  // While remeshing still changes the vertex count (real anatomy takes several cycles),
-  // quality has not had its chance.
-  if (s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving)) return std::nullopt;
+  // While remeshing has not settled (real anatomy takes several cycles), quality has not had
+  // its chance; an RM step that had to be undone will not settle it.
+  if (s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving ||
+                      (!s.resolution_settled && !s.last_rm_rejected)))
+    return std::nullopt;
   if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
   if (s.best_q >= s.best_q_before + p.min_progress) return std::nullopt;
   if (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg)
@@ -232,6 +235,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         settled_now = !s.resolution_settled && rm_step_quiet(rm) && previous_rm_quiet;
         s.resolution_settled = s.resolution_settled || settled_now;
         previous_rm_quiet = rm_step_quiet(rm);
+        s.last_rm_rejected = rm.rejected;
         s.resolution_moving = !rm.rejected && std::abs(rm.splits - rm.collapses) >
                                                   kSettledChangeFraction * rm.vertices;
       }

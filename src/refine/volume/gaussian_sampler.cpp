@@ -24,6 +24,7 @@ struct AxisKernel {
 // dark-inside objects; with it, truncation only drops the kernel's far tails.
 template <typename Real>
 void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncation, int order) {
+  // Callers keep within 120 voxels (ScaleSpaceEdgeDetector refuses larger kernels).
   const double radius = std::min(truncation * sigma_vox, 120.0);
   k.first = static_cast<int>(std::floor(x - radius));
   const int last = static_cast<int>(std::ceil(x + radius));
