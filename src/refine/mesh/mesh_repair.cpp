@@ -388,26 +388,16 @@ bool has_coincident_vertices(const Mesh& m) {
   return false;
 }
 
-// The component of every triangle (numbered in order of first appearance, as orient does)
-// and, per component, whether it is closed; for a mesh that is a manifold already.
+// The component of every triangle and, per component, whether it is closed; for a mesh that
+// is a manifold already.
 std::vector<int> triangle_components(const Mesh& m, std::vector<char>& closed) {
-  const int n = static_cast<int>(m.positions.size());
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const Triangle& t : m.triangles) {
-    parent[root(parent, t[0])] = root(parent, t[1]);
-    parent[root(parent, t[1])] = root(parent, t[2]);
-  }
-  std::vector<int> id(n, -1), component(m.triangles.size());
-  int next = 0;
-  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
-    const int r = root(parent, m.triangles[f][0]);
-    if (id[r] < 0) id[r] = next++;
-    component[f] = id[r];
-  }
-  closed.assign(next, 1);
+  int count = 0;
+  const std::vector<int> of_vertex = vertex_components(m, &count);
+  std::vector<int> component(m.triangles.size());
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) component[f] = of_vertex[m.triangles[f][0]];
+  closed.assign(count, 1);
   for (const auto& e : edge_list(m))
-    if (e.face_count == 1) closed[id[root(parent, e.a)]] = 0;
+    if (e.face_count == 1) closed[of_vertex[e.a]] = 0;
   return component;
 }
 
