@@ -40,7 +40,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
                 c.mesh_path, in.beyond_capture);
     in.self_intersections = count_self_intersections(in.mesh);
     if (in.self_intersections)
-      log->warn("{}: {} pairs of triangles cross already; refinement never adds to them",
+      log->warn("{}: {} pairs of triangles cross already; every step is guarded not to add to them",
                 c.mesh_path, in.self_intersections);
     // The mesh's own resolution, never an absolute constant.
     in.default_edge_mm = mean_edge_length(in.mesh);

@@ -12,8 +12,8 @@
 namespace refine {
 namespace {
 
-// A move is taken whole, then halved three times, then dropped: five states per vertex, so
-// the rounds end after at most five changes of any vertex.
+// A move is taken whole, then halved three times, then dropped: five states per vertex, four
+// changes at most, so the rounds end (a round changes at least one vertex).
 constexpr int kHalvings = 3;
 
 struct Box {
@@ -142,7 +142,8 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>&
     moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
     edge_sum += norm(from[t[1]] - from[t[0]]);
   }
-  // One mean edge length: a triangle's box touches a few cells, a cell holds a dozen.
+  // One mean edge length: a triangle's box touches a few cells (coarser where the grid would
+  // exceed about 8 cells per triangle).
   const double cell = std::max(edge_sum / static_cast<double>(nt), 1e-9);
   std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
   std::vector<int> check;         // triangles to test this round
