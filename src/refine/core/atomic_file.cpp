@@ -1,6 +1,7 @@
 #include "refine/core/atomic_file.h"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -60,10 +61,17 @@ void write_file_atomically(const std::string& path,
   if (dir.empty()) dir = ".";
   // A short name of its own, so that it fits wherever the target's name does.
   std::string tmpl = (dir / ".refine-mesh-XXXXXX.tmp").string();
+  // Signals wait while the file is created and registered: one arriving in between would
+  // leave the file behind.
+  sigset_t block, previous;
+  sigemptyset(&block);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
+  ::pthread_sigmask(SIG_BLOCK, &block, &previous);
   const int fd = ::mkstemps(tmpl.data(), 4);
+  if (fd >= 0) set_pending(tmpl);
+  ::pthread_sigmask(SIG_SETMASK, &previous, nullptr);
   if (fd < 0)
     throw IoError(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
-  set_pending(tmpl);
   bool open = true;
   try {
     write_all(fd, bytes, path);
