@@ -60,6 +60,8 @@ add_library(refine_core
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
+  src/refine/ops/point_spread.cpp
+  src/refine/ops/blur_estimator.cpp
   src/refine/ops/edge_swap.cpp
   src/refine/ops/smoothing.cpp
   src/refine/ops/remesh.cpp
@@ -105,6 +107,11 @@ target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 add_executable(make-phantom apps/make-phantom/main.cpp)
 target_compile_options(make-phantom PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(make-phantom PRIVATE refine_itkio CLI11::CLI11)
+
+# ED accuracy on analytic phantoms (the figures of the README and issue 12); no ITK.
+add_executable(refine-accuracy apps/accuracy/main.cpp)
+target_compile_options(refine-accuracy PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(refine-accuracy PRIVATE refine_core CLI11::CLI11)
 
 # The benchmark; its ITK filter lives in one file of its own.
 add_library(refine_bench_itk STATIC apps/bench/itk_gradient_pass.cpp)

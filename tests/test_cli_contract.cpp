@@ -159,10 +159,10 @@ TEST_F(Contract, ThreadsFollowTheAffinityMask) {
 // each other.
 TEST_F(Contract, ReportKeepsFullPrecisionAndPathsStayApart) {
   const std::string report = dir_ + "/precise.json";
-  const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --psf 1e-7 -o " + dir_ +
-                                 "/precise.off --report " + report);
+  const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --max-deviation 1e-7 -o " +
+                                 dir_ + "/precise.off --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_DOUBLE_EQ(json_field(read_text(report), "psf_sigma_mm"), 1e-7);
+  EXPECT_DOUBLE_EQ(json_field(read_text(report), "max_deviation_mm"), 1e-7);
   const std::string same = dir_ + "/same.off";
   const auto clash = run_refine_mesh(vol() + " " + mesh() + " -o " + same + " --report " + same);
   EXPECT_EQ(clash.exit_code, 1) << clash.output;
@@ -247,4 +247,32 @@ TEST_F(Contract, HopelessRunsAreRefusedUpFront) {
   EXPECT_EQ(k.exit_code, 1) << k.output;
   EXPECT_NE(k.output.find("--max-distance"), std::string::npos) << k.output;
   EXPECT_NE(k.output.find("resample"), std::string::npos) << k.output;
+}
+
+// --psf auto is the default: the blur is estimated, logged and reported; a given PSF (one
+// sigma or one per grid axis) replaces it, and anything else is a usage error.
+TEST_F(Contract, BlurIsEstimatedByDefaultAndCanBeGiven) {
+  const std::string blurred = dir_ + "/blurred.nrrd";
+  ASSERT_EQ(run_make_phantom("-o " + blurred + " --psf 1.2 --noise 5").exit_code, 0);
+  const std::string report = dir_ + "/blur.json";
+  const auto r = run_refine_mesh(blurred + " " + mesh() + " --steps ED -o " + dir_ +
+                                 "/blur.off --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("blur estimated at"), std::string::npos) << r.output;
+  const std::string json = read_text(report);
+  const std::string key = "\"blur_estimate\": {\"psf_sigma_mm\": [";
+  const auto at = json.find(key);
+  ASSERT_NE(at, std::string::npos) << json;
+  EXPECT_NEAR(std::strtod(json.c_str() + at + key.size(), nullptr), 1.2, 0.15);
+  EXPECT_NE(json.find("\"psf\": \"auto\""), std::string::npos);
+
+  const auto given = run_refine_mesh(blurred + " " + mesh() + " --steps ED --psf 1.2,1.2,1.1 -o " +
+                                     dir_ + "/given.off --report " + dir_ + "/given.json");
+  ASSERT_EQ(given.exit_code, 0) << given.output;
+  EXPECT_EQ(given.output.find("blur estimated"), std::string::npos) << given.output;
+  EXPECT_NE(read_text(dir_ + "/given.json").find("\"blur_estimate\": null"), std::string::npos);
+
+  const auto bad = run_refine_mesh(blurred + " " + mesh() + " --psf 1,2 -o " + dir_ + "/bad.off");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("--psf"), std::string::npos) << bad.output;
 }

@@ -79,7 +79,7 @@ TEST(EdgeDetector, AccurateModeBlurBiasNoise) {
   c.spec.psf_sigma_mm = 1;
   c.spec.bias_amplitude = 0.2;
   c.spec.noise_sigma = 5;
-  c.ed.psf_sigma_mm = 1;
+  c.ed.psf = parse_point_spread("1");
   const auto e = run_ed(c);
   std::printf("psf 1 bias 20%% noise 5: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs,
               e.max_abs, e.signed_mean);
@@ -96,7 +96,7 @@ TEST_P(SmallSpheres, SignedBiasWithPsf) {
   c.spec.objects[0].centre = {23.5, 23.5, 23.5};
   c.spec.objects[0].semi_axes = {r, r, r};
   c.spec.psf_sigma_mm = 1;
-  c.ed.psf_sigma_mm = 1;
+  c.ed.psf = parse_point_spread("1");
   c.mesh.max_deviation_mm = std::min(3.0, r / 2);
   c.mesh.subdivisions = r < 6 ? 2 : 3;
   const auto e = run_ed(c);

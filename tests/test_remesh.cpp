@@ -202,7 +202,7 @@ TEST(Protocol, BiasedTorusKeepsGenusAndReachesBothTargets) {
   EXPECT_LE(vertex_error(initial, t).max_abs, 3 + 1e-9);
   EdgeDetectorParams ep;
   ep.max_distance_mm = 3;
-  ep.psf_sigma_mm = 1;
+  ep.psf = parse_point_spread("1");
   const ScaleSpaceEdgeDetector ed(v, ep);
   Mesh ed_only = initial;
   ed.apply(ed_only);

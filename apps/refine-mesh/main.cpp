@@ -49,6 +49,32 @@ std::string repair_json(const RepairStats& r, bool ran) {
   return out + "}";
 }
 
+std::string json_vec3(const Vec3& v) {
+  return "[" + json_number(v.x) + ", " + json_number(v.y) + ", " + json_number(v.z) + "]";
+}
+
+std::string blur_estimate_json(const std::optional<BlurEstimate>& b) {
+  if (!b) return "null";
+  return "{\"psf_sigma_mm\": " + json_vec3(b->psf_sigma_mm) +
+         ", \"standard_error_mm2\": " + json_vec3(b->standard_error_mm2) +
+         ", \"candidates\": " + std::to_string(b->candidates) +
+         ", \"used\": " + std::to_string(b->used) +
+         ", \"warning\": " + (b->warning.empty() ? std::string("null") : json_string(b->warning)) +
+         "}";
+}
+
+void log_blur_estimate(const BlurEstimate& b, const Volume& volume) {
+  const Vec3& s = b.psf_sigma_mm;
+  const double h = volume.max_spacing();
+  logger()->info(
+      "blur estimated at {} of {} edge points: PSF sigma {:.3g}, {:.3g}, {:.3g} mm along the grid "
+      "axes ({:.3g}, {:.3g}, {:.3g} voxel lengths)",
+      b.used, b.candidates, s.x, s.y, s.z, s.x / h, s.y / h, s.z / h);
+  if (!b.warning.empty())
+    logger()->warn("blur estimate: {}; no PSF assumed there (give --psf if it is known)",
+                   b.warning);
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
   if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
@@ -127,15 +153,19 @@ int run(const RunConfig& c) {
               : input.from_scan    ? " (2 voxel lengths)"
                                    : " (the input's mean)");
   }
-  const ScaleSpaceEdgeDetector detector(volume, ep);
+  ScaleSpaceEdgeDetector detector(volume, ep);
   if (detector.volume_is_constant())
     throw InvalidInput(c.volume_path +
                        ": every voxel has the same value; there is no edge to find");
+  if (ep.psf.automatic) log_blur_estimate(detector.estimate_blur(mesh), volume);
   log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
              ep.mode == EdgeMode::Paper ? "paper" : "accurate", ep.max_distance_mm);
   for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);
-  log->debug("final sigma {:.4g} mm, psf {:.4g} mm, curvature correction {}, bias correction {}",
-             detector.final_sigma_mm(), ep.psf_sigma_mm, ep.correct_curvature, ep.correct_bias);
+  log->debug(
+      "final sigma {:.4g} mm, psf {:.4g}, {:.4g}, {:.4g} mm, curvature correction {}, bias "
+      "correction {}",
+      detector.final_sigma_mm(), detector.psf_sigma_mm().x, detector.psf_sigma_mm().y,
+      detector.psf_sigma_mm().z, ep.correct_curvature, ep.correct_bias);
   log->debug("target q_area {}, max cycles {}", pp.target_quality, pp.max_cycles);
   log->info("{} worker thread(s){}", effective_threads(c.threads),
             c.threads > 0 ? "" : " (the CPUs this process may use: affinity and cgroup quota)");
@@ -225,7 +255,8 @@ int run(const RunConfig& c) {
         {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
         {"scales_per_octave", std::to_string(ep.scales_per_octave)},
         {"final_sigma_mm", json_number(detector.final_sigma_mm())},
-        {"psf_sigma_mm", json_number(ep.psf_sigma_mm)},
+        {"psf", json_string(format_point_spread(ep.psf))},
+        {"psf_sigma_mm", json_vec3(detector.psf_sigma_mm())},
         {"curvature_correction", ep.correct_curvature ? "true" : "false"},
         {"bias_correction", ep.correct_bias ? "true" : "false"},
         {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
@@ -270,7 +301,8 @@ int run(const RunConfig& c) {
         {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
          {"self_intersections", "{\"before\": " + std::to_string(input.self_intersections) +
                                     ", \"after\": " + std::to_string(crossings_after) + "}"},
-         {"vertices_beyond_capture", std::to_string(input.beyond_capture)}});
+         {"vertices_beyond_capture", std::to_string(input.beyond_capture)},
+         {"blur_estimate", blur_estimate_json(detector.blur_estimate())}});
   }
   const double secs = since(t0);
   log->debug(

@@ -128,11 +128,20 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
   app.add_option("--final-sigma", c.edge.final_sigma_voxels,
                  "Finest detection scale in voxel lengths (default: 1.5 accurate, 1 paper)")
       ->check(CLI::Range(0.7, 4.0));
-  app.add_option("--psf", c.edge.psf_sigma_mm,
-                 "Standard deviation (mm) of the scanner's point-spread function, for the\n"
-                 "curvature correction; 0 if unknown")
-      ->default_val(0.0)
-      ->check(CLI::NonNegativeNumber);
+  app.add_option("--psf", c.psf_text,
+                 "The scanner's blur (Gaussian sigma of its point-spread function, mm) for the\n"
+                 "curvature and bias corrections: auto (estimated from the image at its edges,\n"
+                 "per axis on anisotropic grids; logged and reported), one sigma, or X,Y,Z\n"
+                 "along the volume's grid axes")
+      ->default_val("auto")
+      ->check([](const std::string& text) {
+        try {
+          parse_point_spread(text);
+          return std::string();
+        } catch (const std::exception& e) {
+          return std::string(e.what());
+        }
+      });
   bool no_curvature = false, no_bias = false;
   app.add_flag("--no-curvature-correction", no_curvature,
                "Accurate mode: do not correct the curvature dislocation of the edge");
@@ -208,6 +217,7 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   if (c.edge_length_mm > 0 || c.protocol.max_deviation_mm > 0) c.remesh = true;
+  c.edge.psf = parse_point_spread(c.psf_text);
   c.edge.correct_curvature = !no_curvature;
   c.edge.correct_bias = !no_bias;
   c.edge.threads = c.threads;

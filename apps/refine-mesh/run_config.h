@@ -28,6 +28,7 @@ struct RunConfig {
   CoordinateSpace output_space = CoordinateSpace::LPS;
   ProgressMode progress = ProgressMode::Auto;
   EdgeDetectorParams edge;
+  std::string psf_text = "auto";  // --psf, parsed into edge.psf
   ProtocolParams protocol;
   VolumeReadOptions volume_options;
   bool binary_output = false;

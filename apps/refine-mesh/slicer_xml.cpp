@@ -87,13 +87,13 @@ std::string slicer_module_xml() {
       <default>0</default>
       <description><![CDATA[Largest distance between the initial mesh and the true boundary; 0 for 3 voxel lengths.]]></description>
     </float>
-    <float>
+    <string>
       <name>psf</name>
       <label>Point-spread function sigma (mm)</label>
       <longflag>psf</longflag>
-      <default>0</default>
-      <description><![CDATA[The scanner's blur, for the curvature correction; 0 if unknown.]]></description>
-    </float>
+      <default>auto</default>
+      <description><![CDATA[The scanner's blur (Gaussian sigma, mm) for the curvature and bias corrections: auto (estimated from the image), one sigma, or X,Y,Z along the grid axes.]]></description>
+    </string>
     <string-enumeration>
       <name>polarity</name>
       <label>Polarity</label>

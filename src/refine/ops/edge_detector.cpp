@@ -23,15 +23,9 @@ constexpr double kCoarseTruncation = 3.0;
 // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
 constexpr double kMaxKernelRadius = 120.0;
 
-// Variance (mm^2) of the partial-volume box along unit direction w: each voxel integrates
-// the object over its extent, a box of variance spacing^2 / 12 along each grid axis.
-double box_variance_along(const Volume& v, const Vec3& w_world) {
-  const Vec3 local = mul_transposed(v.direction(), w_world);
-  const Vec3& s = v.spacing();
-  return (local.x * local.x * s.x * s.x + local.y * local.y * s.y * s.y +
-          local.z * local.z * s.z * s.z) /
-         12.0;
-}
+// At most this many vertices, evenly strided, are located to estimate the blur: the pooled
+// estimate's standard error is then well under the study's 0.05 voxel^2 on noisy scans.
+constexpr std::size_t kBlurSampleVertices = 4000;
 
 }  // namespace
 
@@ -48,13 +42,15 @@ void EdgeDetectorParams::validate(double voxel_length_mm) const {
     fail("scales per octave", scales_per_octave, "1 to 8");
   if (final_sigma_voxels != 0 && !(final_sigma_voxels >= 0.7 && final_sigma_voxels <= 4))
     fail("final sigma (voxel lengths)", final_sigma_voxels, "0 (mode default) or 0.7 to 4");
-  if (!(psf_sigma_mm >= 0) || psf_sigma_mm > 10 * voxel_length_mm)
-    fail("PSF sigma (mm)", psf_sigma_mm, "0 to 10 voxel lengths");
+  for (int i = 0; i < 3; ++i)
+    if (!psf.automatic && (!(psf.sigma_mm[i] >= 0) || psf.sigma_mm[i] > 10 * voxel_length_mm))
+      fail("PSF sigma (mm)", psf.sigma_mm[i], "0 to 10 voxel lengths");
 }
 
 ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params)
     : volume_(volume), sampler_(volume), params_(params), voxel_length_(volume.max_spacing()) {
   params_.validate(voxel_length_);
+  use_psf(params_.psf.automatic ? Vec3{} : params_.psf.sigma_mm);
   if (params_.final_sigma_voxels != 0) {
     final_sigma_ = params_.final_sigma_voxels * voxel_length_;
   } else if (params_.mode == EdgeMode::Paper) {
@@ -158,30 +154,59 @@ std::optional<double> ScaleSpaceEdgeDetector::refine_along_line(const Vec3& orig
   return (a * fb - b * fa) / (fb - fa);
 }
 
+void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
+  psf_sigma_mm_ = sigma_mm;
+  intrinsic_blur_ = intrinsic_blur_covariance(volume_, sigma_mm);
+}
+
+double ScaleSpaceEdgeDetector::psf_variance_along(const Vec3& w) const {
+  const Vec3 n = mul_transposed(volume_.direction(), w);
+  const Vec3& s = psf_sigma_mm_;
+  return n.x * n.x * s.x * s.x + n.y * n.y * s.y * s.y + n.z * n.z * s.z * s.z;
+}
+
 ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correction(
     const Vec3& p, double sigma) const {
   Dislocation out;
-  const double psf2 = params_.psf_sigma_mm * params_.psf_sigma_mm;
   const ScaleSpaceJet j = sampler_.sample(p, 2 * sigma, 2);
   const double g = norm(j.gradient);
   if (!(g > flat_threshold_)) return out;
   const Vec3 w = j.gradient / g;
-  const double s2 = sigma * sigma + psf2 + box_variance_along(volume_, w);
-  Vec3& shift = out.shift;
-  const double lww = dot(w, mul(j.hessian, w));
-  const double lap = j.hessian[0][0] + j.hessian[1][1] + j.hessian[2][2];
-  // Mean isophote curvature, signed so that the gradient maximum lies at -s^2 H along w.
-  const double h = (lap - lww) / (2 * g);
-  const bool curvature_ok = std::isfinite(h);
-  out.s_times_h = curvature_ok ? std::sqrt(s2) * std::abs(h) : 0;
-  if (params_.correct_curvature && curvature_ok) {
-    const double ah = std::abs(h);
-    if (ah > 0) {
-      const double x = 4 * s2 * s2 * ah * ah * ah * ah;
-      const double delta = s2 * ah - (1 - std::sqrt(std::max(0.0, 1 - x))) / (2 * ah);
-      shift += w * (h > 0 ? delta : -delta);
-    }
+  // The whole blur: detection scale, PSF and voxel box. Along the normal it sets the bias
+  // shift; its tangential part sets the curvature shift (BLUR-AND-WALLS.md section 2).
+  Mat3 blur = intrinsic_blur_;
+  for (int a = 0; a < 3; ++a) blur[a][a] += sigma * sigma;
+  const double s2_normal = quadratic_form(blur, w, w);
+  // The isophote's curvature tensor K = P Hess P / g in the tangent plane (P = I - w w^T),
+  // signed so that the gradient maximum lies at -1/2 tr(K Sigma) along w.
+  Mat3 proj = identity3();
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) proj[a][b] -= w[a] * w[b];
+  Mat3 curvature{};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      for (int c = 0; c < 3; ++c)
+        for (int d = 0; d < 3; ++d)
+          curvature[a][d] += proj[a][b] * j.hessian[b][c] * proj[c][d] / g;
+  double trace_k = 0, trace_k_blur = 0, trace_tangential_blur = 0;
+  for (int a = 0; a < 3; ++a) {
+    trace_k += curvature[a][a];
+    trace_tangential_blur += blur[a][a];
+    for (int b = 0; b < 3; ++b) trace_k_blur += curvature[a][b] * blur[b][a];
   }
+  trace_tangential_blur -= s2_normal;
+  const double h = 0.5 * trace_k;  // mean isophote curvature
+  const double s2_tangential = 0.5 * trace_tangential_blur;
+  const bool curvature_ok = std::isfinite(h) && std::isfinite(trace_k_blur);
+  out.s_times_h = curvature_ok ? std::sqrt(s2_tangential) * std::abs(h) : 0;
+  Vec3& shift = out.shift;
+  if (params_.correct_curvature && curvature_ok) {
+    // To first order 1/2 tr(K Sigma); the exact ball's higher-order part with the mean
+    // tangential blur. With isotropic blur both are the blurred-ball shift exactly.
+    const double ball = blurred_ball_shift(s2_tangential, h);
+    shift += w * (0.5 * trace_k_blur - (s2_tangential * h - ball));
+  }
+  const double psf2 = psf_variance_along(w);
   // Probes 2.5 s either side of the edge, on the plateaus of an isolated edge. They tell
   // whether another edge is near (a thin wall, a neighbour) and, if not, estimate a smooth
   // multiplicative bias field b, which moves the gradient maximum by s^2 d(ln b)/dw. On the
@@ -205,7 +230,7 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
         std::abs(dv) > 0) {
       const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
       // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
-      if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2 * dlnb);
+      if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2_normal * dlnb);
     }
   }
   return out;
@@ -368,8 +393,32 @@ void EdgeStatusCounts::add(EdgeStatus s) {
   }
 }
 
+const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
+  use_psf({});
+  const std::size_t n = mesh.positions.size();
+  const std::size_t k = std::min(n, kBlurSampleVertices);
+  std::vector<std::size_t> subset(k);
+  for (std::size_t i = 0; i < k; ++i) subset[i] = i * n / k;
+  const std::vector<Vec3> bright =
+      params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
+  std::vector<EdgeLocation> found(k);
+  parallel_for(k, params_.threads, [&](std::size_t i) {
+    const std::size_t v = subset[i];
+    found[i] = locate(mesh.positions[v], params_.max_distance_mm, bright[v]);
+  });
+  std::vector<Vec3> edges;
+  for (const EdgeLocation& e : found)
+    if (e.status == EdgeStatus::Found) edges.push_back(e.position);
+  const BlurEstimator estimator(sampler_, final_sigma_, params_.threads);
+  blur_estimate_ = estimator.estimate(edges);
+  use_psf(blur_estimate_->psf_sigma_mm);
+  return *blur_estimate_;
+}
+
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
                                                 std::vector<double>* strengths) const {
+  if (params_.psf.automatic && !blur_estimate_)
+    throw std::logic_error("ScaleSpaceEdgeDetector: --psf auto needs estimate_blur() first");
   const std::size_t n = mesh.positions.size();
   std::vector<EdgeLocation> found(n);
   const std::vector<Vec3> bright =

@@ -21,6 +21,8 @@
 #include <vector>
 
 #include "refine/mesh/mesh.h"
+#include "refine/ops/blur_estimator.h"
+#include "refine/ops/point_spread.h"
 #include "refine/volume/gaussian_sampler.h"
 #include "refine/volume/volume.h"
 
@@ -43,9 +45,11 @@ struct EdgeDetectorParams {
   // Finest scale in voxel lengths; 0 means the mode's default: Paper 1.0; Accurate 1.5
   // times the smallest spacing but at least one voxel length. Range 0.7-4.
   double final_sigma_voxels = 0;
-  // Standard deviation (mm) of the scanner's point-spread function, used by the curvature
-  // correction (0 when unknown or negligible). Range 0-10 voxel lengths.
-  double psf_sigma_mm = 0;
+  // The scanner's point-spread function, used by the curvature and bias corrections. Given
+  // per grid axis (0 when negligible; each at most 10 voxel lengths), or `automatic`: then
+  // estimate_blur() reads it from the image before the first apply(). The library's default
+  // is a known PSF of 0; the command line's is automatic.
+  PointSpreadFunction psf{false, {0, 0, 0}};
   bool correct_curvature = true;  // Accurate mode only
   bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
   // Accurate mode: where the local gradient at a vertex points against the object's polarity
@@ -104,6 +108,15 @@ class ScaleSpaceEdgeDetector {
   // outward area-weighted normals and the polarity (voted when Auto). Zero where undefined.
   std::vector<Vec3> bright_sides(const Mesh& mesh) const;
 
+  // `--psf auto`: locates an evenly strided subset of the vertices with no PSF assumed and
+  // estimates the blur at those edges (blur_estimator.h); the detector then uses it. Axes
+  // where no estimate could be trusted keep a PSF of 0 (see BlurEstimate::warning).
+  const BlurEstimate& estimate_blur(const Mesh& mesh);
+  // The estimate, once estimate_blur() has run.
+  const std::optional<BlurEstimate>& blur_estimate() const { return blur_estimate_; }
+  // The PSF in use (mm per grid axis): the given one, or the estimate.
+  const Vec3& psf_sigma_mm() const { return psf_sigma_mm_; }
+
   // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
   // vertex's edge normal (zero for vertices left in place).
   EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
@@ -139,12 +152,19 @@ class ScaleSpaceEdgeDetector {
   };
   Dislocation dislocation_correction(const Vec3& p, double sigma) const;
 
+  void use_psf(const Vec3& sigma_mm);
+  // The PSF's variance (mm^2) along unit world direction w.
+  double psf_variance_along(const Vec3& w) const;
+
   const Volume& volume_;
   GaussianSampler sampler_;
   EdgeDetectorParams params_;
   double voxel_length_;
   double final_sigma_;
   double flat_threshold_;
+  Vec3 psf_sigma_mm_;
+  Mat3 intrinsic_blur_;  // PSF plus voxel box, world mm^2 (point_spread.h)
+  std::optional<BlurEstimate> blur_estimate_;
 };
 
 }  // namespace refine

@@ -129,9 +129,12 @@ Volume render_phantom(const PhantomSpec& spec) {
         }
         v.data()[o] = static_cast<float>(value);
       }
-  if (spec.psf_sigma_mm > 0)
-    blur(v, {spec.psf_sigma_mm / spec.spacing.x, spec.psf_sigma_mm / spec.spacing.y,
-             spec.psf_sigma_mm / spec.spacing.z});
+  const Vec3& axes = spec.psf_sigma_axes_mm;
+  const Vec3 psf = axes.x > 0 || axes.y > 0 || axes.z > 0
+                       ? axes
+                       : Vec3{spec.psf_sigma_mm, spec.psf_sigma_mm, spec.psf_sigma_mm};
+  if (psf.x > 0 || psf.y > 0 || psf.z > 0)
+    blur(v, {psf.x / spec.spacing.x, psf.y / spec.spacing.y, psf.z / spec.spacing.z});
   if (spec.noise_sigma > 0) {
     Rng rng(spec.seed);
     for (float& x : v.data()) x = static_cast<float>(x + spec.noise_sigma * rng.normal());

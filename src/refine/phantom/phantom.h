@@ -34,11 +34,12 @@ struct PhantomSpec {
   Vec3 origin{0, 0, 0};
   Mat3 direction = identity3();
   double background = 0;
-  std::vector<Ellipsoid> objects;  // must not overlap
-  std::vector<Torus> tori;         // nor these
-  double psf_sigma_mm = 0;         // Gaussian point-spread function
-  double bias_amplitude = 0;       // b = 1 + A sin(pi (2 xi + eta - 1)), xi, eta in [0, 1]
-  double noise_sigma = 0;          // additive Gaussian noise, intensity units
+  std::vector<Ellipsoid> objects;   // must not overlap
+  std::vector<Torus> tori;          // nor these
+  double psf_sigma_mm = 0;          // Gaussian point-spread function
+  Vec3 psf_sigma_axes_mm{0, 0, 0};  // per grid axis, overriding psf_sigma_mm when not all 0
+  double bias_amplitude = 0;        // b = 1 + A sin(pi (2 xi + eta - 1)), xi, eta in [0, 1]
+  double noise_sigma = 0;           // additive Gaussian noise, intensity units
   std::uint64_t seed = 1;
   int subsamples = 10;  // per axis, over the two axes integrated numerically
 };

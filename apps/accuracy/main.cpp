@@ -1,0 +1,204 @@
+// refine-accuracy: ED alone on analytic phantoms, from poor initial meshes, with the blur
+// estimated from the image (--psf auto), given at its true value, or assumed 0; prints the
+// signed and absolute vertex error against the analytic surface and the blur estimate.
+// These are the accuracy figures of issue 12 and the README; the tests assert their limits.
+#include <CLI/CLI.hpp>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "refine/ops/edge_detector.h"
+#include "refine/phantom/phantom.h"
+
+using namespace refine;
+
+namespace {
+
+struct Case {
+  std::string name;
+  PhantomSpec spec;
+  InitialMeshSpec mesh;
+  double capture_mm = 0;
+  Vec3 true_psf_mm;  // per grid axis
+};
+
+struct Outcome {
+  double mean_abs = 0, signed_mean = 0, max_travel = 0;
+  // Signed error by the surface normal's angle to the grid's third axis: equator
+  // (|n_k| < 1/3), middle, pole (|n_k| > 2/3); where anisotropic blur shows.
+  std::array<double, 3> zone_signed{};
+  std::array<int, 3> zone_count{};
+  Vec3 psf;
+  int used = 0;
+  std::string warning;
+};
+
+bool g_bias_correction = true;
+bool g_curvature_correction = true;
+
+Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::string& psf_mode) {
+  EdgeDetectorParams p;
+  p.correct_bias = g_bias_correction;
+  p.correct_curvature = g_curvature_correction;
+  p.max_distance_mm = c.capture_mm;
+  if (psf_mode == "auto") {
+    p.psf.automatic = true;
+  } else {
+    p.psf.automatic = false;
+    p.psf.sigma_mm = psf_mode == "true" ? c.true_psf_mm : Vec3{};
+  }
+  ScaleSpaceEdgeDetector ed(v, p);
+  Outcome out;
+  if (p.psf.automatic) {
+    const BlurEstimate& b = ed.estimate_blur(initial);
+    out.used = b.used;
+    out.warning = b.warning;
+  }
+  out.psf = ed.psf_sigma_mm();
+  Mesh m = initial;
+  ed.apply(m);
+  const Ellipsoid& e = c.spec.objects[0];
+  for (std::size_t i = 0; i < m.positions.size(); ++i) {
+    const double d = signed_distance(e, m.positions[i]);
+    out.mean_abs += std::abs(d);
+    out.signed_mean += d;
+    out.max_travel = std::max(out.max_travel, norm(m.positions[i] - initial.positions[i]));
+    const Vec3 a = e.semi_axes;
+    const Vec3 q = mul_transposed(e.rotation, m.positions[i] - e.centre);
+    const Vec3 n_local = normalized(Vec3{q.x / (a.x * a.x), q.y / (a.y * a.y), q.z / (a.z * a.z)});
+    const double nk = std::abs(mul_transposed(v.direction(), mul(e.rotation, n_local)).z);
+    const int zone = nk < 1.0 / 3 ? 0 : (nk < 2.0 / 3 ? 1 : 2);
+    out.zone_signed[zone] += d;
+    ++out.zone_count[zone];
+  }
+  out.mean_abs /= static_cast<double>(m.positions.size());
+  out.signed_mean /= static_cast<double>(m.positions.size());
+  for (int z = 0; z < 3; ++z)
+    if (out.zone_count[z]) out.zone_signed[z] /= out.zone_count[z];
+  return out;
+}
+
+Case sphere(const std::string& name, double radius, double psf, double bias, double noise) {
+  Case c;
+  c.name = name;
+  c.spec = paper_sphere_spec();
+  c.spec.objects[0].semi_axes = {radius, radius, radius};
+  c.spec.psf_sigma_mm = psf;
+  c.spec.bias_amplitude = bias;
+  c.spec.noise_sigma = noise;
+  c.mesh.max_deviation_mm = 3;
+  c.capture_mm = 3;
+  c.true_psf_mm = {psf, psf, psf};
+  return c;
+}
+
+Case ball(double radius) {
+  Case c =
+      sphere("ball R " + std::to_string(static_cast<int>(radius)) + ", PSF 1", radius, 1, 0, 0);
+  c.spec.size = {48, 48, 48};
+  c.spec.objects[0].centre = {23.5, 23.5, 23.5};
+  c.mesh.max_deviation_mm = c.capture_mm = std::min(3.0, radius / 2);
+  c.mesh.subdivisions = radius < 6 ? 2 : 3;
+  return c;
+}
+
+Case ellipsoid(const std::string& name, double psf, double bias, double noise) {
+  Case c;
+  c.name = name;
+  c.spec.size = {96, 72, 26};
+  c.spec.spacing = {0.8, 0.8, 2.0};
+  c.spec.origin = {-31.7, 12.25, 100.5};
+  const double co = std::cos(0.5), si = std::sin(0.5);
+  c.spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
+  const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
+  Ellipsoid e;
+  e.centre = grid.index_to_world({47.5, 35.5, 12.5});
+  e.semi_axes = {30, 20, 12};
+  e.rotation = c.spec.direction;
+  c.spec.objects = {e};
+  c.spec.psf_sigma_mm = psf;
+  c.spec.bias_amplitude = bias;
+  c.spec.noise_sigma = noise;
+  c.mesh.subdivisions = 4;
+  c.mesh.max_deviation_mm = c.capture_mm = 4;
+  c.true_psf_mm = {psf, psf, psf};
+  return c;
+}
+
+Case anisotropic_ct_sphere(const Vec3& psf, double noise) {
+  Case c;
+  char name[96];
+  std::snprintf(name, sizeof name, "sphere R 15, 0.6x0.6x2.5, PSF %.1f/%.1f/%.1f, noise %.0f",
+                psf.x, psf.y, psf.z, noise);
+  c.name = name;
+  c.spec.size = {64, 64, 20};
+  c.spec.spacing = {0.6, 0.6, 2.5};
+  c.spec.origin = {-12.3, 40.1, -7.7};
+  Ellipsoid e;
+  const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
+  e.centre = grid.index_to_world({31.5, 31.5, 9.5});
+  e.semi_axes = {15, 15, 15};
+  e.intensity = 1000;
+  c.spec.objects = {e};
+  c.spec.psf_sigma_axes_mm = psf;
+  c.spec.noise_sigma = noise;
+  c.mesh.subdivisions = 4;
+  c.mesh.max_deviation_mm = c.capture_mm = 5;
+  c.true_psf_mm = c.spec.psf_sigma_axes_mm;
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ED accuracy on analytic phantoms with the blur estimated, true, or 0"};
+  std::string filter;
+  app.add_option("--only", filter, "Run only the cases whose name contains this text");
+  bool no_bias = false, no_curvature = false;
+  app.add_flag("--no-curvature-correction", no_curvature, "Run ED without its curvature shift");
+  app.add_flag("--no-bias-correction", no_bias, "Run ED without its bias correction");
+  CLI11_PARSE(app, argc, argv);
+  g_bias_correction = !no_bias;
+  g_curvature_correction = !no_curvature;
+
+  std::vector<Case> cases = {
+      sphere("sphere R 12.5, PSF 1, bias 20 %, noise 5", 12.5, 1, 0.2, 5),
+      sphere("sphere R 12.5, clean", 12.5, 0, 0, 0),
+      ball(12),
+      ball(8),
+      ball(5),
+      ball(3),
+      sphere("sphere R 14, PSF 0.5, noise 5", 14, 0.5, 0, 5),
+      sphere("sphere R 14, PSF 1, noise 5", 14, 1, 0, 5),
+      sphere("sphere R 14, PSF 1.5, noise 5", 14, 1.5, 0, 5),
+      sphere("sphere R 14, PSF 2, noise 5", 14, 2, 0, 5),
+      ellipsoid("ellipsoid 30x20x12 on 0.8x0.8x2, clean", 0, 0, 0),
+      ellipsoid("ellipsoid 30x20x12 on 0.8x0.8x2, PSF 1.2, bias 15 %, noise 5", 1.2, 0.15, 5),
+      anisotropic_ct_sphere({0.6, 0.6, 1.4}, 20),
+      anisotropic_ct_sphere({0, 0, 0}, 0),
+      anisotropic_ct_sphere({0.6, 0.6, 0}, 0),
+      anisotropic_ct_sphere({0, 0, 1.4}, 0),
+      anisotropic_ct_sphere({0.6, 0.6, 1.4}, 0),
+  };
+  std::printf("%-62s %-5s %9s %9s %7s  %-23s  %s\n", "case (errors in mm; travel / D)", "psf",
+              "mean|d|", "signed", "travel", "signed: equator mid pole",
+              "PSF used (mm, grid axes i j k)");
+  for (const Case& c : cases) {
+    if (!filter.empty() && c.name.find(filter) == std::string::npos) continue;
+    const Volume v = render_phantom(c.spec);
+    const Mesh initial = initial_mesh(c.spec.objects[0], c.mesh);
+    for (const char* mode : {"auto", "true", "0"}) {
+      const Outcome o = run(c, v, initial, mode);
+      std::printf("%-62s %-5s %9.4f %+9.4f %7.3f  %+.4f %+.4f %+.4f  %.3f %.3f %.3f%s%s\n",
+                  c.name.c_str(), mode, o.mean_abs, o.signed_mean, o.max_travel / c.capture_mm,
+                  o.zone_signed[0], o.zone_signed[1], o.zone_signed[2], o.psf.x, o.psf.y, o.psf.z,
+                  o.used ? (" (" + std::to_string(o.used) + " points)").c_str() : "",
+                  o.warning.empty() ? "" : (" warning: " + o.warning).c_str());
+      std::fflush(stdout);
+    }
+  }
+  return 0;
+}
