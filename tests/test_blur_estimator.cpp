@@ -118,21 +118,19 @@ TEST_P(EstimatedPsfBalls, SignedBiasWithoutBeingToldThePsf) {
   const AutoRun run = run_auto(s, ms);
   std::printf("ball R %.0f: estimate %.3f; signed %+.4f voxel\n", r, run.estimate.psf_sigma_mm.x,
               run.error.signed_mean);
-  EXPECT_LE(std::abs(run.error.signed_mean), 0.01);
+  EXPECT_NEAR(run.estimate.psf_sigma_mm.x, 1.0, 0.15);
+  EXPECT_LE(std::abs(run.error.signed_mean), r < 5 ? 0.03 : 0.01);
 }
-INSTANTIATE_TEST_SUITE_P(Radii, EstimatedPsfBalls, ::testing::Values(5.0, 8.0, 12.0));
+INSTANTIATE_TEST_SUITE_P(Radii, EstimatedPsfBalls, ::testing::Values(3.0, 5.0, 8.0, 12.0));
 
-// Too small to separate blur from curvature (every edge point fails the guards): the
-// estimate says so and assumes no PSF rather than a wrong one.
-TEST(BlurEstimator, BallOfThreeVoxelsFallsBackWithAWarning) {
-  PhantomSpec s = sphere(3, 1, 0);
-  s.size = {48, 48, 48};
-  s.objects[0].centre = {23.5, 23.5, 23.5};
+// Fewer edge points than the estimate needs: it says so and assumes no PSF rather than a
+// wrong one.
+TEST(BlurEstimator, TooFewEdgePointsFallBackWithAWarning) {
   InitialMeshSpec ms;
-  ms.max_deviation_mm = 1.5;
-  ms.subdivisions = 2;
-  const AutoRun run = run_auto(s, ms);
-  EXPECT_FALSE(run.estimate.warning.empty());
+  ms.subdivisions = 1;  // 42 vertices
+  const AutoRun run = run_auto(sphere(12.5, 1, 0), ms);
+  EXPECT_LT(run.estimate.used, BlurEstimator::kMinPoints);
+  EXPECT_NE(run.estimate.warning.find("at least"), std::string::npos) << run.estimate.warning;
   EXPECT_EQ(run.estimate.psf_sigma_mm.x, 0.0);
 }
 

@@ -3,6 +3,7 @@
 // signed and absolute vertex error against the analytic surface and the blur estimate.
 // These are the accuracy figures of issue 12 and the README; the tests assert their limits.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -37,12 +38,15 @@ struct Outcome {
 };
 
 bool g_bias_correction = true;
+int g_worst = 0;
+bool g_crossing_guard = true;
 bool g_curvature_correction = true;
 
 Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::string& psf_mode) {
   EdgeDetectorParams p;
   p.correct_bias = g_bias_correction;
   p.correct_curvature = g_curvature_correction;
+  p.prevent_crossings = g_crossing_guard;
   p.max_distance_mm = c.capture_mm;
   if (psf_mode == "auto") {
     p.psf.automatic = true;
@@ -73,6 +77,17 @@ Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::stri
     const int zone = nk < 1.0 / 3 ? 0 : (nk < 2.0 / 3 ? 1 : 2);
     out.zone_signed[zone] += d;
     ++out.zone_count[zone];
+  }
+  if (g_worst > 0) {
+    std::vector<std::pair<double, std::size_t>> order;
+    for (std::size_t i = 0; i < m.positions.size(); ++i)
+      order.emplace_back(-std::abs(signed_distance(e, m.positions[i])), i);
+    std::sort(order.begin(), order.end());
+    for (int k = 0; k < g_worst && k < static_cast<int>(order.size()); ++k) {
+      const Vec3 q = mul_transposed(e.rotation, m.positions[order[k].second] - e.centre);
+      std::printf("  worst: at (%.2f, %.2f, %.2f) in the object's frame, error %+.4f\n", q.x, q.y,
+                  q.z, signed_distance(e, m.positions[order[k].second]));
+    }
   }
   out.mean_abs /= static_cast<double>(m.positions.size());
   out.signed_mean /= static_cast<double>(m.positions.size());
@@ -158,10 +173,17 @@ int main(int argc, char** argv) {
   std::string filter;
   app.add_option("--only", filter, "Run only the cases whose name contains this text");
   bool no_bias = false, no_curvature = false;
+  int worst = 0;
+  bool no_guard = false;
+  app.add_flag("--no-crossing-guard", no_guard,
+               "Let ED make triangles cross (shows what the guard holds back)");
+  app.add_option("--worst", worst, "Print the N vertices of largest error per run");
   app.add_flag("--no-curvature-correction", no_curvature, "Run ED without its curvature shift");
   app.add_flag("--no-bias-correction", no_bias, "Run ED without its bias correction");
   CLI11_PARSE(app, argc, argv);
   g_bias_correction = !no_bias;
+  g_worst = worst;
+  g_crossing_guard = !no_guard;
   g_curvature_correction = !no_curvature;
 
   std::vector<Case> cases = {

@@ -191,8 +191,13 @@ bool BlurEstimator::measure(const Vec3& p, EdgeSample& e) const {
   const double probe =
       std::max(std::abs(dot(plus.gradient, e.w)), std::abs(dot(minus.gradient, e.w)));
   if (!(g_fine > 0) || probe >= kCrowdingRatio * g_fine) return false;
+  // Probes cut short by the curvature still see the edge's own tails: no bias estimate there
+  // (a field smooth over the object barely changes across a small one).
   const double dv = plus.value - minus.value;
-  e.dlnb = std::abs(dv) > 0 ? (dot(plus.gradient, e.w) - dot(minus.gradient, e.w)) / dv : 0;
+  const bool probes_on_plateaus = k >= kCrowdingProbe * e.coarse;
+  e.dlnb = probes_on_plateaus && std::abs(dv) > 0
+               ? (dot(plus.gradient, e.w) - dot(minus.gradient, e.w)) / dv
+               : 0;
   if (!(std::abs(e.dlnb) < kMaxBiasSlopePerVoxel / voxel_length_)) return false;
   // L = b u: b u' = L' - (b'/b) L removes the field's own slope from the edge's gradient.
   e.g_coarse = g_edge - e.dlnb * at.value;
