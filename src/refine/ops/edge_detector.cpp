@@ -204,7 +204,13 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     // To first order 1/2 tr(K Sigma); the exact ball's higher-order part with the mean
     // tangential blur. With isotropic blur both are the blurred-ball shift exactly.
     const double ball = blurred_ball_shift(s2_tangential, h);
-    shift += w * (0.5 * trace_k_blur - (s2_tangential * h - ball));
+    // Blur correlated between the normal and a tangent (an oblique normal on an anisotropic
+    // grid) skews the profile: its mode, the gradient maximum, moves back by
+    // 3/2 c^T K c / (n^T Sigma n), c = P Sigma n (from the skew of the curved, blurred step).
+    const Vec3 sw = mul(blur, w);
+    const Vec3 c = sw - w * s2_normal;
+    const double skew = 1.5 * quadratic_form(curvature, c, c) / s2_normal;
+    shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
   }
   const double psf2 = psf_variance_along(w);
   // Probes 2.5 s either side of the edge, on the plateaus of an isolated edge. They tell
