@@ -18,6 +18,8 @@ find_package(ZLIB REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMesh REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI
              ITKIOMeta ITKIOGDCM ITKImageIntensity ITKImageGradient)
 
@@ -35,6 +37,7 @@ set(REFINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 # The core library: no ITK headers anywhere in it, so it and the tests compile fast.
 add_library(refine_core
   src/refine/core/log.cpp
+  src/refine/core/warning_capture.cpp
   src/refine/core/parallel.cpp
   src/refine/core/cpu_quota.cpp
   src/refine/core/atomic_file.cpp
@@ -69,7 +72,15 @@ add_library(refine_core
   src/refine/protocol/mesh_from_scan.cpp
   src/refine/protocol/report.cpp
   src/refine/qc/png.cpp
-  src/refine/qc/qc_pictures.cpp
+  src/refine/qc/html.cpp
+  src/refine/qc/histogram.cpp
+  src/refine/qc/colour_map.cpp
+  src/refine/qc/slice_view.cpp
+  src/refine/qc/surface_render.cpp
+  src/refine/qc/edge_fit.cpp
+  src/refine/qc/qc_summary.cpp
+  src/refine/qc/qc_page.cpp
+  src/refine/qc/batch_index.cpp
   src/refine/phantom/phantom.cpp
   src/refine/phantom/mesh_spoiling.cpp
   src/refine/phantom/torus.cpp
@@ -79,7 +90,8 @@ target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})
 target_compile_definitions(refine_core PUBLIC REFINE_VERSION="${PROJECT_VERSION}"
                                         PRIVATE _USE_MATH_DEFINES)
 target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads
-                                  PRIVATE ZLIB::ZLIB OpenMeshCore)
+                                  PRIVATE ZLIB::ZLIB OpenMeshCore PNG::PNG
+                                          nlohmann_json::nlohmann_json)
 target_include_directories(refine_core SYSTEM PRIVATE ${OPENMESH_INCLUDE_DIRS})
 # `#pragma omp simd` reductions in the sampler's inner loop, without the OpenMP runtime.
 set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
@@ -98,7 +110,7 @@ target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} $
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
-                           apps/refine-mesh/slicer_xml.cpp)
+                           apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/qc_index_command.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 

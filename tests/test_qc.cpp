@@ -1,14 +1,25 @@
-// QC pictures: the drawn contour lies on the edge, the slice is a real PNG.
+// The QC page: its drawn contour lies on the edge, its numbers are the run's, its pictures are
+// real PNGs; the renderer, the edge fit, the warning capture and the batch index.
 #include <gtest/gtest.h>
+#include <png.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <sstream>
 
+#include "refine/core/log.h"
+#include "refine/core/warning_capture.h"
+#include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/protocol/protocol.h"
-#include "refine/qc/qc_pictures.h"
-#include "refine/quality/quality.h"
+#include "refine/qc/edge_fit.h"
+#include "refine/qc/png.h"
+#include "refine/qc/qc_page.h"
+#include "refine/qc/qc_summary.h"
+#include "refine/qc/slice_view.h"
+#include "refine/qc/surface_render.h"
 #include "test_support.h"
 
 using namespace refine;
@@ -21,36 +32,90 @@ struct SliceFrame {
   double u0 = 0, v0 = 0, v_sign = 1, pixel = 1, position = 0;
 };
 
-SliceFrame frame_of(const std::string& svg) {
+SliceFrame frame_at(const std::string& html, std::size_t at) {
   SliceFrame f;
-  const auto at = svg.find("data-world=\"");
-  std::sscanf(svg.c_str() + at + 12,
+  std::sscanf(html.c_str() + at + 12,
               "axis %d u %d v %d u0 %lf v0 %lf v_sign %lf pixel %lf position %lf", &f.axis, &f.u,
               &f.v, &f.u0, &f.v0, &f.v_sign, &f.pixel, &f.position);
   return f;
 }
 
+// The refined paper sphere, its detector and the protocol's result, shared by the tests.
+struct RefinedSphere {
+  PhantomSpec spec = paper_sphere_spec();
+  Volume volume = render_phantom(spec);
+  Mesh initial = initial_mesh(spec.objects[0], InitialMeshSpec{});
+  EdgeDetectorParams ep = [] {
+    EdgeDetectorParams p;
+    p.max_distance_mm = 3;
+    return p;
+  }();
+  ScaleSpaceEdgeDetector detector{volume, ep};
+  ProtocolResult result = [this] {
+    ProtocolParams pp;
+    pp.target_quality = 0.9;
+    return run_protocol(initial, detector, pp);
+  }();
+};
+
+const RefinedSphere& sphere() {
+  static const RefinedSphere s;
+  return s;
+}
+
+std::vector<std::uint8_t> decode_png(const std::string& bytes, int* w, int* h, int channels) {
+  png_image image;
+  std::memset(&image, 0, sizeof image);
+  image.version = PNG_IMAGE_VERSION;
+  EXPECT_TRUE(png_image_begin_read_from_memory(&image, bytes.data(), bytes.size()));
+  image.format = channels == 1 ? PNG_FORMAT_GRAY : PNG_FORMAT_RGB;
+  std::vector<std::uint8_t> out(PNG_IMAGE_SIZE(image));
+  EXPECT_TRUE(png_image_finish_read(&image, nullptr, out.data(), 0, nullptr));
+  *w = static_cast<int>(image.width);
+  *h = static_cast<int>(image.height);
+  return out;
+}
+
 }  // namespace
 
-TEST(Qc, ContourLiesOnTheEdgeInEveryPlane) {
-  const PhantomSpec spec = paper_sphere_spec();
-  const Volume v = render_phantom(spec);
-  const Mesh initial = initial_mesh(spec.objects[0], InitialMeshSpec{});
-  const MeshQuality before = measure_quality(initial);
-  EdgeDetectorParams ep;
-  ep.max_distance_mm = 3;
-  const ScaleSpaceEdgeDetector ed(v, ep);
-  ProtocolParams pp;
-  pp.target_quality = 0.9;
-  const Mesh m = run_protocol(initial, ed, pp).mesh;
+TEST(Qc, PngRoundTripsThroughLibpng) {
+  for (int channels : {1, 3}) {
+    std::vector<std::uint8_t> pixels(37 * 11 * channels);
+    for (std::size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<std::uint8_t>(i * 7);
+    int w = 0, h = 0;
+    EXPECT_EQ(decode_png(encode_png(pixels, 37, 11, channels), &w, &h, channels), pixels);
+    EXPECT_EQ(w, 37);
+    EXPECT_EQ(h, 11);
+  }
+  EXPECT_THROW(encode_png({1, 2, 3}, 2, 2, 1), std::invalid_argument);
+}
+
+TEST(Qc, PageContourLiesOnTheEdgeInEveryPlane) {
+  const RefinedSphere& s = sphere();
   const std::string dir = scratch_dir("qc");
-  write_qc_pictures(dir, v, m, before, measure_quality(m));
-  for (const char* name : {"axial", "coronal", "sagittal"}) {
-    SCOPED_TRACE(name);
-    const std::string svg = read_text(dir + "/" + name + ".svg");
-    const SliceFrame f = frame_of(svg);
-    const auto d0 = svg.find(" d=\"") + 4;
-    std::istringstream path(svg.substr(d0, svg.find('"', d0) - d0));
+  QcRunInfo info;
+  info.name = "paper sphere";
+  info.exit_status = "success";
+  write_qc_page(dir, s.volume, s.initial, s.result, s.detector, info);
+  const std::string html = read_text(dir + "/index.html");
+  // Self-contained: every image inline, nothing linked or loaded from elsewhere.
+  for (std::size_t at = html.find(" src=\""); at != std::string::npos;
+       at = html.find(" src=\"", at + 1))
+    EXPECT_EQ(html.compare(at + 6, 15, "data:image/png;"), 0);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find(" href=\""), std::string::npos);
+  double longest = 0;
+  const Mesh& m = s.result.mesh;
+  for (const auto& t : m.triangles)
+    for (int c = 0; c < 3; ++c)
+      longest = std::max(longest, norm(m.positions[t[c]] - m.positions[t[(c + 1) % 3]]));
+  int slices = 0;
+  for (std::size_t at = html.find("data-world=\""); at != std::string::npos;
+       at = html.find("data-world=\"", at + 1), ++slices) {
+    const SliceFrame f = frame_at(html, at);
+    const auto d0 = html.find(" d=\"", at) + 4;
+    std::istringstream path(html.substr(d0, html.find('"', d0) - d0));
     char op;
     double x, y;
     int points = 0;
@@ -60,33 +125,160 @@ TEST(Qc, ContourLiesOnTheEdgeInEveryPlane) {
       w[f.axis] = f.position;
       w[f.u] = f.u0 + x * f.pixel;
       w[f.v] = f.v0 + f.v_sign * y * f.pixel;
-      worst = std::max(worst, std::abs(signed_distance(spec.objects[0], w)));
+      worst = std::max(worst, std::abs(signed_distance(s.spec.objects[0], w)));
       ++points;
     }
-    // The same contour straight from the mesh, in world coordinates: the SVG maps back to it.
-    double worst_world = 0;
-    for (const auto& seg : mesh_contour(m, f.axis, f.position))
-      for (const Vec3& p : {seg.a, seg.b})
-        worst_world = std::max(worst_world, std::abs(signed_distance(spec.objects[0], p)));
-    std::printf("%s: %d contour points, farthest %.4f mm from the true surface (%.4f in world)\n",
-                name, points, worst, worst_world);
-    EXPECT_GT(points, 40);
-    EXPECT_NEAR(worst, worst_world, 1e-6);
+    std::printf("slice %d (axis %d): %d contour points, farthest %.4f mm from the surface\n",
+                slices, f.axis, points, worst);
+    EXPECT_GT(points, slices < 3 ? 40 : 4);
     // Off the surface by no more than a chord of the mesh sags (the vertices are on the edge
     // to 0.002 voxel): the longest edge L on radius R sags L^2 / 8R, a triangle 4/3 of that.
-    double longest = 0;
-    for (const auto& t : m.triangles)
-      for (int c = 0; c < 3; ++c)
-        longest = std::max(longest, norm(m.positions[t[c]] - m.positions[t[(c + 1) % 3]]));
     EXPECT_LT(worst, longest * longest / (6 * 12.5) + 0.01);
-    // The slice is a PNG of the stated size.
-    const auto png = svg.find("base64,") + 7;
-    EXPECT_EQ(svg.substr(png, 8), "iVBORw0K");  // "\x89PNG\r\n" in base64
+    // Shown at 512 px or more on the long side.
+    const auto fig = html.rfind("<img width=\"", at);
+    const int width = std::atoi(html.c_str() + fig + 12);
+    EXPECT_GE(width, 512);
   }
-  const std::string hist = read_text(dir + "/q_area_histogram.svg");
+  EXPECT_EQ(slices, 6);  // three through the centre, three through the worst-fitting vertex
+  EXPECT_NE(html.find("image-rendering: pixelated"), std::string::npos);
+  // The q_area histogram's "after" bars count every triangle of the refined mesh.
+  const auto hist = html.find("<title>q_area per triangle</title>");
+  ASSERT_NE(hist, std::string::npos);
   int total = 0;
-  for (std::size_t at = hist.find("class=\"after\" data-count=\""); at != std::string::npos;
-       at = hist.find("class=\"after\" data-count=\"", at + 1))
-    total += std::atoi(hist.c_str() + at + 26);
+  const std::string key = "class=\"series-after\" data-count=\"";
+  for (std::size_t at = html.find(key, hist); at < html.find("</svg>", hist);
+       at = html.find(key, at + 1))
+    total += std::atoi(html.c_str() + at + key.size());
   EXPECT_EQ(total, static_cast<int>(m.triangles.size()));
+  const QcSummary summary = read_qc_summary(dir + "/summary.json");
+  EXPECT_EQ(summary.vertices, static_cast<int>(m.positions.size()));
+  EXPECT_DOUBLE_EQ(summary.mean_q_area, s.result.final_quality.q_area.mean);
+  EXPECT_LT(summary.edge_fit_mean_mm, 0.01);  // the vertices sit on the edge after ED
+}
+
+TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {
+  const RefinedSphere& s = sphere();
+  Mesh moved = s.result.mesh;
+  const std::vector<Vec3> normals = vertex_normals(moved);
+  for (std::size_t v = 0; v < moved.positions.size(); ++v)
+    moved.positions[v] = moved.positions[v] + normals[v] * 0.4;  // outwards: edge is inside
+  const EdgeFit fit = measure_edge_fit(moved, s.detector, 2);
+  double mean_signed = 0;
+  int n = 0;
+  for (double d : fit.signed_mm)
+    if (!std::isnan(d)) mean_signed += d, ++n;
+  mean_signed /= n;
+  std::printf("moved out by 0.4 mm: mean signed fit %.4f mm, mean |fit| %.4f over %d\n",
+              mean_signed, fit.mean_abs_mm, n);
+  EXPECT_EQ(n, static_cast<int>(moved.positions.size()));
+  EXPECT_NEAR(mean_signed, -0.4, 0.03);
+  EXPECT_NEAR(fit.mean_abs_mm, 0.4, 0.03);
+  EXPECT_EQ(measure_edge_fit(moved, s.detector, 1).signed_mm, fit.signed_mm);  // any threads
+}
+
+TEST(Qc, WindowComesFromTheIntensitiesNearTheSurface) {
+  const RefinedSphere& s = sphere();
+  const IntensityWindow w = window_near_surface(s.volume, s.result.mesh);
+  EXPECT_NEAR(w.lo, 0, 1);  // background 0, object 100
+  EXPECT_NEAR(w.hi, 100, 1);
+}
+
+TEST(Qc, RendererShowsTheNearerSurfaceAndTheTrueSilhouette) {
+  // Two spheres on the line of sight of the anterior view (looking along +y): the one at
+  // smaller y is in front. Triangle values 1 on it, 0 behind.
+  Ellipsoid front{{0, -30, 0}, {10, 10, 10}}, back{{0, 30, 0}, {10, 10, 10}};
+  InitialMeshSpec exact;
+  exact.subdivisions = 4;
+  exact.max_deviation_mm = 0;
+  exact.tangential_jitter = 0;
+  exact.flip_fraction = 0;
+  Mesh both = initial_mesh(front, exact);
+  const Mesh b = initial_mesh(back, exact);
+  const int offset = static_cast<int>(both.positions.size());
+  both.positions.insert(both.positions.end(), b.positions.begin(), b.positions.end());
+  std::vector<double> values(both.triangles.size(), 1.0);
+  for (Triangle t : b.triangles) {
+    for (int& i : t) i += offset;
+    both.triangles.push_back(t);
+    values.push_back(0.0);
+  }
+  const SurfaceRaster r = rasterize_surface(both, standard_views()[0], 200);
+  const std::vector<std::uint8_t> rgb =
+      colour_surface(r, both, {nullptr, &values, ColourMap::Sequential, 0, 1});
+  const std::size_t centre = std::size_t(r.height / 2) * r.width + r.width / 2;
+  ASSERT_GE(r.face[centre], 0);
+  EXPECT_EQ(values[r.face[centre]], 1.0);  // the front sphere hides the back one
+  const Rgb yellow = colour_of(ColourMap::Sequential, 1);
+  EXPECT_GT(rgb[centre * 3], rgb[centre * 3 + 2]);  // yellow-ish (red over blue), shaded
+  EXPECT_EQ(yellow[0] > yellow[2], true);
+  // The silhouette: a disc of radius 10 mm in a 20 mm wide picture of 196 px.
+  int covered = 0;
+  for (int f : r.face) covered += f >= 0;
+  const double mm_per_px = 20.0 / (r.width - 4);
+  const double area = covered * mm_per_px * mm_per_px;
+  std::printf("silhouette %.2f mm^2, disc %.2f\n", area, M_PI * 100);
+  EXPECT_NEAR(area, M_PI * 100, 0.02 * M_PI * 100);
+}
+
+TEST(Qc, WarningsAreCapturedEvenWhenTheConsoleIsQuiet) {
+  auto log = logger();
+  const auto level = log->level();
+  log->set_level(spdlog::level::err);
+  {
+    WarningCapture capture;
+    log->warn("something to see {}", 42);
+    log->info("not a warning");
+    EXPECT_EQ(capture.messages(), std::vector<std::string>{"warning: something to see 42"});
+    EXPECT_EQ(log->sinks().size(), 2u);
+  }
+  EXPECT_EQ(log->sinks().size(), 1u);
+  EXPECT_EQ(log->level(), spdlog::level::err);
+  log->set_level(level);
+}
+
+TEST(Qc, BatchIndexHasARowPerRunAndMarksTheFailedOne) {
+  const std::string root = scratch_dir("qc_batch");
+  std::string dirs;
+  for (int i = 1; i <= 4; ++i) {
+    const std::string s = root + "/sub-0" + std::to_string(i);
+    ASSERT_EQ(run_make_phantom("-o " + s + ".nrrd --mesh " + s + ".ply --radius " +
+                               std::to_string(9 + i) + " --seed " + std::to_string(i))
+                  .exit_code,
+              0);
+    // The fourth cannot reach its target in one cycle: exit 3, the best mesh written.
+    const auto r =
+        run_refine_mesh(s + ".nrrd " + s + ".ply -o " + s + ".vtk --qc " + s + "_qc --quiet" +
+                        (i == 4 ? " --quality 0.99 --max-cycles 1" : ""));
+    ASSERT_EQ(r.exit_code, i == 4 ? 3 : 0) << r.output;
+    dirs += " " + s + "_qc";
+  }
+  const std::string failed_page = read_text(root + "/sub-04_qc/index.html");
+  EXPECT_NE(failed_page.find("data-exit-code=\"3\""), std::string::npos);
+  EXPECT_NE(failed_page.find("<li>warning: target not reached"), std::string::npos);  // --quiet
+  const auto r = run_refine_mesh("qc-index" + dirs + " -o " + root + "/index.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string page = read_text(root + "/index.html");
+  int rows = 0, failed = 0;
+  for (std::size_t at = page.find("<tr class=\""); at != std::string::npos;
+       at = page.find("<tr class=\"", at + 1)) {
+    ++rows;
+    const std::string marked = "failed\" data-exit-code=\"3\"";
+    if (page.compare(at + 11, 7, "failed\"") == 0) {
+      ++failed;
+      EXPECT_EQ(page.compare(at + 11, marked.size(), marked), 0);
+    }
+  }
+  EXPECT_EQ(rows, 4);
+  EXPECT_EQ(failed, 1);
+  for (int i = 1; i <= 4; ++i)
+    EXPECT_NE(page.find("href=\"sub-0" + std::to_string(i) + "_qc/index.html\""),
+              std::string::npos);
+  // A directory without a summary is a row of its own, marked; a missing one is refused.
+  std::filesystem::create_directories(root + "/empty");
+  const auto with_empty =
+      run_refine_mesh("qc-index" + dirs + " " + root + "/empty -o " + root + "/index2.html");
+  EXPECT_EQ(with_empty.exit_code, 0) << with_empty.output;
+  EXPECT_NE(with_empty.output.find("5 runs, 2 failed"), std::string::npos) << with_empty.output;
+  EXPECT_EQ(run_refine_mesh("qc-index " + root + "/missing -o " + root + "/x.html").exit_code, 1);
+  EXPECT_FALSE(file_exists(root + "/x.html"));
 }

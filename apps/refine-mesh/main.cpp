@@ -10,20 +10,23 @@
 #include <initializer_list>
 #include <iostream>
 #include <new>
+#include <optional>
 
 #include "input_mesh.h"
 #include "progress.h"
+#include "qc_index_command.h"
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/core/parallel.h"
 #include "refine/core/sha256.h"
+#include "refine/core/warning_capture.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/remesh.h"
 #include "refine/protocol/report.h"
-#include "refine/qc/qc_pictures.h"
+#include "refine/qc/qc_page.h"
 #include "refine/quality/quality.h"
 #include "run_config.h"
 
@@ -79,6 +82,8 @@ int run(const RunConfig& c) {
   auto log = logger();
   log->set_level(c.quiet ? spdlog::level::err
                          : (c.verbose ? spdlog::level::debug : spdlog::level::info));
+  std::optional<WarningCapture> warnings;  // for the QC page: every warning of the run
+  if (!c.qc_dir.empty()) warnings.emplace();
   // Fail on a bad output path before the expensive work.
   {
     const std::string ext = fs::path(c.output_path).extension().string();
@@ -213,43 +218,62 @@ int run(const RunConfig& c) {
   wo.triangle_arrays = {std::move(q_area), std::move(min_angle)};
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
-  if (!c.qc_dir.empty())
-    write_qc_pictures(c.qc_dir, volume, result.mesh, result.initial_quality, result.final_quality);
-  if (!c.report_path.empty()) {
-    std::vector<std::pair<std::string, std::string>> params = {
-        {"volume", json_string(c.volume_path)},
-        {"mesh", json_string(input.name)},
-        {"output", json_string(c.output_path)},
-        {"quality", json_number(pp.target_quality)},
-        {"max_distance_mm", json_number(ep.max_distance_mm)},
-        {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
-        {"scales_per_octave", std::to_string(ep.scales_per_octave)},
-        {"final_sigma_mm", json_number(detector.final_sigma_mm())},
-        {"psf_sigma_mm", json_number(ep.psf_sigma_mm)},
-        {"curvature_correction", ep.correct_curvature ? "true" : "false"},
-        {"bias_correction", ep.correct_bias ? "true" : "false"},
-        {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
-                                 : ep.polarity == Polarity::BrightInside ? "bright-inside"
-                                                                         : "dark-inside")},
-        {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
-        {"min_angle_deg", json_number(pp.target_min_angle_deg)},
-        {"edge_length_mm", json_number(pp.target_edge_mm)},
-        {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
-                                  : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
-                                                                             : "tangential")},
+  std::vector<std::pair<std::string, std::string>> params = {
+      {"volume", json_string(c.volume_path)},
+      {"mesh", json_string(input.name)},
+      {"output", json_string(c.output_path)},
+      {"quality", json_number(pp.target_quality)},
+      {"max_distance_mm", json_number(ep.max_distance_mm)},
+      {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
+      {"scales_per_octave", std::to_string(ep.scales_per_octave)},
+      {"final_sigma_mm", json_number(detector.final_sigma_mm())},
+      {"psf_sigma_mm", json_number(ep.psf_sigma_mm)},
+      {"curvature_correction", ep.correct_curvature ? "true" : "false"},
+      {"bias_correction", ep.correct_bias ? "true" : "false"},
+      {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
+                               : ep.polarity == Polarity::BrightInside ? "bright-inside"
+                                                                       : "dark-inside")},
+      {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
+      {"min_angle_deg", json_number(pp.target_min_angle_deg)},
+      {"edge_length_mm", json_number(pp.target_edge_mm)},
+      {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
+                                : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
+                                                                           : "tangential")},
 
-        {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
-        {"max_cycles", std::to_string(pp.max_cycles)},
-        {"threads", std::to_string(c.threads)},
-        {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
-        {"max_deviation_mm", json_number(pp.max_deviation_mm)},
-        {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
-        {"output_space", json_string(space_name(c.output_space))},
-        {"binary_output", c.binary_output ? "true" : "false"}};
-    std::string scales = "[";
-    for (double s : detector.scales_mm(ep.max_distance_mm))
-      scales += (scales.size() > 1 ? ", " : "") + json_number(s);
-    params.emplace_back("scales_mm", scales + "]");
+      {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
+      {"max_cycles", std::to_string(pp.max_cycles)},
+      {"threads", std::to_string(c.threads)},
+      {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
+      {"max_deviation_mm", json_number(pp.max_deviation_mm)},
+      {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
+      {"output_space", json_string(space_name(c.output_space))},
+      {"binary_output", c.binary_output ? "true" : "false"}};
+  std::string scales = "[";
+  for (double s : detector.scales_mm(ep.max_distance_mm))
+    scales += (scales.size() > 1 ? ", " : "") + json_number(s);
+  params.emplace_back("scales_mm", scales + "]");
+  const int exit_code = result.target_reached ? kSuccess : kTargetNotReached;
+  if (!result.target_reached)
+    log->warn("target not reached ({}); {} was written", result.stop_reason,
+              pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step");
+  double write_qc_s = 0;
+  if (!c.qc_dir.empty()) {
+    const auto t_qc = std::chrono::steady_clock::now();
+    QcRunInfo qc;
+    qc.name = input.name;
+    qc.inputs = {{"volume", c.volume_path}, {"mesh", input.name}, {"output", c.output_path}};
+    qc.parameters = params;
+    qc.exit_code = exit_code;
+    qc.exit_status =
+        result.target_reached
+            ? "success, the targets were reached (" + result.stop_reason + ")"
+            : "target not reached (" + result.stop_reason + "); the best mesh was written";
+    qc.warnings = warnings->messages();
+    qc.threads = c.threads;
+    write_qc_page(c.qc_dir, volume, mesh, result, detector, qc);
+    write_qc_s = since(t_qc);
+  }
+  if (!c.report_path.empty()) {
     std::vector<ReportInput> inputs;
     auto add_input = [&](const char* role, const std::string& path) {
       ReportInput in{role, path, 0, {}};
@@ -265,6 +289,7 @@ int run(const RunConfig& c) {
          {"read_mesh", read_mesh_s},
          {"protocol", protocol_s},
          {"write_mesh", write_mesh_s},
+         {"write_qc", write_qc_s},
          {"total_before_report", since(t0)}},
         inputs,
         {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
@@ -279,18 +304,14 @@ int run(const RunConfig& c) {
       read_volume_s, read_mesh_s, result.seconds.edge_detection, result.seconds.edge_swap,
       result.seconds.smoothing, result.seconds.measure, write_mesh_s);
   log->info("{} ({:.2f} s); wrote {}", result.stop_reason, secs, c.output_path);
-  if (!result.target_reached) {
-    log->warn("target not reached ({}); {} was written", result.stop_reason,
-              pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step");
-    return kTargetNotReached;
-  }
-  return kSuccess;
+  return exit_code;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   remove_temporary_files_on_signals();
+  if (argc > 1 && std::string(argv[1]) == "qc-index") return run_qc_index(argc - 1, argv + 1);
   RunConfig config;
   if (const auto code = parse_command_line(argc, argv, config)) return *code;
   try {

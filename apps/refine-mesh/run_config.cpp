@@ -103,8 +103,9 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
                  "target edge length stays the largest, a quarter of it the smallest; 0: uniform")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--qc", c.qc_dir,
-                 "Write QC pictures into this directory: q_area histogram before/after and the\n"
-                 "mesh contour over axial, coronal and sagittal slices (SVG)");
+                 "Write a QC page into this directory (index.html, self-contained): slices with\n"
+                 "the contour, the surface coloured by edge fit and q_area, histograms, warnings;\n"
+                 "`refine-mesh qc-index DIR... -o PAGE` gathers many runs' pages");
   app.add_option("--report", c.report_path,
                  "Write a JSON report: parameters, every step's row, q_area histograms");
   std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},

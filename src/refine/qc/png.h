@@ -1,13 +1,14 @@
 #pragma once
-// A minimal 8-bit greyscale PNG encoder (zlib for the deflate stream and the checksums), for
-// the QC pictures; no image library needed.
+// PNG encoding for the QC pictures, by libpng (its simplified write API).
 #include <cstdint>
 #include <string>
 #include <vector>
 
 namespace refine {
 
-// `pixels` row-major, width * height bytes. Returns the PNG file's bytes.
-std::string encode_png_grey(const std::vector<std::uint8_t>& pixels, int width, int height);
+// `pixels` row-major, width * height * channels bytes; channels 1 (grey) or 3 (RGB).
+// Returns the PNG file's bytes.
+std::string encode_png(const std::vector<std::uint8_t>& pixels, int width, int height,
+                       int channels);
 
 }  // namespace refine

@@ -1,0 +1,232 @@
+#include "refine/qc/qc_page.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "refine/core/atomic_file.h"
+#include "refine/core/errors.h"
+#include "refine/protocol/report.h"
+#include "refine/qc/colour_map.h"
+#include "refine/qc/edge_fit.h"
+#include "refine/qc/histogram.h"
+#include "refine/qc/html.h"
+#include "refine/qc/png.h"
+#include "refine/qc/qc_summary.h"
+#include "refine/qc/slice_view.h"
+#include "refine/qc/surface_render.h"
+#include "refine/quality/quality.h"
+
+namespace refine {
+namespace {
+
+constexpr const char* kBefore = "#a0a0a0";
+constexpr const char* kAfter = "#3070d0";
+constexpr int kSurfaceSize = 300, kThumbnailSize = 120;
+
+struct TriangleMeasures {
+  std::vector<double> q_area, min_angle_deg;
+};
+
+TriangleMeasures measure_triangles(const Mesh& m) {
+  TriangleMeasures out;
+  for (const auto& t : m.triangles) {
+    const auto q = triangle_quality(m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
+    out.q_area.push_back(q.q_area);
+    out.min_angle_deg.push_back(q.min_angle_deg);
+  }
+  return out;
+}
+
+std::string before_after_histogram(const std::string& title, const std::string& x_label,
+                                   const std::vector<double>& edges,
+                                   const std::vector<double>& before,
+                                   const std::vector<double>& after) {
+  return histogram_svg({title,
+                        x_label,
+                        edges,
+                        {{"before", kBefore, bin_counts(before, edges)},
+                         {"after", kAfter, bin_counts(after, edges)}}});
+}
+
+std::string key_value_table(const std::vector<std::pair<std::string, std::string>>& rows) {
+  std::string o = "<table>\n";
+  for (const auto& [k, v] : rows)
+    o += "<tr><th class=\"text\">" + html_escape(k) + "</th><td class=\"text\">" + html_escape(v) +
+         "</td></tr>\n";
+  return o + "</table>\n";
+}
+
+std::string step_table(const std::vector<StepRow>& rows) {
+  std::ostringstream o;
+  o << "<table id=\"steps\">\n<tr><th>#</th><th class=\"text\">step</th><th>vertices</th>"
+       "<th>triangles</th><th>mean q_area</th><th>min q_area</th><th>mean min angle</th>"
+       "<th>min angle</th><th>inaccuracy mm</th><th>mean move mm</th><th>max move mm</th>"
+       "<th>swaps</th><th>splits</th><th>collapses</th><th>held back</th><th>s</th></tr>\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const StepRow& r = rows[i];
+    o << "<tr><td>" << i << "</td><td class=\"text\">" << html_escape(r.operation)
+      << (r.rejected ? " (undone)" : "") << "</td><td>" << r.vertices << "</td><td>" << r.triangles
+      << "</td><td>" << format_number(r.mean_q_area) << "</td><td>" << format_number(r.min_q_area)
+      << "</td><td>" << format_number(r.mean_min_angle_deg) << "</td><td>"
+      << format_number(r.min_angle_deg) << "</td><td>" << format_number(r.inaccuracy_mm)
+      << "</td><td>" << format_number(r.mean_move_mm) << "</td><td>" << format_number(r.max_move_mm)
+      << "</td><td>" << r.swaps << "</td><td>" << r.splits << "</td><td>" << r.collapses
+      << "</td><td>" << r.held_back << "</td><td>" << format_number(r.seconds, 3) << "</td></tr>\n";
+  }
+  return o.str() + "</table>\n";
+}
+
+std::string surface_section(const Mesh& mesh, const EdgeFit& fit, double fit_range,
+                            const TriangleMeasures& after, std::string* thumbnail_png) {
+  std::ostringstream o;
+  const SurfaceColouring by_fit{&fit.signed_mm, nullptr, ColourMap::Diverging, -fit_range,
+                                fit_range};
+  const SurfaceColouring by_q{nullptr, &after.q_area, ColourMap::Sequential, 0, 1};
+  struct Row {
+    SurfaceColouring colouring;
+    const char *label, *note;
+  };
+  for (const auto& [colouring, label, note] :
+       {Row{by_fit, "edge fit: signed distance to the edge, mm", "grey: no edge found"},
+        Row{by_q, "q_area of each triangle", ""}}) {
+    o << "<div class=\"surface-row\">\n";
+    for (const SurfaceView& view : standard_views()) {
+      const SurfaceRaster r = rasterize_surface(mesh, view, kSurfaceSize);
+      o << "<figure>"
+        << png_img(encode_png(colour_surface(r, mesh, colouring), r.width, r.height, 3), r.width,
+                   r.height, std::string(view.name) + " view, " + label, false, "class=\"surface\"")
+        << "<figcaption>" << view.name << "</figcaption></figure>\n";
+    }
+    o << "<figure>" << colour_bar_svg(colouring.map, colouring.lo, colouring.hi, label)
+      << "<figcaption>" << note << "</figcaption></figure></div>\n";
+  }
+  const SurfaceRaster thumb = rasterize_surface(mesh, standard_views()[0], kThumbnailSize);
+  *thumbnail_png = encode_png(colour_surface(thumb, mesh, by_fit), thumb.width, thumb.height, 3);
+  return o.str();
+}
+
+std::string blur_and_walls(const QcRunInfo& info, const ScaleSpaceEdgeDetector& detector) {
+  std::ostringstream o;
+  o << "<p id=\"blur\">Blur (PSF sigma): ";
+  if (info.blur_sigma_mm)
+    o << format_number(*info.blur_sigma_mm) << " mm (estimated)";
+  else if (detector.params().psf_sigma_mm > 0)
+    o << format_number(detector.params().psf_sigma_mm) << " mm (given with --psf)";
+  else
+    o << "not measured by this run";
+  o << ".</p>\n<div id=\"walls\">Wall thickness: ";
+  if (info.wall_thickness_mm.empty()) {
+    o << "not measured by this run.</div>\n";
+  } else {
+    const double most =
+        *std::max_element(info.wall_thickness_mm.begin(), info.wall_thickness_mm.end());
+    o << "</div>\n"
+      << histogram_svg(
+             {"wall thickness per vertex",
+              "mm",
+              even_edges(0, std::max(most, 1e-3), 20),
+              {{"after", kAfter,
+                bin_counts(info.wall_thickness_mm, even_edges(0, std::max(most, 1e-3), 20))}}});
+  }
+  return o.str();
+}
+
+}  // namespace
+
+void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial,
+                   const ProtocolResult& result, const ScaleSpaceEdgeDetector& detector,
+                   const QcRunInfo& info) {
+  std::error_code ec;
+  std::filesystem::create_directories(directory, ec);
+  if (!std::filesystem::is_directory(directory, ec))
+    throw IoError(directory + ": cannot create the QC directory");
+  const Mesh& mesh = result.mesh;
+  const EdgeFit fit = measure_edge_fit(mesh, detector, info.threads);
+  const TriangleMeasures before = measure_triangles(initial), after = measure_triangles(mesh);
+  // The edge-fit range: twice the 95th percentile, at least a tenth of a voxel.
+  const double fit_range = std::max(2 * fit.p95_abs_mm, 0.1 * detector.voxel_length_mm());
+  const bool failed = info.exit_code != 0;
+
+  std::ostringstream b;
+  b << "<h1>refine-mesh QC: " << html_escape(info.name) << "</h1>\n<p id=\"exit-status\" class=\""
+    << (failed ? "status-failed" : "status-ok") << "\" data-exit-code=\"" << info.exit_code
+    << "\">Exit " << info.exit_code << ": " << html_escape(info.exit_status) << "</p>\n";
+  b << "<h2>Warnings</h2>\n<ul id=\"warnings\" data-count=\"" << info.warnings.size() << "\">\n";
+  for (const auto& w : info.warnings) b << "<li>" << html_escape(w) << "</li>\n";
+  if (info.warnings.empty()) b << "<li>none</li>\n";
+  b << "</ul>\n<h2>Inputs</h2>\n" << key_value_table(info.inputs);
+  const auto& n = volume.size();
+  b << "<p>Volume " << n[0] << " x " << n[1] << " x " << n[2] << " voxels of "
+    << format_number(volume.spacing().x) << " x " << format_number(volume.spacing().y) << " x "
+    << format_number(volume.spacing().z) << " mm; mesh " << initial.positions.size()
+    << " vertices before, " << mesh.positions.size() << " after.</p>\n";
+  b << "<details><summary>Parameters</summary>\n"
+    << key_value_table(info.parameters) << "</details>\n";
+
+  // Slices: through the mesh centre, then through the worst-fitting vertex, zoomed in.
+  Vec3 lo = mesh.positions.front(), hi = lo;
+  for (const auto& p : mesh.positions)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  const Vec3 centre = (lo + hi) * 0.5;
+  const IntensityWindow window = window_near_surface(volume, mesh);
+  b << "<h2>Slices through the mesh centre</h2>\n<p>The mesh's contour in red.</p>\n";
+  for (const char* plane : {"axial", "coronal", "sagittal"})
+    b << slice_figure(volume, mesh,
+                      {plane, centre[slice_axis(plane)], centre, 0, std::nullopt,
+                       std::string("centre-") + plane, plane},
+                      window);
+  if (fit.worst_vertex >= 0) {
+    const Vec3 worst = mesh.positions[fit.worst_vertex];
+    b << "<h2>Slices through the worst-fitting vertex</h2>\n<p>Vertex " << fit.worst_vertex
+      << " (circled) at (" << format_number(worst.x) << ", " << format_number(worst.y) << ", "
+      << format_number(worst.z) << ") mm lies " << format_number(fit.signed_mm[fit.worst_vertex])
+      << " mm from the edge the detector finds from it.</p>\n";
+    const double half = 16 * volume.max_spacing();
+    for (const char* plane : {"axial", "coronal", "sagittal"})
+      b << slice_figure(volume, mesh,
+                        {plane, worst[slice_axis(plane)], worst, half, worst,
+                         std::string("worst-") + plane, std::string(plane) + " (zoomed)"},
+                        window);
+  }
+
+  std::string thumbnail;
+  b << "<h2>Surface</h2>\n" << surface_section(mesh, fit, fit_range, after, &thumbnail);
+  b << "<h2>Histograms</h2>\n<div id=\"histograms\">\n"
+    << before_after_histogram("q_area per triangle", "q_area", even_edges(0, 1, 20), before.q_area,
+                              after.q_area)
+    << before_after_histogram("smallest angle per triangle", "degrees", even_edges(0, 60, 12),
+                              before.min_angle_deg, after.min_angle_deg)
+    << histogram_svg({"edge fit per vertex (values beyond the range in the end bins)",
+                      "signed distance to the edge, mm (positive: edge outside the mesh)",
+                      even_edges(-fit_range, fit_range, 20),
+                      {{"edge-fit", kAfter,
+                        bin_counts(fit.signed_mm, even_edges(-fit_range, fit_range, 20))}}})
+    << "</div>\n<p id=\"edge-fit\" data-mean-mm=\"" << fit.mean_abs_mm << "\">Edge fit: mean "
+    << format_number(fit.mean_abs_mm) << " mm, 95th percentile " << format_number(fit.p95_abs_mm)
+    << " mm from the edge over the vertices where the detector finds one; statuses: "
+    << edge_status_summary(fit.status) << ".</p>\n";
+  b << "<h2>Blur and walls</h2>\n" << blur_and_walls(info, detector);
+  b << "<h2>Steps</h2>\n<p>" << html_escape(result.stop_reason) << "</p>\n"
+    << step_table(result.rows);
+
+  QcSummary s;
+  s.name = info.name;
+  s.exit_code = info.exit_code;
+  s.exit_status = info.exit_status;
+  s.vertices = static_cast<int>(mesh.positions.size());
+  s.mean_q_area = result.final_quality.q_area.mean;
+  s.min_angle_deg = result.final_quality.min_angle_deg.min;
+  s.edge_fit_mean_mm = fit.mean_abs_mm;
+  s.edge_fit_p95_mm = fit.p95_abs_mm;
+  s.warnings = info.warnings;
+  write_file_atomically(directory + "/thumbnail.png", [&](std::ostream& o) { o << thumbnail; });
+  write_qc_summary(directory + "/summary.json", s);
+  write_file_atomically(directory + "/index.html", [&](std::ostream& o) {
+    o << html_page("refine-mesh QC: " + info.name, ".surface-row figure { margin-right: 0.3em; }\n",
+                   b.str());
+  });
+}
+
+}  // namespace refine

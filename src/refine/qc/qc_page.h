@@ -1,0 +1,38 @@
+#pragma once
+// The QC page of one run: DIR/index.html, self-contained (inline PNG and SVG, no network, no
+// script), with summary.json and thumbnail.png beside it for the batch index (batch_index.h).
+// It shows the inputs and parameters, the step table, slices through the mesh centre and
+// through the worst-fitting vertex with the contour drawn over them, the surface from three
+// sides coloured by edge fit and by q_area, histograms (q_area and smallest angle before and
+// after, edge fit), the blur and wall measures where the run has them, every warning, and the
+// exit status in words.
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "refine/ops/edge_detector.h"
+#include "refine/protocol/protocol.h"
+#include "refine/volume/volume.h"
+
+namespace refine {
+
+struct QcRunInfo {
+  std::string name;                                         // the run, for titles: the mesh's name
+  std::vector<std::pair<std::string, std::string>> inputs;  // role, path
+  std::vector<std::pair<std::string, std::string>> parameters;  // name, value as JSON text
+  int exit_code = 0;
+  std::string exit_status;  // the exit code in words
+  std::vector<std::string> warnings;
+  // Measures other stages add when they exist; shown as "not measured" otherwise.
+  std::optional<double> blur_sigma_mm;    // the scan's blur (PSF sigma)
+  std::vector<double> wall_thickness_mm;  // per vertex; empty: not measured
+  int threads = 0;
+};
+
+// Creates `directory` if missing; every file is written atomically.
+void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial,
+                   const ProtocolResult& result, const ScaleSpaceEdgeDetector& detector,
+                   const QcRunInfo& info);
+
+}  // namespace refine
