@@ -29,6 +29,18 @@ refine_test(test_cli_inputs refine_itkio)
 
 add_subdirectory(tools)
 
+# The Snakemake workflow through sbatch on a single-node Slurm started for the test (issue 16);
+# skipped (exit 77) where slurm-wlm, munge or snakemake is missing or the test does not run as
+# root. Every daemon it starts is stopped when it ends, whatever the outcome.
+add_test(NAME Workflow.SlurmSingleNode
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/single_node_slurm.sh
+                 ${CMAKE_BINARY_DIR}/slurm_test/cluster
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/workflow_through_sbatch.sh
+                 ${CMAKE_BINARY_DIR}/slurm_test/run $<TARGET_FILE:refine-mesh>
+                 $<TARGET_FILE:make-phantom> ${CMAKE_SOURCE_DIR}/apps/workflow)
+set_tests_properties(Workflow.SlurmSingleNode PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+                     PROCESSORS 2)
+
 # The real-scan bench (issue 11, tests/real_scans/README.md): refine-mesh on meshes that VTK and
 # scikit-image make from Debian's ch2 MR head (mricron-data) and CGAL's skull CT (libcgal-demo),
 # checked with cgal-mesh-check. On wherever CGAL is found (the test command installs it).
