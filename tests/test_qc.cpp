@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "refine/core/log.h"
@@ -14,6 +15,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/protocol/protocol.h"
+#include "refine/qc/batch_index.h"
 #include "refine/qc/edge_fit.h"
 #include "refine/qc/png.h"
 #include "refine/qc/qc_page.h"
@@ -58,9 +60,28 @@ struct RefinedSphere {
   }();
 };
 
+double longest_edge(const Mesh& m) {
+  double longest = 0;
+  for (const auto& t : m.triangles)
+    for (int c = 0; c < 3; ++c)
+      longest = std::max(longest, norm(m.positions[t[c]] - m.positions[t[(c + 1) % 3]]));
+  return longest;
+}
+
 const RefinedSphere& sphere() {
   static const RefinedSphere s;
   return s;
+}
+
+// The refined sphere's QC page, written into a fresh directory (returned).
+std::string sphere_page(const std::string& name) {
+  const RefinedSphere& s = sphere();
+  const std::string dir = scratch_dir(name);
+  QcRunInfo info;
+  info.name = "paper sphere";
+  info.exit_status = "success";
+  write_qc_page(dir, s.volume, s.initial, s.result, s.detector, info);
+  return dir;
 }
 
 std::vector<std::uint8_t> decode_png(const std::string& bytes, int* w, int* h, int channels) {
@@ -92,11 +113,7 @@ TEST(Qc, PngRoundTripsThroughLibpng) {
 
 TEST(Qc, PageContourLiesOnTheEdgeInEveryPlane) {
   const RefinedSphere& s = sphere();
-  const std::string dir = scratch_dir("qc");
-  QcRunInfo info;
-  info.name = "paper sphere";
-  info.exit_status = "success";
-  write_qc_page(dir, s.volume, s.initial, s.result, s.detector, info);
+  const std::string dir = sphere_page("qc");
   const std::string html = read_text(dir + "/index.html");
   // Self-contained: every image inline, nothing linked or loaded from elsewhere.
   for (std::size_t at = html.find(" src=\""); at != std::string::npos;
@@ -105,11 +122,8 @@ TEST(Qc, PageContourLiesOnTheEdgeInEveryPlane) {
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find(" href=\""), std::string::npos);
-  double longest = 0;
   const Mesh& m = s.result.mesh;
-  for (const auto& t : m.triangles)
-    for (int c = 0; c < 3; ++c)
-      longest = std::max(longest, norm(m.positions[t[c]] - m.positions[t[(c + 1) % 3]]));
+  const double longest = longest_edge(m);
   int slices = 0;
   for (std::size_t at = html.find("data-world=\""); at != std::string::npos;
        at = html.find("data-world=\"", at + 1), ++slices) {
@@ -281,4 +295,137 @@ TEST(Qc, BatchIndexHasARowPerRunAndMarksTheFailedOne) {
   EXPECT_NE(with_empty.output.find("5 runs, 2 failed"), std::string::npos) << with_empty.output;
   EXPECT_EQ(run_refine_mesh("qc-index " + root + "/missing -o " + root + "/x.html").exit_code, 1);
   EXPECT_FALSE(file_exists(root + "/x.html"));
+}
+
+namespace {
+
+// Debian's Chromium, headless; empty when it is not installed.
+std::string chromium() {
+  for (const char* name : {"chromium", "chromium-browser"})
+    if (run_command(std::string(name) + " --version").exit_code == 0) return name;
+  return {};
+}
+
+// Loads `page` in headless Chromium with `probe` (a script) appended to its body, and returns
+// what the probe left in <pre id="probe"> as JSON: the DOM after the page's load event.
+nlohmann::json probe_in_browser(const std::string& browser, const std::string& page,
+                                const std::string& probe) {
+  std::string html = read_text(page);
+  const std::string wrapped = page + ".probe.html";
+  // Errors are collected from the first script on, before anything of the page runs.
+  const std::string catcher =
+      "<script>window.probeErrors = []; window.addEventListener('error', e => "
+      "window.probeErrors.push(String(e.message || e.target.outerHTML.slice(0, 80))), "
+      "true);</script>";
+  html.insert(html.find("<head>") + 6, catcher);
+  html.insert(html.rfind("</body>"),
+              "<script>window.addEventListener('load', () => {" + probe + "});</script>");
+  write_text(wrapped, html);
+  const auto r = run_command(browser +
+                             " --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
+                             "--allow-file-access-from-files --virtual-time-budget=10000 "
+                             "--window-size=1400,1000 --dump-dom file://" +
+                             wrapped + " 2>/dev/null");
+  EXPECT_EQ(r.exit_code, 0);
+  const auto at = r.output.find("<pre id=\"probe\">");
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "the probe did not run; the DOM:\n" << r.output.substr(0, 2000);
+    return {};
+  }
+  std::string text = r.output.substr(at + 16, r.output.find("</pre>", at) - at - 16);
+  for (const auto& [entity, c] : {std::pair{"&lt;", "<"}, {"&gt;", ">"}, {"&amp;", "&"}})
+    for (std::size_t p = text.find(entity); p != std::string::npos; p = text.find(entity, p))
+      text.replace(p, std::strlen(entity), c);
+  return nlohmann::json::parse(text);
+}
+
+constexpr const char* kReport =
+    "const pre = document.createElement('pre'); pre.id = 'probe';"
+    "pre.textContent = JSON.stringify(out); document.body.appendChild(pre);";
+
+}  // namespace
+
+TEST(QcBrowser, PageRendersEveryImageAndTheContourOnTheTrueSurface) {
+  const std::string browser = chromium();
+  if (browser.empty())
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium; .ci/build.sh test does)";
+  const RefinedSphere& s = sphere();
+  const std::string dir = sphere_page("qc_browser");
+  // Per overlay: the drawn contour sampled along its length, in the image's own rendered
+  // pixels (screen position minus the image's), with the image's rendered size and style.
+  const nlohmann::json out = probe_in_browser(browser, dir + "/index.html", R"(
+    const out = {errors: window.probeErrors, images: 0, broken: 0, slices: []};
+    for (const img of document.querySelectorAll('img')) {
+      out.images++;
+      if (!(img.complete && img.naturalWidth > 0)) out.broken++;
+    }
+    for (const svg of document.querySelectorAll('svg.overlay')) {
+      const img = svg.parentElement.querySelector('img');
+      const box = img.getBoundingClientRect();
+      const path = svg.querySelector('path.contour');
+      const m = path.getScreenCTM(), length = path.getTotalLength(), points = [];
+      for (let i = 0; i < 400; ++i) {
+        const p = path.getPointAtLength(length * i / 400);
+        points.push([m.a * p.x + m.c * p.y + m.e - box.left, m.b * p.x + m.d * p.y + m.f - box.top]);
+      }
+      out.slices.push({world: svg.dataset.world, width: box.width, height: box.height,
+                       rendering: getComputedStyle(img).imageRendering, points: points});
+    }
+  )" + std::string(kReport));
+  ASSERT_TRUE(out.is_object());
+  EXPECT_TRUE(out["errors"].empty()) << out["errors"].dump();
+  EXPECT_GE(out["images"].get<int>(), 12);  // 6 slices, 6 surface pictures
+  EXPECT_EQ(out["broken"].get<int>(), 0);
+  ASSERT_EQ(out["slices"].size(), 6u);
+  const Mesh& m = s.result.mesh;
+  const double longest = longest_edge(m);
+  for (const auto& slice : out["slices"]) {
+    const std::string world = "data-world=\"" + slice["world"].get<std::string>();
+    const SliceFrame f = frame_at(world, 0);
+    EXPECT_GE(std::max(slice["width"].get<double>(), slice["height"].get<double>()), 512);
+    EXPECT_EQ(slice["rendering"], "pixelated");
+    double worst = 0;
+    for (const auto& p : slice["points"]) {
+      Vec3 w;
+      w[f.axis] = f.position;
+      w[f.u] = f.u0 + p[0].get<double>() * f.pixel;
+      w[f.v] = f.v0 + f.v_sign * p[1].get<double>() * f.pixel;
+      worst = std::max(worst, std::abs(signed_distance(s.spec.objects[0], w)));
+    }
+    std::printf("rendered contour on axis %d: farthest %.4f mm from the true surface\n", f.axis,
+                worst);
+    // As drawn in the browser: within the chord sag plus a hundredth of a display pixel.
+    EXPECT_LT(worst, longest * longest / (6 * 12.5) + 0.01 + 0.01 * f.pixel);
+  }
+}
+
+TEST(QcBrowser, BatchIndexSortsByAColumn) {
+  const std::string browser = chromium();
+  if (browser.empty())
+    GTEST_SKIP() << "chromium is not installed (apt-get install chromium; .ci/build.sh test does)";
+  const std::string root = scratch_dir("qc_browser_batch");
+  std::vector<std::string> dirs;
+  for (double q : {0.7, 0.9, 0.8}) {
+    QcSummary s;
+    s.name = "run q " + std::to_string(q);
+    s.mean_q_area = q;
+    s.exit_status = "success";
+    dirs.push_back(root + "/" + std::to_string(dirs.size()));
+    std::filesystem::create_directories(dirs.back());
+    write_qc_summary(dirs.back() + "/summary.json", s);
+  }
+  write_batch_index(root + "/index.html", dirs);
+  const nlohmann::json out = probe_in_browser(browser, root + "/index.html", R"(
+    const q = () => Array.from(document.querySelectorAll('#runs tbody tr'), r => r.cells[2].textContent);
+    const out = {errors: window.probeErrors, before: q()};
+    document.querySelectorAll('#runs th')[2].click();
+    out.up = q();
+    document.querySelectorAll('#runs th')[2].click();
+    out.down = q();
+  )" + std::string(kReport));
+  ASSERT_TRUE(out.is_object());
+  EXPECT_TRUE(out["errors"].empty()) << out["errors"].dump();
+  EXPECT_EQ(out["before"], nlohmann::json({"0.7", "0.9", "0.8"}));
+  EXPECT_EQ(out["up"], nlohmann::json({"0.7", "0.8", "0.9"}));
+  EXPECT_EQ(out["down"], nlohmann::json({"0.9", "0.8", "0.7"}));
 }

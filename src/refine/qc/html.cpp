@@ -78,7 +78,7 @@ std::string html_page(const std::string& title, const std::string& extra_css,
          "th, td { border: 1px solid #c0c0c0; padding: 2px 6px; text-align: right; }\n"
          "th { background: #eeeeee; }\n"
          "td.text, th.text { text-align: left; }\n"
-         "img.pixelated { image-rendering: pixelated; image-rendering: crisp-edges; }\n"
+         "img.pixelated { image-rendering: pixelated; }\n"
          "figure { display: inline-block; margin: 0 1em 1em 0; vertical-align: top; }\n"
          "figcaption { font-size: 0.85em; max-width: 640px; }\n"
          ".status-ok { color: #106010; } .status-failed { color: #b00000; }\n"
