@@ -11,15 +11,18 @@ preset="${PRESET:-release}"
 jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev libspdlog-dev
-          libgtest-dev libgdcm-tools zlib1g-dev)
+          libgtest-dev libgdcm-tools zlib1g-dev libpng-dev nlohmann-json3-dev)
 # The tests read every output format back with VTK's own readers and validate the report
 # against its JSON schema, lint the Slicer XML and run the Snakemake workflow; the packaging
 # test needs dpkg-shlibdeps and file. The real-scan bench (tests/real_scans, on with
 # -DREFINE_REAL_SCAN_TESTS=ON) reads Debian's ch2 MR head and CGAL's skull CT, meshes them with
-# VTK, nibabel and scikit-image, and checks the meshes with CGAL (cgal-mesh-check).
+# VTK, nibabel and scikit-image, and checks the meshes with CGAL (cgal-mesh-check). The QC
+# pages are opened in headless Chromium, and the workflow runs through sbatch on a single-node
+# Slurm that a test starts (slurm-wlm, munge; about a minute to install all three).
 [[ "$mode" == test ]] &&
   packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file
-             libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage)
+             libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage
+             chromium slurm-wlm munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -404,6 +404,15 @@ TEST_F(Cli, SnakemakeWorkflowOverThreePhantoms) {
   EXPECT_NE(read_text(out + "dataset_description.json").find("\"GeneratedBy\""), std::string::npos);
   const std::string csv = read_text(out + "reports.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4) << csv;  // header + three rows
+  // A QC page per scan and the batch index over them, a row each.
+  const std::string index = read_text(out + "qc/index.html");
+  int rows = 0;
+  for (std::size_t at = index.find("<tr class=\"ok\""); at != std::string::npos;
+       at = index.find("<tr class=\"ok\"", at + 1))
+    ++rows;
+  EXPECT_EQ(rows, 3) << index.substr(0, 2000);
+  for (int i = 1; i <= 3; ++i)
+    EXPECT_TRUE(file_exists(out + "qc/sub-0" + std::to_string(i) + "/index.html")) << i;
 }
 
 TEST_F(Cli, ReadsLegacyVtkAsParaViewAndSlicerWriteIt) {

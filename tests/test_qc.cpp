@@ -179,7 +179,7 @@ TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {
   const EdgeFit fit = measure_edge_fit(moved, s.detector, 2);
   double mean_signed = 0;
   int n = 0;
-  for (double d : fit.signed_mm)
+  for (double d : fit.measured_signed_mm)
     if (!std::isnan(d)) mean_signed += d, ++n;
   mean_signed /= n;
   std::printf("moved out by 0.4 mm: mean signed fit %.4f mm, mean |fit| %.4f over %d\n",
@@ -187,7 +187,15 @@ TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {
   EXPECT_EQ(n, static_cast<int>(moved.positions.size()));
   EXPECT_NEAR(mean_signed, -0.4, 0.03);
   EXPECT_NEAR(fit.mean_abs_mm, 0.4, 0.03);
-  EXPECT_EQ(measure_edge_fit(moved, s.detector, 1).signed_mm, fit.signed_mm);  // any threads
+  EXPECT_EQ(measure_edge_fit(moved, s.detector, 1).measured_signed_mm,
+            fit.measured_signed_mm);                        // any threads
+  EXPECT_EQ(fit.vertex_signed_mm, fit.measured_signed_mm);  // all were measured
+  // A strided subset: every vertex gets a value from a measured one.
+  const EdgeFit part = measure_edge_fit(moved, s.detector, 2, 100);
+  ASSERT_EQ(part.measured.size(), 100u);
+  for (std::size_t i = 0; i < part.measured.size(); ++i)
+    EXPECT_EQ(part.measured_signed_mm[i], fit.measured_signed_mm[part.measured[i]]);
+  for (double d : part.vertex_signed_mm) EXPECT_NEAR(d, -0.4, 0.1);
 }
 
 TEST(Qc, WindowComesFromTheIntensitiesNearTheSurface) {
@@ -295,6 +303,20 @@ TEST(Qc, BatchIndexHasARowPerRunAndMarksTheFailedOne) {
   EXPECT_NE(with_empty.output.find("5 runs, 2 failed"), std::string::npos) << with_empty.output;
   EXPECT_EQ(run_refine_mesh("qc-index " + root + "/missing -o " + root + "/x.html").exit_code, 1);
   EXPECT_FALSE(file_exists(root + "/x.html"));
+}
+
+TEST(Qc, AnUnusableQcDirectoryIsRefusedBeforeTheWork) {
+  const std::string root = scratch_dir("qc_refused");
+  ASSERT_EQ(run_make_phantom("-o " + root + "/s.nrrd --mesh " + root + "/s.ply").exit_code, 0);
+  write_text(root + "/a_file", "x");
+  for (const std::string& qc : {root + "/a_file", root + "/a_file/below"}) {
+    const auto r =
+        run_refine_mesh(root + "/s.nrrd " + root + "/s.ply -o " + root + "/out.vtk --qc " + qc);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(qc + ": the QC directory"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("vertices, "), std::string::npos) << "the work started";
+    EXPECT_FALSE(file_exists(root + "/out.vtk"));
+  }
 }
 
 namespace {

@@ -41,6 +41,7 @@ double report_seconds(const std::string& report, const std::string& key) {
 struct Bench {
   std::string work_dir, refine_mesh, self;
   std::vector<int> thread_counts;
+  bool qc = false;  // also write the QC page (--qc) and report its time and size
 
   struct Files {
     std::string volume, mesh, label;
@@ -75,6 +76,8 @@ struct Bench {
           "--quality", "0.8",    "--report", report, "--threads",           std::to_string(threads),
           "--quiet"};
       if (ed_only) args.insert(args.end(), {"--steps", "ED"});
+      const std::string qc_dir = work_dir + "/qc";
+      if (qc) args.insert(args.end(), {"--qc", qc_dir});
       fs::remove(report);
       const bench::ChildRun r = bench::run_child(args, work_dir + "/stdout.txt");
       const std::string text = slurp(report);
@@ -87,6 +90,13 @@ struct Bench {
                   sec("read_volume") + sec("read_mesh"), sec("edge_detection"), sec("edge_swap"),
                   sec("smoothing"), sec("measure"), sec("write_mesh"), r.wall_s, r.peak_rss_mb,
                   ed_only ? "ED alone (--steps ED)" : result.c_str());
+      if (qc)
+        std::printf("%-6s QC page written in %.2f s: index.html %.2f MB, %zu vertices\n",
+                    f.label.c_str(), sec("write_qc"),
+                    fs::exists(qc_dir + "/index.html")
+                        ? static_cast<double>(fs::file_size(qc_dir + "/index.html")) / 1e6
+                        : -1.0,
+                    f.vertices);
       std::fflush(stdout);
       wall = r.wall_s;
     }
@@ -123,6 +133,7 @@ int main(int argc, char** argv) {
   app.add_option("--work-dir", b.work_dir, "Where the phantoms and outputs go");
   app.add_flag("--ed-only", ed_only, "Time ED alone (--steps ED), not the protocol");
   app.add_flag("--no-itk", skip_itk, "Skip the ITK full-volume pass");
+  app.add_flag("--qc", b.qc, "Also write the QC page (--qc) and report its time and size");
   app.add_flag("--scaling", scaling,
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")

@@ -99,6 +99,7 @@ int run(const RunConfig& c) {
     if (same_file(c.report_path, c.output_path))
       throw InvalidParameter(c.report_path + ": --report and -o name the same file");
   }
+  if (!c.qc_dir.empty()) check_qc_directory(c.qc_dir);
 
   const auto t0 = std::chrono::steady_clock::now();
   auto since = [](std::chrono::steady_clock::time_point t) {

@@ -1,8 +1,13 @@
 #pragma once
-// How well the mesh fits the edges: for every vertex, the signed distance (mm, along the
-// outward vertex normal) to the edge the detector finds from it, searched within one final
-// sigma as METHOD.md section 3's inaccuracy is (which averages the unsigned distance over
-// triangle centroids). Positive: the edge lies outside the mesh.
+// How well the mesh fits the edges: the signed distance (mm, along the outward vertex normal)
+// from a vertex to the edge the detector finds from it, searched within one final sigma as
+// METHOD.md section 3's inaccuracy is (which averages the unsigned distance over triangle
+// centroids). Positive: the edge lies outside the mesh.
+//
+// One search costs about a quarter of a millisecond, so a large mesh is measured on an evenly
+// strided subset of vertices (as the protocol's inaccuracy is on triangles), and every other
+// vertex takes the value of the measured vertex nearest to it along the mesh, for pictures.
+#include <cstddef>
 #include <vector>
 
 #include "refine/mesh/mesh.h"
@@ -11,13 +16,17 @@
 namespace refine {
 
 struct EdgeFit {
-  std::vector<double> signed_mm;  // per vertex; NaN where no edge was found (flat, outside...)
-  EdgeStatusCounts status;
-  double mean_abs_mm = 0;  // over the vertices with an edge
+  std::vector<int> measured;               // the vertices searched from, ascending
+  std::vector<double> measured_signed_mm;  // theirs; NaN where no edge was found (flat, outside)
+  std::vector<double> vertex_signed_mm;    // every vertex: its own or its nearest measured one's
+  EdgeStatusCounts status;                 // of the measured vertices
+  double mean_abs_mm = 0;                  // over the measured vertices with an edge
   double p95_abs_mm = 0;
-  int worst_vertex = -1;  // largest |distance|; -1 when no vertex has an edge
+  int worst_vertex = -1;  // largest |distance| among them; -1 when none has an edge
 };
 
-EdgeFit measure_edge_fit(const Mesh& mesh, const ScaleSpaceEdgeDetector& detector, int threads);
+// `max_vertices` 0: every vertex.
+EdgeFit measure_edge_fit(const Mesh& mesh, const ScaleSpaceEdgeDetector& detector, int threads,
+                         std::size_t max_vertices = 0);
 
 }  // namespace refine

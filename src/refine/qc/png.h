@@ -1,5 +1,5 @@
 #pragma once
-// PNG encoding for the QC pictures, by libpng (its simplified write API).
+// PNG encoding for the QC pictures, by libpng.
 #include <cstdint>
 #include <string>
 #include <vector>

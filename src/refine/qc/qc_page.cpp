@@ -1,12 +1,19 @@
 #include "refine/qc/qc_page.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
+#include <utility>
 
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
+#include "refine/core/log.h"
+#include "refine/core/parallel.h"
 #include "refine/protocol/report.h"
 #include "refine/qc/colour_map.h"
 #include "refine/qc/edge_fit.h"
@@ -24,6 +31,9 @@ namespace {
 constexpr const char* kBefore = "#a0a0a0";
 constexpr const char* kAfter = "#3070d0";
 constexpr int kSurfaceSize = 300, kThumbnailSize = 120;
+// Vertices searched for the edge fit: as many as the protocol's inaccuracy uses triangles
+// (a standard error of about 1.4 % of the spread), about 0.6 s on two cores.
+constexpr std::size_t kEdgeFitVertices = 5000;
 
 struct TriangleMeasures {
   std::vector<double> q_area, min_angle_deg;
@@ -79,31 +89,45 @@ std::string step_table(const std::vector<StepRow>& rows) {
 }
 
 std::string surface_section(const Mesh& mesh, const EdgeFit& fit, double fit_range,
-                            const TriangleMeasures& after, std::string* thumbnail_png) {
-  std::ostringstream o;
-  const SurfaceColouring by_fit{&fit.signed_mm, nullptr, ColourMap::Diverging, -fit_range,
+                            const TriangleMeasures& after, int threads,
+                            std::string* thumbnail_png) {
+  const SurfaceColouring by_fit{&fit.vertex_signed_mm, nullptr, ColourMap::Diverging, -fit_range,
                                 fit_range};
   const SurfaceColouring by_q{nullptr, &after.q_area, ColourMap::Sequential, 0, 1};
+  // Each view rasterized once (and the thumbnail: the first view, small), on its own thread;
+  // pngs[view][colouring].
+  const auto& views = standard_views();
+  std::vector<std::array<std::string, 2>> pngs(views.size() + 1);
+  std::vector<std::array<int, 2>> sizes(views.size() + 1);
+  parallel_for(views.size() + 1, threads, [&](std::size_t i) {
+    const bool thumb = i == views.size();
+    const SurfaceRaster r =
+        rasterize_surface(mesh, views[thumb ? 0 : i], thumb ? kThumbnailSize : kSurfaceSize);
+    sizes[i] = {r.width, r.height};
+    pngs[i][0] = encode_png(colour_surface(r, mesh, by_fit), r.width, r.height, 3);
+    if (!thumb) pngs[i][1] = encode_png(colour_surface(r, mesh, by_q), r.width, r.height, 3);
+  });
+  *thumbnail_png = pngs.back()[0];
   struct Row {
-    SurfaceColouring colouring;
+    const SurfaceColouring& colouring;
     const char *label, *note;
   };
-  for (const auto& [colouring, label, note] :
-       {Row{by_fit, "edge fit: signed distance to the edge, mm", "grey: no edge found"},
-        Row{by_q, "q_area of each triangle", ""}}) {
+  const Row rows[2] = {{by_fit, "edge fit: signed distance to the edge, mm", "grey: no edge found"},
+                       {by_q, "q_area of each triangle", ""}};
+  std::ostringstream o;
+  for (int k = 0; k < 2; ++k) {
     o << "<div class=\"surface-row\">\n";
-    for (const SurfaceView& view : standard_views()) {
-      const SurfaceRaster r = rasterize_surface(mesh, view, kSurfaceSize);
+    for (std::size_t v = 0; v < views.size(); ++v)
       o << "<figure>"
-        << png_img(encode_png(colour_surface(r, mesh, colouring), r.width, r.height, 3), r.width,
-                   r.height, std::string(view.name) + " view, " + label, false, "class=\"surface\"")
-        << "<figcaption>" << view.name << "</figcaption></figure>\n";
-    }
-    o << "<figure>" << colour_bar_svg(colouring.map, colouring.lo, colouring.hi, label)
-      << "<figcaption>" << note << "</figcaption></figure></div>\n";
+        << png_img(pngs[v][k], sizes[v][0], sizes[v][1],
+                   std::string(views[v].name) + " view, " + rows[k].label, false,
+                   "class=\"surface\"")
+        << "<figcaption>" << views[v].name << "</figcaption></figure>\n";
+    o << "<figure>"
+      << colour_bar_svg(rows[k].colouring.map, rows[k].colouring.lo, rows[k].colouring.hi,
+                        rows[k].label)
+      << "<figcaption>" << rows[k].note << "</figcaption></figure></div>\n";
   }
-  const SurfaceRaster thumb = rasterize_surface(mesh, standard_views()[0], kThumbnailSize);
-  *thumbnail_png = encode_png(colour_surface(thumb, mesh, by_fit), thumb.width, thumb.height, 3);
   return o.str();
 }
 
@@ -135,6 +159,18 @@ std::string blur_and_walls(const QcRunInfo& info, const ScaleSpaceEdgeDetector& 
 
 }  // namespace
 
+void check_qc_directory(const std::string& directory) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::path p = fs::absolute(directory, ec);
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+    throw IoError(directory + ": the QC directory exists and is not a directory");
+  while (!fs::exists(p, ec) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+  if (!fs::is_directory(p, ec) || ::access(p.c_str(), W_OK | X_OK) != 0)
+    throw IoError(directory + ": the QC directory cannot be written (" + p.string() +
+                  " is not a writable directory)");
+}
+
 void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial,
                    const ProtocolResult& result, const ScaleSpaceEdgeDetector& detector,
                    const QcRunInfo& info) {
@@ -143,7 +179,13 @@ void write_qc_page(const std::string& directory, const Volume& volume, const Mes
   if (!std::filesystem::is_directory(directory, ec))
     throw IoError(directory + ": cannot create the QC directory");
   const Mesh& mesh = result.mesh;
-  const EdgeFit fit = measure_edge_fit(mesh, detector, info.threads);
+  auto clock = std::chrono::steady_clock::now();
+  auto lap = [&clock] {  // seconds since the last lap, for the --verbose log
+    const auto now = std::chrono::steady_clock::now();
+    return std::chrono::duration<double>(now - std::exchange(clock, now)).count();
+  };
+  const EdgeFit fit = measure_edge_fit(mesh, detector, info.threads, kEdgeFitVertices);
+  const double fit_s = lap();
   const TriangleMeasures before = measure_triangles(initial), after = measure_triangles(mesh);
   // The edge-fit range: twice the 95th percentile, at least a tenth of a voxel.
   const double fit_range = std::max(2 * fit.p95_abs_mm, 0.1 * detector.voxel_length_mm());
@@ -171,46 +213,58 @@ void write_qc_page(const std::string& directory, const Volume& volume, const Mes
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
   const Vec3 centre = (lo + hi) * 0.5;
   const IntensityWindow window = window_near_surface(volume, mesh);
-  b << "<h2>Slices through the mesh centre</h2>\n<p>The mesh's contour in red.</p>\n";
+  std::vector<SliceRequest> requests;
   for (const char* plane : {"axial", "coronal", "sagittal"})
-    b << slice_figure(volume, mesh,
-                      {plane, centre[slice_axis(plane)], centre, 0, std::nullopt,
-                       std::string("centre-") + plane, plane},
-                      window);
-  if (fit.worst_vertex >= 0) {
-    const Vec3 worst = mesh.positions[fit.worst_vertex];
-    b << "<h2>Slices through the worst-fitting vertex</h2>\n<p>Vertex " << fit.worst_vertex
-      << " (circled) at (" << format_number(worst.x) << ", " << format_number(worst.y) << ", "
-      << format_number(worst.z) << ") mm lies " << format_number(fit.signed_mm[fit.worst_vertex])
-      << " mm from the edge the detector finds from it.</p>\n";
-    const double half = 16 * volume.max_spacing();
+    requests.push_back({plane, centre[slice_axis(plane)], centre, 0, std::nullopt,
+                        std::string("centre-") + plane, plane});
+  const bool has_worst = fit.worst_vertex >= 0;
+  const Vec3 worst = has_worst ? mesh.positions[fit.worst_vertex] : centre;
+  if (has_worst)
     for (const char* plane : {"axial", "coronal", "sagittal"})
-      b << slice_figure(volume, mesh,
-                        {plane, worst[slice_axis(plane)], worst, half, worst,
-                         std::string("worst-") + plane, std::string(plane) + " (zoomed)"},
-                        window);
+      requests.push_back({plane, worst[slice_axis(plane)], worst, 16 * volume.max_spacing(), worst,
+                          std::string("worst-") + plane, std::string(plane) + " (zoomed)"});
+  std::vector<std::string> figures(requests.size());
+  parallel_for(requests.size(), info.threads, [&](std::size_t i) {
+    figures[i] = slice_figure(volume, mesh, requests[i], window);
+  });
+  b << "<h2>Slices through the mesh centre</h2>\n<p>The mesh's contour in red.</p>\n";
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    if (i == 3)
+      b << "<h2>Slices through the worst-fitting vertex</h2>\n<p>Vertex " << fit.worst_vertex
+        << " (circled) at (" << format_number(worst.x) << ", " << format_number(worst.y) << ", "
+        << format_number(worst.z) << ") mm lies "
+        << format_number(fit.vertex_signed_mm[fit.worst_vertex])
+        << " mm from the edge the detector finds from it.</p>\n";
+    b << figures[i];
   }
 
+  const double slices_s = lap();
   std::string thumbnail;
-  b << "<h2>Surface</h2>\n" << surface_section(mesh, fit, fit_range, after, &thumbnail);
+  b << "<h2>Surface</h2>\n"
+    << surface_section(mesh, fit, fit_range, after, info.threads, &thumbnail);
+  const double surface_s = lap();
   b << "<h2>Histograms</h2>\n<div id=\"histograms\">\n"
     << before_after_histogram("q_area per triangle", "q_area", even_edges(0, 1, 20), before.q_area,
                               after.q_area)
     << before_after_histogram("smallest angle per triangle", "degrees", even_edges(0, 60, 12),
                               before.min_angle_deg, after.min_angle_deg)
-    << histogram_svg({"edge fit per vertex (values beyond the range in the end bins)",
-                      "signed distance to the edge, mm (positive: edge outside the mesh)",
-                      even_edges(-fit_range, fit_range, 20),
-                      {{"edge-fit", kAfter,
-                        bin_counts(fit.signed_mm, even_edges(-fit_range, fit_range, 20))}}})
+    << histogram_svg(
+           {"edge fit per vertex (values beyond the range in the end bins)",
+            "signed distance to the edge, mm (positive: edge outside the mesh)",
+            even_edges(-fit_range, fit_range, 20),
+            {{"edge-fit", kAfter,
+              bin_counts(fit.measured_signed_mm, even_edges(-fit_range, fit_range, 20))}}})
     << "</div>\n<p id=\"edge-fit\" data-mean-mm=\"" << fit.mean_abs_mm << "\">Edge fit: mean "
     << format_number(fit.mean_abs_mm) << " mm, 95th percentile " << format_number(fit.p95_abs_mm)
-    << " mm from the edge over the vertices where the detector finds one; statuses: "
-    << edge_status_summary(fit.status) << ".</p>\n";
+    << " mm from the edge over the vertices where the detector finds one, of "
+    << fit.measured.size() << " searched from (evenly strided) out of " << mesh.positions.size()
+    << "; statuses: " << edge_status_summary(fit.status)
+    << ". In the surface pictures every other vertex shows its nearest searched one's value.</p>\n";
   b << "<h2>Blur and walls</h2>\n" << blur_and_walls(info, detector);
   b << "<h2>Steps</h2>\n<p>" << html_escape(result.stop_reason) << "</p>\n"
     << step_table(result.rows);
 
+  const double rest_s = lap();
   QcSummary s;
   s.name = info.name;
   s.exit_code = info.exit_code;
@@ -227,6 +281,10 @@ void write_qc_page(const std::string& directory, const Volume& volume, const Mes
     o << html_page("refine-mesh QC: " + info.name, ".surface-row figure { margin-right: 0.3em; }\n",
                    b.str());
   });
+  logger()->debug(
+      "QC page: edge fit {:.3f} s, slices {:.3f} s, surface pictures {:.3f} s, histograms and "
+      "tables {:.3f} s, writing {:.3f} s",
+      fit_s, slices_s, surface_s, rest_s, lap());
 }
 
 }  // namespace refine

@@ -30,6 +30,10 @@ struct QcRunInfo {
   int threads = 0;
 };
 
+// Throws IoError naming `directory` unless it is a directory or can be made one (its nearest
+// existing ancestor a writable directory): checked before the work, not found after it.
+void check_qc_directory(const std::string& directory);
+
 // Creates `directory` if missing; every file is written atomically.
 void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial,
                    const ProtocolResult& result, const ScaleSpaceEdgeDetector& detector,

@@ -41,9 +41,7 @@ SurfaceRaster rasterize_surface(const Mesh& mesh, const SurfaceView& view, int s
     const Vec3 &a = screen[t[0]], &b = screen[t[1]], &c = screen[t[2]];
     const double area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
     if (area == 0) continue;
-    const Vec3 n = normalized(cross(mesh.positions[t[1]] - mesh.positions[t[0]],
-                                    mesh.positions[t[2]] - mesh.positions[t[0]]));
-    const float shade = static_cast<float>(0.35 + 0.65 * std::abs(dot(n, view.forward)));
+    float shade = -1;  // computed once the triangle shows in a pixel: most are sub-pixel
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a[0], b[0], c[0]}))));
     const int x1 = std::min(r.width - 1, static_cast<int>(std::ceil(std::max({a[0], b[0], c[0]}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a[1], b[1], c[1]}))));
@@ -63,6 +61,11 @@ SurfaceRaster rasterize_surface(const Mesh& mesh, const SurfaceView& view, int s
         depth[i] = z;
         r.face[i] = static_cast<int>(f);
         r.weights[i] = {float(wa), float(wb), float(wc)};
+        if (shade < 0) {
+          const Vec3 n = normalized(cross(mesh.positions[t[1]] - mesh.positions[t[0]],
+                                          mesh.positions[t[2]] - mesh.positions[t[0]]));
+          shade = static_cast<float>(0.35 + 0.65 * std::abs(dot(n, view.forward)));
+        }
         r.shade[i] = shade;
       }
   }
