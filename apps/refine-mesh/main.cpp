@@ -254,9 +254,10 @@ int run(const RunConfig& c) {
     scales += (scales.size() > 1 ? ", " : "") + json_number(s);
   params.emplace_back("scales_mm", scales + "]");
   const int exit_code = result.target_reached ? kSuccess : kTargetNotReached;
+  const char* written =
+      pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step";
   if (!result.target_reached)
-    log->warn("target not reached ({}); {} was written", result.stop_reason,
-              pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step");
+    log->warn("target not reached ({}); {} was written", result.stop_reason, written);
   double write_qc_s = 0;
   if (!c.qc_dir.empty()) {
     const auto t_qc = std::chrono::steady_clock::now();
@@ -268,7 +269,7 @@ int run(const RunConfig& c) {
     qc.exit_status =
         result.target_reached
             ? "success, the targets were reached (" + result.stop_reason + ")"
-            : "target not reached (" + result.stop_reason + "); the best mesh was written";
+            : "target not reached (" + result.stop_reason + "); " + written + " was written";
     qc.warnings = warnings->messages();
     qc.threads = c.threads;
     write_qc_page(c.qc_dir, volume, mesh, result, detector, qc);
