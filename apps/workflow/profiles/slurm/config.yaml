@@ -8,3 +8,7 @@ cluster-cancel: scancel
 latency-wait: 10
 jobs: 100
 max-jobs-per-second: 10
+# For rules that declare neither; the workflow's cluster rules declare both.
+default-resources:
+  - mem_mb=1000
+  - runtime=30
