@@ -421,11 +421,12 @@ TEST(QcBrowser, PageRendersEveryImageAndTheContourOnTheTrueSurface) {
   }
 }
 
-TEST(QcBrowser, BatchIndexSortsByAColumn) {
+TEST(QcBrowser, BatchIndexShowsItsThumbnailsAndSortsByAColumn) {
   const std::string browser = chromium();
   if (browser.empty())
     GTEST_SKIP() << "chromium is not installed (apt-get install chromium; .ci/build.sh test does)";
   const std::string root = scratch_dir("qc_browser_batch");
+  const std::string thumbnail = read_text(sphere_page("qc_browser_thumbnail") + "/thumbnail.png");
   std::vector<std::string> dirs;
   for (double q : {0.7, 0.9, 0.8}) {
     QcSummary s;
@@ -435,11 +436,16 @@ TEST(QcBrowser, BatchIndexSortsByAColumn) {
     dirs.push_back(root + "/" + std::to_string(dirs.size()));
     std::filesystem::create_directories(dirs.back());
     write_qc_summary(dirs.back() + "/summary.json", s);
+    write_text(dirs.back() + "/thumbnail.png", thumbnail);
   }
   write_batch_index(root + "/index.html", dirs);
   const nlohmann::json out = probe_in_browser(browser, root + "/index.html", R"(
     const q = () => Array.from(document.querySelectorAll('#runs tbody tr'), r => r.cells[2].textContent);
-    const out = {errors: window.probeErrors, before: q()};
+    const out = {errors: window.probeErrors, before: q(), images: 0, broken: 0};
+    for (const img of document.querySelectorAll('img')) {
+      out.images++;
+      if (!(img.complete && img.naturalWidth > 0)) out.broken++;
+    }
     document.querySelectorAll('#runs th')[2].click();
     out.up = q();
     document.querySelectorAll('#runs th')[2].click();
@@ -447,6 +453,8 @@ TEST(QcBrowser, BatchIndexSortsByAColumn) {
   )" + std::string(kReport));
   ASSERT_TRUE(out.is_object());
   EXPECT_TRUE(out["errors"].empty()) << out["errors"].dump();
+  EXPECT_EQ(out["images"], 3);  // the thumbnails
+  EXPECT_EQ(out["broken"], 0);
   EXPECT_EQ(out["before"], nlohmann::json({"0.7", "0.9", "0.8"}));
   EXPECT_EQ(out["up"], nlohmann::json({"0.7", "0.8", "0.9"}));
   EXPECT_EQ(out["down"], nlohmann::json({"0.9", "0.8", "0.7"}));
