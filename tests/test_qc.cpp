@@ -293,7 +293,8 @@ TEST(Qc, BatchIndexHasARowPerRunAndMarksTheFailedOne) {
   EXPECT_EQ(rows, 4);
   EXPECT_EQ(failed, 1);
   for (int i = 1; i <= 4; ++i)
-    EXPECT_NE(page.find("href=\"sub-0" + std::to_string(i) + "_qc/index.html\""),
+    EXPECT_NE(page.find("href=\"sub-0" + std::to_string(i) + "_qc/index.html\">sub-0" +
+                        std::to_string(i) + "_qc</a>"),
               std::string::npos);
   // A directory without a summary is a row of its own, marked; a missing one is refused.
   std::filesystem::create_directories(root + "/empty");

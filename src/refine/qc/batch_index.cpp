@@ -52,6 +52,10 @@ int write_batch_index(const std::string& output, const std::vector<std::string>&
   int failed = 0;
   for (const std::string& dir : run_dirs) {
     const fs::path page = fs::absolute(dir) / "index.html";
+    // The run is named by its directory (qc/sub-01), the mesh it refined shown below that.
+    fs::path named = fs::absolute(dir).lexically_normal();
+    if (named.filename().empty()) named = named.parent_path();  // "dir/"
+    const std::string run = named.filename().string();
     const std::string link = html_escape(fs::relative(page, base).generic_string());
     QcSummary s;
     bool has_summary = true;
@@ -59,7 +63,7 @@ int write_batch_index(const std::string& output, const std::vector<std::string>&
       s = read_qc_summary((fs::path(dir) / "summary.json").string());
     } catch (const InvalidInput& e) {
       has_summary = false;
-      s.name = fs::path(dir).filename().string();
+      s.name = "-";
       s.exit_code = -1;
       s.exit_status = e.what();
     }
@@ -68,13 +72,15 @@ int write_batch_index(const std::string& output, const std::vector<std::string>&
     rows << "<tr class=\"" << (bad ? "failed" : "ok") << "\" data-exit-code=\"" << s.exit_code
          << "\">";
     const std::string thumb = slurp(fs::path(dir) / "thumbnail.png");
-    rows << cell(thumb.empty() ? "-"
-                               : "<a href=\"" + link + "\">" +
-                                     png_img(thumb, 0, 0, s.name + " thumbnail", false,
-                                             "class=\"thumbnail\"") +
-                                     "</a>",
-                 s.name, true);
-    rows << cell("<a href=\"" + link + "\">" + html_escape(s.name) + "</a>", s.name, true);
+    rows << cell(thumb.empty()
+                     ? "-"
+                     : "<a href=\"" + link + "\">" +
+                           png_img(thumb, 0, 0, run + " thumbnail", false, "class=\"thumbnail\"") +
+                           "</a>",
+                 run, true);
+    rows << cell("<a href=\"" + link + "\">" + html_escape(run) + "</a><br><small>" +
+                     html_escape(s.name) + "</small>",
+                 run, true);
     if (has_summary) {
       rows << cell(format_number(s.mean_q_area), std::to_string(s.mean_q_area))
            << cell(format_number(s.min_angle_deg), std::to_string(s.min_angle_deg))
