@@ -60,6 +60,18 @@ struct RefinedSphere {
   }();
 };
 
+// The sum of one series' bar counts in the histogram titled `title`; -1 when there is none.
+int histogram_total(const std::string& html, const std::string& title, const std::string& series) {
+  const auto hist = html.find("<title>" + title + "</title>");
+  if (hist == std::string::npos) return -1;
+  int total = 0;
+  const std::string key = "class=\"series-" + series + "\" data-count=\"";
+  for (std::size_t at = html.find(key, hist); at < html.find("</svg>", hist);
+       at = html.find(key, at + 1))
+    total += std::atoi(html.c_str() + at + key.size());
+  return total;
+}
+
 double longest_edge(const Mesh& m) {
   double longest = 0;
   for (const auto& t : m.triangles)
@@ -156,18 +168,31 @@ TEST(Qc, PageContourLiesOnTheEdgeInEveryPlane) {
   EXPECT_EQ(slices, 6);  // three through the centre, three through the worst-fitting vertex
   EXPECT_NE(html.find("image-rendering: pixelated"), std::string::npos);
   // The q_area histogram's "after" bars count every triangle of the refined mesh.
-  const auto hist = html.find("<title>q_area per triangle</title>");
-  ASSERT_NE(hist, std::string::npos);
-  int total = 0;
-  const std::string key = "class=\"series-after\" data-count=\"";
-  for (std::size_t at = html.find(key, hist); at < html.find("</svg>", hist);
-       at = html.find(key, at + 1))
-    total += std::atoi(html.c_str() + at + key.size());
-  EXPECT_EQ(total, static_cast<int>(m.triangles.size()));
+  EXPECT_EQ(histogram_total(html, "q_area per triangle", "after"),
+            static_cast<int>(m.triangles.size()));
   const QcSummary summary = read_qc_summary(dir + "/summary.json");
   EXPECT_EQ(summary.vertices, static_cast<int>(m.positions.size()));
   EXPECT_DOUBLE_EQ(summary.mean_q_area, s.result.final_quality.q_area.mean);
   EXPECT_LT(summary.edge_fit_mean_mm, 0.01);  // the vertices sit on the edge after ED
+}
+
+TEST(Qc, BlurAndWallThicknessAppearWhenTheRunHasThem) {
+  const RefinedSphere& s = sphere();
+  const std::string dir = scratch_dir("qc_walls");
+  QcRunInfo info;
+  info.name = "with walls";
+  info.blur_sigma_mm = 0.75;
+  info.wall_thickness_mm = {1.0, 2.0, 2.5, 4.0};
+  info.warnings = {"warning: one <b>"};
+  write_qc_page(dir, s.volume, s.initial, s.result, s.detector, info);
+  const std::string html = read_text(dir + "/index.html");
+  EXPECT_NE(html.find("Blur (PSF sigma): 0.75 mm (estimated)"), std::string::npos);
+  EXPECT_NE(html.find("<li>warning: one &lt;b&gt;</li>"), std::string::npos);
+  EXPECT_EQ(histogram_total(html, "wall thickness per vertex", "walls"), 4);
+  // Without them the page says so.
+  const std::string plain = read_text(sphere_page("qc_no_walls") + "/index.html");
+  EXPECT_NE(plain.find("Blur (PSF sigma): not measured by this run"), std::string::npos);
+  EXPECT_NE(plain.find("Wall thickness: not measured by this run"), std::string::npos);
 }
 
 TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {

@@ -60,6 +60,12 @@ std::string before_after_histogram(const std::string& title, const std::string& 
                          {"after", kAfter, bin_counts(after, edges)}}});
 }
 
+std::string one_series_histogram(const std::string& title, const std::string& x_label,
+                                 const std::vector<double>& edges, const std::string& name,
+                                 const std::vector<double>& values) {
+  return histogram_svg({title, x_label, edges, {{name, kAfter, bin_counts(values, edges)}}});
+}
+
 std::string key_value_table(const std::vector<std::pair<std::string, std::string>>& rows) {
   std::string o = "<table>\n";
   for (const auto& [k, v] : rows)
@@ -147,12 +153,9 @@ std::string blur_and_walls(const QcRunInfo& info, const ScaleSpaceEdgeDetector& 
     const double most =
         *std::max_element(info.wall_thickness_mm.begin(), info.wall_thickness_mm.end());
     o << "</div>\n"
-      << histogram_svg(
-             {"wall thickness per vertex",
-              "mm",
-              even_edges(0, std::max(most, 1e-3), 20),
-              {{"after", kAfter,
-                bin_counts(info.wall_thickness_mm, even_edges(0, std::max(most, 1e-3), 20))}}});
+      << one_series_histogram("wall thickness per vertex", "mm",
+                              even_edges(0, std::max(most, 1e-3), 20), "walls",
+                              info.wall_thickness_mm);
   }
   return o.str();
 }
@@ -248,12 +251,10 @@ void write_qc_page(const std::string& directory, const Volume& volume, const Mes
                               after.q_area)
     << before_after_histogram("smallest angle per triangle", "degrees", even_edges(0, 60, 12),
                               before.min_angle_deg, after.min_angle_deg)
-    << histogram_svg(
-           {"edge fit per vertex (values beyond the range in the end bins)",
-            "signed distance to the edge, mm (positive: edge outside the mesh)",
-            even_edges(-fit_range, fit_range, 20),
-            {{"edge-fit", kAfter,
-              bin_counts(fit.measured_signed_mm, even_edges(-fit_range, fit_range, 20))}}})
+    << one_series_histogram("edge fit per vertex (values beyond the range in the end bins)",
+                            "signed distance to the edge, mm (positive: edge outside the mesh)",
+                            even_edges(-fit_range, fit_range, 20), "edge-fit",
+                            fit.measured_signed_mm)
     << "</div>\n<p id=\"edge-fit\" data-mean-mm=\"" << fit.mean_abs_mm << "\">Edge fit: mean "
     << format_number(fit.mean_abs_mm) << " mm, 95th percentile " << format_number(fit.p95_abs_mm)
     << " mm from the edge over the vertices where the detector finds one, of "
