@@ -48,6 +48,7 @@ add_library(refine_core
   src/refine/volume/header_check_metaimage.cpp
   src/refine/volume/nrrd_ascii.cpp
   src/refine/volume/gaussian_sampler.cpp
+  src/refine/volume/noise_estimate.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_ply.cpp
   src/refine/mesh/mesh_read_vtk.cpp
@@ -60,6 +61,8 @@ add_library(refine_core
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
+  src/refine/ops/wall_fit.cpp
+  src/refine/ops/wall_probe.cpp
   src/refine/ops/edge_swap.cpp
   src/refine/ops/smoothing.cpp
   src/refine/ops/remesh.cpp
@@ -73,6 +76,7 @@ add_library(refine_core
   src/refine/phantom/phantom.cpp
   src/refine/phantom/mesh_spoiling.cpp
   src/refine/phantom/torus.cpp
+  src/refine/phantom/shell.cpp
 )
 target_include_directories(refine_core PUBLIC src)
 target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})

@@ -13,6 +13,7 @@ function(refine_test name)
 endfunction()
 
 refine_test(test_edge_detector)
+refine_test(test_wall_fit)
 refine_test(test_quality)
 refine_test(test_mesh_io)
 refine_test(test_volume_io refine_itkio)

@@ -1,9 +1,12 @@
 #!/usr/bin/python3
 """Reads a mesh file with VTK's own readers (python3-vtk9) and prints what VTK sees as JSON:
-point and cell counts, the first point, point/cell array names, and the SPACE tag where the
-format carries one in VTK's terms (VTP field data). An independent check of our writers."""
+point and cell counts, the first point, point/cell array names, per point array its NaN count
+and the median of its other values, and the SPACE tag where the format carries one in VTK's
+terms (VTP field data). An independent check of our writers."""
 import json
 import sys
+
+import math
 
 import vtk
 
@@ -28,6 +31,17 @@ out = {
     "cell_arrays": [poly.GetCellData().GetArrayName(i)
                     for i in range(poly.GetCellData().GetNumberOfArrays())],
 }
+point_data = poly.GetPointData()
+stats = {}
+for i in range(point_data.GetNumberOfArrays()):
+    array = point_data.GetArray(i)
+    values = [array.GetValue(k) for k in range(array.GetNumberOfTuples())]
+    finite = sorted(v for v in values if not math.isnan(v))
+    stats[point_data.GetArrayName(i)] = {
+        "nan": len(values) - len(finite),
+        "median": finite[len(finite) // 2] if finite else None,
+    }
+out["point_array_stats"] = stats
 field = poly.GetFieldData().GetAbstractArray("SPACE")
 if field is not None:
     out["space"] = field.GetValue(0)

@@ -8,6 +8,7 @@
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/phantom/phantom.h"
+#include "refine/phantom/shell.h"
 #include "refine/phantom/torus.h"
 #include "refine/volume/volume_io.h"
 
@@ -28,11 +29,12 @@ int main(int argc, char** argv) {
       "or a variant, and a coarse poor-quality initial mesh that deviates from the true\n"
       "surface by at most --max-deviation. The true surface is analytic.",
       "make-phantom"};
-  std::string volume_path, mesh_path, shape = "sphere";
+  std::string volume_path, mesh_path, inner_mesh_path, shape = "sphere";
   std::vector<int> size{100, 100, 100};
   std::vector<double> spacing{1, 1, 1}, origin{0, 0, 0}, semi_axes, centre;
   double radius = 12.5, contrast = 100, background = 0, psf = 0, bias = 0, noise = 0;
   double rotate_deg = 0, max_dev = -1, jitter = 0.4, major = 20, minor = 7, tilt_deg = 0;
+  double wall = 3, cavity = 300;
   bool dark_inside = false, flip_x = false, as_short = false;
   int subdivisions = 3;
   std::uint64_t seed = 1;
@@ -41,8 +43,15 @@ int main(int argc, char** argv) {
                  "DICOM series of 16-bit CT slices")
       ->required();
   app.add_option("--mesh", mesh_path, "Initial mesh to write (.off, .obj, .ply, .stl)");
-  app.add_option("--shape", shape, "sphere, ellipsoid or torus (genus 1)")
-      ->check(CLI::IsMember({"sphere", "ellipsoid", "torus"}));
+  app.add_option("--shape", shape,
+                 "sphere, ellipsoid, torus (genus 1) or shell (a CT-like spherical wall of "
+                 "--radius outside, --wall thick: outside --background, wall --background + "
+                 "--contrast, cavity --cavity)")
+      ->check(CLI::IsMember({"sphere", "ellipsoid", "torus", "shell"}));
+  app.add_option("--wall", wall, "Shell: wall thickness (mm)");
+  app.add_option("--cavity", cavity, "Shell: cavity (marrow) intensity");
+  app.add_option("--inner-mesh", inner_mesh_path,
+                 "Shell: initial mesh of the inner surface to write, facing into the cavity");
   app.add_option("--major", major, "Torus: centre to tube centre (mm)");
   app.add_option("--minor", minor, "Torus: tube radius (mm)");
   app.add_option("--tilt", tilt_deg, "Torus: tilt of its axis about x (degrees)");
@@ -91,7 +100,17 @@ int main(int argc, char** argv) {
                       : Vec3{semi_axes[0], semi_axes[1], semi_axes[2]};
     e.intensity = dark_inside ? -contrast : contrast;
     Torus torus;
-    if (shape == "torus") {
+    CtShell shell;
+    if (shape == "shell") {
+      if (dark_inside) throw InvalidParameter("--dark-inside does not apply to a shell");
+      shell.centre = e.centre;
+      shell.outer_radius = radius;
+      shell.wall = wall;
+      shell.outside = background;
+      shell.bone = background + contrast;
+      shell.cavity = cavity;
+      shell.add_to(spec);
+    } else if (shape == "torus") {
       const double a = tilt_deg * M_PI / 180;
       torus.centre = e.centre;
       torus.rotation =
@@ -117,17 +136,26 @@ int main(int argc, char** argv) {
     else
       std::cout << "semi-axes (" << e.semi_axes.x << ", " << e.semi_axes.y << ", " << e.semi_axes.z
                 << ") mm\n";
-    if (!mesh_path.empty()) {
+    auto mesh_spec = [&](std::uint64_t seed_offset) {
       InitialMeshSpec ms;
       ms.subdivisions = subdivisions;
       ms.max_deviation_mm = max_dev >= 0 ? max_dev : 3 * grid.max_spacing();
       ms.tangential_jitter = jitter;
-      ms.seed = seed + 1000;
+      ms.seed = seed + seed_offset;
+      return ms;
+    };
+    if (!mesh_path.empty()) {
+      const InitialMeshSpec ms = mesh_spec(1000);
       const Mesh m = shape == "torus" ? initial_mesh(torus, ms) : initial_mesh(e, ms);
       write_mesh(m, mesh_path);
       std::cout << "mesh " << mesh_path << ": " << m.positions.size() << " vertices, "
                 << m.triangles.size() << " triangles, max deviation " << ms.max_deviation_mm
                 << " mm\n";
+    }
+    if (!inner_mesh_path.empty()) {
+      if (shape != "shell") throw InvalidParameter("--inner-mesh needs --shape shell");
+      write_mesh(cavity_initial_mesh(shell, mesh_spec(2000)), inner_mesh_path);
+      std::cout << "inner mesh " << inner_mesh_path << ": radius " << radius - wall << " mm\n";
     }
   } catch (const std::exception& ex) {
     std::cerr << "make-phantom: " << ex.what() << '\n';

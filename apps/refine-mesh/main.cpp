@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <initializer_list>
@@ -197,6 +198,10 @@ int run(const RunConfig& c) {
   wo.binary = c.binary_output;
   wo.space = c.output_space;
   wo.vertex_arrays = {{"edge_strength", detector.edge_strengths(result.mesh)}};
+  // The thin-wall thickness map, NaN where no wall was fitted; left out where none was.
+  if (std::any_of(result.wall_thickness_mm.begin(), result.wall_thickness_mm.end(),
+                  [](double w) { return std::isfinite(w); }))
+    wo.vertex_arrays.push_back({"wall_thickness_mm", result.wall_thickness_mm});
   if (result.mesh.positions.size() == mesh.positions.size()) {  // no remeshing: same vertices
     NamedArray moved{"distance_moved", {}};
     for (std::size_t v = 0; v < mesh.positions.size(); ++v)

@@ -1,5 +1,8 @@
 #include "refine/mesh/mesh_write_vtk.h"
 
+#include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace refine {
@@ -7,16 +10,32 @@ namespace {
 
 constexpr int kDigits = std::numeric_limits<double>::max_digits10;
 
+// Legacy binary data is big-endian.
+template <typename T>
+void put_big_endian(std::ostream& out, T v) {
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  for (std::size_t i = 0; i < sizeof(T); ++i) out.put(static_cast<char>(b[sizeof(T) - 1 - i]));
+}
+
 // FIELD arrays rather than SCALARS: VTK's legacy reader reads every FIELD array by default but
 // only the first SCALARS.
 void legacy_arrays(std::ostream& out, const char* kind, std::size_t count,
-                   const std::vector<NamedArray>& arrays) {
+                   const std::vector<NamedArray>& arrays, bool binary) {
   if (arrays.empty()) return;
   out << kind << ' ' << count << "\nFIELD FieldData " << arrays.size() << '\n';
   for (const auto& a : arrays) {
     out << a.name << " 1 " << count << " double\n";
-    for (double v : a.values) out << v << '\n';
+    for (double v : a.values) binary ? put_big_endian(out, v) : void(out << v << '\n');
+    if (binary) out << '\n';
   }
+}
+
+bool any_non_finite(const std::vector<NamedArray>& arrays) {
+  for (const auto& a : arrays)
+    for (double v : a.values)
+      if (!std::isfinite(v)) return true;
+  return false;
 }
 
 void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray>& arrays) {
@@ -35,14 +54,29 @@ void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray
 void write_vtk_legacy(std::ostream& out, const Mesh& m, const MeshWriteOptions& o,
                       const char* space) {
   out.precision(kDigits);
+  // VTK's legacy ASCII reader cannot read NaN ("nan" ends its parse): such files are binary.
+  const bool binary = any_non_finite(o.vertex_arrays) || any_non_finite(o.triangle_arrays);
   // Slicer reads the coordinate system from the header line.
-  out << "# vtk DataFile Version 4.2\nrefine-mesh SPACE=" << space
-      << "\nASCII\nDATASET POLYDATA\nPOINTS " << m.positions.size() << " double\n";
-  for (const auto& p : m.positions) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  out << "# vtk DataFile Version 4.2\nrefine-mesh SPACE=" << space << '\n'
+      << (binary ? "BINARY" : "ASCII") << "\nDATASET POLYDATA\nPOINTS " << m.positions.size()
+      << " double\n";
+  for (const auto& p : m.positions) {
+    if (binary)
+      for (int a = 0; a < 3; ++a) put_big_endian(out, p[a]);
+    else
+      out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  }
+  if (binary) out << '\n';
   out << "POLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << '\n';
-  for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  legacy_arrays(out, "POINT_DATA", m.positions.size(), o.vertex_arrays);
-  legacy_arrays(out, "CELL_DATA", m.triangles.size(), o.triangle_arrays);
+  for (const auto& t : m.triangles) {
+    if (binary)
+      for (const std::int32_t x : {3, t[0], t[1], t[2]}) put_big_endian(out, x);
+    else
+      out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  }
+  if (binary) out << '\n';
+  legacy_arrays(out, "POINT_DATA", m.positions.size(), o.vertex_arrays, binary);
+  legacy_arrays(out, "CELL_DATA", m.triangles.size(), o.triangle_arrays, binary);
 }
 
 void write_vtk_xml(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, const char* space) {

@@ -1,6 +1,7 @@
 #pragma once
-// The VTK formats ParaView and 3D Slicer open: legacy ASCII polydata (.vtk) and VTK XML
-// PolyData (.vtp, ASCII), both with point and cell data arrays and Slicer's SPACE tag.
+// The VTK formats ParaView and 3D Slicer open: legacy polydata (.vtk; ASCII, or binary where an
+// array holds NaN, which VTK's ASCII reader cannot read) and VTK XML PolyData (.vtp, ASCII),
+// both with point and cell data arrays and Slicer's SPACE tag.
 #include <ostream>
 
 #include "refine/mesh/mesh_io.h"

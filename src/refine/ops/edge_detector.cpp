@@ -10,6 +10,8 @@
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/wall_fit.h"
+#include "refine/volume/noise_estimate.h"
 
 namespace refine {
 namespace {
@@ -53,7 +55,11 @@ void EdgeDetectorParams::validate(double voxel_length_mm) const {
 }
 
 ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params)
-    : volume_(volume), sampler_(volume), params_(params), voxel_length_(volume.max_spacing()) {
+    : volume_(volume),
+      sampler_(volume),
+      params_(params),
+      voxel_length_(volume.max_spacing()),
+      walls_(sampler_, volume.max_spacing(), estimate_noise_sd(volume)) {
   params_.validate(voxel_length_);
   if (params_.final_sigma_voxels != 0) {
     final_sigma_ = params_.final_sigma_voxels * voxel_length_;
@@ -109,6 +115,10 @@ std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {
   }
   if (out.empty() || out.back() > final_sigma_ * (1 + 1e-9)) out.push_back(final_sigma_);
   return out;
+}
+
+double ScaleSpaceEdgeDetector::psf_variance_along(const Vec3&) const {
+  return params_.psf_sigma_mm * params_.psf_sigma_mm;
 }
 
 double ScaleSpaceEdgeDetector::truncation_for(double sigma) const {
@@ -252,7 +262,8 @@ std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
 }
 
 EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
-                                            const Vec3& bright_side) const {
+                                            const Vec3& bright_side,
+                                            std::shared_ptr<const WallProfile>* wall) const {
   EdgeLocation out;
   out.position = start;
   const auto scales = scales_mm(capture_mm);
@@ -326,6 +337,11 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
       }
       if (d.crowded) out.status = EdgeStatus::Crowded;
       p = start + dir * at + d.shift;
+      // Thin walls: the profile behind this maximum, for the joint fit in apply().
+      if (wall && params_.fit_thin_walls)
+        *wall = walls_.probe(start + dir * at, [this](const Vec3& w) {
+          return psf_variance_along(w) + box_variance_along(volume_, w);
+        });
     }
   }
   // The region of capture bounds every move: the corrections above may point past it.
@@ -365,19 +381,38 @@ void EdgeStatusCounts::add(EdgeStatus s) {
     case EdgeStatus::CaptureLimit:
       ++capture_limit;
       break;
+    case EdgeStatus::ThinWall:
+      ++thin_wall;
+      break;
   }
 }
 
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
-                                                std::vector<double>* strengths) const {
+                                                std::vector<double>* strengths,
+                                                std::vector<double>* wall_thickness) const {
   const std::size_t n = mesh.positions.size();
   std::vector<EdgeLocation> found(n);
   const std::vector<Vec3> bright =
       params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
+  std::vector<std::shared_ptr<const WallProfile>> walls(n);
   parallel_for(n, params_.threads, [&](std::size_t v) {
-    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v]);
+    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[v]);
   });
   EdgeDetectorStats stats;
+  // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
+  const WallPlacements placed = place_on_walls(walls, params_.threads);
+  stats.wall_candidates = placed.candidates;
+  if (placed.density) stats.wall_density = placed.density->density;
+  stats.noise_sd = walls_.noise_sd();
+  if (wall_thickness) wall_thickness->assign(n, std::numeric_limits<double>::quiet_NaN());
+  parallel_for(n, params_.threads, [&](std::size_t v) {
+    const auto& w = placed.at[v];
+    if (!w || norm(w->position - mesh.positions[v]) > params_.max_distance_mm) return;
+    const ScaleSpaceJet j = sampler_.sample(w->position, final_sigma_, 1);
+    if (!j.inside) return;
+    found[v] = {w->position, normalized(j.gradient), norm(j.gradient), EdgeStatus::ThinWall};
+    if (wall_thickness) (*wall_thickness)[v] = w->thickness_mm;
+  });
   stats.vertices = static_cast<int>(n);
   std::vector<Vec3> target(n);
   for (std::size_t v = 0; v < n; ++v) target[v] = found[v].position;

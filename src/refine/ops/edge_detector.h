@@ -17,10 +17,13 @@
 // Anisotropic voxels: "one voxel length" is the largest spacing, so that the sampled
 // Gaussian has at least one voxel of standard deviation along every axis; a smaller sigma
 // would alias along the coarse axis.
+#include <limits>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "refine/mesh/mesh.h"
+#include "refine/ops/wall_probe.h"
 #include "refine/volume/gaussian_sampler.h"
 #include "refine/volume/volume.h"
 
@@ -48,6 +51,7 @@ struct EdgeDetectorParams {
   double psf_sigma_mm = 0;
   bool correct_curvature = true;  // Accurate mode only
   bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
+  bool fit_thin_walls = true;     // Accurate mode only: both edges of a thin wall fitted together
   // Accurate mode: where the local gradient at a vertex points against the object's polarity
   // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
   // only edges of the object's polarity.
@@ -68,6 +72,7 @@ enum class EdgeStatus {
   Outside,       // the start or the search left the volume: left where it was
   Unbracketed,   // no gradient maximum inside the final window: kept at the coarse maximum
   CaptureLimit,  // the edge lies beyond D along the line: moved to D towards it, no further
+  ThinWall,      // a thin wall's two edges fitted together (wall_fit.h): on its own fitted edge
 };
 
 struct EdgeLocation {
@@ -80,6 +85,7 @@ struct EdgeLocation {
 // Vertices per EdgeStatus (see there), and the moves made.
 struct EdgeStatusCounts {
   int found = 0, crowded = 0, flat = 0, outside = 0, unbracketed = 0, capture_limit = 0;
+  int thin_wall = 0;
   void add(EdgeStatus s);
 };
 
@@ -88,6 +94,11 @@ struct EdgeDetectorStats {
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
   double mean_move_mm = 0, max_move_mm = 0;
+  // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
+  // too few to estimate it) and the voxel noise SD the guards used.
+  int wall_candidates = 0;
+  double wall_density = std::numeric_limits<double>::quiet_NaN();
+  double noise_sd = 0;
 };
 
 class ScaleSpaceEdgeDetector {
@@ -97,7 +108,9 @@ class ScaleSpaceEdgeDetector {
   // Tracks one point from sigma_max down; `capture_mm` bounds its travel along the line.
   // `bright_side`, if non-zero, is the unit direction in which the object's edge rises
   // (from the mesh normal and the polarity); see EdgeDetectorParams::polarity.
-  EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {}) const;
+  // `wall`, if given, receives the thin-wall profile behind the edge (null where none).
+  EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {},
+                      std::shared_ptr<const WallProfile>* wall = nullptr) const;
   EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
 
   // Per vertex: the direction in which the object's edge rises (towards bright), from the
@@ -105,9 +118,11 @@ class ScaleSpaceEdgeDetector {
   std::vector<Vec3> bright_sides(const Mesh& mesh) const;
 
   // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
-  // vertex's edge normal (zero for vertices left in place).
+  // vertex's edge normal (zero for vertices left in place); `wall_thickness` the fitted
+  // thickness (mm) of thin walls, NaN where none was fitted.
   EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
-                          std::vector<double>* strengths = nullptr) const;
+                          std::vector<double>* strengths = nullptr,
+                          std::vector<double>* wall_thickness = nullptr) const;
 
   // |grad L| (intensity per mm) at the final scale at every vertex, as it is.
   std::vector<double> edge_strengths(const Mesh& mesh) const;
@@ -138,6 +153,8 @@ class ScaleSpaceEdgeDetector {
     bool crowded = false;  // another edge within 2.5 s: the maximum is pushed by it
   };
   Dislocation dislocation_correction(const Vec3& p, double sigma) const;
+  // The scanner's blur (mm^2) along unit direction w.
+  double psf_variance_along(const Vec3& w) const;
 
   const Volume& volume_;
   GaussianSampler sampler_;
@@ -145,6 +162,7 @@ class ScaleSpaceEdgeDetector {
   double voxel_length_;
   double final_sigma_;
   double flat_threshold_;
+  ThinWallProbe walls_;
 };
 
 }  // namespace refine

@@ -2,6 +2,7 @@
 // The ED/ES/S protocol of METHOD.md section 4, and explicit step sequences. The only module
 // that sequences operators; it decides from what they return.
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,9 @@ struct StepRow {
   // Vertices whose move was held back so that no triangles cross (ED and smoothing).
   int held_back = 0;
   EdgeStatusCounts edge_status;  // ED only
+  // ED only: vertices with a thin wall behind, and the wall density fitted (NaN: none).
+  int wall_candidates = 0;
+  double wall_density = std::numeric_limits<double>::quiet_NaN();
   double seconds = 0;  // wall time of the operation itself, without the row's measurements
 };
 
@@ -84,6 +88,7 @@ struct StageSeconds {
 
 struct ProtocolResult {
   Mesh mesh;  // the final mesh, or the best one seen when the target was not reached
+  std::vector<double> wall_thickness_mm;  // per vertex of `mesh` (see StepRunner)
   std::vector<StepRow> rows;
   MeshQuality initial_quality, final_quality;
   TopologySummary initial_topology, final_topology;

@@ -49,8 +49,8 @@ std::string edge_status_summary(const EdgeStatusCounts& c) {
   char buf[256];
   std::snprintf(buf, sizeof buf,
                 "%d found, %d crowded (thin wall), %d flat, %d outside the volume, %d without a "
-                "maximum, %d at the capture limit",
-                c.found, c.crowded, c.flat, c.outside, c.unbracketed, c.capture_limit);
+                "maximum, %d at the capture limit, %d on a fitted thin wall",
+                c.found, c.crowded, c.flat, c.outside, c.unbracketed, c.capture_limit, c.thin_wall);
   return buf;
 }
 
@@ -171,7 +171,8 @@ void write_report(const std::string& path, const ProtocolResult& result,
         o << ", \"edge_status\": {\"found\": " << c.found << ", \"crowded\": " << c.crowded
           << ", \"flat\": " << c.flat << ", \"outside\": " << c.outside
           << ", \"unbracketed\": " << c.unbracketed << ", \"capture_limit\": " << c.capture_limit
-          << "}";
+          << ", \"thin_wall\": " << c.thin_wall << "}, \"wall_candidates\": " << r.wall_candidates
+          << ", \"wall_density\": " << num(r.wall_density);
       }
       o << ", \"seconds\": " << num(r.seconds) << "}";
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
@@ -25,7 +26,12 @@ class Stopwatch {
 
 StepRunner::StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed,
                        const ProtocolParams& p, const RowCallback& on_row)
-    : mesh_(initial), ed_(ed), params_(p), on_row_(on_row), travel_(initial.positions.size(), 0) {}
+    : mesh_(initial),
+      ed_(ed),
+      params_(p),
+      on_row_(on_row),
+      travel_(initial.positions.size(), 0),
+      wall_thickness_(initial.positions.size(), std::numeric_limits<double>::quiet_NaN()) {}
 
 StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   StepRow row;
@@ -34,7 +40,9 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   double* stage = &seconds_.smoothing;
   switch (op) {
     case Operation::EdgeDetection: {
-      const auto s = ed_.apply(mesh_);
+      const auto s = ed_.apply(mesh_, nullptr, nullptr, &wall_thickness_);
+      row.wall_candidates = s.wall_candidates;
+      row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.held_back = s.held_back;
@@ -67,6 +75,8 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       // Split vertices sit on chords and merged ones moved by under half an edge, along the
       // surface: their travel starts again from zero, and the next ED puts them on the edge.
       travel_.assign(mesh_.positions.size(), 0.0);
+      if (row.splits + row.collapses > 0)  // vertex indices no longer match
+        wall_thickness_.assign(mesh_.positions.size(), std::numeric_limits<double>::quiet_NaN());
       stage = &seconds_.remesh;
       break;
     }

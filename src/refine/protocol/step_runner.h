@@ -27,6 +27,9 @@ class StepRunner {
   int limit_to_capture(std::vector<Vec3>& target, Operation op) const;
 
   const Mesh& mesh() const { return mesh_; }
+  // Per vertex: the wall thickness (mm) the last ED fitted, NaN where it fitted none or for
+  // vertices made since.
+  const std::vector<double>& wall_thickness_mm() const { return wall_thickness_; }
   const std::vector<StepRow>& rows() const { return rows_; }
   int inverted_total() const { return inverted_total_; }
   const StageSeconds& seconds() const { return seconds_; }
@@ -40,6 +43,7 @@ class StepRunner {
   const ProtocolParams& params_;
   const RowCallback& on_row_;
   std::vector<double> travel_;
+  std::vector<double> wall_thickness_;
   std::vector<StepRow> rows_;
   int inverted_total_ = 0;
   StageSeconds seconds_;

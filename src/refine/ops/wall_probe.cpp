@@ -1,0 +1,111 @@
+#include "refine/ops/wall_probe.h"
+
+#include <cmath>
+#include <vector>
+
+namespace refine {
+namespace {
+
+// The profile is sampled from the volume blurred by 0.7 voxel: the sampled Gaussian of that
+// width interpolates between voxels with aliasing below 1e-4 of the signal, unlike trilinear
+// interpolation, which biases the thickness by -0.03..-0.07 voxel unless modelled per sample.
+constexpr double kPreBlurVoxels = 0.7;
+constexpr double kStepVoxels = 0.5;
+// Detection (BLUR-AND-WALLS.md): a sigma-1 derivative peak of the opposite sign within
+// 3.5 sqrt(1.5^2 + b^2) voxels behind the edge, at least 15 % of the edge's own strength and
+// 6 noise SD. It flags walls of 1-6 voxels, and neither solid balls nor 8-voxel walls.
+constexpr double kReach = 3.5;
+constexpr double kMinRelativeStrength = 0.15;
+constexpr double kMinNoiseMultiple = 6;
+// The own maximum is sought this many steps either side of ED's gradient maximum.
+constexpr int kOwnSteps = 3;
+
+// Parabola through three equally spaced samples: the vertex's offset in steps, within +-0.5.
+double parabola_offset(double before, double at, double after) {
+  const double curvature = before - 2 * at + after;
+  if (!(std::abs(curvature) > 0)) return 0;
+  return std::clamp(0.5 * (before - after) / curvature, -0.5, 0.5);
+}
+
+}  // namespace
+
+ThinWallProbe::ThinWallProbe(const GaussianSampler& sampler, double voxel_mm, double noise_sd)
+    : sampler_(sampler),
+      voxel_mm_(voxel_mm),
+      noise_sd_(noise_sd),
+      pre_blur_mm_(kPreBlurVoxels * voxel_mm) {
+  // White noise of SD n through a Gaussian of sigma_i voxels along each axis: n^2 times
+  // prod_i 1 / (2 sqrt(pi) sigma_i), and for the derivative along one axis at one voxel
+  // 1 / (4 sqrt(pi)) in place of that axis's factor, per voxel^2 (isotropic voxels assumed
+  // for the derivative: it only sets a detection threshold).
+  const Vec3& sp = sampler.volume().spacing();
+  double gain = 1;
+  for (int a = 0; a < 3; ++a) gain /= 2 * std::sqrt(M_PI) * pre_blur_mm_ / sp[a];
+  sample_noise_sd_ = noise_sd * std::sqrt(gain);
+  derivative_noise_sd_ = noise_sd / (4 * std::pow(M_PI, 0.75)) / voxel_mm;
+}
+
+std::shared_ptr<const WallProfile> ThinWallProbe::probe(
+    const Vec3& edge, const std::function<double(const Vec3&)>& blur_variance) const {
+  const double h = voxel_mm_, step = kStepVoxels * h;
+  const ScaleSpaceJet at_edge = sampler_.sample(edge, h, 1);
+  const double g = norm(at_edge.gradient);
+  if (!at_edge.inside || !(g > 0)) return nullptr;
+  const Vec3 up = at_edge.gradient / g;  // towards the bright side
+  const double b2 = blur_variance(up);
+  const int last = static_cast<int>(std::floor(kReach * std::sqrt(2.25 * h * h + b2) / step));
+  // Sigma-1 derivative along `up` from kOwnSteps in front of the edge to the reach behind it.
+  std::vector<double> d(last + kOwnSteps + 1);
+  for (int k = -kOwnSteps; k <= last; ++k) {
+    const ScaleSpaceJet j = sampler_.sample(edge + up * (k * step), h, 1);
+    if (!j.inside) return nullptr;
+    d[k + kOwnSteps] = dot(j.gradient, up);
+  }
+  auto at = [&](int k) { return d[k + kOwnSteps]; };
+  int own = 0;
+  for (int k = -kOwnSteps + 1; k < kOwnSteps; ++k)
+    if (at(k) > at(own)) own = k;
+  int far = own + 1;
+  for (int k = own + 1; k <= last; ++k)
+    if (at(k) < at(far)) far = k;
+  const double own_strength = at(own);
+  if (far >= last || !(at(far) < 0) || -at(far) < kMinRelativeStrength * own_strength ||
+      -at(far) < kMinNoiseMultiple * derivative_noise_sd_)
+    return nullptr;
+  const double own_up = (own + parabola_offset(at(own - 1), at(own), at(own + 1))) * step;
+  const double far_up = (far + parabola_offset(at(far - 1), at(far), at(far + 1))) * step;
+
+  auto p = std::make_shared<WallProfile>();
+  p->origin = edge;
+  p->normal = up * -1.0;
+  p->voxel_mm = h;
+  p->noise_sd = sample_noise_sd_;
+  p->blur_mm = std::sqrt(b2 + pre_blur_mm_ * pre_blur_mm_);
+  // Mean isophote curvature at two voxels, signed positive when the centre of curvature lies
+  // behind the edge (on the bright side).
+  const ScaleSpaceJet j2 = sampler_.sample(edge, 2 * h, 2);
+  const double g2 = norm(j2.gradient);
+  if (!(g2 > 0)) return nullptr;
+  const Vec3 w = j2.gradient / g2;
+  const double lap = j2.hessian[0][0] + j2.hessian[1][1] + j2.hessian[2][2];
+  const double h2 = -(lap - dot(w, mul(j2.hessian, w))) / (2 * g2);
+  if (!std::isfinite(h2)) return nullptr;
+  p->curvature_per_mm = h2;
+  // A sigma-1 maximum lies s1^2 H towards its edge's centre of curvature (smaller t).
+  const double s1_2 = h * h + b2;
+  p->own_start_mm = -own_up + s1_2 * h2;
+  const double q = 1 - (p->own_start_mm + far_up) * h2;
+  if (!(q > 0.5)) return nullptr;  // as thick as half its radius of curvature: a solid object
+  p->far_start_mm = -far_up + s1_2 * h2 / q;
+  const double margin = 3 * p->blur_mm + h;
+  const double t0 = p->far_start_mm - margin, t1 = p->own_start_mm + margin;
+  for (double t = t0; t <= t1 + 1e-9 * h; t += step) {
+    const ScaleSpaceJet j = sampler_.sample(edge + p->normal * t, pre_blur_mm_, 0);
+    if (!j.inside) return nullptr;
+    p->t.push_back(t);
+    p->value.push_back(j.value);
+  }
+  return p;
+}
+
+}  // namespace refine
