@@ -337,11 +337,6 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
       }
       if (d.crowded) out.status = EdgeStatus::Crowded;
       p = start + dir * at + d.shift;
-      // Thin walls: the profile behind this maximum, for the joint fit in apply().
-      if (wall && params_.fit_thin_walls)
-        *wall = walls_.probe(start + dir * at, [this](const Vec3& w) {
-          return psf_variance_along(w) + box_variance_along(volume_, w);
-        });
     }
   }
   // The region of capture bounds every move: the corrections above may point past it.
@@ -350,6 +345,12 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     p = start + (p - start) * (capture_mm / moved);
     out.status = EdgeStatus::CaptureLimit;
   }
+  // Thin walls: the profile behind this edge, for the joint fit in apply(). Also at the capture
+  // limit: the walls' edges push their maxima apart, beyond D where the edge itself is within.
+  if (wall && params_.fit_thin_walls && params_.mode == EdgeMode::Accurate)
+    *wall = walls_.probe(p, [this](const Vec3& w) {
+      return psf_variance_along(w) + box_variance_along(volume_, w);
+    });
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
   if (!jf.inside) {
     out.status = EdgeStatus::Outside;
@@ -407,10 +408,19 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   if (wall_thickness) wall_thickness->assign(n, std::numeric_limits<double>::quiet_NaN());
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const auto& w = placed.at[v];
-    if (!w || norm(w->position - mesh.positions[v]) > params_.max_distance_mm) return;
-    const ScaleSpaceJet j = sampler_.sample(w->position, final_sigma_, 1);
+    if (!w) return;
+    EdgeLocation at{w->position, {}, 0, EdgeStatus::ThinWall};
+    const double moved = norm(at.position - mesh.positions[v]);
+    if (moved > params_.max_distance_mm) {  // the region of capture bounds every move
+      at.position =
+          mesh.positions[v] + (at.position - mesh.positions[v]) * (params_.max_distance_mm / moved);
+      at.status = EdgeStatus::CaptureLimit;
+    }
+    const ScaleSpaceJet j = sampler_.sample(at.position, final_sigma_, 1);
     if (!j.inside) return;
-    found[v] = {w->position, normalized(j.gradient), norm(j.gradient), EdgeStatus::ThinWall};
+    at.normal = normalized(j.gradient);
+    at.strength = norm(j.gradient);
+    found[v] = at;
     if (wall_thickness) (*wall_thickness)[v] = w->thickness_mm;
   });
   stats.vertices = static_cast<int>(n);

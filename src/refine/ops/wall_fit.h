@@ -23,7 +23,7 @@ namespace refine {
 
 // What ED records where a second edge of the opposite sign lies close behind a vertex's edge.
 struct WallProfile {
-  Vec3 origin;         // the vertex's gradient maximum; sample k lies at origin + normal * t[k]
+  Vec3 origin;         // where ED put the vertex; sample k lies at origin + normal * t[k]
   Vec3 normal;         // unit: the direction in which the own edge falls
   double blur_mm = 0;  // s
   double curvature_per_mm = 0;  // H2

@@ -17,7 +17,8 @@ constexpr double kStepVoxels = 0.5;
 constexpr double kReach = 3.5;
 constexpr double kMinRelativeStrength = 0.15;
 constexpr double kMinNoiseMultiple = 6;
-// The own maximum is sought this many steps either side of ED's gradient maximum.
+constexpr double kCurvatureScaleVoxels = 1.5;
+// The own maximum is sought this many steps either side of the position ED found.
 constexpr int kOwnSteps = 3;
 
 // Parabola through three equally spaced samples: the vertex's offset in steps, within +-0.5.
@@ -65,6 +66,7 @@ std::shared_ptr<const WallProfile> ThinWallProbe::probe(
   int own = 0;
   for (int k = -kOwnSteps + 1; k < kOwnSteps; ++k)
     if (at(k) > at(own)) own = k;
+  if (at(own - 1) > at(own) || at(own + 1) > at(own)) return nullptr;  // no own maximum near
   int far = own + 1;
   for (int k = own + 1; k <= last; ++k)
     if (at(k) < at(far)) far = k;
@@ -81,18 +83,21 @@ std::shared_ptr<const WallProfile> ThinWallProbe::probe(
   p->voxel_mm = h;
   p->noise_sd = sample_noise_sd_;
   p->blur_mm = std::sqrt(b2 + pre_blur_mm_ * pre_blur_mm_);
-  // Mean isophote curvature at two voxels, signed positive when the centre of curvature lies
-  // behind the edge (on the bright side).
-  const ScaleSpaceJet j2 = sampler_.sample(edge, 2 * h, 2);
+  // Mean isophote curvature at 1.5 voxels where the own edge's gradient peaks, signed positive
+  // when the centre of curvature lies behind the edge (on the bright side). Not at ED's scale,
+  // twice the final one: there a thin wall's two edges blur into one bump whose gradient
+  // vanishes near the edges, and the curvature with it. Curvatures too strong for the model's
+  // first-order curvature term are refused.
+  const ScaleSpaceJet j2 = sampler_.sample(edge + up * own_up, kCurvatureScaleVoxels * h, 2);
   const double g2 = norm(j2.gradient);
   if (!(g2 > 0)) return nullptr;
   const Vec3 w = j2.gradient / g2;
   const double lap = j2.hessian[0][0] + j2.hessian[1][1] + j2.hessian[2][2];
   const double h2 = -(lap - dot(w, mul(j2.hessian, w))) / (2 * g2);
-  if (!std::isfinite(h2)) return nullptr;
+  const double s1_2 = h * h + b2;
+  if (!(std::abs(h2) * std::sqrt(s1_2) < 0.5)) return nullptr;
   p->curvature_per_mm = h2;
   // A sigma-1 maximum lies s1^2 H towards its edge's centre of curvature (smaller t).
-  const double s1_2 = h * h + b2;
   p->own_start_mm = -own_up + s1_2 * h2;
   const double q = 1 - (p->own_start_mm + far_up) * h2;
   if (!(q > 0.5)) return nullptr;  // as thick as half its radius of curvature: a solid object

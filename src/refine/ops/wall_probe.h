@@ -15,7 +15,8 @@ class ThinWallProbe {
   // length (its largest spacing).
   ThinWallProbe(const GaussianSampler& sampler, double voxel_mm, double noise_sd);
 
-  // `edge`: a vertex's gradient maximum (the edge rises towards the bright side there).
+  // `edge`: where ED put a vertex, within a voxel or so of its own edge (the edge rises towards
+  // the bright side there).
   // `blur_variance(w)`: the PSF and voxel box variance along unit w (mm^2). The profile, or
   // nothing where no second edge of the opposite sign lies close behind.
   std::shared_ptr<const WallProfile> probe(
