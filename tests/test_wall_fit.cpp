@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 
 #include "refine/mesh/mesh_io.h"
@@ -327,9 +328,10 @@ std::pair<int, double> vtk_sees_thickness(const std::string& path) {
 
 }  // namespace
 
-// The thickness map in the outputs: .vtk (binary where NaN is present: VTK's ASCII reader
-// cannot read it), .vtp and .ply, read back by VTK and (.vtk, .ply) by refine-mesh itself, after ED
-// alone and after the whole protocol; left out where no wall was fitted (a solid sphere).
+// The thickness map in the outputs and the wall density in the report: .vtk (binary where NaN is
+// present: VTK's ASCII reader cannot read it), .vtp and .ply, read back by VTK and (.vtk, .ply) by
+// refine-mesh itself, after ED alone and after the whole protocol; left out where no wall was
+// fitted (a solid sphere).
 TEST(WallFit, ThicknessMapIsWrittenAndReadsBack) {
   using refine::testing::run_make_phantom;
   using refine::testing::run_refine_mesh;
@@ -362,8 +364,15 @@ TEST(WallFit, ThicknessMapIsWrittenAndReadsBack) {
     EXPECT_NEAR(median, 3.0, 0.15) << ext;
   }
   // The full protocol (ES and smoothing after the first ED): the map of the last ED.
-  const auto r = run_refine_mesh(common + "--quality 0.8 -o " + dir + "/protocol.vtp");
+  const auto r = run_refine_mesh(common + "--quality 0.8 -o " + dir + "/protocol.vtp --report " +
+                                 dir + "/report.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The report carries each ED's wall count and density (the truth is 1000).
+  const std::string report = refine::testing::read_text(dir + "/report.json");
+  const auto at = report.find("\"wall_density\": ");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_NEAR(std::atof(report.c_str() + at + 16), 1000, 20);
+  EXPECT_NE(report.find("\"thin_wall\": "), std::string::npos);
   const auto [nan_count, median] = vtk_sees_thickness(dir + "/protocol.vtp");
   EXPECT_GE(nan_count, 0);
   EXPECT_LT(nan_count, 642 / 10);
@@ -377,4 +386,45 @@ TEST(WallFit, ThicknessMapIsWrittenAndReadsBack) {
             0);
   EXPECT_EQ(vtk_sees_thickness(dir + "/sphere.vtk").first, -1);
   EXPECT_NE(refine::testing::read_text(dir + "/sphere.vtk").find("\nASCII\n"), std::string::npos);
+}
+
+// The wall density is one sum over all profiles in a fixed order, and each fit is the
+// vertex's own: the result does not depend on the thread count.
+TEST(WallFit, IndependentOfTheThreadCount) {
+  CtShell shell;
+  shell.centre = {27.5, 27.5, 27.5};
+  PhantomSpec spec;
+  spec.size = {56, 56, 56};
+  spec.psf_sigma_mm = 0.8;
+  spec.noise_sigma = 20;
+  shell.add_to(spec);
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 1.5;
+  std::vector<Mesh> meshes;
+  std::vector<std::vector<double>> thickness;
+  std::vector<double> density;
+  for (int threads : {1, 2, 3}) {
+    EdgeDetectorParams p;
+    p.max_distance_mm = 1.5;
+    p.psf_sigma_mm = 0.8;
+    p.threads = threads;
+    Mesh m = initial_mesh(shell.outer(), ms);
+    thickness.emplace_back();
+    density.push_back(
+        ScaleSpaceEdgeDetector(v, p).apply(m, nullptr, nullptr, &thickness.back()).wall_density);
+    meshes.push_back(m);
+  }
+  for (std::size_t k = 1; k < meshes.size(); ++k) {
+    EXPECT_EQ(density[k], density[0]);
+    for (std::size_t i = 0; i < meshes[0].positions.size(); ++i) {
+      ASSERT_EQ(meshes[k].positions[i].x, meshes[0].positions[i].x);
+      ASSERT_EQ(meshes[k].positions[i].y, meshes[0].positions[i].y);
+      ASSERT_EQ(meshes[k].positions[i].z, meshes[0].positions[i].z);
+      ASSERT_EQ(std::isnan(thickness[k][i]), std::isnan(thickness[0][i]));
+      if (!std::isnan(thickness[0][i])) {
+        ASSERT_EQ(thickness[k][i], thickness[0][i]);
+      }
+    }
+  }
 }
