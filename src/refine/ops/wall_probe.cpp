@@ -10,7 +10,9 @@ namespace {
 // width interpolates between voxels with aliasing below 1e-4 of the signal, unlike trilinear
 // interpolation, which biases the thickness by -0.03..-0.07 voxel unless modelled per sample.
 constexpr double kPreBlurVoxels = 0.7;
-constexpr double kStepVoxels = 0.5;
+constexpr double kStepVoxels = 0.5;  // of the profile, and of the peaks' refinement
+// The scan only chooses a window and starting guesses: 3 sigma kernels (a third cheaper).
+constexpr double kScanTruncation = 3.0;
 // Detection (BLUR-AND-WALLS.md): a sigma-1 derivative peak of the opposite sign within
 // 3.5 sqrt(1.5^2 + b^2) voxels behind the edge, at least 15 % of the edge's own strength and
 // 6 noise SD. It flags walls of 1-6 voxels, and neither solid balls nor 8-voxel walls.
@@ -18,8 +20,8 @@ constexpr double kReach = 3.5;
 constexpr double kMinRelativeStrength = 0.15;
 constexpr double kMinNoiseMultiple = 6;
 constexpr double kCurvatureScaleVoxels = 1.5;
-// The own maximum is sought this many steps either side of the position ED found.
-constexpr int kOwnSteps = 3;
+// The own maximum is sought this many voxels either side of the position ED found.
+constexpr int kOwnVoxels = 2;
 
 // Parabola through three equally spaced samples: the vertex's offset in steps, within +-0.5.
 double parabola_offset(double before, double at, double after) {
@@ -49,22 +51,27 @@ ThinWallProbe::ThinWallProbe(const GaussianSampler& sampler, double voxel_mm, do
 std::shared_ptr<const WallProfile> ThinWallProbe::probe(
     const Vec3& edge, const std::function<double(const Vec3&)>& blur_variance) const {
   const double h = voxel_mm_, step = kStepVoxels * h;
-  const ScaleSpaceJet at_edge = sampler_.sample(edge, h, 1);
+  const ScaleSpaceJet at_edge = sampler_.sample(edge, h, 1, kScanTruncation);
   const double g = norm(at_edge.gradient);
   if (!at_edge.inside || !(g > 0)) return nullptr;
   const Vec3 up = at_edge.gradient / g;  // towards the bright side
+  auto derivative = [&](double t, double* out) {
+    const ScaleSpaceJet j = sampler_.sample(edge + up * t, h, 1, kScanTruncation);
+    *out = dot(j.gradient, up);
+    return j.inside;
+  };
   const double b2 = blur_variance(up);
-  const int last = static_cast<int>(std::floor(kReach * std::sqrt(2.25 * h * h + b2) / step));
-  // Sigma-1 derivative along `up` from kOwnSteps in front of the edge to the reach behind it.
-  std::vector<double> d(last + kOwnSteps + 1);
-  for (int k = -kOwnSteps; k <= last; ++k) {
-    const ScaleSpaceJet j = sampler_.sample(edge + up * (k * step), h, 1);
-    if (!j.inside) return nullptr;
-    d[k + kOwnSteps] = dot(j.gradient, up);
-  }
-  auto at = [&](int k) { return d[k + kOwnSteps]; };
+  const int last = static_cast<int>(std::floor(kReach * std::sqrt(2.25 * h * h + b2) / h));
+  // The scan: the sigma-1 derivative along `up` every voxel, from kOwnVoxels in front of the
+  // edge to the reach behind it (every vertex pays for it, so it is coarse; the two peaks it
+  // finds are refined on a half-voxel grid only where it finds a wall).
+  std::vector<double> d(last + kOwnVoxels + 1);
+  auto at = [&](int k) -> double& { return d[k + kOwnVoxels]; };
+  at(0) = dot(at_edge.gradient, up);
+  for (int k = -kOwnVoxels; k <= last; ++k)
+    if (k != 0 && !derivative(k * h, &at(k))) return nullptr;
   int own = 0;
-  for (int k = -kOwnSteps + 1; k < kOwnSteps; ++k)
+  for (int k = -kOwnVoxels + 1; k < kOwnVoxels; ++k)
     if (at(k) > at(own)) own = k;
   if (at(own - 1) > at(own) || at(own + 1) > at(own)) return nullptr;  // no own maximum near
   int far = own + 1;
@@ -74,8 +81,23 @@ std::shared_ptr<const WallProfile> ThinWallProbe::probe(
   if (far >= last || !(at(far) < 0) || -at(far) < kMinRelativeStrength * own_strength ||
       -at(far) < kMinNoiseMultiple * derivative_noise_sd_)
     return nullptr;
-  const double own_up = (own + parabola_offset(at(own - 1), at(own), at(own + 1))) * step;
-  const double far_up = (far + parabola_offset(at(far - 1), at(far), at(far + 1))) * step;
+  // Each peak on the half-voxel grid around it: the best of three, then a parabola.
+  auto refine_peak = [&](int k, double sign, double* t_out) {
+    double before = 0, after = 0;
+    if (!derivative((k - 0.5) * h, &before) || !derivative((k + 0.5) * h, &after)) return false;
+    double c = sign * at(k), b = sign * before, a = sign * after, t = k * h;
+    if (b > c) {  // the peak lies in the lower half step
+      const double bb = sign * at(k - 1);
+      a = c, c = b, b = bb, t -= step;
+    } else if (a > c) {
+      const double aa = sign * at(k + 1);
+      b = c, c = a, a = aa, t += step;
+    }
+    *t_out = t + parabola_offset(b, c, a) * step;
+    return true;
+  };
+  double own_up = 0, far_up = 0;
+  if (!refine_peak(own, 1, &own_up) || !refine_peak(far, -1, &far_up)) return nullptr;
 
   auto p = std::make_shared<WallProfile>();
   p->origin = edge;
