@@ -252,7 +252,7 @@ WallPlacements place_on_walls(const std::vector<std::shared_ptr<const WallProfil
   if (!out.density) {
     logger()->info(
         "thin walls: {} vertices with a second edge behind, too few or too varied to "
-        "estimate the wall density; kept at their gradient maxima",
+        "estimate the wall density; left where ED put them",
         out.candidates);
     return out;
   }
