@@ -14,6 +14,7 @@ endfunction()
 
 refine_test(test_edge_detector)
 refine_test(test_blur_estimator)
+refine_test(test_wall_fit)
 refine_test(test_quality)
 refine_test(test_mesh_io)
 refine_test(test_volume_io refine_itkio)

@@ -10,6 +10,8 @@
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/wall_fit.h"
+#include "refine/volume/noise_estimate.h"
 
 namespace refine {
 namespace {
@@ -48,7 +50,11 @@ void EdgeDetectorParams::validate(double voxel_length_mm) const {
 }
 
 ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params)
-    : volume_(volume), sampler_(volume), params_(params), voxel_length_(volume.max_spacing()) {
+    : volume_(volume),
+      sampler_(volume),
+      params_(params),
+      voxel_length_(volume.max_spacing()),
+      walls_(sampler_, volume.max_spacing(), estimate_noise_sd(volume)) {
   params_.validate(voxel_length_);
   use_psf(params_.psf.automatic ? Vec3{} : params_.psf.sigma_mm);
   if (params_.final_sigma_voxels != 0) {
@@ -283,7 +289,8 @@ std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
 }
 
 EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
-                                            const Vec3& bright_side) const {
+                                            const Vec3& bright_side,
+                                            std::shared_ptr<const WallProfile>* wall) const {
   EdgeLocation out;
   out.position = start;
   const auto scales = scales_mm(capture_mm);
@@ -365,6 +372,12 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     p = start + (p - start) * (capture_mm / moved);
     out.status = EdgeStatus::CaptureLimit;
   }
+  // Thin walls: the profile behind this edge, for the joint fit in apply(). Also at the capture
+  // limit: the walls' edges push their maxima apart, beyond D where the edge itself is within.
+  if (wall && params_.fit_thin_walls && params_.mode == EdgeMode::Accurate)
+    *wall = walls_.probe(p, [this](const Vec3& w) {
+      return quadratic_form(intrinsic_blur_, w, w);  // PSF and voxel box along w
+    });
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
   if (!jf.inside) {
     out.status = EdgeStatus::Outside;
@@ -396,6 +409,9 @@ void EdgeStatusCounts::add(EdgeStatus s) {
     case EdgeStatus::CaptureLimit:
       ++capture_limit;
       break;
+    case EdgeStatus::ThinWall:
+      ++thin_wall;
+      break;
   }
 }
 
@@ -422,17 +438,42 @@ const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
 }
 
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
-                                                std::vector<double>* strengths) const {
+                                                std::vector<double>* strengths,
+                                                std::vector<double>* wall_thickness) const {
   if (params_.psf.automatic && !blur_estimate_)
     throw std::logic_error("ScaleSpaceEdgeDetector: --psf auto needs estimate_blur() first");
   const std::size_t n = mesh.positions.size();
   std::vector<EdgeLocation> found(n);
   const std::vector<Vec3> bright =
       params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
+  std::vector<std::shared_ptr<const WallProfile>> walls(n);
   parallel_for(n, params_.threads, [&](std::size_t v) {
-    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v]);
+    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[v]);
   });
   EdgeDetectorStats stats;
+  // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
+  const WallPlacements placed = place_on_walls(walls, params_.threads);
+  stats.wall_candidates = placed.candidates;
+  if (placed.density) stats.wall_density = placed.density->density;
+  stats.noise_sd = walls_.noise_sd();
+  if (wall_thickness) wall_thickness->assign(n, std::numeric_limits<double>::quiet_NaN());
+  parallel_for(n, params_.threads, [&](std::size_t v) {
+    const auto& w = placed.at[v];
+    if (!w) return;
+    EdgeLocation at{w->position, {}, 0, EdgeStatus::ThinWall};
+    const double moved = norm(at.position - mesh.positions[v]);
+    if (moved > params_.max_distance_mm) {  // the region of capture bounds every move
+      at.position =
+          mesh.positions[v] + (at.position - mesh.positions[v]) * (params_.max_distance_mm / moved);
+      at.status = EdgeStatus::CaptureLimit;
+    }
+    const ScaleSpaceJet j = sampler_.sample(at.position, final_sigma_, 1);
+    if (!j.inside) return;
+    at.normal = normalized(j.gradient);
+    at.strength = norm(j.gradient);
+    found[v] = at;
+    if (wall_thickness) (*wall_thickness)[v] = w->thickness_mm;
+  });
   stats.vertices = static_cast<int>(n);
   std::vector<Vec3> target(n);
   for (std::size_t v = 0; v < n; ++v) target[v] = found[v].position;

@@ -17,12 +17,15 @@
 // Anisotropic voxels: "one voxel length" is the largest spacing, so that the sampled
 // Gaussian has at least one voxel of standard deviation along every axis; a smaller sigma
 // would alias along the coarse axis.
+#include <limits>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "refine/mesh/mesh.h"
 #include "refine/ops/blur_estimator.h"
 #include "refine/ops/point_spread.h"
+#include "refine/ops/wall_probe.h"
 #include "refine/volume/gaussian_sampler.h"
 #include "refine/volume/volume.h"
 
@@ -52,6 +55,7 @@ struct EdgeDetectorParams {
   PointSpreadFunction psf{false, {0, 0, 0}};
   bool correct_curvature = true;  // Accurate mode only
   bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
+  bool fit_thin_walls = true;     // Accurate mode only: both edges of a thin wall fitted together
   // Accurate mode: where the local gradient at a vertex points against the object's polarity
   // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
   // only edges of the object's polarity.
@@ -72,6 +76,7 @@ enum class EdgeStatus {
   Outside,       // the start or the search left the volume: left where it was
   Unbracketed,   // no gradient maximum inside the final window: kept at the coarse maximum
   CaptureLimit,  // the edge lies beyond D along the line: moved to D towards it, no further
+  ThinWall,      // a thin wall's two edges fitted together (wall_fit.h): on its own fitted edge
 };
 
 struct EdgeLocation {
@@ -84,6 +89,7 @@ struct EdgeLocation {
 // Vertices per EdgeStatus (see there), and the moves made.
 struct EdgeStatusCounts {
   int found = 0, crowded = 0, flat = 0, outside = 0, unbracketed = 0, capture_limit = 0;
+  int thin_wall = 0;
   void add(EdgeStatus s);
 };
 
@@ -92,6 +98,11 @@ struct EdgeDetectorStats {
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
   double mean_move_mm = 0, max_move_mm = 0;
+  // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
+  // too few to estimate it) and the voxel noise SD the guards used.
+  int wall_candidates = 0;
+  double wall_density = std::numeric_limits<double>::quiet_NaN();
+  double noise_sd = 0;
 };
 
 class ScaleSpaceEdgeDetector {
@@ -101,7 +112,9 @@ class ScaleSpaceEdgeDetector {
   // Tracks one point from sigma_max down; `capture_mm` bounds its travel along the line.
   // `bright_side`, if non-zero, is the unit direction in which the object's edge rises
   // (from the mesh normal and the polarity); see EdgeDetectorParams::polarity.
-  EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {}) const;
+  // `wall`, if given, receives the thin-wall profile behind the edge (null where none).
+  EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {},
+                      std::shared_ptr<const WallProfile>* wall = nullptr) const;
   EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
 
   // Per vertex: the direction in which the object's edge rises (towards bright), from the
@@ -118,9 +131,11 @@ class ScaleSpaceEdgeDetector {
   const Vec3& psf_sigma_mm() const { return psf_sigma_mm_; }
 
   // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
-  // vertex's edge normal (zero for vertices left in place).
+  // vertex's edge normal (zero for vertices left in place); `wall_thickness` the fitted
+  // thickness (mm) of thin walls, NaN where none was fitted.
   EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
-                          std::vector<double>* strengths = nullptr) const;
+                          std::vector<double>* strengths = nullptr,
+                          std::vector<double>* wall_thickness = nullptr) const;
 
   // |grad L| (intensity per mm) at the final scale at every vertex, as it is.
   std::vector<double> edge_strengths(const Mesh& mesh) const;
@@ -151,7 +166,6 @@ class ScaleSpaceEdgeDetector {
     bool crowded = false;  // another edge within 2.5 s: the maximum is pushed by it
   };
   Dislocation dislocation_correction(const Vec3& p, double sigma) const;
-
   void use_psf(const Vec3& sigma_mm);
   // The PSF's variance (mm^2) along unit world direction w.
   double psf_variance_along(const Vec3& w) const;
@@ -165,6 +179,7 @@ class ScaleSpaceEdgeDetector {
   Vec3 psf_sigma_mm_;
   Mat3 intrinsic_blur_;  // PSF plus voxel box, world mm^2 (point_spread.h)
   std::optional<BlurEstimate> blur_estimate_;
+  ThinWallProbe walls_;
 };
 
 }  // namespace refine
