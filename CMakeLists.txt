@@ -17,6 +17,7 @@ find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI
              ITKIOMeta ITKIOGDCM ITKImageIntensity ITKImageGradient)
@@ -78,7 +79,7 @@ target_include_directories(refine_core PUBLIC src)
 target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})
 target_compile_definitions(refine_core PUBLIC REFINE_VERSION="${PROJECT_VERSION}"
                                         PRIVATE _USE_MATH_DEFINES)
-target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads
+target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads nlohmann_json::nlohmann_json
                                   PRIVATE ZLIB::ZLIB OpenMeshCore)
 target_include_directories(refine_core SYSTEM PRIVATE ${OPENMESH_INCLUDE_DIRS})
 # `#pragma omp simd` reductions in the sampler's inner loop, without the OpenMP runtime.
@@ -97,10 +98,16 @@ target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} $
                                           ${GDCM_DSED_LIBRARY})
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
+                           apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
-                           apps/refine-mesh/slicer_xml.cpp)
+                           apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/man_page.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
+# The man page is printed by the tool from its option table, so it cannot disagree with --help.
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/refine-mesh.1
+                   COMMAND refine-mesh --man > ${CMAKE_CURRENT_BINARY_DIR}/refine-mesh.1
+                   DEPENDS refine-mesh)
+add_custom_target(refine-mesh-man ALL DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/refine-mesh.1)
 
 add_executable(make-phantom apps/make-phantom/main.cpp)
 target_compile_options(make-phantom PRIVATE ${REFINE_WARNINGS})
@@ -128,7 +135,7 @@ endif()
 # libraries it links (found by dpkg-shlibdeps).
 include(GNUInstallDirs)
 install(TARGETS refine-mesh make-phantom RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES apps/refine-mesh/refine-mesh.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/refine-mesh.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(FILES src/refine/protocol/report.schema.json
         DESTINATION ${CMAKE_INSTALL_DATADIR}/refine-mesh)
 set(CPACK_GENERATOR DEB)

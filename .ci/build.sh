@@ -11,7 +11,7 @@ preset="${PRESET:-release}"
 jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev libspdlog-dev
-          libgtest-dev libgdcm-tools zlib1g-dev)
+          nlohmann-json3-dev libgtest-dev libgdcm-tools zlib1g-dev groff-base)
 # The tests read every output format back with VTK's own readers and validate the report
 # against its JSON schema, lint the Slicer XML and run the Snakemake workflow; the packaging
 # test needs dpkg-shlibdeps and file. The real-scan bench (tests/real_scans, on with

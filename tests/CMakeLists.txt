@@ -26,6 +26,8 @@ refine_test(test_qc)
 refine_test(test_repair)
 refine_test(test_cli_contract)
 refine_test(test_cli_inputs refine_itkio)
+refine_test(test_cli_options)
+refine_test(test_report)
 
 add_subdirectory(tools)
 

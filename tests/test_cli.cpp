@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "refine/mesh/mesh_io.h"
 #include "test_support.h"
@@ -75,10 +76,10 @@ TEST_F(Cli, FullProtocolPrintsTableAndReport) {
   EXPECT_NE(r.output.find("inacc (mm)"), std::string::npos);
   EXPECT_NE(r.output.find("S_C"), std::string::npos);
   ASSERT_TRUE(file_exists(out));
-  const std::string json = read_text(report);
-  EXPECT_NE(json.find("\"q_area_histogram\""), std::string::npos);
-  EXPECT_NE(json.find("\"max_distance_mm\""), std::string::npos);
-  EXPECT_NE(json.find("\"target_reached\": true"), std::string::npos);
+  const nlohmann::json json = nlohmann::json::parse(read_text(report));
+  EXPECT_EQ(json["quality_after"]["q_area_histogram"].size(), 10u);
+  EXPECT_EQ(json["parameters"]["max_distance_mm"], 3);  // 3 voxel lengths of the phantom
+  EXPECT_EQ(json["target_reached"], true);
   const auto q = run_refine_mesh(vol() + " " + mesh() + " -q -o " + dir_ + "/quiet.off");
   EXPECT_EQ(q.exit_code, 0);
   EXPECT_TRUE(q.output.empty()) << q.output;
@@ -159,7 +160,9 @@ TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("iso-surface of"), std::string::npos) << r.output;
   EXPECT_TRUE(file_exists(out));
-  EXPECT_NE(read_text(report).find("\"genus\": 0"), std::string::npos);
+  const nlohmann::json json = nlohmann::json::parse(read_text(report));
+  EXPECT_EQ(json["topology_after"]["genus"], 0);
+  EXPECT_EQ(json["parameters"]["init_threshold"], 50);
 
   ASSERT_EQ(run_make_phantom("-o " + dir_ + "/labels.nrrd --contrast 3 --short").exit_code, 0);
   const std::string from_labels = dir_ + "/from_labels.ply";
@@ -330,7 +333,8 @@ TEST_F(Cli, ReportCarriesProvenanceAndFollowsItsSchema) {
     EXPECT_NE(v.output.find("valid"), std::string::npos) << v.output;
     // The volume's digest is the file's SHA-256 (coreutils' sha256sum agrees).
     const auto sum = run_command("sha256sum " + vol());
-    EXPECT_NE(read_text(report).find(sum.output.substr(0, 64)), std::string::npos);
+    EXPECT_EQ(nlohmann::json::parse(read_text(report))["inputs"][0]["sha256"],
+              sum.output.substr(0, 64));
   }
 }
 

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "refine/core/atomic_file.h"
 #include "refine/mesh/mesh_checks.h"
@@ -35,12 +36,6 @@ class Contract : public ::testing::Test {
 };
 std::string Contract::dir_;
 CommandResult Contract::phantom_;
-
-double json_field(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return NAN;
-  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
 
 }  // namespace
 
@@ -141,8 +136,8 @@ TEST_F(Contract, NoVertexTravelsFartherThanD) {
     worst = std::max(worst, norm(after.positions[v] - m.positions[v]));
   EXPECT_LE(worst, 3 + 1e-9);
   EXPECT_GT(worst, 2.5);  // the far vertices did go towards the edge
-  const std::string json = read_text(report);
-  EXPECT_GT(json_field(json, "capture_limit"), 0) << json.substr(0, 2000);
+  const nlohmann::json json = nlohmann::json::parse(read_text(report));
+  EXPECT_GT(json["steps"][1]["edge_status"]["capture_limit"], 0) << json["steps"].dump();
   EXPECT_NE(r.output.find("at the capture limit"), std::string::npos) << r.output;
 }
 
@@ -162,7 +157,7 @@ TEST_F(Contract, ReportKeepsFullPrecisionAndPathsStayApart) {
   const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --psf 1e-7 -o " + dir_ +
                                  "/precise.off --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_DOUBLE_EQ(json_field(read_text(report), "psf_sigma_mm"), 1e-7);
+  EXPECT_EQ(nlohmann::json::parse(read_text(report))["parameters"]["psf_mm"].get<double>(), 1e-7);
   const std::string same = dir_ + "/same.off";
   const auto clash = run_refine_mesh(vol() + " " + mesh() + " -o " + same + " --report " + same);
   EXPECT_EQ(clash.exit_code, 1) << clash.output;

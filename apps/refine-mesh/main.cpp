@@ -7,11 +7,12 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <initializer_list>
 #include <iostream>
 #include <new>
+#include <nlohmann/json.hpp>
 
 #include "input_mesh.h"
+#include "options.h"
 #include "progress.h"
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
@@ -32,21 +33,18 @@ using namespace refine;
 
 namespace {
 
-std::string repair_json(const RepairStats& r, bool ran) {
-  std::string out = std::string("{\"ran\": ") + (ran ? "true" : "false");
-  for (const auto& [key, n] : std::initializer_list<std::pair<const char*, int>>{
-           {"merged_vertices", r.merged_vertices},
-           {"collapsed_degenerate", r.collapsed_degenerate},
-           {"dropped_repeated", r.dropped_repeated},
-           {"dropped_duplicates", r.dropped_duplicates},
-           {"split_vertices", r.split_vertices},
-           {"flipped_triangles", r.flipped_triangles},
-           {"reversed_components", r.reversed_components},
-           {"dropped_components", r.dropped_components},
-           {"dropped_component_triangles", r.dropped_component_triangles},
-           {"dropped_unreferenced", r.dropped_unreferenced}})
-    out += std::string(", \"") + key + "\": " + std::to_string(n);
-  return out + "}";
+nlohmann::ordered_json repair_json(const RepairStats& r, bool ran) {
+  return {{"ran", ran},
+          {"merged_vertices", r.merged_vertices},
+          {"collapsed_degenerate", r.collapsed_degenerate},
+          {"dropped_repeated", r.dropped_repeated},
+          {"dropped_duplicates", r.dropped_duplicates},
+          {"split_vertices", r.split_vertices},
+          {"flipped_triangles", r.flipped_triangles},
+          {"reversed_components", r.reversed_components},
+          {"dropped_components", r.dropped_components},
+          {"dropped_component_triangles", r.dropped_component_triangles},
+          {"dropped_unreferenced", r.dropped_unreferenced}};
 }
 
 bool same_file(const std::string& a, const std::string& b) {
@@ -216,40 +214,13 @@ int run(const RunConfig& c) {
   if (!c.qc_dir.empty())
     write_qc_pictures(c.qc_dir, volume, result.mesh, result.initial_quality, result.final_quality);
   if (!c.report_path.empty()) {
-    std::vector<std::pair<std::string, std::string>> params = {
-        {"volume", json_string(c.volume_path)},
-        {"mesh", json_string(input.name)},
-        {"output", json_string(c.output_path)},
-        {"quality", json_number(pp.target_quality)},
-        {"max_distance_mm", json_number(ep.max_distance_mm)},
-        {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
-        {"scales_per_octave", std::to_string(ep.scales_per_octave)},
-        {"final_sigma_mm", json_number(detector.final_sigma_mm())},
-        {"psf_sigma_mm", json_number(ep.psf_sigma_mm)},
-        {"curvature_correction", ep.correct_curvature ? "true" : "false"},
-        {"bias_correction", ep.correct_bias ? "true" : "false"},
-        {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
-                                 : ep.polarity == Polarity::BrightInside ? "bright-inside"
-                                                                         : "dark-inside")},
-        {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
-        {"min_angle_deg", json_number(pp.target_min_angle_deg)},
-        {"edge_length_mm", json_number(pp.target_edge_mm)},
-        {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
-                                  : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
-                                                                             : "tangential")},
-
-        {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
-        {"max_cycles", std::to_string(pp.max_cycles)},
-        {"threads", std::to_string(c.threads)},
-        {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
-        {"max_deviation_mm", json_number(pp.max_deviation_mm)},
-        {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
-        {"output_space", json_string(space_name(c.output_space))},
-        {"binary_output", c.binary_output ? "true" : "false"}};
-    std::string scales = "[";
-    for (double s : detector.scales_mm(ep.max_distance_mm))
-      scales += (scales.size() > 1 ? ", " : "") + json_number(s);
-    params.emplace_back("scales_mm", scales + "]");
+    ResolvedOptions resolved;
+    resolved.mesh = input.name;
+    resolved.max_distance_mm = ep.max_distance_mm;
+    resolved.final_sigma_mm = detector.final_sigma_mm();
+    resolved.edge_length_mm = pp.target_edge_mm;
+    resolved.remesh = pp.target_edge_mm > 0;
+    resolved.smoothing = pp.smoothing;
     std::vector<ReportInput> inputs;
     auto add_input = [&](const char* role, const std::string& path) {
       ReportInput in{role, path, 0, {}};
@@ -260,7 +231,8 @@ int run(const RunConfig& c) {
     if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
     if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
     write_report(
-        c.report_path, result, params,
+        c.report_path, result,
+        report_parameters(c, resolved, detector.scales_mm(ep.max_distance_mm)),
         {{"read_volume", read_volume_s},
          {"read_mesh", read_mesh_s},
          {"protocol", protocol_s},
@@ -268,9 +240,8 @@ int run(const RunConfig& c) {
          {"total_before_report", since(t0)}},
         inputs,
         {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
-         {"self_intersections", "{\"before\": " + std::to_string(input.self_intersections) +
-                                    ", \"after\": " + std::to_string(crossings_after) + "}"},
-         {"vertices_beyond_capture", std::to_string(input.beyond_capture)}});
+         {"self_intersections", {{"before", input.self_intersections}, {"after", crossings_after}}},
+         {"vertices_beyond_capture", input.beyond_capture}});
   }
   const double secs = since(t0);
   log->debug(

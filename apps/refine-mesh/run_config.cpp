@@ -1,180 +1,91 @@
 #include "run_config.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <iostream>
-#include <map>
+#include <type_traits>
 
+#include "man_page.h"
+#include "options.h"
 #include "slicer_xml.h"
 
 namespace refine {
 
+namespace {
+
+std::string lower(std::string s) {
+  for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return s;
+}
+
+// The option's bounds as one check that names them.
+CLI::Validator range_check(const Option& o) {
+  const std::optional<double> lo = o.minimum, hi = o.maximum;
+  const std::string desc = lo && hi         ? "[" + number_text(*lo) + ", " + number_text(*hi) + "]"
+                           : lo && *lo == 0 ? std::string("non-negative")
+                           : lo             ? ">= " + number_text(*lo)
+                                            : "<= " + number_text(*hi);
+  return CLI::Validator(
+      [lo, hi, desc](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return "'" + text + "' is not a number";
+        if ((lo && !(v >= *lo)) || (hi && !(v <= *hi)))
+          return text + (lo && hi ? " is not in " : " is not ") + desc;
+        return std::string();
+      },
+      desc);
+}
+
+// Registers one option of the table; a choice is parsed into `choice_text` first.
+void add_to(CLI::App& app, const Option& o, RunConfig& c, std::string& choice_text) {
+  CLI::Option* opt = std::visit(
+      [&](const auto& target) -> CLI::Option* {
+        using T = std::decay_t<decltype(target)>;
+        if constexpr (std::is_same_v<T, Choice>) {
+          return app.add_option(o.names, choice_text, o.help)
+              ->check(CLI::IsMember(target.names, CLI::ignore_case));
+        } else if constexpr (std::is_same_v<T, bool& (*)(RunConfig&)>) {
+          return app.add_flag(o.names, target(c), o.help);
+        } else {
+          return app.add_option(o.names, target(c), o.help);
+        }
+      },
+      o.target);
+  if (o.minimum || o.maximum) opt->check(range_check(o));
+  if (!o.default_value.empty()) opt->default_val(o.default_value);
+  if (o.required) opt->required();
+}
+
+}  // namespace
+
 std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
-  for (int i = 1; i < argc; ++i)
+  // Handled before parsing: they need no VOLUME.
+  for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--xml") {
       std::cout << slicer_module_xml();
       return kSuccess;
     }
-  CLI::App app{
-      "refine-mesh " REFINE_VERSION
-      ": moves a coarse triangle mesh onto the grey-value edges of a 3D scan and improves its\n"
-      "triangles (de Bruin et al.'s ED/ES/S protocol). Coordinates are world millimetres (LPS),\n"
-      "as ITK reads the volume's spacing, origin and direction.\n\n"
-      "Example:  refine-mesh vol.nrrd init.off --quality 0.8 -o out.off\n\n"
-      "Exit codes: 0 success; 1 usage error; 2 bad input or unreadable/unwritable file;\n"
-      "3 quality target not reached (best mesh still written); 4 internal failure.",
-      "refine-mesh"};
+    if (std::string(argv[i]) == "--man") {
+      std::cout << man_page();
+      return kSuccess;
+    }
+  }
+  CLI::App app{std::string("refine-mesh ") + REFINE_VERSION + ": " + kProgramDescription +
+                   "\n\n"
+                   "Example:  refine-mesh vol.nrrd init.off --quality 0.8 -o out.off\n\n"
+                   "Exit codes: 0 success; 1 usage error; 2 bad input or unreadable/unwritable "
+                   "file;\n3 quality target not reached (best mesh still written); 4 internal "
+                   "failure.",
+               "refine-mesh"};
   app.set_version_flag("--version", std::string("refine-mesh ") + REFINE_VERSION);
-  // Handled before parsing (it needs no VOLUME); listed here for --help.
   app.add_flag("--xml", "Print the 3D Slicer CLI module description (SlicerExecutionModel XML)");
-  std::map<std::string, ProgressMode> progress_modes{{"auto", ProgressMode::Auto},
-                                                     {"bar", ProgressMode::Bar},
-                                                     {"log", ProgressMode::Log},
-                                                     {"slicer", ProgressMode::Slicer},
-                                                     {"none", ProgressMode::None}};
-  app.add_option("--progress", c.progress,
-                 "auto (a bar on a terminal, else throttled log lines), bar, log, slicer\n"
-                 "(<filter-progress> tags on stdout) or none")
-      ->transform(CLI::CheckedTransformer(progress_modes, CLI::ignore_case));
-  app.add_option("VOLUME", c.volume_path,
-                 "Grey-scale volume: .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd or a DICOM directory")
-      ->required();
-  app.add_option("MESH", c.mesh_path,
-                 "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply, .stl or legacy .vtk;\n"
-                 "a closed or open 2-manifold, consistently oriented. Polygons are\n"
-                 "fan-triangulated.\n"
-                 "Leave out with --init-threshold or --init-labels.");
-  app.add_option("-o,--output", c.output_path,
-                 "Output mesh; the format follows the extension: .vtk or .vtp (ParaView,\n"
-                 "Slicer; with per-vertex and per-triangle arrays), .ply (float quality\n"
-                 "properties for MeshLab), .stl, .obj, .off")
-      ->required();
-  std::string mesh_space = "auto";
-  app.add_option("--mesh-space", mesh_space,
-                 "Coordinates of MESH: auto (its SPACE=LPS/RAS tag as 3D Slicer writes it,\n"
-                 "else LPS), lps, or ras (ITK-SNAP and FreeSurfer meshes are RAS, untagged)")
-      ->check(CLI::IsMember({"auto", "lps", "ras"}, CLI::ignore_case));
-  std::map<std::string, CoordinateSpace> spaces{{"lps", CoordinateSpace::LPS},
-                                                {"ras", CoordinateSpace::RAS}};
-  app.add_option("--output-space", c.output_space,
-                 "Coordinates of the output (default lps); the file is tagged SPACE=...")
-      ->transform(CLI::CheckedTransformer(spaces, CLI::ignore_case));
-  app.add_option("--quality", c.protocol.target_quality,
-                 "Target mean triangle quality q_area (1 = equilateral)")
-      ->default_val(0.8)
-      ->check(CLI::Range(0.01, 0.99));
-  app.add_option("--max-distance", c.max_distance_mm,
-                 "D, the region of capture (mm): an upper bound on the distance between the\n"
-                 "initial mesh and the true boundary; also the coarsest scale. Default: 3 voxel\n"
-                 "lengths (the largest spacing), also when 0 is given")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--steps", c.steps,
-                 "Run exactly this comma-separated sequence instead of the protocol, e.g.\n"
-                 "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"
-                 "SL Laplacian smoothing, ST tangential smoothing, RM split/collapse to\n"
-                 "--edge-length)");
-  app.add_option("--init-threshold", c.init_threshold,
-                 "No MESH: start from the iso-surface of VOLUME at this value (inside: values\n"
-                 ">= it; <= with --polarity dark-inside), a closed 2-manifold coarsened to\n"
-                 "--edge-length (default 2 voxel lengths); implies --remesh");
-  app.add_option("--init-labels", c.init_labels_path,
-                 "No MESH: start from the surface of --label N in this label map (any\n"
-                 "geometry, in the same world space); implies --remesh");
-  app.add_option("--label", c.init_label, "The label value for --init-labels");
-  std::map<std::string, bool> components{{"largest", false}, {"all", true}};
-  app.add_option("--init-components", c.init_all_components,
-                 "With --init-*: keep the largest connected surface (default) or all")
-      ->transform(CLI::CheckedTransformer(components, CLI::ignore_case));
-  app.add_option("--min-angle", c.protocol.target_min_angle_deg,
-                 "Also require every triangle's smallest angle to reach this (degrees); the\n"
-                 "protocol stops when both targets hold, or exits 3 naming the one it missed")
-      ->default_val(0.0)
-      ->check(CLI::Range(0.0, 59.0));
-  app.add_flag("--remesh", c.remesh,
-               "Resolution control: each cycle also splits edges above 4/3 and collapses edges\n"
-               "below 4/5 of the target edge length (default: the input mesh's mean edge\n"
-               "length), and smooths tangentially unless --smoothing says otherwise");
-  app.add_option("--edge-length", c.edge_length_mm,
-                 "Target edge length (mm) for --remesh; implies --remesh unless 0 (the default)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--max-deviation", c.protocol.max_deviation_mm,
-                 "Adaptive sizing for --remesh (implies it): shorter edges where the surface\n"
-                 "bends, so that no edge strays more than this (mm) from the surface; the\n"
-                 "target edge length stays the largest, a quarter of it the smallest; 0: uniform")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--qc", c.qc_dir,
-                 "Write QC pictures into this directory: q_area histogram before/after and the\n"
-                 "mesh contour over axial, coronal and sagittal slices (SVG)");
-  app.add_option("--report", c.report_path,
-                 "Write a JSON report: parameters, every step's row, q_area histograms");
-  std::map<std::string, EdgeMode> modes{{"accurate", EdgeMode::Accurate},
-                                        {"paper", EdgeMode::Paper}};
-  app.add_option("--edge-mode", c.edge.mode,
-                 "accurate (default): sub-voxel refinement plus curvature and bias correction;\n"
-                 "paper: the paper's 5-sample rule, good to 0.25 voxel")
-      ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case));
-  std::map<std::string, Polarity> polarities{{"auto", Polarity::Auto},
-                                             {"bright-inside", Polarity::BrightInside},
-                                             {"dark-inside", Polarity::DarkInside}};
-  app.add_option("--polarity", c.edge.polarity,
-                 "Which side of the mesh is bright: auto (vote of the image gradient against the "
-                 "mesh normals), bright-inside or dark-inside; keeps thin walls from capturing "
-                 "vertices on their far side")
-      ->transform(CLI::CheckedTransformer(polarities, CLI::ignore_case));
-  app.add_option("--scales-per-octave", c.edge.scales_per_octave,
-                 "n in sigma_i = 2^(i/n) voxel lengths")
-      ->default_val(3)
-      ->check(CLI::Range(1, 8));
-  app.add_option("--final-sigma", c.edge.final_sigma_voxels,
-                 "Finest detection scale in voxel lengths (default: 1.5 accurate, 1 paper)")
-      ->check(CLI::Range(0.7, 4.0));
-  app.add_option("--psf", c.edge.psf_sigma_mm,
-                 "Standard deviation (mm) of the scanner's point-spread function, for the\n"
-                 "curvature correction; 0 if unknown")
-      ->default_val(0.0)
-      ->check(CLI::NonNegativeNumber);
-  bool no_curvature = false, no_bias = false;
-  app.add_flag("--no-curvature-correction", no_curvature,
-               "Accurate mode: do not correct the curvature dislocation of the edge");
-  app.add_flag("--no-bias-correction", no_bias,
-               "Accurate mode: do not correct for a smooth multiplicative intensity bias");
-  std::string smoothing = "default";
-  app.add_option(
-         "--smoothing", smoothing,
-         "Smoother used by the protocol: default (centroid, or tangential with remeshing),\n"
-         "centroid (S_C, the paper's), laplacian, or tangential (S_C within the tangent\n"
-         "plane)")
-      ->check(CLI::IsMember({"default", "centroid", "laplacian", "tangential"}, CLI::ignore_case));
-  app.add_option("--max-cycles", c.protocol.max_cycles, "Give up after this many ED/ES/S cycles")
-      ->default_val(30)
-      ->check(CLI::Range(1, 1000));
-  app.add_option("--inaccuracy-triangles", c.protocol.inaccuracy_triangles,
-                 "The table's inaccuracy column is the mean over at most this many evenly spaced "
-                 "triangles (0 = all; the full measure costs about one ED step per row)")
-      ->default_val(5000);
-  app.add_option("--max-voxels", c.volume_options.max_voxels,
-                 "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
-      ->default_val(std::uint64_t{1} << 30);
-  app.add_flag("--binary", c.binary_output, "Write PLY and STL outputs in binary");
-  app.add_flag("--allow-data-file-anywhere", c.volume_options.allow_data_file_anywhere,
-               "Read a detached header's data file (NRRD 'data file', MetaImage\n"
-               "ElementDataFile) even outside the header's directory (by default a header may\n"
-               "not make refine-mesh read files elsewhere)");
-  app.add_flag("--strict", c.strict,
-               "Refuse a MESH that is not a consistently oriented 2-manifold instead of\n"
-               "repairing it (by default coincident vertices are welded, zero-area and duplicate\n"
-               "triangles removed, non-manifold edges and vertices split into sheets, triangles\n"
-               "oriented, closed components turned outward and small components dropped)");
-  app.add_option("--min-component", c.min_component_triangles,
-                 "Repair: drop components of MESH with fewer triangles than this (the largest\n"
-                 "is always kept; marching-cubes specks have 2-30)")
-      ->default_val(50)
-      ->check(CLI::Range(1, 1 << 30));
-  app.add_option("--threads", c.threads, "Worker threads (0 = all cores); results do not change")
-      ->default_val(0)
-      ->check(CLI::Range(0, 256));
-  app.add_flag("-q,--quiet", c.quiet, "Print errors only (no table)");
-  app.add_flag("-v,--verbose", c.verbose, "Print the effective parameters and details");
+  app.add_flag("--man", "Print the man page (roff)")->group("");  // for the build, not users
+  const std::vector<Option>& options = refine_mesh_options();
+  std::vector<std::string> choice_text(options.size());
+  for (std::size_t i = 0; i < options.size(); ++i) add_to(app, options[i], c, choice_text[i]);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -185,17 +96,14 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     std::cerr << "refine-mesh: " << e.what() << " (see --help)\n";
     return kUsage;
   }
-  for (char& ch : smoothing) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  // "default" (what 3D Slicer passes when the user chose nothing) keeps the protocol's choice.
-  c.smoothing_given = smoothing != "default";
-  if (smoothing == "centroid") c.protocol.smoothing = SmoothingKind::Centroid;
-  if (smoothing == "laplacian") c.protocol.smoothing = SmoothingKind::Laplacian;
-  if (smoothing == "tangential") c.protocol.smoothing = SmoothingKind::Tangential;
+  for (std::size_t i = 0; i < options.size(); ++i)
+    if (const Choice* ch = options[i].choice(); ch && !choice_text[i].empty()) {
+      const std::string name = lower(choice_text[i]);
+      ch->set(c, std::find(ch->names.begin(), ch->names.end(), name) - ch->names.begin());
+    }
   // An explicit sequence is judged by a target only when one was asked for.
   c.protocol.targets_apply_to_steps =
       app.count("--quality") > 0 || c.protocol.target_min_angle_deg > 0;
-  if (mesh_space == "lps" || mesh_space == "LPS") c.mesh_space = CoordinateSpace::LPS;
-  if (mesh_space == "ras" || mesh_space == "RAS") c.mesh_space = CoordinateSpace::RAS;
   const int sources =
       !c.mesh_path.empty() + c.init_threshold.has_value() + !c.init_labels_path.empty();
   if (sources != 1) {
@@ -208,8 +116,8 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   if (c.edge_length_mm > 0 || c.protocol.max_deviation_mm > 0) c.remesh = true;
-  c.edge.correct_curvature = !no_curvature;
-  c.edge.correct_bias = !no_bias;
+  c.edge.correct_curvature = !c.no_curvature_correction;
+  c.edge.correct_bias = !c.no_bias_correction;
   c.edge.threads = c.threads;
   c.protocol.threads = c.threads;
   if (c.quiet && c.verbose) {

@@ -18,6 +18,7 @@ struct RunConfig {
   bool remesh = false;         // resolution control (set by --remesh or --edge-length)
   double edge_length_mm = 0;   // 0 with remesh: the input mesh's mean edge length
   bool smoothing_given = false;
+  bool no_curvature_correction = false, no_bias_correction = false;  // copied into `edge`
   // Starting without a mesh (MESH empty): a threshold of VOLUME, or a label of a label map.
   std::optional<double> init_threshold;
   std::string init_labels_path;
@@ -42,8 +43,9 @@ struct RunConfig {
 // Exit codes, documented in --help and the README.
 enum ExitCode { kSuccess = 0, kUsage = 1, kBadInput = 2, kTargetNotReached = 3, kInternal = 4 };
 
-// Parses argv. Returns an exit code when the program should stop now (--help, --version,
-// usage errors, which are printed here), otherwise fills `config`.
+// Parses argv with the options of options.h. Returns an exit code when the program should
+// stop now (--help, --version, --xml, --man, usage errors, which are printed here), otherwise
+// fills `config`.
 std::optional<int> parse_command_line(int argc, char** argv, RunConfig& config);
 
 // D in mm: --max-distance, or 3 voxel lengths (the largest spacing) when it is 0.

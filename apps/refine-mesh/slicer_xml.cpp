@@ -1,153 +1,112 @@
 #include "slicer_xml.h"
 
+#include <algorithm>
+#include <sstream>
+
+#include "options.h"
+
 namespace refine {
+namespace {
+
+std::string escaped(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
+  }
+  return out;
+}
+
+// A Slicer parameter name is an identifier: the long flag in camelCase, a positional in
+// lower case.
+std::string parameter_name(const Option& o) {
+  if (o.positional()) return o.report_key();
+  std::string name;
+  bool up = false;
+  for (char c : o.long_flag()) {
+    if (c == '-') {
+      up = true;
+      continue;
+    }
+    name += up ? static_cast<char>(std::toupper(static_cast<unsigned char>(c))) : c;
+    up = false;
+  }
+  return name;
+}
+
+std::string element_tag(const Option& o) {
+  if (!o.slicer->tag.empty()) return o.slicer->tag;
+  if (o.is_flag()) return "boolean";
+  if (o.choice()) return "string-enumeration";
+  if (std::holds_alternative<double& (*)(RunConfig&)>(o.target)) return "float";
+  return "integer";
+}
+
+void write_parameter(std::ostream& x, const Option& o, int& index) {
+  const SlicerElement& e = *o.slicer;
+  const std::string tag = element_tag(o);
+  x << "    <" << tag;
+  if (!e.extensions.empty()) x << " fileExtensions=\"" << e.extensions << "\"";
+  x << ">\n      <name>" << parameter_name(o) << "</name>\n      <label>" << escaped(e.label)
+    << "</label>\n";
+  if (!e.channel.empty()) x << "      <channel>" << e.channel << "</channel>\n";
+  // Slicer hands the indexed parameters over in order, before the flags.
+  if (o.positional())
+    x << "      <index>" << index++ << "</index>\n";
+  else
+    x << "      <longflag>" << o.long_flag() << "</longflag>\n";
+  if (o.is_flag()) x << "      <default>false</default>\n";
+  if (!o.default_value.empty()) x << "      <default>" << o.default_value << "</default>\n";
+  if (const Choice* ch = o.choice())
+    for (const std::string& name : ch->names) x << "      <element>" << name << "</element>\n";
+  if (o.minimum || o.maximum || !e.step.empty()) {
+    x << "      <constraints>";
+    if (o.minimum) x << "<minimum>" << number_text(*o.minimum) << "</minimum>";
+    if (o.maximum) x << "<maximum>" << number_text(*o.maximum) << "</maximum>";
+    if (!e.step.empty()) x << "<step>" << e.step << "</step>";
+    x << "</constraints>\n";
+  }
+  x << "      <description><![CDATA[" << one_line(o.help) << "]]></description>\n    </" << tag
+    << ">\n";
+}
+
+}  // namespace
 
 // Slicer passes flags as --flag value and booleans as bare flags, volumes as temporary .nrrd
 // and models as files of the listed extension, in LPS tagged SPACE=LPS; the indexed
 // parameters are the positional VOLUME and MESH.
 std::string slicer_module_xml() {
-  return R"(<?xml version="1.0" encoding="utf-8"?>
-<executable>
-  <category>Surface Models</category>
-  <title>Refine Mesh</title>
-  <description><![CDATA[Moves a coarse triangle mesh onto the grey-value edges of the scan it came from (scale-space edge detection, accurate to a small fraction of a voxel) and improves its triangles (edge swaps, centroid smoothing, optional remeshing) until a target mean quality is reached.]]></description>
-  <version>)" REFINE_VERSION R"(</version>
-  <license>see the project's README</license>
-  <contributor>refine-mesh developers</contributor>
-  <parameters>
-    <label>Input and output</label>
-    <image>
-      <name>volume</name>
-      <label>Scan</label>
-      <channel>input</channel>
-      <index>0</index>
-      <description><![CDATA[The grey-scale volume the mesh was made from.]]></description>
-    </image>
-    <geometry fileExtensions=".ply">
-      <name>mesh</name>
-      <label>Initial model</label>
-      <channel>input</channel>
-      <index>1</index>
-      <description><![CDATA[The coarse initial mesh, within the region of capture of the true boundary.]]></description>
-    </geometry>
-    <geometry fileExtensions=".vtk">
-      <name>output</name>
-      <label>Refined model</label>
-      <channel>output</channel>
-      <longflag>output</longflag>
-      <description><![CDATA[The refined mesh, with per-vertex and per-triangle quality arrays.]]></description>
-    </geometry>
-    <file fileExtensions=".json">
-      <name>report</name>
-      <label>Report</label>
-      <channel>output</channel>
-      <longflag>report</longflag>
-      <description><![CDATA[Optional JSON report: parameters, every step, histograms.]]></description>
-    </file>
-  </parameters>
-  <parameters>
-    <label>Targets</label>
-    <float>
-      <name>quality</name>
-      <label>Target mean quality</label>
-      <longflag>quality</longflag>
-      <default>0.8</default>
-      <constraints><minimum>0.01</minimum><maximum>0.99</maximum><step>0.01</step></constraints>
-      <description><![CDATA[Mean q_area to reach (1 = equilateral triangles).]]></description>
-    </float>
-    <float>
-      <name>minAngle</name>
-      <label>Minimum angle (degrees)</label>
-      <longflag>min-angle</longflag>
-      <default>0</default>
-      <constraints><minimum>0</minimum><maximum>59</maximum><step>1</step></constraints>
-      <description><![CDATA[Also require every triangle's smallest angle to reach this; 0 for none.]]></description>
-    </float>
-    <boolean>
-      <name>remesh</name>
-      <label>Control the resolution</label>
-      <longflag>remesh</longflag>
-      <default>false</default>
-      <description><![CDATA[Split long and collapse short edges towards the target edge length.]]></description>
-    </boolean>
-    <float>
-      <name>edgeLength</name>
-      <label>Target edge length (mm)</label>
-      <longflag>edge-length</longflag>
-      <default>0</default>
-      <description><![CDATA[With remeshing; 0 uses the initial mesh's mean edge length.]]></description>
-    </float>
-  </parameters>
-  <parameters advanced="true">
-    <label>Edge detection</label>
-    <float>
-      <name>maxDistance</name>
-      <label>Region of capture (mm)</label>
-      <longflag>max-distance</longflag>
-      <default>0</default>
-      <description><![CDATA[Largest distance between the initial mesh and the true boundary; 0 for 3 voxel lengths.]]></description>
-    </float>
-    <float>
-      <name>psf</name>
-      <label>Point-spread function sigma (mm)</label>
-      <longflag>psf</longflag>
-      <default>0</default>
-      <description><![CDATA[The scanner's blur, for the curvature correction; 0 if unknown.]]></description>
-    </float>
-    <string-enumeration>
-      <name>polarity</name>
-      <label>Polarity</label>
-      <longflag>polarity</longflag>
-      <default>auto</default>
-      <element>auto</element>
-      <element>bright-inside</element>
-      <element>dark-inside</element>
-      <description><![CDATA[Which side of the model is bright; auto votes with the image.]]></description>
-    </string-enumeration>
-    <string-enumeration>
-      <name>edgeMode</name>
-      <label>Edge detector</label>
-      <longflag>edge-mode</longflag>
-      <default>accurate</default>
-      <element>accurate</element>
-      <element>paper</element>
-      <description><![CDATA[accurate: sub-voxel with curvature and bias corrections; paper: the paper's rule.]]></description>
-    </string-enumeration>
-    <float>
-      <name>maxDeviation</name>
-      <label>Adaptive sizing: max deviation (mm)</label>
-      <longflag>max-deviation</longflag>
-      <default>0</default>
-      <description><![CDATA[With remeshing: smaller triangles where the surface bends; 0 for uniform sizes.]]></description>
-    </float>
-    <string-enumeration>
-      <name>smoothing</name>
-      <label>Smoothing</label>
-      <longflag>smoothing</longflag>
-      <default>default</default>
-      <element>default</element>
-      <element>centroid</element>
-      <element>laplacian</element>
-      <element>tangential</element>
-      <description><![CDATA[The smoother of the protocol; default: centroid, or tangential with remeshing.]]></description>
-    </string-enumeration>
-    <integer>
-      <name>maxCycles</name>
-      <label>Maximum cycles</label>
-      <longflag>max-cycles</longflag>
-      <default>30</default>
-      <description><![CDATA[Give up after this many ED/ES/S cycles.]]></description>
-    </integer>
-    <integer>
-      <name>threads</name>
-      <label>Threads</label>
-      <longflag>threads</longflag>
-      <default>0</default>
-      <description><![CDATA[0 uses all cores; results do not depend on it.]]></description>
-    </integer>
-  </parameters>
-</executable>
-)";
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<executable>\n"
+       "  <category>Surface Models</category>\n  <title>Refine Mesh</title>\n"
+       "  <description><![CDATA["
+    << one_line(kProgramDescription)
+    << "]]></description>\n  <version>" REFINE_VERSION
+       "</version>\n"
+       "  <license>see the project's README</license>\n"
+       "  <contributor>refine-mesh developers</contributor>\n";
+  std::vector<const SlicerGroup*> groups;
+  for (const Option& o : refine_mesh_options())
+    if (o.slicer && std::find(groups.begin(), groups.end(), o.slicer->group) == groups.end())
+      groups.push_back(o.slicer->group);
+  int index = 0;
+  for (const SlicerGroup* g : groups) {
+    x << (g->advanced ? "  <parameters advanced=\"true\">\n" : "  <parameters>\n") << "    <label>"
+      << escaped(g->label) << "</label>\n";
+    for (const Option& o : refine_mesh_options())
+      if (o.slicer && o.slicer->group == g) write_parameter(x, o, index);
+    x << "  </parameters>\n";
+  }
+  x << "</executable>\n";
+  return x.str();
 }
 
 }  // namespace refine

@@ -1,6 +1,7 @@
 #pragma once
 // The per-step table (the paper's table 1) and the JSON report.
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -22,19 +23,15 @@ struct ReportInput {
   std::string sha256;  // of the file, or of a DICOM directory's listing (see sha256.h)
 };
 
-// Parameters are (name, value-as-JSON) pairs so that the caller decides what to echo;
-// timings are (stage, seconds) pairs measured by the caller around the protocol (reading,
-// writing), written next to the protocol's own stage times; `sections` are further top-level
-// (key, value-as-JSON) pairs of the caller (the input's repair, self-intersections). The format is
-// described by report.schema.json beside this file.
+// `parameters` (an object) is what the caller echoes of its options; timings are (stage,
+// seconds) pairs measured by the caller around the protocol (reading, writing), written next
+// to the protocol's own stage times; the members of `sections` (an object) are further
+// top-level entries of the caller (the input's repair, self-intersections). Numbers are
+// written so that they read back exactly; a number that is not finite is written as null.
+// The format is described by report.schema.json beside this file.
 void write_report(const std::string& path, const ProtocolResult& result,
-                  const std::vector<std::pair<std::string, std::string>>& parameters,
-                  const std::vector<std::pair<std::string, double>>& timings = {},
-                  const std::vector<ReportInput>& inputs = {},
-                  const std::vector<std::pair<std::string, std::string>>& sections = {});
-
-std::string json_string(const std::string& s);
-// A JSON number with 17 significant digits (reads back exactly); null when not finite.
-std::string json_number(double v);
+                  const nlohmann::ordered_json& parameters,
+                  const std::vector<std::pair<std::string, double>>& timings,
+                  const std::vector<ReportInput>& inputs, const nlohmann::ordered_json& sections);
 
 }  // namespace refine

@@ -1,0 +1,94 @@
+#include "options.h"
+
+#include <cctype>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <type_traits>
+#include <utility>
+
+namespace refine {
+
+Option::Option(std::string names_, OptionTarget target_, std::string help_)
+    : names(std::move(names_)), target(std::move(target_)), help(std::move(help_)) {}
+
+Option& Option::value(std::string name, std::string default_text) {
+  value_name = std::move(name);
+  default_value = std::move(default_text);
+  return *this;
+}
+Option& Option::range(std::optional<double> min, std::optional<double> max) {
+  minimum = min;
+  maximum = max;
+  return *this;
+}
+Option& Option::in(std::string unit_suffix) {
+  unit = std::move(unit_suffix);
+  return *this;
+}
+Option& Option::in_slicer(SlicerElement element) {
+  slicer = std::move(element);
+  return *this;
+}
+Option& Option::reports(nlohmann::ordered_json (*f)(const RunConfig&, const ResolvedOptions&)) {
+  reported = f;
+  return *this;
+}
+
+std::string Option::long_flag() const {
+  const auto at = names.find("--");
+  return at == std::string::npos ? std::string() : names.substr(at + 2);
+}
+
+std::string Option::report_key() const {
+  std::string key = positional() ? names : long_flag();
+  for (char& ch : key)
+    ch = ch == '-' ? '_' : static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return unit.empty() ? key : key + "_" + unit;
+}
+
+nlohmann::ordered_json report_parameters(const RunConfig& config, const ResolvedOptions& resolved,
+                                         const std::vector<double>& scales_mm) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  RunConfig c = config;  // the targets read through non-const accessors
+  for (const Option& o : refine_mesh_options()) {
+    nlohmann::ordered_json& v = out[o.report_key()];
+    if (o.reported) {
+      v = o.reported(config, resolved);
+      continue;
+    }
+    std::visit(
+        [&](const auto& target) {
+          using T = std::decay_t<decltype(target)>;
+          if constexpr (std::is_same_v<T, Choice>) {
+            v = target.names[target.get(config)];
+          } else {
+            const auto& value = target(c);
+            using V = std::decay_t<decltype(value)>;
+            if constexpr (std::is_same_v<V, std::optional<double>>)
+              v = value ? nlohmann::ordered_json(*value) : nlohmann::ordered_json(nullptr);
+            else if constexpr (std::is_same_v<V, std::string>)
+              v = value.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(value);
+            else
+              v = value;
+          }
+        },
+        o.target);
+  }
+  out["scales_mm"] = scales_mm;
+  return out;
+}
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s.precision(15);
+  s << v;
+  return s.str();
+}
+
+std::string one_line(std::string text) {
+  for (char& ch : text)
+    if (ch == '\n') ch = ' ';
+  return text;
+}
+
+}  // namespace refine
