@@ -116,7 +116,8 @@ std::vector<Option> make_options() {
                                                                    {"none", ProgressMode::None}}),
              "auto (a bar on a terminal, else throttled log lines), bar, log, slicer\n"
              "(<filter-progress> tags on stdout) or none")
-          .value("MODE", "auto"),
+          .value("MODE")
+          .defaulted(),
       Option("--mesh-space",
              choice<&RunConfig::mesh_space>(
                  std::vector<std::pair<std::string, std::optional<CoordinateSpace>>>{
@@ -125,7 +126,8 @@ std::vector<Option> make_options() {
                      {"ras", CoordinateSpace::RAS}}),
              "Coordinates of MESH: auto (its SPACE=LPS/RAS tag as 3D Slicer writes it,\n"
              "else LPS), lps, or ras (ITK-SNAP and FreeSurfer meshes are RAS, untagged)")
-          .value("SPACE", "auto")
+          .value("SPACE")
+          .defaulted()
           .reports([](const RunConfig& c, const ResolvedOptions&) {
             return J(c.mesh_space ? space_name(*c.mesh_space) : "auto");
           }),
@@ -133,19 +135,22 @@ std::vector<Option> make_options() {
              choice<&RunConfig::output_space>(std::vector<std::pair<std::string, CoordinateSpace>>{
                  {"lps", CoordinateSpace::LPS}, {"ras", CoordinateSpace::RAS}}),
              "Coordinates of the output; the file is tagged SPACE=...")
-          .value("SPACE", "lps")
+          .value("SPACE")
+          .defaulted()
           .reports([](const RunConfig& c, const ResolvedOptions&) {
             return J(space_name(c.output_space));
           }),
       Option("--quality", &subfield<&RunConfig::protocol, &ProtocolParams::target_quality>,
              "Target mean triangle quality q_area (1 = equilateral)")
-          .value("Q", "0.8")
+          .value("Q")
+          .defaulted()
           .range(0.01, 0.99)
           .in_slicer(slicer(kTargets, "Target mean quality", "0.01")),
       Option("--min-angle", &subfield<&RunConfig::protocol, &ProtocolParams::target_min_angle_deg>,
              "Also require every triangle's smallest angle to reach this (degrees); the\n"
              "protocol stops when both targets hold, or exits 3 naming the one it missed")
-          .value("DEG", "0")
+          .value("DEG")
+          .defaulted()
           .range(0, 59)
           .in("deg")
           .in_slicer(slicer(kTargets, "Minimum angle (degrees)", "1")),
@@ -157,7 +162,8 @@ std::vector<Option> make_options() {
           .reports([](const RunConfig&, const ResolvedOptions& r) { return J(r.remesh); }),
       Option("--edge-length", &field<&RunConfig::edge_length_mm>,
              "Target edge length (mm) for --remesh; implies --remesh unless 0 (the default)")
-          .value("MM", "0")
+          .value("MM")
+          .defaulted()
           .range(0, inf)
           .in("mm")
           .in_slicer(slicer(kTargets, "Target edge length (mm)"))
@@ -166,7 +172,8 @@ std::vector<Option> make_options() {
              "Adaptive sizing for --remesh (implies it): shorter edges where the surface\n"
              "bends, so that no edge strays more than this (mm) from the surface; the\n"
              "target edge length stays the largest, a quarter of it the smallest; 0: uniform")
-          .value("MM", "0")
+          .value("MM")
+          .defaulted()
           .range(0, inf)
           .in("mm")
           .in_slicer(slicer(kTargets, "Adaptive sizing: max deviation (mm)")),
@@ -194,12 +201,14 @@ std::vector<Option> make_options() {
              choice<&RunConfig::init_all_components>(
                  std::vector<std::pair<std::string, bool>>{{"largest", false}, {"all", true}}),
              "With --init-*: keep the largest connected surface or all")
-          .value("WHICH", "largest"),
+          .value("WHICH")
+          .defaulted(),
       Option("--max-distance", &field<&RunConfig::max_distance_mm>,
              "D, the region of capture (mm): an upper bound on the distance between the\n"
              "initial mesh and the true boundary; also the coarsest scale. 0: 3 voxel\n"
              "lengths (the largest spacing)")
-          .value("MM", "0")
+          .value("MM")
+          .defaulted()
           .range(0, inf)
           .in("mm")
           .in_slicer(slicer(kEdgeDetection, "Region of capture (mm)"))
@@ -210,7 +219,8 @@ std::vector<Option> make_options() {
                                                                {"paper", EdgeMode::Paper}}),
              "accurate: sub-voxel refinement plus curvature and bias correction;\n"
              "paper: the paper's 5-sample rule, good to 0.25 voxel")
-          .value("MODE", "accurate")
+          .value("MODE")
+          .defaulted()
           .in_slicer(slicer(kEdgeDetection, "Edge detector")),
       Option("--polarity",
              choice<&RunConfig::edge, &EdgeDetectorParams::polarity>(
@@ -221,12 +231,14 @@ std::vector<Option> make_options() {
              "Which side of the mesh is bright: auto (vote of the image gradient against the\n"
              "mesh normals), bright-inside or dark-inside; keeps thin walls from capturing\n"
              "vertices on their far side")
-          .value("SIDE", "auto")
+          .value("SIDE")
+          .defaulted()
           .in_slicer(slicer(kEdgeDetection, "Polarity")),
       Option("--scales-per-octave",
              &subfield<&RunConfig::edge, &EdgeDetectorParams::scales_per_octave>,
              "n in sigma_i = 2^(i/n) voxel lengths")
-          .value("N", "3")
+          .value("N")
+          .defaulted()
           .range(1, 8)
           .in_slicer(slicer(kEdgeDetection, "Scales per octave", "1")),
       Option("--final-sigma", &subfield<&RunConfig::edge, &EdgeDetectorParams::final_sigma_voxels>,
@@ -239,7 +251,8 @@ std::vector<Option> make_options() {
       Option("--psf", &subfield<&RunConfig::edge, &EdgeDetectorParams::psf_sigma_mm>,
              "Standard deviation (mm) of the scanner's point-spread function, for the\n"
              "curvature correction; 0 if unknown")
-          .value("MM", "0")
+          .value("MM")
+          .defaulted()
           .range(0, inf)
           .in("mm")
           .in_slicer(slicer(kEdgeDetection, "Point-spread function sigma (mm)")),
@@ -269,25 +282,29 @@ std::vector<Option> make_options() {
              "Smoother used by the protocol: default (centroid, or tangential with remeshing),\n"
              "centroid (S_C, the paper's), laplacian, or tangential (S_C within the tangent\n"
              "plane)")
-          .value("KIND", "default")
+          .value("KIND")
+          .defaulted()
           .in_slicer(slicer(kProtocol, "Smoothing"))
           .reports([](const RunConfig&, const ResolvedOptions& r) {
             return J(smoothing_name(r.smoothing));
           }),
       Option("--max-cycles", &subfield<&RunConfig::protocol, &ProtocolParams::max_cycles>,
              "Give up after this many ED/ES/S cycles")
-          .value("N", "30")
+          .value("N")
+          .defaulted()
           .range(1, 1000)
           .in_slicer(slicer(kProtocol, "Maximum cycles", "1")),
       Option("--inaccuracy-triangles",
              &subfield<&RunConfig::protocol, &ProtocolParams::inaccuracy_triangles>,
              "The table's inaccuracy column is the mean over at most this many evenly spaced\n"
              "triangles (0 = all; the full measure costs about one ED step per row)")
-          .value("N", "5000")
+          .value("N")
+          .defaulted()
           .in_slicer(slicer(kProtocol, "Triangles for the inaccuracy column", "1000")),
       Option("--threads", &field<&RunConfig::threads>,
              "Worker threads (0 = all cores); results do not change")
-          .value("N", "0")
+          .value("N")
+          .defaulted()
           .range(0, 256)
           .in_slicer(slicer(kProtocol, "Threads", "1")),
       Option("--strict", &field<&RunConfig::strict>,
@@ -299,12 +316,14 @@ std::vector<Option> make_options() {
       Option("--min-component", &field<&RunConfig::min_component_triangles>,
              "Repair: drop components of MESH with fewer triangles than this (the largest\n"
              "is always kept; marching-cubes specks have 2-30)")
-          .value("N", "50")
+          .value("N")
+          .defaulted()
           .range(1, 1 << 30)
           .in_slicer(slicer(kRepair, "Smallest component kept (triangles)", "10")),
       Option("--max-voxels", &subfield<&RunConfig::volume_options, &VolumeReadOptions::max_voxels>,
              "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
-          .value("N", "1073741824"),
+          .value("N")
+          .defaulted(),
       Option("--allow-data-file-anywhere",
              &subfield<&RunConfig::volume_options, &VolumeReadOptions::allow_data_file_anywhere>,
              "Read a detached header's data file (NRRD 'data file', MetaImage\n"

@@ -11,9 +11,25 @@ namespace refine {
 Option::Option(std::string names_, OptionTarget target_, std::string help_)
     : names(std::move(names_)), target(std::move(target_)), help(std::move(help_)) {}
 
-Option& Option::value(std::string name, std::string default_text) {
+Option& Option::value(std::string name) {
   value_name = std::move(name);
-  default_value = std::move(default_text);
+  return *this;
+}
+Option& Option::defaulted() {
+  RunConfig defaults;
+  default_value = std::visit(
+      [&](const auto& t) -> std::string {
+        using T = std::decay_t<decltype(t)>;
+        if constexpr (std::is_same_v<T, Choice>) {
+          return t.names[t.get(defaults)];
+        } else {
+          using V = std::decay_t<decltype(t(defaults))>;
+          if constexpr (std::is_arithmetic_v<V> && !std::is_same_v<V, bool>)
+            return number_text(static_cast<double>(t(defaults)));
+          return {};  // flags are off, texts and optional numbers unset
+        }
+      },
+      target);
   return *this;
 }
 Option& Option::range(std::optional<double> min, std::optional<double> max) {

@@ -69,7 +69,10 @@ struct Option {
   nlohmann::ordered_json (*reported)(const RunConfig&, const ResolvedOptions&) = nullptr;
 
   Option(std::string names_, OptionTarget target_, std::string help_);
-  Option& value(std::string name, std::string default_text = {});
+  Option& value(std::string name);
+  // The default is what a default-constructed RunConfig holds (the in-class defaults of the
+  // parameter structs), so that the library and the command line cannot disagree.
+  Option& defaulted();
   Option& range(std::optional<double> min, std::optional<double> max);
   Option& must() {
     required = true;

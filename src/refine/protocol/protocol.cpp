@@ -118,8 +118,8 @@ Operation smoothing_operation(const ProtocolParams& p) {
   return Operation::CentroidSmoothing;
 }
 
-// Stop rules of the protocol loop, each a named function that returns its reason when it
-// holds. They are checked in this order at the end of every cycle (after its ED and ES).
+// The state the stop rules read, updated at the end of every cycle (after its ED and ES) and
+// after every RM step.
 struct LoopState {
   int cycle = 0;
   StepRow last;                  // the row after the cycle's final ES
@@ -130,7 +130,9 @@ struct LoopState {
   double best_q_before = 0, best_angle_before = 0;
   double best_q = 0, best_angle = 0;
   bool remeshing = false;
-  bool resolution_settled = false;  // some RM step of the run changed (almost) nothing
+  bool resolution_settled = false;  // two RM steps in a row changed (almost) nothing
+  bool settled_this_cycle = false;  // ... and this cycle's was the second of them
+  bool previous_rm_quiet = false;   // the RM step before this cycle's changed (almost) nothing
   bool resolution_moving = false;   // the last RM step changed the vertex count by over 1 %
   bool last_rm_rejected = false;    // the last RM step was undone
 };
@@ -143,17 +145,40 @@ constexpr double kSettledChangeFraction = 0.01;
 // Remeshing changes the vertex count for a few cycles before it settles; no plateau is called
 // before this many cycles.
 constexpr int kSettlingCycles = 3;
-// A cycle that raises the smallest angle by this much (degrees) has made progress.
+// A cycle that raises the smallest angle by this much (degrees) has made progress: a tenth of
+// a degree, ten times the table's last printed digit, so that rounding noise is no progress.
 constexpr double kMinAngleProgressDeg = 0.1;
-// A smoothing step that raises the score by less than this has stopped helping.
+// A smoothing step that raises the score by less than this has stopped helping. A hundredth
+// of the smallest progress a cycle must make (ProtocolParams::min_progress): a step is cut
+// only when it gains next to nothing, never while it still adds up to a cycle's progress.
 constexpr double kMinSmoothingGain = 1e-6;
 
 bool rm_step_quiet(const StepRow& rm) {
   return !rm.rejected && std::abs(rm.splits - rm.collapses) <= kSettledChangeFraction * rm.vertices;
 }
 
+// Keeps track of the resolution after an RM step.
+void note_rm_step(LoopState& s, const StepRow& rm) {
+  const bool quiet = rm_step_quiet(rm);
+  s.settled_this_cycle = !s.resolution_settled && quiet && s.previous_rm_quiet;
+  s.resolution_settled = s.resolution_settled || s.settled_this_cycle;
+  s.previous_rm_quiet = quiet;
+  s.last_rm_rejected = rm.rejected;
+  s.resolution_moving =
+      !rm.rejected && std::abs(rm.splits - rm.collapses) > kSettledChangeFraction * rm.vertices;
+}
+
+// The stop rules, each a named function that returns its reason when it holds.
+
+// The resolution rule: without remeshing there is none; with it, the mesh is at the asked
+// resolution once two RM steps in a row, neither undone, changed the vertex count by at most
+// 1 %. No run succeeds before it holds.
+bool resolution_settled(const LoopState& s) {
+  return !s.remeshing || s.resolution_settled;
+}
+
 std::optional<std::string> targets_met_on_best(const LoopState& s, const Targets& t) {
-  if (!t.met(s.best) || (s.remeshing && !s.resolution_settled)) return std::nullopt;
+  if (!t.met(s.best) || !resolution_settled(s)) return std::nullopt;
   std::ostringstream m;
   m << "target " << t.describe() << " reached after " << s.cycle << " cycle(s)";
   return m.str();
@@ -163,7 +188,7 @@ std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams&
                                        const Targets& t) {
   if (s.cycle < p.max_cycles) return std::nullopt;
   return "cycle cap of " + std::to_string(p.max_cycles) + " reached: " + t.missed(s.best) +
-         (s.remeshing && !s.resolution_settled ? "; the resolution never settled" : "");
+         (resolution_settled(s) ? "" : "; the resolution never settled");
 }
 
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
@@ -185,6 +210,18 @@ std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, 
     << (s.remeshing ? " with remeshing" : " without changing the vertex count")
     << " have plateaued";
   return m.str();
+}
+
+// The stop rules in the order they are checked, once after the first ED and ES and then at
+// the end of every cycle; the first that holds ends the run with its reason.
+std::optional<std::string> first_stop_rule(const LoopState& s, const ProtocolParams& p,
+                                           const Targets& t) {
+  if (auto why = targets_met_on_best(s, t)) return why;
+  // A plateau compares a cycle with those before it; in the cycle the resolution settled the
+  // choice of the best mesh starts afresh, so there is nothing to compare with.
+  if (s.cycle > 0 && !s.settled_this_cycle)
+    if (auto why = plateau(s, p, t)) return why;
+  return cycle_limit(s, p, t);
 }
 
 }  // namespace
@@ -211,7 +248,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   } else {
     // Each cycle: [RM, ES,] smoothing steps while they help, until a vertex's travel since the
     // last ED reaches the region of capture, then ED and ES, so that every cycle ends with the
-    // vertices on the edge.
+    // vertices on the edge. Before the first cycle: ED and ES.
     const Operation smoothing = smoothing_operation(params);
     LoopState s;
     s.remeshing = params.target_edge_mm > 0;
@@ -220,11 +257,10 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     s.best_q = s.last.mean_q_area;
     s.best_angle = s.last.min_angle_deg;
     Mesh best = run.mesh();
-    bool previous_rm_quiet = false;
     std::optional<std::string> stop;
-    while (!(stop = targets_met_on_best(s, targets)) && !(stop = cycle_limit(s, params, targets))) {
+    while (!(stop = first_stop_rule(s, params, targets))) {
       ++s.cycle;
-      bool settled_now = false;
+      s.settled_this_cycle = false;
       s.best_score_before = targets.score(s.best);
       s.best_q_before = s.best_q;
       s.best_angle_before = s.best_angle;
@@ -232,12 +268,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
-        settled_now = !s.resolution_settled && rm_step_quiet(rm) && previous_rm_quiet;
-        s.resolution_settled = s.resolution_settled || settled_now;
-        previous_rm_quiet = rm_step_quiet(rm);
-        s.last_rm_rejected = rm.rejected;
-        s.resolution_moving = !rm.rejected && std::abs(rm.splits - rm.collapses) >
-                                                  kSettledChangeFraction * rm.vertices;
+        note_rm_step(s, rm);
       }
       double score_before = targets.score(run.rows().back());
       const int max_steps =
@@ -252,8 +283,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         if (at_budget) break;
         // Smoothing past the targets only costs accuracy; past a plateau it only shrinks.
         const double score = targets.score(row);
-        if ((targets.met(row) && (!s.remeshing || s.resolution_settled)) ||
-            score < score_before + kMinSmoothingGain)
+        if ((targets.met(row) && resolution_settled(s)) || score < score_before + kMinSmoothingGain)
           break;
         score_before = score;
       }
@@ -263,16 +293,13 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       s.best_angle = std::max(s.best_angle, s.last.min_angle_deg);
       // With remeshing, the meshes from before the resolution settled are not at the asked
       // resolution: the first cycle end after it starts the choice afresh.
-      if (settled_now || targets.score(s.last) > targets.score(s.best)) {
+      if (s.settled_this_cycle || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best = run.mesh();
       }
-      if ((stop = targets_met_on_best(s, targets)) ||
-          (!settled_now && (stop = plateau(s, params, targets))))
-        break;
     }
     result.stop_reason = *stop;
-    result.target_reached = targets.met(s.best) && (!s.remeshing || s.resolution_settled);
+    result.target_reached = targets.met(s.best) && resolution_settled(s);
     // The mesh written is the best seen: every candidate ends with ED and ES.
     result.mesh = std::move(best);
   }

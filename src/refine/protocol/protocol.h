@@ -28,7 +28,8 @@ std::vector<Operation> parse_steps(const std::string& comma_separated);
 std::string operation_name(Operation op);
 
 struct ProtocolParams {
-  double target_quality = 0.8;  // mean q_area to reach, 0-1
+  // Mean q_area to reach, 0-1; 0.8 is what the paper's sphere reaches in its first cycle.
+  double target_quality = 0.8;
   // Smallest angle (degrees) every triangle must reach as well; 0: no angle target.
   double target_min_angle_deg = 0;
   // > 0: resolution control. Each cycle starts with RM (splits above 4/3 and collapses below
@@ -37,7 +38,11 @@ struct ProtocolParams {
   // With remeshing, > 0: adaptive sizing, edges shorter where the surface bends so that no
   // edge is farther than this (mm) from the surface (see RemeshParams::max_deviation_mm).
   double max_deviation_mm = 0;
-  int max_cycles = 30;  // ED/ES/S cycles before giving up
+  // ED/ES/S cycles before giving up: a guard against a run that gains a little per cycle for
+  // ever, not a tuning (the plateau rule ends runs that gain nothing).
+  int max_cycles = 30;
+  // Smoothing steps in a cycle: a guard too; a cycle ends earlier at the travel budget or when
+  // a step stops raising the score.
   int max_smoothing_per_cycle = 25;
   // With remeshing: few smoothing steps between resolution changes (Botsch and Kobbelt use
   // one); every row is measured, and most of a run's time would be measuring otherwise.
@@ -45,7 +50,8 @@ struct ProtocolParams {
   // A cycle stops smoothing once a vertex's travel since the last ED would exceed this
   // fraction of D: beyond D the next ED could not find the edge again.
   double travel_fraction = 1.0;
-  // A cycle must raise mean q_area by at least this much, or the protocol has plateaued.
+  // A cycle must raise mean q_area by at least this much, or the protocol has plateaued: one
+  // unit of the last digit the table prints (mean q to 4 decimals).
   double min_progress = 1e-4;
   SmoothingKind smoothing = SmoothingKind::Centroid;
   // Each row's inaccuracy is estimated on at most this many evenly strided triangles (0: all):
