@@ -300,7 +300,7 @@ std::vector<Option> make_options() {
              "triangles (0 = all; the full measure costs about one ED step per row)")
           .value("N")
           .defaulted()
-          .in_slicer(slicer(kProtocol, "Triangles for the inaccuracy column", "1000")),
+          .in_slicer(slicer(kProtocol, "Triangles for the inaccuracy column")),
       Option("--threads", &field<&RunConfig::threads>,
              "Worker threads (0 = all cores); results do not change")
           .value("N")

@@ -67,10 +67,11 @@ void write_parameter(std::ostream& x, const Option& o, int& index) {
   if (!o.default_value.empty()) x << "      <default>" << o.default_value << "</default>\n";
   if (const Choice* ch = o.choice())
     for (const std::string& name : ch->names) x << "      <element>" << name << "</element>\n";
-  if (o.minimum || o.maximum || !e.step.empty()) {
-    x << "      <constraints>";
-    if (o.minimum) x << "<minimum>" << number_text(*o.minimum) << "</minimum>";
-    if (o.maximum) x << "<maximum>" << number_text(*o.maximum) << "</maximum>";
+  // Slicer makes a slider of a bounded number; a one-sided bound stays a plain entry field,
+  // the command line checks it.
+  if (o.minimum && o.maximum) {
+    x << "      <constraints><minimum>" << number_text(*o.minimum) << "</minimum><maximum>"
+      << number_text(*o.maximum) << "</maximum>";
     if (!e.step.empty()) x << "<step>" << e.step << "</step>";
     x << "</constraints>\n";
   }
