@@ -100,7 +100,8 @@ target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} $
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
-                           apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/man_page.cpp)
+                           apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/man_page.cpp
+                           apps/refine-mesh/run_report.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 # The man page is printed by the tool from its option table, so it cannot disagree with --help.

@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <iostream>
 #include <new>
-#include <nlohmann/json.hpp>
 
 #include "input_mesh.h"
 #include "options.h"
@@ -18,7 +17,6 @@
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/core/parallel.h"
-#include "refine/core/sha256.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
@@ -27,25 +25,12 @@
 #include "refine/qc/qc_pictures.h"
 #include "refine/quality/quality.h"
 #include "run_config.h"
+#include "run_report.h"
 
 namespace fs = std::filesystem;
 using namespace refine;
 
 namespace {
-
-nlohmann::ordered_json repair_json(const RepairStats& r, bool ran) {
-  return {{"ran", ran},
-          {"merged_vertices", r.merged_vertices},
-          {"collapsed_degenerate", r.collapsed_degenerate},
-          {"dropped_repeated", r.dropped_repeated},
-          {"dropped_duplicates", r.dropped_duplicates},
-          {"split_vertices", r.split_vertices},
-          {"flipped_triangles", r.flipped_triangles},
-          {"reversed_components", r.reversed_components},
-          {"dropped_components", r.dropped_components},
-          {"dropped_component_triangles", r.dropped_component_triangles},
-          {"dropped_unreferenced", r.dropped_unreferenced}};
-}
 
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
@@ -221,27 +206,13 @@ int run(const RunConfig& c) {
     resolved.edge_length_mm = pp.target_edge_mm;
     resolved.remesh = pp.target_edge_mm > 0;
     resolved.smoothing = pp.smoothing;
-    std::vector<ReportInput> inputs;
-    auto add_input = [&](const char* role, const std::string& path) {
-      ReportInput in{role, path, 0, {}};
-      in.sha256 = sha256_of_path(path, &in.bytes);
-      inputs.push_back(in);
-    };
-    add_input("volume", c.volume_path);
-    if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
-    if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
-    write_report(
-        c.report_path, result,
-        report_parameters(c, resolved, detector.scales_mm(ep.max_distance_mm)),
-        {{"read_volume", read_volume_s},
-         {"read_mesh", read_mesh_s},
-         {"protocol", protocol_s},
-         {"write_mesh", write_mesh_s},
-         {"total_before_report", since(t0)}},
-        inputs,
-        {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
-         {"self_intersections", {{"before", input.self_intersections}, {"after", crossings_after}}},
-         {"vertices_beyond_capture", input.beyond_capture}});
+    write_run_report(c, resolved, detector.scales_mm(ep.max_distance_mm), input, result,
+                     crossings_after,
+                     {{"read_volume", read_volume_s},
+                      {"read_mesh", read_mesh_s},
+                      {"protocol", protocol_s},
+                      {"write_mesh", write_mesh_s},
+                      {"total_before_report", since(t0)}});
   }
   const double secs = since(t0);
   log->debug(

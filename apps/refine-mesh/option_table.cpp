@@ -1,7 +1,6 @@
 // The option table of refine-mesh: each option once, with its help, default, range, Slicer
 // element and report unit (see options.h for what is generated from it).
 #include <cstdint>
-#include <nlohmann/json.hpp>
 #include <type_traits>
 #include <utility>
 
@@ -78,7 +77,7 @@ SlicerElement slicer_file(std::string tag, std::string channel, std::string exte
 }
 
 std::vector<Option> make_options() {
-  using J = nlohmann::ordered_json;
+  using J = ReportValue;
   const auto inf = std::nullopt;
   return {
       Option("VOLUME", &field<&RunConfig::volume_path>,
@@ -129,7 +128,7 @@ std::vector<Option> make_options() {
           .value("SPACE")
           .defaulted()
           .reports([](const RunConfig& c, const ResolvedOptions&) {
-            return J(c.mesh_space ? space_name(*c.mesh_space) : "auto");
+            return J(std::string(c.mesh_space ? space_name(*c.mesh_space) : "auto"));
           }),
       Option("--output-space",
              choice<&RunConfig::output_space>(std::vector<std::pair<std::string, CoordinateSpace>>{
@@ -138,7 +137,7 @@ std::vector<Option> make_options() {
           .value("SPACE")
           .defaulted()
           .reports([](const RunConfig& c, const ResolvedOptions&) {
-            return J(space_name(c.output_space));
+            return J(std::string(space_name(c.output_space)));
           }),
       Option("--quality", &subfield<&RunConfig::protocol, &ProtocolParams::target_quality>,
              "Target mean triangle quality q_area (1 = equilateral)")
@@ -286,7 +285,7 @@ std::vector<Option> make_options() {
           .defaulted()
           .in_slicer(slicer(kProtocol, "Smoothing"))
           .reports([](const RunConfig&, const ResolvedOptions& r) {
-            return J(smoothing_name(r.smoothing));
+            return J(std::string(smoothing_name(r.smoothing)));
           }),
       Option("--max-cycles", &subfield<&RunConfig::protocol, &ProtocolParams::max_cycles>,
              "Give up after this many ED/ES/S cycles")

@@ -1,7 +1,6 @@
 #include "options.h"
 
 #include <cctype>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -45,7 +44,7 @@ Option& Option::in_slicer(SlicerElement element) {
   slicer = std::move(element);
   return *this;
 }
-Option& Option::reports(nlohmann::ordered_json (*f)(const RunConfig&, const ResolvedOptions&)) {
+Option& Option::reports(ReportValue (*f)(const RunConfig&, const ResolvedOptions&)) {
   reported = f;
   return *this;
 }
@@ -62,36 +61,32 @@ std::string Option::report_key() const {
   return unit.empty() ? key : key + "_" + unit;
 }
 
-nlohmann::ordered_json report_parameters(const RunConfig& config, const ResolvedOptions& resolved,
-                                         const std::vector<double>& scales_mm) {
-  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+ReportValue reported_value(const Option& o, const RunConfig& config,
+                           const ResolvedOptions& resolved) {
+  if (o.reported) return o.reported(config, resolved);
   RunConfig c = config;  // the targets read through non-const accessors
-  for (const Option& o : refine_mesh_options()) {
-    nlohmann::ordered_json& v = out[o.report_key()];
-    if (o.reported) {
-      v = o.reported(config, resolved);
-      continue;
-    }
-    std::visit(
-        [&](const auto& target) {
-          using T = std::decay_t<decltype(target)>;
-          if constexpr (std::is_same_v<T, Choice>) {
-            v = target.names[target.get(config)];
+  return std::visit(
+      [&](const auto& target) -> ReportValue {
+        using T = std::decay_t<decltype(target)>;
+        if constexpr (std::is_same_v<T, Choice>) {
+          return target.names[target.get(config)];
+        } else {
+          const auto& value = target(c);
+          using V = std::decay_t<decltype(value)>;
+          if constexpr (std::is_same_v<V, std::optional<double>>) {
+            if (value) return *value;
+            return nullptr;
+          } else if constexpr (std::is_same_v<V, std::string>) {
+            if (value.empty()) return nullptr;
+            return value;
+          } else if constexpr (std::is_same_v<V, bool> || std::is_same_v<V, double>) {
+            return value;
           } else {
-            const auto& value = target(c);
-            using V = std::decay_t<decltype(value)>;
-            if constexpr (std::is_same_v<V, std::optional<double>>)
-              v = value ? nlohmann::ordered_json(*value) : nlohmann::ordered_json(nullptr);
-            else if constexpr (std::is_same_v<V, std::string>)
-              v = value.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(value);
-            else
-              v = value;
+            return static_cast<std::int64_t>(value);
           }
-        },
-        o.target);
-  }
-  out["scales_mm"] = scales_mm;
-  return out;
+        }
+      },
+      o.target);
 }
 
 std::string number_text(double v) {

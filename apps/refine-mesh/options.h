@@ -1,10 +1,10 @@
 #pragma once
-// The options of refine-mesh, each declared once (options.cpp). From this table come the CLI11
-// registration with its checks (run_config.cpp), the 3D Slicer module description
-// (slicer_xml.cpp), the man page (man_page.cpp) and the report's `parameters`.
+// The options of refine-mesh, each declared once (option_table.cpp). From this table come the
+// CLI11 registration with its checks (run_config.cpp), the 3D Slicer module description
+// (slicer_xml.cpp), the man page (man_page.cpp) and the report's `parameters` (run_report.cpp).
 #include <cstddef>
+#include <cstdint>
 #include <functional>
-#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <variant>
@@ -45,6 +45,9 @@ using OptionTarget =
                  double& (*)(RunConfig&), std::optional<double>& (*)(RunConfig&),
                  std::string& (*)(RunConfig&), Choice>;
 
+// A value as the report shows it.
+using ReportValue = std::variant<std::nullptr_t, bool, std::int64_t, double, std::string>;
+
 // What the run made of options whose values depend on the inputs: the report shows the values
 // used, not the zeros that stand for "from the input".
 struct ResolvedOptions {
@@ -66,7 +69,7 @@ struct Option {
   std::string unit;                     // the report key's suffix: "mm" makes --psf's key psf_mm
   std::optional<SlicerElement> slicer;  // empty: not offered in Slicer
   // The value the report shows when it is not the configured one; null: the configured one.
-  nlohmann::ordered_json (*reported)(const RunConfig&, const ResolvedOptions&) = nullptr;
+  ReportValue (*reported)(const RunConfig&, const ResolvedOptions&) = nullptr;
 
   Option(std::string names_, OptionTarget target_, std::string help_);
   Option& value(std::string name);
@@ -80,7 +83,7 @@ struct Option {
   }
   Option& in(std::string unit_suffix);
   Option& in_slicer(SlicerElement element);
-  Option& reports(nlohmann::ordered_json (*f)(const RunConfig&, const ResolvedOptions&));
+  Option& reports(ReportValue (*f)(const RunConfig&, const ResolvedOptions&));
 
   bool positional() const { return names.rfind('-', 0) != 0; }
   std::string long_flag() const;   // "output" for "-o,--output"; empty for a positional
@@ -95,9 +98,10 @@ const std::vector<Option>& refine_mesh_options();
 extern const char* const kProgramSummary;      // one line
 extern const char* const kProgramDescription;  // a paragraph
 
-// The report's `parameters`: every option under its report key, plus the scales D gives.
-nlohmann::ordered_json report_parameters(const RunConfig& config, const ResolvedOptions& resolved,
-                                         const std::vector<double>& scales_mm);
+// The option's value as the run used it: `reported` if the option has it, else the configured
+// value (null for an unset optional number or an empty text).
+ReportValue reported_value(const Option& option, const RunConfig& config,
+                           const ResolvedOptions& resolved);
 
 // A number as the table's texts show it: integers without a decimal point.
 std::string number_text(double v);

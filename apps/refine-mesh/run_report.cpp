@@ -1,0 +1,58 @@
+#include "run_report.h"
+
+#include <nlohmann/json.hpp>
+
+#include "refine/core/sha256.h"
+#include "refine/protocol/report.h"
+
+namespace refine {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json parameters(const RunConfig& c, const ResolvedOptions& resolved,
+                const std::vector<double>& scales_mm) {
+  Json out = Json::object();
+  for (const Option& o : refine_mesh_options())
+    std::visit([&](const auto& v) { out[o.report_key()] = v; }, reported_value(o, c, resolved));
+  out["scales_mm"] = scales_mm;
+  return out;
+}
+
+Json repair(const RepairStats& r, bool ran) {
+  return {{"ran", ran},
+          {"merged_vertices", r.merged_vertices},
+          {"collapsed_degenerate", r.collapsed_degenerate},
+          {"dropped_repeated", r.dropped_repeated},
+          {"dropped_duplicates", r.dropped_duplicates},
+          {"split_vertices", r.split_vertices},
+          {"flipped_triangles", r.flipped_triangles},
+          {"reversed_components", r.reversed_components},
+          {"dropped_components", r.dropped_components},
+          {"dropped_component_triangles", r.dropped_component_triangles},
+          {"dropped_unreferenced", r.dropped_unreferenced}};
+}
+
+}  // namespace
+
+void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
+                      const std::vector<double>& scales_mm, const InputMesh& input,
+                      const ProtocolResult& result, int crossings_after,
+                      const std::vector<std::pair<std::string, double>>& timings) {
+  std::vector<ReportInput> inputs;
+  auto add_input = [&](const char* role, const std::string& path) {
+    ReportInput in{role, path, 0, {}};
+    in.sha256 = sha256_of_path(path, &in.bytes);
+    inputs.push_back(in);
+  };
+  add_input("volume", c.volume_path);
+  if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
+  if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
+  write_report(
+      c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
+      {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
+       {"self_intersections", {{"before", input.self_intersections}, {"after", crossings_after}}},
+       {"vertices_beyond_capture", input.beyond_capture}});
+}
+
+}  // namespace refine
