@@ -15,8 +15,9 @@ packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev lib
 # The tests read every output format back with VTK's own readers and validate the report
 # against its JSON schema, lint the Slicer XML and the man page (groff) and run the Snakemake
 # workflow; the packaging test needs dpkg-shlibdeps and file. The real-scan bench
-# (tests/real_scans, on with -DREFINE_REAL_SCAN_TESTS=ON) reads Debian's ch2 MR head and CGAL's skull CT, meshes them with
-# VTK, nibabel and scikit-image, and checks the meshes with CGAL (cgal-mesh-check).
+# (tests/real_scans, on with -DREFINE_REAL_SCAN_TESTS=ON) reads Debian's ch2 MR head and CGAL's
+# skull CT, meshes them with VTK, nibabel and scikit-image, and checks the meshes with CGAL
+# (cgal-mesh-check).
 [[ "$mode" == test ]] &&
   packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file groff-base
              libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage)
