@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "refine/core/atomic_file.h"
 #include "refine/mesh/mesh_checks.h"
@@ -35,12 +36,6 @@ class Contract : public ::testing::Test {
 };
 std::string Contract::dir_;
 CommandResult Contract::phantom_;
-
-double json_field(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return NAN;
-  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
 
 }  // namespace
 
@@ -141,8 +136,8 @@ TEST_F(Contract, NoVertexTravelsFartherThanD) {
     worst = std::max(worst, norm(after.positions[v] - m.positions[v]));
   EXPECT_LE(worst, 3 + 1e-9);
   EXPECT_GT(worst, 2.5);  // the far vertices did go towards the edge
-  const std::string json = read_text(report);
-  EXPECT_GT(json_field(json, "capture_limit"), 0) << json.substr(0, 2000);
+  const nlohmann::json json = nlohmann::json::parse(read_text(report));
+  EXPECT_GT(json["steps"][1]["edge_status"]["capture_limit"], 0) << json["steps"].dump();
   EXPECT_NE(r.output.find("at the capture limit"), std::string::npos) << r.output;
 }
 
@@ -162,7 +157,9 @@ TEST_F(Contract, ReportKeepsFullPrecisionAndPathsStayApart) {
   const auto r = run_refine_mesh(vol() + " " + mesh() + " --steps ED --max-deviation 1e-7 -o " +
                                  dir_ + "/precise.off --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_DOUBLE_EQ(json_field(read_text(report), "max_deviation_mm"), 1e-7);
+  EXPECT_EQ(
+      nlohmann::json::parse(read_text(report))["parameters"]["max_deviation_mm"].get<double>(),
+      1e-7);
   const std::string same = dir_ + "/same.off";
   const auto clash = run_refine_mesh(vol() + " " + mesh() + " -o " + same + " --report " + same);
   EXPECT_EQ(clash.exit_code, 1) << clash.output;
@@ -259,18 +256,18 @@ TEST_F(Contract, BlurIsEstimatedByDefaultAndCanBeGiven) {
                                  "/blur.off --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("blur estimated at"), std::string::npos) << r.output;
-  const std::string json = read_text(report);
-  const std::string key = "\"blur_estimate\": {\"psf_sigma_mm\": [";
-  const auto at = json.find(key);
-  ASSERT_NE(at, std::string::npos) << json;
-  EXPECT_NEAR(std::strtod(json.c_str() + at + key.size(), nullptr), 1.2, 0.15);
-  EXPECT_NE(json.find("\"psf\": \"auto\""), std::string::npos);
+  const auto json = nlohmann::json::parse(read_text(report));
+  EXPECT_NEAR(json["blur_estimate"]["psf_sigma_mm"][0].get<double>(), 1.2, 0.15);
+  EXPECT_NEAR(json["psf_used_mm"][2].get<double>(), 1.2, 0.15);
+  EXPECT_EQ(json["parameters"]["psf"], "auto");
 
   const auto given = run_refine_mesh(blurred + " " + mesh() + " --steps ED --psf 1.2,1.2,1.1 -o " +
                                      dir_ + "/given.off --report " + dir_ + "/given.json");
   ASSERT_EQ(given.exit_code, 0) << given.output;
   EXPECT_EQ(given.output.find("blur estimated"), std::string::npos) << given.output;
-  EXPECT_NE(read_text(dir_ + "/given.json").find("\"blur_estimate\": null"), std::string::npos);
+  const auto given_json = nlohmann::json::parse(read_text(dir_ + "/given.json"));
+  EXPECT_TRUE(given_json["blur_estimate"].is_null());
+  EXPECT_EQ(given_json["psf_used_mm"][2].get<double>(), 1.1);
 
   const auto bad = run_refine_mesh(blurred + " " + mesh() + " --psf 1,2 -o " + dir_ + "/bad.off");
   EXPECT_EQ(bad.exit_code, 1) << bad.output;

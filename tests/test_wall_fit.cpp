@@ -190,11 +190,13 @@ struct WallResult {
   double median_thickness = 0, max_travel = 0;
   double thin_wall_fraction = 0;
   double density = 0;
+  double estimated_psf = 0;  // with the blur read from the image (the inner surface's run)
+  bool blur_from_walls = false;
 };
 
 // ED alone on a CT shell (outside 0, wall 1000, cavity 300, noise 20, outer radius 20), from
 // poor initial meshes of both surfaces with D = half the wall, --psf at its true value.
-WallResult run_shell(const WallCase& c, bool fit_walls) {
+WallResult run_shell(const WallCase& c, bool fit_walls, bool blur_automatic = false) {
   CtShell shell;
   shell.centre = {27.5, 27.5, 27.5};
   shell.wall = c.wall;
@@ -208,16 +210,21 @@ WallResult run_shell(const WallCase& c, bool fit_walls) {
   ms.max_deviation_mm = c.wall / 2;
   EdgeDetectorParams p;
   p.max_distance_mm = c.wall / 2;
-  p.psf = {false, {c.psf, c.psf, c.psf}};
+  p.psf = {blur_automatic, {c.psf, c.psf, c.psf}};
   p.fit_thin_walls = fit_walls;
   p.prevent_crossings = false;  // localisation alone (the guard is tested in test_edge_detector)
-  const ScaleSpaceEdgeDetector ed(v, p);
+  ScaleSpaceEdgeDetector ed(v, p);
   WallResult r;
   std::vector<double> thickness;
   int walls = 0, vertices = 0;
   for (bool inner : {false, true}) {
     const Mesh start = inner ? cavity_initial_mesh(shell, ms) : initial_mesh(shell.outer(), ms);
     Mesh m = start;
+    if (blur_automatic) {
+      const BlurEstimate& b = ed.estimate_blur(start);
+      r.estimated_psf = b.psf_sigma_mm.x;
+      r.blur_from_walls = b.from_walls;
+    }
     std::vector<double> w;
     const EdgeDetectorStats s = ed.apply(m, nullptr, nullptr, &w);
     walls += s.status.thin_wall;
@@ -426,5 +433,25 @@ TEST(WallFit, IndependentOfTheThreadCount) {
         ASSERT_EQ(thickness[k][i], thickness[0][i]);
       }
     }
+  }
+}
+
+// The same without --psf: no isolated edge qualifies for the blur estimate (every vertex has
+// the wall's far edge behind it), so the blur is read from the walls themselves.
+TEST(WallFit, CtShellsWithTheBlurReadFromTheWalls) {
+  for (const WallCase c : {WallCase{3.0, 0.8}, WallCase{2.0, 1.0}}) {
+    const WallResult r = run_shell(c, true, true);
+    std::printf(
+        "wall %.0f PSF %.1f, estimated %.3f%s: outer signed %+.4f, inner %+.4f, thickness "
+        "median %.4f, density %.1f\n",
+        c.wall, c.psf, r.estimated_psf, r.blur_from_walls ? " from the walls" : "", r.outer_signed,
+        r.inner_signed, r.median_thickness, r.density);
+    EXPECT_TRUE(r.blur_from_walls);
+    EXPECT_NEAR(r.estimated_psf, c.psf, 0.15);
+    const double limit = c.wall >= 3 ? 0.03 : 0.05;
+    EXPECT_LE(std::abs(r.outer_signed), limit);
+    EXPECT_LE(std::abs(r.inner_signed), limit);
+    EXPECT_NEAR(r.median_thickness, c.wall, 0.15);
+    EXPECT_LE(r.max_travel, c.wall / 2 + 1e-9);
   }
 }

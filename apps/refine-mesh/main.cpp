@@ -8,12 +8,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <initializer_list>
 #include <iostream>
 #include <new>
 #include <optional>
 
 #include "input_mesh.h"
+#include "options.h"
 #include "progress.h"
 #include "qc_index_command.h"
 #include "refine/core/atomic_file.h"
@@ -30,50 +30,26 @@
 #include "refine/qc/qc_page.h"
 #include "refine/quality/quality.h"
 #include "run_config.h"
+#include "run_report.h"
 
 namespace fs = std::filesystem;
 using namespace refine;
 
 namespace {
 
-std::string repair_json(const RepairStats& r, bool ran) {
-  std::string out = std::string("{\"ran\": ") + (ran ? "true" : "false");
-  for (const auto& [key, n] : std::initializer_list<std::pair<const char*, int>>{
-           {"merged_vertices", r.merged_vertices},
-           {"collapsed_degenerate", r.collapsed_degenerate},
-           {"dropped_repeated", r.dropped_repeated},
-           {"dropped_duplicates", r.dropped_duplicates},
-           {"split_vertices", r.split_vertices},
-           {"flipped_triangles", r.flipped_triangles},
-           {"reversed_components", r.reversed_components},
-           {"dropped_components", r.dropped_components},
-           {"dropped_component_triangles", r.dropped_component_triangles},
-           {"dropped_unreferenced", r.dropped_unreferenced}})
-    out += std::string(", \"") + key + "\": " + std::to_string(n);
-  return out + "}";
-}
-
-std::string json_vec3(const Vec3& v) {
-  return "[" + json_number(v.x) + ", " + json_number(v.y) + ", " + json_number(v.z) + "]";
-}
-
-std::string blur_estimate_json(const std::optional<BlurEstimate>& b) {
-  if (!b) return "null";
-  return "{\"psf_sigma_mm\": " + json_vec3(b->psf_sigma_mm) +
-         ", \"standard_error_mm2\": " + json_vec3(b->standard_error_mm2) +
-         ", \"candidates\": " + std::to_string(b->candidates) +
-         ", \"used\": " + std::to_string(b->used) +
-         ", \"warning\": " + (b->warning.empty() ? std::string("null") : json_string(b->warning)) +
-         "}";
-}
-
 void log_blur_estimate(const BlurEstimate& b, const Volume& volume) {
   const Vec3& s = b.psf_sigma_mm;
   const double h = volume.max_spacing();
-  logger()->info(
-      "blur estimated at {} of {} edge points: PSF sigma {:.3g}, {:.3g}, {:.3g} mm along the grid "
-      "axes ({:.3g}, {:.3g}, {:.3g} voxel lengths)",
-      b.used, b.candidates, s.x, s.y, s.z, s.x / h, s.y / h, s.z / h);
+  if (b.from_walls)
+    logger()->info(
+        "blur estimated from {} thin-wall profiles (only {} of {} edge points are isolated step "
+        "edges): PSF sigma {:.3g} mm ({:.3g} voxel lengths)",
+        b.wall_profiles, b.used, b.candidates, s.x, s.x / h);
+  else
+    logger()->info(
+        "blur estimated at {} of {} edge points: PSF sigma {:.3g}, {:.3g}, {:.3g} mm along the "
+        "grid axes ({:.3g}, {:.3g}, {:.3g} voxel lengths)",
+        b.used, b.candidates, s.x, s.y, s.z, s.x / h, s.y / h, s.z / h);
   if (!b.warning.empty())
     logger()->warn("blur estimate: {}; no PSF assumed there (give --psf if it is known)",
                    b.warning);
@@ -254,41 +230,14 @@ int run(const RunConfig& c) {
   wo.triangle_arrays = {std::move(q_area), std::move(min_angle)};
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
-  std::vector<std::pair<std::string, std::string>> params = {
-      {"volume", json_string(c.volume_path)},
-      {"mesh", json_string(input.name)},
-      {"output", json_string(c.output_path)},
-      {"quality", json_number(pp.target_quality)},
-      {"max_distance_mm", json_number(ep.max_distance_mm)},
-      {"edge_mode", json_string(ep.mode == EdgeMode::Paper ? "paper" : "accurate")},
-      {"scales_per_octave", std::to_string(ep.scales_per_octave)},
-      {"final_sigma_mm", json_number(detector.final_sigma_mm())},
-      {"psf", json_string(format_point_spread(ep.psf))},
-      {"psf_sigma_mm", json_vec3(detector.psf_sigma_mm())},
-      {"curvature_correction", ep.correct_curvature ? "true" : "false"},
-      {"bias_correction", ep.correct_bias ? "true" : "false"},
-      {"polarity", json_string(ep.polarity == Polarity::Auto           ? "auto"
-                               : ep.polarity == Polarity::BrightInside ? "bright-inside"
-                                                                       : "dark-inside")},
-      {"inaccuracy_triangles", std::to_string(pp.inaccuracy_triangles)},
-      {"min_angle_deg", json_number(pp.target_min_angle_deg)},
-      {"edge_length_mm", json_number(pp.target_edge_mm)},
-      {"smoothing", json_string(pp.smoothing == SmoothingKind::Centroid    ? "centroid"
-                                : pp.smoothing == SmoothingKind::Laplacian ? "laplacian"
-                                                                           : "tangential")},
-
-      {"steps", json_string(c.steps.empty() ? "protocol" : c.steps)},
-      {"max_cycles", std::to_string(pp.max_cycles)},
-      {"threads", std::to_string(c.threads)},
-      {"remesh", pp.target_edge_mm > 0 ? "true" : "false"},
-      {"max_deviation_mm", json_number(pp.max_deviation_mm)},
-      {"mesh_space", json_string(c.mesh_space ? space_name(*c.mesh_space) : "auto")},
-      {"output_space", json_string(space_name(c.output_space))},
-      {"binary_output", c.binary_output ? "true" : "false"}};
-  std::string scales = "[";
-  for (double s : detector.scales_mm(ep.max_distance_mm))
-    scales += (scales.size() > 1 ? ", " : "") + json_number(s);
-  params.emplace_back("scales_mm", scales + "]");
+  ResolvedOptions resolved;
+  resolved.mesh = input.name;
+  resolved.max_distance_mm = ep.max_distance_mm;
+  resolved.final_sigma_mm = detector.final_sigma_mm();
+  resolved.edge_length_mm = pp.target_edge_mm;
+  resolved.remesh = pp.target_edge_mm > 0;
+  resolved.smoothing = pp.smoothing;
+  const std::vector<double> scales = detector.scales_mm(ep.max_distance_mm);
   const int exit_code = result.target_reached ? kSuccess : kTargetNotReached;
   const char* written =
       pp.explicit_steps.empty() ? "the best mesh seen" : "the mesh after the last step";
@@ -300,7 +249,7 @@ int run(const RunConfig& c) {
     QcRunInfo qc;
     qc.name = input.name;
     qc.inputs = {{"volume", c.volume_path}, {"mesh", input.name}, {"output", c.output_path}};
-    qc.parameters = params;
+    qc.parameters = report_parameters_text(c, resolved, scales);
     qc.exit_code = exit_code;
     qc.exit_status =
         result.target_reached
@@ -314,29 +263,14 @@ int run(const RunConfig& c) {
     write_qc_s = since(t_qc);
   }
   if (!c.report_path.empty()) {
-    std::vector<ReportInput> inputs;
-    auto add_input = [&](const char* role, const std::string& path) {
-      ReportInput in{role, path, 0, {}};
-      in.sha256 = sha256_of_path(path, &in.bytes);
-      inputs.push_back(in);
-    };
-    add_input("volume", c.volume_path);
-    if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
-    if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
-    write_report(
-        c.report_path, result, params,
-        {{"read_volume", read_volume_s},
-         {"read_mesh", read_mesh_s},
-         {"protocol", protocol_s},
-         {"write_mesh", write_mesh_s},
-         {"write_qc", write_qc_s},
-         {"total_before_report", since(t0)}},
-        inputs,
-        {{"repair", repair_json(input.repair, !c.strict && !input.from_scan)},
-         {"self_intersections", "{\"before\": " + std::to_string(input.self_intersections) +
-                                    ", \"after\": " + std::to_string(crossings_after) + "}"},
-         {"vertices_beyond_capture", std::to_string(input.beyond_capture)},
-         {"blur_estimate", blur_estimate_json(detector.blur_estimate())}});
+    write_run_report(c, resolved, scales, input, result, crossings_after, detector.blur_estimate(),
+                     detector.psf_sigma_mm(),
+                     {{"read_volume", read_volume_s},
+                      {"read_mesh", read_mesh_s},
+                      {"protocol", protocol_s},
+                      {"write_mesh", write_mesh_s},
+                      {"write_qc", write_qc_s},
+                      {"total_before_report", since(t0)}});
   }
   const double secs = since(t0);
   log->debug(

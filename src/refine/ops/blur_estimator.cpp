@@ -21,6 +21,10 @@ constexpr double kMaxScaleCurvature = 0.3;
 // gradient: a closer second edge (a thin wall) bends both profiles.
 constexpr double kCrowdingProbe = 2.5;
 constexpr double kCrowdingRatio = 0.25;
+// The line between the probes is scanned at this many points a side for an edge of the
+// opposite sign, one tenth of the edge's gradient or more (a wall of 1-6 voxels).
+constexpr int kWallScanSteps = 6;
+constexpr double kWallRatio = 0.1;
 // A bias field sloping more than 10 % per voxel is not smooth; such points are dropped.
 constexpr double kMaxBiasSlopePerVoxel = 0.1;
 // The pooled blur feeds the shift and the amplitude factor; three rounds converge (study).
@@ -191,6 +195,16 @@ bool BlurEstimator::measure(const Vec3& p, EdgeSample& e) const {
   const double probe =
       std::max(std::abs(dot(plus.gradient, e.w)), std::abs(dot(minus.gradient, e.w)));
   if (!(g_fine > 0) || probe >= kCrowdingRatio * g_fine) return false;
+  // A wall thinner than the probes' reach hides between them: its far edge, of the opposite
+  // sign, shows as a falling w . grad L anywhere along the line at the fine scale.
+  // Within half the radius of curvature: a small ball's own far side is no wall.
+  const double reach = std::min(k, kappa_max > 0 ? 0.5 / kappa_max : k);
+  for (int j = 1; j <= kWallScanSteps; ++j)
+    for (const double side : {-1.0, 1.0}) {
+      const double t = side * reach * j / kWallScanSteps;
+      if (dot(sampler_.sample(edge + e.w * t, e.fine, 1).gradient, e.w) < -kWallRatio * g_fine)
+        return false;
+    }
   // Probes cut short by the curvature still see the edge's own tails: no bias estimate there
   // (a field smooth over the object barely changes across a small one).
   const double dv = plus.value - minus.value;

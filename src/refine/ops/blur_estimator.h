@@ -24,6 +24,10 @@ struct BlurEstimate {
   int used = 0;                      // edge points that passed every guard
   // Empty when every axis was estimated; else why an axis fell back to no PSF.
   std::string warning;
+  // Where too few isolated edges qualified: the blur read from thin walls instead (one sigma
+  // for all axes, the profiles used), see estimate_blur_from_walls in wall_fit.h.
+  bool from_walls = false;
+  int wall_profiles = 0;
 };
 
 class BlurEstimator {

@@ -28,6 +28,8 @@ constexpr double kMaxKernelRadius = 120.0;
 // At most this many vertices, evenly strided, are located to estimate the blur: the pooled
 // estimate's standard error is then well under the study's 0.05 voxel^2 on noisy scans.
 constexpr std::size_t kBlurSampleVertices = 4000;
+// The blur searched for on thin walls: up to 2 voxel lengths, beyond any clinical scanner's.
+constexpr double kMaxWallPsfVoxels = 2.0;
 
 }  // namespace
 
@@ -424,17 +426,29 @@ const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
   const std::vector<Vec3> bright =
       params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
   std::vector<EdgeLocation> found(k);
+  std::vector<std::shared_ptr<const WallProfile>> walls(k);
   parallel_for(k, params_.threads, [&](std::size_t i) {
     const std::size_t v = subset[i];
-    found[i] = locate(mesh.positions[v], params_.max_distance_mm, bright[v]);
+    found[i] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[i]);
   });
   std::vector<Vec3> edges;
   for (const EdgeLocation& e : found)
     if (e.status == EdgeStatus::Found) edges.push_back(e.position);
   const BlurEstimator estimator(sampler_, final_sigma_, params_.threads);
   blur_estimate_ = estimator.estimate(edges);
-  use_psf(blur_estimate_->psf_sigma_mm);
-  return *blur_estimate_;
+  BlurEstimate& b = *blur_estimate_;
+  // A scan of thin walls (cortical bone) has few isolated edges: read the blur from the walls.
+  if (b.used < BlurEstimator::kMinPoints && params_.fit_thin_walls) {
+    if (const auto w =
+            estimate_blur_from_walls(walls, kMaxWallPsfVoxels * voxel_length_, params_.threads)) {
+      b.psf_sigma_mm = {w->psf_sigma_mm, w->psf_sigma_mm, w->psf_sigma_mm};
+      b.from_walls = true;
+      b.wall_profiles = w->profiles_used;
+      b.warning.clear();
+    }
+  }
+  use_psf(b.psf_sigma_mm);
+  return b;
 }
 
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,

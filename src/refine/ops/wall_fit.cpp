@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "refine/core/log.h"
 #include "refine/core/parallel.h"
@@ -13,6 +14,12 @@ namespace {
 constexpr int kMaxIterations = 40;
 // Fewer thin-wall vertices than this do not pin down the run's wall density.
 constexpr std::size_t kMinProfilesForDensity = 20;
+// The blur needs more walls than the density: it and the density trade off on thin ones
+// (BLUR-AND-WALLS.md: freed together per vertex they are ill-posed below about 3 voxels), and
+// only pooling many profiles separates them.
+constexpr std::size_t kMinProfilesForBlur = 50;
+// The search for the blur stops at 0.25 % of its range (0.005 voxel for a range of 2 voxels).
+constexpr double kBlurTolerance = 0.0025;
 
 double phi(double z) {
   return 0.5 * std::erfc(-z / std::sqrt(2.0));
@@ -239,7 +246,58 @@ std::optional<WallDensityEstimate> estimate_wall_density(
   const double c = 0.5 * (a + b);
   // A minimum at the end of the range is no estimate.
   if (c > hi - 0.01 * (hi - lo) || c < lo + 1e-3 * (hi - lo)) return std::nullopt;
-  return WallDensityEstimate{c, static_cast<int>(used.size())};
+  return WallDensityEstimate{c, static_cast<int>(used.size()), total(c)};
+}
+
+std::optional<WallBlurEstimate> estimate_blur_from_walls(
+    const std::vector<std::shared_ptr<const WallProfile>>& all, double max_psf_mm, int threads,
+    std::size_t max_profiles) {
+  std::vector<std::shared_ptr<const WallProfile>> used;
+  for (const auto& p : all)
+    if (p) used.push_back(p);
+  if (used.size() < kMinProfilesForBlur) return std::nullopt;
+  if (used.size() > max_profiles) {
+    std::vector<std::shared_ptr<const WallProfile>> strided(max_profiles);
+    for (std::size_t i = 0; i < max_profiles; ++i)
+      strided[i] = used[i * used.size() / max_profiles];
+    used = std::move(strided);
+  }
+  // The profiles again with blur s^2 + psf^2: the PSF adds to the box and pre-blur along the
+  // normal (isotropic here; walls do not tell the axes apart).
+  auto fit_at = [&](double psf) -> std::optional<WallDensityEstimate> {
+    std::vector<std::shared_ptr<const WallProfile>> blurred;
+    for (const auto& p : used) {
+      auto q = std::make_shared<WallProfile>(*p);
+      q->blur_mm = std::sqrt(p->blur_mm * p->blur_mm + psf * psf);
+      blurred.push_back(std::move(q));
+    }
+    return estimate_wall_density(blurred, threads, max_profiles);
+  };
+  auto residual = [&](double psf) {
+    const auto d = fit_at(psf);
+    return d ? d->residual : std::numeric_limits<double>::infinity();
+  };
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double a = 0, b = max_psf_mm;
+  double x1 = b - g * (b - a), x2 = a + g * (b - a);
+  double f1 = residual(x1), f2 = residual(x2);
+  while (b - a > kBlurTolerance * max_psf_mm) {
+    if (f1 <= f2) {
+      b = x2, x2 = x1, f2 = f1;
+      x1 = b - g * (b - a);
+      f1 = residual(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2;
+      x2 = a + g * (b - a);
+      f2 = residual(x2);
+    }
+  }
+  const double psf = 0.5 * (a + b);
+  if (psf > (1 - 2 * kBlurTolerance) * max_psf_mm) return std::nullopt;
+  const auto d = fit_at(psf);
+  if (!d) return std::nullopt;
+  return WallBlurEstimate{psf < 2 * kBlurTolerance * max_psf_mm ? 0.0 : psf, d->density,
+                          d->profiles_used};
 }
 
 WallPlacements place_on_walls(const std::vector<std::shared_ptr<const WallProfile>>& profiles,

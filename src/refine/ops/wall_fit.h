@@ -23,9 +23,9 @@ namespace refine {
 
 // What ED records where a second edge of the opposite sign lies close behind a vertex's edge.
 struct WallProfile {
-  Vec3 origin;         // where ED put the vertex; sample k lies at origin + normal * t[k]
-  Vec3 normal;         // unit: the direction in which the own edge falls
-  double blur_mm = 0;  // s
+  Vec3 origin;                  // where ED put the vertex; sample k lies at origin + normal * t[k]
+  Vec3 normal;                  // unit: the direction in which the own edge falls
+  double blur_mm = 0;           // s
   double curvature_per_mm = 0;  // H2
   // Starting guesses: the two sigma-1 derivative maxima, each corrected for its curvature
   // dislocation. The maxima are pushed apart, so the edges lie between them.
@@ -61,10 +61,25 @@ WallFit fit_wall(const WallProfile& p, double wall_density);
 struct WallDensityEstimate {
   double density = 0;
   int profiles_used = 0;
+  double residual = 0;  // the summed (capped) squared residuals at that density
 };
 std::optional<WallDensityEstimate> estimate_wall_density(
     const std::vector<std::shared_ptr<const WallProfile>>& profiles, int threads,
     std::size_t max_profiles = 2000);
+
+// The scanner's blur read from thin walls (--psf auto where no isolated edge could give it):
+// the PSF sigma (mm) whose fits, each at the density best for that blur, leave the smallest
+// summed residual over an evenly strided subset of at most `max_profiles` profiles measured
+// with no PSF (their blur_mm then holds only the voxel box and the pre-blur). Searched from 0
+// to `max_psf_mm`; nothing when too few profiles or the minimum lies at the end of the range.
+struct WallBlurEstimate {
+  double psf_sigma_mm = 0;
+  double density = 0;
+  int profiles_used = 0;
+};
+std::optional<WallBlurEstimate> estimate_blur_from_walls(
+    const std::vector<std::shared_ptr<const WallProfile>>& profiles, double max_psf_mm, int threads,
+    std::size_t max_profiles = 1000);
 
 // The run-wide step: the wall density from all profiles, then every profile's fit. Per vertex
 // the position of its own fitted edge and the wall's thickness, or nothing where the fit was
