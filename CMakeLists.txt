@@ -64,6 +64,8 @@ add_library(refine_core
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
+  src/refine/ops/edge_dislocation.cpp
+  src/refine/ops/edge_detector_blur.cpp
   src/refine/ops/point_spread.cpp
   src/refine/ops/blur_estimator.cpp
   src/refine/ops/wall_fit.cpp

@@ -25,12 +25,6 @@ constexpr double kCoarseTruncation = 3.0;
 // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
 constexpr double kMaxKernelRadius = 120.0;
 
-// At most this many vertices, evenly strided, are located to estimate the blur: the pooled
-// estimate's standard error is then well under the study's 0.05 voxel^2 on noisy scans.
-constexpr std::size_t kBlurSampleVertices = 4000;
-// The blur searched for on thin walls: up to 2 voxel lengths, beyond any clinical scanner's.
-constexpr double kMaxWallPsfVoxels = 2.0;
-
 }  // namespace
 
 void EdgeDetectorParams::validate(double voxel_length_mm) const {
@@ -160,94 +154,6 @@ std::optional<double> ScaleSpaceEdgeDetector::refine_along_line(const Vec3& orig
     if (fc == 0) return c;
   }
   return (a * fb - b * fa) / (fb - fa);
-}
-
-void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
-  psf_sigma_mm_ = sigma_mm;
-  intrinsic_blur_ = intrinsic_blur_covariance(volume_, sigma_mm);
-}
-
-double ScaleSpaceEdgeDetector::psf_variance_along(const Vec3& w) const {
-  const Vec3 n = mul_transposed(volume_.direction(), w);
-  const Vec3& s = psf_sigma_mm_;
-  return n.x * n.x * s.x * s.x + n.y * n.y * s.y * s.y + n.z * n.z * s.z * s.z;
-}
-
-ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correction(
-    const Vec3& p, double sigma) const {
-  Dislocation out;
-  const ScaleSpaceJet j = sampler_.sample(p, 2 * sigma, 2);
-  const double g = norm(j.gradient);
-  if (!(g > flat_threshold_)) return out;
-  const Vec3 w = j.gradient / g;
-  // The whole blur: detection scale, PSF and voxel box. Along the normal it sets the bias
-  // shift; its tangential part sets the curvature shift (BLUR-AND-WALLS.md section 2).
-  Mat3 blur = intrinsic_blur_;
-  for (int a = 0; a < 3; ++a) blur[a][a] += sigma * sigma;
-  const double s2_normal = quadratic_form(blur, w, w);
-  // The isophote's curvature tensor K = P Hess P / g in the tangent plane (P = I - w w^T),
-  // signed so that the gradient maximum lies at -1/2 tr(K Sigma) along w.
-  Mat3 proj = identity3();
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) proj[a][b] -= w[a] * w[b];
-  Mat3 curvature{};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b)
-      for (int c = 0; c < 3; ++c)
-        for (int d = 0; d < 3; ++d)
-          curvature[a][d] += proj[a][b] * j.hessian[b][c] * proj[c][d] / g;
-  double trace_k = 0, trace_k_blur = 0, trace_tangential_blur = 0;
-  for (int a = 0; a < 3; ++a) {
-    trace_k += curvature[a][a];
-    trace_tangential_blur += blur[a][a];
-    for (int b = 0; b < 3; ++b) trace_k_blur += curvature[a][b] * blur[b][a];
-  }
-  trace_tangential_blur -= s2_normal;
-  const double h = 0.5 * trace_k;  // mean isophote curvature
-  const double s2_tangential = 0.5 * trace_tangential_blur;
-  const bool curvature_ok = std::isfinite(h) && std::isfinite(trace_k_blur);
-  out.s_times_h = curvature_ok ? std::sqrt(s2_tangential) * std::abs(h) : 0;
-  Vec3& shift = out.shift;
-  if (params_.correct_curvature && curvature_ok) {
-    // To first order 1/2 tr(K Sigma); the exact ball's higher-order part with the mean
-    // tangential blur. With isotropic blur both are the blurred-ball shift exactly.
-    const double ball = blurred_ball_shift(s2_tangential, h);
-    // Blur correlated between the normal and a tangent (an oblique normal on an anisotropic
-    // grid) skews the profile: its mode, the gradient maximum, moves back by
-    // 3/2 c^T K c / (n^T Sigma n), c = P Sigma n (from the skew of the curved, blurred step).
-    const Vec3 sw = mul(blur, w);
-    const Vec3 c = sw - w * s2_normal;
-    const double skew = 1.5 * quadratic_form(curvature, c, c) / s2_normal;
-    shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
-  }
-  const double psf2 = psf_variance_along(w);
-  // Probes 2.5 s either side of the edge, on the plateaus of an isolated edge. They tell
-  // whether another edge is near (a thin wall, a neighbour) and, if not, estimate a smooth
-  // multiplicative bias field b, which moves the gradient maximum by s^2 d(ln b)/dw. On the
-  // plateaus the image is c*b, so the difference of the directional derivatives over the
-  // difference of the values estimates d(ln b)/dw; the edge's own tails cancel by symmetry.
-  const double k = 2.5 * std::sqrt(sigma * sigma + psf2);
-  // Only where the probes stay on this patch of surface (k well below the radius).
-  if (curvature_ok && k * std::abs(h) < 0.5) {
-    const double g_edge = norm(sampler_.sample(p, sigma, 1).gradient);
-    const ScaleSpaceJet plus = sampler_.sample(p + w * k, sigma, 1);
-    const ScaleSpaceJet minus = sampler_.sample(p - w * k, sigma, 1);
-    // A smooth field slopes the plateaus by a few percent of the edge's own gradient; a
-    // probe that sees a quarter of it is near another edge, and one that sees half of it
-    // has the other edge close enough to push this maximum (by 0.1 voxel for a 4-voxel
-    // wall at sigma 1.5, 0.003 for 6).
-    const double slope =
-        std::max(std::abs(dot(plus.gradient, w)), std::abs(dot(minus.gradient, w)));
-    out.crowded = slope >= 0.5 * g_edge;
-    const double dv = plus.value - minus.value;
-    if (params_.correct_bias && plus.inside && minus.inside && slope < 0.25 * g_edge &&
-        std::abs(dv) > 0) {
-      const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
-      // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
-      if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2_normal * dlnb);
-    }
-  }
-  return out;
 }
 
 std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
@@ -415,40 +321,6 @@ void EdgeStatusCounts::add(EdgeStatus s) {
       ++thin_wall;
       break;
   }
-}
-
-const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
-  use_psf({});
-  const std::size_t n = mesh.positions.size();
-  const std::size_t k = std::min(n, kBlurSampleVertices);
-  std::vector<std::size_t> subset(k);
-  for (std::size_t i = 0; i < k; ++i) subset[i] = i * n / k;
-  const std::vector<Vec3> bright =
-      params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
-  std::vector<EdgeLocation> found(k);
-  std::vector<std::shared_ptr<const WallProfile>> walls(k);
-  parallel_for(k, params_.threads, [&](std::size_t i) {
-    const std::size_t v = subset[i];
-    found[i] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[i]);
-  });
-  std::vector<Vec3> edges;
-  for (const EdgeLocation& e : found)
-    if (e.status == EdgeStatus::Found) edges.push_back(e.position);
-  const BlurEstimator estimator(sampler_, final_sigma_, params_.threads);
-  blur_estimate_ = estimator.estimate(edges);
-  BlurEstimate& b = *blur_estimate_;
-  // A scan of thin walls (cortical bone) has few isolated edges: read the blur from the walls.
-  if (b.used < BlurEstimator::kMinPoints && params_.fit_thin_walls) {
-    if (const auto w =
-            estimate_blur_from_walls(walls, kMaxWallPsfVoxels * voxel_length_, params_.threads)) {
-      b.psf_sigma_mm = {w->psf_sigma_mm, w->psf_sigma_mm, w->psf_sigma_mm};
-      b.from_walls = true;
-      b.wall_profiles = w->profiles_used;
-      b.warning.clear();
-    }
-  }
-  use_psf(b.psf_sigma_mm);
-  return b;
 }
 
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
