@@ -7,6 +7,7 @@
 #include "refine/core/errors.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/phantom/phantom.h"
+#include "refine/phantom/torus.h"
 #include "test_support.h"
 
 using namespace refine;
@@ -55,7 +56,9 @@ TEST(PointSpread, ParsesAutoOneOrThreeSigmas) {
   EXPECT_EQ(format_point_spread(three),
             "0.59999999999999998,0.59999999999999998,1.3999999999999999");
   EXPECT_EQ(parse_point_spread(format_point_spread(three)).sigma_mm.z, 1.4);
-  for (const char* bad : {"", "1,2", "1,2,3,4", "-1", "nan", "1,,2", "x", "1,2,", "inf"})
+  EXPECT_TRUE(parse_point_spread("AUTO").automatic);
+  for (const char* bad :
+       {"", "1,2", "1,2,3,4", "-1", "nan", "1,,2", "x", "1,2,", "inf", "infinity", "0x1p0"})
     EXPECT_THROW(parse_point_spread(bad), InvalidParameter) << bad;
 }
 
@@ -161,3 +164,45 @@ TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
   EXPECT_NEAR(r.estimate.psf_sigma_mm.z, 1.4, 0.15);
   EXPECT_LE(r.error.mean_abs, 0.03);
 }
+
+// Tubes bend one way only: the curved-edge amplitude must hold for their largest curvature,
+// not an average of two (a tube of radius 4 once read PSF 1 as 1.8, and clean as 0.9).
+class EstimatedPsfTori : public ::testing::TestWithParam<double> {};
+
+TEST_P(EstimatedPsfTori, TubesOfAFewVoxels) {
+  const double minor = GetParam();
+  for (const double psf : {0.0, 1.0}) {
+    PhantomSpec s;
+    s.size = {48, 48, 48};
+    s.objects.clear();
+    Torus t;
+    t.centre = {23.5, 23.5, 23.5};
+    t.major_radius = 11;
+    t.minor_radius = minor;
+    s.tori = {t};
+    s.psf_sigma_mm = psf;
+    const Volume v = render_phantom(s);
+    InitialMeshSpec ms;
+    ms.max_deviation_mm = 1;
+    const Mesh start = initial_mesh(t, ms);
+    auto run = [&](bool automatic, BlurEstimate* estimate) {
+      EdgeDetectorParams p;
+      p.max_distance_mm = 1;
+      p.psf = {automatic, {psf, psf, psf}};
+      ScaleSpaceEdgeDetector ed(v, p);
+      if (automatic) *estimate = ed.estimate_blur(start);
+      Mesh m = start;
+      ed.apply(m);
+      return vertex_error(m, t).signed_mean;
+    };
+    BlurEstimate b;
+    const double with_estimate = run(true, &b), with_truth = run(false, nullptr);
+    std::printf("torus tube %.0f, PSF %.0f: estimate %.3f; signed %+.4f (true PSF %+.4f) voxel\n",
+                minor, psf, b.psf_sigma_mm.x, with_estimate, with_truth);
+    EXPECT_NEAR(b.psf_sigma_mm.x, psf, 0.15);
+    // ED itself is biased on tubes this thin (the blurred-ball shift on a cylinder; not yet
+    // modelled), so the estimate is judged against the true PSF's result.
+    EXPECT_LE(std::abs(with_estimate - with_truth), 0.02);
+  }
+}
+INSTANTIATE_TEST_SUITE_P(Tubes, EstimatedPsfTori, ::testing::Values(3.0, 4.0, 6.0));

@@ -372,8 +372,12 @@ TEST(WallFit, ThicknessMapIsWrittenAndReadsBack) {
   }
   // The full protocol (ES and smoothing after the first ED): the map of the last ED.
   const auto r = run_refine_mesh(common + "--quality 0.8 -o " + dir + "/protocol.vtp --report " +
-                                 dir + "/report.json");
+                                 dir + "/report.json --qc " + dir + "/qc");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The QC page shows the thickness map's histogram, not "not measured".
+  const std::string page = refine::testing::read_text(dir + "/qc/index.html");
+  EXPECT_EQ(page.find("Wall thickness: not measured"), std::string::npos);
+  EXPECT_NE(page.find("wall thickness per vertex"), std::string::npos);
   // The report carries each ED's wall count and density (the truth is 1000).
   const std::string report = refine::testing::read_text(dir + "/report.json");
   const auto at = report.find("\"wall_density\": ");

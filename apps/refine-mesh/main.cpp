@@ -140,7 +140,8 @@ int run(const RunConfig& c) {
   if (detector.volume_is_constant())
     throw InvalidInput(c.volume_path +
                        ": every voxel has the same value; there is no edge to find");
-  if (ep.psf.automatic) log_blur_estimate(detector.estimate_blur(mesh), volume);
+  if (ep.psf.automatic && ep.mode == EdgeMode::Accurate)  // paper mode uses no PSF
+    log_blur_estimate(detector.estimate_blur(mesh), volume);
   log->debug("edge mode {}, D = {:.4g} mm, scales (mm):",
              ep.mode == EdgeMode::Paper ? "paper" : "accurate", ep.max_distance_mm);
   for (double s : detector.scales_mm(ep.max_distance_mm)) log->debug("  sigma {:.4g}", s);
@@ -258,7 +259,9 @@ int run(const RunConfig& c) {
     qc.warnings = warnings->messages();
     qc.threads = c.threads;
     qc.blur_sigma_mm = detector.psf_sigma_mm();
-    qc.blur_estimated = detector.blur_estimate().has_value();
+    qc.blur_estimated = detector.blur_estimate() && detector.blur_estimate()->warning.empty();
+    for (const double w : result.wall_thickness_mm)
+      if (std::isfinite(w)) qc.wall_thickness_mm.push_back(w);
     write_qc_page(c.qc_dir, volume, mesh, result, detector, qc);
     write_qc_s = since(t_qc);
   }

@@ -66,7 +66,7 @@ struct Option {
   std::string default_value;  // set before parsing; empty: none
   std::optional<double> minimum, maximum;
   bool required = false;
-  std::string unit;                     // the report key's suffix: "mm" makes --psf's key psf_mm
+  std::string unit;  // the report key's suffix: "mm" makes --max-distance's key max_distance_mm
   std::optional<SlicerElement> slicer;  // empty: not offered in Slicer
   // The value the report shows when it is not the configured one; null: the configured one.
   ReportValue (*reported)(const RunConfig&, const ResolvedOptions&) = nullptr;

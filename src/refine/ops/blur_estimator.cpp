@@ -12,9 +12,9 @@
 namespace refine {
 namespace {
 
-// The curved-edge amplitude (curved_edge_amplitude) is fitted for total blur variance times
-// squared rms curvature up to this; the scales are chosen so that the coarse one alone stays
-// under kMaxScaleCurvature, leaving room for the blur.
+// The curved-edge amplitude (curved_edge_amplitude) is fitted for total blur variance times the
+// largest principal curvature squared up to 0.5; points are used up to this, and the scales are
+// chosen so that the coarse one alone stays under kMaxScaleCurvature, leaving room for the blur.
 constexpr double kMaxBlurCurvature = 0.45;
 constexpr double kMaxScaleCurvature = 0.3;
 // Probes this many coarse scales either side of the edge must see under a quarter of its
@@ -38,12 +38,15 @@ constexpr double kHuberTuning = 1.345;
 constexpr double kResolvablePsf2 = 0.01;
 
 // The gradient maximum of a blurred curved edge, relative to a flat one of the same blur S:
-// 1 - S p/4 - S^2 (a p^2 + b q) - S^3 (c p^3 + d p q), p = k1^2 + k2^2, q = k1^2 k2^2. The first
-// order is the study's; the rest is a least-squares fit to the exact blurred-ball and
-// blurred-cylinder profiles for S k^2 up to 0.45 (largest misfit 0.0025, ball at 0.45).
+// 1 - S p/4 - S^2 (a p^2 + b q) - S^3 (c p^3 + d p q) - S^4 (e p^4 + f p^2 q),
+// p = k1^2 + k2^2, q = k1^2 k2^2. The first order is the study's; the rest a least-squares fit
+// to the exact blurred-ball and blurred-cylinder profiles for S k^2 up to 0.5 (largest misfit
+// 0.0035, the ball's; 0.0004 the cylinder's).
 double curved_edge_amplitude(double s, double p, double q) {
-  constexpr double a = 0.255, b = 0.089, c = 0.604, d = -2.17;
-  return 1 - s * p / 4 - s * s * (a * p * p + b * q) - s * s * s * (c * p * p * p + d * p * q);
+  constexpr double a = 0.1435, b = 0.4504, c = 1.5597, d = -5.2061, e = -1.9494, f = 6.5834;
+  const double s2 = s * s;
+  return 1 - s * p / 4 - s2 * (a * p * p + b * q) - s2 * s * (c * p * p * p + d * p * q) -
+         s2 * s2 * (e * p * p * p * p + f * p * p * q);
 }
 
 double median(std::vector<double> x) {
@@ -95,6 +98,7 @@ struct BlurEstimator::EdgeSample {
   double h = 0;                 // signed mean curvature (ED's convention)
   double curvature2 = 0;        // k1^2 + k2^2
   double curvature4 = 0;        // k1^2 k2^2
+  double kappa_max = 0;         // the largest principal curvature's magnitude
   double dlnb = 0;              // bias slope along w
   double t_coarse = 0;          // the coarse-scale maximum of w . grad L along the line
   double g_coarse = 0;          // bias-corrected w . grad L there
@@ -138,12 +142,14 @@ bool BlurEstimator::measure(const Vec3& p, EdgeSample& e) const {
   e.curvature2 = kuu * kuu + kvv * kvv + 2 * kuv * kuv;
   const double det = kuu * kvv - kuv * kuv;
   e.curvature4 = det * det;
-  const double kappa_rms = std::sqrt(0.5 * e.curvature2);
   const double kappa_max = std::abs(e.h) + std::sqrt(std::max(0.0, e.h * e.h - det));
   // Scales 1.5 and 3 voxels; on small objects 1 and 1.5 (never below one voxel length).
   e.fine = fine_scale_;
   e.coarse = 2 * fine_scale_;
-  const double kappa2 = kappa_rms * kappa_rms;
+  // The largest principal curvature bounds the fit's range for balls and tubes alike (an rms
+  // bound would admit a tube at twice the range: a torus of tube radius 4 read PSF 1 as 1.8).
+  e.kappa_max = kappa_max;
+  const double kappa2 = kappa_max * kappa_max;
   if (e.coarse * e.coarse * kappa2 >= kMaxScaleCurvature) {
     e.fine = std::max(voxel_length_, fine_scale_ / 1.5);
     e.coarse = fine_scale_;
@@ -268,7 +274,8 @@ BlurEstimate BlurEstimator::estimate(const std::vector<Vec3>& edge_points) const
       const double p2 = e.curvature2 * c * c, q2 = e.curvature4 * c * c * c * c;
       const double yc = std::pow(curved_edge_amplitude(sc, p2, q2) / e.g_coarse, 2);
       const double yf = std::pow(curved_edge_amplitude(sf, p2, q2) / g_fine, 2);
-      valid[i] = j.inside && g_fine > 0 && yc > yf && sc * e.curvature2 / 2 <= kMaxBlurCurvature;
+      valid[i] =
+          j.inside && g_fine > 0 && yc > yf && sc * e.kappa_max * e.kappa_max <= kMaxBlurCurvature;
       const double s1 = e.fine * e.fine, s2 = e.coarse * e.coarse;
       b2[i] = valid[i] ? (s2 * yf - s1 * yc) / (yc - yf) : 0;
     });

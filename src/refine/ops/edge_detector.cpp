@@ -42,7 +42,7 @@ void EdgeDetectorParams::validate(double voxel_length_mm) const {
     fail("final sigma (voxel lengths)", final_sigma_voxels, "0 (mode default) or 0.7 to 4");
   for (int i = 0; i < 3; ++i)
     if (!psf.automatic && (!(psf.sigma_mm[i] >= 0) || psf.sigma_mm[i] > 10 * voxel_length_mm))
-      fail("PSF sigma (mm)", psf.sigma_mm[i], "0 to 10 voxel lengths");
+      fail("--psf: the PSF sigma (mm)", psf.sigma_mm[i], "0 to 10 voxel lengths");
 }
 
 ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params)
@@ -326,7 +326,7 @@ void EdgeStatusCounts::add(EdgeStatus s) {
 EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
                                                 std::vector<double>* strengths,
                                                 std::vector<double>* wall_thickness) const {
-  if (params_.psf.automatic && !blur_estimate_)
+  if (params_.psf.automatic && params_.mode == EdgeMode::Accurate && !blur_estimate_)
     throw std::logic_error("ScaleSpaceEdgeDetector: --psf auto needs estimate_blur() first");
   const std::size_t n = mesh.positions.size();
   std::vector<EdgeLocation> found(n);

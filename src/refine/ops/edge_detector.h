@@ -108,6 +108,9 @@ struct EdgeDetectorStats {
 class ScaleSpaceEdgeDetector {
  public:
   ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetectorParams params);
+  // The thin-wall probe holds a reference to this detector's own sampler.
+  ScaleSpaceEdgeDetector(const ScaleSpaceEdgeDetector&) = delete;
+  ScaleSpaceEdgeDetector& operator=(const ScaleSpaceEdgeDetector&) = delete;
 
   // Tracks one point from sigma_max down; `capture_mm` bounds its travel along the line.
   // `bright_side`, if non-zero, is the unit direction in which the object's edge rises

@@ -2,6 +2,7 @@
 // blur from those edges (blur_estimator.h), or from the thin walls where there are too few
 // isolated edges (wall_fit.h).
 #include <algorithm>
+#include <cmath>
 
 #include "refine/core/parallel.h"
 #include "refine/ops/edge_detector.h"
@@ -44,6 +45,8 @@ const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
             estimate_blur_from_walls(walls, kMaxWallPsfVoxels * voxel_length_, params_.threads)) {
       b.psf_sigma_mm = {w->psf_sigma_mm, w->psf_sigma_mm, w->psf_sigma_mm};
       b.from_walls = true;
+      // The walls give no standard error of their own (reported as null).
+      b.standard_error_mm2 = Vec3{NAN, NAN, NAN};
       b.wall_profiles = w->profiles_used;
       b.warning.clear();
     }

@@ -1,6 +1,7 @@
 #include "refine/ops/point_spread.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,7 +16,10 @@ namespace {
 double parse_sigma(const std::string& field, const std::string& whole) {
   const char* begin = field.c_str();
   char* end = nullptr;
-  const double v = std::strtod(begin, &end);
+  // Decimal numbers only: strtod would also take hexadecimal floats and "infinity".
+  const bool decimal = field.find_first_not_of("0123456789.eE+- \t") == std::string::npos;
+  const double v = decimal ? std::strtod(begin, &end) : 0.0;
+  if (!decimal) end = const_cast<char*>(begin);
   while (end && (*end == ' ' || *end == '\t')) ++end;
   if (field.empty() || end == begin || *end != '\0' || !std::isfinite(v) || v < 0)
     throw InvalidParameter("--psf '" + whole +
@@ -28,7 +32,9 @@ double parse_sigma(const std::string& field, const std::string& whole) {
 
 PointSpreadFunction parse_point_spread(const std::string& text) {
   PointSpreadFunction psf;
-  if (text == "auto") return psf;
+  std::string lower = text;
+  for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (lower == "auto") return psf;
   psf.automatic = false;
   std::vector<std::string> fields;
   std::stringstream in(text);

@@ -17,11 +17,13 @@ struct PointSpreadFunction {
   Vec3 sigma_mm{0, 0, 0};
 };
 
-// "auto", one number (isotropic, mm) or three comma-separated numbers (per grid axis, mm).
+// "auto" (any case), one decimal number (isotropic, mm) or three comma-separated ones (per
+// grid axis, mm).
 // Throws InvalidParameter naming the text when it is none of these or a value is negative
 // or not finite.
 PointSpreadFunction parse_point_spread(const std::string& text);
-// The inverse of parse_point_spread: "auto", "1.2" or "0.6,0.6,1.4" (17 significant digits).
+// The inverse of parse_point_spread: "auto", one number or three, each with 17 significant
+// digits (so that they read back exactly: 1.2 is written 1.1999999999999999).
 std::string format_point_spread(const PointSpreadFunction& psf);
 
 // The blur's covariance (mm^2) in world coordinates: the PSF per grid axis plus each voxel's

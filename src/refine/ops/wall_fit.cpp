@@ -293,7 +293,10 @@ std::optional<WallBlurEstimate> estimate_blur_from_walls(
     }
   }
   const double psf = 0.5 * (a + b);
-  if (psf > (1 - 2 * kBlurTolerance) * max_psf_mm) return std::nullopt;
+  // At the upper end, or where no density fitted at all (every residual infinite, which the
+  // search would follow down to 0), there is no estimate.
+  if (psf > (1 - 2 * kBlurTolerance) * max_psf_mm || !std::isfinite(std::min(f1, f2)))
+    return std::nullopt;
   const auto d = fit_at(psf);
   if (!d) return std::nullopt;
   return WallBlurEstimate{psf < 2 * kBlurTolerance * max_psf_mm ? 0.0 : psf, d->density,
