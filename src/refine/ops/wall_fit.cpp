@@ -180,6 +180,35 @@ WallFit fit_wall(const WallProfile& p, double c) {
   return fit;
 }
 
+namespace {
+
+struct GoldenSection {
+  double at = 0;     // the middle of the final bracket
+  double value = 0;  // the lower of the two last function values
+};
+
+// Golden-section search for a minimum of f on [a, b], down to a bracket of `tolerance`.
+template <class F>
+GoldenSection golden_section(F&& f, double a, double b, double tolerance) {
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  double x1 = b - g * (b - a), x2 = a + g * (b - a);
+  double f1 = f(x1), f2 = f(x2);
+  while (b - a > tolerance) {
+    if (f1 <= f2) {
+      b = x2, x2 = x1, f2 = f1;
+      x1 = b - g * (b - a);
+      f1 = f(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2;
+      x2 = a + g * (b - a);
+      f2 = f(x2);
+    }
+  }
+  return {0.5 * (a + b), std::min(f1, f2)};
+}
+
+}  // namespace
+
 std::optional<WallDensityEstimate> estimate_wall_density(
     const std::vector<std::shared_ptr<const WallProfile>>& all, int threads,
     std::size_t max_profiles) {
@@ -223,27 +252,8 @@ std::optional<WallDensityEstimate> estimate_wall_density(
     for (double x : ssr) sum += x;  // fixed order: independent of the thread count
     return sum;
   };
-  // Golden-section search.
-  const double g = (std::sqrt(5.0) - 1) / 2;
-  double a = lo, b = hi;
-  double x1 = b - g * (b - a), x2 = a + g * (b - a);
-  double f1 = total(x1), f2 = total(x2);
-  while (b - a > 1e-4 * (lo - dark)) {
-    if (f1 <= f2) {
-      b = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = b - g * (b - a);
-      f1 = total(x1);
-    } else {
-      a = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = a + g * (b - a);
-      f2 = total(x2);
-    }
-  }
-  const double c = 0.5 * (a + b);
+  const GoldenSection search = golden_section(total, lo, hi, 1e-4 * (lo - dark));
+  const double c = search.at;
   // A minimum at the end of the range is no estimate.
   if (c > hi - 0.01 * (hi - lo) || c < lo + 1e-3 * (hi - lo)) return std::nullopt;
   return WallDensityEstimate{c, static_cast<int>(used.size()), total(c)};
@@ -277,25 +287,11 @@ std::optional<WallBlurEstimate> estimate_blur_from_walls(
     const auto d = fit_at(psf);
     return d ? d->residual : std::numeric_limits<double>::infinity();
   };
-  const double g = (std::sqrt(5.0) - 1) / 2;
-  double a = 0, b = max_psf_mm;
-  double x1 = b - g * (b - a), x2 = a + g * (b - a);
-  double f1 = residual(x1), f2 = residual(x2);
-  while (b - a > kBlurTolerance * max_psf_mm) {
-    if (f1 <= f2) {
-      b = x2, x2 = x1, f2 = f1;
-      x1 = b - g * (b - a);
-      f1 = residual(x1);
-    } else {
-      a = x1, x1 = x2, f1 = f2;
-      x2 = a + g * (b - a);
-      f2 = residual(x2);
-    }
-  }
-  const double psf = 0.5 * (a + b);
+  const GoldenSection search = golden_section(residual, 0, max_psf_mm, kBlurTolerance * max_psf_mm);
+  const double psf = search.at;
   // At the upper end, or where no density fitted at all (every residual infinite, which the
   // search would follow down to 0), there is no estimate.
-  if (psf > (1 - 2 * kBlurTolerance) * max_psf_mm || !std::isfinite(std::min(f1, f2)))
+  if (psf > (1 - 2 * kBlurTolerance) * max_psf_mm || !std::isfinite(search.value))
     return std::nullopt;
   const auto d = fit_at(psf);
   if (!d) return std::nullopt;
