@@ -52,6 +52,8 @@ add_library(refine_core
   src/refine/volume/nrrd_ascii.cpp
   src/refine/volume/gaussian_sampler.cpp
   src/refine/volume/noise_estimate.cpp
+  src/refine/mesh/mesh.cpp
+  src/refine/mesh/mesh_topology.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_ply.cpp
   src/refine/mesh/mesh_read_vtk.cpp
@@ -97,9 +99,10 @@ target_include_directories(refine_core PUBLIC src)
 target_compile_options(refine_core PRIVATE ${REFINE_WARNINGS})
 target_compile_definitions(refine_core PUBLIC REFINE_VERSION="${PROJECT_VERSION}"
                                         PRIVATE _USE_MATH_DEFINES)
+# OpenMesh is public: refine::Mesh is its half-edge mesh (src/refine/mesh/mesh.h).
 target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads nlohmann_json::nlohmann_json
-                                  PRIVATE ZLIB::ZLIB OpenMeshCore PNG::PNG)
-target_include_directories(refine_core SYSTEM PRIVATE ${OPENMESH_INCLUDE_DIRS})
+                                         OpenMeshCore PRIVATE ZLIB::ZLIB PNG::PNG)
+target_include_directories(refine_core SYSTEM PUBLIC ${OPENMESH_INCLUDE_DIRS})
 # `#pragma omp simd` reductions in the sampler's inner loop, without the OpenMP runtime.
 set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
                             COMPILE_OPTIONS -fopenmp-simd)
@@ -119,7 +122,8 @@ add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config
                            apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
                            apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/qc_index_command.cpp
-                           apps/refine-mesh/man_page.cpp apps/refine-mesh/run_report.cpp)
+                           apps/refine-mesh/man_page.cpp apps/refine-mesh/run_report.cpp
+                           apps/refine-mesh/output_arrays.cpp)
 target_compile_options(refine-mesh PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-mesh PRIVATE refine_itkio CLI11::CLI11)
 # The man page is printed by the tool from its option table, so it cannot disagree with --help.

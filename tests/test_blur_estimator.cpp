@@ -228,16 +228,16 @@ TEST(BlurEstimator, IndependentOfTheThreadCount) {
     Mesh m = start;
     ed.apply(m);
     if (threads == 1) {
-      first = m.positions;
+      first = m.positions();
       first_psf = psf;
       continue;
     }
     EXPECT_EQ(psf.x, first_psf.x) << threads;
     EXPECT_EQ(psf.z, first_psf.z) << threads;
     for (std::size_t i = 0; i < first.size(); ++i) {
-      ASSERT_EQ(m.positions[i].x, first[i].x) << threads << " threads, vertex " << i;
-      ASSERT_EQ(m.positions[i].y, first[i].y);
-      ASSERT_EQ(m.positions[i].z, first[i].z);
+      ASSERT_EQ(m.position(i).x, first[i].x) << threads << " threads, vertex " << i;
+      ASSERT_EQ(m.position(i).y, first[i].y);
+      ASSERT_EQ(m.position(i).z, first[i].z);
     }
   }
 }

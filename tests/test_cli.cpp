@@ -13,9 +13,9 @@
 #include "test_support.h"
 
 using namespace refine::testing;
-using refine::Mesh;
 using refine::MeshWriteOptions;
 using refine::read_mesh;
+using refine::TriangleSoup;
 
 namespace {
 
@@ -244,8 +244,8 @@ TEST_F(Cli, EveryOutputFormatReadsBackInVtkWithArraysAndSpace) {
 
 TEST_F(Cli, RasTaggedInputIsConvertedToLps) {
   // The phantom's mesh in RAS, tagged as Slicer tags it: the same run as the LPS original.
-  Mesh ras = read_mesh(mesh());
-  refine::convert_space(ras, refine::CoordinateSpace::LPS, refine::CoordinateSpace::RAS);
+  TriangleSoup ras = read_mesh(mesh());
+  refine::convert_space(ras.positions, refine::CoordinateSpace::LPS, refine::CoordinateSpace::RAS);
   MeshWriteOptions wo;
   wo.space = refine::CoordinateSpace::LPS;  // written as is, then tagged by hand below
   const std::string plain = dir_ + "/ras_plain.ply";
@@ -263,8 +263,8 @@ TEST_F(Cli, RasTaggedInputIsConvertedToLps) {
   ASSERT_EQ(a.exit_code, 0) << a.output;
   ASSERT_EQ(b.exit_code, 0) << b.output;
   ASSERT_EQ(c.exit_code, 0) << c.output;
-  const Mesh ma = read_mesh(dir_ + "/a.off"), mb = read_mesh(dir_ + "/b.off"),
-             mc = read_mesh(dir_ + "/c.off");
+  const TriangleSoup ma = read_mesh(dir_ + "/a.off"), mb = read_mesh(dir_ + "/b.off"),
+                     mc = read_mesh(dir_ + "/c.off");
   for (std::size_t v = 0; v < ma.positions.size(); ++v) {
     EXPECT_LT(norm(ma.positions[v] - mb.positions[v]), 1e-9);
     EXPECT_LT(norm(ma.positions[v] - mc.positions[v]), 1e-9);
@@ -287,7 +287,7 @@ TEST_F(Cli, SlicerModuleDescriptionAndInvocation) {
       << parsed.output;
   EXPECT_NE(parsed.output.find("['.ply', '.vtk']"), std::string::npos) << parsed.output;
   // As Slicer calls it: every parameter with its value, defaults included, progress tags.
-  Mesh m = read_mesh(mesh());
+  TriangleSoup m = read_mesh(mesh());
   MeshWriteOptions wo;
   wo.binary = true;  // Slicer hands models over as binary PLY
   write_mesh(m, dir_ + "/slicer_in.ply", wo);
@@ -422,7 +422,7 @@ TEST_F(Cli, SnakemakeWorkflowOverThreePhantoms) {
 TEST_F(Cli, ReadsLegacyVtkAsParaViewAndSlicerWriteIt) {
   if (run_command("/usr/bin/python3 -c 'import vtk'").exit_code != 0)
     GTEST_SKIP() << "python3-vtk9 is not installed (the test command of .ci/build.sh installs it)";
-  const Mesh original = read_mesh(mesh());
+  const TriangleSoup original = read_mesh(mesh());
   const std::string ply = dir_ + "/for_vtk.ply";
   write_mesh(original, ply, MeshWriteOptions{});
   for (const char* version : {"42", "51"})
@@ -437,7 +437,7 @@ TEST_F(Cli, ReadsLegacyVtkAsParaViewAndSlicerWriteIt) {
           "(); w.SetHeader('vtk output SPACE=RAS'); w.SetFileName('" + out + "'); w.Write()\"");
       ASSERT_EQ(w.exit_code, 0) << w.output;
       std::optional<refine::CoordinateSpace> tag;
-      const Mesh back = read_mesh(out, &tag);
+      const TriangleSoup back = read_mesh(out, &tag);
       ASSERT_EQ(back.positions.size(), original.positions.size());
       ASSERT_EQ(back.triangles.size(), original.triangles.size());
       EXPECT_EQ(back.triangles, original.triangles);

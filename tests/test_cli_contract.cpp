@@ -61,7 +61,7 @@ TEST_F(Contract, SlicerInvocationWithEveryDefaultSucceeds) {
   ASSERT_EQ(args.exit_code, 0) << args.output;
   EXPECT_NE(args.output.find("--max-deviation 0"), std::string::npos) << args.output;
   EXPECT_NE(args.output.find("--smoothing"), std::string::npos) << args.output;
-  const Mesh m = read_mesh(mesh());
+  const TriangleSoup m = read_mesh(mesh());
   MeshWriteOptions wo;
   wo.binary = true;
   write_mesh(m, dir_ + "/slicer_in.ply", wo);
@@ -80,8 +80,9 @@ TEST_F(Contract, SlicerInvocationWithEveryDefaultSucceeds) {
 TEST_F(Contract, ExplicitStepsExitZeroUnlessATargetWasAsked) {
   const auto ed = run_refine_mesh(vol() + " " + mesh() + " --steps ED -o " + dir_ + "/ed.off");
   EXPECT_EQ(ed.exit_code, 0) << ed.output;
-  const Mesh after_ed = read_mesh(dir_ + "/ed.off");
-  ASSERT_LT(measure_quality(after_ed).q_area.mean, 0.8);  // a target would not be met
+  const TriangleSoup after_ed = read_mesh(dir_ + "/ed.off");
+  ASSERT_LT(measure_quality(Mesh::from_soup(after_ed, "ED output")).q_area.mean,
+            0.8);  // a target would not be met
   const auto asked =
       run_refine_mesh(vol() + " " + mesh() + " --steps ED --quality 0.8 -o " + dir_ + "/ed2.off");
   EXPECT_EQ(asked.exit_code, 3) << asked.output;
@@ -98,7 +99,7 @@ TEST_F(Contract, ExitCodeAgreesWithTheWrittenMesh) {
     const std::string out = dir_ + "/judged.off";
     const auto r = run_refine_mesh(vol() + " " + mesh() + run + " -o " + out);
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
-    const MeshQuality q = measure_quality(read_mesh(out));
+    const MeshQuality q = measure_quality(Mesh::from_soup(read_mesh(out), out));
     const double want_q = std::strtod(run.c_str() + run.find("--quality") + 10, nullptr);
     const auto angle_at = run.find("--min-angle");
     const double want_angle =
@@ -119,7 +120,7 @@ TEST_F(Contract, ExitCodeAgreesWithTheWrittenMesh) {
 
 // No vertex moves farther than D, even from a mesh that starts farther than D from the edge.
 TEST_F(Contract, NoVertexTravelsFartherThanD) {
-  Mesh m = read_mesh(mesh());
+  TriangleSoup m = read_mesh(mesh());
   Vec3 c;
   for (const Vec3& p : m.positions) c += p;
   c = c / static_cast<double>(m.positions.size());
@@ -129,7 +130,7 @@ TEST_F(Contract, NoVertexTravelsFartherThanD) {
   const auto r = run_refine_mesh(vol() + " " + dir_ + "/far.off --steps ED --max-distance 3 -o " +
                                  dir_ + "/far_ed.vtk --report " + report);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const Mesh after = read_mesh(dir_ + "/far_ed.vtk");
+  const TriangleSoup after = read_mesh(dir_ + "/far_ed.vtk");
   ASSERT_EQ(after.positions.size(), m.positions.size());
   double worst = 0;
   for (std::size_t v = 0; v < m.positions.size(); ++v)

@@ -144,7 +144,7 @@ TEST(EdgeDetector, FlatVolumeLeavesVerticesInPlace) {
   EdgeDetectorParams p;
   p.max_distance_mm = 3;
   const auto stats = ScaleSpaceEdgeDetector(v, p).apply(m);
-  EXPECT_EQ(stats.status.flat, static_cast<int>(m.positions.size()));
+  EXPECT_EQ(stats.status.flat, static_cast<int>(m.n_vertices()));
   EXPECT_EQ(stats.max_move_mm, 0.0);
 }
 
@@ -185,7 +185,7 @@ TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
     const auto e = vertex_error(m, shell.outer);
     std::printf("wall %.0f voxels: outer-surface mean |d| %.4f max %.4f signed %.4f voxel\n", wall,
                 e.mean_abs, e.max_abs, e.signed_mean);
-    for (const auto& x : m.positions)  // no vertex on the inner edge, none between
+    for (const auto& x : m.positions())  // no vertex on the inner edge, none between
       ASSERT_GT(norm(x - shell.outer.centre), 20 - 0.5) << "wall " << wall;
     // A 3-voxel wall is re-localised at one voxel length, where the push is small.
     EXPECT_LE(e.mean_abs, wall >= 6 ? 0.015 : 0.06);
@@ -204,8 +204,10 @@ TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
   InitialMeshSpec ms;
   ms.max_deviation_mm = 3;
   Mesh start = initial_mesh(spec.objects[0], ms);
-  for (Vec3& x : start.positions)  // the side facing the border: 3 voxels further out
+  for (const VertexHandle h : start.vertices()) {  // the side facing the border: 3 voxels out
+    Vec3& x = start.point(h);
     if (x.x < 4.5) x.x -= 3;
+  }
   Mesh m = start;
   EdgeDetectorParams p;
   p.max_distance_mm = 3;
@@ -214,15 +216,15 @@ TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
   const auto stats = ed.apply(m);
   int outside_grid = 0, found_near_border = 0;
   double sum = 0;
-  for (std::size_t i = 0; i < m.positions.size(); ++i) {
-    const Vec3 idx = v.world_to_index(start.positions[i]);
+  for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+    const Vec3 idx = v.world_to_index(start.position(i));
     if (!v.contains_index(idx)) {
       ++outside_grid;
-      EXPECT_EQ(norm(m.positions[i] - start.positions[i]), 0.0);  // left in place
+      EXPECT_EQ(norm(m.position(i) - start.position(i)), 0.0);  // left in place
       continue;
     }
-    const double d = std::abs(norm(m.positions[i] - spec.objects[0].centre) - 12.5);
-    if (v.world_to_index(m.positions[i]).x < 4) {
+    const double d = std::abs(norm(m.position(i) - spec.objects[0].centre) - 12.5);
+    if (v.world_to_index(m.position(i)).x < 4) {
       ++found_near_border;
       sum += d;
     }
@@ -255,18 +257,18 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
   EXPECT_EQ(count_self_intersections(guarded), 0);
   EXPECT_GT(stats.held_back, 0);
   int differ = 0;
-  for (std::size_t i = 0; i < start.positions.size(); ++i) {
-    const double to_free = norm(guarded.positions[i] - free_moves.positions[i]);
+  for (std::size_t i = 0; i < start.n_vertices(); ++i) {
+    const double to_free = norm(guarded.position(i) - free_moves.position(i));
     differ += to_free > 0;
     // A held-back vertex lies on its own move's segment, short of the end.
-    const Vec3 move = free_moves.positions[i] - start.positions[i];
-    const Vec3 taken = guarded.positions[i] - start.positions[i];
+    const Vec3 move = free_moves.position(i) - start.position(i);
+    const Vec3 taken = guarded.position(i) - start.position(i);
     EXPECT_LE(norm(taken), norm(move) + 1e-12);
     EXPECT_LT(norm(cross(taken, move)), 1e-9 * (1 + sqrnorm(move)));
   }
   EXPECT_EQ(differ, stats.held_back);
   std::printf("guard: %d crossings unguarded, 0 guarded, %d of %zu vertices held back\n",
-              crossings_unguarded, stats.held_back, start.positions.size());
+              crossings_unguarded, stats.held_back, start.n_vertices());
   // A few vertices at most: the rest of the mesh reaches the edge.
-  EXPECT_LT(stats.held_back, static_cast<int>(start.positions.size()) / 20);
+  EXPECT_LT(stats.held_back, static_cast<int>(start.n_vertices()) / 20);
 }

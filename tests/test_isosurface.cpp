@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "refine/mesh/isosurface.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/phantom/phantom.h"
@@ -16,7 +17,7 @@ using namespace refine;
 TEST(Isosurface, PaperSphereAtHalfContrast) {
   const PhantomSpec spec = paper_sphere_spec();
   const Volume v = render_phantom(spec);
-  const Mesh m = isosurface(v, 50);
+  const TriangleSoup m = isosurface(v, 50);
   ASSERT_NO_THROW(validate_mesh(m, "isosurface"));
   const auto topo = summarize_topology(m);
   EXPECT_TRUE(topo.closed());
@@ -44,16 +45,16 @@ TEST(Isosurface, RandomVoxelsGiveManifoldsEvenWhereMarchingCubesIsAmbiguous) {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
     x = (state >> 33) % 2 ? 1.0f : 0.0f;
   }
-  Mesh m = isosurface(v, 0.5);
+  TriangleSoup m = isosurface(v, 0.5);
   EXPECT_NO_THROW(validate_mesh(m, "random voxels"));
   EXPECT_TRUE(summarize_topology(m).closed());
-  Mesh largest = m;
+  TriangleSoup largest = m;
   const int dropped = keep_largest_component(largest);
   EXPECT_EQ(summarize_topology(largest).components, 1);
   EXPECT_EQ(dropped, summarize_topology(m).components - 1);
   EXPECT_NO_THROW(validate_mesh(largest, "largest component"));
   // Dark-inside selection is the complement: the same surfaces, reversed.
-  const Mesh below = isosurface(v, 0.5, true);
+  const TriangleSoup below = isosurface(v, 0.5, true);
   EXPECT_NO_THROW(validate_mesh(below, "inside below"));
 }
 
@@ -63,7 +64,7 @@ TEST(Isosurface, FlippedDirectionStillFacesOutward) {
   spec.objects[0].centre = Volume(spec.size, spec.spacing, spec.origin, spec.direction)
                                .index_to_world({49.5, 49.5, 49.5});
   const Volume v = render_phantom(spec);
-  const Mesh m = isosurface(v, 50);
+  const TriangleSoup m = isosurface(v, 50);
   ASSERT_NO_THROW(validate_mesh(m, "flipped"));
   double volume6 = 0;
   for (const auto& t : m.triangles)
@@ -99,7 +100,7 @@ TEST(Isosurface, FromThresholdToBothTargetsWithTheAccuracyOfAGivenMesh) {
   std::printf(
       "from threshold: %zu vertices, q %.4f, min angle %.2f, |d| %.4f voxel (from a "
       "given mesh %.4f)\n",
-      r.mesh.positions.size(), r.final_quality.q_area.mean, r.final_quality.min_angle_deg.min, err,
+      r.mesh.n_vertices(), r.final_quality.q_area.mean, r.final_quality.min_angle_deg.min, err,
       err_given);
   EXPECT_LE(err, err_given + 0.005);
 }

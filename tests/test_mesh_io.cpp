@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/topology.h"
@@ -16,7 +17,7 @@ using namespace refine::testing;
 
 namespace {
 
-Mesh sample_mesh() {
+TriangleSoup sample_mesh() {
   Ellipsoid e;
   e.centre = {-12.345678901234, 5.5, 100.25};
   e.semi_axes = {7, 5, 3};
@@ -24,10 +25,10 @@ Mesh sample_mesh() {
   s.subdivisions = 2;
   s.max_deviation_mm = 0.3;
   s.tangential_jitter = 0.2;
-  return initial_mesh(e, s);
+  return initial_mesh(e, s).to_soup();
 }
 
-void expect_same(const Mesh& a, const Mesh& b, double tol) {
+void expect_same(const TriangleSoup& a, const TriangleSoup& b, double tol) {
   ASSERT_EQ(a.positions.size(), b.positions.size());
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
   for (std::size_t i = 0; i < a.positions.size(); ++i)
@@ -42,7 +43,7 @@ std::string expect_rejected(const std::string& name, const std::string& content)
   const std::string path = dir + "/" + name;
   write_text(path, content);
   try {
-    Mesh m = read_mesh(path);
+    TriangleSoup m = read_mesh(path);
     validate_mesh(m, path);
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
@@ -55,7 +56,7 @@ std::string expect_rejected(const std::string& name, const std::string& content)
 }  // namespace
 
 TEST(MeshIo, AsciiFormatsRoundTripExactly) {
-  const Mesh m = sample_mesh();
+  const TriangleSoup m = sample_mesh();
   const std::string dir = scratch_dir("mesh");
   for (const char* ext : {".off", ".obj", ".ply"}) {
     const std::string path = dir + "/m" + ext;
@@ -65,7 +66,7 @@ TEST(MeshIo, AsciiFormatsRoundTripExactly) {
 }
 
 TEST(MeshIo, BinaryPlyRoundTripsExactly) {
-  const Mesh m = sample_mesh();
+  const TriangleSoup m = sample_mesh();
   const std::string path = scratch_dir("mesh") + "/m.ply";
   MeshWriteOptions o;
   o.binary = true;
@@ -74,14 +75,14 @@ TEST(MeshIo, BinaryPlyRoundTripsExactly) {
 }
 
 TEST(MeshIo, StlRoundTripsAndWeldsVertices) {
-  const Mesh m = sample_mesh();
+  const TriangleSoup m = sample_mesh();
   const std::string dir = scratch_dir("mesh");
   for (bool binary : {false, true}) {
     const std::string path = dir + (binary ? "/b.stl" : "/a.stl");
     MeshWriteOptions o;
     o.binary = binary;
     write_mesh(m, path, o);
-    const Mesh r = read_mesh(path);
+    const TriangleSoup r = read_mesh(path);
     // Welding renumbers vertices, so compare corner by corner; binary STL is float32.
     ASSERT_EQ(r.triangles.size(), m.triangles.size());
     EXPECT_EQ(r.positions.size(), m.positions.size());
@@ -98,7 +99,7 @@ TEST(MeshIo, PolygonsAreFanTriangulated) {
   write_text(path,
              "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
              "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n");
-  const Mesh m = read_mesh(path);
+  const TriangleSoup m = read_mesh(path);
   EXPECT_EQ(m.triangles.size(), 12u);
   EXPECT_NO_THROW(validate_mesh(m, path));
   EXPECT_EQ(summarize_topology(m).genus, 0);
@@ -135,7 +136,7 @@ TEST(MeshIo, RejectsMalformedFiles) {
 
 TEST(MeshChecks, NonManifoldVertexIsRejected) {
   // Two tetrahedra sharing one vertex: every edge is fine, the vertex is not.
-  Mesh m;
+  TriangleSoup m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
   m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3},
                  {0, 4, 5}, {0, 6, 4}, {0, 5, 6}, {4, 6, 5}};
@@ -148,7 +149,7 @@ TEST(MeshChecks, NonManifoldVertexIsRejected) {
 }
 
 TEST(MeshChecks, SelfIntersectionCounter) {
-  Mesh m = sample_mesh();
+  TriangleSoup m = sample_mesh();
   EXPECT_EQ(count_self_intersections(m), 0);
   // Push one vertex through the opposite side of the ellipsoid, well beyond it.
   const Vec3 centre{-12.345678901234, 5.5, 100.25};
@@ -157,7 +158,7 @@ TEST(MeshChecks, SelfIntersectionCounter) {
 }
 
 TEST(MeshChecks, UnreferencedVerticesAreDropped) {
-  Mesh m;
+  TriangleSoup m;
   m.positions = {{0, 0, 0}, {9, 9, 9}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   m.triangles = {{0, 3, 2}, {0, 2, 4}, {0, 4, 3}, {2, 3, 4}};
   EXPECT_EQ(remove_unreferenced_vertices(m), 1);
@@ -173,7 +174,7 @@ TEST(MeshIo, LegacyVtkReadsAndRejectsMalformed) {
                  "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
                  "POLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
                  "POINT_DATA 4\nSCALARS s float 1\nLOOKUP_TABLE default\n1 2 3 4\n");
-  const Mesh t = read_mesh(dir + "/tet.vtk");
+  const TriangleSoup t = read_mesh(dir + "/tet.vtk");
   EXPECT_EQ(t.positions.size(), 4u);
   EXPECT_EQ(t.triangles.size(), 4u);
   EXPECT_NO_THROW(validate_mesh(t, "tet.vtk"));
@@ -201,10 +202,10 @@ std::string be16(std::int16_t v) {
   return {static_cast<char>((v >> 8) & 0xff), static_cast<char>(v & 0xff)};
 }
 
-Mesh read_valid(const std::string& name, const std::string& content) {
+TriangleSoup read_valid(const std::string& name, const std::string& content) {
   const std::string path = scratch_dir("vtk") + "/" + name;
   write_text(path, content);
-  Mesh m = read_mesh(path);
+  TriangleSoup m = read_mesh(path);
   EXPECT_NO_THROW(validate_mesh(m, path)) << name;
   return m;
 }
@@ -213,12 +214,13 @@ Mesh read_valid(const std::string& name, const std::string& content) {
 
 TEST(MeshIo, LegacyVtkAsVtk9WritesIt) {
   // VTK 9.1: FIELD data before POINTS, with a METADATA block after an array (5.1).
-  const Mesh a = read_valid("field51.vtk",
-                            "# vtk DataFile Version 5.1\nvtk output\nASCII\nDATASET POLYDATA\n"
-                            "FIELD FieldData 2\nSPACE 1 1 string\nLPS\nStamp 2 1 double\n1.5 2.5\n"
-                            "METADATA\nINFORMATION 0\n\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\n"
-                            "POLYGONS 5 12\nOFFSETS vtktypeint64\n0 3 6 9 12\n"
-                            "CONNECTIVITY vtktypeint64\n0 2 1 0 1 3 0 3 2 1 2 3\n");
+  const TriangleSoup a =
+      read_valid("field51.vtk",
+                 "# vtk DataFile Version 5.1\nvtk output\nASCII\nDATASET POLYDATA\n"
+                 "FIELD FieldData 2\nSPACE 1 1 string\nLPS\nStamp 2 1 double\n1.5 2.5\n"
+                 "METADATA\nINFORMATION 0\n\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n\n"
+                 "POLYGONS 5 12\nOFFSETS vtktypeint64\n0 3 6 9 12\n"
+                 "CONNECTIVITY vtktypeint64\n0 2 1 0 1 3 0 3 2 1 2 3\n");
   EXPECT_EQ(a.triangles.size(), 4u);
   // Binary, with a string array (length-prefixed) and short points.
   std::string bin =
@@ -227,15 +229,15 @@ TEST(MeshIo, LegacyVtkAsVtk9WritesIt) {
   for (int c : {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}) bin += be16(static_cast<std::int16_t>(c));
   bin += "\nPOLYGONS 4 16\n";
   for (int c : {3, 0, 2, 1, 3, 0, 1, 3, 3, 0, 3, 2, 3, 1, 2, 3}) bin += be32(c);
-  const Mesh b = read_valid("field42.vtk", bin + "\n");
+  const TriangleSoup b = read_valid("field42.vtk", bin + "\n");
   EXPECT_EQ(b.positions[3].z, 1.0);
   // Lowercase keywords, int and unsigned_char points.
   for (const char* type : {"int", "unsigned_char"}) {
-    const Mesh l = read_valid(std::string("lower_") + type + ".vtk",
-                              "# vtk DataFile Version 4.2\nx\nascii\ndataset polydata\npoints 4 " +
-                                  std::string(type) +
-                                  "\n0 0 0 1 0 0 0 1 0 0 0 1\npolygons 4 16\n"
-                                  "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+    const TriangleSoup l = read_valid(
+        std::string("lower_") + type + ".vtk",
+        "# vtk DataFile Version 4.2\nx\nascii\ndataset polydata\npoints 4 " + std::string(type) +
+            "\n0 0 0 1 0 0 0 1 0 0 0 1\npolygons 4 16\n"
+            "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
     EXPECT_EQ(l.triangles.size(), 4u);
   }
   std::string uc =
@@ -246,10 +248,10 @@ TEST(MeshIo, LegacyVtkAsVtk9WritesIt) {
   EXPECT_EQ(read_valid("uchar.vtk", uc + "\n").positions[1].x, 1.0);
   // A tetrahedron as one strip starting with a zero-area turn (a repeated index): the turn
   // is dropped, the orientation still alternates by position.
-  const Mesh s = read_valid("strip.vtk",
-                            "# vtk DataFile Version 4.2\nx\nASCII\nDATASET POLYDATA\n"
-                            "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
-                            "TRIANGLE_STRIPS 1 8\n7 0 0 1 2 3 0 1\n");
+  const TriangleSoup s = read_valid("strip.vtk",
+                                    "# vtk DataFile Version 4.2\nx\nASCII\nDATASET POLYDATA\n"
+                                    "POINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
+                                    "TRIANGLE_STRIPS 1 8\n7 0 0 1 2 3 0 1\n");
   EXPECT_EQ(s.triangles.size(), 4u);
 }
 

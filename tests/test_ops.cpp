@@ -3,6 +3,7 @@
 
 #include <random>
 
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/edge_swap.h"
@@ -26,7 +27,7 @@ Mesh poor_sphere(std::uint64_t seed = 7) {
 
 // A planar n x n grid in z = 0 with jittered interior vertices (boundary fixed).
 Mesh jittered_grid(int n, double jitter, std::uint64_t seed) {
-  Mesh m;
+  TriangleSoup m;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-jitter, jitter);
   for (int j = 0; j < n; ++j)
@@ -40,7 +41,7 @@ Mesh jittered_grid(int n, double jitter, std::uint64_t seed) {
       m.triangles.push_back({a, b, d});
       m.triangles.push_back({a, d, c});
     }
-  return m;
+  return Mesh::from_soup(m, "grid");
 }
 
 int count_folded(const Mesh& m) {
@@ -82,9 +83,9 @@ TEST(EdgeSwap, SecondRunFindsNothingToSwap) {
 
 TEST(EdgeSwap, BoundaryEdgesAreNeverSwapped) {
   Mesh m = jittered_grid(6, 0.0, 1);
-  const auto edges_before = edge_list(m);
+  const auto edges_before = edge_list(m.to_soup());
   swap_edges(m);
-  const auto edges_after = edge_list(m);
+  const auto edges_after = edge_list(m.to_soup());
   for (const auto& e : edges_before)
     if (e.face_count == 1) {
       const bool kept = std::any_of(
@@ -97,9 +98,9 @@ TEST(EdgeSwap, BoundaryEdgesAreNeverSwapped) {
 
 TEST(EdgeSwap, ValenceThreeVerticesKeepTheirEdges) {
   // In a tetrahedron every swap would create a duplicate edge: none may happen.
-  Mesh tet;
-  tet.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  tet.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  Mesh tet = Mesh::from_soup(
+      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}},
+      "tetrahedron");
   const auto s = swap_edges(tet);
   EXPECT_EQ(s.swaps, 0);
   EXPECT_NO_THROW(validate_mesh(tet, "tet"));
@@ -109,10 +110,10 @@ TEST(Smoothing, LaplacianInvertsWhereCentroidDoesNot) {
   // A star-shaped but strongly non-convex one-ring: the mean of the neighbours lies outside
   // the ring's kernel, so S_L folds a triangle; S_C moves only 2/3 of the way and stays inside
   // the region bounded by the triangle centroids. The ring is the open boundary (fixed).
-  Mesh start;
-  start.positions = {
-      {0, 0, 0}, {3.41, 3.65, 0}, {-0.3, 0.05, 0}, {-4.18, -2.75, 0}, {0.26, -0.15, 0}};
-  start.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}};
+  const Mesh start = Mesh::from_soup(
+      {{{0, 0, 0}, {3.41, 3.65, 0}, {-0.3, 0.05, 0}, {-4.18, -2.75, 0}, {0.26, -0.15, 0}},
+       {{0, 1, 2}, {0, 2, 3}, {0, 3, 4}, {0, 4, 1}}},
+      "star");
   ASSERT_EQ(count_folded(start), 0);
   Mesh laplacian = start, centroid = start;
   const auto sl = smooth(laplacian, {SmoothingKind::Laplacian, 1});
@@ -122,7 +123,7 @@ TEST(Smoothing, LaplacianInvertsWhereCentroidDoesNot) {
   EXPECT_EQ(sc.inverted, 0);
   EXPECT_EQ(count_folded(centroid), 0);
   // And S_C did move the vertex (it is not the safeguard freezing it).
-  EXPECT_GT(norm(centroid.positions[0] - start.positions[0]), 0.1);
+  EXPECT_GT(norm(centroid.position(0) - start.position(0)), 0.1);
 }
 
 TEST(Smoothing, CentroidIsOneThirdPlusTwoThirdsLaplacian) {
@@ -130,15 +131,14 @@ TEST(Smoothing, CentroidIsOneThirdPlusTwoThirdsLaplacian) {
   Mesh a = start, b = start;
   smooth(a, {SmoothingKind::Laplacian, 1});
   smooth(b, {SmoothingKind::Centroid, 1});
-  for (std::size_t v = 0; v < start.positions.size(); ++v)
-    EXPECT_LE(norm(b.positions[v] - (start.positions[v] / 3.0 + a.positions[v] * (2.0 / 3.0))),
-              1e-12);
+  for (std::size_t v = 0; v < start.n_vertices(); ++v)
+    EXPECT_LE(norm(b.position(v) - (start.position(v) / 3.0 + a.position(v) * (2.0 / 3.0))), 1e-12);
 }
 
 TEST(Smoothing, ImprovesQualityTracksTravelAndIgnoresThreadCount) {
   Mesh m1 = poor_sphere(), m2 = poor_sphere();
   const double q0 = measure_quality(m1).q_area.mean;
-  std::vector<double> travel(m1.positions.size(), 0.0);
+  std::vector<double> travel(m1.n_vertices(), 0.0);
   const auto s = smooth(m1, {SmoothingKind::Centroid, 1}, &travel);
   smooth(m2, {SmoothingKind::Centroid, 2});
   EXPECT_GT(measure_quality(m1).q_area.mean, q0);
@@ -146,6 +146,6 @@ TEST(Smoothing, ImprovesQualityTracksTravelAndIgnoresThreadCount) {
   double max_travel = 0;
   for (double t : travel) max_travel = std::max(max_travel, t);
   EXPECT_NEAR(max_travel, s.max_move_mm, 1e-12);
-  for (std::size_t v = 0; v < m1.positions.size(); ++v)
-    EXPECT_EQ(norm(m1.positions[v] - m2.positions[v]), 0.0);
+  for (std::size_t v = 0; v < m1.n_vertices(); ++v)
+    EXPECT_EQ(norm(m1.position(v) - m2.position(v)), 0.0);
 }

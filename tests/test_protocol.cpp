@@ -113,10 +113,10 @@ TEST(Protocol, ResultDoesNotDependOnThreadCount) {
     pp.threads = k + 1;
     out[k] = run_protocol(initial, ed, pp).mesh;
   }
-  ASSERT_EQ(out[0].positions.size(), out[1].positions.size());
-  for (std::size_t i = 0; i < out[0].positions.size(); ++i)
-    EXPECT_EQ(norm(out[0].positions[i] - out[1].positions[i]), 0.0);
-  EXPECT_EQ(out[0].triangles, out[1].triangles);
+  ASSERT_EQ(out[0].n_vertices(), out[1].n_vertices());
+  for (std::size_t i = 0; i < out[0].n_vertices(); ++i)
+    EXPECT_EQ(norm(out[0].position(i) - out[1].position(i)), 0.0);
+  EXPECT_EQ(out[0].triangles(), out[1].triangles());
 }
 
 // A mesh much coarser than D (edges of 8 mm, D = 3 mm): smoothing moves reach the travel

@@ -74,9 +74,9 @@ int histogram_total(const std::string& html, const std::string& title, const std
 
 double longest_edge(const Mesh& m) {
   double longest = 0;
-  for (const auto& t : m.triangles)
+  for (const auto& t : m.triangles())
     for (int c = 0; c < 3; ++c)
-      longest = std::max(longest, norm(m.positions[t[c]] - m.positions[t[(c + 1) % 3]]));
+      longest = std::max(longest, norm(m.position(t[c]) - m.position(t[(c + 1) % 3])));
   return longest;
 }
 
@@ -168,10 +168,9 @@ TEST(Qc, PageContourLiesOnTheEdgeInEveryPlane) {
   EXPECT_EQ(slices, 6);  // three through the centre, three through the worst-fitting vertex
   EXPECT_NE(html.find("image-rendering: pixelated"), std::string::npos);
   // The q_area histogram's "after" bars count every triangle of the refined mesh.
-  EXPECT_EQ(histogram_total(html, "q_area per triangle", "after"),
-            static_cast<int>(m.triangles.size()));
+  EXPECT_EQ(histogram_total(html, "q_area per triangle", "after"), static_cast<int>(m.n_faces()));
   const QcSummary summary = read_qc_summary(dir + "/summary.json");
-  EXPECT_EQ(summary.vertices, static_cast<int>(m.positions.size()));
+  EXPECT_EQ(summary.vertices, static_cast<int>(m.n_vertices()));
   EXPECT_DOUBLE_EQ(summary.mean_q_area, s.result.final_quality.q_area.mean);
   EXPECT_LT(summary.edge_fit_mean_mm, 0.01);  // the vertices sit on the edge after ED
 }
@@ -198,7 +197,7 @@ TEST(Qc, BlurAndWallThicknessAppearWhenTheRunHasThem) {
 
 TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {
   const RefinedSphere& s = sphere();
-  Mesh moved = s.result.mesh;
+  TriangleSoup moved = s.result.mesh.to_soup();
   const std::vector<Vec3> normals = vertex_normals(moved);
   for (std::size_t v = 0; v < moved.positions.size(); ++v)
     moved.positions[v] = moved.positions[v] + normals[v] * 0.4;  // outwards: edge is inside
@@ -226,7 +225,7 @@ TEST(Qc, EdgeFitMeasuresAKnownOffsetWithItsSign) {
 
 TEST(Qc, WindowComesFromTheIntensitiesNearTheSurface) {
   const RefinedSphere& s = sphere();
-  const IntensityWindow w = window_near_surface(s.volume, s.result.mesh);
+  const IntensityWindow w = window_near_surface(s.volume, s.result.mesh.to_soup());
   EXPECT_NEAR(w.lo, 0, 1);  // background 0, object 100
   EXPECT_NEAR(w.hi, 100, 1);
 }
@@ -240,8 +239,8 @@ TEST(Qc, RendererShowsTheNearerSurfaceAndTheTrueSilhouette) {
   exact.max_deviation_mm = 0;
   exact.tangential_jitter = 0;
   exact.flip_fraction = 0;
-  Mesh both = initial_mesh(front, exact);
-  const Mesh b = initial_mesh(back, exact);
+  TriangleSoup both = initial_mesh(front, exact).to_soup();
+  const TriangleSoup b = initial_mesh(back, exact).to_soup();
   const int offset = static_cast<int>(both.positions.size());
   both.positions.insert(both.positions.end(), b.positions.begin(), b.positions.end());
   std::vector<double> values(both.triangles.size(), 1.0);

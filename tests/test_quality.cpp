@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "refine/core/sha256.h"
+#include "refine/mesh/mesh.h"
 #include "refine/quality/quality.h"
 
 using namespace refine;
@@ -36,9 +37,9 @@ TEST(Quality, InvariantToScaleAndPosition) {
 }
 
 TEST(Quality, MeshStatisticsAndHistograms) {
-  Mesh m;
-  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  const Mesh m = Mesh::from_soup(
+      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}},
+      "tetrahedron");
   const auto q = measure_quality(m);
   // Three right isosceles faces (0.866) and one equilateral (1).
   EXPECT_NEAR(q.q_area.mean, (3 * std::sqrt(3.0) / 2 + 1) / 4, 1e-12);

@@ -5,6 +5,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/topology.h"
@@ -14,7 +15,7 @@ using namespace refine;
 
 namespace {
 
-Mesh sphere(const Vec3& centre, double radius, int subdivisions = 2) {
+TriangleSoup sphere(const Vec3& centre, double radius, int subdivisions = 2) {
   Ellipsoid e;
   e.centre = centre;
   e.semi_axes = {radius, radius, radius};
@@ -23,10 +24,10 @@ Mesh sphere(const Vec3& centre, double radius, int subdivisions = 2) {
   spec.max_deviation_mm = 0;
   spec.tangential_jitter = 0;
   spec.flip_fraction = 0;
-  return initial_mesh(e, spec);
+  return initial_mesh(e, spec).to_soup();
 }
 
-double volume6(const Mesh& m) {
+double volume6(const TriangleSoup& m) {
   double v = 0;
   for (const Triangle& t : m.triangles)
     v += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
@@ -34,8 +35,8 @@ double volume6(const Mesh& m) {
 }
 
 // Every triangle with its own three vertices, as STL stores them.
-Mesh as_soup(const Mesh& m) {
-  Mesh soup;
+TriangleSoup as_soup(const TriangleSoup& m) {
+  TriangleSoup soup;
   for (const Triangle& t : m.triangles) {
     const int base = static_cast<int>(soup.positions.size());
     for (int c : t) soup.positions.push_back(m.positions[c]);
@@ -44,7 +45,7 @@ Mesh as_soup(const Mesh& m) {
   return soup;
 }
 
-Mesh join(Mesh a, const Mesh& b) {
+TriangleSoup join(TriangleSoup a, const TriangleSoup& b) {
   const int base = static_cast<int>(a.positions.size());
   a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
   for (Triangle t : b.triangles) {
@@ -63,8 +64,8 @@ RepairParams keep_all() {
 }  // namespace
 
 TEST(Repair, CleanMeshIsLeftAlone) {
-  Mesh m = sphere({0, 0, 0}, 10);
-  const Mesh before = m;
+  TriangleSoup m = sphere({0, 0, 0}, 10);
+  const TriangleSoup before = m;
   const RepairStats s = repair_mesh(m, RepairParams{}, "clean");
   EXPECT_FALSE(s.changed()) << s.summary();
   EXPECT_EQ(m.triangles, before.triangles);
@@ -72,8 +73,8 @@ TEST(Repair, CleanMeshIsLeftAlone) {
 }
 
 TEST(Repair, TriangleSoupIsWeldedIntoOneClosedSurface) {
-  const Mesh clean = sphere({5, -3, 2}, 10);
-  Mesh m = as_soup(clean);
+  const TriangleSoup clean = sphere({5, -3, 2}, 10);
+  TriangleSoup m = as_soup(clean);
   const RepairStats s = repair_mesh(m, RepairParams{}, "soup");
   EXPECT_EQ(m.positions.size(), clean.positions.size());
   EXPECT_EQ(s.merged_vertices,
@@ -85,7 +86,7 @@ TEST(Repair, TriangleSoupIsWeldedIntoOneClosedSurface) {
 }
 
 TEST(Repair, WrongWayTrianglesAndInwardSurfacesAreTurned) {
-  Mesh m = sphere({0, 0, 0}, 10);
+  TriangleSoup m = sphere({0, 0, 0}, 10);
   for (auto& t : m.triangles) std::swap(t[1], t[2]);  // all inward
   for (std::size_t f = 0; f < m.triangles.size(); f += 7)
     std::swap(m.triangles[f][1], m.triangles[f][2]);
@@ -99,7 +100,7 @@ TEST(Repair, WrongWayTrianglesAndInwardSurfacesAreTurned) {
 TEST(Repair, VertexJoiningTwoSurfacesBecomesTwoVertices) {
   // Two spheres touching in one shared vertex (a "bow tie"), as marching cubes makes them
   // where two objects meet at a voxel corner.
-  Mesh a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
+  TriangleSoup a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
   const auto top = std::max_element(a.positions.begin(), a.positions.end(),
                                     [](const Vec3& p, const Vec3& q) { return p.z < q.z; }) -
                    a.positions.begin();
@@ -108,7 +109,7 @@ TEST(Repair, VertexJoiningTwoSurfacesBecomesTwoVertices) {
                       b.positions.begin();
   const Vec3 shift = a.positions[top] - b.positions[bottom];
   for (Vec3& p : b.positions) p += shift;  // b's bottom vertex now coincides with a's top
-  Mesh m = join(a, b);
+  TriangleSoup m = join(a, b);
   const RepairStats s = repair_mesh(m, keep_all(), "bow tie");
   EXPECT_EQ(s.merged_vertices, 1);
   EXPECT_EQ(s.split_vertices, 1);
@@ -120,8 +121,8 @@ TEST(Repair, VertexJoiningTwoSurfacesBecomesTwoVertices) {
 
 TEST(Repair, EdgeOnFourTrianglesComesApartIntoSheets) {
   // Two closed surfaces sharing one edge: four triangles on it.
-  Mesh a = sphere({0, 0, 0}, 10);
-  Mesh b = a;
+  TriangleSoup a = sphere({0, 0, 0}, 10);
+  TriangleSoup b = a;
   const Triangle& t = a.triangles[0];
   const Vec3 p = a.positions[t[0]], q = a.positions[t[1]];
   // Reflect b through the plane that holds the edge pq and the sphere's centre's tangent
@@ -129,7 +130,7 @@ TEST(Repair, EdgeOnFourTrianglesComesApartIntoSheets) {
   const Vec3 mid = (p + q) * 0.5, n = normalized(mid);
   for (Vec3& x : b.positions) x = x + n * (-2 * dot(x - mid, n));
   for (auto& tri : b.triangles) std::swap(tri[1], tri[2]);
-  Mesh m = join(a, b);
+  TriangleSoup m = join(a, b);
   const RepairStats s = repair_mesh(m, keep_all(), "shared edge");
   EXPECT_GE(s.merged_vertices, 2);
   EXPECT_GE(s.split_vertices, 2);
@@ -138,7 +139,7 @@ TEST(Repair, EdgeOnFourTrianglesComesApartIntoSheets) {
 }
 
 TEST(Repair, ZeroAreaAndDuplicateTrianglesAreRemoved) {
-  Mesh m = sphere({0, 0, 0}, 10);
+  TriangleSoup m = sphere({0, 0, 0}, 10);
   const std::size_t n = m.triangles.size();
   m.triangles.push_back(m.triangles[3]);  // duplicate
   // A zero-area sliver: a new vertex on the middle of edge (a, b) of triangle 0, and the
@@ -155,18 +156,18 @@ TEST(Repair, ZeroAreaAndDuplicateTrianglesAreRemoved) {
 }
 
 TEST(Repair, SpecksAreDroppedButNeverTheLargestComponent) {
-  Mesh m = join(sphere({0, 0, 0}, 10), sphere({30, 0, 0}, 1, 0));  // 320 and 20 triangles
+  TriangleSoup m = join(sphere({0, 0, 0}, 10), sphere({30, 0, 0}, 1, 0));  // 320 and 20 triangles
   const RepairStats s = repair_mesh(m, RepairParams{}, "specks");
   EXPECT_EQ(s.dropped_components, 1);
   EXPECT_EQ(s.dropped_component_triangles, 20);
   EXPECT_EQ(summarize_topology(m).components, 1);
-  Mesh only_small = sphere({0, 0, 0}, 1, 0);
+  TriangleSoup only_small = sphere({0, 0, 0}, 1, 0);
   repair_mesh(only_small, RepairParams{}, "small");
   EXPECT_EQ(only_small.triangles.size(), 20u);
 }
 
 TEST(Repair, OpenSurfaceKeepsItsBoundary) {
-  Mesh m = sphere({0, 0, 0}, 10);
+  TriangleSoup m = sphere({0, 0, 0}, 10);
   std::vector<Triangle> upper;
   for (const Triangle& t : m.triangles)
     if (m.positions[t[0]].z + m.positions[t[1]].z + m.positions[t[2]].z > 0) upper.push_back(t);
@@ -180,7 +181,7 @@ TEST(Repair, OpenSurfaceKeepsItsBoundary) {
 }
 
 TEST(Repair, MoebiusStripIsRefusedNamingTheProblem) {
-  Mesh m;
+  TriangleSoup m;
   const int n = 12;
   for (int i = 0; i < n; ++i) {
     const double a = 2 * M_PI * i / n, half = a / 2;
@@ -209,7 +210,7 @@ TEST(Repair, MoebiusStripIsRefusedNamingTheProblem) {
 // existed are no reason to stop.
 TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
   auto grid = [](double z, double x0, int n) {
-    Mesh s;
+    TriangleSoup s;
     for (int j = 0; j <= n; ++j)
       for (int i = 0; i <= n; ++i) s.positions.push_back({x0 + i, static_cast<double>(j), z});
     for (int j = 0; j < n; ++j)
@@ -220,8 +221,9 @@ TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
       }
     return s;
   };
-  const Mesh lower = grid(0, 0, 10), upper = grid(1, 4.5, 10);  // upper covers x in [4.5, 14.5]
-  const Mesh m = join(lower, upper);
+  const TriangleSoup lower = grid(0, 0, 10),
+                     upper = grid(1, 4.5, 10);  // upper covers x in [4.5, 14.5]
+  const TriangleSoup m = join(lower, upper);
   ASSERT_EQ(count_self_intersections(m), 0);
   auto bump = [&] {
     std::vector<Vec3> t = m.positions;
@@ -229,12 +231,12 @@ TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
       if (t[v].x <= 7) t[v].z += 2;
     return t;
   };
-  Mesh unguarded = m;
+  TriangleSoup unguarded = m;
   unguarded.positions = bump();
   ASSERT_GT(count_self_intersections(unguarded), 0);
   std::vector<Vec3> target = bump();
-  const CrossingGuardStats s = hold_back_crossing_moves(m, target, 2);
-  Mesh after = m;
+  const CrossingGuardStats s = hold_back_crossing_moves(Mesh::from_soup(m, "sheets"), target, 2);
+  TriangleSoup after = m;
   after.positions = target;
   EXPECT_EQ(count_self_intersections(after), 0);
   EXPECT_GT(s.held_back, 0);
@@ -247,19 +249,20 @@ TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
   EXPECT_EQ(free_moves, 4 * 11);  // x = 0, 1, 2, 3: a triangle's reach from the upper sheet
   // Same answer on one thread.
   std::vector<Vec3> target1 = bump();
-  hold_back_crossing_moves(m, target1, 1);
+  hold_back_crossing_moves(Mesh::from_soup(m, "sheets"), target1, 1);
   for (std::size_t v = 0; v < target.size(); ++v) EXPECT_EQ(norm(target[v] - target1[v]), 0.0);
 }
 
 TEST(CrossingGuard, ExistingCrossingsDoNotBlockMoves) {
-  Mesh a = sphere({0, 0, 0}, 10), b = sphere({5, 0, 0}, 10);  // two spheres cutting each other
-  const Mesh m = join(a, b);
+  TriangleSoup a = sphere({0, 0, 0}, 10),
+               b = sphere({5, 0, 0}, 10);  // two spheres cutting each other
+  const TriangleSoup m = join(a, b);
   const int before = count_self_intersections(m);
   ASSERT_GT(before, 0);
   std::vector<Vec3> target = m.positions;
   for (Vec3& p : target) p = p * 1.01;  // a small scaling keeps the same pairs crossing
-  const CrossingGuardStats s = hold_back_crossing_moves(m, target, 2);
-  Mesh after = m;
+  const CrossingGuardStats s = hold_back_crossing_moves(Mesh::from_soup(m, "sheets"), target, 2);
+  TriangleSoup after = m;
   after.positions = target;
   EXPECT_LE(s.held_back, static_cast<int>(m.positions.size()) / 10);
   EXPECT_LE(count_self_intersections(after), before + 0);
@@ -281,10 +284,10 @@ TEST(CrossingGuard, TriangleIndexSeesWhatANewTriangleWouldCut) {
 
 // Split sheets are moved apart: after repair nothing touches where the bow tie was.
 TEST(Repair, SplitSheetsNoLongerTouch) {
-  Mesh a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
+  TriangleSoup a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);
   for (Vec3& x : b.positions) x.z = -x.z + 20;  // mirrored above a: poles meet at z = 10
   for (auto& t : b.triangles) std::swap(t[1], t[2]);
-  Mesh m = join(a, b);
+  TriangleSoup m = join(a, b);
   const RepairStats s = repair_mesh(m, keep_all(), "touching poles");
   ASSERT_EQ(s.split_vertices, 1);
   EXPECT_EQ(count_self_intersections(m), 0);
@@ -293,14 +296,14 @@ TEST(Repair, SplitSheetsNoLongerTouch) {
 // A shell (a sphere inside a sphere) bounds one solid: the outer surface faces out, the
 // cavity's wall faces into the cavity, however the input had them.
 TEST(Repair, CavityWallFacesIntoTheCavity) {
-  Mesh outer = sphere({0, 0, 0}, 10), inner = sphere({0, 0, 0}, 6);
+  TriangleSoup outer = sphere({0, 0, 0}, 10), inner = sphere({0, 0, 0}, 6);
   for (auto& t : outer.triangles) std::swap(t[1], t[2]);  // both written inward
   for (auto& t : inner.triangles) std::swap(t[1], t[2]);
-  Mesh m = join(outer, inner);
+  TriangleSoup m = join(outer, inner);
   const RepairStats s = repair_mesh(m, keep_all(), "shell");
   EXPECT_EQ(s.reversed_components, 1);  // the outer one; the inner already faced the cavity
   const std::size_t n_outer = outer.triangles.size();
-  Mesh a, b;
+  TriangleSoup a, b;
   a.positions = b.positions = m.positions;
   a.triangles.assign(m.triangles.begin(), m.triangles.begin() + n_outer);
   b.triangles.assign(m.triangles.begin() + n_outer, m.triangles.end());

@@ -100,15 +100,15 @@ void write_text(const std::string& path, const std::string& text) {
 
 namespace {
 template <typename Shape>
-SurfaceError surface_error(const Mesh& mesh, const Shape& truth) {
+SurfaceError surface_error(const std::vector<Vec3>& positions, const Shape& truth) {
   SurfaceError e;
-  for (const auto& p : mesh.positions) {
+  for (const auto& p : positions) {
     const double d = signed_distance(truth, p);
     e.mean_abs += std::abs(d);
     e.signed_mean += d;
     e.max_abs = std::max(e.max_abs, std::abs(d));
   }
-  const double n = static_cast<double>(mesh.positions.size());
+  const double n = static_cast<double>(positions.size());
   e.mean_abs /= n;
   e.signed_mean /= n;
   return e;
@@ -116,10 +116,13 @@ SurfaceError surface_error(const Mesh& mesh, const Shape& truth) {
 }  // namespace
 
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
-  return surface_error(mesh, truth);
+  return surface_error(mesh.positions(), truth);
 }
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth) {
-  return surface_error(mesh, truth);
+  return surface_error(mesh.positions(), truth);
+}
+SurfaceError vertex_error(const TriangleSoup& mesh, const Ellipsoid& truth) {
+  return surface_error(mesh.positions, truth);
 }
 
 PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolParams params,

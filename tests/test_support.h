@@ -39,6 +39,7 @@ struct SurfaceError {
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth);
+SurfaceError vertex_error(const TriangleSoup& mesh, const Ellipsoid& truth);
 
 // The protocol on a phantom's first object from its poor initial mesh (deviation D), and
 // what one ED step alone achieves from the same mesh (mean |d| to the truth, mm).

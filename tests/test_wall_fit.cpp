@@ -225,21 +225,20 @@ WallResult run_shell(const WallCase& c, bool fit_walls, bool blur_automatic = fa
       r.estimated_psf = b.psf_sigma_mm.x;
       r.blur_from_walls = b.from_walls;
     }
-    std::vector<double> w;
-    const EdgeDetectorStats s = ed.apply(m, nullptr, nullptr, &w);
+    const EdgeDetectorStats s = ed.apply(m);
+    const std::vector<double> w = m.wall_thickness_per_vertex();
     walls += s.status.thin_wall;
     vertices += s.vertices;
     if (inner) r.density = s.wall_density;
     double sum = 0, sum_abs = 0;
-    for (std::size_t i = 0; i < m.positions.size(); ++i) {
-      const double e =
-          inner ? shell.inner_error(m.positions[i]) : shell.outer_error(m.positions[i]);
+    for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+      const double e = inner ? shell.inner_error(m.position(i)) : shell.outer_error(m.position(i));
       sum += e;
       sum_abs += std::abs(e);
-      r.max_travel = std::max(r.max_travel, norm(m.positions[i] - start.positions[i]));
+      r.max_travel = std::max(r.max_travel, norm(m.position(i) - start.position(i)));
       if (std::isfinite(w[i])) thickness.push_back(w[i]);
     }
-    const double n = static_cast<double>(m.positions.size());
+    const double n = static_cast<double>(m.n_vertices());
     (inner ? r.inner_signed : r.outer_signed) = sum / n;
     (inner ? r.inner_abs : r.outer_abs) = sum_abs / n;
   }
@@ -421,17 +420,16 @@ TEST(WallFit, IndependentOfTheThreadCount) {
     p.psf = parse_point_spread("0.8");
     p.threads = threads;
     Mesh m = initial_mesh(shell.outer(), ms);
-    thickness.emplace_back();
-    density.push_back(
-        ScaleSpaceEdgeDetector(v, p).apply(m, nullptr, nullptr, &thickness.back()).wall_density);
+    density.push_back(ScaleSpaceEdgeDetector(v, p).apply(m).wall_density);
+    thickness.push_back(m.wall_thickness_per_vertex());
     meshes.push_back(m);
   }
   for (std::size_t k = 1; k < meshes.size(); ++k) {
     EXPECT_EQ(density[k], density[0]);
-    for (std::size_t i = 0; i < meshes[0].positions.size(); ++i) {
-      ASSERT_EQ(meshes[k].positions[i].x, meshes[0].positions[i].x);
-      ASSERT_EQ(meshes[k].positions[i].y, meshes[0].positions[i].y);
-      ASSERT_EQ(meshes[k].positions[i].z, meshes[0].positions[i].z);
+    for (std::size_t i = 0; i < meshes[0].n_vertices(); ++i) {
+      ASSERT_EQ(meshes[k].position(i).x, meshes[0].position(i).x);
+      ASSERT_EQ(meshes[k].position(i).y, meshes[0].position(i).y);
+      ASSERT_EQ(meshes[k].position(i).z, meshes[0].position(i).z);
       ASSERT_EQ(std::isnan(thickness[k][i]), std::isnan(thickness[0][i]));
       if (!std::isnan(thickness[0][i])) {
         ASSERT_EQ(thickness[k][i], thickness[0][i]);

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "refine/mesh/mesh.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/phantom/phantom.h"
 
@@ -65,13 +66,13 @@ Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::stri
   Mesh m = initial;
   ed.apply(m);
   const Ellipsoid& e = c.spec.objects[0];
-  for (std::size_t i = 0; i < m.positions.size(); ++i) {
-    const double d = signed_distance(e, m.positions[i]);
+  for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+    const double d = signed_distance(e, m.position(i));
     out.mean_abs += std::abs(d);
     out.signed_mean += d;
-    out.max_travel = std::max(out.max_travel, norm(m.positions[i] - initial.positions[i]));
+    out.max_travel = std::max(out.max_travel, norm(m.position(i) - initial.position(i)));
     const Vec3 a = e.semi_axes;
-    const Vec3 q = mul_transposed(e.rotation, m.positions[i] - e.centre);
+    const Vec3 q = mul_transposed(e.rotation, m.position(i) - e.centre);
     const Vec3 n_local = normalized(Vec3{q.x / (a.x * a.x), q.y / (a.y * a.y), q.z / (a.z * a.z)});
     const double nk = std::abs(mul_transposed(v.direction(), mul(e.rotation, n_local)).z);
     const int zone = nk < 1.0 / 3 ? 0 : (nk < 2.0 / 3 ? 1 : 2);
@@ -80,17 +81,17 @@ Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::stri
   }
   if (g_worst > 0) {
     std::vector<std::pair<double, std::size_t>> order;
-    for (std::size_t i = 0; i < m.positions.size(); ++i)
-      order.emplace_back(-std::abs(signed_distance(e, m.positions[i])), i);
+    for (std::size_t i = 0; i < m.n_vertices(); ++i)
+      order.emplace_back(-std::abs(signed_distance(e, m.position(i))), i);
     std::sort(order.begin(), order.end());
     for (int k = 0; k < g_worst && k < static_cast<int>(order.size()); ++k) {
-      const Vec3 q = mul_transposed(e.rotation, m.positions[order[k].second] - e.centre);
+      const Vec3 q = mul_transposed(e.rotation, m.position(order[k].second) - e.centre);
       std::printf("  worst: at (%.2f, %.2f, %.2f) in the object's frame, error %+.4f\n", q.x, q.y,
-                  q.z, signed_distance(e, m.positions[order[k].second]));
+                  q.z, signed_distance(e, m.position(order[k].second)));
     }
   }
-  out.mean_abs /= static_cast<double>(m.positions.size());
-  out.signed_mean /= static_cast<double>(m.positions.size());
+  out.mean_abs /= static_cast<double>(m.n_vertices());
+  out.signed_mean /= static_cast<double>(m.n_vertices());
   for (int z = 0; z < 3; ++z)
     if (out.zone_count[z]) out.zone_signed[z] /= out.zone_count[z];
   return out;

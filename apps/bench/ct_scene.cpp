@@ -2,12 +2,13 @@
 
 #include <cmath>
 
+#include "refine/mesh/mesh.h"
 #include "refine/phantom/phantom.h"
 
 namespace refine::bench {
 namespace {
 
-void append(Mesh& into, const Mesh& part) {
+void append(TriangleSoup& into, const TriangleSoup& part) {
   const int offset = static_cast<int>(into.positions.size());
   into.positions.insert(into.positions.end(), part.positions.begin(), part.positions.end());
   for (Triangle t : part.triangles) {
@@ -48,13 +49,15 @@ CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift) {
                                                     {&medium, levels(n, 4) + level_shift},
                                                     {&small, levels(n, 2) + level_shift}};
   std::uint64_t seed = 7;
+  TriangleSoup all;
   for (const auto& [e, subdivisions] : parts) {
     InitialMeshSpec ms;
     ms.subdivisions = subdivisions;
     ms.max_deviation_mm = max_deviation_mm;
     ms.seed = seed++;
-    append(scene.initial, initial_mesh(*e, ms));
+    append(all, initial_mesh(*e, ms).to_soup());
   }
+  scene.initial = Mesh::from_soup(all, "the CT scene's meshes");
   return scene;
 }
 

@@ -58,8 +58,10 @@ struct Bench {
     f.volume = stem + ".nrrd";
     f.mesh = stem + "-initial.ply";
     write_volume(scene.volume, f.volume, VoxelType::Int16);
-    write_mesh(scene.initial, f.mesh, MeshWriteOptions{true});
-    f.vertices = scene.initial.positions.size();
+    MeshWriteOptions binary;
+    binary.binary = true;
+    write_mesh(scene.initial, f.mesh, binary);
+    f.vertices = scene.initial.n_vertices();
     std::fprintf(stderr, "phantom %s with %zu vertices made in %.1f s\n", f.label.c_str(),
                  f.vertices,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/phantom/phantom.h"
 #include "refine/phantom/shell.h"
@@ -148,9 +149,8 @@ int main(int argc, char** argv) {
       const InitialMeshSpec ms = mesh_spec(1000);
       const Mesh m = shape == "torus" ? initial_mesh(torus, ms) : initial_mesh(e, ms);
       write_mesh(m, mesh_path);
-      std::cout << "mesh " << mesh_path << ": " << m.positions.size() << " vertices, "
-                << m.triangles.size() << " triangles, max deviation " << ms.max_deviation_mm
-                << " mm\n";
+      std::cout << "mesh " << mesh_path << ": " << m.n_vertices() << " vertices, " << m.n_faces()
+                << " triangles, max deviation " << ms.max_deviation_mm << " mm\n";
     }
     if (!inner_mesh_path.empty()) {
       if (shape != "shell") throw InvalidParameter("--inner-mesh needs --shape shell");

@@ -16,25 +16,28 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   if (!c.mesh_path.empty()) {
     in.name = c.mesh_path;
     std::optional<CoordinateSpace> tag;
-    in.mesh = read_mesh(c.mesh_path, &tag);
+    // As read, a file may not be a manifold; the repair (or --strict's check) makes sure it
+    // is before the half-edge mesh is built.
+    TriangleSoup soup = read_mesh(c.mesh_path, &tag);
     const CoordinateSpace space = c.mesh_space.value_or(tag.value_or(CoordinateSpace::LPS));
     if (c.mesh_space && tag && *tag != *c.mesh_space)
       log->warn("{}: tagged SPACE={} but read as {} (--mesh-space)", c.mesh_path, space_name(*tag),
                 space_name(space));
-    convert_space(in.mesh, space, CoordinateSpace::LPS);
+    convert_space(soup.positions, space, CoordinateSpace::LPS);
     if (space != CoordinateSpace::LPS) log->info("{}: read as RAS, converted to LPS", c.mesh_path);
     if (c.strict) {
-      if (const int dropped = remove_unreferenced_vertices(in.mesh))
+      if (const int dropped = remove_unreferenced_vertices(soup))
         log->warn("{}: ignored {} vertices that no triangle uses", c.mesh_path, dropped);
-      validate_mesh(in.mesh, c.mesh_path);
+      validate_mesh(soup, c.mesh_path);
     } else {
       RepairParams rp;
       rp.min_component_triangles = c.min_component_triangles;
-      in.repair = repair_mesh(in.mesh, rp, c.mesh_path);
+      in.repair = repair_mesh(soup, rp, c.mesh_path);
       if (in.repair.changed()) log->warn("{}: repaired: {}", c.mesh_path, in.repair.summary());
     }
-    in.beyond_capture =
-        check_mesh_inside_volume(in.mesh, volume, capture_distance_mm(c, volume), c.mesh_path);
+    in.beyond_capture = check_mesh_inside_volume(soup.positions, volume,
+                                                 capture_distance_mm(c, volume), c.mesh_path);
+    in.mesh = Mesh::from_soup(soup, c.mesh_path);
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);
@@ -80,7 +83,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
             stats.components_dropped
                 ? " (" + std::to_string(stats.components_dropped) + " smaller components dropped)"
                 : std::string(),
-            stats.coarsening_passes, in.mesh.positions.size());
+            stats.coarsening_passes, in.mesh.n_vertices());
   validate_mesh(in.mesh, in.name);  // by construction; a failure here is a bug
   return in;
 }

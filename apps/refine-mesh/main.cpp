@@ -14,6 +14,7 @@
 
 #include "input_mesh.h"
 #include "options.h"
+#include "output_arrays.h"
 #include "progress.h"
 #include "qc_index_command.h"
 #include "refine/core/atomic_file.h"
@@ -210,25 +211,7 @@ int run(const RunConfig& c) {
   MeshWriteOptions wo;
   wo.binary = c.binary_output;
   wo.space = c.output_space;
-  wo.vertex_arrays = {{"edge_strength", detector.edge_strengths(result.mesh)}};
-  // The thin-wall thickness map, NaN where no wall was fitted; left out where none was.
-  if (std::any_of(result.wall_thickness_mm.begin(), result.wall_thickness_mm.end(),
-                  [](double w) { return std::isfinite(w); }))
-    wo.vertex_arrays.push_back({"wall_thickness_mm", result.wall_thickness_mm});
-  if (result.mesh.positions.size() == mesh.positions.size()) {  // no remeshing: same vertices
-    NamedArray moved{"distance_moved", {}};
-    for (std::size_t v = 0; v < mesh.positions.size(); ++v)
-      moved.values.push_back(norm(result.mesh.positions[v] - mesh.positions[v]));
-    wo.vertex_arrays.push_back(std::move(moved));
-  }
-  NamedArray q_area{"q_area", {}}, min_angle{"min_angle_deg", {}};
-  for (const auto& t : result.mesh.triangles) {
-    const auto q = triangle_quality(result.mesh.positions[t[0]], result.mesh.positions[t[1]],
-                                    result.mesh.positions[t[2]]);
-    q_area.values.push_back(q.q_area);
-    min_angle.values.push_back(q.min_angle_deg);
-  }
-  wo.triangle_arrays = {std::move(q_area), std::move(min_angle)};
+  add_output_arrays(wo, result.mesh, mesh, detector);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;
@@ -260,8 +243,9 @@ int run(const RunConfig& c) {
     qc.threads = c.threads;
     qc.blur_sigma_mm = detector.psf_sigma_mm();
     qc.blur_estimated = detector.blur_estimate() && detector.blur_estimate()->warning.empty();
-    for (const double w : result.wall_thickness_mm)
-      if (std::isfinite(w)) qc.wall_thickness_mm.push_back(w);
+    for (const VertexHandle v : result.mesh.vertices())
+      if (std::isfinite(result.mesh.wall_thickness_mm(v)))
+        qc.wall_thickness_mm.push_back(result.mesh.wall_thickness_mm(v));
     write_qc_page(c.qc_dir, volume, mesh, result, detector, qc);
     write_qc_s = since(t_qc);
   }

@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/triangle_intersection.h"
 
@@ -99,7 +100,7 @@ class BoxGrid {
 
 }  // namespace
 
-int count_self_intersections(const Mesh& mesh) {
+int count_self_intersections(const TriangleSoup& mesh) {
   const std::size_t nt = mesh.triangles.size();
   if (nt == 0) return 0;
   std::vector<Box> boxes(nt);
@@ -122,9 +123,15 @@ int count_self_intersections(const Mesh& mesh) {
   return total;
 }
 
-CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>& target,
+int count_self_intersections(const Mesh& mesh) {
+  return count_self_intersections(mesh.to_soup());
+}
+
+CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vector<Vec3>& target,
                                             int threads, std::vector<char>* held) {
   CrossingGuardStats stats;
+  // The rounds visit every triangle's corners many times: plain arrays, taken once.
+  const TriangleSoup mesh = half_edge_mesh.to_soup();
   const std::vector<Vec3>& from = mesh.positions;
   const std::size_t nv = from.size(), nt = mesh.triangles.size();
   if (held) held->assign(nv, 0);

@@ -9,9 +9,11 @@
 // by a fraction of an edge, so a sheet would have to be thinner than that all around.
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
+
+class Mesh;
 
 struct CrossingGuardStats {
   int held_back = 0;  // vertices that moved less than proposed (or not at all)

@@ -20,7 +20,7 @@ class Extractor {
   Extractor(const Volume& v, double threshold, bool below)
       : v_(v), threshold_(threshold), below_(below) {}
 
-  Mesh run() {
+  TriangleSoup run() {
     const auto& n = v_.size();
     // Cubes from -1 to n-1 along each axis: the padding layer closes surfaces at the border.
     for (int k = -1; k < n[2]; ++k)
@@ -120,7 +120,7 @@ class Extractor {
   const Volume& v_;
   double threshold_;
   bool below_;
-  Mesh mesh_;
+  TriangleSoup mesh_;
   std::unordered_map<std::pair<std::uint64_t, std::uint64_t>, int, PairHash> index_;
 };
 
@@ -131,11 +131,11 @@ int find_root(std::vector<int>& parent, int x) {
 
 }  // namespace
 
-Mesh isosurface(const Volume& field, double threshold, bool inside_below) {
+TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below) {
   return Extractor(field, threshold, inside_below).run();
 }
 
-int keep_largest_component(Mesh& mesh) {
+int keep_largest_component(TriangleSoup& mesh) {
   const int n = static_cast<int>(mesh.positions.size());
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);

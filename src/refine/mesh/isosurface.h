@@ -5,7 +5,7 @@
 // the result is a closed, consistently oriented 2-manifold, unlike marching cubes' output,
 // whose ambiguous faces can pinch edges and vertices. Voxels beyond the grid count as
 // outside, so surfaces that reach the border are closed there.
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
@@ -13,9 +13,9 @@ namespace refine {
 // Inside: voxel value >= threshold (or <= with `inside_below`). Vertices are placed by
 // linear interpolation along the tetrahedron edges (kept 2 % away from the corners, so no
 // triangle degenerates), in world coordinates; normals face the outside.
-Mesh isosurface(const Volume& field, double threshold, bool inside_below = false);
+TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below = false);
 
 // Keeps the connected component with the most triangles; returns how many were dropped.
-int keep_largest_component(Mesh& mesh);
+int keep_largest_component(TriangleSoup& mesh);
 
 }  // namespace refine

@@ -1,19 +1,96 @@
 #pragma once
-// The mesh as every module exchanges it: an indexed triangle list in world millimetres (LPS).
-// Operators that need half-edge connectivity (edge swapping) build an OpenMesh structure from
-// it internally, which keeps OpenMesh's templates out of the other translation units.
+// The one mesh of the pipeline, from the repaired input to the written output: OpenMesh's
+// half-edge triangle mesh, its points our Vec3 (world millimetres, LPS), so that a point is
+// read without conversion and the points form one contiguous array. The per-vertex state the
+// operators share (travel since the last ED, the ED's status, the held-back flag, the fitted
+// wall thickness) lives in OpenMesh properties, which follow split, collapse and garbage
+// collection. A file as read is a TriangleSoup (triangle_soup.h): it may not be a manifold
+// until the repair has made it one, and a half-edge structure cannot hold what is not.
+#include <OpenMesh/Core/Utils/vector_traits.hh>
 #include <array>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "refine/core/vec3.h"
+#include "refine/mesh/edge_status.h"
+#include "refine/mesh/triangle_soup.h"
+
+namespace OpenMesh {
+template <>
+struct vector_traits<refine::Vec3> {
+  using vector_type = refine::Vec3;
+  using value_type = double;
+  static const size_t size_ = 3;
+  static size_t size() { return 3; }
+};
+}  // namespace OpenMesh
+
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 namespace refine {
 
-using Triangle = std::array<int, 3>;
+struct MeshTraits : OpenMesh::DefaultTraits {
+  using Point = Vec3;
+  using Normal = OpenMesh::Vec3d;
+  // Deletion (collapse, garbage collection) needs the status bits.
+  VertexAttributes(OpenMesh::Attributes::Status);
+  EdgeAttributes(OpenMesh::Attributes::Status);
+  FaceAttributes(OpenMesh::Attributes::Status);
+};
+using MeshKernel = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
+using VertexHandle = OpenMesh::VertexHandle;
+using FaceHandle = OpenMesh::FaceHandle;
+using EdgeHandle = OpenMesh::EdgeHandle;
+using HalfedgeHandle = OpenMesh::HalfedgeHandle;
 
-struct Mesh {
-  std::vector<Vec3> positions;
-  std::vector<Triangle> triangles;  // counter-clockwise seen from outside
+class Mesh : public MeshKernel {
+ public:
+  Mesh();
+
+  // The half-edge mesh of a soup that is a consistently oriented 2-manifold: vertex i and
+  // triangle f keep their numbers. Throws InvalidInput naming `source` where OpenMesh refuses
+  // a triangle (validate_mesh names the exact fault; run it first on untrusted input).
+  static Mesh from_soup(const TriangleSoup& soup, const std::string& source);
+  TriangleSoup to_soup() const;
+
+  std::size_t vertex_count() const { return n_vertices(); }
+  std::size_t triangle_count() const { return n_faces(); }
+  const Vec3& position(std::size_t v) const { return points()[v]; }
+  void set_position(std::size_t v, const Vec3& p) { point(VertexHandle(static_cast<int>(v))) = p; }
+  // All positions at once, e.g. to compare a step's start and end. A copy: const, so that
+  // assigning to it (which would change nothing) does not compile.
+  const std::vector<Vec3> positions() const { return {points(), points() + n_vertices()}; }
+  // A triangle's corners, counter-clockwise seen from outside, in OpenMesh's face-vertex
+  // order (from the soup, the soup's order).
+  Triangle triangle(FaceHandle f) const {
+    const HalfedgeHandle h = halfedge_handle(f);
+    const HalfedgeHandle n = next_halfedge_handle(h);
+    return {to_vertex_handle(h).idx(), to_vertex_handle(n).idx(), from_vertex_handle(h).idx()};
+  }
+  Triangle triangle(std::size_t f) const { return triangle(FaceHandle(static_cast<int>(f))); }
+  // Every triangle's corners, indexed by face: for loops that visit each triangle many times.
+  const std::vector<Triangle> triangles() const;
+
+  // Per-vertex state shared by the operators.
+  double& travel_mm(VertexHandle v) { return property(travel_mm_, v); }
+  double travel_mm(VertexHandle v) const { return property(travel_mm_, v); }
+  double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }
+  double wall_thickness_mm(VertexHandle v) const { return property(wall_thickness_mm_, v); }
+  EdgeStatus& edge_status(VertexHandle v) { return property(edge_status_, v); }
+  EdgeStatus edge_status(VertexHandle v) const { return property(edge_status_, v); }
+  // Moved less than an operator proposed, so that no triangles cross.
+  bool held_back(VertexHandle v) const { return property(held_back_, v) != 0; }
+  void set_held_back(VertexHandle v, bool held) { property(held_back_, v) = held; }
+  // Gives a vertex made by an operator (a split) the state of one no ED has seen.
+  void reset_vertex_state(VertexHandle v);
+  // Per vertex, in vertex order: the wall thickness (NaN where none was fitted).
+  std::vector<double> wall_thickness_per_vertex() const;
+
+ private:
+  OpenMesh::VPropHandleT<double> travel_mm_, wall_thickness_mm_;
+  OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
+  OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
 };
 
 }  // namespace refine

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/topology.h"
 
 namespace refine {
@@ -25,7 +26,7 @@ int root_of(std::vector<int>& parent, int x) {
 
 }  // namespace
 
-void validate_mesh(const Mesh& mesh, const std::string& source) {
+void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
   const int n = static_cast<int>(mesh.positions.size());
   if (mesh.triangles.size() < 4) throw InvalidInput(source + ": fewer than 4 triangles");
   for (int v = 0; v < n; ++v)
@@ -104,7 +105,7 @@ void validate_mesh(const Mesh& mesh, const std::string& source) {
   }
 }
 
-int remove_unreferenced_vertices(Mesh& mesh) {
+int remove_unreferenced_vertices(TriangleSoup& mesh) {
   std::vector<int> remap(mesh.positions.size(), -1);
   for (const auto& t : mesh.triangles)
     for (int c : t)
@@ -126,11 +127,15 @@ int remove_unreferenced_vertices(Mesh& mesh) {
   return dropped;
 }
 
-int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capture_mm,
-                             const std::string& source) {
+void validate_mesh(const Mesh& mesh, const std::string& source) {
+  validate_mesh(mesh.to_soup(), source);
+}
+
+int check_mesh_inside_volume(const std::vector<Vec3>& positions, const Volume& volume,
+                             double capture_mm, const std::string& source) {
   int inside = 0, beyond = 0;
   const Vec3 spacing = volume.spacing();
-  for (const Vec3& p : mesh.positions) {
+  for (const Vec3& p : positions) {
     const Vec3 idx = volume.world_to_index(p);
     if (volume.contains_index(idx)) {
       ++inside;
@@ -144,8 +149,8 @@ int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capt
     }
     beyond += norm(out) > capture_mm;
   }
-  if (inside == 0 && !mesh.positions.empty()) {
-    const Vec3& p = mesh.positions[0];
+  if (inside == 0 && !positions.empty()) {
+    const Vec3& p = positions[0];
     const Vec3 idx = volume.world_to_index(p);
     std::ostringstream m;
     m << source << ": no vertex lies inside the volume (vertex 0 at (" << p.x << ", " << p.y << ", "
@@ -158,18 +163,32 @@ int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capt
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh) {
   std::vector<Vec3> normals;
-  normals.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
-    normals.push_back(normalized(cross(mesh.positions[t[1]] - mesh.positions[t[0]],
-                                       mesh.positions[t[2]] - mesh.positions[t[0]])));
+  normals.reserve(mesh.n_faces());
+  for (const FaceHandle f : mesh.faces()) {
+    const Triangle t = mesh.triangle(f);
+    normals.push_back(normalized(cross(mesh.position(t[1]) - mesh.position(t[0]),
+                                       mesh.position(t[2]) - mesh.position(t[0]))));
+  }
   return normals;
 }
 
 std::vector<Vec3> vertex_normals(const Mesh& mesh) {
-  std::vector<Vec3> normal(mesh.positions.size());
-  for (const Triangle& t : mesh.triangles) {
-    const Vec3 area2 = cross(mesh.positions[t[1]] - mesh.positions[t[0]],
-                             mesh.positions[t[2]] - mesh.positions[t[0]]);
+  return vertex_normals(mesh, mesh.points());
+}
+
+std::vector<Vec3> vertex_normals(const Mesh& mesh, const Vec3* at) {
+  return vertex_normals(mesh.triangles(), at, mesh.n_vertices());
+}
+
+std::vector<Vec3> vertex_normals(const TriangleSoup& soup) {
+  return vertex_normals(soup.triangles, soup.positions.data(), soup.positions.size());
+}
+
+std::vector<Vec3> vertex_normals(const std::vector<Triangle>& triangles, const Vec3* at,
+                                 std::size_t vertices) {
+  std::vector<Vec3> normal(vertices);
+  for (const Triangle& t : triangles) {
+    const Vec3 area2 = cross(at[t[1]] - at[t[0]], at[t[2]] - at[t[0]]);
     for (int v : t) normal[v] += area2;
   }
   for (Vec3& n : normal) n = norm(n) > 0 ? normalized(n) : Vec3{};
@@ -177,16 +196,17 @@ std::vector<Vec3> vertex_normals(const Mesh& mesh) {
 }
 
 std::vector<char> folded_triangles(const Mesh& mesh, const std::vector<Vec3>& normals) {
-  const auto edges = directed_edges(mesh);
-  std::vector<char> folded(mesh.triangles.size(), 0);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const Triangle& t = mesh.triangles[f];
+  std::vector<char> folded(mesh.n_faces(), 0);
+  for (const FaceHandle f : mesh.faces()) {
+    // The edges in the corners' order (Mesh::triangle): t0->t1, t1->t2, t2->t0.
+    const HalfedgeHandle last = mesh.halfedge_handle(f);
+    const HalfedgeHandle first = mesh.next_halfedge_handle(last);
     Vec3 around;
-    for (int c = 0; c < 3; ++c) {
-      const int g = triangle_across(edges, t[c], t[(c + 1) % 3]);
-      if (g >= 0) around += normals[g];
+    for (const HalfedgeHandle h : {first, mesh.next_halfedge_handle(first), last}) {
+      const FaceHandle g = mesh.opposite_face_handle(h);
+      if (g.is_valid()) around += normals[g.idx()];
     }
-    folded[f] = dot(normals[f], around) < 0;
+    folded[f.idx()] = dot(normals[f.idx()], around) < 0;
   }
   return folded;
 }

@@ -2,30 +2,39 @@
 // Validity checks, kept apart from the operators that must preserve validity.
 #include <string>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
 
+class Mesh;
+
 // Throws InvalidInput naming `source` and the first failed check: finite coordinates, valid
 // indices, no degenerate or duplicate triangles, every edge on at most two triangles, every
 // vertex a single fan (2-manifold), consistent orientation.
+void validate_mesh(const TriangleSoup& mesh, const std::string& source);
+// The same checks on a half-edge mesh (after the operators, before writing).
 void validate_mesh(const Mesh& mesh, const std::string& source);
 
 // Drops vertices no triangle uses (renumbering the rest); returns how many were dropped.
-int remove_unreferenced_vertices(Mesh& mesh);
+int remove_unreferenced_vertices(TriangleSoup& mesh);
 
 // Objects touching the scan's border have iso-surfaces half a voxel beyond the first voxel
 // centre, and ED keeps a vertex in place whose search leaves the volume: so vertices outside
 // the sampled grid are accepted. Throws InvalidInput when no vertex lies inside the grid (a
 // mesh in the wrong place or coordinate system); returns how many lie more than
 // `capture_mm` outside it.
-int check_mesh_inside_volume(const Mesh& mesh, const Volume& volume, double capture_mm,
-                             const std::string& source);
+int check_mesh_inside_volume(const std::vector<Vec3>& positions, const Volume& volume,
+                             double capture_mm, const std::string& source);
 
 std::vector<Vec3> triangle_normals(const Mesh& mesh);
 // Area-weighted unit vertex normals (the mesh's orientation); zero where they cancel.
 std::vector<Vec3> vertex_normals(const Mesh& mesh);
+// The same with the vertices at `at` (one position per vertex) instead of where they are.
+std::vector<Vec3> vertex_normals(const Mesh& mesh, const Vec3* at);
+std::vector<Vec3> vertex_normals(const TriangleSoup& soup);
+std::vector<Vec3> vertex_normals(const std::vector<Triangle>& triangles, const Vec3* at,
+                                 std::size_t vertices);
 
 // Triangles folded over: the normal points against the mean normal of the triangles that
 // share its edges.
@@ -43,5 +52,6 @@ int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_
 // Pairs of triangles that cross (see triangles_cross: pairs sharing an edge never count;
 // pairs sharing a vertex count when they meet beyond it), uniform-grid broad phase.
 int count_self_intersections(const Mesh& mesh);
+int count_self_intersections(const TriangleSoup& mesh);
 
 }  // namespace refine

@@ -8,16 +8,19 @@
 #include <string>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_space.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
+
+class Mesh;
 
 // Reads the file; throws IoError (cannot open) or InvalidInput (malformed: which element,
 // which line or record). Structural checks (manifold, orientation) are validate_mesh's job.
 // `space_tag`, if given, receives the file's SPACE= tag (see mesh_space.h); positions are
 // returned as stored.
-Mesh read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag = nullptr);
+TriangleSoup read_mesh(const std::string& path,
+                       std::optional<CoordinateSpace>* space_tag = nullptr);
 
 // A per-vertex or per-triangle scalar array for the formats that carry them.
 struct NamedArray {
@@ -38,5 +41,7 @@ struct MeshWriteOptions {
 
 // Writes atomically (temporary file + rename); the format follows the extension.
 void write_mesh(const Mesh& mesh, const std::string& path, const MeshWriteOptions& options = {});
+void write_mesh(const TriangleSoup& mesh, const std::string& path,
+                const MeshWriteOptions& options = {});
 
 }  // namespace refine

@@ -31,9 +31,9 @@ std::string lower_extension(const std::string& path) {
   return e;
 }
 
-Mesh read_off(const std::string& path, const std::string& text) {
+TriangleSoup read_off(const std::string& path, const std::string& text) {
   const AsciiLines lines = split_lines(text);
-  Mesh mesh;
+  TriangleSoup mesh;
   if (lines.tokens.empty() || lines.tokens[0][0] != "OFF")
     bad(path, "not an OFF file (first line must be OFF)");
   std::size_t li = 1;
@@ -75,9 +75,9 @@ Mesh read_off(const std::string& path, const std::string& text) {
   return mesh;
 }
 
-Mesh read_obj(const std::string& path, const std::string& text) {
+TriangleSoup read_obj(const std::string& path, const std::string& text) {
   const AsciiLines lines = split_lines(text);
-  Mesh mesh;
+  TriangleSoup mesh;
   int split = 0;
   for (std::size_t li = 0; li < lines.tokens.size(); ++li) {
     const auto& t = lines.tokens[li];
@@ -106,7 +106,7 @@ Mesh read_obj(const std::string& path, const std::string& text) {
 // STL stores every triangle with its own corners; corners with bit-identical coordinates
 // are welded into one vertex, which is how STL writers encode shared vertices.
 struct StlWelder {
-  Mesh mesh;
+  TriangleSoup mesh;
   std::map<std::array<double, 3>, int> index;
   void add(const std::array<Vec3, 3>& corners) {
     Triangle t{};
@@ -125,7 +125,7 @@ struct StlWelder {
   }
 };
 
-Mesh read_stl(const std::string& path, const std::string& text) {
+TriangleSoup read_stl(const std::string& path, const std::string& text) {
   StlWelder weld;
   if (text.size() >= 84) {
     std::uint32_t n = 0;
@@ -171,12 +171,12 @@ Mesh read_stl(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-Mesh read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
+TriangleSoup read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
     throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
   const std::string text = read_regular_file(path);
-  Mesh mesh;
+  TriangleSoup mesh;
   if (ext == ".off") mesh = read_off(path, text);
   if (ext == ".obj") mesh = read_obj(path, text);
   if (ext == ".ply") mesh = read_ply(path, text);

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "refine/core/errors.h"
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine::mesh_read_detail {
 
@@ -14,8 +14,8 @@ namespace refine::mesh_read_detail {
 }
 
 // Adds a polygon, fan-triangulating it; indices are checked here so that none is dropped.
-inline void add_polygon(Mesh& mesh, const std::vector<long long>& poly, const std::string& path,
-                        const std::string& where, int& polygons_split) {
+inline void add_polygon(TriangleSoup& mesh, const std::vector<long long>& poly,
+                        const std::string& path, const std::string& where, int& polygons_split) {
   if (poly.size() < 3) bad(path, where + ": a face needs at least 3 vertices");
   for (long long i : poly)
     if (i < 0 || i >= static_cast<long long>(mesh.positions.size()))
@@ -81,9 +81,9 @@ inline long long to_integer(const std::string& path, int line, const std::string
 }
 
 // PLY, ASCII and binary (mesh_read_ply.cpp).
-Mesh read_ply(const std::string& path, const std::string& text);
+TriangleSoup read_ply(const std::string& path, const std::string& text);
 
 // The legacy VTK polydata reader (ASCII and binary, file versions 4.2 and 5.1).
-Mesh read_vtk_legacy(const std::string& path, const std::string& text);
+TriangleSoup read_vtk_legacy(const std::string& path, const std::string& text);
 
 }  // namespace refine::mesh_read_detail

@@ -67,7 +67,7 @@ class PlyBinaryCursor {
 
 }  // namespace
 
-Mesh read_ply(const std::string& path, const std::string& text) {
+TriangleSoup read_ply(const std::string& path, const std::string& text) {
   if (text.rfind("ply", 0) != 0) bad(path, "not a PLY file (must start with 'ply')");
   const std::size_t header_end = text.find("end_header");
   if (header_end == std::string::npos || header_end > (1u << 20))
@@ -104,7 +104,7 @@ Mesh read_ply(const std::string& path, const std::string& text) {
   }
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     bad(path, "PLY format '" + format + "' is unknown");
-  Mesh mesh;
+  TriangleSoup mesh;
   int split = 0;
   auto vertex_element = std::find_if(elements.begin(), elements.end(),
                                      [](const PlyElement& e) { return e.name == "vertex"; });

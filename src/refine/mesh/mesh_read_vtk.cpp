@@ -277,7 +277,7 @@ void skip_field(Cursor& c, const std::string& path, const std::vector<std::strin
 
 }  // namespace
 
-Mesh read_vtk_legacy(const std::string& path, const std::string& text) {
+TriangleSoup read_vtk_legacy(const std::string& path, const std::string& text) {
   Cursor c(path, text);
   const auto magic = c.line();
   if (magic.size() < 4 || magic[0] != "#" || lower(magic[1]) != "vtk")
@@ -292,7 +292,7 @@ Mesh read_vtk_legacy(const std::string& path, const std::string& text) {
   if (dataset.size() < 2 || lower(dataset[0]) != "dataset" || lower(dataset[1]) != "polydata")
     bad(path, "only DATASET POLYDATA is read (this file has " +
                   (dataset.size() > 1 ? dataset[1] : std::string("none")) + ")");
-  Mesh mesh;
+  TriangleSoup mesh;
   int split = 0, turns = 0;
   bool have_points = false;
   while (!c.at_end()) {

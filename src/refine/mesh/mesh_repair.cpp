@@ -16,7 +16,7 @@ namespace {
 
 // Zero area, as validate_mesh defines it: twice the area below 1e-12 of the longest edge
 // squared (a corner angle under about 1e-12 rad).
-bool degenerate(const Mesh& m, const Triangle& t) {
+bool degenerate(const TriangleSoup& m, const Triangle& t) {
   const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
   const double longest2 = std::max({sqrnorm(b - a), sqrnorm(c - b), sqrnorm(a - c)});
   return !(norm(cross(b - a, c - a)) > 1e-12 * longest2);
@@ -33,7 +33,7 @@ int root(std::vector<int>& parent, int x) {
 
 // Renumbers triangle corners through the union-find `parent`, drops the triangles that then
 // repeat a vertex and returns how many.
-int relabel(Mesh& m, std::vector<int>& parent) {
+int relabel(TriangleSoup& m, std::vector<int>& parent) {
   int dropped = 0;
   std::vector<Triangle> kept;
   kept.reserve(m.triangles.size());
@@ -48,7 +48,7 @@ int relabel(Mesh& m, std::vector<int>& parent) {
   return dropped;
 }
 
-int weld_coincident(Mesh& m, double tolerance, std::vector<int>& parent) {
+int weld_coincident(TriangleSoup& m, double tolerance, std::vector<int>& parent) {
   Vec3 lo = m.positions[0], hi = lo;
   for (const Vec3& p : m.positions)
     for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
@@ -90,7 +90,7 @@ int weld_coincident(Mesh& m, double tolerance, std::vector<int>& parent) {
 // A zero-area triangle has a vertex on (or near) its longest edge, or two vertices nearly
 // together: collapsing its shortest edge removes it and the sliver on its other side, and
 // moves a vertex by at most that edge. Rounds, because a collapse can leave a neighbour flat.
-int collapse_degenerates(Mesh& m, std::vector<int>& parent, int& repeated) {
+int collapse_degenerates(TriangleSoup& m, std::vector<int>& parent, int& repeated) {
   int collapsed = 0;
   for (int round = 0; round < 10; ++round) {
     bool any = false;
@@ -114,7 +114,7 @@ int collapse_degenerates(Mesh& m, std::vector<int>& parent, int& repeated) {
   return collapsed;
 }
 
-int drop_duplicates(Mesh& m) {
+int drop_duplicates(TriangleSoup& m) {
   std::vector<std::pair<Triangle, int>> keys;
   keys.reserve(m.triangles.size());
   for (std::size_t f = 0; f < m.triangles.size(); ++f) {
@@ -143,7 +143,7 @@ std::uint64_t edge_key(int a, int b) {
 // times as much on a 400k-triangle mesh).
 class EdgeFaces {
  public:
-  explicit EdgeFaces(const Mesh& m) {
+  explicit EdgeFaces(const TriangleSoup& m) {
     entries_.reserve(3 * m.triangles.size());
     for (std::size_t f = 0; f < m.triangles.size(); ++f)
       for (int c = 0; c < 3; ++c)
@@ -176,7 +176,7 @@ class EdgeFaces {
 // triangles. Every fan after the first gets a copy of the vertex: a vertex joining two cones
 // becomes two vertices, and an edge on three or more triangles comes apart into sheets (each
 // fan holds at most two of its triangles).
-int split_fans(Mesh& m) {
+int split_fans(TriangleSoup& m) {
   const EdgeFaces faces(m);
   std::vector<std::vector<int>> around(m.positions.size());
   for (std::size_t f = 0; f < m.triangles.size(); ++f)
@@ -239,7 +239,7 @@ int split_fans(Mesh& m) {
 
 // Winding number of the closed surface `faces` around p: the sum of its triangles' solid
 // angles over 4 pi (Van Oosterom and Strackee): 1 inside an outward surface, 0 outside.
-double winding_number(const Mesh& m, const std::vector<int>& faces, const Vec3& p) {
+double winding_number(const TriangleSoup& m, const std::vector<int>& faces, const Vec3& p) {
   double sum = 0;
   for (int f : faces) {
     const Triangle& t = m.triangles[f];
@@ -254,7 +254,7 @@ double winding_number(const Mesh& m, const std::vector<int>& faces, const Vec3& 
 // Closed components face away from the object: outward (positive volume) when they lie
 // inside an even number of others, inward when odd (the wall of a cavity, the inner surface
 // of a shell), which is the orientation of the solid they bound.
-void orient_closed_components(Mesh& m, const std::vector<std::vector<int>>& closed,
+void orient_closed_components(TriangleSoup& m, const std::vector<std::vector<int>>& closed,
                               RepairStats& stats) {
   const std::size_t n = closed.size();
   std::vector<double> volume6(n, 0);
@@ -307,7 +307,7 @@ void orient_closed_components(Mesh& m, const std::vector<std::vector<int>>& clos
 // Orients every component like its first triangle (breadth first across edges of two
 // triangles). Returns the component of each triangle; `closed` receives, per component,
 // whether it has no boundary.
-std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source,
+std::vector<int> orient(TriangleSoup& m, RepairStats& stats, const std::string& source,
                         std::vector<char>& closed_component) {
   const EdgeFaces faces(m);
   const std::size_t nt = m.triangles.size();
@@ -356,7 +356,7 @@ std::vector<int> orient(Mesh& m, RepairStats& stats, const std::string& source,
 }
 
 // Returns the component of each surviving triangle.
-std::vector<int> drop_small_components(Mesh& m, const std::vector<int>& component,
+std::vector<int> drop_small_components(TriangleSoup& m, const std::vector<int>& component,
                                        int min_triangles, RepairStats& stats) {
   const int n = component.empty() ? 0 : *std::max_element(component.begin(), component.end()) + 1;
   std::vector<int> size(n, 0);
@@ -378,7 +378,7 @@ std::vector<int> drop_small_components(Mesh& m, const std::vector<int>& componen
   return kept_component;
 }
 
-bool has_coincident_vertices(const Mesh& m) {
+bool has_coincident_vertices(const TriangleSoup& m) {
   std::vector<Vec3> p = m.positions;
   std::sort(p.begin(), p.end(), [](const Vec3& a, const Vec3& b) {
     return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
@@ -390,7 +390,7 @@ bool has_coincident_vertices(const Mesh& m) {
 
 // The component of every triangle and, per component, whether it is closed; for a mesh that
 // is a manifold already.
-std::vector<int> triangle_components(const Mesh& m, std::vector<char>& closed) {
+std::vector<int> triangle_components(const TriangleSoup& m, std::vector<char>& closed) {
   int count = 0;
   const std::vector<int> of_vertex = vertex_components(m, &count);
   std::vector<int> component(m.triangles.size());
@@ -432,7 +432,7 @@ std::string RepairStats::summary() const {
   return changed() ? s.str() : "nothing to repair";
 }
 
-RepairStats repair_mesh(Mesh& m, const RepairParams& params, const std::string& source) {
+RepairStats repair_mesh(TriangleSoup& m, const RepairParams& params, const std::string& source) {
   RepairStats stats;
   for (std::size_t f = 0; f < m.triangles.size(); ++f)
     for (int c : m.triangles[f])

@@ -7,7 +7,7 @@
 // components face away from the solid: outward, and into a cavity for a cavity's wall.
 #include <string>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
 
@@ -36,6 +36,6 @@ struct RepairStats {
 
 // Throws InvalidInput naming `source` for what cannot be repaired: non-finite coordinates,
 // bad indices, a non-orientable component (a Moebius strip), nothing left.
-RepairStats repair_mesh(Mesh& mesh, const RepairParams& params, const std::string& source);
+RepairStats repair_mesh(TriangleSoup& mesh, const RepairParams& params, const std::string& source);
 
 }  // namespace refine

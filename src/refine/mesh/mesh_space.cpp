@@ -43,9 +43,9 @@ std::optional<CoordinateSpace> find_space_tag(const std::string& text, const std
   return tag_in(comments);
 }
 
-void convert_space(Mesh& mesh, CoordinateSpace from, CoordinateSpace to) {
+void convert_space(std::vector<Vec3>& positions, CoordinateSpace from, CoordinateSpace to) {
   if (from == to) return;
-  for (Vec3& p : mesh.positions) p = {-p.x, -p.y, p.z};
+  for (Vec3& p : positions) p = {-p.x, -p.y, p.z};
 }
 
 }  // namespace refine

@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
 
@@ -19,6 +19,6 @@ const char* space_name(CoordinateSpace s);
 std::optional<CoordinateSpace> find_space_tag(const std::string& file_text, const std::string& ext);
 
 // Converts positions between the two spaces (no-op when equal).
-void convert_space(Mesh& mesh, CoordinateSpace from, CoordinateSpace to);
+void convert_space(std::vector<Vec3>& positions, CoordinateSpace from, CoordinateSpace to);
 
 }  // namespace refine

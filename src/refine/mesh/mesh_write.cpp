@@ -8,6 +8,7 @@
 
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/mesh_write_vtk.h"
 
@@ -22,7 +23,7 @@ void put(std::ostream& out, T v) {
   out.write(reinterpret_cast<const char*>(&v), sizeof(T));  // little-endian hosts only
 }
 
-void write_off(std::ostream& out, const Mesh& m, const char* space) {
+void write_off(std::ostream& out, const TriangleSoup& m, const char* space) {
   out.precision(kDigits);
   out << "OFF\n# refine-mesh SPACE=" << space << "\n"
       << m.positions.size() << ' ' << m.triangles.size() << " 0\n";
@@ -30,7 +31,7 @@ void write_off(std::ostream& out, const Mesh& m, const char* space) {
   for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
 }
 
-void write_obj(std::ostream& out, const Mesh& m, const char* space) {
+void write_obj(std::ostream& out, const TriangleSoup& m, const char* space) {
   out.precision(kDigits);
   out << "# refine-mesh SPACE=" << space << "\n";
   for (const auto& p : m.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
@@ -38,7 +39,8 @@ void write_obj(std::ostream& out, const Mesh& m, const char* space) {
     out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
 }
 
-void write_ply(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, const char* space) {
+void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
+               const char* space) {
   const bool binary = o.binary;
   auto properties = [&](const std::vector<NamedArray>& arrays) {
     for (const auto& a : arrays) out << "property float " << a.name << "\n";
@@ -90,7 +92,7 @@ void write_ply(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, cons
   }
 }
 
-void write_stl(std::ostream& out, const Mesh& m, bool binary, const char* space) {
+void write_stl(std::ostream& out, const TriangleSoup& m, bool binary, const char* space) {
   auto normal_of = [&](const Triangle& t) {
     return normalized(
         cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
@@ -125,7 +127,8 @@ void write_stl(std::ostream& out, const Mesh& m, bool binary, const char* space)
 
 }  // namespace
 
-void write_mesh(const Mesh& lps_mesh, const std::string& path, const MeshWriteOptions& options) {
+void write_mesh(const TriangleSoup& lps_mesh, const std::string& path,
+                const MeshWriteOptions& options) {
   std::string ext = std::filesystem::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return std::tolower(c); });
@@ -138,8 +141,8 @@ void write_mesh(const Mesh& lps_mesh, const std::string& path, const MeshWriteOp
       if (a.values.size() != (arrays == &options.vertex_arrays ? lps_mesh.positions.size()
                                                                : lps_mesh.triangles.size()))
         throw NumericalError(path + ": array " + a.name + " does not match the mesh");
-  Mesh mesh = lps_mesh;
-  convert_space(mesh, CoordinateSpace::LPS, options.space);
+  TriangleSoup mesh = lps_mesh;
+  convert_space(mesh.positions, CoordinateSpace::LPS, options.space);
   const char* space = space_name(options.space);
   write_file_atomically(path, [&](std::ostream& out) {
     if (ext == ".off") write_off(out, mesh, space);
@@ -149,6 +152,10 @@ void write_mesh(const Mesh& lps_mesh, const std::string& path, const MeshWriteOp
     if (ext == ".vtk") write_vtk_legacy(out, mesh, options, space);
     if (ext == ".vtp") write_vtk_xml(out, mesh, options, space);
   });
+}
+
+void write_mesh(const Mesh& mesh, const std::string& path, const MeshWriteOptions& options) {
+  write_mesh(mesh.to_soup(), path, options);
 }
 
 }  // namespace refine

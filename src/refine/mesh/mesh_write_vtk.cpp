@@ -51,7 +51,7 @@ void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray
 
 }  // namespace
 
-void write_vtk_legacy(std::ostream& out, const Mesh& m, const MeshWriteOptions& o,
+void write_vtk_legacy(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
                       const char* space) {
   out.precision(kDigits);
   // VTK's legacy ASCII reader cannot read NaN ("nan" ends its parse): such files are binary.
@@ -79,7 +79,8 @@ void write_vtk_legacy(std::ostream& out, const Mesh& m, const MeshWriteOptions& 
   legacy_arrays(out, "CELL_DATA", m.triangles.size(), o.triangle_arrays, binary);
 }
 
-void write_vtk_xml(std::ostream& out, const Mesh& m, const MeshWriteOptions& o, const char* space) {
+void write_vtk_xml(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
+                   const char* space) {
   out.precision(kDigits);
   out << "<?xml version=\"1.0\"?>\n"
       << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "

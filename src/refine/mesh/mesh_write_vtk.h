@@ -8,9 +8,9 @@
 
 namespace refine {
 
-void write_vtk_legacy(std::ostream& out, const Mesh& mesh, const MeshWriteOptions& options,
+void write_vtk_legacy(std::ostream& out, const TriangleSoup& mesh, const MeshWriteOptions& options,
                       const char* space);
-void write_vtk_xml(std::ostream& out, const Mesh& mesh, const MeshWriteOptions& options,
+void write_vtk_xml(std::ostream& out, const TriangleSoup& mesh, const MeshWriteOptions& options,
                    const char* space);
 
 }  // namespace refine

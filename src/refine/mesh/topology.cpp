@@ -5,7 +5,7 @@
 
 namespace refine {
 
-std::vector<EdgeRecord> edge_list(const Mesh& mesh) {
+std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh) {
   std::vector<std::uint64_t> keys;
   keys.reserve(mesh.triangles.size() * 3);
   for (const auto& t : mesh.triangles)
@@ -26,7 +26,7 @@ std::vector<EdgeRecord> edge_list(const Mesh& mesh) {
   return edges;
 }
 
-std::vector<DirectedEdge> directed_edges(const Mesh& mesh) {
+std::vector<DirectedEdge> directed_edges(const TriangleSoup& mesh) {
   std::vector<DirectedEdge> edges;
   edges.reserve(mesh.triangles.size() * 3);
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
@@ -44,7 +44,7 @@ int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to) {
   return it != edges.end() && it->key == key ? it->triangle : -1;
 }
 
-std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh) {
+std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh) {
   std::vector<std::vector<int>> nb(mesh.positions.size());
   for (const auto& e : edge_list(mesh)) {
     nb[e.a].push_back(e.b);
@@ -54,7 +54,7 @@ std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh) {
   return nb;
 }
 
-std::vector<std::vector<int>> vertex_triangles(const Mesh& mesh) {
+std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh) {
   std::vector<std::vector<int>> vt(mesh.positions.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
     for (int c : mesh.triangles[f]) vt[c].push_back(static_cast<int>(f));
@@ -68,7 +68,7 @@ int find_root(std::vector<int>& parent, int x) {
 }
 }  // namespace
 
-std::vector<int> vertex_components(const Mesh& mesh, int* count) {
+std::vector<int> vertex_components(const TriangleSoup& mesh, int* count) {
   const int n = static_cast<int>(mesh.positions.size());
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
@@ -87,7 +87,7 @@ std::vector<int> vertex_components(const Mesh& mesh, int* count) {
   return component;
 }
 
-TopologySummary summarize_topology(const Mesh& mesh) {
+TopologySummary summarize_topology(const TriangleSoup& mesh) {
   TopologySummary s;
   const int n = static_cast<int>(mesh.positions.size());
   const auto edges = edge_list(mesh);

@@ -3,9 +3,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
+
+class Mesh;
 
 // Undirected edge (a < b) with the faces on it.
 struct EdgeRecord {
@@ -14,7 +16,7 @@ struct EdgeRecord {
 };
 
 // All undirected edges, sorted by (a, b): deterministic order for every caller.
-std::vector<EdgeRecord> edge_list(const Mesh& mesh);
+std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh);
 
 // Every triangle's directed edges t[c] -> t[c+1] as (from << 32 | to, triangle), sorted by
 // key then triangle: a repeated key is an orientation conflict or a non-manifold edge, and
@@ -29,15 +31,15 @@ struct DirectedEdge {
 inline std::uint64_t directed_key(int from, int to) {
   return (std::uint64_t{static_cast<std::uint32_t>(from)} << 32) | static_cast<std::uint32_t>(to);
 }
-std::vector<DirectedEdge> directed_edges(const Mesh& mesh);
+std::vector<DirectedEdge> directed_edges(const TriangleSoup& mesh);
 // The triangle on the other side of from -> to (the one holding to -> from), or -1.
 int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to);
 
 // Neighbours of every vertex, in increasing index order.
-std::vector<std::vector<int>> vertex_neighbours(const Mesh& mesh);
+std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh);
 
 // Triangles around every vertex.
-std::vector<std::vector<int>> vertex_triangles(const Mesh& mesh);
+std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh);
 
 struct TopologySummary {
   int vertices = 0, edges = 0, triangles = 0;
@@ -48,10 +50,12 @@ struct TopologySummary {
   bool closed() const { return boundary_edges == 0; }
 };
 
+TopologySummary summarize_topology(const TriangleSoup& mesh);
 TopologySummary summarize_topology(const Mesh& mesh);
 
 // The connected component of every vertex, numbered 0.. in order of their smallest vertex;
 // `count` receives how many there are.
+std::vector<int> vertex_components(const TriangleSoup& mesh, int* count = nullptr);
 std::vector<int> vertex_components(const Mesh& mesh, int* count = nullptr);
 
 }  // namespace refine

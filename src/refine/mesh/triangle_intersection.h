@@ -2,7 +2,7 @@
 // Exact-enough predicates for "do two triangles of one mesh cross": shared by the
 // self-intersection count and the guard that keeps moves from creating crossings.
 #include "refine/core/vec3.h"
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine {
 

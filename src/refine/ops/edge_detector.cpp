@@ -8,6 +8,7 @@
 #include "refine/core/errors.h"
 #include "refine/core/parallel.h"
 #include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/wall_fit.h"
@@ -157,11 +158,13 @@ std::optional<double> ScaleSpaceEdgeDetector::refine_along_line(const Vec3& orig
 }
 
 std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
-  const std::size_t n = mesh.positions.size();
+  const std::size_t n = mesh.n_vertices();
   std::vector<Vec3> normal = vertex_normals(mesh);
   double volume6 = 0;  // six times the signed volume: negative when the normals face inward
-  for (const Triangle& t : mesh.triangles)
-    volume6 += dot(mesh.positions[t[0]], cross(mesh.positions[t[1]], mesh.positions[t[2]]));
+  for (const FaceHandle f : mesh.faces()) {
+    const Triangle t = mesh.triangle(f);
+    volume6 += dot(mesh.position(t[0]), cross(mesh.position(t[1]), mesh.position(t[2])));
+  }
   if (volume6 < 0)
     for (Vec3& x : normal) x = x * -1.0;
   if (params_.polarity != Polarity::Auto) {
@@ -186,7 +189,7 @@ std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {
   parallel_for(voters.size(), params_.threads, [&](std::size_t i) {
     const int v = voters[i];
     vote[i] =
-        dot(sampler_.sample(mesh.positions[v], sigma, 1, kCoarseTruncation).gradient, normal[v]);
+        dot(sampler_.sample(mesh.position(v), sigma, 1, kCoarseTruncation).gradient, normal[v]);
   });
   std::vector<double> sum(components, 0.0);
   for (std::size_t i = 0; i < voters.size(); ++i)
@@ -320,21 +323,21 @@ void EdgeStatusCounts::add(EdgeStatus s) {
     case EdgeStatus::ThinWall:
       ++thin_wall;
       break;
+    case EdgeStatus::NotDetected:
+      break;
   }
 }
 
-EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* normals,
-                                                std::vector<double>* strengths,
-                                                std::vector<double>* wall_thickness) const {
+EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   if (params_.psf.automatic && params_.mode == EdgeMode::Accurate && !blur_estimate_)
     throw std::logic_error("ScaleSpaceEdgeDetector: --psf auto needs estimate_blur() first");
-  const std::size_t n = mesh.positions.size();
+  const std::size_t n = mesh.n_vertices();
   std::vector<EdgeLocation> found(n);
   const std::vector<Vec3> bright =
       params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
   std::vector<std::shared_ptr<const WallProfile>> walls(n);
   parallel_for(n, params_.threads, [&](std::size_t v) {
-    found[v] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[v]);
+    found[v] = locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[v]);
   });
   EdgeDetectorStats stats;
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
@@ -342,15 +345,15 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   stats.wall_candidates = placed.candidates;
   if (placed.density) stats.wall_density = placed.density->density;
   stats.noise_sd = walls_.noise_sd();
-  if (wall_thickness) wall_thickness->assign(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> wall_thickness(n, std::numeric_limits<double>::quiet_NaN());
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const auto& w = placed.at[v];
     if (!w) return;
     EdgeLocation at{w->position, {}, 0, EdgeStatus::ThinWall};
-    const double moved = norm(at.position - mesh.positions[v]);
+    const Vec3& from = mesh.position(v);
+    const double moved = norm(at.position - from);
     if (moved > params_.max_distance_mm) {  // the region of capture bounds every move
-      at.position =
-          mesh.positions[v] + (at.position - mesh.positions[v]) * (params_.max_distance_mm / moved);
+      at.position = from + (at.position - from) * (params_.max_distance_mm / moved);
       at.status = EdgeStatus::CaptureLimit;
     }
     const ScaleSpaceJet j = sampler_.sample(at.position, final_sigma_, 1);
@@ -358,7 +361,7 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
     at.normal = normalized(j.gradient);
     at.strength = norm(j.gradient);
     found[v] = at;
-    if (wall_thickness) (*wall_thickness)[v] = w->thickness_mm;
+    wall_thickness[v] = w->thickness_mm;
   });
   stats.vertices = static_cast<int>(n);
   std::vector<Vec3> target(n);
@@ -366,39 +369,39 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh, std::vector<Vec3>* n
   std::vector<char> held;
   if (params_.prevent_crossings)
     stats.held_back = hold_back_crossing_moves(mesh, target, params_.threads, &held).held_back;
-  if (normals) normals->assign(n, Vec3{});
-  if (strengths) strengths->assign(n, 0.0);
   double sum = 0;
   for (std::size_t v = 0; v < n; ++v) {
     stats.status.add(found[v].status);
-    const double d = norm(target[v] - mesh.positions[v]);
+    const double d = norm(target[v] - mesh.position(v));
     sum += d;
     stats.max_move_mm = std::max(stats.max_move_mm, d);
-    mesh.positions[v] = target[v];
-    const bool on_edge = held.empty() || !held[v];
-    if (normals && on_edge) (*normals)[v] = found[v].normal;
-    if (strengths && on_edge) (*strengths)[v] = found[v].strength;
+    mesh.set_position(v, target[v]);
+    const VertexHandle h(static_cast<int>(v));
+    mesh.edge_status(h) = found[v].status;
+    mesh.set_held_back(h, !held.empty() && held[v]);
+    mesh.wall_thickness_mm(h) = wall_thickness[v];
+    mesh.travel_mm(h) = 0;
   }
   stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
   return stats;
 }
 
 std::vector<double> ScaleSpaceEdgeDetector::edge_strengths(const Mesh& mesh) const {
-  std::vector<double> g(mesh.positions.size(), 0.0);
+  std::vector<double> g(mesh.n_vertices(), 0.0);
   parallel_for(g.size(), params_.threads, [&](std::size_t v) {
-    g[v] = norm(sampler_.sample(mesh.positions[v], final_sigma_, 1).gradient);
+    g[v] = norm(sampler_.sample(mesh.position(v), final_sigma_, 1).gradient);
   });
   return g;
 }
 
 double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh,
                                                   std::size_t max_triangles) const {
-  const std::size_t total = mesh.triangles.size();
+  const std::size_t total = mesh.n_faces();
   const std::size_t n = max_triangles && total > max_triangles ? max_triangles : total;
   std::vector<double> d(n, 0.0);
   parallel_for(n, params_.threads, [&](std::size_t i) {
-    const Triangle& t = mesh.triangles[i * total / n];
-    const Vec3 c = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
+    const Triangle t = mesh.triangle(i * total / n);
+    const Vec3 c = (mesh.position(t[0]) + mesh.position(t[1]) + mesh.position(t[2])) / 3.0;
     const EdgeLocation e = locate(c, final_sigma_);
     d[i] = norm(e.position - c);
   });

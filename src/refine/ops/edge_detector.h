@@ -22,7 +22,8 @@
 #include <optional>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/edge_status.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/ops/blur_estimator.h"
 #include "refine/ops/point_spread.h"
 #include "refine/ops/wall_probe.h"
@@ -30,6 +31,8 @@
 #include "refine/volume/volume.h"
 
 namespace refine {
+
+class Mesh;
 
 enum class EdgeMode { Paper, Accurate };
 
@@ -65,18 +68,6 @@ struct EdgeDetectorParams {
   bool prevent_crossings = true;
   int threads = 0;  // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
-};
-
-// What ED did with a vertex. Found and Crowded move it onto the edge; the others leave it at
-// the best position the search could justify (its start, or the coarse maximum).
-enum class EdgeStatus {
-  Found,
-  Crowded,       // found next to another edge (thin wall): localised again at one voxel length
-  Flat,          // no grey-value gradient at the start: left where it was
-  Outside,       // the start or the search left the volume: left where it was
-  Unbracketed,   // no gradient maximum inside the final window: kept at the coarse maximum
-  CaptureLimit,  // the edge lies beyond D along the line: moved to D towards it, no further
-  ThinWall,      // a thin wall's two edges fitted together (wall_fit.h): on its own fitted edge
 };
 
 struct EdgeLocation {
@@ -133,12 +124,10 @@ class ScaleSpaceEdgeDetector {
   // The PSF in use (mm per grid axis): the given one, or the estimate.
   const Vec3& psf_sigma_mm() const { return psf_sigma_mm_; }
 
-  // The ED operator: moves every vertex onto the edge. `normals`, if given, receives each
-  // vertex's edge normal (zero for vertices left in place); `wall_thickness` the fitted
-  // thickness (mm) of thin walls, NaN where none was fitted.
-  EdgeDetectorStats apply(Mesh& mesh, std::vector<Vec3>* normals = nullptr,
-                          std::vector<double>* strengths = nullptr,
-                          std::vector<double>* wall_thickness = nullptr) const;
+  // The ED operator: moves every vertex onto the edge, and records in the mesh each vertex's
+  // status, whether the crossing guard held it back, and the fitted thickness (mm) of a thin
+  // wall (NaN where none was fitted); its travel starts again from zero.
+  EdgeDetectorStats apply(Mesh& mesh) const;
 
   // |grad L| (intensity per mm) at the final scale at every vertex, as it is.
   std::vector<double> edge_strengths(const Mesh& mesh) const;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/mesh.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/ops/wall_fit.h"
 
@@ -21,7 +22,7 @@ constexpr double kMaxWallPsfVoxels = 2.0;
 
 const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
   use_psf({});
-  const std::size_t n = mesh.positions.size();
+  const std::size_t n = mesh.n_vertices();
   const std::size_t k = std::min(n, kBlurSampleVertices);
   std::vector<std::size_t> subset(k);
   for (std::size_t i = 0; i < k; ++i) subset[i] = i * n / k;
@@ -31,7 +32,7 @@ const BlurEstimate& ScaleSpaceEdgeDetector::estimate_blur(const Mesh& mesh) {
   std::vector<std::shared_ptr<const WallProfile>> walls(k);
   parallel_for(k, params_.threads, [&](std::size_t i) {
     const std::size_t v = subset[i];
-    found[i] = locate(mesh.positions[v], params_.max_distance_mm, bright[v], &walls[i]);
+    found[i] = locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[i]);
   });
   std::vector<Vec3> edges;
   for (const EdgeLocation& e : found)

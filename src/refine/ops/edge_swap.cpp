@@ -1,18 +1,13 @@
-// One of the two translation units that build an OpenMesh half-edge structure.
 #include "refine/ops/edge_swap.h"
 
 #include <cmath>
 #include <memory>
 
 #include "refine/mesh/crossing_guard.h"
-#include "refine/mesh/topology.h"
-#include "refine/ops/halfedge_mesh.h"
+#include "refine/mesh/mesh.h"
 
 namespace refine {
 namespace {
-
-using halfedge::HalfEdgeMesh;
-using halfedge::to_vec;
 
 Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
   return normalized(cross(b - a, c - a));
@@ -22,13 +17,13 @@ Vec3 face_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
 // valence() walks the one-ring, and the sweep asks for eight of them per edge.
 struct ValenceCache {
   std::vector<int> valence, ideal;
-  explicit ValenceCache(const HalfEdgeMesh& m) {
+  explicit ValenceCache(const Mesh& m) {
     for (auto v : m.vertices()) {
       valence.push_back(static_cast<int>(m.valence(v)));
       ideal.push_back(m.is_boundary(v) ? 4 : 6);
     }
   }
-  long long term(HalfEdgeMesh::VertexHandle v, int delta) const {
+  long long term(VertexHandle v, int delta) const {
     const long long d = valence[v.idx()] + delta - ideal[v.idx()];
     return d * d;
   }
@@ -43,10 +38,10 @@ struct ValenceCache {
 };
 
 struct Quad {
-  HalfEdgeMesh::VertexHandle a, b, c, d;  // edge a-b; c opposite in a's face, d in b's face
+  VertexHandle a, b, c, d;  // edge a-b; c opposite in a's face, d in b's face
 };
 
-Quad quad_of(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
+Quad quad_of(const Mesh& m, EdgeHandle e) {
   const auto h0 = m.halfedge_handle(e, 0), h1 = m.halfedge_handle(e, 1);
   return {m.from_vertex_handle(h0), m.to_vertex_handle(h0),
           m.to_vertex_handle(m.next_halfedge_handle(h0)),
@@ -55,9 +50,8 @@ Quad quad_of(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
 
 // Geometric legality: the two new triangles keep a positive area and neither turns by more
 // than the allowed angle from the two old triangles (no fold-over across a crease).
-bool swap_keeps_geometry(const HalfEdgeMesh& m, const Quad& q, double min_cos) {
-  const Vec3 a = to_vec(m.point(q.a)), b = to_vec(m.point(q.b)), c = to_vec(m.point(q.c)),
-             d = to_vec(m.point(q.d));
+bool swap_keeps_geometry(const Mesh& m, const Quad& q, double min_cos) {
+  const Vec3 &a = m.point(q.a), &b = m.point(q.b), &c = m.point(q.c), &d = m.point(q.d);
   // Old faces (a, b, c) and (b, a, d); new faces (c, d, b)... oriented as OpenMesh flips:
   const Vec3 n_old1 = face_normal(a, b, c), n_old2 = face_normal(b, a, d);
   const Vec3 n_new1 = face_normal(c, a, d), n_new2 = face_normal(d, b, c);
@@ -73,34 +67,16 @@ bool swap_keeps_geometry(const HalfEdgeMesh& m, const Quad& q, double min_cos) {
 }  // namespace
 
 long long total_relaxation_index(const Mesh& mesh) {
-  std::vector<int> valence(mesh.positions.size(), 0);
-  std::vector<char> boundary(mesh.positions.size(), 0);
-  for (const auto& e : edge_list(mesh)) {
-    ++valence[e.a], ++valence[e.b];
-    if (e.face_count == 1) boundary[e.a] = boundary[e.b] = 1;
-  }
-  long long r = 0;
-  for (std::size_t v = 0; v < valence.size(); ++v) {
-    const long long d = valence[v] - (boundary[v] ? 4 : 6);
-    r += d * d;
-  }
-  return r;
+  return ValenceCache(mesh).total();
 }
 
-EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
+EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
   EdgeSwapStats stats;
-  HalfEdgeMesh m = halfedge::build(mesh, "edge swap");
   ValenceCache vc(m);
   // Faces keep their handles through flips, so the index can follow them by number.
   std::unique_ptr<TriangleIndex> index;
   if (params.prevent_crossings)
-    index = std::make_unique<TriangleIndex>(mesh.positions, mesh.triangles);
-  auto corners = [&](HalfEdgeMesh::FaceHandle f) {
-    Triangle t{};
-    int k = 0;
-    for (auto v : m.fv_range(f)) t[k++] = v.idx();
-    return t;
-  };
+    index = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
   stats.relaxation_before = vc.total();
   const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
   for (int pass = 0; pass < params.max_passes; ++pass) {
@@ -131,7 +107,7 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
       if (index) {
         for (auto f :
              {m.face_handle(m.halfedge_handle(e, 0)), m.face_handle(m.halfedge_handle(e, 1))})
-          index->replace(f.idx(), corners(f));
+          index->replace(f.idx(), m.triangle(f));
       }
       --vc.valence[q.a.idx()], --vc.valence[q.b.idx()];
       ++vc.valence[q.c.idx()], ++vc.valence[q.d.idx()];
@@ -141,7 +117,6 @@ EdgeSwapStats swap_edges(Mesh& mesh, const EdgeSwapParams& params) {
     stats.passes = pass + 1;
     if (swapped == 0) break;
   }
-  halfedge::extract(m, mesh);
   stats.relaxation_after = vc.total();
   return stats;
 }

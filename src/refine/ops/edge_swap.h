@@ -4,9 +4,10 @@
 // R = sum (d_k - ideal_k)^2, and the edge is swapped when that lowers R. The ideal valence is
 // 6 inside and 4 on the boundary of an open mesh (a regular triangulation's boundary
 // vertex). The legality check is kept apart from the swap (OpenMesh's is_flip_ok pattern).
-#include "refine/mesh/mesh.h"
 
 namespace refine {
+
+class Mesh;
 
 struct EdgeSwapParams {
   int max_passes = 20;  // full sweeps over the edges; stops early when a sweep swaps nothing

@@ -1,39 +1,35 @@
-// One of the two translation units that build an OpenMesh half-edge structure.
 #include "refine/ops/remesh.h"
 
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
+#include "refine/core/errors.h"
 #include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
-#include "refine/mesh/topology.h"
-#include "refine/ops/halfedge_mesh.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
 namespace {
 
-using halfedge::HalfEdgeMesh;
-using halfedge::to_point;
-using halfedge::to_vec;
-using VH = HalfEdgeMesh::VertexHandle;
-using HH = HalfEdgeMesh::HalfedgeHandle;
+using VH = VertexHandle;
+using HH = HalfedgeHandle;
 
-double edge_length(const HalfEdgeMesh& m, HalfEdgeMesh::EdgeHandle e) {
+double edge_length(const Mesh& m, EdgeHandle e) {
   const HH h = m.halfedge_handle(e, 0);
-  return norm(to_vec(m.point(m.to_vertex_handle(h))) - to_vec(m.point(m.from_vertex_handle(h))));
+  return norm(m.point(m.to_vertex_handle(h)) - m.point(m.from_vertex_handle(h)));
 }
 
 // Per-vertex target edge lengths (a vertex property); an edge's target is its ends' smaller.
 using TargetProperty = OpenMesh::VPropHandleT<double>;
 
-double edge_target(const HalfEdgeMesh& m, TargetProperty target, HH h) {
+double edge_target(const Mesh& m, TargetProperty target, HH h) {
   return std::min(m.property(target, m.from_vertex_handle(h)),
                   m.property(target, m.to_vertex_handle(h)));
 }
 
-int split_long_edges(HalfEdgeMesh& m, TargetProperty target) {
+int split_long_edges(Mesh& m, TargetProperty target) {
   int splits = 0;
   // Edges added by a split are not revisited in this sweep; they are below the threshold
   // unless the original was over twice as long, which the next pass handles.
@@ -43,9 +39,9 @@ int split_long_edges(HalfEdgeMesh& m, TargetProperty target) {
     const HH h = m.halfedge_handle(e, 0);
     const double t = edge_target(m, target, h);
     if (m.status(e).deleted() || edge_length(m, e) <= 4.0 / 3.0 * t) continue;
-    const Vec3 mid =
-        (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
-    const VH v = m.split(e, to_point(mid));
+    const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
+    const VH v = m.split(e, mid);
+    m.reset_vertex_state(v);
     m.property(target, v) = t;
     ++splits;
   }
@@ -54,7 +50,7 @@ int split_long_edges(HalfEdgeMesh& m, TargetProperty target) {
 
 // Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
 // around the two vertices sound?
-bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, double high,
+bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target, double high,
                              const RemeshParams& p) {
   const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
   const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
@@ -63,13 +59,13 @@ bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, do
   for (const VH v : {from, to}) {
     // New edges from the merged vertex: not longer than the split threshold.
     for (const VH w : m.vv_range(v))
-      if (w != from && w != to && norm(to_vec(m.point(w)) - target) > high) return false;
+      if (w != from && w != to && norm(m.point(w) - target) > high) return false;
     for (const auto f : m.vf_range(v)) {
       if (f == f_left || f == f_right) continue;
       Vec3 before[3], after[3];
       int k = 0;
       for (const VH c : m.fv_range(f)) {
-        before[k] = to_vec(m.point(c));
+        before[k] = m.point(c);
         after[k] = c == from || c == to ? target : before[k];
         ++k;
       }
@@ -85,22 +81,15 @@ bool collapse_keeps_geometry(const HalfEdgeMesh& m, HH h, const Vec3& target, do
     if (!f.is_valid()) continue;
     Vec3 c[3];
     int k = 0;
-    for (const VH v : m.fv_range(f)) c[k++] = to_vec(m.point(v));
+    for (const VH v : m.fv_range(f)) c[k++] = m.point(v);
     worst_before = std::min(worst_before, triangle_quality(c[0], c[1], c[2]).q_area);
   }
   return worst_after >= std::min(p.min_q_area, worst_before);
 }
 
-Triangle corners(const HalfEdgeMesh& m, HalfEdgeMesh::FaceHandle f) {
-  Triangle t{};
-  int k = 0;
-  for (auto v : m.fv_range(f)) t[k++] = v.idx();
-  return t;
-}
-
 // Would the triangles around the merged vertex, at `mid`, cross the rest of the mesh (a
 // nearby sheet, a fold)? On a refusal the index is left as it was.
-bool collapse_crosses(const HalfEdgeMesh& m, HH h, const Vec3& mid, TriangleIndex& index) {
+bool collapse_crosses(const Mesh& m, HH h, const Vec3& mid, TriangleIndex& index) {
   const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
   std::vector<int> around;
   for (const VH v : {from, to})
@@ -113,7 +102,7 @@ bool collapse_crosses(const HalfEdgeMesh& m, HH h, const Vec3& mid, TriangleInde
   for (const VH v : {from, to})
     for (const auto f : m.vf_range(v)) {
       if (f == f_left || f == f_right) continue;
-      Triangle t = corners(m, f);
+      Triangle t = m.triangle(f);
       for (int& c : t)
         if (c == from.idx()) c = to.idx();
       after.push_back(t);
@@ -124,16 +113,12 @@ bool collapse_crosses(const HalfEdgeMesh& m, HH h, const Vec3& mid, TriangleInde
   return crosses;
 }
 
-int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshParams& p,
+int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
                          int* refused_crossing) {
   int collapses = 0;
   std::unique_ptr<TriangleIndex> index;
   if (p.prevent_crossings) {
-    std::vector<Vec3> positions;
-    for (auto v : m.vertices()) positions.push_back(to_vec(m.point(v)));
-    std::vector<Triangle> faces;
-    for (auto f : m.faces()) faces.push_back(corners(m, f));
-    index = std::make_unique<TriangleIndex>(std::move(positions), std::move(faces));
+    index = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
   }
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
@@ -144,8 +129,7 @@ int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshPar
     if (edge_length(m, e) >= 4.0 / 5.0 * t) continue;
     const double high = 4.0 / 3.0 * t;
     if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
-    const Vec3 mid =
-        (to_vec(m.point(m.from_vertex_handle(h))) + to_vec(m.point(m.to_vertex_handle(h)))) * 0.5;
+    const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
     if (!m.is_collapse_ok(h)) {
       h = m.opposite_halfedge_handle(h);
       if (!m.is_collapse_ok(h)) continue;
@@ -157,7 +141,7 @@ int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshPar
     }
     const VH kept = m.to_vertex_handle(h);
     const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
-    m.set_point(kept, to_point(mid));
+    m.set_point(kept, mid);
     m.property(target, kept) = t;
     m.collapse(h);
     ++collapses;
@@ -165,7 +149,7 @@ int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshPar
       for (const auto f : {f_left, f_right})
         if (f.is_valid()) index->remove(f.idx());
       index->move_vertex(kept.idx(), mid);
-      for (const auto f : m.vf_range(kept)) index->replace(f.idx(), corners(m, f));
+      for (const auto f : m.vf_range(kept)) index->replace(f.idx(), m.triangle(f));
     }
   }
   return collapses;
@@ -174,19 +158,26 @@ int collapse_short_edges(HalfEdgeMesh& m, TargetProperty target, const RemeshPar
 }  // namespace
 
 double mean_edge_length(const Mesh& mesh) {
-  const auto edges = edge_list(mesh);
   double sum = 0;
-  for (const auto& e : edges) sum += norm(mesh.positions[e.b] - mesh.positions[e.a]);
-  return edges.empty() ? 0 : sum / static_cast<double>(edges.size());
+  for (const EdgeHandle e : mesh.edges()) sum += edge_length(mesh, e);
+  return mesh.n_edges() ? sum / static_cast<double>(mesh.n_edges()) : 0;
 }
 
 std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& params) {
   const std::vector<Vec3> normal = vertex_normals(mesh);
-  std::vector<double> target(mesh.positions.size(), params.target_edge_mm);
+  std::vector<double> target(mesh.n_vertices(), params.target_edge_mm);
   const double floor_mm = 0.25 * params.target_edge_mm;
-  const auto edges = edge_list(mesh);
+  struct Ends {
+    int a, b;
+  };
+  std::vector<Ends> edges;
+  edges.reserve(mesh.n_edges());
+  for (const EdgeHandle e : mesh.edges()) {
+    const HH h = mesh.halfedge_handle(e, 0);
+    edges.push_back({mesh.from_vertex_handle(h).idx(), mesh.to_vertex_handle(h).idx()});
+  }
   for (const auto& e : edges) {
-    const Vec3 d = mesh.positions[e.b] - mesh.positions[e.a];
+    const Vec3 d = mesh.position(e.b) - mesh.position(e.a);
     const double l2 = dot(d, d);
     if (!(l2 > 0)) continue;
     // Normal curvature along the edge: how fast the normal turns per unit length.
@@ -202,7 +193,7 @@ std::vector<double> adaptive_edge_targets(const Mesh& mesh, const RemeshParams& 
   for (int pass = 0; pass < 50; ++pass) {
     bool changed = false;
     for (const auto& e : edges) {
-      const double l = norm(mesh.positions[e.b] - mesh.positions[e.a]);
+      const double l = norm(mesh.position(e.b) - mesh.position(e.a));
       for (const auto& [from, to] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
         const double bound = target[from] + 0.25 * l;
         if (target[to] > bound * (1 + 1e-12)) {
@@ -220,23 +211,19 @@ RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
   if (!(params.target_edge_mm > 0) || !std::isfinite(params.target_edge_mm))
     throw InvalidParameter("remeshing needs a target edge length > 0");
   RemeshStats s;
-  s.vertices_before = static_cast<int>(mesh.positions.size());
-  HalfEdgeMesh m = halfedge::build(mesh, "remeshing");
-  m.request_vertex_status();
-  m.request_edge_status();
-  m.request_face_status();
+  s.vertices_before = static_cast<int>(mesh.n_vertices());
+  Mesh& m = mesh;
   TargetProperty target;
   m.add_property(target);
   const std::vector<double> targets =
-      params.max_deviation_mm > 0
-          ? adaptive_edge_targets(mesh, params)
-          : std::vector<double>(mesh.positions.size(), params.target_edge_mm);
+      params.max_deviation_mm > 0 ? adaptive_edge_targets(mesh, params)
+                                  : std::vector<double>(mesh.n_vertices(), params.target_edge_mm);
   for (auto v : m.vertices()) m.property(target, v) = targets[v.idx()];
   s.splits = split_long_edges(m, target);
   s.collapses = collapse_short_edges(m, target, params, &s.refused_crossing);
   m.garbage_collection();
-  halfedge::extract(m, mesh);
-  s.vertices_after = static_cast<int>(mesh.positions.size());
+  m.remove_property(target);
+  s.vertices_after = static_cast<int>(mesh.n_vertices());
   return s;
 }
 

@@ -11,9 +11,9 @@
 // than `min_q_area` or than the worst triangle it replaces.
 #include <vector>
 
-#include "refine/mesh/mesh.h"
-
 namespace refine {
+
+class Mesh;
 
 struct RemeshParams {
   double target_edge_mm = 0;  // required, > 0

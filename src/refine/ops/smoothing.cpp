@@ -4,34 +4,34 @@
 
 #include "refine/core/parallel.h"
 #include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
-#include "refine/mesh/topology.h"
 
 namespace refine {
 
 std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params) {
-  const auto edges = edge_list(mesh);
-  std::vector<char> on_boundary(mesh.positions.size(), 0);
-  for (const auto& e : edges)
-    if (e.face_count == 1) on_boundary[e.a] = on_boundary[e.b] = 1;
-  std::vector<std::vector<int>> nb(mesh.positions.size());
-  for (const auto& e : edges) nb[e.a].push_back(e.b), nb[e.b].push_back(e.a);
   const std::vector<Vec3> normal =
       params.kind == SmoothingKind::Tangential ? vertex_normals(mesh) : std::vector<Vec3>{};
-  std::vector<Vec3> target(mesh.positions.size());
-  parallel_for(mesh.positions.size(), params.threads, [&](std::size_t v) {
-    const Vec3& p = mesh.positions[v];
-    if (on_boundary[v] || nb[v].empty()) {
-      target[v] = p;
+  std::vector<Vec3> target(mesh.n_vertices());
+  parallel_for(mesh.n_vertices(), params.threads, [&](std::size_t i) {
+    const VertexHandle v(static_cast<int>(i));
+    const Vec3& p = mesh.point(v);
+    if (mesh.is_boundary(v)) {  // also an isolated vertex
+      target[i] = p;
       return;
     }
+    // The neighbours in index order: a fixed summation order, whatever the one-ring's start.
+    thread_local std::vector<int> ring;
+    ring.clear();
+    for (const VertexHandle w : mesh.vv_range(v)) ring.push_back(w.idx());
+    std::sort(ring.begin(), ring.end());
     Vec3 mean;
-    for (int w : nb[v]) mean += mesh.positions[w];
-    mean = mean / static_cast<double>(nb[v].size());
-    target[v] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
+    for (int w : ring) mean += mesh.position(w);
+    mean = mean / static_cast<double>(ring.size());
+    target[i] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
     if (params.kind == SmoothingKind::Tangential) {
-      const Vec3 move = target[v] - p;
-      target[v] = p + move - normal[v] * dot(move, normal[v]);
+      const Vec3 move = target[i] - p;
+      target[i] = p + move - normal[i] * dot(move, normal[i]);
     }
   });
   return target;
@@ -48,13 +48,13 @@ SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<dou
     // still flip. Halve the moves of the corners of any triangle that would, until none does.
     for (int round = 0; round < 20; ++round) {
       bool any = false;
-      for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+      for (std::size_t f = 0; f < mesh.n_faces(); ++f) {
         if (folded[f]) continue;
-        const Triangle& t = mesh.triangles[f];
+        const Triangle t = mesh.triangle(f);
         const Vec3 n = cross(target[t[1]] - target[t[0]], target[t[2]] - target[t[0]]);
         if (dot(n, before[f]) > 0) continue;
         any = true;
-        for (int c : t) target[c] = (target[c] + mesh.positions[c]) * 0.5;
+        for (int c : t) target[c] = (target[c] + mesh.position(c)) * 0.5;
       }
       if (!any) break;
     }
@@ -64,11 +64,11 @@ SmoothingStats smooth(Mesh& mesh, const SmoothingParams& params, std::vector<dou
     s.held_back = hold_back_crossing_moves(mesh, target, params.threads).held_back;
   double sum = 0;
   for (std::size_t v = 0; v < target.size(); ++v) {
-    const double d = norm(target[v] - mesh.positions[v]);
+    const double d = norm(target[v] - mesh.position(v));
     sum += d;
     s.max_move_mm = std::max(s.max_move_mm, d);
     if (travel) (*travel)[v] += d;
-    mesh.positions[v] = target[v];
+    mesh.set_position(v, target[v]);
   }
   s.mean_move_mm = target.empty() ? 0 : sum / static_cast<double>(target.size());
   s.inverted = count_inverted_triangles(mesh, before, folded);

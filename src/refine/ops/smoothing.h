@@ -3,9 +3,11 @@
 // old ones, then applied. Boundary vertices of an open mesh stay fixed.
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/core/vec3.h"
 
 namespace refine {
+
+class Mesh;
 
 enum class SmoothingKind {
   Laplacian,  // S_L: v' = mean of the neighbours. Shrinks, can invert triangles.

@@ -12,7 +12,7 @@ double Rng::normal() {
   return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
 }
 
-void random_convex_flips(Mesh& m, double fraction, Rng& rng) {
+void random_convex_flips(TriangleSoup& m, double fraction, Rng& rng) {
   std::map<std::pair<int, int>, int> face_of;  // directed edge -> face
   auto add_edges = [&](int face) {
     for (int q = 0; q < 3; ++q)

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <random>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 
 namespace refine::phantom_detail {
 
@@ -22,6 +22,6 @@ class Rng {
 // About `fraction` * 1.5 flips per triangle, each only of a convex quad (the new triangles
 // face the way the old ones did) and never below valence 4, so the mesh stays an embedded
 // manifold while a regular mesh's valence-6 vertices become 4..8 as on hand-made meshes.
-void random_convex_flips(Mesh& m, double fraction, Rng& rng);
+void random_convex_flips(TriangleSoup& m, double fraction, Rng& rng);
 
 }  // namespace refine::phantom_detail

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/phantom/mesh_spoiling.h"
 #include "refine/phantom/row_coverage.h"
@@ -201,7 +202,7 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     throw InvalidParameter("initial mesh subdivisions must be 0..8");
   // Icosahedron, then 1-to-4 subdivision on the unit sphere.
   const double t = (1 + std::sqrt(5.0)) / 2;
-  Mesh m;
+  TriangleSoup m;
   m.positions = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
                  {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : m.positions) p = normalized(p);
@@ -243,7 +244,7 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     u = normalized(u + a * r1 + b * r2);
   }
   for (int round = 0; round < 10; ++round) {
-    const auto folded = folded_triangles(m);
+    const auto folded = folded_triangles(Mesh::from_soup(m, "the sphere phantom's mesh"));
     bool any = false;
     for (std::size_t f = 0; f < folded.size(); ++f) {
       // On the unit sphere a triangle facing inward is folded, whatever its neighbours do.
@@ -267,7 +268,7 @@ Mesh initial_mesh(const Ellipsoid& e, const InitialMeshSpec& spec) {
     const Vec3 moved = local + normal_local * (f * spec.max_deviation_mm);
     u = e.centre + mul(e.rotation, moved);
   }
-  return m;
+  return Mesh::from_soup(m, "the sphere phantom's mesh");
 }
 
 }  // namespace refine

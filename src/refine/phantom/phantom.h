@@ -7,10 +7,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
+
+class Mesh;
 
 struct Ellipsoid {
   Vec3 centre;              // world mm

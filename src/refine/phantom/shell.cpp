@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 
 namespace refine {
 
@@ -40,9 +41,9 @@ double CtShell::inner_error(const Vec3& p) const {
 }
 
 Mesh cavity_initial_mesh(const CtShell& shell, const InitialMeshSpec& spec) {
-  Mesh m = initial_mesh(shell.inner(), spec);
+  TriangleSoup m = initial_mesh(shell.inner(), spec).to_soup();
   for (Triangle& t : m.triangles) std::swap(t[1], t[2]);
-  return m;
+  return Mesh::from_soup(m, "the shell phantom's cavity mesh");
 }
 
 }  // namespace refine

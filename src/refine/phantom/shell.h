@@ -1,10 +1,11 @@
 #pragma once
 // A CT-like spherical shell, the cortical bone of issue 12: outside, a wall (bone) and a
 // cavity (marrow) of their own intensities, with the analytic distances to both surfaces.
-#include "refine/mesh/mesh.h"
 #include "refine/phantom/phantom.h"
 
 namespace refine {
+
+class Mesh;
 
 struct CtShell {
   Vec3 centre;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/phantom/mesh_spoiling.h"
 #include "refine/phantom/row_coverage.h"
@@ -84,7 +85,7 @@ Mesh initial_mesh(const Torus& t, const InitialMeshSpec& spec) {
     throw InvalidParameter("initial torus mesh: D must be smaller than the tube radius");
   const int nv = 6 << (spec.subdivisions - 1);  // around the tube
   const int nu = std::max(3, static_cast<int>(std::lround(nv * t.major_radius / t.minor_radius)));
-  Mesh m;
+  TriangleSoup m;
   std::vector<std::pair<double, double>> uv;
   for (int i = 0; i < nu; ++i)
     for (int j = 0; j < nv; ++j) uv.emplace_back(2 * M_PI * i / nu, 2 * M_PI * j / nv);
@@ -116,7 +117,7 @@ Mesh initial_mesh(const Torus& t, const InitialMeshSpec& spec) {
   }
   for (int round = 0; round < 10; ++round) {
     for (std::size_t i = 0; i < uv.size(); ++i) m.positions[i] = surface(uv[i].first, uv[i].second);
-    const auto folded = folded_triangles(m);
+    const auto folded = folded_triangles(Mesh::from_soup(m, "the torus phantom's mesh"));
     bool any = false;
     for (std::size_t f = 0; f < folded.size(); ++f) {
       if (!folded[f]) continue;
@@ -134,7 +135,7 @@ Mesh initial_mesh(const Torus& t, const InitialMeshSpec& spec) {
     m.positions[i] =
         t.centre + mul(t.rotation, surface(u, v) + normal * (f * spec.max_deviation_mm));
   }
-  return m;
+  return Mesh::from_soup(m, "the torus phantom's mesh");
 }
 
 }  // namespace refine

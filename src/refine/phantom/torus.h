@@ -1,10 +1,11 @@
 #pragma once
 // The torus phantom object: genus 1, with convex and saddle-shaped parts, so that a biased
 // torus tests the detector's curvature and bias corrections where an ellipsoid cannot.
-#include "refine/mesh/mesh.h"
 #include "refine/phantom/phantom.h"
 
 namespace refine {
+
+class Mesh;
 
 // Exact signed distance (mm), negative inside.
 double signed_distance(const Torus& t, const Vec3& p);

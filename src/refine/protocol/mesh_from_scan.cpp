@@ -7,6 +7,7 @@
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/mesh/isosurface.h"
+#include "refine/mesh/mesh.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
 #include "refine/ops/smoothing.h"
@@ -16,13 +17,14 @@ namespace refine {
 Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, ScanMeshStats* stats) {
   if (!(params.target_edge_mm > 0))
     throw InvalidParameter("the initial mesh needs a target edge length > 0");
-  Mesh m = isosurface(field, params.threshold, params.inside_below);
-  if (m.triangles.empty())
+  TriangleSoup surface = isosurface(field, params.threshold, params.inside_below);
+  if (surface.triangles.empty())
     throw InvalidInput("no voxel lies on the inside of threshold " +
                        std::to_string(params.threshold));
   ScanMeshStats s;
-  s.isosurface_vertices = static_cast<int>(m.positions.size());
-  if (!params.keep_all_components) s.components_dropped = keep_largest_component(m);
+  s.isosurface_vertices = static_cast<int>(surface.positions.size());
+  if (!params.keep_all_components) s.components_dropped = keep_largest_component(surface);
+  Mesh m = Mesh::from_soup(surface, "the iso-surface at " + std::to_string(params.threshold));
   // The iso-surface has edges of a fraction of a voxel: collapse towards the target, with
   // swaps and tangential smoothing between passes so that collapses keep finding room,
   // until the vertex count settles (2 % per pass) or 20 passes.
@@ -33,7 +35,7 @@ Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, Scan
   sp.threads = params.threads;
   auto log = logger();
   for (int pass = 0; pass < 20; ++pass) {
-    const int before = static_cast<int>(m.positions.size());
+    const int before = static_cast<int>(m.n_vertices());
     const auto t0 = std::chrono::steady_clock::now();
     remesh_resolution(m, rp);
     const auto t1 = std::chrono::steady_clock::now();
@@ -43,9 +45,9 @@ Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, Scan
     const auto t3 = std::chrono::steady_clock::now();
     auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
     log->debug("coarsening pass {}: {} -> {} vertices (RM {:.2f} s, ES {:.2f} s, 3 S_T {:.2f} s)",
-               pass + 1, before, m.positions.size(), secs(t0, t1), secs(t1, t2), secs(t2, t3));
+               pass + 1, before, m.n_vertices(), secs(t0, t1), secs(t1, t2), secs(t2, t3));
     ++s.coarsening_passes;
-    if (std::abs(static_cast<int>(m.positions.size()) - before) <= 0.02 * before) break;
+    if (std::abs(static_cast<int>(m.n_vertices()) - before) <= 0.02 * before) break;
   }
   if (stats) *stats = s;
   return m;

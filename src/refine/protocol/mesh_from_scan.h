@@ -2,10 +2,11 @@
 // Starting without a mesh: the iso-surface of a threshold (or of one label of a label map),
 // made a closed 2-manifold by marching tetrahedra, then coarsened to the target edge length
 // by the remeshing operators before the protocol refines it.
-#include "refine/mesh/mesh.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
+
+class Mesh;
 
 struct ScanMeshParams {
   double threshold = 0;

@@ -241,7 +241,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   if (!params.explicit_steps.empty()) {
     for (Operation op : params.explicit_steps) run.apply(op);
     result.mesh = run.mesh();
-    result.wall_thickness_mm = run.wall_thickness_mm();
     result.stop_reason = "explicit step sequence done";
     // Without a target asked for, the sequence itself is the request: done is success.
     result.target_reached = !params.targets_apply_to_steps || targets.met(run.rows().back());
@@ -258,7 +257,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     s.best_q = s.last.mean_q_area;
     s.best_angle = s.last.min_angle_deg;
     Mesh best = run.mesh();
-    std::vector<double> best_wall_thickness = run.wall_thickness_mm();
     std::optional<std::string> stop;
     while (!(stop = first_stop_rule(s, params, targets))) {
       ++s.cycle;
@@ -298,14 +296,12 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       if (s.settled_this_cycle || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best = run.mesh();
-        best_wall_thickness = run.wall_thickness_mm();
       }
     }
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && resolution_settled(s);
     // The mesh written is the best seen: every candidate ends with ED and ES.
     result.mesh = std::move(best);
-    result.wall_thickness_mm = std::move(best_wall_thickness);
   }
   result.rows = run.rows();
   result.inverted_total = run.inverted_total();

@@ -93,8 +93,9 @@ struct StageSeconds {
 };
 
 struct ProtocolResult {
-  Mesh mesh;  // the final mesh, or the best one seen when the target was not reached
-  std::vector<double> wall_thickness_mm;  // per vertex of `mesh` (see StepRunner)
+  // The final mesh, or the best one seen when the target was not reached, with the state
+  // of its last ED (status, held-back flags, wall thickness) per vertex.
+  Mesh mesh;
   std::vector<StepRow> rows;
   MeshQuality initial_quality, final_quality;
   TopologySummary initial_topology, final_topology;

@@ -4,8 +4,8 @@
 #include <chrono>
 #include <limits>
 
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
-#include "refine/mesh/topology.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
 
@@ -26,12 +26,7 @@ class Stopwatch {
 
 StepRunner::StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed,
                        const ProtocolParams& p, const RowCallback& on_row)
-    : mesh_(initial),
-      ed_(ed),
-      params_(p),
-      on_row_(on_row),
-      travel_(initial.positions.size(), 0),
-      wall_thickness_(initial.positions.size(), std::numeric_limits<double>::quiet_NaN()) {}
+    : mesh_(initial), ed_(ed), params_(p), on_row_(on_row) {}
 
 StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   StepRow row;
@@ -40,14 +35,13 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   double* stage = &seconds_.smoothing;
   switch (op) {
     case Operation::EdgeDetection: {
-      const auto s = ed_.apply(mesh_, nullptr, nullptr, &wall_thickness_);
+      const auto s = ed_.apply(mesh_);
       row.wall_candidates = s.wall_candidates;
       row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.held_back = s.held_back;
       row.edge_status = s.status;
-      std::fill(travel_.begin(), travel_.end(), 0.0);
       stage = &seconds_.edge_detection;
       break;
     }
@@ -74,19 +68,18 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       }
       // Split vertices sit on chords and merged ones moved by under half an edge, along the
       // surface: their travel starts again from zero, and the next ED puts them on the edge.
-      travel_.assign(mesh_.positions.size(), 0.0);
-      if (row.splits + row.collapses > 0)  // vertex indices no longer match
-        wall_thickness_.assign(mesh_.positions.size(), std::numeric_limits<double>::quiet_NaN());
+      for (const VertexHandle v : mesh_.vertices()) mesh_.travel_mm(v) = 0;
       stage = &seconds_.remesh;
       break;
     }
     case Operation::CentroidSmoothing:
     case Operation::LaplacianSmoothing:
     case Operation::TangentialSmoothing: {
-      const std::vector<Vec3> before = mesh_.positions;
+      const std::vector<Vec3> before = mesh_.positions();
       const auto s = smooth(mesh_, smoothing_params(op), nullptr, targets);
-      const std::vector<double> off = off_surface(before, mesh_.positions, op);
-      for (std::size_t v = 0; v < off.size(); ++v) travel_[v] += off[v];
+      const std::vector<double> off = off_surface(before, mesh_.positions(), op);
+      for (std::size_t v = 0; v < off.size(); ++v)
+        mesh_.travel_mm(VertexHandle(static_cast<int>(v))) += off[v];
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.inverted = s.inverted;
@@ -103,8 +96,8 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
 StepRow StepRunner::record(StepRow row) {
   const Stopwatch watch;
   const MeshQuality q = measure_quality(mesh_);
-  row.vertices = static_cast<int>(mesh_.positions.size());
-  row.triangles = static_cast<int>(mesh_.triangles.size());
+  row.vertices = static_cast<int>(mesh_.n_vertices());
+  row.triangles = static_cast<int>(mesh_.n_faces());
   row.mean_min_angle_deg = q.min_angle_deg.mean;
   row.min_angle_deg = q.min_angle_deg.min;
   row.mean_q_area = q.q_area.mean;
@@ -143,18 +136,17 @@ std::vector<double> StepRunner::off_surface(const std::vector<Vec3>& from,
   // S_T moves in the tangent plane: the vertex leaves the surface by the move's normal part
   // plus the sagitta of its tangential part, t^2 kappa / 2, kappa the largest normal curvature
   // along the vertex's edges (how fast the normal turns per unit length).
-  Mesh at_start;
-  at_start.positions = from;
-  at_start.triangles = mesh_.triangles;
-  const std::vector<Vec3> normal = vertex_normals(at_start);
+  const std::vector<Vec3> normal = vertex_normals(mesh_, from.data());
   std::vector<double> kappa(from.size(), 0.0);
-  for (const auto& e : edge_list(at_start)) {
-    const Vec3 d = from[e.b] - from[e.a];
+  for (const EdgeHandle e : mesh_.edges()) {
+    const HalfedgeHandle h = mesh_.halfedge_handle(e, 0);
+    const int a = mesh_.from_vertex_handle(h).idx(), b = mesh_.to_vertex_handle(h).idx();
+    const Vec3 d = from[b] - from[a];
     const double l2 = dot(d, d);
     if (!(l2 > 0)) continue;
-    const double k = std::abs(dot(normal[e.b] - normal[e.a], d)) / l2;
-    kappa[e.a] = std::max(kappa[e.a], k);
-    kappa[e.b] = std::max(kappa[e.b], k);
+    const double k = std::abs(dot(normal[b] - normal[a], d)) / l2;
+    kappa[a] = std::max(kappa[a], k);
+    kappa[b] = std::max(kappa[b], k);
   }
   for (std::size_t v = 0; v < off.size(); ++v) {
     const Vec3 move = to[v] - from[v];
@@ -167,13 +159,14 @@ std::vector<double> StepRunner::off_surface(const std::vector<Vec3>& from,
 
 int StepRunner::limit_to_capture(std::vector<Vec3>& target, Operation op) const {
   const double limit = params_.travel_fraction * ed_.params().max_distance_mm;
-  const std::vector<double> off = off_surface(mesh_.positions, target, op);
+  const std::vector<double> off = off_surface(mesh_.positions(), target, op);
   int limited = 0;
   for (std::size_t v = 0; v < target.size(); ++v) {
-    const double left = std::max(0.0, limit - travel_[v]);
+    const double left = std::max(0.0, limit - mesh_.travel_mm(VertexHandle(static_cast<int>(v))));
     // off(f move) <= f off(move) for f <= 1 (the sagitta grows like f^2): a safe shortening.
     if (off[v] > left) {
-      target[v] = mesh_.positions[v] + (target[v] - mesh_.positions[v]) * (left / off[v]);
+      const Vec3& p = mesh_.position(v);
+      target[v] = p + (target[v] - p) * (left / off[v]);
       ++limited;
     }
   }

@@ -26,10 +26,8 @@ class StepRunner {
   // Returns how many were shortened.
   int limit_to_capture(std::vector<Vec3>& target, Operation op) const;
 
+  // The working mesh; its vertices carry the state of the last ED and their travel since.
   const Mesh& mesh() const { return mesh_; }
-  // Per vertex: the wall thickness (mm) the last ED fitted, NaN where it fitted none or for
-  // vertices made since.
-  const std::vector<double>& wall_thickness_mm() const { return wall_thickness_; }
   const std::vector<StepRow>& rows() const { return rows_; }
   int inverted_total() const { return inverted_total_; }
   const StageSeconds& seconds() const { return seconds_; }
@@ -42,8 +40,6 @@ class StepRunner {
   const ScaleSpaceEdgeDetector& ed_;
   const ProtocolParams& params_;
   const RowCallback& on_row_;
-  std::vector<double> travel_;
-  std::vector<double> wall_thickness_;
   std::vector<StepRow> rows_;
   int inverted_total_ = 0;
   StageSeconds seconds_;

@@ -12,7 +12,7 @@ namespace {
 
 // Every vertex gets the value of the measured vertex it is fewest edges away from (ties: the
 // one reached first in a breadth-first walk from all of them in index order).
-std::vector<double> spread_over_mesh(const Mesh& mesh, const std::vector<int>& sources,
+std::vector<double> spread_over_mesh(const TriangleSoup& mesh, const std::vector<int>& sources,
                                      const std::vector<double>& values) {
   const std::size_t n = mesh.positions.size();
   std::vector<std::vector<int>> neighbours(n);
@@ -40,8 +40,8 @@ std::vector<double> spread_over_mesh(const Mesh& mesh, const std::vector<int>& s
 
 }  // namespace
 
-EdgeFit measure_edge_fit(const Mesh& mesh, const ScaleSpaceEdgeDetector& detector, int threads,
-                         std::size_t max_vertices) {
+EdgeFit measure_edge_fit(const TriangleSoup& mesh, const ScaleSpaceEdgeDetector& detector,
+                         int threads, std::size_t max_vertices) {
   const std::vector<Vec3> normals = vertex_normals(mesh);
   const std::size_t total = mesh.positions.size();
   const std::size_t n = max_vertices && total > max_vertices ? max_vertices : total;

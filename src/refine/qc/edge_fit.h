@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/ops/edge_detector.h"
 
 namespace refine {
@@ -26,7 +26,7 @@ struct EdgeFit {
 };
 
 // `max_vertices` 0: every vertex.
-EdgeFit measure_edge_fit(const Mesh& mesh, const ScaleSpaceEdgeDetector& detector, int threads,
-                         std::size_t max_vertices = 0);
+EdgeFit measure_edge_fit(const TriangleSoup& mesh, const ScaleSpaceEdgeDetector& detector,
+                         int threads, std::size_t max_vertices = 0);
 
 }  // namespace refine

@@ -39,7 +39,7 @@ struct TriangleMeasures {
   std::vector<double> q_area, min_angle_deg;
 };
 
-TriangleMeasures measure_triangles(const Mesh& m) {
+TriangleMeasures measure_triangles(const TriangleSoup& m) {
   TriangleMeasures out;
   for (const auto& t : m.triangles) {
     const auto q = triangle_quality(m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]);
@@ -94,7 +94,7 @@ std::string step_table(const std::vector<StepRow>& rows) {
   return o.str() + "</table>\n";
 }
 
-std::string surface_section(const Mesh& mesh, const EdgeFit& fit, double fit_range,
+std::string surface_section(const TriangleSoup& mesh, const EdgeFit& fit, double fit_range,
                             const TriangleMeasures& after, int threads,
                             std::string* thumbnail_png) {
   const SurfaceColouring by_fit{&fit.vertex_signed_mm, nullptr, ColourMap::Diverging, -fit_range,
@@ -179,14 +179,15 @@ void check_qc_directory(const std::string& directory) {
                   " is not a writable directory)");
 }
 
-void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial,
+void write_qc_page(const std::string& directory, const Volume& volume, const Mesh& initial_mesh,
                    const ProtocolResult& result, const ScaleSpaceEdgeDetector& detector,
                    const QcRunInfo& info) {
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
   if (!std::filesystem::is_directory(directory, ec))
     throw IoError(directory + ": cannot create the QC directory");
-  const Mesh& mesh = result.mesh;
+  // The page draws geometry only: the meshes as plain arrays, taken once.
+  const TriangleSoup initial = initial_mesh.to_soup(), mesh = result.mesh.to_soup();
   auto clock = std::chrono::steady_clock::now();
   auto lap = [&clock] {  // seconds since the last lap, for the --verbose log
     const auto now = std::chrono::steady_clock::now();

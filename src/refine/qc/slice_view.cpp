@@ -55,7 +55,7 @@ int slice_axis(const char* name) {
   return plane_named(name).axis;
 }
 
-std::vector<ContourSegment> mesh_contour(const Mesh& mesh, int axis, double position) {
+std::vector<ContourSegment> mesh_contour(const TriangleSoup& mesh, int axis, double position) {
   std::vector<ContourSegment> out;
   for (const auto& t : mesh.triangles) {
     Vec3 cut[2];
@@ -71,7 +71,7 @@ std::vector<ContourSegment> mesh_contour(const Mesh& mesh, int axis, double posi
   return out;
 }
 
-IntensityWindow window_near_surface(const Volume& volume, const Mesh& mesh) {
+IntensityWindow window_near_surface(const Volume& volume, const TriangleSoup& mesh) {
   const std::vector<Vec3> normals = vertex_normals(mesh);
   const std::size_t n = mesh.positions.size(), used = std::min<std::size_t>(n, 20000);
   const double step = volume.max_spacing();
@@ -95,8 +95,8 @@ IntensityWindow window_near_surface(const Volume& volume, const Mesh& mesh) {
   return w;
 }
 
-std::string slice_figure(const Volume& volume, const Mesh& mesh, const SliceRequest& request,
-                         const IntensityWindow& window) {
+std::string slice_figure(const Volume& volume, const TriangleSoup& mesh,
+                         const SliceRequest& request, const IntensityWindow& window) {
   const Plane& plane = plane_named(request.name);
   // The shown region in the plane's (u, v): the volume's world bounding box, or the request's.
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
@@ -18,7 +18,7 @@ struct ContourSegment {
 };
 
 // Where the mesh cuts the plane at `position_mm` normal to world axis `axis`.
-std::vector<ContourSegment> mesh_contour(const Mesh& mesh, int axis, double position_mm);
+std::vector<ContourSegment> mesh_contour(const TriangleSoup& mesh, int axis, double position_mm);
 
 // The grey values mapped to black and white.
 struct IntensityWindow {
@@ -27,7 +27,7 @@ struct IntensityWindow {
 
 // From the intensities near the surface (along each vertex normal, up to 3 voxel lengths
 // either side): the 1st to 99th percentile, so that the edge's two sides span the grey range.
-IntensityWindow window_near_surface(const Volume& volume, const Mesh& mesh);
+IntensityWindow window_near_surface(const Volume& volume, const TriangleSoup& mesh);
 
 struct SliceRequest {
   const char* name = "axial";  // axial, coronal or sagittal: fixes the plane's axes
@@ -44,7 +44,7 @@ struct SliceRequest {
 // The world axis normal to the named plane (axial 2, coronal 1, sagittal 0).
 int slice_axis(const char* name);
 
-std::string slice_figure(const Volume& volume, const Mesh& mesh, const SliceRequest& request,
-                         const IntensityWindow& window);
+std::string slice_figure(const Volume& volume, const TriangleSoup& mesh,
+                         const SliceRequest& request, const IntensityWindow& window);
 
 }  // namespace refine

@@ -15,7 +15,7 @@ const std::vector<SurfaceView>& standard_views() {
   return views;
 }
 
-SurfaceRaster rasterize_surface(const Mesh& mesh, const SurfaceView& view, int size) {
+SurfaceRaster rasterize_surface(const TriangleSoup& mesh, const SurfaceView& view, int size) {
   const Vec3 right = cross(view.forward, view.up);
   std::vector<Vec3> screen(mesh.positions.size());  // x right, y up, z depth (towards forward)
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
@@ -72,7 +72,7 @@ SurfaceRaster rasterize_surface(const Mesh& mesh, const SurfaceView& view, int s
   return r;
 }
 
-std::vector<std::uint8_t> colour_surface(const SurfaceRaster& raster, const Mesh& mesh,
+std::vector<std::uint8_t> colour_surface(const SurfaceRaster& raster, const TriangleSoup& mesh,
                                          const SurfaceColouring& colouring) {
   std::vector<std::uint8_t> rgb(std::size_t(raster.width) * raster.height * 3, 255);
   const double span = colouring.hi > colouring.lo ? colouring.hi - colouring.lo : 1;

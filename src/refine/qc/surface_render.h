@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_soup.h"
 #include "refine/qc/colour_map.h"
 
 namespace refine {
@@ -28,7 +28,7 @@ struct SurfaceRaster {
 };
 
 // The mesh seen along `view`, fitted into `size` x `size` pixels (aspect kept).
-SurfaceRaster rasterize_surface(const Mesh& mesh, const SurfaceView& view, int size);
+SurfaceRaster rasterize_surface(const TriangleSoup& mesh, const SurfaceView& view, int size);
 
 // What colours a raster: per-vertex values (interpolated) or per-triangle values, mapped
 // from [lo, hi] onto `map`. NaN values are grey.
@@ -40,7 +40,7 @@ struct SurfaceColouring {
 };
 
 // RGB bytes (width * height * 3), white background.
-std::vector<std::uint8_t> colour_surface(const SurfaceRaster& raster, const Mesh& mesh,
+std::vector<std::uint8_t> colour_surface(const SurfaceRaster& raster, const TriangleSoup& mesh,
                                          const SurfaceColouring& colouring);
 
 }  // namespace refine

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include "refine/mesh/topology.h"
+#include "refine/mesh/mesh.h"
 
 namespace refine {
 namespace {
@@ -57,9 +57,9 @@ TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
 MeshQuality measure_quality(const Mesh& mesh) {
   MeshQuality mq;
   std::vector<double> qa, qg, ql, mn, mx;
-  for (const auto& t : mesh.triangles) {
-    const auto q =
-        triangle_quality(mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]);
+  for (const FaceHandle f : mesh.faces()) {
+    const Triangle t = mesh.triangle(f);
+    const auto q = triangle_quality(mesh.position(t[0]), mesh.position(t[1]), mesh.position(t[2]));
     qa.push_back(q.q_area);
     qg.push_back(q.q_angle);
     ql.push_back(q.q_length);
@@ -72,13 +72,14 @@ MeshQuality measure_quality(const Mesh& mesh) {
   mq.q_length = summarize(ql);
   mq.min_angle_deg = summarize(mn);
   mq.max_angle_deg = summarize(mx);
-  std::vector<int> valence(mesh.positions.size(), 0);
   std::vector<double> lengths;
-  for (const auto& e : edge_list(mesh)) {
-    ++valence[e.a], ++valence[e.b];
-    lengths.push_back(norm(mesh.positions[e.b] - mesh.positions[e.a]));
+  lengths.reserve(mesh.n_edges());
+  for (const EdgeHandle e : mesh.edges()) {
+    const HalfedgeHandle h = mesh.halfedge_handle(e, 0);
+    lengths.push_back(
+        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h))));
   }
-  for (int v : valence) ++mq.valence_histogram[v];
+  for (const VertexHandle v : mesh.vertices()) ++mq.valence_histogram[mesh.valence(v)];
   mq.edge_mm = summarize(std::move(lengths));
   return mq;
 }

@@ -3,9 +3,11 @@
 #include <array>
 #include <map>
 
-#include "refine/mesh/mesh.h"
+#include "refine/core/vec3.h"
 
 namespace refine {
+
+class Mesh;
 
 struct TriangleQuality {
   double q_area = 0;    // 4 sqrt(3) A / (|e1|^2 + |e2|^2 + |e3|^2): 1 equilateral, 0 degenerate

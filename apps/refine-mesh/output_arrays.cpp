@@ -1,0 +1,41 @@
+#include "output_arrays.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "refine/quality/quality.h"
+
+namespace refine {
+
+void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
+                       const ScaleSpaceEdgeDetector& detector) {
+  options.vertex_arrays.push_back({"edge_strength", detector.edge_strengths(refined)});
+  NamedArray status{"edge_status", {}}, held{"held_back", {}};
+  for (const VertexHandle v : refined.vertices()) {
+    status.values.push_back(static_cast<double>(refined.edge_status(v)));
+    held.values.push_back(refined.held_back(v) ? 1.0 : 0.0);
+  }
+  options.vertex_arrays.push_back(std::move(status));
+  options.vertex_arrays.push_back(std::move(held));
+  // The thin-wall thickness map, NaN where no wall was fitted; left out where none was.
+  const std::vector<double> wall = refined.wall_thickness_per_vertex();
+  if (std::any_of(wall.begin(), wall.end(), [](double w) { return std::isfinite(w); }))
+    options.vertex_arrays.push_back({"wall_thickness_mm", wall});
+  if (refined.n_vertices() == input.n_vertices()) {  // no remeshing: the same vertices
+    NamedArray moved{"distance_moved", {}};
+    for (std::size_t v = 0; v < input.n_vertices(); ++v)
+      moved.values.push_back(norm(refined.position(v) - input.position(v)));
+    options.vertex_arrays.push_back(std::move(moved));
+  }
+  NamedArray q_area{"q_area", {}}, min_angle{"min_angle_deg", {}};
+  for (const FaceHandle f : refined.faces()) {
+    const Triangle t = refined.triangle(f);
+    const auto q =
+        triangle_quality(refined.position(t[0]), refined.position(t[1]), refined.position(t[2]));
+    q_area.values.push_back(q.q_area);
+    min_angle.values.push_back(q.min_angle_deg);
+  }
+  options.triangle_arrays = {std::move(q_area), std::move(min_angle)};
+}
+
+}  // namespace refine

@@ -1,0 +1,15 @@
+#pragma once
+// The per-vertex and per-triangle arrays written with the refined mesh (.vtk, .vtp, .ply).
+#include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_io.h"
+#include "refine/ops/edge_detector.h"
+
+namespace refine {
+
+// Vertex arrays: edge_strength; edge_status (EdgeStatus as a number) and held_back from the
+// last ED; wall_thickness_mm where a thin wall was fitted anywhere; distance_moved when the
+// vertices are the input's. Triangle arrays: q_area and min_angle_deg.
+void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
+                       const ScaleSpaceEdgeDetector& detector);
+
+}  // namespace refine

@@ -1,0 +1,19 @@
+#pragma once
+// A mesh as a file holds it: positions and triangles by index, with no promise of being a
+// manifold. Readers produce it; the repair (mesh_repair.h) and the checks (mesh_checks.h) act
+// on it; Mesh::from_soup then builds the half-edge mesh the pipeline works on.
+#include <array>
+#include <vector>
+
+#include "refine/core/vec3.h"
+
+namespace refine {
+
+using Triangle = std::array<int, 3>;
+
+struct TriangleSoup {
+  std::vector<Vec3> positions;      // world millimetres (LPS)
+  std::vector<Triangle> triangles;  // counter-clockwise seen from outside
+};
+
+}  // namespace refine
