@@ -225,7 +225,8 @@ TEST_F(Cli, EveryOutputFormatReadsBackInVtkWithArraysAndSpace) {
       EXPECT_NE(seen.find("\"cells\": 1280"), std::string::npos) << seen;
       p[k] = first_point(seen);
       if (ext == ".vtk" || ext == ".vtp") {
-        for (const char* array : {"edge_strength", "distance_moved", "q_area", "min_angle_deg"})
+        for (const char* array : {"edge_strength", "edge_status", "held_back", "distance_moved",
+                                  "q_area", "min_angle_deg"})
           EXPECT_NE(seen.find(array), std::string::npos) << array << " in " << seen;
         EXPECT_NE(seen.find(k ? "RAS" : "LPS"), std::string::npos) << seen;
       } else {  // our own reader finds the tag

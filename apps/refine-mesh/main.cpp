@@ -211,7 +211,7 @@ int run(const RunConfig& c) {
   MeshWriteOptions wo;
   wo.binary = c.binary_output;
   wo.space = c.output_space;
-  add_output_arrays(wo, result.mesh, mesh, detector);
+  add_output_arrays(wo, result.mesh, mesh, detector, pp.target_edge_mm > 0);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;

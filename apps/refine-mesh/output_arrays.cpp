@@ -8,9 +8,10 @@
 namespace refine {
 
 void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
-                       const ScaleSpaceEdgeDetector& detector) {
+                       const ScaleSpaceEdgeDetector& detector, bool remeshed) {
   options.vertex_arrays.push_back({"edge_strength", detector.edge_strengths(refined)});
   NamedArray status{"edge_status", {}}, held{"held_back", {}};
+  static_assert(static_cast<int>(EdgeStatus::NotDetected) == 7, "the README lists the codes");
   for (const VertexHandle v : refined.vertices()) {
     status.values.push_back(static_cast<double>(refined.edge_status(v)));
     held.values.push_back(refined.held_back(v) ? 1.0 : 0.0);
@@ -21,7 +22,7 @@ void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mes
   const std::vector<double> wall = refined.wall_thickness_per_vertex();
   if (std::any_of(wall.begin(), wall.end(), [](double w) { return std::isfinite(w); }))
     options.vertex_arrays.push_back({"wall_thickness_mm", wall});
-  if (refined.n_vertices() == input.n_vertices()) {  // no remeshing: the same vertices
+  if (!remeshed) {  // the same vertices as the input's
     NamedArray moved{"distance_moved", {}};
     for (std::size_t v = 0; v < input.n_vertices(); ++v)
       moved.values.push_back(norm(refined.position(v) - input.position(v)));

@@ -7,9 +7,10 @@
 namespace refine {
 
 // Vertex arrays: edge_strength; edge_status (EdgeStatus as a number) and held_back from the
-// last ED; wall_thickness_mm where a thin wall was fitted anywhere; distance_moved when the
-// vertices are the input's. Triangle arrays: q_area and min_angle_deg.
+// last ED; wall_thickness_mm where a thin wall was fitted anywhere; distance_moved unless
+// `remeshed` (then vertex i of the input is not vertex i of the result). Triangle arrays:
+// q_area and min_angle_deg.
 void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
-                       const ScaleSpaceEdgeDetector& detector);
+                       const ScaleSpaceEdgeDetector& detector, bool remeshed);
 
 }  // namespace refine

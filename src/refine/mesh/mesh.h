@@ -79,7 +79,7 @@ class Mesh : public MeshKernel {
   double wall_thickness_mm(VertexHandle v) const { return property(wall_thickness_mm_, v); }
   EdgeStatus& edge_status(VertexHandle v) { return property(edge_status_, v); }
   EdgeStatus edge_status(VertexHandle v) const { return property(edge_status_, v); }
-  // Moved less than an operator proposed, so that no triangles cross.
+  // The last ED moved the vertex less than it found, so that no triangles cross.
   bool held_back(VertexHandle v) const { return property(held_back_, v) != 0; }
   void set_held_back(VertexHandle v, bool held) { property(held_back_, v) = held; }
   // Gives a vertex made by an operator (a split) the state of one no ED has seen.

@@ -142,6 +142,7 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     const VH kept = m.to_vertex_handle(h);
     const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
     m.set_point(kept, mid);
+    m.reset_vertex_state(kept);  // moved: what the last ED found there no longer holds
     m.property(target, kept) = t;
     m.collapse(h);
     ++collapses;
