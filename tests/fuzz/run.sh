@@ -1,7 +1,10 @@
 #!/bin/sh
 # Seeds each fuzz target's corpus with the fixtures the test suites leave in /tmp (run ctest
-# first) and the regression inputs of tests/fuzz/regressions, then runs the targets one at a
-# time at low priority for SECONDS each (default 180). Findings go to build/fuzz/findings.
+# first), the regression inputs of tests/fuzz/regressions and the small valid files of
+# tests/fuzz/seeds (one per encoding and layout the reader takes), then runs the targets one at a
+# time at low priority for SECONDS each (default 180). Findings go to build/fuzz/findings, each
+# target's whole output to build/fuzz/KIND.log; the executions and the last coverage line
+# (cov: edges, ft: features) are printed.
 #   cmake --preset fuzz && cmake --build --preset fuzz -j 2 && sh tests/fuzz/run.sh [SECONDS] [KIND...]
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -30,11 +33,15 @@ for kind in $kinds; do
       cp "$f" "$corpus/$(sha1sum <"$f" | cut -c1-16)"
     done
   done
-  [ -d "$root/tests/fuzz/regressions/$kind" ] && cp "$root/tests/fuzz/regressions/$kind"/* "$corpus/"
+  for d in regressions seeds; do
+    if [ -d "$root/tests/fuzz/$d/$kind" ]; then cp "$root/tests/fuzz/$d/$kind"/* "$corpus/"; fi
+  done
   echo "== fuzz_$kind: $(ls "$corpus" | wc -l) seeds, ${seconds}s"
-  nice -n 15 "$build/tests/fuzz/fuzz_$kind" -max_total_time="$seconds" -max_len=16384 \
+  log=$build/$kind.log
+  nice -n 19 "$build/tests/fuzz/fuzz_$kind" -max_total_time="$seconds" -max_len=16384 \
     -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    -artifact_prefix="$build/findings/$kind-" "$corpus" 2>&1 |
-    grep -E 'stat::number_of_executed_units|ERROR|SUMMARY|Test unit written|^#[0-9]+ *DONE' || true
+    -artifact_prefix="$build/findings/$kind-" "$corpus" >"$log" 2>&1 || true
+  grep -E 'stat::number_of_executed_units|ERROR|SUMMARY|Test unit written' "$log" || true
+  grep -E '^#[0-9]+ .*cov:' "$log" | tail -n 1
 done
 rm -rf "${TMPDIR:-/tmp}"/refine-fuzz-*

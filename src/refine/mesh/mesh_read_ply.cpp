@@ -131,8 +131,13 @@ Mesh read_ply(const std::string& path, const std::string& text) {
     for (const auto& prop : e.properties) {
       if (!prop.list_count_type.empty()) {
         const double n = next(prop.list_count_type, true);
-        if (n < 0 || n > 1e6)
-          bad(path, where + ": PLY list length is invalid in element " + e.name);
+        // A float or double count may be NaN or fractional: only whole counts are lengths.
+        if (!(n >= 0 && n <= 1e6 && std::floor(n) == n)) {
+          std::ostringstream m;
+          m << where << ": PLY list length " << n << " in element " << e.name
+            << " is not an integer from 0 to 1000000";
+          bad(path, m.str());
+        }
         for (int j = 0; j < static_cast<int>(n); ++j) {
           const double idx = next(prop.type, true);
           if (e.name != "face") continue;
