@@ -42,6 +42,6 @@ for kind in $kinds; do
     -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$build/findings/$kind-" "$corpus" >"$log" 2>&1 || true
   grep -E 'stat::number_of_executed_units|ERROR|SUMMARY|Test unit written' "$log" || true
-  grep -E '^#[0-9]+ .*cov:' "$log" | tail -n 1
+  grep -E '^#[0-9]+[[:space:]].*cov:' "$log" | tail -n 1
 done
 rm -rf "${TMPDIR:-/tmp}"/refine-fuzz-*
