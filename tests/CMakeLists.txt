@@ -1,13 +1,18 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# The helpers every suite shares, compiled once (they include the mesh and the protocol).
+add_library(refine_test_support STATIC test_support.cpp)
+target_compile_options(refine_test_support PRIVATE ${REFINE_WARNINGS})
+target_link_libraries(refine_test_support PUBLIC refine_core GTest::gtest)
+# The end-to-end tests run the real executables, found through these paths.
+target_compile_definitions(refine_test_support PUBLIC
+  REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>"
+  TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}" BUILD_DIR="${CMAKE_BINARY_DIR}")
+
 function(refine_test name)
-  add_executable(${name} ${name}.cpp test_support.cpp)
+  add_executable(${name} ${name}.cpp)
   target_compile_options(${name} PRIVATE ${REFINE_WARNINGS})
-  target_link_libraries(${name} PRIVATE refine_core GTest::gtest_main ZLIB::ZLIB ${ARGN})
-  # The end-to-end tests run the real executables, found through these paths.
-  target_compile_definitions(${name} PRIVATE
-    REFINE_MESH_BIN="$<TARGET_FILE:refine-mesh>" MAKE_PHANTOM_BIN="$<TARGET_FILE:make-phantom>"
-    TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}" BUILD_DIR="${CMAKE_BINARY_DIR}")
+  target_link_libraries(${name} PRIVATE refine_test_support GTest::gtest_main ZLIB::ZLIB ${ARGN})
   add_dependencies(${name} refine-mesh make-phantom)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
