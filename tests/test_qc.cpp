@@ -240,15 +240,9 @@ TEST(Qc, RendererShowsTheNearerSurfaceAndTheTrueSilhouette) {
   exact.tangential_jitter = 0;
   exact.flip_fraction = 0;
   TriangleSoup both = initial_mesh(front, exact).to_soup();
-  const TriangleSoup b = initial_mesh(back, exact).to_soup();
-  const int offset = static_cast<int>(both.positions.size());
-  both.positions.insert(both.positions.end(), b.positions.begin(), b.positions.end());
   std::vector<double> values(both.triangles.size(), 1.0);
-  for (Triangle t : b.triangles) {
-    for (int& i : t) i += offset;
-    both.triangles.push_back(t);
-    values.push_back(0.0);
-  }
+  append(both, initial_mesh(back, exact).to_soup());
+  values.resize(both.triangles.size(), 0.0);
   const SurfaceRaster r = rasterize_surface(both, standard_views()[0], 200);
   const std::vector<std::uint8_t> rgb =
       colour_surface(r, both, {nullptr, &values, ColourMap::Sequential, 0, 1});

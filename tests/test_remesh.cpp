@@ -238,13 +238,7 @@ TEST(Protocol, RemeshCollapseThatWouldCrossANearbySheetIsRefused) {
   ms.tangential_jitter = 0;
   ms.flip_fraction = 0;
   TriangleSoup both = initial_mesh(inner, ms).to_soup();
-  const TriangleSoup o = initial_mesh(outer, ms).to_soup();
-  const int offset = static_cast<int>(both.positions.size());
-  both.positions.insert(both.positions.end(), o.positions.begin(), o.positions.end());
-  for (Triangle t : o.triangles) {
-    for (int& v : t) v += offset;
-    both.triangles.push_back(t);
-  }
+  append(both, initial_mesh(outer, ms).to_soup());
   Mesh m = Mesh::from_soup(both, "two spheres");
   ASSERT_EQ(count_self_intersections(m), 0);
   Mesh direct = m;

@@ -46,12 +46,7 @@ TriangleSoup as_soup(const TriangleSoup& m) {
 }
 
 TriangleSoup join(TriangleSoup a, const TriangleSoup& b) {
-  const int base = static_cast<int>(a.positions.size());
-  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
-  for (Triangle t : b.triangles) {
-    for (int& c : t) c += base;
-    a.triangles.push_back(t);
-  }
+  append(a, b);
   return a;
 }
 

@@ -8,15 +8,6 @@
 namespace refine::bench {
 namespace {
 
-void append(TriangleSoup& into, const TriangleSoup& part) {
-  const int offset = static_cast<int>(into.positions.size());
-  into.positions.insert(into.positions.end(), part.positions.begin(), part.positions.end());
-  for (Triangle t : part.triangles) {
-    for (int& v : t) v += offset;
-    into.triangles.push_back(t);
-  }
-}
-
 // Icosphere subdivisions that hold the triangle size as n doubles (4x the area: +1 level).
 int levels(int n, int at_128) {
   return at_128 + static_cast<int>(std::lround(std::log2(std::max(n, 32) / 128.0)));

@@ -16,4 +16,14 @@ struct TriangleSoup {
   std::vector<Triangle> triangles;  // counter-clockwise seen from outside
 };
 
+// Adds `part`'s vertices and triangles after `into`'s (several objects in one mesh).
+inline void append(TriangleSoup& into, const TriangleSoup& part) {
+  const int base = static_cast<int>(into.positions.size());
+  into.positions.insert(into.positions.end(), part.positions.begin(), part.positions.end());
+  for (Triangle t : part.triangles) {
+    for (int& c : t) c += base;
+    into.triangles.push_back(t);
+  }
+}
+
 }  // namespace refine
