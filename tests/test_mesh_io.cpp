@@ -332,3 +332,18 @@ TEST(MeshIo, OnlyRegularFilesAreRead) {
     }
   }
 }
+
+// ASCII PLY readers (CGAL's among them) stop at "nan": a PLY whose arrays hold NaN (the wall
+// thickness where no wall was fitted) is written binary, one without stays ASCII.
+TEST(MeshIo, PlyWithNaNArraysIsWrittenBinary) {
+  const TriangleSoup m = sample_mesh();
+  const std::string dir = scratch_dir("mesh");
+  MeshWriteOptions o;
+  o.vertex_arrays = {{"wall_thickness_mm", std::vector<double>(m.positions.size(), 2.0)}};
+  write_mesh(m, dir + "/finite.ply", o);
+  EXPECT_NE(read_text(dir + "/finite.ply").find("format ascii 1.0"), std::string::npos);
+  o.vertex_arrays[0].values[3] = std::nan("");
+  write_mesh(m, dir + "/nan.ply", o);
+  EXPECT_NE(read_text(dir + "/nan.ply").find("format binary_little_endian 1.0"), std::string::npos);
+  expect_same(m, read_mesh(dir + "/nan.ply"), 0.0);
+}

@@ -41,7 +41,8 @@ void write_obj(std::ostream& out, const TriangleSoup& m, const char* space) {
 
 void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
                const char* space) {
-  const bool binary = o.binary;
+  const bool binary =
+      o.binary || any_non_finite(o.vertex_arrays) || any_non_finite(o.triangle_arrays);
   auto properties = [&](const std::vector<NamedArray>& arrays) {
     for (const auto& a : arrays) out << "property float " << a.name << "\n";
     if (!arrays.empty()) out << "property float quality\n";

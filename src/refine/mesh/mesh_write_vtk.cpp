@@ -31,13 +31,6 @@ void legacy_arrays(std::ostream& out, const char* kind, std::size_t count,
   }
 }
 
-bool any_non_finite(const std::vector<NamedArray>& arrays) {
-  for (const auto& a : arrays)
-    for (double v : a.values)
-      if (!std::isfinite(v)) return true;
-  return false;
-}
-
 void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray>& arrays) {
   if (arrays.empty()) return;
   out << "      <" << tag << " Scalars=\"" << arrays.front().name << "\">\n";
@@ -50,6 +43,13 @@ void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray
 }
 
 }  // namespace
+
+bool any_non_finite(const std::vector<NamedArray>& arrays) {
+  for (const auto& a : arrays)
+    for (double v : a.values)
+      if (!std::isfinite(v)) return true;
+  return false;
+}
 
 void write_vtk_legacy(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
                       const char* space) {

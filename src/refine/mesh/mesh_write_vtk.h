@@ -8,6 +8,10 @@
 
 namespace refine {
 
+// Does any value of the arrays read as NaN or infinity? ASCII readers (VTK's legacy one,
+// CGAL's and others' PLY) stop at "nan": such files are written binary.
+bool any_non_finite(const std::vector<NamedArray>& arrays);
+
 void write_vtk_legacy(std::ostream& out, const TriangleSoup& mesh, const MeshWriteOptions& options,
                       const char* space);
 void write_vtk_xml(std::ostream& out, const TriangleSoup& mesh, const MeshWriteOptions& options,
