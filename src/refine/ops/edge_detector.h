@@ -23,7 +23,6 @@
 #include <vector>
 
 #include "refine/mesh/edge_status.h"
-#include "refine/mesh/triangle_soup.h"
 #include "refine/ops/blur_estimator.h"
 #include "refine/ops/point_spread.h"
 #include "refine/ops/wall_probe.h"

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <limits>
 
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
