@@ -63,9 +63,11 @@ add_library(refine_core
   src/refine/mesh/mesh_checks.cpp
   src/refine/mesh/crossing_guard.cpp
   src/refine/mesh/mesh_repair.cpp
+  src/refine/mesh/mesh_orientation.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
+  src/refine/ops/edge_localisation.cpp
   src/refine/ops/edge_dislocation.cpp
   src/refine/ops/edge_detector_blur.cpp
   src/refine/ops/point_spread.cpp

@@ -146,6 +146,34 @@ class ScaleSpaceEdgeDetector {
   const EdgeDetectorParams& params() const { return params_; }
 
  private:
+  // locate() runs these stages in order; each may end the search with a status.
+  //  1. capture: from sigma_max down to the final scale, a 2-sigma window follows the
+  //     strongest gradient along a line through the start (METHOD.md section 1);
+  //  2. polarity (inside capture): the line runs up the local gradient, or along the mesh
+  //     normal where that gradient points against the object's polarity;
+  //  3. refinement: the gradient maximum to 1e-5 voxel within the final window;
+  //  4. correction: the curvature and bias shift from the maximum to the edge, and the
+  //     crowding test (another edge close by);
+  //  5. capture bound: no move beyond the region of capture.
+  struct Capture {
+    EdgeStatus status = EdgeStatus::Found;  // Outside or Flat end the search
+    Vec3 direction;                         // of the search line, unit
+    double centre = 0;                      // the final window's centre along the line (mm)
+  };
+  Capture capture(const Vec3& start, double capture_mm, const Vec3& bright_side) const;
+  Vec3 search_direction(const Vec3& gradient_direction, const Vec3& bright_side) const;
+  struct Refinement {
+    EdgeStatus status = EdgeStatus::Found;  // Unbracketed or CaptureLimit: no maximum
+    double at = 0;                          // the maximum along the line (mm)
+  };
+  Refinement refine_maximum(const Vec3& start, const Capture& c, double capture_mm) const;
+  struct Correction {
+    double at = 0;  // the maximum, relocated at one voxel length on small or crowded edges
+    Vec3 shift;     // from the maximum to the edge
+    bool crowded = false;
+  };
+  Correction correct(const Vec3& start, const Vec3& dir, double at) const;
+
   double truncation_for(double sigma) const;  // 0: the sampler's default
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
   // The root of d|grad L|/dt bracketed within t +- step, or nothing when there is none.

@@ -6,6 +6,25 @@
 #include "refine/ops/edge_detector.h"
 
 namespace refine {
+namespace {
+
+// The probes that test for crowding and estimate the bias sit this many blur sigmas either
+// side of the edge: on the plateaus of an isolated edge (its gradient there is 0.04 of the
+// peak).
+constexpr double kPlateauProbeSigmas = 2.5;
+// ...and only where they stay on this patch of surface: probe distance times curvature below
+// this (the surface bends away from the probe line by under a quarter of the distance).
+constexpr double kProbeCurvatureLimit = 0.5;
+// A smooth field slopes the plateaus by a few percent of the edge's own gradient; a probe that
+// sees half of it has another edge close enough to push this maximum (by 0.1 voxel for a
+// 4-voxel wall at sigma 1.5, 0.003 for 6): crowded.
+constexpr double kCrowdedSlopeFraction = 0.5;
+// A probe that sees a quarter of it is near another edge: no bias is estimated there.
+constexpr double kBiasProbeSlopeFraction = 0.25;
+// Beyond 10 % per voxel length a field is not smooth and its estimate is not trusted.
+constexpr double kMaxBiasLogGradientPerVoxel = 0.1;
+
+}  // namespace
 
 void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
   psf_sigma_mm_ = sigma_mm;
@@ -66,30 +85,25 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
   }
   const double psf2 = psf_variance_along(w);
-  // Probes 2.5 s either side of the edge, on the plateaus of an isolated edge. They tell
-  // whether another edge is near (a thin wall, a neighbour) and, if not, estimate a smooth
-  // multiplicative bias field b, which moves the gradient maximum by s^2 d(ln b)/dw. On the
-  // plateaus the image is c*b, so the difference of the directional derivatives over the
-  // difference of the values estimates d(ln b)/dw; the edge's own tails cancel by symmetry.
-  const double k = 2.5 * std::sqrt(sigma * sigma + psf2);
-  // Only where the probes stay on this patch of surface (k well below the radius).
-  if (curvature_ok && k * std::abs(h) < 0.5) {
+  // Probes either side of the edge tell whether another edge is near (a thin wall, a
+  // neighbour) and, if not, estimate a smooth multiplicative bias field b, which moves the
+  // gradient maximum by s^2 d(ln b)/dw. On the plateaus the image is c*b, so the difference of
+  // the directional derivatives over the difference of the values estimates d(ln b)/dw; the
+  // edge's own tails cancel by symmetry.
+  const double k = kPlateauProbeSigmas * std::sqrt(sigma * sigma + psf2);
+  if (curvature_ok && k * std::abs(h) < kProbeCurvatureLimit) {
     const double g_edge = norm(sampler_.sample(p, sigma, 1).gradient);
     const ScaleSpaceJet plus = sampler_.sample(p + w * k, sigma, 1);
     const ScaleSpaceJet minus = sampler_.sample(p - w * k, sigma, 1);
-    // A smooth field slopes the plateaus by a few percent of the edge's own gradient; a
-    // probe that sees a quarter of it is near another edge, and one that sees half of it
-    // has the other edge close enough to push this maximum (by 0.1 voxel for a 4-voxel
-    // wall at sigma 1.5, 0.003 for 6).
     const double slope =
         std::max(std::abs(dot(plus.gradient, w)), std::abs(dot(minus.gradient, w)));
-    out.crowded = slope >= 0.5 * g_edge;
+    out.crowded = slope >= kCrowdedSlopeFraction * g_edge;
     const double dv = plus.value - minus.value;
-    if (params_.correct_bias && plus.inside && minus.inside && slope < 0.25 * g_edge &&
-        std::abs(dv) > 0) {
+    if (params_.correct_bias && plus.inside && minus.inside &&
+        slope < kBiasProbeSlopeFraction * g_edge && std::abs(dv) > 0) {
       const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
-      // Beyond 10 %/voxel the field is not smooth and the estimate is not trusted.
-      if (std::abs(dlnb) < 0.1 / voxel_length_) shift -= w * (s2_normal * dlnb);
+      if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_)
+        shift -= w * (s2_normal * dlnb);
     }
   }
   return out;
