@@ -272,3 +272,46 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
   // A few vertices at most: the rest of the mesh reaches the edge.
   EXPECT_LT(stats.held_back, static_cast<int>(start.n_vertices()) / 20);
 }
+
+// Issue 15: a vertex that the last ED put on the edge and that has travelled t since starts its
+// capture at 2t (at least the final scale), not at D. Vertices pushed 2.8 mm off a sphere
+// with that travel recorded come back onto the edge as they do from D; with no travel recorded
+// they start at the final scale, whose window (+-1.5 mm) cannot reach the edge, which shows
+// that the start scale is the travel's. Paper mode always starts from D.
+TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Ellipsoid& sphere = spec.objects[0];
+  const Volume v = render_phantom(spec);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 6;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  InitialMeshSpec ms;
+  ms.max_deviation_mm = 2;
+  Mesh placed = initial_mesh(sphere, ms);
+  ed.apply(placed);
+  const double placed_err = vertex_error(placed, sphere).mean_abs;
+  constexpr double kPush = 2.8;
+  auto pushed = [&](double recorded_travel) {
+    Mesh m = placed;
+    for (const VertexHandle h : m.vertices()) {
+      const Vec3 p = m.position(h.idx());
+      m.set_position(h.idx(), p + normalized(p - sphere.centre) * kPush);
+      m.travel_mm(h) = recorded_travel;
+    }
+    return m;
+  };
+  Mesh honest = pushed(kPush);
+  const EdgeDetectorStats s = ed.apply(honest);
+  EXPECT_GT(s.motion_scale_starts, static_cast<int>(honest.n_vertices()) * 9 / 10);
+  const double honest_err = vertex_error(honest, sphere).mean_abs;
+  Mesh unrecorded = pushed(0);
+  ed.apply(unrecorded);
+  const double unrecorded_err = vertex_error(unrecorded, sphere).mean_abs;
+  std::printf("placed %.4f; pushed %.1f mm with travel recorded %.4f, without %.4f mm\n",
+              placed_err, kPush, honest_err, unrecorded_err);
+  EXPECT_LE(honest_err, placed_err + 0.002);
+  EXPECT_GT(unrecorded_err, 0.3);
+  p.mode = EdgeMode::Paper;
+  Mesh paper = pushed(0);
+  EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);
+}

@@ -21,6 +21,20 @@ Outcome run(const PhantomSpec& spec, double quality, double D = 3) {
   return refine::testing::run_protocol_on_phantom(spec, D, pp);
 }
 
+// An ellipsoid on a 0.8 x 0.8 x 2 mm grid with a non-zero origin.
+PhantomSpec anisotropic_ellipsoid_spec() {
+  PhantomSpec spec;
+  spec.size = {80, 80, 40};
+  spec.spacing = {0.8, 0.8, 2.0};
+  spec.origin = {-31.7, 12.25, 100.5};
+  Ellipsoid e;
+  e.centre = Volume(spec.size, spec.spacing, spec.origin, spec.direction)
+                 .index_to_world({39.5, 39.5, 19.5});
+  e.semi_axes = {18, 13, 24};
+  spec.objects = {e};
+  return spec;
+}
+
 }  // namespace
 
 TEST(Protocol, ReachesQualityOnThePaperSphereKeepingAccuracy) {
@@ -56,15 +70,7 @@ TEST(Protocol, ReachesDefaultQualityOnNoisySpheres) {
 }
 
 TEST(Protocol, ReachesDefaultQualityOnAnisotropicEllipsoid) {
-  PhantomSpec spec;
-  spec.size = {80, 80, 40};
-  spec.spacing = {0.8, 0.8, 2.0};
-  spec.origin = {-31.7, 12.25, 100.5};
-  Ellipsoid e;
-  e.centre = Volume(spec.size, spec.spacing, spec.origin, spec.direction)
-                 .index_to_world({39.5, 39.5, 19.5});
-  e.semi_axes = {18, 13, 24};
-  spec.objects = {e};
+  const PhantomSpec spec = anisotropic_ellipsoid_spec();
   const Outcome o = run(spec, 0.8, 4);
   EXPECT_TRUE(o.result.target_reached) << o.result.stop_reason;
   expect_sound(o.result, "ellipsoid");
@@ -141,4 +147,52 @@ TEST(Protocol, CoarseMeshImprovesWithinTheTravelBudget) {
   for (const auto& row : r.rows) smoothing += row.operation == "S_C";
   EXPECT_GT(smoothing, 0);
   expect_sound(r, "coarse");
+}
+
+// Issue 15: an ED after smoothing starts each vertex's capture at the scale of its motion
+// since the last ED, not at D. The same step sequence with and without it must end as
+// accurate (within 0.002 voxel), on a noisy sphere and on an anisotropic ellipsoid where the
+// coarse scales span 2 mm voxels; the first ED (nothing placed yet) always starts at D.
+TEST(Protocol, RedetectionAtTheScaleOfMotionKeepsAccuracy) {
+  PhantomSpec sphere = paper_sphere_spec();
+  sphere.noise_sigma = 5;
+  PhantomSpec ellipsoid = anisotropic_ellipsoid_spec();
+  ellipsoid.noise_sigma = 3;
+  struct Case {
+    const char* name;
+    PhantomSpec spec;
+    double d;
+  };
+  for (const Case& c : {Case{"sphere", sphere, 3.0}, Case{"ellipsoid", ellipsoid, 4.0}}) {
+    SCOPED_TRACE(c.name);
+    const Volume v = render_phantom(c.spec);
+    InitialMeshSpec ms;
+    ms.max_deviation_mm = c.d;
+    const Mesh initial = initial_mesh(c.spec.objects[0], ms);
+    double err[2];
+    for (int motion_scale = 0; motion_scale < 2; ++motion_scale) {
+      EdgeDetectorParams ep;
+      ep.max_distance_mm = c.d;
+      ep.redetect_at_motion_scale = motion_scale == 1;
+      const ScaleSpaceEdgeDetector ed(v, ep);
+      ProtocolParams pp;
+      pp.explicit_steps = parse_steps("ED,ES,S,S,ED,ES,ST,ST,ST,ED");
+      const auto r = run_protocol(initial, ed, pp);
+      std::vector<int> starts;
+      for (const auto& row : r.rows)
+        if (row.operation == "ED") starts.push_back(row.motion_scale_starts);
+      ASSERT_EQ(starts.size(), 3u);
+      EXPECT_EQ(starts[0], 0);
+      const int n = static_cast<int>(r.mesh.n_vertices());
+      // Once placed, nearly every vertex starts at its motion's scale (the held-back and
+      // unbracketed few start from D again).
+      for (int k : {1, 2}) EXPECT_EQ(starts[k] > n / 2, motion_scale == 1) << starts[k];
+      err[motion_scale] = vertex_error(r.mesh, c.spec.objects[0]).mean_abs;
+      expect_sound(r, c.name);
+    }
+    const double voxel = std::max({c.spec.spacing.x, c.spec.spacing.y, c.spec.spacing.z});
+    std::printf("%s: mean |d| from D %.5f, at the motion's scale %.5f voxel\n", c.name,
+                err[0] / voxel, err[1] / voxel);
+    EXPECT_LE(std::abs(err[1] - err[0]), 0.002 * voxel);
+  }
 }

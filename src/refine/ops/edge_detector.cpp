@@ -25,6 +25,9 @@ namespace {
 constexpr double kCoarseTruncation = 3.0;
 // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
 constexpr double kMaxKernelRadius = 120.0;
+// A vertex that travelled t since the ED that placed it is within t of its edge; its capture
+// starts at twice that, so that the first window (+-sigma) holds the edge with room to spare.
+constexpr double kMotionScaleMargin = 2.0;
 
 }  // namespace
 
@@ -192,10 +195,16 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   const std::vector<Vec3> bright =
       params_.mode == EdgeMode::Accurate ? bright_sides(mesh) : std::vector<Vec3>(n);
   std::vector<std::shared_ptr<const WallProfile>> walls(n);
-  parallel_for(n, params_.threads, [&](std::size_t v) {
-    found[v] = locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[v]);
-  });
+  std::vector<double> start_sigma(n);
   EdgeDetectorStats stats;
+  for (std::size_t v = 0; v < n; ++v) {
+    start_sigma[v] = capture_start_mm(mesh, static_cast<int>(v));
+    stats.motion_scale_starts += start_sigma[v] < params_.max_distance_mm;
+  }
+  parallel_for(n, params_.threads, [&](std::size_t v) {
+    found[v] =
+        locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[v], start_sigma[v]);
+  });
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
   const WallPlacements placed = place_on_walls(walls, params_.threads);
   stats.wall_candidates = placed.candidates;
@@ -240,6 +249,17 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   }
   stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
   return stats;
+}
+
+double ScaleSpaceEdgeDetector::capture_start_mm(const Mesh& mesh, int v) const {
+  const double d = params_.max_distance_mm;
+  if (params_.mode == EdgeMode::Paper || !params_.redetect_at_motion_scale) return d;
+  const VertexHandle h(v);
+  const EdgeStatus s = mesh.edge_status(h);
+  const bool on_edge =
+      s == EdgeStatus::Found || s == EdgeStatus::Crowded || s == EdgeStatus::ThinWall;
+  if (!on_edge || mesh.held_back(h)) return d;
+  return std::clamp(kMotionScaleMargin * mesh.travel_mm(h), final_sigma_, d);
 }
 
 std::vector<double> ScaleSpaceEdgeDetector::edge_strengths(const Mesh& mesh) const {

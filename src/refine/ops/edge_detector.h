@@ -65,6 +65,12 @@ struct EdgeDetectorParams {
   // Moves that would make triangles cross are held back (see crossing_guard.h); the vertices
   // concerned go part of the way or stay, and the next ED tries again.
   bool prevent_crossings = true;
+  // Accurate mode: a vertex that the last ED put on an edge, and that has travelled t since,
+  // starts its capture at the scale of that motion (kMotionScaleMargin t, at least the final
+  // scale) instead of D: the edge is within t, and the coarse scales are most of the cost.
+  // Vertices no ED has placed (the first ED, RM's new ones, held-back or unbracketed ones)
+  // start from D. False: every ED searches from D, as the paper does.
+  bool redetect_at_motion_scale = true;
   int threads = 0;  // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
 };
@@ -87,6 +93,8 @@ struct EdgeDetectorStats {
   int vertices = 0;
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
+  // Vertices whose capture started below D, at the scale of their motion since the last ED.
+  int motion_scale_starts = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
   // too few to estimate it) and the voxel noise SD the guards used.
@@ -106,8 +114,11 @@ class ScaleSpaceEdgeDetector {
   // `bright_side`, if non-zero, is the unit direction in which the object's edge rises
   // (from the mesh normal and the polarity); see EdgeDetectorParams::polarity.
   // `wall`, if given, receives the thin-wall profile behind the edge (null where none).
+  // `start_sigma_mm` (0: capture_mm) is the coarsest scale of the capture; the search line
+  // stays `capture_mm` long either side.
   EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {},
-                      std::shared_ptr<const WallProfile>* wall = nullptr) const;
+                      std::shared_ptr<const WallProfile>* wall = nullptr,
+                      double start_sigma_mm = 0) const;
   EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
 
   // Per vertex: the direction in which the object's edge rises (towards bright), from the
@@ -160,7 +171,10 @@ class ScaleSpaceEdgeDetector {
     Vec3 direction;                         // of the search line, unit
     double centre = 0;                      // the final window's centre along the line (mm)
   };
-  Capture capture(const Vec3& start, double capture_mm, const Vec3& bright_side) const;
+  Capture capture(const Vec3& start, double capture_mm, double start_sigma_mm,
+                  const Vec3& bright_side) const;
+  // The coarsest capture scale for vertex v in apply(): see redetect_at_motion_scale.
+  double capture_start_mm(const Mesh& mesh, int v) const;
   Vec3 search_direction(const Vec3& gradient_direction, const Vec3& bright_side) const;
   struct Refinement {
     EdgeStatus status = EdgeStatus::Found;  // Unbracketed or CaptureLimit: no maximum

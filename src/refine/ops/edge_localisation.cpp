@@ -75,9 +75,10 @@ Vec3 ScaleSpaceEdgeDetector::search_direction(const Vec3& gradient_direction,
 
 ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::capture(const Vec3& start,
                                                                 double capture_mm,
+                                                                double start_sigma_mm,
                                                                 const Vec3& bright_side) const {
   Capture out;
-  const auto scales = scales_mm(capture_mm);
+  const auto scales = scales_mm(start_sigma_mm);
   const ScaleSpaceJet j0 =
       sampler_.sample(start, scales.front(), 1, truncation_for(scales.front()));
   if (!j0.inside) {
@@ -167,10 +168,13 @@ ScaleSpaceEdgeDetector::Correction ScaleSpaceEdgeDetector::correct(const Vec3& s
 
 EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
                                             const Vec3& bright_side,
-                                            std::shared_ptr<const WallProfile>* wall) const {
+                                            std::shared_ptr<const WallProfile>* wall,
+                                            double start_sigma_mm) const {
   EdgeLocation out;
   out.position = start;
-  const Capture c = capture(start, capture_mm, bright_side);
+  const Capture c =
+      capture(start, capture_mm,
+              start_sigma_mm > 0 ? std::min(start_sigma_mm, capture_mm) : capture_mm, bright_side);
   if (c.status != EdgeStatus::Found) {
     out.status = c.status;
     return out;

@@ -104,6 +104,7 @@ Json step(const StepRow& r) {
                         {"capture_limit", c.capture_limit},
                         {"thin_wall", c.thin_wall}};
     j["wall_candidates"] = r.wall_candidates;
+    j["motion_scale_starts"] = r.motion_scale_starts;
     j["wall_density"] = r.wall_density;
   }
   j["seconds"] = r.seconds;

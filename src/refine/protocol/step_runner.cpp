@@ -40,6 +40,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.held_back = s.held_back;
+      row.motion_scale_starts = s.motion_scale_starts;
       row.edge_status = s.status;
       stage = &seconds_.edge_detection;
       break;
@@ -65,9 +66,6 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
         row.splits = s.splits;
         row.collapses = s.collapses;
       }
-      // Split vertices sit on chords and merged ones moved by under half an edge, along the
-      // surface: their travel starts again from zero, and the next ED puts them on the edge.
-      for (const VertexHandle v : mesh_.vertices()) mesh_.travel_mm(v) = 0;
       stage = &seconds_.remesh;
       break;
     }
