@@ -68,6 +68,7 @@ add_library(refine_core
   src/refine/mesh/isosurface.cpp
   src/refine/ops/edge_detector.cpp
   src/refine/ops/edge_localisation.cpp
+  src/refine/ops/inaccuracy_cache.cpp
   src/refine/ops/edge_dislocation.cpp
   src/refine/ops/edge_detector_blur.cpp
   src/refine/ops/point_spread.cpp

@@ -3,8 +3,10 @@
 
 #include <cmath>
 
+#include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
+#include "refine/ops/inaccuracy_cache.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -294,8 +296,8 @@ TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
   auto pushed = [&](double recorded_travel) {
     Mesh m = placed;
     for (const VertexHandle h : m.vertices()) {
-      const Vec3 p = m.position(h.idx());
-      m.set_position(h.idx(), p + normalized(p - sphere.centre) * kPush);
+      const Vec3 q = m.position(h.idx());
+      m.set_position(h.idx(), q + normalized(q - sphere.centre) * kPush);
       m.travel_mm(h) = recorded_travel;
     }
     return m;
@@ -314,4 +316,36 @@ TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
   p.mode = EdgeMode::Paper;
   Mesh paper = pushed(0);
   EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);
+}
+
+// Issue 15, part 2: a row after ES or RM measures only the triangles that changed. The cached
+// mean equals the uncached one to the bit, after a flip and after one vertex moved.
+TEST(EdgeDetector, InaccuracyCacheRemeasuresOnlyChangedTriangles) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Volume v = render_phantom(spec);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  Mesh m = initial_mesh(spec.objects[0], {});
+  ed.apply(m);
+  const std::size_t faces = m.n_faces();
+  InaccuracyCache cache;
+  const double first = ed.mean_inaccuracy_mm(m, 0, &cache);
+  EXPECT_EQ(cache.reused(), 0u);
+  EXPECT_EQ(ed.mean_inaccuracy_mm(m, 0, &cache), first);
+  EXPECT_EQ(cache.reused(), faces);
+  EdgeHandle flip;
+  for (const EdgeHandle e : m.edges())
+    if (m.is_flip_ok(e)) {
+      flip = e;
+      break;
+    }
+  ASSERT_TRUE(flip.is_valid());
+  m.flip(flip);
+  EXPECT_EQ(ed.mean_inaccuracy_mm(m, 0, &cache), ed.mean_inaccuracy_mm(m));
+  EXPECT_EQ(cache.reused(), faces - 2);
+  const VertexHandle moved(7);
+  m.set_position(7, m.position(7) * 1.001);
+  EXPECT_EQ(ed.mean_inaccuracy_mm(m, 0, &cache), ed.mean_inaccuracy_mm(m));
+  EXPECT_EQ(cache.reused(), faces - m.valence(moved));
 }

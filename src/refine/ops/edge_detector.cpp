@@ -11,6 +11,7 @@
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/inaccuracy_cache.h"
 #include "refine/ops/wall_fit.h"
 #include "refine/volume/noise_estimate.h"
 
@@ -270,17 +271,33 @@ std::vector<double> ScaleSpaceEdgeDetector::edge_strengths(const Mesh& mesh) con
   return g;
 }
 
-double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh,
-                                                  std::size_t max_triangles) const {
+double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh, std::size_t max_triangles,
+                                                  InaccuracyCache* cache) const {
   const std::size_t total = mesh.n_faces();
   const std::size_t n = max_triangles && total > max_triangles ? max_triangles : total;
+  auto corners_of = [&](std::size_t i) {
+    const Triangle t = mesh.triangle(i * total / n);
+    InaccuracyCache::Corners c;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) c[3 * k + a] = mesh.position(t[k])[a];
+    return c;
+  };
   std::vector<double> d(n, 0.0);
+  std::vector<char> known(n, 0);
+  if (cache) {
+    cache->begin();
+    for (std::size_t i = 0; i < n; ++i)
+      if (const double* x = cache->find(corners_of(i))) d[i] = *x, known[i] = 1;
+  }
   parallel_for(n, params_.threads, [&](std::size_t i) {
+    if (known[i]) return;
     const Triangle t = mesh.triangle(i * total / n);
     const Vec3 c = (mesh.position(t[0]) + mesh.position(t[1]) + mesh.position(t[2])) / 3.0;
     const EdgeLocation e = locate(c, final_sigma_);
     d[i] = norm(e.position - c);
   });
+  if (cache)
+    for (std::size_t i = 0; i < n; ++i) cache->store(corners_of(i), d[i]);
   double sum = 0;
   for (double x : d) sum += x;  // fixed order: independent of the thread count
   return n ? sum / static_cast<double>(n) : 0;

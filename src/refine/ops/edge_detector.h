@@ -32,6 +32,7 @@
 namespace refine {
 
 class Mesh;
+class InaccuracyCache;
 
 enum class EdgeMode { Paper, Accurate };
 
@@ -146,7 +147,10 @@ class ScaleSpaceEdgeDetector {
   // edge the detector finds from them (searched within one final sigma). With more than
   // `max_triangles` triangles (0: no limit) it is the mean over an evenly strided subset of
   // that many, an estimate whose standard error is about 1/sqrt(max_triangles) of the spread.
-  double mean_inaccuracy_mm(const Mesh& mesh, std::size_t max_triangles = 0) const;
+  // With a cache, triangles measured by the previous call with the same corners are not
+  // measured again (the result is the same).
+  double mean_inaccuracy_mm(const Mesh& mesh, std::size_t max_triangles = 0,
+                            InaccuracyCache* cache = nullptr) const;
 
   // The detection scales in mm, coarse to fine.
   std::vector<double> scales_mm(double capture_mm) const;

@@ -100,7 +100,8 @@ StepRow StepRunner::record(StepRow row) {
   row.mean_q_area = q.q_area.mean;
   row.min_q_area = q.q_area.min;
   row.mean_edge_mm = q.edge_mm.mean;
-  row.inaccuracy_mm = ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles);
+  row.inaccuracy_mm =
+      ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles, &inaccuracy_cache_);
   seconds_.measure += watch.seconds();
   rows_.push_back(row);
   if (on_row_) on_row_(row);

@@ -4,6 +4,7 @@
 // travelled since the last edge detection.
 #include <vector>
 
+#include "refine/ops/inaccuracy_cache.h"
 #include "refine/protocol/protocol.h"
 
 namespace refine {
@@ -43,6 +44,7 @@ class StepRunner {
   std::vector<StepRow> rows_;
   int inverted_total_ = 0;
   StageSeconds seconds_;
+  InaccuracyCache inaccuracy_cache_;  // rows after ES and RM re-measure changed triangles only
 };
 
 }  // namespace refine
