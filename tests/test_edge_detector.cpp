@@ -349,3 +349,30 @@ TEST(EdgeDetector, InaccuracyCacheRemeasuresOnlyChangedTriangles) {
   EXPECT_EQ(ed.mean_inaccuracy_mm(m, 0, &cache), ed.mean_inaccuracy_mm(m));
   EXPECT_EQ(cache.reused(), faces - m.valence(moved));
 }
+
+// The walls' density is the scan's: the first ED that can estimate it keeps it, and later EDs
+// on the same detector place their vertices against the same value. A fresh detector on the
+// moved mesh estimates another density (so the kept one was not re-estimated by chance).
+TEST(EdgeDetector, WallDensityIsEstimatedOnceAndKept) {
+  const Shell shell(2.0);
+  const Volume v = render_phantom(shell.spec);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  p.prevent_crossings = false;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  Mesh m = initial_mesh(shell.outer, InitialMeshSpec{});
+  const EdgeDetectorStats first = ed.apply(m);
+  ASSERT_TRUE(std::isfinite(first.wall_density)) << first.wall_candidates << " candidates";
+  for (const VertexHandle h : m.vertices()) {
+    const Vec3 q = m.position(h.idx());
+    m.set_position(h.idx(), shell.outer.centre + (q - shell.outer.centre) * 1.02);
+  }
+  Mesh fresh_mesh = m;
+  const EdgeDetectorStats second = ed.apply(m);
+  EXPECT_EQ(second.wall_density, first.wall_density);
+  const EdgeDetectorStats fresh = ScaleSpaceEdgeDetector(v, p).apply(fresh_mesh);
+  ASSERT_TRUE(std::isfinite(fresh.wall_density));
+  EXPECT_NE(fresh.wall_density, first.wall_density);
+  std::printf("wall density kept %.4f; a fresh estimate on the moved mesh %.4f\n",
+              first.wall_density, fresh.wall_density);
+}

@@ -207,7 +207,8 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
         locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[v], start_sigma[v]);
   });
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
-  const WallPlacements placed = place_on_walls(walls, params_.threads);
+  const WallPlacements placed = place_on_walls(walls, params_.threads, wall_density_);
+  if (!wall_density_) wall_density_ = placed.density;
   stats.wall_candidates = placed.candidates;
   if (placed.density) stats.wall_density = placed.density->density;
   stats.noise_sd = walls_.noise_sd();

@@ -25,6 +25,7 @@
 #include "refine/mesh/edge_status.h"
 #include "refine/ops/blur_estimator.h"
 #include "refine/ops/point_spread.h"
+#include "refine/ops/wall_fit.h"
 #include "refine/ops/wall_probe.h"
 #include "refine/volume/gaussian_sampler.h"
 #include "refine/volume/volume.h"
@@ -216,6 +217,11 @@ class ScaleSpaceEdgeDetector {
   Vec3 psf_sigma_mm_;
   Mat3 intrinsic_blur_;  // PSF plus voxel box, world mm^2 (point_spread.h)
   std::optional<BlurEstimate> blur_estimate_;
+  // The walls' density is the scan's, not the mesh's: the first apply() that can estimate it
+  // keeps it for the later ones, which then skip the estimate (some 25 joint fits of up to
+  // 2000 profiles each: most of an ED's time on an MR head) and place every vertex against
+  // the same density. apply() is not called concurrently on one detector.
+  mutable std::optional<WallDensityEstimate> wall_density_;
   ThinWallProbe walls_;
 };
 

@@ -300,12 +300,12 @@ std::optional<WallBlurEstimate> estimate_blur_from_walls(
 }
 
 WallPlacements place_on_walls(const std::vector<std::shared_ptr<const WallProfile>>& profiles,
-                              int threads) {
+                              int threads, const std::optional<WallDensityEstimate>& known) {
   WallPlacements out;
   out.at.resize(profiles.size());
   for (const auto& p : profiles) out.candidates += p != nullptr;
   if (out.candidates == 0) return out;
-  out.density = estimate_wall_density(profiles, threads);
+  out.density = known ? known : estimate_wall_density(profiles, threads);
   if (!out.density) {
     logger()->info(
         "thin walls: {} vertices with a second edge behind, too few or too varied to "
@@ -323,9 +323,10 @@ WallPlacements place_on_walls(const std::vector<std::shared_ptr<const WallProfil
   int placed = 0;
   for (const auto& x : out.at) placed += x.has_value();
   logger()->info(
-      "thin walls: {} vertices with a second edge behind, wall density {:.6g} (from "
-      "{}), {} fitted",
-      out.candidates, c, out.density->profiles_used, placed);
+      "thin walls: {} vertices with a second edge behind, wall density {:.6g} ({} {}), {} "
+      "fitted",
+      out.candidates, c, known ? "kept from the run's first estimate, over" : "from",
+      out.density->profiles_used, placed);
   return out;
 }
 

@@ -81,9 +81,10 @@ std::optional<WallBlurEstimate> estimate_blur_from_walls(
     const std::vector<std::shared_ptr<const WallProfile>>& profiles, double max_psf_mm, int threads,
     std::size_t max_profiles = 1000);
 
-// The run-wide step: the wall density from all profiles, then every profile's fit. Per vertex
-// the position of its own fitted edge and the wall's thickness, or nothing where the fit was
-// refused (ED then keeps its gradient maximum). Logs the density.
+// The run-wide step: the wall density from all profiles (or `known`, a density estimated
+// before in the run), then every profile's fit. Per vertex the position of its own fitted
+// edge and the wall's thickness, or nothing where the fit was refused (ED then keeps its
+// gradient maximum). Logs the density.
 struct WallPlacement {
   Vec3 position;
   double thickness_mm = 0;
@@ -94,6 +95,7 @@ struct WallPlacements {
   std::optional<WallDensityEstimate> density;
 };
 WallPlacements place_on_walls(const std::vector<std::shared_ptr<const WallProfile>>& profiles,
-                              int threads);
+                              int threads,
+                              const std::optional<WallDensityEstimate>& known = std::nullopt);
 
 }  // namespace refine
