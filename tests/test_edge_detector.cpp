@@ -275,46 +275,53 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
   EXPECT_LT(stats.held_back, static_cast<int>(start.n_vertices()) / 20);
 }
 
-// Issue 15: a vertex that the last ED put on the edge and that has travelled t since starts its
-// capture at 2t (at least the final scale), not at D. Vertices pushed 2.8 mm off a sphere
-// with that travel recorded come back onto the edge as they do from D; with no travel recorded
-// they start at the final scale, whose window (+-1.5 mm) cannot reach the edge, which shows
-// that the start scale is the travel's. Paper mode always starts from D.
+// Issue 15: a vertex that the last ED put on the edge and is now d from that point starts its
+// capture at about 2d (at least the final scale), not at D. Vertices pushed 2.8 mm off a sphere
+// start at the ladder's 5.04 mm, not D = 8, and come back onto the edge as from D. Told they
+// had not moved (their ED position set to where they are), they start at the final scale,
+// whose window (+-1.5 mm) holds no maximum: they search again from D and still come back.
+// Paper mode always starts from D.
 TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
   const PhantomSpec spec = paper_sphere_spec();
   const Ellipsoid& sphere = spec.objects[0];
   const Volume v = render_phantom(spec);
   EdgeDetectorParams p;
-  p.max_distance_mm = 6;
+  p.max_distance_mm = 8;
   const ScaleSpaceEdgeDetector ed(v, p);
+  ASSERT_LT(ed.scales_mm(5.6).front(), ed.scales_mm(8).front());
   InitialMeshSpec ms;
   ms.max_deviation_mm = 2;
   Mesh placed = initial_mesh(sphere, ms);
   ed.apply(placed);
   const double placed_err = vertex_error(placed, sphere).mean_abs;
   constexpr double kPush = 2.8;
-  auto pushed = [&](double recorded_travel) {
+  auto pushed = [&](bool hide_the_motion) {
     Mesh m = placed;
     for (const VertexHandle h : m.vertices()) {
       const Vec3 q = m.position(h.idx());
       m.set_position(h.idx(), q + normalized(q - sphere.centre) * kPush);
-      m.travel_mm(h) = recorded_travel;
+      if (hide_the_motion) m.ed_position(h) = m.position(h.idx());
     }
     return m;
   };
-  Mesh honest = pushed(kPush);
-  const EdgeDetectorStats s = ed.apply(honest);
-  EXPECT_GT(s.motion_scale_starts, static_cast<int>(honest.n_vertices()) * 9 / 10);
-  const double honest_err = vertex_error(honest, sphere).mean_abs;
-  Mesh unrecorded = pushed(0);
-  ed.apply(unrecorded);
-  const double unrecorded_err = vertex_error(unrecorded, sphere).mean_abs;
-  std::printf("placed %.4f; pushed %.1f mm with travel recorded %.4f, without %.4f mm\n",
-              placed_err, kPush, honest_err, unrecorded_err);
-  EXPECT_LE(honest_err, placed_err + 0.002);
-  EXPECT_GT(unrecorded_err, 0.3);
+  const int n = static_cast<int>(placed.n_vertices());
+  Mesh moved = pushed(false);
+  EXPECT_GT(ed.apply(moved).motion_scale_starts, n * 9 / 10);
+  const auto moved_err = vertex_error(moved, sphere);
+  Mesh hidden = pushed(true);
+  const EdgeDetectorStats s = ed.apply(hidden);
+  const auto hidden_err = vertex_error(hidden, sphere);
+  std::printf(
+      "placed %.4f; pushed %.1f mm: mean |d| %.4f max %.4f; motion hidden %.4f max %.4f "
+      "(%d kept the fine start)\n",
+      placed_err, kPush, moved_err.mean_abs, moved_err.max_abs, hidden_err.mean_abs,
+      hidden_err.max_abs, s.motion_scale_starts);
+  EXPECT_LE(moved_err.mean_abs, placed_err + 0.002);
+  EXPECT_LE(moved_err.max_abs, 0.05);
+  EXPECT_LT(s.motion_scale_starts, n / 10);  // almost all searched again from D
+  EXPECT_LE(hidden_err.max_abs, 0.05);
   p.mode = EdgeMode::Paper;
-  Mesh paper = pushed(0);
+  Mesh paper = pushed(false);
   EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);
 }
 

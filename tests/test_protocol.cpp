@@ -151,48 +151,78 @@ TEST(Protocol, CoarseMeshImprovesWithinTheTravelBudget) {
 
 // Issue 15: an ED after smoothing starts each vertex's capture at the scale of its motion
 // since the last ED, not at D. The same step sequence with and without it must end as
-// accurate (within 0.002 voxel), on a noisy sphere and on an anisotropic ellipsoid where the
-// coarse scales span 2 mm voxels; the first ED (nothing placed yet) always starts at D.
+// accurate (mean within 0.002 voxel, the worst vertex within 0.01) with as many unbracketed
+// vertices, on a noisy sphere, on an anisotropic ellipsoid where the coarse scales span 2 mm
+// voxels, and on a long thin ellipsoid from a coarse jittered mesh after 30 tangential
+// smoothing steps (which carry vertices 2 mm off the surface while they slide 1.5 mm along
+// it); the first ED (nothing placed yet) always starts at D.
 TEST(Protocol, RedetectionAtTheScaleOfMotionKeepsAccuracy) {
   PhantomSpec sphere = paper_sphere_spec();
   sphere.noise_sigma = 5;
   PhantomSpec ellipsoid = anisotropic_ellipsoid_spec();
   ellipsoid.noise_sigma = 3;
+  PhantomSpec needle = paper_sphere_spec();
+  needle.objects[0].semi_axes = {35, 7, 7};
+  needle.noise_sigma = 5;
+  InitialMeshSpec coarse;
+  coarse.subdivisions = 2;
+  coarse.tangential_jitter = 0.45;
+  coarse.seed = 3;
+  std::string slide = "ED,ES";
+  for (int i = 0; i < 30; ++i) slide += ",ST";
+  slide += ",ED";
   struct Case {
     const char* name;
     PhantomSpec spec;
     double d;
+    InitialMeshSpec mesh;
+    std::string steps;
   };
-  for (const Case& c : {Case{"sphere", sphere, 3.0}, Case{"ellipsoid", ellipsoid, 4.0}}) {
+  const std::string smooth = "ED,ES,S,S,ED,ES,ST,ST,ST,ED";
+  for (const Case& c :
+       {Case{"sphere", sphere, 3.0, {}, smooth}, Case{"ellipsoid", ellipsoid, 4.0, {}, smooth},
+        Case{"needle", needle, 4.0, coarse, slide}}) {
     SCOPED_TRACE(c.name);
     const Volume v = render_phantom(c.spec);
-    InitialMeshSpec ms;
+    InitialMeshSpec ms = c.mesh;
     ms.max_deviation_mm = c.d;
     const Mesh initial = initial_mesh(c.spec.objects[0], ms);
-    double err[2];
+    refine::testing::SurfaceError err[2];
+    int unbracketed[2];
     for (int motion_scale = 0; motion_scale < 2; ++motion_scale) {
       EdgeDetectorParams ep;
       ep.max_distance_mm = c.d;
       ep.redetect_at_motion_scale = motion_scale == 1;
       const ScaleSpaceEdgeDetector ed(v, ep);
       ProtocolParams pp;
-      pp.explicit_steps = parse_steps("ED,ES,S,S,ED,ES,ST,ST,ST,ED");
+      pp.explicit_steps = parse_steps(c.steps);
       const auto r = run_protocol(initial, ed, pp);
-      std::vector<int> starts;
+      std::vector<const StepRow*> eds;
       for (const auto& row : r.rows)
-        if (row.operation == "ED") starts.push_back(row.motion_scale_starts);
-      ASSERT_EQ(starts.size(), 3u);
-      EXPECT_EQ(starts[0], 0);
+        if (row.operation == "ED") eds.push_back(&row);
+      ASSERT_GE(eds.size(), 2u);
+      EXPECT_EQ(eds[0]->motion_scale_starts, 0);
       const int n = static_cast<int>(r.mesh.n_vertices());
-      // Once placed, nearly every vertex starts at its motion's scale (the held-back and
-      // unbracketed few start from D again).
-      for (int k : {1, 2}) EXPECT_EQ(starts[k] > n / 2, motion_scale == 1) << starts[k];
-      err[motion_scale] = vertex_error(r.mesh, c.spec.objects[0]).mean_abs;
-      expect_sound(r, c.name);
+      // Once placed, most vertices start at their motion's scale (the held-back and the few
+      // whose window held no maximum start from D again). The needle's vertices slid too far
+      // for most of them, and its stress sequence (no protocol would smooth 30 times without
+      // ED) is not expected to end sound.
+      const bool stress = c.steps == slide;
+      for (std::size_t k = 1; k < eds.size() && !stress; ++k)
+        EXPECT_EQ(eds[k]->motion_scale_starts > n / 2, motion_scale == 1)
+            << eds[k]->motion_scale_starts;
+      err[motion_scale] = vertex_error(r.mesh, c.spec.objects[0]);
+      unbracketed[motion_scale] = eds.back()->edge_status.unbracketed;
+      if (!stress) expect_sound(r, c.name);
     }
     const double voxel = std::max({c.spec.spacing.x, c.spec.spacing.y, c.spec.spacing.z});
-    std::printf("%s: mean |d| from D %.5f, at the motion's scale %.5f voxel\n", c.name,
-                err[0] / voxel, err[1] / voxel);
-    EXPECT_LE(std::abs(err[1] - err[0]), 0.002 * voxel);
+    std::printf(
+        "%s: mean |d| from D %.5f, at the motion's scale %.5f voxel; max %.4f, %.4f; "
+        "unbracketed %d, %d\n",
+        c.name, err[0].mean_abs / voxel, err[1].mean_abs / voxel, err[0].max_abs / voxel,
+        err[1].max_abs / voxel, unbracketed[0], unbracketed[1]);
+    EXPECT_LE(std::abs(err[1].mean_abs - err[0].mean_abs), 0.002 * voxel);
+    EXPECT_LE(err[1].max_abs, err[0].max_abs + 0.01 * voxel);
+    EXPECT_EQ(unbracketed[1], unbracketed[0]);
   }
 }

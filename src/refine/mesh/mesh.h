@@ -73,6 +73,10 @@ class Mesh : public MeshKernel {
   const std::vector<Triangle> triangles() const;
 
   // Per-vertex state shared by the operators.
+  // Where the last ED put the vertex (NaN before any ED and after a remesh made or moved it):
+  // the vertex is never farther from that edge point than from this position.
+  Vec3& ed_position(VertexHandle v) { return property(ed_position_, v); }
+  const Vec3& ed_position(VertexHandle v) const { return property(ed_position_, v); }
   double& travel_mm(VertexHandle v) { return property(travel_mm_, v); }
   double travel_mm(VertexHandle v) const { return property(travel_mm_, v); }
   double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }
@@ -89,6 +93,7 @@ class Mesh : public MeshKernel {
 
  private:
   OpenMesh::VPropHandleT<double> travel_mm_, wall_thickness_mm_;
+  OpenMesh::VPropHandleT<Vec3> ed_position_;
   OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
   OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
 };

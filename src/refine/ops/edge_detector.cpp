@@ -26,9 +26,15 @@ namespace {
 constexpr double kCoarseTruncation = 3.0;
 // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
 constexpr double kMaxKernelRadius = 120.0;
-// A vertex that travelled t since the ED that placed it is within t of its edge; its capture
-// starts at twice that, so that the first window (+-sigma) holds the edge with room to spare.
+// A vertex d from where the last ED put it is within d of that edge point, but along its search
+// line (the local gradient, up to 60 degrees off the direction to that point) the edge can lie
+// up to 2d away: the capture starts at the largest scale of the ladder below 2d, whose window
+// (+-sigma) reaches past d.
 constexpr double kMotionScaleMargin = 2.0;
+
+bool on_an_edge(EdgeStatus s) {
+  return s == EdgeStatus::Found || s == EdgeStatus::Crowded || s == EdgeStatus::ThinWall;
+}
 
 }  // namespace
 
@@ -198,14 +204,27 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   std::vector<std::shared_ptr<const WallProfile>> walls(n);
   std::vector<double> start_sigma(n);
   EdgeDetectorStats stats;
+  const double capture = params_.max_distance_mm;
+  const double coarsest = scales_mm(capture).front();
   for (std::size_t v = 0; v < n; ++v) {
-    start_sigma[v] = capture_start_mm(mesh, static_cast<int>(v));
-    stats.motion_scale_starts += start_sigma[v] < params_.max_distance_mm;
+    const double s = capture_start_mm(mesh, static_cast<int>(v));
+    // Only a shorter ladder saves work (2d may still round down to D's top scale).
+    start_sigma[v] = scales_mm(s).front() < coarsest ? s : capture;
   }
+  std::vector<char> retried(n, 0);
   parallel_for(n, params_.threads, [&](std::size_t v) {
-    found[v] =
-        locate(mesh.position(v), params_.max_distance_mm, bright[v], &walls[v], start_sigma[v]);
+    found[v] = locate(mesh.position(v), capture, bright[v], &walls[v], start_sigma[v]);
+    // A start at the motion's scale that found no maximum in its window (along this search
+    // line the edge lay beyond it) searches again from D, as the first ED did.
+    const EdgeStatus s = found[v].status;
+    if (start_sigma[v] < capture &&
+        (s == EdgeStatus::Unbracketed || s == EdgeStatus::CaptureLimit)) {
+      found[v] = locate(mesh.position(v), capture, bright[v], &walls[v]);
+      retried[v] = 1;
+    }
   });
+  for (std::size_t v = 0; v < n; ++v)
+    stats.motion_scale_starts += start_sigma[v] < capture && !retried[v];
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
   const WallPlacements placed = place_on_walls(walls, params_.threads, wall_density_);
   if (!wall_density_) wall_density_ = placed.density;
@@ -248,6 +267,9 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     mesh.set_held_back(h, !held.empty() && held[v]);
     mesh.wall_thickness_mm(h) = wall_thickness[v];
     mesh.travel_mm(h) = 0;
+    const bool placed_on_edge = on_an_edge(found[v].status) && !mesh.held_back(h);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    mesh.ed_position(h) = placed_on_edge ? target[v] : Vec3{nan, nan, nan};
   }
   stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
   return stats;
@@ -257,11 +279,10 @@ double ScaleSpaceEdgeDetector::capture_start_mm(const Mesh& mesh, int v) const {
   const double d = params_.max_distance_mm;
   if (params_.mode == EdgeMode::Paper || !params_.redetect_at_motion_scale) return d;
   const VertexHandle h(v);
-  const EdgeStatus s = mesh.edge_status(h);
-  const bool on_edge =
-      s == EdgeStatus::Found || s == EdgeStatus::Crowded || s == EdgeStatus::ThinWall;
-  if (!on_edge || mesh.held_back(h)) return d;
-  return std::clamp(kMotionScaleMargin * mesh.travel_mm(h), final_sigma_, d);
+  const double displacement = norm(mesh.position(v) - mesh.ed_position(h));
+  // NaN (never placed, or made or moved by a remesh) fails the test: D.
+  if (!(displacement >= 0) || !on_an_edge(mesh.edge_status(h)) || mesh.held_back(h)) return d;
+  return std::min(std::max(kMotionScaleMargin * displacement, final_sigma_), d);
 }
 
 std::vector<double> ScaleSpaceEdgeDetector::edge_strengths(const Mesh& mesh) const {

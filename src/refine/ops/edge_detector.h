@@ -67,11 +67,13 @@ struct EdgeDetectorParams {
   // Moves that would make triangles cross are held back (see crossing_guard.h); the vertices
   // concerned go part of the way or stay, and the next ED tries again.
   bool prevent_crossings = true;
-  // Accurate mode: a vertex that the last ED put on an edge, and that has travelled t since,
-  // starts its capture at the scale of that motion (kMotionScaleMargin t, at least the final
-  // scale) instead of D: the edge is within t, and the coarse scales are most of the cost.
-  // Vertices no ED has placed (the first ED, RM's new ones, held-back or unbracketed ones)
-  // start from D. False: every ED searches from D, as the paper does.
+  // Accurate mode: a vertex that the last ED put on an edge (found, crowded or on a fitted
+  // thin wall, not held back) and that is now d from that point starts its capture at the
+  // scale of that motion (about 2d, at least the final scale) instead of D: the coarse scales
+  // are most of the cost. Where that search finds no maximum it runs again from D. The first
+  // ED, and vertices a remesh made or moved, or the last ED left elsewhere (held back, flat,
+  // outside, unbracketed, at the capture limit) start from D. False: every ED searches from D,
+  // as the paper does.
   bool redetect_at_motion_scale = true;
   int threads = 0;  // 0 = all cores; results do not depend on it
   void validate(double voxel_length_mm) const;
@@ -95,7 +97,8 @@ struct EdgeDetectorStats {
   int vertices = 0;
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
-  // Vertices whose capture started below D, at the scale of their motion since the last ED.
+  // Vertices whose capture started below D, at the scale of their motion since the last ED, and
+  // found a maximum there (the others searched again from D).
   int motion_scale_starts = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when

@@ -20,7 +20,7 @@ bool InaccuracyCache::BitwiseEqual::operator()(const Corners& a, const Corners& 
   return std::memcmp(a.data(), b.data(), sizeof(Corners)) == 0;
 }
 
-const double* InaccuracyCache::find(const Corners& c) const {
+const double* InaccuracyCache::find(const Corners& c) {
   const auto it = previous_.find(c);
   if (it == previous_.end()) return nullptr;
   ++reused_;

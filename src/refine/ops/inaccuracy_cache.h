@@ -13,8 +13,9 @@ namespace refine {
 class InaccuracyCache {
  public:
   using Corners = std::array<double, 9>;
-  // The distance measured for these corners, or nullptr.
-  const double* find(const Corners& c) const;
+  // The distance measured for these corners by the previous measurement, or nullptr (counted
+  // in reused()). Not thread-safe: called between the parallel measurements.
+  const double* find(const Corners& c);
   // Starts a new measurement: what is not stored again before the next one is forgotten.
   void begin();
   void store(const Corners& c, double distance_mm);
@@ -30,7 +31,7 @@ class InaccuracyCache {
     bool operator()(const Corners& a, const Corners& b) const;
   };
   std::unordered_map<Corners, double, Hash, BitwiseEqual> previous_, current_;
-  mutable std::size_t reused_ = 0;
+  std::size_t reused_ = 0;
 };
 
 }  // namespace refine
