@@ -108,7 +108,7 @@ set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
                             COMPILE_OPTIONS -fopenmp-simd)
 
 # The only translation units that include ITK: reading and writing volumes.
-add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/dicom_write_itk.cpp)
+add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/volume_write_itk.cpp)
 # GDCM (a dependency of Debian's ITK) for silencing its warnings and checking slice files.
 find_path(GDCM_INCLUDE_DIR gdcmTrace.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
 find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)

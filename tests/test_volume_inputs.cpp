@@ -22,7 +22,8 @@ Volume reference_volume() {
            Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}});
   for (int k = 0; k < 5; ++k)
     for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 7; ++i) v.at(i, j, k) = static_cast<float>(i + 10 * j + 100 * k);
+      for (int i = 0; i < 7; ++i)
+        v.data()[v.offset(i, j, k)] = static_cast<float>(i + 10 * j + 100 * k);
   return v;
 }
 
@@ -167,7 +168,7 @@ TEST(VolumeInputs, NonFiniteScalingAndVoxelsAreRefusedInEveryFormat) {
   // Finite scaling that overflows float: caught on the scaled voxels.
   expect_refused(with_float("overflow.nii", 112, 3e38f), "voxel (2, 0, 0)");
   Volume bad = reference_volume();
-  bad.at(1, 2, 3) = INFINITY;
+  bad.data()[bad.offset(1, 2, 3)] = INFINITY;
   // ITK's NIfTI reader turns them into zeros without a word; MetaImage passes them on.
   for (const char* ext : {".mha", ".nii", ".nii.gz"}) {
     write_volume(bad, dir + "/inf" + ext);

@@ -24,7 +24,8 @@ Volume reference_volume() {
   Volume v({7, 6, 5}, {0.7, 1.3, 2.5}, {-40.5, 12.25, 301.0}, d);
   for (int k = 0; k < 5; ++k)
     for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 7; ++i) v.at(i, j, k) = static_cast<float>(i + 10 * j + 100 * k);
+      for (int i = 0; i < 7; ++i)
+        v.data()[v.offset(i, j, k)] = static_cast<float>(i + 10 * j + 100 * k);
   return v;
 }
 
@@ -85,7 +86,8 @@ TEST(VolumeIo, DicomSeriesKeepsPhysicalSpace) {
   Volume v({7, 6, 5}, {0.7, 1.3, 2.5}, {-40.5, 12.25, 301.0}, d);
   for (int k = 0; k < 5; ++k)
     for (int j = 0; j < 6; ++j)
-      for (int i = 0; i < 7; ++i) v.at(i, j, k) = static_cast<float>(i + 10 * j + 100 * k);
+      for (int i = 0; i < 7; ++i)
+        v.data()[v.offset(i, j, k)] = static_cast<float>(i + 10 * j + 100 * k);
   const std::string dir = scratch_dir("dicom") + "/series";
   write_dicom_series(v, dir);
   expect_same_geometry(v, read_volume(dir));
@@ -198,7 +200,7 @@ TEST(VolumeIo, RejectsMalformedHeaders) {
   EXPECT_NE(reject(dir + "/rgb.mha").find("components"), std::string::npos);
 
   Volume bad = reference_volume();
-  bad.at(1, 2, 3) = std::nanf("");
+  bad.data()[bad.offset(1, 2, 3)] = std::nanf("");
   write_volume(bad, dir + "/nanvoxel.nrrd");
   EXPECT_NE(reject(dir + "/nanvoxel.nrrd").find("voxel (1, 2, 3)"), std::string::npos);
 

@@ -1,6 +1,7 @@
 #include "ct_scene.h"
 
 #include <cmath>
+#include <utility>
 
 #include "refine/mesh/mesh.h"
 #include "refine/phantom/phantom.h"
@@ -13,43 +14,63 @@ int levels(int n, int at_128) {
   return at_128 + static_cast<int>(std::lround(std::log2(std::max(n, 32) / 128.0)));
 }
 
-}  // namespace
+struct SceneObject {
+  Ellipsoid shape;
+  int subdivisions = 0;
+};
 
-CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift) {
+// The scene's three objects for an n x n cross-section, centred at height z (voxels).
+std::vector<SceneObject> scene_objects(int n, double z, int level_shift) {
+  auto object = [&](double x, double y, double semi_x, double semi_y, double semi_z,
+                    double intensity, int at_128) {
+    SceneObject o;
+    o.shape.centre = Vec3{x * n, y * n, z};
+    o.shape.semi_axes = Vec3{semi_x, semi_y, semi_z} * static_cast<double>(n);
+    o.shape.intensity = intensity;
+    o.subdivisions = levels(n, at_128) + level_shift;
+    return o;
+  };
+  return {object(0.38, 0.5, 0.22, 0.30, 0.26, 1000, 5),  // an organ
+          object(0.78, 0.5, 0.12, 0.12, 0.12, 600, 4),
+          object(0.78, 0.2, 0.04, 0.04, 0.04, 1400, 2)};  // a vessel-sized ball
+}
+
+CtScene render_scene(std::array<int, 3> size, const std::vector<SceneObject>& objects,
+                     double max_deviation_mm) {
   PhantomSpec spec;
-  spec.size = {n, n, n};
+  spec.size = size;
   spec.background = 40;  // soft tissue, HU-like
   spec.psf_sigma_mm = 1;
   spec.noise_sigma = 20;
   spec.subsamples = 4;
-  auto object = [&](Vec3 centre, Vec3 semi_axes, double intensity) {
-    Ellipsoid e;
-    e.centre = centre * static_cast<double>(n);
-    e.semi_axes = semi_axes * static_cast<double>(n);
-    e.intensity = intensity;
-    return e;
-  };
-  const Ellipsoid large = object({0.38, 0.5, 0.5}, {0.22, 0.30, 0.26}, 1000);  // an organ
-  const Ellipsoid medium = object({0.78, 0.5, 0.5}, {0.12, 0.12, 0.12}, 600);
-  const Ellipsoid small =
-      object({0.78, 0.2, 0.5}, {0.04, 0.04, 0.04}, 1400);  // a vessel-sized ball
-  spec.objects = {large, medium, small};
-  CtScene scene{render_phantom(spec), {}};
-  for (float& x : scene.volume.data()) x = std::round(x);  // what a 16-bit scanner stores
-  const std::pair<const Ellipsoid*, int> parts[] = {{&large, levels(n, 5) + level_shift},
-                                                    {&medium, levels(n, 4) + level_shift},
-                                                    {&small, levels(n, 2) + level_shift}};
+  for (const SceneObject& o : objects) spec.objects.push_back(o.shape);
+  // Stored as a 16-bit scanner stores it; the float rendering is freed here.
+  CtScene scene{convert_voxels(render_phantom(spec), VoxelType::Int16), {}};
   std::uint64_t seed = 7;
   TriangleSoup all;
-  for (const auto& [e, subdivisions] : parts) {
+  for (const SceneObject& o : objects) {
     InitialMeshSpec ms;
-    ms.subdivisions = subdivisions;
+    ms.subdivisions = o.subdivisions;
     ms.max_deviation_mm = max_deviation_mm;
     ms.seed = seed++;
-    append(all, initial_mesh(*e, ms).to_soup());
+    append(all, initial_mesh(o.shape, ms).to_soup());
   }
   scene.initial = Mesh::from_soup(all, "the CT scene's meshes");
   return scene;
+}
+
+}  // namespace
+
+CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift) {
+  return render_scene({n, n, n}, scene_objects(n, 0.5 * n, level_shift), max_deviation_mm);
+}
+
+CtScene make_whole_body_scene(int n, int slices, int copies, double max_deviation_mm) {
+  std::vector<SceneObject> objects;
+  for (int c = 0; c < copies; ++c)
+    for (SceneObject& o : scene_objects(n, slices * (c + 0.5) / copies, 0))
+      objects.push_back(std::move(o));
+  return render_scene({n, n, slices}, objects, max_deviation_mm);
 }
 
 }  // namespace refine::bench

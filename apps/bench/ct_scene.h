@@ -4,6 +4,7 @@
 // mesh per object whose subdivision level keeps the triangle size (about 0.6 mm^2) the same
 // at every volume size: about 13k vertices at 128^3, 52k at 256^3, 207k at 512^3.
 #include <string>
+#include <vector>
 
 #include "refine/mesh/mesh.h"
 #include "refine/volume/volume.h"
@@ -18,5 +19,10 @@ struct CtScene {
 // `level_shift` changes every object's subdivision level: +1 is 4x the vertices of the
 // default for this n, -1 a quarter (the scaling rows hold the mesh or the volume fixed).
 CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift = 0);
+
+// A whole-body-like n x n x `slices` volume: `copies` of the scene's objects (as at n^3)
+// stacked along z, evenly spaced; 512 x 512 x 2000 with 2 copies is a 1 GB 16-bit volume
+// with about 414k vertices.
+CtScene make_whole_body_scene(int n, int slices, int copies, double max_deviation_mm);
 
 }  // namespace refine::bench

@@ -2,8 +2,9 @@
 // 128^3, 256^3 and 512^3 voxels with ~13k, ~52k and ~207k-vertex initial meshes, one row per
 // run, beside one full-volume ITK gradient-magnitude pass on the same volume (what a naive
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
-// own. --scaling adds rows at a fixed volume with 4x more or fewer vertices and at a fixed
-// mesh with the volume doubled per axis. Run on demand; not part of the test suite.
+// own. --whole-body runs a 512 x 512 x 2000 16-bit volume instead. --scaling adds rows at a fixed
+// volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled per axis. Run
+// on demand; not part of the test suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -49,12 +50,21 @@ struct Bench {
   };
 
   Files make(int n, int level_shift) const {
-    const auto t0 = std::chrono::steady_clock::now();
-    const bench::CtScene scene = bench::make_ct_scene(n, 3.0, level_shift);
-    Files f;
-    f.label = std::to_string(n) + "^3";
     const std::string stem =
         work_dir + "/ct" + std::to_string(n) + "_" + std::to_string(level_shift);
+    return write(bench::make_ct_scene(n, 3.0, level_shift), std::to_string(n) + "^3", stem);
+  }
+
+  Files make_whole_body() const {
+    return write(bench::make_whole_body_scene(512, 2000, 2, 3.0), "512x512x2000",
+                 work_dir + "/ct512x512x2000");
+  }
+
+  Files write(const bench::CtScene& scene, const std::string& label,
+              const std::string& stem) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    Files f;
+    f.label = label;
     f.volume = stem + ".nrrd";
     f.mesh = stem + "-initial.ply";
     write_volume(scene.volume, f.volume, VoxelType::Int16);
@@ -62,7 +72,7 @@ struct Bench {
     binary.binary = true;
     write_mesh(scene.initial, f.mesh, binary);
     f.vertices = scene.initial.n_vertices();
-    std::fprintf(stderr, "phantom %s with %zu vertices made in %.1f s\n", f.label.c_str(),
+    std::fprintf(stderr, "phantom %s with %zu vertices written in %.1f s\n", f.label.c_str(),
                  f.vertices,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     return f;
@@ -128,7 +138,7 @@ int main(int argc, char** argv) {
   Bench b;
   b.thread_counts = {1, 2};
   b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
-  bool ed_only = false, skip_itk = false, scaling = false;
+  bool ed_only = false, skip_itk = false, scaling = false, whole_body = false;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
   app.add_option("--threads", b.thread_counts, "Thread counts to time");
@@ -138,6 +148,9 @@ int main(int argc, char** argv) {
   app.add_flag("--qc", b.qc, "Also write the QC page (--qc) and report its time and size");
   app.add_flag("--scaling", scaling,
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
+  app.add_flag("--whole-body", whole_body,
+               "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
+               "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")
       ->group("");
   CLI11_PARSE(app, argc, argv);
@@ -154,6 +167,12 @@ int main(int argc, char** argv) {
   std::printf("%-6s %8s %-8s %3s %7s %7s %7s %7s %7s %7s %8s %8s  %s\n", "volume", "vertices",
               "run", "thr", "read s", "ED s", "ES s", "S s", "meas s", "write s", "total s",
               "RSS MB", "result");
+  if (whole_body) {
+    const Bench::Files f = b.make_whole_body();
+    b.run(f, ed_only);
+    fs::remove(f.volume);
+    return 0;
+  }
   for (int n : sizes) {
     const Bench::Files f = b.make(n, 0);
     b.run(f, true);

@@ -111,9 +111,12 @@ int run(const RunConfig& c) {
   };
   const Volume volume = read_volume(c.volume_path, c.volume_options);
   const double read_volume_s = since(t0);
-  log->info("volume {}: {} x {} x {} voxels, spacing {:.4g} x {:.4g} x {:.4g} mm", c.volume_path,
-            volume.size()[0], volume.size()[1], volume.size()[2], volume.spacing().x,
-            volume.spacing().y, volume.spacing().z);
+  log->info(
+      "volume {}: {} x {} x {} voxels, spacing {:.4g} x {:.4g} x {:.4g} mm, {} in memory "
+      "({:.1f} MB)",
+      c.volume_path, volume.size()[0], volume.size()[1], volume.size()[2], volume.spacing().x,
+      volume.spacing().y, volume.spacing().z, voxel_type_name(volume.voxel_type()),
+      volume.bytes() / 1e6);
   const auto t_mesh = std::chrono::steady_clock::now();
   const InputMesh input = load_input_mesh(c, volume);
   const Mesh& mesh = input.mesh;

@@ -86,12 +86,7 @@ ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetecto
         << static_cast<int>(kMaxKernelRadius / 8) << " of each other";
     throw InvalidParameter(m.str());
   }
-  // The select form below compiles to vector min/max (std::minmax_element does not).
-  float lo = volume.data().empty() ? 0.0f : volume.data()[0], hi = lo;
-  for (const float x : volume.data()) {
-    lo = x < lo ? x : lo;
-    hi = x > hi ? x : hi;
-  }
+  const auto [lo, hi] = volume.value_range();
   // A gradient a million times weaker than a full-range step over one voxel is "no edge".
   flat_threshold_ = 1e-6 * (static_cast<double>(hi) - lo) / voxel_length_;
 }

@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <vector>
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
@@ -53,11 +55,13 @@ Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, Scan
   return m;
 }
 
+// One byte per voxel: the indicator of a whole-body label map would be 2 GB as float.
 Volume label_indicator(const Volume& labels, double label) {
-  Volume v(labels.size(), labels.spacing(), labels.origin(), labels.direction());
-  for (std::size_t i = 0; i < v.voxel_count(); ++i)
-    v.data()[i] = std::abs(labels.data()[i] - label) < 0.5 ? 1.0f : 0.0f;
-  return v;
+  std::vector<std::uint8_t> inside(labels.voxel_count());
+  for (std::size_t i = 0; i < inside.size(); ++i)
+    inside[i] = std::abs(labels.value(i) - label) < 0.5 ? 1 : 0;
+  return Volume(labels.size(), labels.spacing(), labels.origin(), labels.direction(),
+                std::move(inside));
 }
 
 }  // namespace refine

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <variant>
 
 namespace refine {
 namespace {
@@ -73,12 +74,14 @@ struct LocalJet {
 
 // Nearly all of the work is the first pass (count^3 taps against count^2 and count for the
 // others). It runs along z and y with whole x-rows as the vector: every tap is one
-// vertical multiply-add over contiguous floats, no per-row horizontal sum, which the
-// compiler vectorises fully. It accumulates in float over the float voxels (sums of at most
-// a few hundred products, ~1e-6 relative, far below the noise of any scan); the last pass,
-// along x, is in double.
-template <int Order>
-LocalJet convolve(const float* data, const Volume& volume, const AxisKernel<double>& kx,
+// vertical multiply-add over contiguous voxels, no per-row horizontal sum, which the
+// compiler vectorises fully. It accumulates in float (sums of at most a few hundred
+// products, ~1e-6 relative, far below the noise of any scan); the last pass, along x, is in
+// double. Integer voxels are converted to float as each kernel row is read, inside the same
+// loop: their values are exact in float, so the result is bit for bit that of a float copy
+// of the volume, and the volume stays at 1 or 2 bytes per voxel in memory.
+template <int Order, typename Voxel>
+LocalJet convolve(const Voxel* data, const Volume& volume, const AxisKernel<double>& kx,
                   const AxisKernel<float>& ky, const AxisKernel<float>& kz) {
   const auto& size = volume.size();
   const int n = kx.count;
@@ -88,7 +91,8 @@ LocalJet convolve(const float* data, const Volume& volume, const AxisKernel<doub
   // q<y><z>[x]: the row after the y and z passes, with the derivative orders along y and z.
   alignas(64) float q00[kMaxTaps] = {}, q10[kMaxTaps] = {}, q01[kMaxTaps] = {};
   alignas(64) float q20[kMaxTaps] = {}, q11[kMaxTaps] = {}, q02[kMaxTaps] = {};
-  alignas(64) float p0[kMaxTaps], p1[kMaxTaps], p2[kMaxTaps], gathered[kMaxTaps];
+  alignas(64) float p0[kMaxTaps], p1[kMaxTaps], p2[kMaxTaps];
+  alignas(64) Voxel gathered[kMaxTaps];
   // Memory order (z outer, y inner) keeps consecutive rows on the same pages.
   for (int c = 0; c < kz.count; ++c) {
     const int z = std::clamp(kz.first + c, 0, size[2] - 1);
@@ -96,8 +100,8 @@ LocalJet convolve(const float* data, const Volume& volume, const AxisKernel<doub
     if constexpr (Order >= 1) std::fill(p1, p1 + n, 0.0f);
     if constexpr (Order >= 2) std::fill(p2, p2 + n, 0.0f);
     for (int b = 0; b < ky.count; ++b) {
-      const float* row = data + volume.offset(0, yi[b], z);
-      const float* r = row + kx.first;
+      const Voxel* row = data + volume.offset(0, yi[b], z);
+      const Voxel* r = row + kx.first;
       if (x_clamped) {  // border voxels replicated
         for (int a = 0; a < n; ++a) gathered[a] = row[std::clamp(kx.first + a, 0, size[0] - 1)];
         r = gathered;
@@ -107,9 +111,10 @@ LocalJet convolve(const float* data, const Volume& volume, const AxisKernel<doub
       const float w2 = Order >= 2 ? ky.w2[b] : 0.0f;
 #pragma omp simd aligned(p0, p1, p2 : 64)
       for (int a = 0; a < n; ++a) {
-        p0[a] += w0 * r[a];
-        if constexpr (Order >= 1) p1[a] += w1 * r[a];
-        if constexpr (Order >= 2) p2[a] += w2 * r[a];
+        const float x = static_cast<float>(r[a]);
+        p0[a] += w0 * x;
+        if constexpr (Order >= 1) p1[a] += w1 * x;
+        if constexpr (Order >= 2) p2[a] += w2 * x;
       }
     }
     const float z0 = kz.w0[c];
@@ -171,10 +176,14 @@ ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int or
   build_axis(ky, idx.y, sigma_mm / sp.y, truncation, order);
   build_axis(kz, idx.z, sigma_mm / sp.z, truncation, order);
 
-  const float* data = volume_.data().data();
-  const LocalJet j = order == 0   ? convolve<0>(data, volume_, kx, ky, kz)
-                     : order == 1 ? convolve<1>(data, volume_, kx, ky, kz)
-                                  : convolve<2>(data, volume_, kx, ky, kz);
+  const LocalJet j = std::visit(
+      [&](const auto& voxels) {
+        const auto* data = voxels.data();
+        return order == 0   ? convolve<0>(data, volume_, kx, ky, kz)
+               : order == 1 ? convolve<1>(data, volume_, kx, ky, kz)
+                            : convolve<2>(data, volume_, kx, ky, kz);
+      },
+      volume_.voxels());
   jet.value = j.d000;
   if (order >= 1) {
     // Voxel-unit derivatives -> local millimetres -> world frame.

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <type_traits>
 
 #include "refine/core/errors.h"
 
@@ -10,18 +13,60 @@ namespace refine {
 
 Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction)
     : size_(size), spacing_(spacing), origin_(origin), direction_(direction) {
-  data_.assign(static_cast<std::size_t>(size[0]) * size[1] * size[2], 0.0f);
+  voxels_ = std::vector<float>(static_cast<std::size_t>(size[0]) * size[1] * size[2], 0.0f);
 }
 
 Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction,
-               std::vector<float>&& voxels)
+               VoxelBuffer&& voxels)
     : size_(size),
       spacing_(spacing),
       origin_(origin),
       direction_(direction),
-      data_(std::move(voxels)) {
-  if (data_.size() != static_cast<std::size_t>(size[0]) * size[1] * size[2])
+      voxels_(std::move(voxels)) {
+  if (voxel_count() != static_cast<std::size_t>(size[0]) * size[1] * size[2])
     throw NumericalError("volume: voxel buffer does not match the size");
+}
+
+const char* voxel_type_name(VoxelType type) {
+  switch (type) {
+    case VoxelType::Float32:
+      return "float32";
+    case VoxelType::Int16:
+      return "int16";
+    case VoxelType::UInt16:
+      return "uint16";
+    case VoxelType::UInt8:
+      return "uint8";
+    case VoxelType::Int8:
+      return "int8";
+  }
+  return "unknown";
+}
+
+std::vector<float>& Volume::data() {
+  if (auto* floats = std::get_if<std::vector<float>>(&voxels_)) return *floats;
+  throw std::logic_error(std::string("Volume::data() on ") + voxel_type_name(voxel_type()) +
+                         " voxels; it holds float voxels only");
+}
+
+const std::vector<float>& Volume::data() const {
+  return const_cast<Volume*>(this)->data();
+}
+
+std::pair<float, float> Volume::value_range() const {
+  return std::visit(
+      [](const auto& v) -> std::pair<float, float> {
+        if (v.empty()) return {0.0f, 0.0f};
+        // The select form compiles to vector min/max (std::minmax_element does not); the
+        // range in the stored type converts exactly.
+        auto lo = v[0], hi = lo;
+        for (const auto x : v) {
+          lo = x < lo ? x : lo;
+          hi = x > hi ? x : hi;
+        }
+        return {static_cast<float>(lo), static_cast<float>(hi)};
+      },
+      voxels_);
 }
 
 Vec3 Volume::index_to_world(const Vec3& index) const {
@@ -46,6 +91,46 @@ double Volume::min_spacing() const {
 }
 double Volume::max_spacing() const {
   return std::max({spacing_.x, spacing_.y, spacing_.z});
+}
+
+VoxelBuffer make_voxel_buffer(VoxelType type, std::size_t count) {
+  switch (type) {
+    case VoxelType::Int16:
+      return std::vector<std::int16_t>(count);
+    case VoxelType::UInt16:
+      return std::vector<std::uint16_t>(count);
+    case VoxelType::UInt8:
+      return std::vector<std::uint8_t>(count);
+    case VoxelType::Int8:
+      return std::vector<std::int8_t>(count);
+    case VoxelType::Float32:
+      break;
+  }
+  return std::vector<float>(count);
+}
+
+Volume convert_voxels(const Volume& v, VoxelType type) {
+  VoxelBuffer out = make_voxel_buffer(type, v.voxel_count());
+  std::visit(
+      [&v](auto& to) {
+        using To = typename std::decay_t<decltype(to)>::value_type;
+        std::visit(
+            [&to](const auto& from) {
+              for (std::size_t i = 0; i < from.size(); ++i) {
+                if constexpr (std::is_floating_point_v<To>) {
+                  to[i] = static_cast<To>(from[i]);
+                } else {
+                  const double r = std::round(static_cast<double>(from[i]));
+                  const double lo = std::numeric_limits<To>::lowest();
+                  const double hi = std::numeric_limits<To>::max();
+                  to[i] = std::isnan(r) ? To{0} : static_cast<To>(std::clamp(r, lo, hi));
+                }
+              }
+            },
+            v.voxels());
+      },
+      out);
+  return Volume(v.size(), v.spacing(), v.origin(), v.direction(), std::move(out));
 }
 
 void validate_volume(const Volume& v, const std::string& source) {
@@ -74,6 +159,7 @@ void validate_volume(const Volume& v, const std::string& source) {
         throw InvalidInput(source + ": direction matrix is not orthonormal");
       }
     }
+  if (v.voxel_type() != VoxelType::Float32) return;
   const auto& data = v.data();
   for (std::size_t i = 0; i < data.size(); ++i) {
     if (!std::isfinite(data[i])) {

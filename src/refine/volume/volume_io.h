@@ -19,14 +19,15 @@ struct VolumeReadOptions {
 };
 
 // Reads NRRD (.nrrd/.nhdr), NIfTI-1 (.nii/.nii.gz), MetaImage (.mha/.mhd) or a DICOM series
-// directory into float voxels with spacing, origin and direction kept. Throws InvalidInput or
-// IoError with the path and the problem.
+// directory with spacing, origin and direction kept. Voxels stay in the type the IO delivers
+// when it is float, 16- or 8-bit (rescaled NIfTI arrives as float, rescaled DICOM in the type
+// GDCM rescales into); other types (32-bit integers, double, ASCII NRRD) become float.
+// Throws InvalidInput or IoError with the path and the problem.
 Volume read_volume(const std::string& path, const VolumeReadOptions& options = {});
 
-enum class VoxelType { Float32, Int16 };
-
-// Writes a single-file volume (.nrrd, .nii, .nii.gz, .mha) through a temporary file that is
-// renamed onto `path` only after ITK reports success.
+// Writes a single-file volume (.nrrd, .nii, .nii.gz, .mha) as Float32 or Int16 (others:
+// InvalidParameter) through a temporary file that is renamed onto `path` only after ITK
+// reports success. A volume already stored in `type` is written without a copy.
 void write_volume(const Volume& volume, const std::string& path,
                   VoxelType type = VoxelType::Float32);
 

@@ -1,14 +1,13 @@
-// The one translation unit that pays for ITK's templates.
+// Reading volumes: the translation unit that pays for ITK's reader templates (writing is in
+// volume_write_itk.cpp, so that the two compile in parallel).
 #include <gdcmAttribute.h>
 #include <gdcmReader.h>
 #include <gdcmTrace.h>
-#include <itkCastImageFilter.h>
 #include <itkGDCMImageIO.h>
 #include <itkGDCMImageIOFactory.h>
 #include <itkGDCMSeriesFileNames.h>
 #include <itkImage.h>
 #include <itkImageFileReader.h>
-#include <itkImageFileWriter.h>
 #include <itkImageIOFactory.h>
 #include <itkImageSeriesReader.h>
 #include <itkMetaImageIOFactory.h>
@@ -16,29 +15,25 @@
 #include <itkNrrdImageIO.h>
 #include <itkNrrdImageIOFactory.h>
 #include <sys/mman.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
+#include <type_traits>
+#include <variant>
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/volume/header_check.h"
+#include "refine/volume/itk_io_support.h"
 #include "refine/volume/volume_io.h"
 
 namespace refine {
-namespace {
 
-using FloatImage = itk::Image<float, 3>;
-using ShortImage = itk::Image<short, 3>;
-
-// Explicit registration: only the formats we document, without ITK's CMake-generated manager.
-// ITK's and GDCM's warnings (e.g. "No Series were found") go straight to stderr in their own
-// format; every problem we act on reaches the user as our own one-line error instead.
 void register_io_factories() {
   static const bool done = [] {
     itk::Object::GlobalWarningDisplayOff();
@@ -51,6 +46,20 @@ void register_io_factories() {
   }();
   (void)done;
 }
+
+std::string first_line(const itk::ExceptionObject& e) {
+  std::string d = e.GetDescription();
+  for (char& c : d)
+    if (c == '\n' || c == '\r') c = ' ';
+  const auto colon = d.find("): ");
+  if (d.rfind("itk::ERROR", 0) == 0 && colon != std::string::npos) d = d.substr(colon + 3);
+  if (d.size() > 400) d = d.substr(0, 400) + "...";
+  return d;
+}
+
+namespace {
+
+using FloatImage = itk::Image<float, 3>;
 
 // MetaIO and GDCM report some read failures ("data not read completely", "Uncompress failed")
 // only as text on std::cerr or GDCM's error stream, and ITK then returns zero-filled voxels.
@@ -80,17 +89,6 @@ class CapturedDiagnostics {
   std::streambuf* saved_;
 };
 
-// ITK's descriptions span lines and start with the object's address; keep one line.
-std::string first_line(const itk::ExceptionObject& e) {
-  std::string d = e.GetDescription();
-  for (char& c : d)
-    if (c == '\n' || c == '\r') c = ' ';
-  const auto colon = d.find("): ");
-  if (d.rfind("itk::ERROR", 0) == 0 && colon != std::string::npos) d = d.substr(colon + 3);
-  if (d.size() > 400) d = d.substr(0, 400) + "...";
-  return d;
-}
-
 void check_io_information(itk::ImageIOBase* io, const std::string& path, std::uint64_t max_voxels,
                           std::uint64_t slices = 1) {
   if (io->GetNumberOfDimensions() != 3 && !(slices > 1 && io->GetNumberOfDimensions() == 2)) {
@@ -115,9 +113,59 @@ void check_io_information(itk::ImageIOBase* io, const std::string& path, std::ui
   }
 }
 
-// Takes the image's geometry and its voxels; when the reader wrote into `voxels` (see
-// read_single_file) nothing is copied.
-Volume to_volume(const FloatImage* image, std::vector<float>&& voxels = {}) {
+// The voxel type refine-mesh stores for an ImageIO component type; nothing for the types it
+// converts to float (32- and 64-bit integers, double). The component type is the one the IO
+// delivers: NIfTI with a scl_slope/scl_inter other than 1/0 reports float (NiftiImageIO
+// rescales into float as it reads), DICOM with RescaleSlope/Intercept reports the type GDCM
+// rescales into (an integer type for integer slope and intercept, double otherwise).
+std::optional<VoxelType> stored_type(itk::IOComponentEnum component) {
+  switch (component) {
+    case itk::IOComponentEnum::FLOAT:
+      return VoxelType::Float32;
+    case itk::IOComponentEnum::SHORT:
+      return VoxelType::Int16;
+    case itk::IOComponentEnum::USHORT:
+      return VoxelType::UInt16;
+    case itk::IOComponentEnum::UCHAR:
+      return VoxelType::UInt8;
+    case itk::IOComponentEnum::CHAR:
+      return VoxelType::Int8;
+    default:
+      return std::nullopt;
+  }
+}
+
+// A voxel buffer backed by transparent huge pages where the kernel offers them: a 512^3
+// float volume is 131072 page faults with 4 KB pages, about a second on this machine.
+template <typename Voxel>
+std::vector<Voxel> allocate_voxels(std::size_t count) {
+  std::vector<Voxel> voxels;
+  voxels.reserve(count);
+  const std::uintptr_t huge = 2u << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(voxels.data()) + huge - 1) & ~(huge - 1);
+  const auto end = reinterpret_cast<std::uintptr_t>(voxels.data() + count) & ~(huge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  voxels.resize(count);
+  return voxels;
+}
+
+VoxelBuffer allocate_voxels(VoxelType type, std::size_t count) {
+  VoxelBuffer voxels = make_voxel_buffer(type, 0);
+  std::visit(
+      [count](auto& v) {
+        v = allocate_voxels<typename std::decay_t<decltype(v)>::value_type>(count);
+      },
+      voxels);
+  return voxels;
+}
+
+void* bytes_of(VoxelBuffer& voxels) {
+  return std::visit([](auto& v) -> void* { return v.data(); }, voxels);
+}
+
+// Takes the image's geometry (ITK's reader has flipped negative spacings into the direction)
+// and `voxels`, or, when `voxels` is empty, copies the image's own float voxels.
+Volume to_volume(const FloatImage* image, VoxelBuffer&& voxels = std::vector<float>{}) {
   const auto size = image->GetLargestPossibleRegion().GetSize();
   const std::array<int, 3> dims{static_cast<int>(size[0]), static_cast<int>(size[1]),
                                 static_cast<int>(size[2])};
@@ -127,22 +175,28 @@ Volume to_volume(const FloatImage* image, std::vector<float>&& voxels = {}) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) direction[r][c] = image->GetDirection()(r, c);
   const std::size_t count = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
-  const float* buffer = image->GetBufferPointer();
-  if (voxels.size() != count || buffer != voxels.data()) voxels.assign(buffer, buffer + count);
+  if (std::visit([](const auto& v) { return v.empty(); }, voxels)) {
+    const float* buffer = image->GetBufferPointer();
+    voxels = std::vector<float>(buffer, buffer + count);
+  }
   return Volume(dims, spacing, origin, direction, std::move(voxels));
 }
 
-// A voxel buffer backed by transparent huge pages where the kernel offers them: a 512^3
-// float volume is 131072 page faults with 4 KB pages, about a second on this machine.
-std::vector<float> allocate_voxels(std::size_t count) {
-  std::vector<float> voxels;
-  voxels.reserve(count);
-  const std::uintptr_t huge = 2u << 20;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(voxels.data()) + huge - 1) & ~(huge - 1);
-  const auto end = reinterpret_cast<std::uintptr_t>(voxels.data() + count) & ~(huge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-  voxels.resize(count);
-  return voxels;
+// Reads what the IO's file holds, in the IO's component type, straight into `into`.
+void read_whole_file(itk::ImageIOBase* io, void* into) {
+  itk::ImageIORegion region(io->GetNumberOfDimensions());
+  for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d) {
+    region.SetIndex(d, 0);
+    region.SetSize(d, io->GetDimensions(d));
+  }
+  io->SetIORegion(region);
+  io->Read(into);
+}
+
+std::size_t pixels_in(const itk::ImageIOBase* io) {
+  std::size_t count = 1;
+  for (unsigned d = 0; d < io->GetNumberOfDimensions(); ++d) count *= io->GetDimensions(d);
+  return count;
 }
 
 // GDCM reads a slice whose pixel data is cut short as zeros without a word: each slice file
@@ -196,6 +250,25 @@ void check_dicom_slices(const std::string& dir, const std::vector<std::string>& 
   }
 }
 
+// The slices in their own type, each read by GDCM straight into its place in one buffer, or
+// nothing when a slice differs from the first in type or size (slices rescaled into other
+// types): ITK's series reader then converts them all to float.
+std::optional<VoxelBuffer> read_slices(itk::GDCMImageIO* io, const std::vector<std::string>& files,
+                                       VoxelType type) {
+  const std::size_t per_slice = pixels_in(io);
+  VoxelBuffer voxels = allocate_voxels(type, per_slice * files.size());
+  auto* out = static_cast<char*>(bytes_of(voxels));
+  for (const std::string& f : files) {
+    io->SetFileName(f);
+    io->ReadImageInformation();
+    if (stored_type(io->GetComponentType()) != type || pixels_in(io) != per_slice)
+      return std::nullopt;
+    read_whole_file(io, out);
+    out += per_slice * io->GetComponentSize();
+  }
+  return voxels;
+}
+
 Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   auto names = itk::GDCMSeriesFileNames::New();
   names->SetUseSeriesDetails(true);
@@ -215,6 +288,11 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   auto reader = Reader::New();
   reader->SetImageIO(io);
   reader->SetFileNames(files);
+  if (const auto type = stored_type(io->GetComponentType())) {
+    reader->UpdateOutputInformation();  // the geometry from the slice positions, no pixels
+    if (auto voxels = read_slices(io, files, *type))
+      return to_volume(reader->GetOutput(), std::move(*voxels));
+  }
   reader->Update();
   return to_volume(reader->GetOutput());
 }
@@ -250,13 +328,22 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
   auto reader = itk::ImageFileReader<FloatImage>::New();
   reader->SetImageIO(io);
   reader->SetFileName(path);
-  // The reader fills a buffer we own, converting from the file's type as it goes: no second
-  // copy of a 512^3 volume (0.5 GB as float) and no time spent making it.
-  std::size_t count = 1;
-  for (unsigned d = 0; d < 3; ++d) count *= io->GetDimensions(d);
-  std::vector<float> voxels = allocate_voxels(count);
-  reader->GetOutput()->GetPixelContainer()->SetImportPointer(voxels.data(), count, false);
-  reader->Update();
+  const std::optional<VoxelType> type = stored_type(io->GetComponentType());
+  const std::size_t count = pixels_in(io);
+  if (!type) {
+    // ITK converts into a float buffer we own: no second float copy of the volume.
+    std::vector<float> voxels = allocate_voxels<float>(count);
+    reader->GetOutput()->GetPixelContainer()->SetImportPointer(voxels.data(), count, false);
+    reader->Update();
+    const float* buffer = reader->GetOutput()->GetBufferPointer();
+    if (buffer != voxels.data()) voxels.assign(buffer, buffer + count);
+    return to_volume(reader->GetOutput(), std::move(voxels));
+  }
+  // The voxels in the file's own type, read by the IO straight into our buffer: a 16-bit
+  // 512 x 512 x 2000 CT needs its 1 GB, not that plus 2 GB of float.
+  reader->UpdateOutputInformation();
+  VoxelBuffer voxels = allocate_voxels(*type, count);
+  read_whole_file(io, bytes_of(voxels));
   return to_volume(reader->GetOutput(), std::move(voxels));
 }
 
@@ -283,62 +370,6 @@ Volume read_volume(const std::string& path, const VolumeReadOptions& options) {
   }
   validate_volume(v, path);
   return v;
-}
-
-void write_volume(const Volume& volume, const std::string& path, VoxelType type) {
-  const std::filesystem::path target(path);
-  std::string ext = target.extension().string();
-  if (ext == ".gz") ext = ".nii.gz";
-  if (ext != ".nrrd" && ext != ".nii" && ext != ".nii.gz" && ext != ".mha")
-    throw InvalidInput(path + ": volumes are written as .nrrd, .nii, .nii.gz or .mha");
-  register_io_factories();
-  auto image = FloatImage::New();
-  FloatImage::SizeType size;
-  FloatImage::SpacingType spacing;
-  FloatImage::PointType origin;
-  FloatImage::DirectionType direction;
-  for (int a = 0; a < 3; ++a) {
-    size[a] = static_cast<itk::SizeValueType>(volume.size()[a]);
-    spacing[a] = volume.spacing()[a];
-    origin[a] = volume.origin()[a];
-    for (int c = 0; c < 3; ++c) direction(a, c) = volume.direction()[a][c];
-  }
-  image->SetRegions(FloatImage::RegionType(size));
-  image->SetSpacing(spacing);
-  image->SetOrigin(origin);
-  image->SetDirection(direction);
-  image->Allocate();
-  std::copy(volume.data().begin(), volume.data().end(), image->GetBufferPointer());
-
-  std::filesystem::path dir = target.parent_path();
-  if (dir.empty()) dir = ".";
-  const std::string tmp =
-      (dir / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()) + ext))
-          .string();
-  try {
-    if (type == VoxelType::Int16) {
-      auto cast = itk::CastImageFilter<FloatImage, ShortImage>::New();
-      cast->SetInput(image);
-      auto writer = itk::ImageFileWriter<ShortImage>::New();
-      writer->SetInput(cast->GetOutput());
-      writer->SetFileName(tmp);
-      writer->SetUseCompression(ext == ".nii.gz");
-      writer->Update();
-    } else {
-      auto writer = itk::ImageFileWriter<FloatImage>::New();
-      writer->SetInput(image);
-      writer->SetFileName(tmp);
-      writer->SetUseCompression(ext == ".nii.gz");
-      writer->Update();
-    }
-  } catch (const itk::ExceptionObject& e) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot write volume: " + first_line(e));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot replace the output file");
-  }
 }
 
 }  // namespace refine
