@@ -216,6 +216,24 @@ TEST(VolumeTypes, WritingKeepsOrConvertsTheType) {
     ASSERT_EQ(dicom.value(i), stored.value(i));
 }
 
+TEST(VolumeTypes, RescaledDicomIsReadAsInt16WithItsRescaleApplied) {
+  // RescaleIntercept -1024 (slope 1 or 2) on 16-bit stored pixels: GDCM widens to 32 bits
+  // (the stored range, rescaled, would overflow int16); the values fit, so the series is kept
+  // as int16, slice by slice. Slope 2 stores v / 2 + 512: even values stay exact.
+  const std::string dir = scratch_dir("rescaleddicom");
+  Volume even = convert_voxels(noisy_sphere(-1000, 3000), VoxelType::Float32);
+  for (float& x : even.data()) x = 2 * std::round(x / 2);
+  write_dicom_series(even, dir + "/intercept", {1, -1024});
+  write_dicom_series(even, dir + "/slope", {2, -1024});
+  for (const char* name : {"intercept", "slope"}) {
+    SCOPED_TRACE(name);
+    const Volume v = read_volume(dir + "/" + name);
+    EXPECT_EQ(v.voxel_type(), VoxelType::Int16);
+    ASSERT_EQ(v.voxel_count(), even.voxel_count());
+    for (std::size_t i = 0; i < even.voxel_count(); ++i) ASSERT_EQ(v.value(i), even.value(i)) << i;
+  }
+}
+
 TEST(VolumeTypes, ReadingInt16NeedsNoFloatCopy) {
   // 256^3 int16 is 32 MiB; read as float with ITK converting it was 32 + 64 MiB. The read runs
   // in a child process so that its peak RSS is its own.

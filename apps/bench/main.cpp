@@ -52,17 +52,18 @@ struct Bench {
   Files make(int n, int level_shift) const {
     const std::string stem =
         work_dir + "/ct" + std::to_string(n) + "_" + std::to_string(level_shift);
-    return write(bench::make_ct_scene(n, 3.0, level_shift), std::to_string(n) + "^3", stem);
+    const auto t0 = std::chrono::steady_clock::now();
+    return write(bench::make_ct_scene(n, 3.0, level_shift), std::to_string(n) + "^3", stem, t0);
   }
 
   Files make_whole_body() const {
+    const auto t0 = std::chrono::steady_clock::now();
     return write(bench::make_whole_body_scene(512, 2000, 2, 3.0), "512x512x2000",
-                 work_dir + "/ct512x512x2000");
+                 work_dir + "/ct512x512x2000", t0);
   }
 
-  Files write(const bench::CtScene& scene, const std::string& label,
-              const std::string& stem) const {
-    const auto t0 = std::chrono::steady_clock::now();
+  Files write(const bench::CtScene& scene, const std::string& label, const std::string& stem,
+              std::chrono::steady_clock::time_point t0) const {
     Files f;
     f.label = label;
     f.volume = stem + ".nrrd";
@@ -72,7 +73,7 @@ struct Bench {
     binary.binary = true;
     write_mesh(scene.initial, f.mesh, binary);
     f.vertices = scene.initial.n_vertices();
-    std::fprintf(stderr, "phantom %s with %zu vertices written in %.1f s\n", f.label.c_str(),
+    std::fprintf(stderr, "phantom %s with %zu vertices made in %.1f s\n", f.label.c_str(),
                  f.vertices,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     return f;

@@ -1,5 +1,7 @@
 #include "refine/volume/volume.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,7 +15,8 @@ namespace refine {
 
 Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction)
     : size_(size), spacing_(spacing), origin_(origin), direction_(direction) {
-  voxels_ = std::vector<float>(static_cast<std::size_t>(size[0]) * size[1] * size[2], 0.0f);
+  voxels_ =
+      make_voxel_buffer(VoxelType::Float32, static_cast<std::size_t>(size[0]) * size[1] * size[2]);
 }
 
 Volume::Volume(std::array<int, 3> size, Vec3 spacing, Vec3 origin, Mat3 direction,
@@ -93,20 +96,38 @@ double Volume::max_spacing() const {
   return std::max({spacing_.x, spacing_.y, spacing_.z});
 }
 
+namespace {
+
+// Backed by transparent huge pages where the kernel offers them: a 512^3 float volume is
+// 131072 page faults with 4 KB pages, about a second on this machine.
+template <typename Voxel>
+std::vector<Voxel> zero_voxels(std::size_t count) {
+  std::vector<Voxel> voxels;
+  voxels.reserve(count);
+  const std::uintptr_t huge = 2u << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(voxels.data()) + huge - 1) & ~(huge - 1);
+  const auto end = reinterpret_cast<std::uintptr_t>(voxels.data() + count) & ~(huge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  voxels.resize(count);
+  return voxels;
+}
+
+}  // namespace
+
 VoxelBuffer make_voxel_buffer(VoxelType type, std::size_t count) {
   switch (type) {
     case VoxelType::Int16:
-      return std::vector<std::int16_t>(count);
+      return zero_voxels<std::int16_t>(count);
     case VoxelType::UInt16:
-      return std::vector<std::uint16_t>(count);
+      return zero_voxels<std::uint16_t>(count);
     case VoxelType::UInt8:
-      return std::vector<std::uint8_t>(count);
+      return zero_voxels<std::uint8_t>(count);
     case VoxelType::Int8:
-      return std::vector<std::int8_t>(count);
+      return zero_voxels<std::int8_t>(count);
     case VoxelType::Float32:
       break;
   }
-  return std::vector<float>(count);
+  return zero_voxels<float>(count);
 }
 
 Volume convert_voxels(const Volume& v, VoxelType type) {

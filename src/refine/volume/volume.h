@@ -85,7 +85,7 @@ class Volume {
   VoxelBuffer voxels_;
 };
 
-// `count` zero voxels of `type`.
+// `count` zero voxels of `type` (on huge pages where the kernel offers them).
 VoxelBuffer make_voxel_buffer(VoxelType type, std::size_t count);
 
 // The same volume with its voxels stored as `type`: integer types take the nearest integer,

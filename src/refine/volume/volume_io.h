@@ -31,9 +31,16 @@ Volume read_volume(const std::string& path, const VolumeReadOptions& options = {
 void write_volume(const Volume& volume, const std::string& path,
                   VoxelType type = VoxelType::Float32);
 
+// RescaleSlope / RescaleIntercept for write_dicom_series: the slices store
+// (value - intercept) / slope, and readers apply value = slope * stored + intercept.
+struct DicomRescale {
+  double slope = 1, intercept = 0;
+};
+
 // Writes one 16-bit CT slice per file (slice00000.dcm, ...) into `directory` (created if
 // missing) with ImagePositionPatient / ImageOrientationPatient per slice, values rounded.
 // For tests and phantoms; DICOM cannot hold a left-handed direction matrix (InvalidInput).
-void write_dicom_series(const Volume& volume, const std::string& directory);
+void write_dicom_series(const Volume& volume, const std::string& directory,
+                        const DicomRescale& rescale = {});
 
 }  // namespace refine

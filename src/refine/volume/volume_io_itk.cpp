@@ -14,16 +14,15 @@
 #include <itkNiftiImageIOFactory.h>
 #include <itkNrrdImageIO.h>
 #include <itkNrrdImageIOFactory.h>
-#include <sys/mman.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <limits>
 #include <optional>
 #include <sstream>
-#include <type_traits>
 #include <variant>
 
 #include "refine/core/errors.h"
@@ -135,30 +134,6 @@ std::optional<VoxelType> stored_type(itk::IOComponentEnum component) {
   }
 }
 
-// A voxel buffer backed by transparent huge pages where the kernel offers them: a 512^3
-// float volume is 131072 page faults with 4 KB pages, about a second on this machine.
-template <typename Voxel>
-std::vector<Voxel> allocate_voxels(std::size_t count) {
-  std::vector<Voxel> voxels;
-  voxels.reserve(count);
-  const std::uintptr_t huge = 2u << 20;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(voxels.data()) + huge - 1) & ~(huge - 1);
-  const auto end = reinterpret_cast<std::uintptr_t>(voxels.data() + count) & ~(huge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-  voxels.resize(count);
-  return voxels;
-}
-
-VoxelBuffer allocate_voxels(VoxelType type, std::size_t count) {
-  VoxelBuffer voxels = make_voxel_buffer(type, 0);
-  std::visit(
-      [count](auto& v) {
-        v = allocate_voxels<typename std::decay_t<decltype(v)>::value_type>(count);
-      },
-      voxels);
-  return voxels;
-}
-
 void* bytes_of(VoxelBuffer& voxels) {
   return std::visit([](auto& v) -> void* { return v.data(); }, voxels);
 }
@@ -250,21 +225,52 @@ void check_dicom_slices(const std::string& dir, const std::vector<std::string>& 
   }
 }
 
-// The slices in their own type, each read by GDCM straight into its place in one buffer, or
-// nothing when a slice differs from the first in type or size (slices rescaled into other
-// types): ITK's series reader then converts them all to float.
+// The type a DICOM series is stored in: the one GDCM delivers, except that 32-bit integers
+// become int16. GDCM widens a rescaled 16-bit pixel to 32 bits whenever the stored type's
+// whole range, shifted by the intercept, would overflow (16 bits stored, intercept -1024: the
+// common CT case), although CT values fit int16; they are narrowed slice by slice (below).
+std::optional<VoxelType> series_type(itk::IOComponentEnum component) {
+  if (component == itk::IOComponentEnum::INT || component == itk::IOComponentEnum::UINT)
+    return VoxelType::Int16;
+  return stored_type(component);
+}
+
+// One 32-bit slice into `out` as int16; false if a value does not fit.
+template <typename Wide>
+bool read_narrowed(itk::ImageIOBase* io, std::size_t count, std::int16_t* out) {
+  std::vector<Wide> wide(count);
+  read_whole_file(io, wide.data());
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::int64_t x = wide[i];
+    if (x < INT16_MIN || x > INT16_MAX) return false;
+    out[i] = static_cast<std::int16_t>(x);
+  }
+  return true;
+}
+
+// The slices in `type`, each read by GDCM straight into its place in one buffer (32-bit ones
+// through a slice-sized buffer), or nothing when a slice differs from the first in size or
+// in type, or holds a value int16 cannot: ITK's series reader then converts all to float.
 std::optional<VoxelBuffer> read_slices(itk::GDCMImageIO* io, const std::vector<std::string>& files,
                                        VoxelType type) {
   const std::size_t per_slice = pixels_in(io);
-  VoxelBuffer voxels = allocate_voxels(type, per_slice * files.size());
+  VoxelBuffer voxels = make_voxel_buffer(type, per_slice * files.size());
   auto* out = static_cast<char*>(bytes_of(voxels));
+  const std::size_t voxel_size = std::visit([](const auto& v) { return sizeof(v[0]); }, voxels);
   for (const std::string& f : files) {
     io->SetFileName(f);
     io->ReadImageInformation();
-    if (stored_type(io->GetComponentType()) != type || pixels_in(io) != per_slice)
-      return std::nullopt;
-    read_whole_file(io, out);
-    out += per_slice * io->GetComponentSize();
+    const itk::IOComponentEnum component = io->GetComponentType();
+    if (series_type(component) != type || pixels_in(io) != per_slice) return std::nullopt;
+    auto* slice = reinterpret_cast<std::int16_t*>(out);
+    if (component == itk::IOComponentEnum::INT) {
+      if (!read_narrowed<std::int32_t>(io, per_slice, slice)) return std::nullopt;
+    } else if (component == itk::IOComponentEnum::UINT) {
+      if (!read_narrowed<std::uint32_t>(io, per_slice, slice)) return std::nullopt;
+    } else {
+      read_whole_file(io, out);
+    }
+    out += per_slice * voxel_size;
   }
   return voxels;
 }
@@ -288,7 +294,7 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
   auto reader = Reader::New();
   reader->SetImageIO(io);
   reader->SetFileNames(files);
-  if (const auto type = stored_type(io->GetComponentType())) {
+  if (const auto type = series_type(io->GetComponentType())) {
     reader->UpdateOutputInformation();  // the geometry from the slice positions, no pixels
     if (auto voxels = read_slices(io, files, *type))
       return to_volume(reader->GetOutput(), std::move(*voxels));
@@ -332,7 +338,7 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
   const std::size_t count = pixels_in(io);
   if (!type) {
     // ITK converts into a float buffer we own: no second float copy of the volume.
-    std::vector<float> voxels = allocate_voxels<float>(count);
+    auto voxels = std::get<std::vector<float>>(make_voxel_buffer(VoxelType::Float32, count));
     reader->GetOutput()->GetPixelContainer()->SetImportPointer(voxels.data(), count, false);
     reader->Update();
     const float* buffer = reader->GetOutput()->GetBufferPointer();
@@ -342,7 +348,7 @@ Volume read_single_file(const std::string& path, std::uint64_t max_voxels) {
   // The voxels in the file's own type, read by the IO straight into our buffer: a 16-bit
   // 512 x 512 x 2000 CT needs its 1 GB, not that plus 2 GB of float.
   reader->UpdateOutputInformation();
-  VoxelBuffer voxels = allocate_voxels(*type, count);
+  VoxelBuffer voxels = make_voxel_buffer(*type, count);
   read_whole_file(io, bytes_of(voxels));
   return to_volume(reader->GetOutput(), std::move(voxels));
 }

@@ -103,7 +103,8 @@ void write_volume(const Volume& volume, const std::string& path, VoxelType type)
   }
 }
 
-void write_dicom_series(const Volume& volume, const std::string& directory) {
+void write_dicom_series(const Volume& volume, const std::string& directory,
+                        const DicomRescale& rescale) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(directory, ec);
@@ -157,6 +158,10 @@ void write_dicom_series(const Volume& volume, const std::string& directory) {
     itk::EncapsulateMetaData<std::string>(dict, "0008|0060", "CT");
     itk::EncapsulateMetaData<std::string>(dict, "0008|0008", "DERIVED\\SECONDARY");
     itk::EncapsulateMetaData<std::string>(dict, "0008|103e", "refine-mesh phantom");
+    if (rescale.slope != 1 || rescale.intercept != 0) {  // GDCMImageIO stores the inverse
+      itk::EncapsulateMetaData<std::string>(dict, "0028|1052", format({rescale.intercept}));
+      itk::EncapsulateMetaData<std::string>(dict, "0028|1053", format({rescale.slope}));
+    }
     char name[32];
     std::snprintf(name, sizeof name, "slice%05d.dcm", k);
     auto writer = itk::ImageFileWriter<SliceImage>::New();
