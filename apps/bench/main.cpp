@@ -2,9 +2,9 @@
 // 128^3, 256^3 and 512^3 voxels with ~13k, ~52k and ~207k-vertex initial meshes, one row per
 // run, beside one full-volume ITK gradient-magnitude pass on the same volume (what a naive
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
-// own. --whole-body runs a 512 x 512 x 2000 16-bit volume instead. --scaling adds rows at a fixed
-// volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled per axis. Run
-// on demand; not part of the test suite.
+// own. --scaling adds rows at a fixed volume with 4x more or fewer vertices and at a fixed
+// mesh with the volume doubled per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume
+// instead of the cubes. Run on demand; not part of the test suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>

@@ -89,8 +89,7 @@ class Volume {
 VoxelBuffer make_voxel_buffer(VoxelType type, std::size_t count);
 
 // The same volume with its voxels stored as `type`: integer types take the nearest integer,
-// saturated to the type's range (a scanner's rounding; NaN becomes 0); float is exact from every
-// type.
+// saturated to the type's range, NaN as 0 (a scanner's rounding); float is exact from all.
 Volume convert_voxels(const Volume& v, VoxelType type);
 
 // Throws InvalidInput (naming `source`) unless spacing is finite and positive, the direction
