@@ -205,9 +205,9 @@ bool BlurEstimator::measure(const Vec3& p, EdgeSample& e) const {
   // sign, shows as a falling w . grad L anywhere along the line at the fine scale.
   // Within half the radius of curvature: a small ball's own far side is no wall.
   const double reach = std::min(k, kappa_max > 0 ? 0.5 / kappa_max : k);
-  for (int j = 1; j <= kWallScanSteps; ++j)
+  for (int step = 1; step <= kWallScanSteps; ++step)
     for (const double side : {-1.0, 1.0}) {
-      const double t = side * reach * j / kWallScanSteps;
+      const double t = side * reach * step / kWallScanSteps;
       if (dot(sampler_.sample(edge + e.w * t, e.fine, 1).gradient, e.w) < -kWallRatio * g_fine)
         return false;
     }
