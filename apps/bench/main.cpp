@@ -2,9 +2,10 @@
 // 128^3, 256^3 and 512^3 voxels with ~13k, ~52k and ~207k-vertex initial meshes, one row per
 // run, beside one full-volume ITK gradient-magnitude pass on the same volume (what a naive
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
-// own. --scaling adds rows at a fixed volume with 4x more or fewer vertices and at a fixed
-// mesh with the volume doubled per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume
-// instead of the cubes. Run on demand; not part of the test suite.
+// own. --remesh-and-threshold adds issue 15's remeshing and threshold-start rows; --scaling adds
+// rows at a fixed volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled
+// per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume instead of the cubes. Run on demand;
+// not part of the test suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -28,6 +29,23 @@ std::string slurp(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// What the run ended with, from the report: vertices, components, mean q and min angle.
+std::string outcome(const std::string& report) {
+  auto number_after = [&](const std::string& key, std::size_t from) {
+    const auto at = report.find("\"" + key + "\": ", from);
+    return at == std::string::npos ? -1.0 : std::atof(report.c_str() + at + key.size() + 4);
+  };
+  const auto after = report.find("\"topology_after\"");
+  const auto quality = report.find("\"quality_after\"");
+  if (after == std::string::npos || quality == std::string::npos) return "";
+  char line[160];
+  std::snprintf(line, sizeof line, "; %.0f vertices, %.0f components, q %.4f, min angle %.1f",
+                number_after("vertices", after), number_after("components", after),
+                number_after("mean", report.find("\"q_area\"", quality)),
+                number_after("min", report.find("\"min_angle_deg\"", quality)));
+  return line;
 }
 
 // The number after "key": inside the report's "seconds" object; -1 when absent.
@@ -79,16 +97,37 @@ struct Bench {
     return f;
   }
 
+  // What a row runs: its name in the table, refine-mesh's options after the inputs, and
+  // whether the initial mesh is one of the inputs (not for a start from a threshold).
+  struct Run {
+    const char* name;
+    std::vector<std::string> options;
+    bool with_mesh = true;
+    const char* note = nullptr;  // printed instead of the outcome
+  };
+  static Run ed_alone() {
+    return {"ED", {"--quality", "0.8", "--steps", "ED"}, true, "ED alone (--steps ED)"};
+  }
+  static Run protocol() { return {"protocol", {"--quality", "0.8"}}; }
+  // Issue 15's rows: remeshing to both targets, and a start from a threshold keeping every
+  // connected surface (the scene's objects are 600-1400 over a background of 40).
+  static Run remesh() { return {"remesh", {"--remesh", "--quality", "0.95", "--min-angle", "30"}}; }
+  static Run threshold() {
+    return {"thresh",
+            {"--init-threshold", "500", "--init-components", "all", "--quality", "0.8"},
+            false};
+  }
+
   // One refine-mesh run per thread count; returns the last run's wall time.
-  double run(const Files& f, bool ed_only) const {
+  double run(const Files& f, const Run& what) const {
     double wall = 0;
     for (int threads : thread_counts) {
       const std::string report = work_dir + "/report.json";
-      std::vector<std::string> args{
-          refine_mesh, f.volume, f.mesh,     "-o",   work_dir + "/out.ply", "--binary",
-          "--quality", "0.8",    "--report", report, "--threads",           std::to_string(threads),
-          "--quiet"};
-      if (ed_only) args.insert(args.end(), {"--steps", "ED"});
+      std::vector<std::string> args{refine_mesh, f.volume};
+      if (what.with_mesh) args.push_back(f.mesh);
+      args.insert(args.end(), {"-o", work_dir + "/out.ply", "--binary", "--report", report,
+                               "--threads", std::to_string(threads), "--quiet"});
+      args.insert(args.end(), what.options.begin(), what.options.end());
       const std::string qc_dir = work_dir + "/qc";
       if (qc) args.insert(args.end(), {"--qc", qc_dir});
       fs::remove(report);
@@ -98,11 +137,11 @@ struct Bench {
       const std::string result = r.exit_code == 0   ? "target reached"
                                  : r.exit_code == 3 ? "target not reached (exit 3)"
                                                     : "FAILED, exit " + std::to_string(r.exit_code);
-      std::printf("%-6s %8zu %-8s %3d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.2f %8.0f  %s\n",
-                  f.label.c_str(), f.vertices, ed_only ? "ED" : "protocol", threads,
+      std::printf("%-6s %8zu %-8s %3d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.2f %8.0f  %s%s\n",
+                  f.label.c_str(), f.vertices, what.name, threads,
                   sec("read_volume") + sec("read_mesh"), sec("edge_detection"), sec("edge_swap"),
                   sec("smoothing"), sec("measure"), sec("write_mesh"), r.wall_s, r.peak_rss_mb,
-                  ed_only ? "ED alone (--steps ED)" : result.c_str());
+                  what.note ? what.note : result.c_str(), outcome(text).c_str());
       if (qc)
         std::printf("%-6s QC page written in %.2f s: index.html %.2f MB, %zu vertices\n",
                     f.label.c_str(), sec("write_qc"),
@@ -139,7 +178,7 @@ int main(int argc, char** argv) {
   Bench b;
   b.thread_counts = {1, 2};
   b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
-  bool ed_only = false, skip_itk = false, scaling = false, whole_body = false;
+  bool ed_only = false, skip_itk = false, scaling = false, whole_body = false, issue15 = false;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
   app.add_option("--threads", b.thread_counts, "Thread counts to time");
@@ -149,6 +188,9 @@ int main(int argc, char** argv) {
   app.add_flag("--qc", b.qc, "Also write the QC page (--qc) and report its time and size");
   app.add_flag("--scaling", scaling,
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
+  app.add_flag("--remesh-and-threshold", issue15,
+               "Also per size: --remesh --quality 0.95 --min-angle 30, and a start from "
+               "--init-threshold 500 with --init-components all (the scene's three objects)");
   app.add_flag("--whole-body", whole_body,
                "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
                "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
@@ -170,14 +212,18 @@ int main(int argc, char** argv) {
               "RSS MB", "result");
   if (whole_body) {
     const Bench::Files f = b.make_whole_body();
-    b.run(f, ed_only);
+    b.run(f, ed_only ? Bench::ed_alone() : Bench::protocol());
     fs::remove(f.volume);
     return 0;
   }
   for (int n : sizes) {
     const Bench::Files f = b.make(n, 0);
-    b.run(f, true);
-    const double protocol_s = ed_only ? 0 : b.run(f, false);
+    b.run(f, Bench::ed_alone());
+    const double protocol_s = ed_only ? 0 : b.run(f, Bench::protocol());
+    if (issue15 && !ed_only) {
+      b.run(f, Bench::remesh());
+      b.run(f, Bench::threshold());
+    }
     if (!skip_itk) b.itk_pass(f, protocol_s);
     fs::remove(f.volume);
   }
@@ -185,12 +231,12 @@ int main(int argc, char** argv) {
     std::printf("scaling: fixed 256^3 volume, vertices x4 per row; then a fixed mesh, volume x8\n");
     for (int shift : {-1, 1}) {
       const Bench::Files f = b.make(256, shift);
-      b.run(f, false);
+      b.run(f, Bench::protocol());
       fs::remove(f.volume);
     }
     for (int n : {128, 512}) {  // the 256^3 mesh level (~52k vertices) at other volume sizes
       const Bench::Files f = b.make(n, n == 128 ? 1 : -1);
-      b.run(f, false);
+      b.run(f, Bench::protocol());
       fs::remove(f.volume);
     }
   }
