@@ -216,6 +216,22 @@ TEST(VolumeTypes, WritingKeepsOrConvertsTheType) {
     ASSERT_EQ(dicom.value(i), stored.value(i));
 }
 
+// Writing as 16-bit rounds and saturates, as convert_voxels does: a float 40000 is 32767, not
+// the wrapped -25536 a plain cast gives (a bright object would read back dark).
+TEST(VolumeTypes, WritingAs16BitSaturates) {
+  const std::string dir = scratch_dir("saturate");
+  Volume v = noisy_sphere(0, 100);
+  const float values[] = {40000.0f, -40000.0f, 1.6f, -2.5f};
+  for (std::size_t i = 0; i < 4; ++i) v.data()[i] = values[i];
+  write_volume(v, dir + "/s.nrrd", VoxelType::Int16);
+  const Volume back = read_volume(dir + "/s.nrrd");
+  ASSERT_EQ(back.voxel_type(), VoxelType::Int16);
+  EXPECT_EQ(back.value(0), 32767.0f);
+  EXPECT_EQ(back.value(1), -32768.0f);
+  EXPECT_EQ(back.value(2), 2.0f);
+  EXPECT_EQ(back.value(3), -3.0f);  // std::round: halves away from zero
+}
+
 TEST(VolumeTypes, RescaledDicomIsReadAsInt16WithItsRescaleApplied) {
   // RescaleIntercept -1024 (slope 1 or 2) on 16-bit stored pixels: GDCM widens to 32 bits
   // (the stored range, rescaled, would overflow int16); the values fit, so the series is kept

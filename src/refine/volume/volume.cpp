@@ -137,16 +137,7 @@ Volume convert_voxels(const Volume& v, VoxelType type) {
         using To = typename std::decay_t<decltype(to)>::value_type;
         std::visit(
             [&to](const auto& from) {
-              for (std::size_t i = 0; i < from.size(); ++i) {
-                if constexpr (std::is_floating_point_v<To>) {
-                  to[i] = static_cast<To>(from[i]);
-                } else {
-                  const double r = std::round(static_cast<double>(from[i]));
-                  const double lo = std::numeric_limits<To>::lowest();
-                  const double hi = std::numeric_limits<To>::max();
-                  to[i] = std::isnan(r) ? To{0} : static_cast<To>(std::clamp(r, lo, hi));
-                }
-              }
+              for (std::size_t i = 0; i < from.size(); ++i) to[i] = convert_voxel<To>(from[i]);
             },
             v.voxels());
       },

@@ -7,10 +7,14 @@
 // Integer voxels stay integers so that a 512 x 512 x 2000 CT is 1 GB, not 2 GB of float;
 // their values are exact in float, so every reader that converts (at(), the sampler) sees the
 // same numbers as for a float copy of the volume.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -84,6 +88,19 @@ class Volume {
   Mat3 direction_ = identity3();
   VoxelBuffer voxels_;
 };
+
+// One voxel value stored as To: exact into float; into an integer type rounded to the nearest,
+// saturated to the type's range, NaN as 0 (a scanner's rounding).
+template <typename To, typename From>
+To convert_voxel(From x) {
+  if constexpr (std::is_floating_point_v<To>) {
+    return static_cast<To>(x);
+  } else {
+    const double r = std::round(static_cast<double>(x));
+    const double lo = std::numeric_limits<To>::lowest(), hi = std::numeric_limits<To>::max();
+    return std::isnan(r) ? To{0} : static_cast<To>(std::clamp(r, lo, hi));
+  }
+}
 
 // `count` zero voxels of `type` (on huge pages where the kernel offers them).
 VoxelBuffer make_voxel_buffer(VoxelType type, std::size_t count);

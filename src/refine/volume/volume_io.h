@@ -1,6 +1,6 @@
 #pragma once
-// Reading and writing volumes. The implementation is the only translation unit that includes
-// ITK; everything else sees refine::Volume.
+// Reading and writing volumes. The implementations (volume_io_itk.cpp, volume_write_itk.cpp)
+// are the only translation units that include ITK; everything else sees refine::Volume.
 #include <cstdint>
 #include <string>
 
@@ -9,7 +9,7 @@
 namespace refine {
 
 struct VolumeReadOptions {
-  // Refuse headers claiming more voxels than this (2^30 = 1.07e9 voxels, 4.3 GB as float):
+  // Refuse headers claiming more voxels than this (2^30 = 1.07e9 voxels, 2.1 GB as 16-bit):
   // a guard against corrupt or hostile headers, not a limit of the method.
   std::uint64_t max_voxels = std::uint64_t{1} << 30;
   // A detached header's data file (NRRD `data file`, MetaImage `ElementDataFile`) must lie

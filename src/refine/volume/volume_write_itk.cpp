@@ -53,7 +53,7 @@ typename itk::Image<Pixel, 3>::Pointer image_of(const Volume& volume) {
   Pixel* out = image->GetBufferPointer();
   std::visit(
       [out](const auto& v) {
-        for (std::size_t i = 0; i < v.size(); ++i) out[i] = static_cast<Pixel>(v[i]);
+        for (std::size_t i = 0; i < v.size(); ++i) out[i] = convert_voxel<Pixel>(v[i]);
       },
       volume.voxels());
   return image;
