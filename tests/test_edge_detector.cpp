@@ -7,6 +7,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/ops/inaccuracy_cache.h"
+#include "refine/ops/remesh.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -382,4 +383,28 @@ TEST(EdgeDetector, WallDensityIsEstimatedOnceAndKept) {
   EXPECT_NE(fresh.wall_density, first.wall_density);
   std::printf("wall density kept %.4f; a fresh estimate on the moved mesh %.4f\n",
               first.wall_density, fresh.wall_density);
+}
+
+// The cache under subsampling (more triangles than max_triangles): after a remesh the strided
+// subset is other triangles, and the cached mean still equals the uncached one to the bit.
+TEST(EdgeDetector, InaccuracyCacheFollowsTheSubsetThroughARemesh) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Volume v = render_phantom(spec);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  Mesh m = initial_mesh(spec.objects[0], {});
+  ed.apply(m);
+  constexpr std::size_t kSubset = 300;
+  ASSERT_GT(m.n_faces(), kSubset);
+  InaccuracyCache cache;
+  ed.mean_inaccuracy_mm(m, kSubset, &cache);
+  RemeshParams rp;
+  rp.target_edge_mm = 0.7 * mean_edge_length(m);
+  const auto s = remesh_resolution(m, rp);
+  ASSERT_GT(s.splits, 0);
+  EXPECT_EQ(ed.mean_inaccuracy_mm(m, kSubset, &cache), ed.mean_inaccuracy_mm(m, kSubset));
+  EXPECT_LT(cache.reused(), kSubset);  // other triangles, most of them new
+  EXPECT_EQ(ed.mean_inaccuracy_mm(m, kSubset, &cache), ed.mean_inaccuracy_mm(m, kSubset));
+  EXPECT_EQ(cache.reused(), kSubset);
 }
