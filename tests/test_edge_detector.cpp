@@ -326,16 +326,28 @@ TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
   EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);
 }
 
-// Issue 15, part 2: a row after ES or RM measures only the triangles that changed. The cached
-// mean equals the uncached one to the bit, after a flip and after one vertex moved.
-TEST(EdgeDetector, InaccuracyCacheRemeasuresOnlyChangedTriangles) {
+namespace {
+
+// The paper's sphere with its poor mesh put on the edge by one ED.
+class InaccuracyCacheOnASphere : public ::testing::Test {
+ protected:
+  static EdgeDetectorParams params() {
+    EdgeDetectorParams p;
+    p.max_distance_mm = 3;
+    return p;
+  }
   const PhantomSpec spec = paper_sphere_spec();
   const Volume v = render_phantom(spec);
-  EdgeDetectorParams p;
-  p.max_distance_mm = 3;
-  const ScaleSpaceEdgeDetector ed(v, p);
+  const ScaleSpaceEdgeDetector ed{v, params()};
   Mesh m = initial_mesh(spec.objects[0], {});
-  ed.apply(m);
+  void SetUp() override { ed.apply(m); }
+};
+
+}  // namespace
+
+// Issue 15, part 2: a row after ES or RM measures only the triangles that changed. The cached
+// mean equals the uncached one to the bit, after a flip and after one vertex moved.
+TEST_F(InaccuracyCacheOnASphere, RemeasuresOnlyChangedTriangles) {
   const std::size_t faces = m.n_faces();
   InaccuracyCache cache;
   const double first = ed.mean_inaccuracy_mm(m, 0, &cache);
@@ -387,14 +399,7 @@ TEST(EdgeDetector, WallDensityIsEstimatedOnceAndKept) {
 
 // The cache under subsampling (more triangles than max_triangles): after a remesh the strided
 // subset is other triangles, and the cached mean still equals the uncached one to the bit.
-TEST(EdgeDetector, InaccuracyCacheFollowsTheSubsetThroughARemesh) {
-  const PhantomSpec spec = paper_sphere_spec();
-  const Volume v = render_phantom(spec);
-  EdgeDetectorParams p;
-  p.max_distance_mm = 3;
-  const ScaleSpaceEdgeDetector ed(v, p);
-  Mesh m = initial_mesh(spec.objects[0], {});
-  ed.apply(m);
+TEST_F(InaccuracyCacheOnASphere, FollowsTheSubsetThroughARemesh) {
   constexpr std::size_t kSubset = 300;
   ASSERT_GT(m.n_faces(), kSubset);
   InaccuracyCache cache;
