@@ -57,7 +57,7 @@ void Mesh::reset_vertex_state(VertexHandle v) {
   travel_mm(v) = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   ed_position(v) = Vec3{nan, nan, nan};
-  wall_thickness_mm(v) = std::numeric_limits<double>::quiet_NaN();
+  wall_thickness_mm(v) = nan;
   edge_status(v) = EdgeStatus::NotDetected;
   set_held_back(v, false);
 }

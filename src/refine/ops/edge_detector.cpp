@@ -301,10 +301,14 @@ double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh, std::size_t 
   };
   std::vector<double> d(n, 0.0);
   std::vector<char> known(n, 0);
+  std::vector<InaccuracyCache::Corners> corners;
   if (cache) {
     cache->begin();
-    for (std::size_t i = 0; i < n; ++i)
-      if (const double* x = cache->find(corners_of(i))) d[i] = *x, known[i] = 1;
+    corners.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      corners[i] = corners_of(i);
+      if (const double* x = cache->find(corners[i])) d[i] = *x, known[i] = 1;
+    }
   }
   parallel_for(n, params_.threads, [&](std::size_t i) {
     if (known[i]) return;
@@ -314,7 +318,7 @@ double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh, std::size_t 
     d[i] = norm(e.position - c);
   });
   if (cache)
-    for (std::size_t i = 0; i < n; ++i) cache->store(corners_of(i), d[i]);
+    for (std::size_t i = 0; i < n; ++i) cache->store(corners[i], d[i]);
   double sum = 0;
   for (double x : d) sum += x;  // fixed order: independent of the thread count
   return n ? sum / static_cast<double>(n) : 0;
