@@ -71,6 +71,7 @@ add_library(refine_core
   src/refine/ops/inaccuracy_cache.cpp
   src/refine/ops/edge_dislocation.cpp
   src/refine/ops/edge_detector_blur.cpp
+  src/refine/ops/edge_detector_retry.cpp
   src/refine/ops/point_spread.cpp
   src/refine/ops/blur_estimator.cpp
   src/refine/ops/wall_fit.cpp

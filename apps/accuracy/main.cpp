@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/phantom/phantom.h"
 
@@ -35,6 +36,7 @@ struct Outcome {
   std::array<int, 3> zone_count{};
   Vec3 psf;
   int used = 0;
+  int held_back = 0, crossing_pairs = 0;
   std::string warning;
 };
 
@@ -42,6 +44,7 @@ bool g_bias_correction = true;
 int g_worst = 0;
 bool g_crossing_guard = true;
 bool g_curvature_correction = true;
+double g_final_sigma_voxels = 0;
 
 Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::string& psf_mode) {
   EdgeDetectorParams p;
@@ -49,6 +52,7 @@ Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::stri
   p.correct_curvature = g_curvature_correction;
   p.prevent_crossings = g_crossing_guard;
   p.max_distance_mm = c.capture_mm;
+  p.final_sigma_voxels = g_final_sigma_voxels;
   if (psf_mode == "auto") {
     p.psf.automatic = true;
   } else {
@@ -64,7 +68,8 @@ Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::stri
   }
   out.psf = ed.psf_sigma_mm();
   Mesh m = initial;
-  ed.apply(m);
+  out.held_back = ed.apply(m).held_back;
+  out.crossing_pairs = count_self_intersections(m);
   const Ellipsoid& e = c.spec.objects[0];
   for (std::size_t i = 0; i < m.n_vertices(); ++i) {
     const double d = signed_distance(e, m.position(i));
@@ -181,6 +186,8 @@ int main(int argc, char** argv) {
   app.add_option("--worst", worst, "Print the N vertices of largest error per run");
   app.add_flag("--no-curvature-correction", no_curvature, "Run ED without its curvature shift");
   app.add_flag("--no-bias-correction", no_bias, "Run ED without its bias correction");
+  app.add_option("--final-sigma", g_final_sigma_voxels,
+                 "The final detection scale in voxel lengths (default: the detector's own)");
   CLI11_PARSE(app, argc, argv);
   g_bias_correction = !no_bias;
   g_worst = worst;
@@ -206,8 +213,8 @@ int main(int argc, char** argv) {
       anisotropic_ct_sphere({0, 0, 1.4}, 0),
       anisotropic_ct_sphere({0.6, 0.6, 1.4}, 0),
   };
-  std::printf("%-62s %-5s %9s %9s %7s  %-23s  %s\n", "case (errors in mm; travel / D)", "psf",
-              "mean|d|", "signed", "travel", "signed: equator mid pole",
+  std::printf("%-62s %-5s %9s %9s %7s %5s %5s  %-23s  %s\n", "case (errors in mm; travel / D)",
+              "psf", "mean|d|", "signed", "travel", "held", "cross", "signed: equator mid pole",
               "PSF used (mm, grid axes i j k)");
   for (const Case& c : cases) {
     if (!filter.empty() && c.name.find(filter) == std::string::npos) continue;
@@ -215,9 +222,10 @@ int main(int argc, char** argv) {
     const Mesh initial = initial_mesh(c.spec.objects[0], c.mesh);
     for (const char* mode : {"auto", "true", "0"}) {
       const Outcome o = run(c, v, initial, mode);
-      std::printf("%-62s %-5s %9.4f %+9.4f %7.3f  %+.4f %+.4f %+.4f  %.3f %.3f %.3f%s%s\n",
+      std::printf("%-62s %-5s %9.4f %+9.4f %7.3f %5d %5d  %+.4f %+.4f %+.4f  %.3f %.3f %.3f%s%s\n",
                   c.name.c_str(), mode, o.mean_abs, o.signed_mean, o.max_travel / c.capture_mm,
-                  o.zone_signed[0], o.zone_signed[1], o.zone_signed[2], o.psf.x, o.psf.y, o.psf.z,
+                  o.held_back, o.crossing_pairs, o.zone_signed[0], o.zone_signed[1],
+                  o.zone_signed[2], o.psf.x, o.psf.y, o.psf.z,
                   o.used ? (" (" + std::to_string(o.used) + " points)").c_str() : "",
                   o.warning.empty() ? "" : (" warning: " + o.warning).c_str());
       std::fflush(stdout);

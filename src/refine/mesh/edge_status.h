@@ -17,4 +17,9 @@ enum class EdgeStatus : std::uint8_t {
   NotDetected,   // no ED has run since the vertex was made (the input's, a split's)
 };
 
+// The statuses that put a vertex on an edge.
+inline bool on_an_edge(EdgeStatus s) {
+  return s == EdgeStatus::Found || s == EdgeStatus::Crowded || s == EdgeStatus::ThinWall;
+}
+
 }  // namespace refine

@@ -32,10 +32,6 @@ constexpr double kMaxKernelRadius = 120.0;
 // (+-sigma) reaches past d.
 constexpr double kMotionScaleMargin = 2.0;
 
-bool on_an_edge(EdgeStatus s) {
-  return s == EdgeStatus::Found || s == EdgeStatus::Crowded || s == EdgeStatus::ThinWall;
-}
-
 }  // namespace
 
 void EdgeDetectorParams::validate(double voxel_length_mm) const {
@@ -248,12 +244,16 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   std::vector<Vec3> target(n);
   for (std::size_t v = 0; v < n; ++v) target[v] = found[v].position;
   std::vector<char> held;
-  if (params_.prevent_crossings)
-    stats.held_back = hold_back_crossing_moves(mesh, target, params_.threads, &held).held_back;
+  const std::vector<Vec3> start = mesh.positions();
+  if (params_.prevent_crossings) {
+    hold_back_crossing_moves(mesh, target, params_.threads, &held);
+    stats.released = retry_held_back(mesh, start, bright, found, target, held);
+    for (char h : held) stats.held_back += h;
+  }
   double sum = 0;
   for (std::size_t v = 0; v < n; ++v) {
     stats.status.add(found[v].status);
-    const double d = norm(target[v] - mesh.position(v));
+    const double d = norm(target[v] - start[v]);
     sum += d;
     stats.max_move_mm = std::max(stats.max_move_mm, d);
     mesh.set_position(v, target[v]);

@@ -97,6 +97,8 @@ struct EdgeDetectorStats {
   int vertices = 0;
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
+  // Held back at first, then placed on an edge by a search from their neighbours' new places.
+  int released = 0;
   // Vertices whose capture started below D, at the scale of their motion since the last ED, and
   // found a maximum there (the others searched again from D).
   int motion_scale_starts = 0;
@@ -195,6 +197,13 @@ class ScaleSpaceEdgeDetector {
     bool crowded = false;
   };
   Correction correct(const Vec3& start, const Vec3& dir, double at) const;
+  // After the crossing guard: the vertices it held back search again from the centroid of
+  // their neighbours' new places and the guard judges those moves, for a few rounds. `mesh`
+  // ends at `target`; `start` holds the positions before this ED (the region of capture is
+  // measured from there). Returns how many were placed on an edge this way.
+  int retry_held_back(Mesh& mesh, const std::vector<Vec3>& start, const std::vector<Vec3>& bright,
+                      std::vector<EdgeLocation>& found, std::vector<Vec3>& target,
+                      std::vector<char>& held) const;
 
   double truncation_for(double sigma) const;  // 0: the sampler's default
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
@@ -207,6 +216,9 @@ class ScaleSpaceEdgeDetector {
     bool crowded = false;  // another edge within 2.5 s: the maximum is pushed by it
   };
   Dislocation dislocation_correction(const Vec3& p, double sigma) const;
+  // The standard deviation (intensity per mm^2) the voxel noise gives a second derivative
+  // at scale sigma_mm.
+  double hessian_noise_sd(double sigma_mm) const;
   void use_psf(const Vec3& sigma_mm);
   // The PSF's variance (mm^2) along unit world direction w.
   double psf_variance_along(const Vec3& w) const;

@@ -1,6 +1,7 @@
 // The detector's corrections of a gradient maximum (METHOD.md section 1, BLUR-AND-WALLS.md
 // section 2): the curvature shift with the blur's tangential part, the skew of an anisotropic
 // blur, a smooth multiplicative bias, and the crowding test that tells a thin wall.
+#include <algorithm>
 #include <cmath>
 
 #include "refine/ops/edge_detector.h"
@@ -24,6 +25,58 @@ constexpr double kBiasProbeSlopeFraction = 0.25;
 // Beyond 10 % per voxel length a field is not smooth and its estimate is not trusted.
 constexpr double kMaxBiasLogGradientPerVoxel = 0.1;
 
+// The curvature is read at twice the detection scale, where noise disturbs it far less (the
+// Hessian's noise falls as scale^-3.5)...
+constexpr double kCurvatureScale = 2.0;
+// ...except where the detection scale itself reads a first-order shift that differs from it
+// by more than kCurvatureSignificance times that reading's noise: on tips and ridges (a surface
+// whose curvature changes within the kernel) the blurred isophote is blunter than the edge and
+// the shift came out short (an ellipsoid's 4.8 mm tips on a 2 mm grid: -0.12 mm). On balls the
+// isophotes are concentric at every scale, so the two readings agree; on a noisy scan only a
+// difference the noise cannot explain switches.
+constexpr double kCurvatureSignificance = 3.0;
+// Only where the coarse kernel spans a sizeable arc (2 sigma times the largest principal
+// curvature): below it the two readings differ by sampling rather than by the shape (a clean
+// sphere of radius 6 final sigmas on a 2.5 mm axis read at one voxel came out 0.0086 ->
+// 0.0116 mm with a gate of 0.25), and a clean scan (noise 0) would switch on any difference.
+constexpr double kMinCurvatureScaleTimesCurvature = 0.35;
+
+struct Isophote {
+  double gradient = 0;  // |grad L|
+  Vec3 normal;          // grad L / |grad L|
+  // K = P Hess P / |grad L| in the tangent plane (P = I - n n^T), signed so that the
+  // gradient maximum lies at -1/2 tr(K Sigma) along the normal.
+  Mat3 curvature{};
+  double curvature_max = 0;  // the larger principal curvature's magnitude
+};
+
+Isophote isophote_at(const ScaleSpaceJet& j) {
+  Isophote iso;
+  iso.gradient = norm(j.gradient);
+  if (!(iso.gradient > 0)) return iso;
+  const Vec3 w = j.gradient / iso.gradient;
+  iso.normal = w;
+  Mat3 proj = identity3();
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) proj[a][b] -= w[a] * w[b];
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      for (int c = 0; c < 3; ++c)
+        for (int d = 0; d < 3; ++d)
+          iso.curvature[a][d] += proj[a][b] * j.hessian[b][c] * proj[c][d] / iso.gradient;
+  // The tangent-plane eigenvalues k1, k2 (the third is 0): k1 + k2 = tr K and
+  // k1^2 + k2^2 = tr K^2.
+  double trace = 0, trace_sq = 0;
+  for (int a = 0; a < 3; ++a) {
+    trace += iso.curvature[a][a];
+    for (int b = 0; b < 3; ++b) trace_sq += iso.curvature[a][b] * iso.curvature[b][a];
+  }
+  const double half = 0.5 * trace;
+  const double spread = std::sqrt(std::max(0.0, 0.5 * trace_sq - half * half));
+  iso.curvature_max = std::abs(half) + spread;
+  return iso;
+}
+
 }  // namespace
 
 void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
@@ -37,29 +90,43 @@ double ScaleSpaceEdgeDetector::psf_variance_along(const Vec3& w) const {
   return n.x * n.x * s.x * s.x + n.y * n.y * s.y * s.y + n.z * n.z * s.z * s.z;
 }
 
+double ScaleSpaceEdgeDetector::hessian_noise_sd(double sigma_mm) const {
+  // White voxel noise n through the sampled Gaussian's second derivative along one axis and
+  // its smoothing along the other two: n sqrt(3 / (32 pi^1.5)) s^-3.5 in voxels of the mean
+  // spacing h (s = sigma / h), per mm^2 after dividing by h^2.
+  const Vec3& h = volume_.spacing();
+  const double mean_spacing = std::cbrt(h.x * h.y * h.z);
+  const double s = sigma_mm / mean_spacing;
+  return walls_.noise_sd() * std::sqrt(3.0 / (32.0 * std::pow(M_PI, 1.5))) * std::pow(s, -3.5) /
+         (mean_spacing * mean_spacing);
+}
+
 ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correction(
     const Vec3& p, double sigma) const {
   Dislocation out;
-  const ScaleSpaceJet j = sampler_.sample(p, 2 * sigma, 2);
-  const double g = norm(j.gradient);
-  if (!(g > flat_threshold_)) return out;
-  const Vec3 w = j.gradient / g;
   // The whole blur: detection scale, PSF and voxel box. Along the normal it sets the bias
   // shift; its tangential part sets the curvature shift (BLUR-AND-WALLS.md section 2).
   Mat3 blur = intrinsic_blur_;
   for (int a = 0; a < 3; ++a) blur[a][a] += sigma * sigma;
+  Isophote iso = isophote_at(sampler_.sample(p, kCurvatureScale * sigma, 2));
+  if (std::isfinite(iso.curvature_max) &&
+      kCurvatureScale * sigma * iso.curvature_max > kMinCurvatureScaleTimesCurvature) {
+    const Isophote fine = isophote_at(sampler_.sample(p, sigma, 2));
+    double difference = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        difference += (fine.curvature[a][b] - iso.curvature[a][b]) * blur[b][a];
+    const double tangential = 0.5 * (blur[0][0] + blur[1][1] + blur[2][2] -
+                                     quadratic_form(blur, fine.normal, fine.normal));
+    // Two tangential second derivatives, each with the noise of hessian_noise_sd.
+    const double noise = tangential * std::sqrt(2.0) * hessian_noise_sd(sigma) / fine.gradient;
+    if (0.5 * std::abs(difference) > kCurvatureSignificance * noise) iso = fine;
+  }
+  const double g = iso.gradient;
+  if (!(g > flat_threshold_)) return out;
+  const Vec3 w = iso.normal;
+  const Mat3& curvature = iso.curvature;
   const double s2_normal = quadratic_form(blur, w, w);
-  // The isophote's curvature tensor K = P Hess P / g in the tangent plane (P = I - w w^T),
-  // signed so that the gradient maximum lies at -1/2 tr(K Sigma) along w.
-  Mat3 proj = identity3();
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) proj[a][b] -= w[a] * w[b];
-  Mat3 curvature{};
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b)
-      for (int c = 0; c < 3; ++c)
-        for (int d = 0; d < 3; ++d)
-          curvature[a][d] += proj[a][b] * j.hessian[b][c] * proj[c][d] / g;
   double trace_k = 0, trace_k_blur = 0, trace_tangential_blur = 0;
   for (int a = 0; a < 3; ++a) {
     trace_k += curvature[a][a];
