@@ -1,6 +1,7 @@
 // ES and S on meshes with known answers.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "refine/mesh/mesh.h"
@@ -44,6 +45,45 @@ Mesh jittered_grid(int n, double jitter, std::uint64_t seed) {
   return Mesh::from_soup(m, "grid");
 }
 
+// A half-disc fan: centre 0 at the origin, rim vertices 1..n+1 on the unit half circle; all
+// vertices are on the boundary.
+Mesh half_disc_fan(int n) {
+  TriangleSoup m;
+  m.positions.push_back({0, 0, 0});
+  for (int k = 0; k <= n; ++k)
+    m.positions.push_back({std::cos(M_PI * k / n), std::sin(M_PI * k / n), 0});
+  for (int k = 0; k < n; ++k) m.triangles.push_back({0, k + 1, k + 2});
+  return Mesh::from_soup(m, "fan");
+}
+
+// A cylinder of three rings of n vertices (rows 0 and 2 its boundary, the middle row turned
+// by half a step) cut into near-equilateral triangles: every middle vertex has valence 6,
+// every boundary vertex valence 4. Vertex r * n + i is vertex i of row r.
+Mesh lattice_cylinder(int n) {
+  TriangleSoup m;
+  const double radius = n / (2 * M_PI), h = std::sqrt(3.0) / 2;
+  for (int r = 0; r < 3; ++r)
+    for (int i = 0; i < n; ++i) {
+      const double a = 2 * M_PI * (i + (r == 1 ? 0.5 : 0.0)) / n;
+      m.positions.push_back({radius * std::cos(a), radius * std::sin(a), r * h});
+    }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n, b0 = i, b1 = j, m0 = n + i, m1 = n + j, t0 = 2 * n + i,
+              t1 = 2 * n + j;
+    m.triangles.push_back({b0, b1, m0});
+    m.triangles.push_back({b1, m1, m0});
+    m.triangles.push_back({m0, t1, t0});
+    m.triangles.push_back({m0, m1, t1});
+  }
+  return Mesh::from_soup(m, "cylinder");
+}
+
+std::vector<std::size_t> valences(const Mesh& m) {
+  std::vector<std::size_t> v;
+  for (const VertexHandle h : m.vertices()) v.push_back(m.valence(h));
+  return v;
+}
+
 int count_folded(const Mesh& m) {
   int n = 0;
   for (const Vec3& nrm : triangle_normals(m)) n += nrm.z < 0;
@@ -81,29 +121,49 @@ TEST(EdgeSwap, SecondRunFindsNothingToSwap) {
   EXPECT_EQ(total_relaxation_index(m), r);
 }
 
-TEST(EdgeSwap, BoundaryEdgesAreNeverSwapped) {
-  Mesh m = jittered_grid(6, 0.0, 1);
-  const auto edges_before = edge_list(m.to_soup());
-  swap_edges(m);
-  const auto edges_after = edge_list(m.to_soup());
-  for (const auto& e : edges_before)
-    if (e.face_count == 1) {
-      const bool kept = std::any_of(
-          edges_after.begin(), edges_after.end(),
-          [&](const EdgeRecord& f) { return f.a == e.a && f.b == e.b && f.face_count == 1; });
-      EXPECT_TRUE(kept) << e.a << "-" << e.b;
-    }
-  EXPECT_NO_THROW(validate_mesh(m, "grid"));
+// ES's boundary rule: a boundary vertex is ideal at valence 4 (a regular triangulation's),
+// not 6. On the lattice cylinder every vertex is ideal, R = 0, and ES must leave it alone;
+// counting the boundary vertices against 6 would swap each middle-row edge (its two rim
+// vertices 4 -> 5 gain 3 each, its ends 6 -> 5 lose 1 each). One such swap made by hand
+// (R = 4) is undone.
+TEST(EdgeSwap, BoundaryVerticesAreIdealAtValenceFour) {
+  constexpr int n = 16;
+  const Mesh lattice = lattice_cylinder(n);
+  EXPECT_EQ(total_relaxation_index(lattice), 0);
+  Mesh m = lattice;
+  EXPECT_EQ(swap_edges(m).swaps, 0);
+  EXPECT_EQ(valences(m), valences(lattice));
+
+  Mesh perturbed = lattice;
+  const EdgeHandle middle =
+      perturbed.edge_handle(perturbed.find_halfedge(VertexHandle(n + 3), VertexHandle(n + 4)));
+  ASSERT_TRUE(middle.is_valid());
+  ASSERT_TRUE(perturbed.is_flip_ok(middle));
+  perturbed.flip(middle);
+  EXPECT_EQ(total_relaxation_index(perturbed), 4);
+  const auto s = swap_edges(perturbed);
+  EXPECT_EQ(s.swaps, 1);
+  EXPECT_EQ(s.relaxation_after, 0);
+  EXPECT_EQ(valences(perturbed), valences(lattice));
+  EXPECT_NO_THROW(validate_mesh(perturbed, "cylinder"));
 }
 
+// ES never takes an edge from a vertex of valence 3. Inside a closed mesh OpenMesh refuses
+// such a flip anyway (the new edge exists already); on the boundary it is legal and leaves the
+// vertex with one triangle. On the half-disc fan every rim vertex but the two ends has valence
+// 3, and swapping the centre's edges lowers R (centre 7 -> 6 of ideal 4: -5; rim end 2 -> 3:
+// -3; next rim vertex 3 -> 4: -1; the swapped rim vertex 3 -> 2: +3): the guard alone refuses.
 TEST(EdgeSwap, ValenceThreeVerticesKeepTheirEdges) {
-  // In a tetrahedron every swap would create a duplicate edge: none may happen.
-  Mesh tet = Mesh::from_soup(
-      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}}},
-      "tetrahedron");
-  const auto s = swap_edges(tet);
-  EXPECT_EQ(s.swaps, 0);
-  EXPECT_NO_THROW(validate_mesh(tet, "tet"));
+  const Mesh fan = half_disc_fan(6);
+  Mesh by_hand = fan;
+  const EdgeHandle spoke =
+      by_hand.edge_handle(by_hand.find_halfedge(VertexHandle(0), VertexHandle(2)));
+  ASSERT_TRUE(by_hand.is_flip_ok(spoke));
+  by_hand.flip(spoke);
+  ASSERT_EQ(total_relaxation_index(by_hand), total_relaxation_index(fan) - 6);
+  Mesh m = fan;
+  EXPECT_EQ(swap_edges(m).swaps, 0);
+  EXPECT_EQ(valences(m), valences(fan));
 }
 
 TEST(Smoothing, LaplacianInvertsWhereCentroidDoesNot) {
