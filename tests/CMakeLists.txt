@@ -37,6 +37,7 @@ refine_test(test_cli_contract)
 refine_test(test_cli_inputs refine_itkio)
 refine_test(test_cli_options)
 refine_test(test_report)
+refine_test(test_world_space refine_itkio)
 
 add_subdirectory(tools)
 
