@@ -111,10 +111,12 @@ TEST(Protocol, RemeshingReachesBothTargetsKeepingAccuracy) {
     const char* name;
     PhantomSpec spec;
     double D;
+    double max_mean_abs;  // voxel: 1.5x the measured figure
   };
+  // Measured |d| 0.0019, 0.0263 (seeded noise), 0.0059 voxel (ED alone 0.0017, 0.0267, 0.0062).
   std::vector<Case> cases;
-  cases.push_back({"clean sphere", paper_sphere_spec(), 3});
-  cases.push_back({"noisy sphere", paper_sphere_spec(), 3});
+  cases.push_back({"clean sphere", paper_sphere_spec(), 3, 0.0029});
+  cases.push_back({"noisy sphere", paper_sphere_spec(), 3, 0.04});
   cases.back().spec.noise_sigma = 10;
   PhantomSpec ell;
   ell.size = {80, 80, 40};
@@ -125,7 +127,7 @@ TEST(Protocol, RemeshingReachesBothTargetsKeepingAccuracy) {
       Volume(ell.size, ell.spacing, ell.origin, ell.direction).index_to_world({39.5, 39.5, 19.5});
   e.semi_axes = {18, 13, 24};
   ell.objects = {e};
-  cases.push_back({"anisotropic ellipsoid", ell, 4});
+  cases.push_back({"anisotropic ellipsoid", ell, 4, 0.009});
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
     const RemeshRun run = remeshing_protocol(c.spec, c.D, 0, 0.95, 30);
@@ -144,7 +146,7 @@ TEST(Protocol, RemeshingReachesBothTargetsKeepingAccuracy) {
         r.mesh.n_vertices(), expected);
     EXPECT_GE(r.final_quality.q_area.mean, 0.95);
     EXPECT_GE(r.final_quality.min_angle_deg.min, 30);
-    EXPECT_LE(err, ed_err + 0.005);
+    EXPECT_LE(err, c.max_mean_abs);
     EXPECT_NEAR(static_cast<double>(r.mesh.n_vertices()), expected, 0.15 * expected);
     EXPECT_EQ(r.rows[r.rows.size() - 2].operation, "ED");  // accuracy is ED's last word
   }
@@ -219,10 +221,10 @@ TEST(Protocol, BiasedTorusKeepsGenusAndReachesBothTargets) {
       "|d| %.4f voxel, %zu -> %zu vertices\n",
       e_ed.mean_abs, e_ed.signed_mean, r.final_quality.q_area.mean,
       r.final_quality.min_angle_deg.min, e.mean_abs, initial.n_vertices(), r.mesh.n_vertices());
-  EXPECT_LE(e_ed.mean_abs, 0.03);
+  EXPECT_LE(e_ed.mean_abs, 0.03);  // measured 0.0276 (the README's figure): within 1.1x
   EXPECT_TRUE(r.target_reached) << r.stop_reason;
   expect_sound(r, "biased torus", 1);
-  EXPECT_LE(e.mean_abs, e_ed.mean_abs + 0.005);
+  EXPECT_LE(e.mean_abs, 0.04);  // measured 0.0268 (seeded noise); 1.5x
 }
 
 TEST(Protocol, RemeshCollapseThatWouldCrossANearbySheetIsRefused) {
@@ -303,13 +305,25 @@ TEST(Protocol, AdaptiveSizingBoundsTheDeviationWithFewerVertices) {
   uniform.target_edge_mm = a.result.final_quality.edge_mm.mean;
   const auto u = refine::testing::run_protocol_on_phantom(spec, 3, uniform);
   const double dev_a = centroid_deviation(a.result.mesh), dev_u = centroid_deviation(u.result.mesh);
+  // A uniform mesh sized as the adaptive one is at the tips (L^2 kappa / 6 = delta, kappa
+  // 24 / 8^2 = 0.375/mm the largest curvature) over the same area.
+  const double tip_edge = std::sqrt(6 * delta / 0.375);
+  const double uniform_at_tips = expected_vertices(mesh_area(a.result.mesh), tip_edge);
   std::printf(
-      "adaptive (max deviation %.3f mm): %zu vertices, worst centroid %.4f mm; uniform "
-      "at its mean edge: %zu vertices, worst centroid %.4f mm\n",
-      delta, a.result.mesh.n_vertices(), dev_a, u.result.mesh.n_vertices(), dev_u);
-  // Edges run to 4/3 of their target before a split: (4/3)^2 = 1.78 delta from the sizing
-  // alone, plus what tangential smoothing adds. Measured worst: 1.72 delta with the edges
-  // swept in a rebuilt mesh's order, 2.07 delta in the persistent mesh's order.
-  EXPECT_LE(dev_a, 2.25 * delta);
+      "adaptive (max deviation %.3f mm): %zu vertices, worst centroid %.4f mm (%.2f x); uniform "
+      "at its mean edge: %zu vertices, worst centroid %.4f mm; uniform at the tips' %.3f mm "
+      "edge: %.0f vertices\n",
+      delta, a.result.mesh.n_vertices(), dev_a, dev_a / delta, u.result.mesh.n_vertices(), dev_u,
+      tip_edge, uniform_at_tips);
+  // The README's promise: edges run to 4/3 of their target before a split, so the worst
+  // triangle strays up to about twice the bound. Measured 1.61 x.
+  EXPECT_LE(dev_a, 2 * delta);
+  // With fewer vertices: measured 2699, against 7125 for the uniform mesh at the tips' size
+  // (0.38; 1.3x margin).
+  EXPECT_LT(static_cast<double>(a.result.mesh.n_vertices()), 0.5 * uniform_at_tips);
+  // And a uniform mesh of about as many vertices (measured 2509, 0.93 of them) strays farther:
+  // measured 0.0574 mm, dev_a / dev_u = 0.56 (1.34x margin).
+  EXPECT_NEAR(static_cast<double>(u.result.mesh.n_vertices()),
+              static_cast<double>(a.result.mesh.n_vertices()), 0.15 * a.result.mesh.n_vertices());
   EXPECT_LT(dev_a, 0.75 * dev_u);
 }
