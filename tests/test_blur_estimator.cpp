@@ -83,12 +83,12 @@ TEST_P(EstimatedPsf, WithinAFifthOfAVoxelAndSphereUnbiased) {
               r.error.signed_mean);
   EXPECT_TRUE(r.estimate.warning.empty()) << r.estimate.warning;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.estimate.psf_sigma_mm[i], psf, 0.15);
-  EXPECT_LE(std::abs(r.error.signed_mean), psf >= 2 ? 0.015 : 0.01);
-  if (psf >= 2) {
-    // Issue 12 asks mean <= 0.06 here; ED with the true PSF reaches 0.064 on this noise seed,
-    // so the bound below is the true-PSF figure, not the issue's (see the closing note).
-    EXPECT_LE(r.error.mean_abs, 0.066);
-  }
+  // Measured signed +0.0036 / +0.0037 / +0.0056 / +0.0103 and mean 0.0164 / 0.0249 /
+  // 0.0400 / 0.0644 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. At PSF 2 issue 12 asks
+  // mean <= 0.06; ED with the true PSF reaches 0.064 on this noise seed, so the bound there
+  // stays the true-PSF figure, 0.066, tighter than 1.5x (see the closing note).
+  EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0056 : psf < 1.7 ? 0.0084 : 0.0155);
+  EXPECT_LE(r.error.mean_abs, psf < 0.7 ? 0.025 : psf < 1.2 ? 0.038 : psf < 1.7 ? 0.06 : 0.066);
 }
 INSTANTIATE_TEST_SUITE_P(Psf, EstimatedPsf, ::testing::Values(0.5, 1.0, 1.5, 2.0));
 
@@ -98,8 +98,10 @@ TEST(BlurEstimator, BiasedBlurredNoisySphere) {
   const AutoRun r = run_auto(s, {});
   std::printf("PSF 1 bias 20%% noise 5: estimate %.3f; mean |d| %.4f signed %+.4f voxel\n",
               r.estimate.psf_sigma_mm.x, r.error.mean_abs, r.error.signed_mean);
+  // Measured 0.0200 mean (the README's figure), 1.5x; -0.0013 signed, which the seeded noise
+  // leaves near 0: 0.003 adds the clean sphere's whole error (0.0017) to the figure.
   EXPECT_LE(r.error.mean_abs, 0.03);
-  EXPECT_LE(std::abs(r.error.signed_mean), 0.01);
+  EXPECT_LE(std::abs(r.error.signed_mean), 0.003);
 }
 
 TEST(BlurEstimator, CleanSphereEstimatesNoPsfAndKeepsItsAccuracy) {
@@ -122,7 +124,12 @@ TEST_P(EstimatedPsfBalls, SignedBiasWithoutBeingToldThePsf) {
   std::printf("ball R %.0f: estimate %.3f; signed %+.4f voxel\n", r, run.estimate.psf_sigma_mm.x,
               run.error.signed_mean);
   EXPECT_NEAR(run.estimate.psf_sigma_mm.x, 1.0, 0.15);
-  EXPECT_LE(std::abs(run.error.signed_mean), r < 5 ? 0.03 : 0.01);
+  // Measured -0.0212 / +0.0075 / +0.0055 / +0.0035 at R 3 / 5 / 8 / 12; 1.5x (0.01 at R 5,
+  // the issue's figure, is tighter).
+  EXPECT_LE(std::abs(run.error.signed_mean), r < 4    ? 0.03
+                                             : r < 6  ? 0.01
+                                             : r < 10 ? 0.0083
+                                                      : 0.0053);
 }
 INSTANTIATE_TEST_SUITE_P(Radii, EstimatedPsfBalls, ::testing::Values(3.0, 5.0, 8.0, 12.0));
 
@@ -162,9 +169,10 @@ TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
   EXPECT_NEAR(r.estimate.psf_sigma_mm.x, 0.6, 0.15);
   EXPECT_NEAR(r.estimate.psf_sigma_mm.y, 0.6, 0.15);
   EXPECT_NEAR(r.estimate.psf_sigma_mm.z, 1.4, 0.15);
-  EXPECT_LE(r.error.mean_abs, 0.03);
-  // Issue 12 asks |signed| <= 0.01 mm; this is +0.015 (the true PSF gives +0.013: the 2.5 mm
-  // axis's sampling phase at the poles), so the bound guards what is reached, not the goal.
+  EXPECT_LE(r.error.mean_abs, 0.023);  // measured 0.0155 mm; 1.5x
+  // Issue 12 asks |signed| <= 0.01 mm; this is +0.0152 (the true PSF gives +0.013: the 2.5 mm
+  // axis's sampling phase at the poles), so the bound guards what is reached (1.3x), not the
+  // goal.
   EXPECT_LE(std::abs(r.error.signed_mean), 0.02);
 }
 
@@ -205,7 +213,9 @@ TEST_P(EstimatedPsfTori, TubesOfAFewVoxels) {
     EXPECT_NEAR(b.psf_sigma_mm.x, psf, 0.15);
     // ED itself is biased on tubes this thin (the blurred-ball shift on a cylinder; not yet
     // modelled), so the estimate is judged against the true PSF's result.
-    EXPECT_LE(std::abs(with_estimate - with_truth), 0.02);
+    // Measured differences 0 (no PSF), 0.0027 / 0.0064 / 0.0015 voxel (tubes 3 / 4 / 6, PSF 1);
+    // 1.5x the largest.
+    EXPECT_LE(std::abs(with_estimate - with_truth), 0.01);
   }
 }
 INSTANTIATE_TEST_SUITE_P(Tubes, EstimatedPsfTori, ::testing::Values(3.0, 4.0, 6.0));

@@ -54,8 +54,12 @@ TEST(EdgeDetector, PaperModeMeanRadiusWithinQuarterVoxel) {
   Case c;
   c.ed.mode = EdgeMode::Paper;
   const auto e = run_ed(c);
-  EXPECT_LT(std::abs(e.signed_mean), 0.25);
-  EXPECT_LT(e.max_abs, 1.0);
+  std::printf("paper mode: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs, e.max_abs,
+              e.signed_mean);
+  // The paper's claim is 0.25 voxel. Measured mean 0.1218, signed -0.0347, max 0.3717; 1.5x.
+  EXPECT_LT(e.mean_abs, 0.183);
+  EXPECT_LT(std::abs(e.signed_mean), 0.052);
+  EXPECT_LT(e.max_abs, 0.56);
 }
 
 TEST(EdgeDetector, AccurateModeCleanSphere) {
@@ -64,8 +68,9 @@ TEST(EdgeDetector, AccurateModeCleanSphere) {
   RecordProperty("mean_abs", std::to_string(e.mean_abs));
   std::printf("clean sphere: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs, e.max_abs,
               e.signed_mean);
-  EXPECT_LE(e.mean_abs, 0.015);
-  EXPECT_LE(e.max_abs, 0.1);
+  // Measured 0.0017 mean (the README's figure), 0.0198 max; 1.5x, rounded up.
+  EXPECT_LE(e.mean_abs, 0.0026);
+  EXPECT_LE(e.max_abs, 0.03);
 }
 
 TEST(EdgeDetector, AccurateModeNoisySphere) {
@@ -74,7 +79,7 @@ TEST(EdgeDetector, AccurateModeNoisySphere) {
   const auto e = run_ed(c);
   std::printf("noise 10: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs, e.max_abs,
               e.signed_mean);
-  EXPECT_LE(e.mean_abs, 0.03);
+  EXPECT_LE(e.mean_abs, 0.04);  // measured 0.0267 (seeded noise); 1.5x
 }
 
 TEST(EdgeDetector, AccurateModeBlurBiasNoise) {
@@ -86,8 +91,9 @@ TEST(EdgeDetector, AccurateModeBlurBiasNoise) {
   const auto e = run_ed(c);
   std::printf("psf 1 bias 20%% noise 5: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs,
               e.max_abs, e.signed_mean);
+  // Measured 0.0202 mean, -0.0046 signed; 1.5x.
   EXPECT_LE(e.mean_abs, 0.03);
-  EXPECT_LE(std::abs(e.signed_mean), 0.01);
+  EXPECT_LE(std::abs(e.signed_mean), 0.007);
 }
 
 class SmallSpheres : public ::testing::TestWithParam<double> {};
@@ -104,8 +110,9 @@ TEST_P(SmallSpheres, SignedBiasWithPsf) {
   c.mesh.subdivisions = r < 6 ? 2 : 3;
   const auto e = run_ed(c);
   std::printf("R %.0f psf 1: mean |d| %.4f signed %.4f voxel\n", r, e.mean_abs, e.signed_mean);
-  // The issue asks 0.02 for R >= 5; R = 3 reaches it too thanks to the small-object fallback.
-  EXPECT_LE(std::abs(e.signed_mean), 0.02);
+  // The issue asks 0.02 for R >= 5. Measured -0.0045 (R 3, the small-object fallback),
+  // +0.0019, +0.0015, +0.0024 (R 5, 8, 12); about 1.5x.
+  EXPECT_LE(std::abs(e.signed_mean), r < 4 ? 0.007 : 0.0036);
 }
 INSTANTIATE_TEST_SUITE_P(Radii, SmallSpheres, ::testing::Values(3.0, 5.0, 8.0, 12.0));
 
@@ -125,7 +132,7 @@ TEST(EdgeDetector, AnisotropicEllipsoidWithOriginAndRotation) {
   const auto err = run_ed(c);
   std::printf("ellipsoid 0.8x0.8x2: mean |d| %.4f mm max %.4f signed %.4f\n", err.mean_abs,
               err.max_abs, err.signed_mean);
-  EXPECT_LE(err.mean_abs, 0.03);
+  EXPECT_LE(err.mean_abs, 0.019);  // measured 0.0126 mm; 1.5x
 }
 
 TEST(EdgeDetector, DarkInsidePolarity) {
@@ -134,8 +141,9 @@ TEST(EdgeDetector, DarkInsidePolarity) {
   c.spec.objects[0].intensity = -100;
   const auto e = run_ed(c);
   std::printf("dark inside: mean |d| %.4f max %.4f voxel\n", e.mean_abs, e.max_abs);
-  EXPECT_LE(e.mean_abs, 0.015);
-  EXPECT_LE(e.max_abs, 0.1);
+  // Measured 0.0017 mean, 0.0198 max, as the bright sphere; 1.5x.
+  EXPECT_LE(e.mean_abs, 0.0026);
+  EXPECT_LE(e.max_abs, 0.03);
 }
 
 TEST(EdgeDetector, FlatVolumeLeavesVerticesInPlace) {
@@ -190,9 +198,10 @@ TEST(EdgeDetector, ThinWallFollowsTheOuterEdge) {
                 e.mean_abs, e.max_abs, e.signed_mean);
     for (const auto& x : m.positions())  // no vertex on the inner edge, none between
       ASSERT_GT(norm(x - shell.outer.centre), 20 - 0.5) << "wall " << wall;
-    // A 3-voxel wall is re-localised at one voxel length, where the push is small.
-    EXPECT_LE(e.mean_abs, wall >= 6 ? 0.015 : 0.06);
-    EXPECT_LE(e.max_abs, wall >= 6 ? 0.05 : 0.1);
+    // A 3-voxel wall is re-localised at one voxel length, where the push is small. Measured
+    // mean 0.0079 / 0.0032, max 0.0665 / 0.0220 (3 / 6 voxels); 1.5x.
+    EXPECT_LE(e.mean_abs, wall >= 6 ? 0.005 : 0.012);
+    EXPECT_LE(e.max_abs, wall >= 6 ? 0.033 : 0.1);
   }
 }
 
@@ -237,7 +246,7 @@ TEST(EdgeDetector, VerticesNearAndBeyondTheBorder) {
   EXPECT_GT(outside_grid, 0);
   EXPECT_GE(stats.status.outside, outside_grid);
   ASSERT_GT(found_near_border, 10);
-  EXPECT_LE(sum / found_near_border, 0.05);
+  EXPECT_LE(sum / found_near_border, 0.0036);  // measured 0.0024 (the README's figure); 1.5x
 }
 
 // The guard: on the thin wall's poor initial mesh, ED alone makes folded triangles cross
@@ -317,10 +326,12 @@ TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
       "(%d kept the fine start)\n",
       placed_err, kPush, moved_err.mean_abs, moved_err.max_abs, hidden_err.mean_abs,
       hidden_err.max_abs, s.motion_scale_starts);
-  EXPECT_LE(moved_err.mean_abs, placed_err + 0.002);
-  EXPECT_LE(moved_err.max_abs, 0.05);
+  // Measured: placed 0.0018, pushed and back 0.0018 (equal to 1e-4), max 0.0198 both. The
+  // 0.0003 lets about ten of the 642 vertices come back at the worst vertex's error.
+  EXPECT_LE(moved_err.mean_abs, placed_err + 0.0003);
+  EXPECT_LE(moved_err.max_abs, 0.03);
   EXPECT_LT(s.motion_scale_starts, n / 10);  // almost all searched again from D
-  EXPECT_LE(hidden_err.max_abs, 0.05);
+  EXPECT_LE(hidden_err.max_abs, 0.03);
   p.mode = EdgeMode::Paper;
   Mesh paper = pushed(false);
   EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);

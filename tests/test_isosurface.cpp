@@ -102,5 +102,5 @@ TEST(Isosurface, FromThresholdToBothTargetsWithTheAccuracyOfAGivenMesh) {
       "given mesh %.4f)\n",
       r.mesh.n_vertices(), r.final_quality.q_area.mean, r.final_quality.min_angle_deg.min, err,
       err_given);
-  EXPECT_LE(err, err_given + 0.005);
+  EXPECT_LE(err, 0.0027);  // measured 0.0018, as from the given mesh; 1.5x
 }

@@ -53,11 +53,12 @@ TEST(Protocol, ReachesQualityOnThePaperSphereKeepingAccuracy) {
   std::printf("clean: q %.4f, mean min angle %.2f, |d| %.4f (ED alone %.4f)\n",
               r.final_quality.q_area.mean, r.final_quality.min_angle_deg.mean, final_err,
               o.ed_only_mean_abs);
-  EXPECT_LE(final_err, o.ed_only_mean_abs + 0.005);
+  EXPECT_LE(final_err, 0.0027);  // measured 0.0018 (ED alone 0.0017); 1.5x
 }
 
 TEST(Protocol, ReachesDefaultQualityOnNoisySpheres) {
-  for (double noise : {2.0, 10.0}) {
+  // Measured |d| 0.0058 and 0.0261 voxel (ED alone 0.0058, 0.0267; seeded noise); 1.5x.
+  for (const auto& [noise, limit] : {std::pair{2.0, 0.0087}, std::pair{10.0, 0.04}}) {
     PhantomSpec spec = paper_sphere_spec();
     spec.noise_sigma = noise;
     const Outcome o = run(spec, 0.8);
@@ -65,7 +66,7 @@ TEST(Protocol, ReachesDefaultQualityOnNoisySpheres) {
     expect_sound(o.result, "noisy");
     const double err = vertex_error(o.result.mesh, spec.objects[0]).mean_abs;
     std::printf("noise %.0f: |d| %.4f (ED alone %.4f)\n", noise, err, o.ed_only_mean_abs);
-    EXPECT_LE(err, o.ed_only_mean_abs + 0.005);
+    EXPECT_LE(err, limit);
   }
 }
 
@@ -221,8 +222,11 @@ TEST(Protocol, RedetectionAtTheScaleOfMotionKeepsAccuracy) {
         "unbracketed %d, %d\n",
         c.name, err[0].mean_abs / voxel, err[1].mean_abs / voxel, err[0].max_abs / voxel,
         err[1].max_abs / voxel, unbracketed[0], unbracketed[1]);
-    EXPECT_LE(std::abs(err[1].mean_abs - err[0].mean_abs), 0.002 * voxel);
-    EXPECT_LE(err[1].max_abs, err[0].max_abs + 0.01 * voxel);
+    // Measured: the means equal to 1e-5 voxel, the maxima to 2e-4. The margins let about ten
+    // vertices (of 642 and more) land at the worst error elsewhere, and the maximum move by
+    // a twentieth of the sphere's worst vertex.
+    EXPECT_LE(std::abs(err[1].mean_abs - err[0].mean_abs), 0.0003 * voxel);
+    EXPECT_LE(err[1].max_abs, err[0].max_abs + 0.001 * voxel);
     EXPECT_EQ(unbracketed[1], unbracketed[0]);
   }
 }

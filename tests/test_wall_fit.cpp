@@ -252,8 +252,9 @@ WallResult run_shell(const WallCase& c, bool fit_walls, bool blur_automatic = fa
 
 }  // namespace
 
-// Issue 12's figures: per wall |signed| <= 0.03 voxel (3 voxels, PSF 0.8) and <= 0.05
-// (2 voxels, PSF 1); the thickness map's median within 0.15 mm; no vertex beyond D.
+// Issue 12 asked per wall |signed| <= 0.03 voxel (3 voxels, PSF 0.8) and <= 0.05 (2 voxels,
+// PSF 1) and the thickness map's median within 0.15 mm; the bounds are now 1.5x what is
+// reached. No vertex beyond D.
 TEST(WallFit, CtShellsEdAlone) {
   for (const WallCase c : {WallCase{3.0, 0.8}, WallCase{2.0, 1.0}}) {
     const WallResult before = run_shell(c, false);
@@ -265,10 +266,16 @@ TEST(WallFit, CtShellsEdAlone) {
         c.wall, c.psf, r.outer_signed, before.outer_signed, r.outer_abs, r.inner_signed,
         before.inner_signed, r.inner_abs, r.median_thickness, 100 * r.thin_wall_fraction, r.density,
         r.max_travel, c.wall / 2);
-    const double limit = c.wall >= 3 ? 0.03 : 0.05;
-    EXPECT_LE(std::abs(r.outer_signed), limit);
-    EXPECT_LE(std::abs(r.inner_signed), limit);
-    EXPECT_NEAR(r.median_thickness, c.wall, 0.15);
+    // Measured (seeded noise), wall 3 / 2: signed +0.0003 / +0.0036 outer, -0.0004 / +0.0035
+    // inner; mean |d| 0.0147 / 0.0184 outer, 0.0208 / 0.0280 inner; thickness 3.0021 /
+    // 2.0124. 1.5x, except the signed means near 0 of wall 3: the figure + 0.0016, a tenth of
+    // its mean |d|.
+    const bool thick = c.wall >= 3;
+    EXPECT_LE(std::abs(r.outer_signed), thick ? 0.002 : 0.0055);
+    EXPECT_LE(std::abs(r.inner_signed), thick ? 0.002 : 0.0055);
+    EXPECT_LE(r.outer_abs, thick ? 0.022 : 0.028);
+    EXPECT_LE(r.inner_abs, thick ? 0.031 : 0.042);
+    EXPECT_NEAR(r.median_thickness, c.wall, thick ? 0.0032 : 0.019);
     EXPECT_LE(r.max_travel, c.wall / 2 + 1e-9);
     EXPECT_GT(r.thin_wall_fraction, 0.8);
   }
@@ -450,10 +457,12 @@ TEST(WallFit, CtShellsWithTheBlurReadFromTheWalls) {
         r.inner_signed, r.median_thickness, r.density);
     EXPECT_TRUE(r.blur_from_walls);
     EXPECT_NEAR(r.estimated_psf, c.psf, 0.15);
-    const double limit = c.wall >= 3 ? 0.03 : 0.05;
-    EXPECT_LE(std::abs(r.outer_signed), limit);
-    EXPECT_LE(std::abs(r.inner_signed), limit);
-    EXPECT_NEAR(r.median_thickness, c.wall, 0.15);
+    // Measured, wall 3 / 2: signed +0.0015 / +0.0268 outer, +0.0016 / +0.0378 inner,
+    // thickness 3.0054 / 2.0702; 1.5x (wall 2's signed: the issue's 0.05, tighter).
+    const bool thick = c.wall >= 3;
+    EXPECT_LE(std::abs(r.outer_signed), thick ? 0.0025 : 0.05);
+    EXPECT_LE(std::abs(r.inner_signed), thick ? 0.0025 : 0.05);
+    EXPECT_NEAR(r.median_thickness, c.wall, thick ? 0.0081 : 0.11);
     EXPECT_LE(r.max_travel, c.wall / 2 + 1e-9);
   }
 }
