@@ -18,6 +18,7 @@ function(refine_test name)
 endfunction()
 
 refine_test(test_edge_detector)
+refine_test(test_inaccuracy_cache)
 refine_test(test_blur_estimator)
 refine_test(test_wall_fit)
 refine_test(test_quality)
@@ -37,6 +38,7 @@ refine_test(test_cli_contract)
 refine_test(test_cli_inputs refine_itkio)
 refine_test(test_cli_options)
 refine_test(test_report)
+refine_test(test_world_space refine_itkio)
 
 add_subdirectory(tools)
 
