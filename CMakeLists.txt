@@ -111,15 +111,18 @@ set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
                             COMPILE_OPTIONS -fopenmp-simd)
 
 # The only translation units that include ITK: reading and writing volumes.
-add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/volume_write_itk.cpp)
+add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/volume_write_itk.cpp
+                        src/refine/volume/dicom_slice_screen.cpp
+                        src/refine/volume/dicom_series_check.cpp)
 # GDCM (a dependency of Debian's ITK) for silencing its warnings and checking slice files.
 find_path(GDCM_INCLUDE_DIR gdcmTrace.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
 find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
 find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
+find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
 target_include_directories(refine_itkio SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIR})
 target_compile_options(refine_itkio PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} ${GDCM_COMMON_LIBRARY}
-                                          ${GDCM_DSED_LIBRARY})
+                                          ${GDCM_DSED_LIBRARY} ${GDCM_MSFF_LIBRARY})
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp

@@ -30,9 +30,14 @@ std::optional<NrrdAsciiData> check_volume_header(const std::string& path,
     throw IoError(path + ": is " + kind + ", not a regular file");
   const VolumeFormat format = volume_format_of(path);
   if (format == VolumeFormat::DicomDirectory) {
-    // GDCM opens every entry; a FIFO among them would block it.
+    // GDCM opens every entry; a FIFO among them would block it. A link to nothing is refused
+    // too, not skipped: it is most likely a slice that went missing.
     std::error_code ec;
     for (const auto& entry : fs::directory_iterator(path, ec)) {
+      std::error_code link_ec;
+      if (entry.is_symlink(link_ec) && !fs::exists(entry.path(), link_ec))
+        throw IoError(path + ": DICOM directory holds '" + entry.path().filename().string() +
+                      "', a symbolic link to nothing (a missing slice?)");
       const std::string k = non_regular_kind(entry.path().string());
       if (!k.empty() && k != "a directory")
         throw IoError(path + ": DICOM directory holds '" + entry.path().filename().string() +

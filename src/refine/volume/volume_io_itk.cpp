@@ -1,7 +1,5 @@
 // Reading volumes: the translation unit that pays for ITK's reader templates (writing is in
 // volume_write_itk.cpp, so that the two compile in parallel).
-#include <gdcmAttribute.h>
-#include <gdcmReader.h>
 #include <gdcmTrace.h>
 #include <itkGDCMImageIO.h>
 #include <itkGDCMImageIOFactory.h>
@@ -27,6 +25,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/volume/dicom_series_check.h"
 #include "refine/volume/header_check.h"
 #include "refine/volume/itk_io_support.h"
 #include "refine/volume/volume_io.h"
@@ -174,57 +173,6 @@ std::size_t pixels_in(const itk::ImageIOBase* io) {
   return count;
 }
 
-// GDCM reads a slice whose pixel data is cut short as zeros without a word: each slice file
-// must be long enough for everything before its pixel data plus the pixel bytes its header
-// declares (uncompressed transfer syntaxes; GDCM's decoders fail on a truncated compressed
-// stream themselves). Only the header is parsed here.
-void check_dicom_slices(const std::string& dir, const std::vector<std::string>& files) {
-  const gdcm::Tag pixel_data(0x7fe0, 0x0010);
-  for (const std::string& f : files) {
-    gdcm::Reader r;
-    r.SetFileName(f.c_str());
-    if (!r.ReadUpToTag(pixel_data))
-      throw InvalidInput(dir + ": DICOM file '" + f + "' cannot be parsed");
-    const gdcm::FileMetaInformation& meta = r.GetFile().GetHeader();
-    const gdcm::TransferSyntax ts = meta.GetDataSetTransferSyntax();
-    if (ts.IsEncapsulated()) continue;
-    gdcm::DataSet ds = r.GetFile().GetDataSet();
-    gdcm::Attribute<0x0028, 0x0010> rows{};
-    gdcm::Attribute<0x0028, 0x0011> columns{};
-    gdcm::Attribute<0x0028, 0x0100> bits{};
-    gdcm::Attribute<0x0028, 0x0002> samples{};
-    rows.SetFromDataSet(ds);
-    columns.SetFromDataSet(ds);
-    bits.SetFromDataSet(ds);
-    samples.SetFromDataSet(ds);
-    std::uint64_t frames = 1;
-    if (ds.FindDataElement(gdcm::Tag(0x0028, 0x0008))) {
-      gdcm::Attribute<0x0028, 0x0008> n{};
-      n.SetFromDataSet(ds);
-      frames = n.GetValue() > 0 ? static_cast<std::uint64_t>(n.GetValue()) : 1;
-    }
-    const std::uint64_t needed = std::uint64_t{rows.GetValue()} * columns.GetValue() *
-                                 std::max<unsigned>(samples.GetValue(), 1) * bits.GetValue() / 8 *
-                                 frames;
-    ds.Remove(pixel_data);
-    const bool implicit = ts.GetNegociatedType() == gdcm::TransferSyntax::Implicit;
-    // Preamble and meta header, the elements before the pixel data, its element header.
-    std::uint64_t before = std::uint64_t{meta.GetFullLength()};
-    if (meta.GetPreamble().IsEmpty()) before -= meta.GetPreamble().GetLength();
-    before += implicit ? std::uint64_t{ds.GetLength<gdcm::ImplicitDataElement>()} + 8
-                       : std::uint64_t{ds.GetLength<gdcm::ExplicitDataElement>()} + 12;
-    std::error_code ec;
-    const std::uint64_t size = std::filesystem::file_size(f, ec);
-    const std::uint64_t held = size > before ? size - before : 0;
-    if (ec || held < needed) {
-      std::ostringstream m;
-      m << dir << ": DICOM file '" << f << "': pixel data is truncated: the header needs " << needed
-        << " bytes, the file holds " << held;
-      throw InvalidInput(m.str());
-    }
-  }
-}
-
 // The type a DICOM series is stored in: the one GDCM delivers, except that 32-bit integers
 // become int16. GDCM widens a rescaled 16-bit pixel to 32 bits whenever the stored type's
 // whole range, shifted by the intercept, would overflow (16 bits stored, intercept -1024: the
@@ -276,6 +224,8 @@ std::optional<VoxelBuffer> read_slices(itk::GDCMImageIO* io, const std::vector<s
 }
 
 Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
+  // Before GDCMSeriesFileNames, which parses every file with GDCM's asserting parsers.
+  const std::vector<DicomSliceHeader> headers = screen_dicom_directory(dir, max_voxels);
   auto names = itk::GDCMSeriesFileNames::New();
   names->SetUseSeriesDetails(true);
   names->SetDirectory(dir);
@@ -285,7 +235,7 @@ Volume read_dicom_series(const std::string& dir, std::uint64_t max_voxels) {
     logger()->warn("{}: holds {} DICOM series; reading the first ({})", dir, uids.size(),
                    uids.front());
   const auto files = names->GetFileNames(uids.front());
-  check_dicom_slices(dir, files);
+  check_dicom_series(dir, files, headers);
   auto io = itk::GDCMImageIO::New();
   io->SetFileName(files.front());
   io->ReadImageInformation();
