@@ -72,6 +72,36 @@ TEST(BlurEstimator, ApplyWithoutAnEstimateIsRefused) {
   EXPECT_THROW(ed.apply(m), std::logic_error);
 }
 
+// A scan blurred beyond the grid's final scale (1.5 voxels here) is detected at its blur;
+// below it, and in paper mode or with --final-sigma, the final scale stays as it was.
+TEST(BlurEstimator, FinalScaleIsAtLeastTheBlur) {
+  const PhantomSpec spec = sphere(14, 2, 5);
+  const Volume v = render_phantom(spec);
+  auto final_sigma = [&](EdgeMode mode, const Vec3& psf, double final_voxels) {
+    EdgeDetectorParams p;
+    p.max_distance_mm = 3;
+    p.mode = mode;
+    p.psf.automatic = false;
+    p.psf.sigma_mm = psf;
+    p.final_sigma_voxels = final_voxels;
+    return ScaleSpaceEdgeDetector(v, p).final_sigma_mm();
+  };
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Accurate, {0.5, 0.5, 0.5}, 0), 1.5);
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Accurate, {2, 2, 2}, 0), 2.0);
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Accurate, {2.5, 1.8, 3}, 0), 1.8);  // the smallest
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Accurate, {5, 5, 5}, 0), 3.0);      // at most D
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Accurate, {2, 2, 2}, 1.2), 1.2);
+  EXPECT_DOUBLE_EQ(final_sigma(EdgeMode::Paper, {2, 2, 2}, 0), 1.0);
+  // The estimate sets it too.
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  p.psf.automatic = true;
+  ScaleSpaceEdgeDetector ed(v, p);
+  const BlurEstimate& b = ed.estimate_blur(initial_mesh(spec.objects[0], {}));
+  EXPECT_NEAR(ed.final_sigma_mm(), b.psf_sigma_mm.x, 1e-12);
+  EXPECT_GT(ed.final_sigma_mm(), 1.8);
+}
+
 class EstimatedPsf : public ::testing::TestWithParam<double> {};
 
 TEST_P(EstimatedPsf, WithinAFifthOfAVoxelAndSphereUnbiased) {
@@ -83,12 +113,11 @@ TEST_P(EstimatedPsf, WithinAFifthOfAVoxelAndSphereUnbiased) {
               r.error.signed_mean);
   EXPECT_TRUE(r.estimate.warning.empty()) << r.estimate.warning;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.estimate.psf_sigma_mm[i], psf, 0.15);
-  // Measured signed +0.0036 / +0.0037 / +0.0056 / +0.0103 and mean 0.0164 / 0.0249 /
-  // 0.0400 / 0.0644 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. At PSF 2 issue 12 asks
-  // mean <= 0.06; ED with the true PSF reaches 0.064 on this noise seed, so the bound there
-  // stays the true-PSF figure, 0.066, tighter than 1.5x (see the closing note).
-  EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0056 : psf < 1.7 ? 0.0084 : 0.0155);
-  EXPECT_LE(r.error.mean_abs, psf < 0.7 ? 0.025 : psf < 1.2 ? 0.038 : psf < 1.7 ? 0.06 : 0.066);
+  // Measured signed +0.0036 / +0.0037 / +0.0056 / +0.0059 and mean 0.0164 / 0.0249 /
+  // 0.0393 / 0.0278 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. PSF 2 is detected at its
+  // blur, 2.03 voxels instead of 1.5 (0.0644 / +0.0103 before); issue 12 asks mean <= 0.06.
+  EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0056 : 0.009);
+  EXPECT_LE(r.error.mean_abs, psf < 0.7 ? 0.025 : psf < 1.2 ? 0.038 : psf < 1.7 ? 0.06 : 0.042);
 }
 INSTANTIATE_TEST_SUITE_P(Psf, EstimatedPsf, ::testing::Values(0.5, 1.0, 1.5, 2.0));
 

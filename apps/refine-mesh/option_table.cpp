@@ -241,8 +241,8 @@ std::vector<Option> make_options() {
           .range(1, 8)
           .in_slicer(slicer(kEdgeDetection, "Scales per octave", "1")),
       Option("--final-sigma", &subfield<&RunConfig::edge, &EdgeDetectorParams::final_sigma_voxels>,
-             "Finest detection scale in voxel lengths (default: 1.5 accurate, 1 paper); the\n"
-             "report gives it in mm")
+             "Finest detection scale in voxel lengths (default: accurate 1.5, and at least\n"
+             "the PSF's sigma; paper 1); the report gives it in mm")
           .value("V")
           .range(0.7, 4.0)
           .in("mm")

@@ -24,8 +24,6 @@ namespace {
 // at 3 sigma the curvature shift moved the clean sphere's signed error from -0.0001 to
 // +0.0022 voxel and R = 12 from 0.0024 to 0.0057.
 constexpr double kCoarseTruncation = 3.0;
-// The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
-constexpr double kMaxKernelRadius = 120.0;
 // A vertex d from where the last ED put it is within d of that edge point, but along its search
 // line (the local gradient, up to 60 degrees off the direction to that point) the edge can lie
 // up to 2d away: the capture starts at the largest scale of the ladder below 2d, whose window
@@ -59,16 +57,16 @@ ScaleSpaceEdgeDetector::ScaleSpaceEdgeDetector(const Volume& volume, EdgeDetecto
       voxel_length_(volume.max_spacing()),
       walls_(sampler_, volume.max_spacing(), estimate_noise_sd(volume)) {
   params_.validate(voxel_length_);
-  use_psf(params_.psf.automatic ? Vec3{} : params_.psf.sigma_mm);
   if (params_.final_sigma_voxels != 0) {
-    final_sigma_ = params_.final_sigma_voxels * voxel_length_;
+    grid_final_sigma_ = params_.final_sigma_voxels * voxel_length_;
   } else if (params_.mode == EdgeMode::Paper) {
-    final_sigma_ = voxel_length_;
+    grid_final_sigma_ = voxel_length_;
   } else {
     // 1.5 voxels along the finest axis balances noise against partial-volume phase error,
     // but never less than one voxel along the coarsest axis, where it would alias.
-    final_sigma_ = std::max(1.5 * volume.min_spacing(), voxel_length_);
+    grid_final_sigma_ = std::max(1.5 * volume.min_spacing(), voxel_length_);
   }
+  use_psf(params_.psf.automatic ? Vec3{} : params_.psf.sigma_mm);
   // The sampler's kernels reach at most kMaxKernelRadius voxels (a larger radius would be cut
   // to a box): the capture scales (up to D, 3 sigma) and the curvature estimate (twice the
   // final sigma, 4 sigma) along the finest axis must fit, or the result would be wrong.

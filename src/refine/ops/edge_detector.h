@@ -227,7 +227,10 @@ class ScaleSpaceEdgeDetector {
   GaussianSampler sampler_;
   EdgeDetectorParams params_;
   double voxel_length_;
-  double final_sigma_;
+  // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
+  static constexpr double kMaxKernelRadius = 120.0;
+  double grid_final_sigma_;  // the grid's (or the user's) final scale
+  double final_sigma_;       // in use: the grid's, or wider on a scan blurred beyond it
   double flat_threshold_;
   Vec3 psf_sigma_mm_;
   Mat3 intrinsic_blur_;  // PSF plus voxel box, world mm^2 (point_spread.h)

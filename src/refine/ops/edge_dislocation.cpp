@@ -82,6 +82,18 @@ Isophote isophote_at(const ScaleSpaceJet& j) {
 void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
   psf_sigma_mm_ = sigma_mm;
   intrinsic_blur_ = intrinsic_blur_covariance(volume_, sigma_mm);
+  final_sigma_ = grid_final_sigma_;
+  // A scan blurred beyond the grid's final scale holds no finer detail: detecting below its
+  // blur resolves nothing more and only lets in noise (the localisation noise falls as
+  // s^-3.5 (s^2 + PSF^2)^1.5 with the final scale s). So the final scale is at least the
+  // PSF's smallest sigma (sphere R 14, PSF 2, noise 5: mean |d| 0.064 -> 0.029 voxel), but
+  // no wider than the region of capture, nor than the kernels' reach on the finest axis.
+  if (params_.mode == EdgeMode::Accurate && params_.final_sigma_voxels == 0) {
+    const double blur = std::min({sigma_mm.x, sigma_mm.y, sigma_mm.z});
+    const double widest =
+        std::min(params_.max_distance_mm, kMaxKernelRadius * volume_.min_spacing() / 8);
+    final_sigma_ = std::max(final_sigma_, std::min(blur, widest));
+  }
 }
 
 double ScaleSpaceEdgeDetector::psf_variance_along(const Vec3& w) const {
