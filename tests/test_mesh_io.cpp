@@ -38,10 +38,8 @@ void expect_same(const TriangleSoup& a, const TriangleSoup& b, double tol) {
   }
 }
 
-std::string expect_rejected(const std::string& name, const std::string& content) {
-  const std::string dir = scratch_dir("bad");
-  const std::string path = dir + "/" + name;
-  write_text(path, content);
+// read_mesh and validate_mesh must refuse `path`, naming it; returns the message.
+std::string expect_rejected_file(const std::string& path) {
   try {
     TriangleSoup m = read_mesh(path);
     validate_mesh(m, path);
@@ -49,8 +47,14 @@ std::string expect_rejected(const std::string& name, const std::string& content)
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     return e.what();
   }
-  ADD_FAILURE() << name << " was accepted";
+  ADD_FAILURE() << path << " was accepted";
   return {};
+}
+
+std::string expect_rejected(const std::string& name, const std::string& content) {
+  const std::string path = scratch_dir("bad") + "/" + name;
+  write_text(path, content);
+  return expect_rejected_file(path);
 }
 
 }  // namespace
@@ -313,6 +317,34 @@ TEST(MeshIo, PlyFloatIndicesMustBeIntegers) {
       std::string(36, '\0') + "\x03";
   for (float f : {0.0f, 1.0f, 1e30f}) ply.append(reinterpret_cast<const char*>(&f), 4);
   EXPECT_NE(expect_rejected("float_index.ply", ply).find("not an integer"), std::string::npos);
+}
+
+TEST(MeshIo, SparseOrPaddedFilesAreRefusedBeforeBeingReadWhole) {
+  // A text header before 4 GB of holes: refused at the NUL after it, from the first 1 MB read
+  // (read whole, the 4 GB and the copies of its one "line" ended in exit 4, out of memory).
+  const std::string dir = scratch_dir("sparse");
+  const std::string tet_off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n";
+  const std::vector<std::pair<std::string, std::string>> headers = {
+      {"tet.off", tet_off},
+      {"tet.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
+      {"tet.stl", "solid x\n"},
+      {"tet.vtk", "# vtk DataFile Version 4.2\nx\nASCII\nDATASET POLYDATA\n"},
+      {"tet.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nend_header\n"}};
+  for (const auto& [name, header] : headers) {
+    write_text(dir + "/" + name, header);
+    std::filesystem::resize_file(dir + "/" + name, std::uintmax_t{4} << 30);
+    EXPECT_NE(expect_rejected_file(dir + "/" + name).find("NUL byte at offset"), std::string::npos);
+  }
+  // Binary data may hold NUL bytes, but not gigabytes beyond the elements the header declares.
+  MeshWriteOptions binary;
+  binary.binary = true;
+  write_mesh(sample_mesh(), dir + "/padded.ply", binary);
+  const auto size = std::filesystem::file_size(dir + "/padded.ply");
+  std::filesystem::resize_file(dir + "/padded.ply", size + 17);
+  EXPECT_NE(expect_rejected_file(dir + "/padded.ply").find("17 bytes follow the last element"),
+            std::string::npos);
+  std::filesystem::resize_file(dir + "/padded.ply", size + 2);  // a line end: harmless
+  EXPECT_EQ(read_mesh(dir + "/padded.ply").triangles.size(), sample_mesh().triangles.size());
 }
 
 TEST(MeshIo, OnlyRegularFilesAreRead) {

@@ -4,8 +4,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <vector>
 
 #include "refine/core/errors.h"
 
@@ -42,7 +44,7 @@ void require_regular_file(const std::string& path) {
   if (!kind.empty()) not_regular(path, kind);
 }
 
-std::string read_regular_file(const std::string& path) {
+std::string read_regular_file(const std::string& path, const ChunkCheck& check) {
   require_regular_file(path);
   const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) throw IoError(path + ": cannot open for reading: " + std::strerror(errno));
@@ -51,16 +53,26 @@ std::string read_regular_file(const std::string& path) {
     ::close(fd);
     not_regular(path, kind_of(st.st_mode));
   }
-  std::string text(static_cast<std::size_t>(st.st_size), '\0');
-  std::size_t got = 0;
-  while (got < text.size()) {
-    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    got += static_cast<std::size_t>(n);
+  const auto size = static_cast<std::size_t>(st.st_size);
+  std::string text;
+  std::vector<char> chunk(std::min<std::size_t>(size, std::size_t{1} << 20));
+  try {
+    text.reserve(size);
+    while (text.size() < size) {
+      const ssize_t n = ::read(fd, chunk.data(), std::min(chunk.size(), size - text.size()));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      const std::size_t begin = text.size();
+      text.append(chunk.data(), static_cast<std::size_t>(n));
+      if (check) check(text, begin, size);
+    }
+  } catch (...) {
+    ::close(fd);
+    throw;
   }
+  const std::size_t got = text.size();
   ::close(fd);
-  if (got != text.size()) throw IoError(path + ": read failed (file shrank while being read?)");
+  if (got != size) throw IoError(path + ": read failed (file shrank while being read?)");
   return text;
 }
 

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 #include "refine/core/errors.h"
@@ -169,13 +171,70 @@ TriangleSoup read_stl(const std::string& path, const std::string& text) {
   return weld.mesh;
 }
 
+// Where a mesh file is text: all of OFF, OBJ and ASCII STL/PLY/VTK; the header of binary PLY
+// and VTK; none of binary STL. Unknown (nullopt) until the chunks read hold the header.
+std::optional<std::size_t> text_extent(const std::string& ext, const std::string& text,
+                                       std::uintmax_t file_size) {
+  constexpr std::size_t all = std::string::npos;
+  if (ext == ".stl") {
+    std::uint32_t n = 0;
+    if (text.size() >= 84) std::memcpy(&n, text.data() + 80, 4);
+    return text.size() >= 84 && 84 + 50ull * n == file_size ? 0 : all;
+  }
+  if (ext == ".ply") {
+    const std::size_t end = text.find("end_header");
+    if (end == std::string::npos) return std::nullopt;
+    const AsciiLines header = split_lines(text.substr(0, end));
+    for (const auto& line : header.tokens)
+      if (line[0] == "format") return line.size() > 1 && line[1] == "ascii" ? all : end;
+    return end;
+  }
+  if (ext == ".vtk") {
+    // The third non-empty line names the encoding, as the reader's Cursor reads it.
+    std::size_t pos = 0;
+    for (int line = 0; line < 3;) {
+      const std::size_t eol = text.find('\n', pos);
+      if (eol == std::string::npos) return std::nullopt;
+      std::istringstream words(text.substr(pos, eol - pos));
+      std::string first;
+      if (words >> first && ++line == 3) {
+        std::transform(first.begin(), first.end(), first.begin(),
+                       [](unsigned char c) { return std::tolower(c); });
+        return first == "ascii" ? all : eol;
+      }
+      pos = eol + 1;
+    }
+  }
+  return all;
+}
+
+// A NUL byte where the file must be text ends the read at the chunk that holds it, so a sparse
+// or zero-filled file of gigabytes is refused after 1 MB instead of being read whole.
+ChunkCheck refuse_nul_in_text(const std::string& path, const std::string& ext) {
+  auto extent = std::make_shared<std::optional<std::size_t>>();
+  return [path, ext, extent](const std::string& text, std::size_t begin, std::uintmax_t size) {
+    if (!*extent) *extent = text_extent(ext, text, size);
+    const std::size_t end = std::min(text.size(), extent->value_or(text.size()));
+    if (begin >= end) return;
+    const void* nul = std::memchr(text.data() + begin, '\0', end - begin);
+    if (nul == nullptr) return;
+    const auto at = std::to_string(static_cast<const char*>(nul) - text.data());
+    if (ext == ".stl")
+      bad(path,
+          "neither a binary STL (size does not match its triangle count) nor ASCII STL "
+          "(NUL byte at offset " +
+              at + ")");
+    bad(path, "NUL byte at offset " + at + " in text (a sparse or zero-filled file?)");
+  };
+}
+
 }  // namespace
 
 TriangleSoup read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
     throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
-  const std::string text = read_regular_file(path);
+  const std::string text = read_regular_file(path, refuse_nul_in_text(path, ext));
   TriangleSoup mesh;
   if (ext == ".off") mesh = read_off(path, text);
   if (ext == ".obj") mesh = read_obj(path, text);

@@ -52,6 +52,8 @@ class PlyBinaryCursor {
     return as<double>(b);
   }
 
+  std::size_t position() const { return pos_; }
+
  private:
   template <typename T>
   static double as(const unsigned char* b) {
@@ -185,6 +187,11 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
       for (long long r = 0; r < e.count; ++r)
         decode(e, "face " + std::to_string(r),
                [&](const std::string& type, bool) { return cur.read(type); });
+    // A few bytes of padding (a line end) are harmless; more mean the header does not
+    // describe the file (a sparse or padded file would otherwise be read whole and accepted).
+    if (text.size() > cur.position() + 16)
+      bad(path, std::to_string(text.size() - cur.position()) +
+                    " bytes follow the last element the header declares");
   }
   if (split > 0) logger()->warn("{}: {} polygon faces fan-triangulated", path, split);
   return mesh;
