@@ -249,6 +249,25 @@ TEST(DicomSeries, WhatGdcmAbortsOnIsRefused) {
   expect_refused(cut, "slice00002.dcm", "GDCM aborts reading it");
 }
 
+TEST(DicomSeries, LengthsBeyondTheFileAreRefusedWithoutTheirMemory) {
+  // A sparse 4 GB tail after the pixel data: GDCM parsed it as elements for minutes.
+  const std::string tail = make_series("sparse_tail");
+  std::filesystem::resize_file(slice(tail, 2), std::uintmax_t{4} << 30);
+  expect_refused(tail, "slice00002.dcm", "bytes follow the 84 bytes of pixel data");
+  // A pixel data length of almost 4 GB in an 84-byte element: GDCM allocated it (4 GB, a
+  // minute); the screening child's address space is capped at what the file can need.
+  const std::string length = make_series("pixel_length");
+  std::string bytes = read_text(slice(length, 2));
+  const auto at = bytes.rfind(std::string("\xe0\x7f\x10\x00", 4));
+  ASSERT_NE(at, std::string::npos);
+  const bool explicit_vr =
+      bytes.compare(at + 4, 2, "OW") == 0 || bytes.compare(at + 4, 2, "OB") == 0;
+  const std::uint32_t huge = 0xfffffff0;
+  std::memcpy(&bytes[at + (explicit_vr ? 8 : 4)], &huge, 4);
+  write_text(slice(length, 2), bytes);
+  expect_refused(length, "slice00002.dcm", "cannot be parsed");
+}
+
 TEST(DicomSeries, EveryTruncationIsRefused) {
   // A slice cut at any length: refused, never read, never a crash (a file named .dcm must be
   // DICOM, also when too short to show the DICM mark).

@@ -132,6 +132,13 @@ void check_pixel_bytes(const std::string& dir, const std::string& file, gdcm::Re
     refuse(dir, file,
            "pixel data is truncated: the header needs " + std::to_string(needed) +
                " bytes, the file holds " + std::to_string(held));
+  // GDCM parses whatever follows the pixel data as elements (a sparse 4 GB tail of zeros takes
+  // minutes); trailing padding or a signature is small.
+  const std::uint64_t slack = std::max<std::uint64_t>(needed, 1 << 20);
+  if (held > needed + slack)
+    refuse(dir, file,
+           std::to_string(held - needed) + " bytes follow the " + std::to_string(needed) +
+               " bytes of pixel data the header declares");
 }
 
 bool has_dicm_magic(const std::string& file) {
@@ -269,6 +276,35 @@ void write_all(int fd, const std::string& bytes) {
   }
 }
 
+// GDCM allocates what a length field claims before it reads the value, and loops over
+// whatever bytes a file holds: the child may map what the largest file can need (read and
+// decoded, with room to spare) beyond what it holds at the fork, so a claimed 4 GB element
+// fails (the file refused) instead of taking the memory; and its CPU time is capped at a
+// minute plus a second per MB of files, so no file can keep it busy for ever.
+void limit_child_resources(const std::vector<std::string>& files) {
+  std::uint64_t largest = 0, total = 0;
+  for (const std::string& f : files) {
+    std::error_code ec;
+    const std::uint64_t n = fs::file_size(f, ec);
+    largest = std::max(largest, ec ? 0 : n);
+    total += ec ? 0 : n;
+  }
+  const struct rlimit cpu { 60 + total / (1 << 20), 60 + total / (1 << 20) };
+  ::setrlimit(RLIMIT_CPU, &cpu);
+  unsigned long long pages = 0;
+  std::FILE* statm = std::fopen("/proc/self/statm", "r");
+  if (statm == nullptr) return;
+  const bool known = std::fscanf(statm, "%llu", &pages) == 1;
+  std::fclose(statm);
+  struct rlimit as {};
+  if (!known || ::getrlimit(RLIMIT_AS, &as) != 0) return;
+  const std::uint64_t cap = pages * static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE)) +
+                            4 * largest + (std::uint64_t{512} << 20);
+  if (as.rlim_cur != RLIM_INFINITY && as.rlim_cur <= cap) return;
+  as.rlim_cur = cap;
+  ::setrlimit(RLIMIT_AS, &as);
+}
+
 // Runs `probe` on each file in a child process, which reports one '.' per file done, or '!'
 // and the message of what it threw. A child killed by a signal (a GDCM assertion, a division
 // by zero) names the file it was reading. Its stderr goes to /dev/null: the assertion's text
@@ -289,11 +325,16 @@ void probe_in_child(const std::string& dir, const std::vector<std::string>& file
     if (null >= 0) ::dup2(null, STDERR_FILENO);
     const struct rlimit no_core {};
     ::setrlimit(RLIMIT_CORE, &no_core);
+    limit_child_resources(files);
     for (const std::string& f : files) {
       try {
         probe(f);
       } catch (const InvalidInput& e) {
         write_all(fds[1], std::string("!") + e.what());
+        ::_exit(1);
+      } catch (const std::bad_alloc&) {
+        write_all(fds[1], "!" + dir + ": DICOM file '" + f +
+                              "': a length field claims more memory than the file can need");
         ::_exit(1);
       } catch (const std::exception& e) {
         write_all(fds[1], "!" + dir + ": DICOM file '" + f + "': " + e.what());
