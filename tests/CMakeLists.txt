@@ -18,6 +18,7 @@ function(refine_test name)
 endfunction()
 
 refine_test(test_edge_detector)
+refine_test(test_held_back_retry)
 refine_test(test_inaccuracy_cache)
 refine_test(test_blur_estimator)
 refine_test(test_wall_fit)

@@ -1,0 +1,65 @@
+// ED and the crossing guard: the vertices the guard held back search again from their
+// neighbours' new places (edge_detector_retry.cpp). On the strongly curved tips of an
+// anisotropic ellipsoid, search lines from a rough mesh swap neighbours on the edge, and the
+// guard alone held dozens of vertices, some 2-3 mm short.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/ops/edge_detector.h"
+#include "refine/phantom/phantom.h"
+#include "test_support.h"
+
+using namespace refine;
+
+TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
+  // The figure of issue 12 (refine-accuracy's ellipsoid): 30 x 20 x 12 mm on 0.8 x 0.8 x 2 mm,
+  // rotated, from the poor initial mesh with deviations up to D = 4 mm.
+  PhantomSpec spec;
+  spec.size = {96, 72, 26};
+  spec.spacing = {0.8, 0.8, 2.0};
+  spec.origin = {-31.7, 12.25, 100.5};
+  const double co = std::cos(0.5), si = std::sin(0.5);
+  spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
+  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
+  Ellipsoid e;
+  e.centre = grid.index_to_world({47.5, 35.5, 12.5});
+  e.semi_axes = {30, 20, 12};
+  e.rotation = spec.direction;
+  spec.objects = {e};
+  InitialMeshSpec ms;
+  ms.subdivisions = 4;
+  ms.max_deviation_mm = 4;
+  const Volume v = render_phantom(spec);
+  const Mesh initial = initial_mesh(e, ms);
+  // Deviations of 4 mm against a 4.8 mm radius of curvature: the poor mesh itself crosses.
+  const int crossings_before = count_self_intersections(initial);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 4;
+  p.psf.automatic = false;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  Mesh m = initial;
+  const EdgeDetectorStats s = ed.apply(m);
+  const auto err = refine::testing::vertex_error(m, e);
+  double travel = 0;
+  int flagged = 0;
+  for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+    travel = std::max(travel, norm(m.position(i) - initial.position(i)));
+    flagged += m.held_back(VertexHandle(static_cast<int>(i)));
+  }
+  std::printf("released %d, held back %d; mean |d| %.4f mm, max %.3f; travel %.3f mm\n", s.released,
+              s.held_back, err.mean_abs, err.max_abs, travel);
+  // Measured: 65 released, 3 still held (3 mm short at a tip); without the retry all 68 stay
+  // held, some 2-3 mm short (mean |d| 0.061 mm then).
+  EXPECT_GE(s.released, 40);
+  EXPECT_LE(s.held_back, 5);
+  EXPECT_EQ(flagged, s.held_back);
+  EXPECT_LE(err.mean_abs, 0.038);  // measured 0.0255 mm; 1.5x
+  // Never worse than the input (measured: 3 crossing pairs before, 0 after).
+  EXPECT_LE(count_self_intersections(m), crossings_before);
+  EXPECT_LE(travel, p.max_distance_mm * (1 + 1e-9));
+}
