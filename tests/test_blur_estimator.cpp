@@ -97,9 +97,13 @@ TEST(BlurEstimator, FinalScaleIsAtLeastTheBlur) {
   p.max_distance_mm = 3;
   p.psf.automatic = true;
   ScaleSpaceEdgeDetector ed(v, p);
-  const BlurEstimate& b = ed.estimate_blur(initial_mesh(spec.objects[0], {}));
-  EXPECT_NEAR(ed.final_sigma_mm(), b.psf_sigma_mm.x, 1e-12);
+  const Mesh mesh = initial_mesh(spec.objects[0], {});
+  const Vec3 first = ed.estimate_blur(mesh).psf_sigma_mm;
+  EXPECT_NEAR(ed.final_sigma_mm(), first.x, 1e-12);
   EXPECT_GT(ed.final_sigma_mm(), 1.8);
+  EXPECT_DOUBLE_EQ(ed.scales_mm(3).back(), ed.final_sigma_mm());  // the capture ends there
+  // A second estimate starts again from the grid's scale: the same figure.
+  EXPECT_EQ(ed.estimate_blur(mesh).psf_sigma_mm.x, first.x);
 }
 
 class EstimatedPsf : public ::testing::TestWithParam<double> {};

@@ -270,13 +270,15 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
   for (std::size_t i = 0; i < start.n_vertices(); ++i) {
     const double to_free = norm(guarded.position(i) - free_moves.position(i));
     differ += to_free > 0;
-    // A held-back vertex lies on its own move's segment, short of the end.
+    // A vertex still held back lies on its own move's segment, short of the end (one the
+    // retry released went elsewhere, onto the edge).
+    if (!guarded.held_back(VertexHandle(static_cast<int>(i)))) continue;
     const Vec3 move = free_moves.position(i) - start.position(i);
     const Vec3 taken = guarded.position(i) - start.position(i);
     EXPECT_LE(norm(taken), norm(move) + 1e-12);
     EXPECT_LT(norm(cross(taken, move)), 1e-9 * (1 + sqrnorm(move)));
   }
-  EXPECT_EQ(differ, stats.held_back);
+  EXPECT_EQ(differ, stats.held_back + stats.released);
   std::printf("guard: %d crossings unguarded, 0 guarded, %d of %zu vertices held back\n",
               crossings_unguarded, stats.held_back, start.n_vertices());
   // A few vertices at most: the rest of the mesh reaches the edge.

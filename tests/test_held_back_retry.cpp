@@ -44,13 +44,24 @@ TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   const ScaleSpaceEdgeDetector ed(v, p);
   Mesh m = initial;
   const EdgeDetectorStats s = ed.apply(m);
+  p.threads = 1;
+  Mesh serial = initial;
+  ScaleSpaceEdgeDetector(v, p).apply(serial);
   const auto err = refine::testing::vertex_error(m, e);
   double travel = 0;
   int flagged = 0;
+  int placed_elsewhere = 0, thread_differences = 0;
   for (std::size_t i = 0; i < m.n_vertices(); ++i) {
+    const VertexHandle h(static_cast<int>(i));
     travel = std::max(travel, norm(m.position(i) - initial.position(i)));
-    flagged += m.held_back(VertexHandle(static_cast<int>(i)));
+    flagged += m.held_back(h);
+    // A vertex counts as placed on the edge exactly when it is neither held nor elsewhere.
+    const bool placed = on_an_edge(m.edge_status(h)) && !m.held_back(h);
+    placed_elsewhere += placed != (norm(m.ed_position(h) - m.position(i)) == 0);
+    thread_differences += !(norm(serial.position(i) - m.position(i)) == 0);
   }
+  EXPECT_EQ(placed_elsewhere, 0);
+  EXPECT_EQ(thread_differences, 0);
   std::printf("released %d, held back %d; mean |d| %.4f mm, max %.3f; travel %.3f mm\n", s.released,
               s.held_back, err.mean_abs, err.max_abs, travel);
   // Measured: 65 released, 3 still held (3 mm short at a tip); without the retry all 68 stay

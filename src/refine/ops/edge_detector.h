@@ -7,12 +7,14 @@
 //  * Paper: exactly the paper's rule: 5 samples 0.5 sigma apart in a 2 sigma window, the
 //    maximum of |grad L| becomes the next window's centre, down to sigma = 1 voxel length.
 //    Known to within half a step (0.25 voxel) and pulled toward the centre of curvature.
-//  * Accurate (default): the same capture down to 1.5 voxels (see final_sigma_voxels), then the
-//  gradient
-//    maximum is refined to 1e-5 voxel along the line (root of d|grad L|/dt), and shifted by
-//    the exact blurred-ball dislocation s^2 H - (1 - sqrt(1 - 4 s^4 H^4)) / (2H), with the
-//    isophote curvature H measured at twice the scale and s^2 = sigma^2 + psf^2 + box^2/12.
-//    Optionally a local multiplicative bias correction (see edge_detector.cpp).
+//  * Accurate (default): the same capture down to the final scale (see final_sigma_voxels),
+//    then the gradient maximum is refined to 1e-5 voxel along the line (root of
+//    d|grad L|/dt), and shifted by the blur's curvature dislocation (edge_dislocation.cpp),
+//    with the isophote curvature read at twice the scale (at the scale itself on tips and
+//    ridges where the two readings differ beyond noise) and s^2 = sigma^2 + psf^2 + box^2/12.
+//    Optionally a local multiplicative bias correction.
+//  After the crossing guard, the vertices it held back search again from their neighbours'
+//  new places (edge_detector_retry.cpp).
 //
 // Anisotropic voxels: "one voxel length" is the largest spacing, so that the sampled
 // Gaussian has at least one voxel of standard deviation along every axis; a smaller sigma
@@ -50,7 +52,8 @@ struct EdgeDetectorParams {
   // edge from scale to scale (the paper's choice of logarithmic sampling). Range 1-8.
   int scales_per_octave = 3;
   // Finest scale in voxel lengths; 0 means the mode's default: Paper 1.0; Accurate 1.5
-  // times the smallest spacing but at least one voxel length. Range 0.7-4.
+  // times the smallest spacing but at least one voxel length, and at least the PSF's smallest
+  // sigma (at most D and the kernels' reach). Range 0.7-4.
   double final_sigma_voxels = 0;
   // The scanner's point-spread function, used by the curvature and bias corrections. Given
   // per grid axis (0 when negligible; each at most 10 voxel lengths), or `automatic`: then
@@ -200,10 +203,11 @@ class ScaleSpaceEdgeDetector {
   // After the crossing guard: the vertices it held back search again from the centroid of
   // their neighbours' new places and the guard judges those moves, for a few rounds. `mesh`
   // ends at `target`; `start` holds the positions before this ED (the region of capture is
-  // measured from there). Returns how many were placed on an edge this way.
+  // measured from there); vertices with a finite `wall_thickness` (placed by a wall fit) are
+  // left as they are. Returns how many were placed on an edge this way.
   int retry_held_back(Mesh& mesh, const std::vector<Vec3>& start, const std::vector<Vec3>& bright,
-                      std::vector<EdgeLocation>& found, std::vector<Vec3>& target,
-                      std::vector<char>& held) const;
+                      const std::vector<double>& wall_thickness, std::vector<EdgeLocation>& found,
+                      std::vector<Vec3>& target, std::vector<char>& held) const;
 
   double truncation_for(double sigma) const;  // 0: the sampler's default
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;

@@ -1,5 +1,6 @@
 // ED's second chance for the vertices the crossing guard held back (edge_detector.h).
 #include <cmath>
+#include <memory>
 
 #include "refine/core/parallel.h"
 #include "refine/mesh/crossing_guard.h"
@@ -12,6 +13,9 @@ namespace {
 // Each round places most of the vertices that can be placed at all (a held-back neighbour
 // placed in one round makes room for the next); three rounds bound the cost.
 constexpr int kRetryRounds = 3;
+// A new edge point this close to the refused one (a tenth of the final scale: well below an
+// edge, above the search's own spread) is that point found again.
+constexpr double kSamePointSigmas = 0.1;
 
 }  // namespace
 
@@ -23,31 +27,47 @@ constexpr int kRetryRounds = 3;
 // sheets closer than D) finds that sheet again, and the guard holds it back again.
 int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>& start,
                                             const std::vector<Vec3>& bright,
+                                            const std::vector<double>& wall_thickness,
                                             std::vector<EdgeLocation>& found,
                                             std::vector<Vec3>& target,
                                             std::vector<char>& held) const {
   const std::size_t n = mesh.n_vertices();
   const double capture = params_.max_distance_mm;
   int released = 0;
+  std::vector<char> moved(n, 1);  // in the previous round (every vertex before the first)
   for (int round = 0; round < kRetryRounds; ++round) {
-    std::vector<int> retry;
-    // A thin wall's vertex keeps its fitted edge: a plain search would find a biased one.
-    for (std::size_t v = 0; v < n; ++v)
-      if (held[v] && found[v].status != EdgeStatus::ThinWall) retry.push_back(static_cast<int>(v));
-    if (retry.empty()) break;
     for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
+    std::vector<int> retry;
+    for (std::size_t v = 0; v < n; ++v) {
+      // A vertex placed by a wall fit keeps it: a plain search would find a pushed-apart
+      // maximum (its thickness is finite also where the fit was clamped at D).
+      if (!held[v] || std::isfinite(wall_thickness[v])) continue;
+      // After the first round only a vertex whose ring moved can find another centroid.
+      bool ring_moved = round == 0;
+      for (const VertexHandle w : mesh.vv_range(VertexHandle(static_cast<int>(v))))
+        ring_moved = ring_moved || moved[w.idx()];
+      if (ring_moved) retry.push_back(static_cast<int>(v));
+    }
+    if (retry.empty()) break;
     std::vector<EdgeLocation> again(retry.size());
     parallel_for(retry.size(), params_.threads, [&](std::size_t i) {
-      const VertexHandle v(retry[i]);
+      const int v = retry[i];
       Vec3 centroid{};
       int ring = 0;
-      for (const VertexHandle w : mesh.vv_range(v)) centroid += mesh.position(w.idx()), ++ring;
+      for (const VertexHandle w : mesh.vv_range(VertexHandle(v)))
+        centroid += mesh.position(w.idx()), ++ring;
       again[i].status = EdgeStatus::NotDetected;
       if (ring == 0) return;
-      EdgeLocation e = locate(centroid / ring, capture, bright[retry[i]]);
-      if (!on_an_edge(e.status)) return;
-      const double moved = norm(e.position - start[retry[i]]);
-      if (moved > capture) return;  // beyond this ED's region of capture: stays held back
+      std::shared_ptr<const WallProfile> wall;
+      EdgeLocation e = locate(centroid / ring, capture, bright[v], &wall);
+      // On a thin wall the plain maximum is pushed apart: the next ED fits the wall instead.
+      if (!on_an_edge(e.status) || wall) return;
+      // Beyond this ED's region of capture, or the edge point the guard refused already (a
+      // second sheet found again): the vertex stays where it is, rather than creeping closer
+      // by the guard's partial moves round after round.
+      if (norm(e.position - start[v]) > capture ||
+          norm(e.position - found[v].position) < kSamePointSigmas * final_sigma_)
+        return;
       again[i] = e;
     });
     std::vector<Vec3> proposed = target;
@@ -62,6 +82,11 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
       found[v] = again[i];
       held[v] = 0;
       ++placed;
+    }
+    for (std::size_t v = 0; v < n; ++v) {
+      const Vec3& a = proposed[v];
+      const Vec3& b = target[v];
+      moved[v] = !(a.x == b.x && a.y == b.y && a.z == b.z);
     }
     target = proposed;
     released += placed;

@@ -34,7 +34,10 @@ constexpr double kCurvatureScale = 2.0;
 // the shift came out short (an ellipsoid's 4.8 mm tips on a 2 mm grid: -0.12 mm). On balls the
 // isophotes are concentric at every scale, so the two readings agree; on a noisy scan only a
 // difference the noise cannot explain switches.
-constexpr double kCurvatureSignificance = 3.0;
+constexpr double kCurvatureSignificance = 5.0;
+// The coarse gradient of an edge with a neighbour within a few sigma falls below this part of
+// what an isolated edge keeps.
+constexpr double kIsolatedGradientFraction = 0.8;
 // Only where the coarse kernel spans a sizeable arc (2 sigma times the largest principal
 // curvature): below it the two readings differ by sampling rather than by the shape (a clean
 // sphere of radius 6 final sigmas on a 2.5 mm axis read at one voxel came out 0.0086 ->
@@ -84,9 +87,10 @@ void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
   intrinsic_blur_ = intrinsic_blur_covariance(volume_, sigma_mm);
   final_sigma_ = grid_final_sigma_;
   // A scan blurred beyond the grid's final scale holds no finer detail: detecting below its
-  // blur resolves nothing more and only lets in noise (the localisation noise falls as
-  // s^-3.5 (s^2 + PSF^2)^1.5 with the final scale s). So the final scale is at least the
-  // PSF's smallest sigma (sphere R 14, PSF 2, noise 5: mean |d| 0.064 -> 0.029 voxel), but
+  // blur resolves nothing more and only lets in noise (a straight edge's localisation noise
+  // falls as s^-3.5 (s^2 + PSF^2)^1.5 with the final scale s, for every s; curvature and
+  // neighbouring edges set the upper limit). Stopping at the PSF's smallest sigma is the
+  // heuristic between the two (sphere R 14, PSF 2, noise 5: mean |d| 0.064 -> 0.028 voxel),
   // no wider than the region of capture, nor than the kernels' reach on the finest axis.
   if (params_.mode == EdgeMode::Accurate && params_.final_sigma_voxels == 0) {
     const double blur = std::min({sigma_mm.x, sigma_mm.y, sigma_mm.z});
@@ -130,9 +134,20 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
         difference += (fine.curvature[a][b] - iso.curvature[a][b]) * blur[b][a];
     const double tangential = 0.5 * (blur[0][0] + blur[1][1] + blur[2][2] -
                                      quadratic_form(blur, fine.normal, fine.normal));
-    // Two tangential second derivatives, each with the noise of hessian_noise_sd.
-    const double noise = tangential * std::sqrt(2.0) * hessian_noise_sd(sigma) / fine.gradient;
-    if (0.5 * std::abs(difference) > kCurvatureSignificance * noise) iso = fine;
+    // The shift's noise: 1/2 b^2 (L_uu + L_vv) / g, and for white noise Cov(L_uu, L_vv) is a
+    // third of Var(L_uu), so sd(L_uu + L_vv) = sqrt(8/3) hessian_noise_sd.
+    const double noise =
+        tangential * std::sqrt(2.0 / 3.0) * hessian_noise_sd(sigma) / fine.gradient;
+    // An isolated edge keeps sqrt((s^2 + b^2) / (4 s^2 + b^2)) >= 1/2 of its fine gradient at
+    // twice the scale; much less means another edge close by (a thin wall) took it, and its
+    // curvature reading is the pair's, not this edge's: the coarse one stays.
+    const double b2 = quadratic_form(intrinsic_blur_, fine.normal, fine.normal);
+    const double isolated_ratio = std::sqrt((sigma * sigma + b2) / (4 * sigma * sigma + b2));
+    const bool isolated =
+        iso.gradient >= kIsolatedGradientFraction * isolated_ratio * fine.gradient;
+    if (fine.gradient > flat_threshold_ && isolated &&
+        0.5 * std::abs(difference) > kCurvatureSignificance * noise)
+      iso = fine;
   }
   const double g = iso.gradient;
   if (!(g > flat_threshold_)) return out;

@@ -83,6 +83,8 @@ struct StepRow {
   EdgeStatusCounts edge_status;  // ED only
   // ED only: vertices with a thin wall behind, and the wall density fitted (NaN: none).
   int wall_candidates = 0;
+  // ED only: vertices held back at first, then put on an edge by a search from their ring.
+  int released = 0;
   // ED only: vertices whose capture started at the scale of their motion, below D.
   int motion_scale_starts = 0;
   double wall_density = std::numeric_limits<double>::quiet_NaN();

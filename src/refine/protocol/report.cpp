@@ -38,15 +38,18 @@ std::string edge_status_summary(const EdgeStatusCounts& c) {
 
 std::string table_footer(const ProtocolResult& result) {
   const StepRow* last_ed = nullptr;
-  int held = 0;
+  int held = 0, released = 0;
   for (const StepRow& r : result.rows) {
     if (r.operation == "ED") last_ed = &r;
     held += r.held_back;
+    released += r.released;
   }
   const std::string ed =
       last_ed ? edge_status_summary(last_ed->edge_status) : std::string("no ED step");
   return "last ED: " + ed +
-         "; moves held back so that no triangles cross: " + std::to_string(held) + " over the run";
+         "; moves held back so that no triangles cross: " + std::to_string(held) +
+         " over the run (" + std::to_string(released) +
+         " more released by ED's search from their neighbours)";
 }
 
 namespace {
@@ -104,6 +107,7 @@ Json step(const StepRow& r) {
                         {"capture_limit", c.capture_limit},
                         {"thin_wall", c.thin_wall}};
     j["wall_candidates"] = r.wall_candidates;
+    j["released"] = r.released;
     j["motion_scale_starts"] = r.motion_scale_starts;
     j["wall_density"] = r.wall_density;
   }

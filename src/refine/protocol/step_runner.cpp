@@ -40,6 +40,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.mean_move_mm = s.mean_move_mm;
       row.max_move_mm = s.max_move_mm;
       row.held_back = s.held_back;
+      row.released = s.released;
       row.motion_scale_starts = s.motion_scale_starts;
       row.edge_status = s.status;
       stage = &seconds_.edge_detection;
