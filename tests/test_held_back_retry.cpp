@@ -64,8 +64,8 @@ TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   EXPECT_EQ(thread_differences, 0);
   std::printf("released %d, held back %d; mean |d| %.4f mm, max %.3f; travel %.3f mm\n", s.released,
               s.held_back, err.mean_abs, err.max_abs, travel);
-  // Measured: 65 released, 3 still held (3 mm short at a tip); without the retry all 68 stay
-  // held, some 2-3 mm short (mean |d| 0.061 mm then).
+  // Measured: 64 released, 4 still held (up to 3 mm short at a tip); without the retry all 68
+  // stay held, some 2-3 mm short (mean |d| 0.046 mm then).
   EXPECT_GE(s.released, 40);
   EXPECT_LE(s.held_back, 5);
   EXPECT_EQ(flagged, s.held_back);
