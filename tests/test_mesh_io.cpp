@@ -345,6 +345,15 @@ TEST(MeshIo, SparseOrPaddedFilesAreRefusedBeforeBeingReadWhole) {
             std::string::npos);
   std::filesystem::resize_file(dir + "/padded.ply", size + 2);  // a line end: harmless
   EXPECT_EQ(read_mesh(dir + "/padded.ply").triangles.size(), sample_mesh().triangles.size());
+  // A binary header claiming a tetrahedron before 4 GB of holes: refused from the header's
+  // counts once the first chunk is read (it was read whole first: 4.1 GB).
+  write_text(dir + "/sparse_binary.ply",
+             "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\n"
+             "property float y\nproperty float z\nelement face 4\n"
+             "property list uchar int vertex_indices\nend_header\n");
+  std::filesystem::resize_file(dir + "/sparse_binary.ply", std::uintmax_t{4} << 30);
+  EXPECT_NE(expect_rejected_file(dir + "/sparse_binary.ply").find("its header's elements can hold"),
+            std::string::npos);
 }
 
 TEST(MeshIo, OnlyRegularFilesAreRead) {

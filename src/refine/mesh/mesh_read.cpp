@@ -228,13 +228,31 @@ ChunkCheck refuse_nul_in_text(const std::string& path, const std::string& ext) {
   };
 }
 
+// A binary PLY is refused once its header is read if the file is larger than its elements can
+// be: a sparse or padded file claiming 4 vertices is then not read whole (4 GB) first.
+ChunkCheck refuse_ply_beyond_its_header(const std::string& path, ChunkCheck text_check) {
+  auto judged = std::make_shared<bool>(false);
+  return
+      [path, text_check, judged](const std::string& text, std::size_t begin, std::uintmax_t size) {
+        text_check(text, begin, size);
+        if (*judged || text.find("end_header") == std::string::npos) return;
+        *judged = true;
+        const auto bound = mesh_read_detail::ply_binary_data_bound(path, text, size);
+        if (bound && size > *bound + 16)
+          bad(path, std::to_string(size) + " bytes, more than the " + std::to_string(*bound) +
+                        " its header's elements can hold (a padded or sparse file?)");
+      };
+}
+
 }  // namespace
 
 TriangleSoup read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
   if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
     throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
-  const std::string text = read_regular_file(path, refuse_nul_in_text(path, ext));
+  ChunkCheck check = refuse_nul_in_text(path, ext);
+  if (ext == ".ply") check = refuse_ply_beyond_its_header(path, std::move(check));
+  const std::string text = read_regular_file(path, check);
   TriangleSoup mesh;
   if (ext == ".off") mesh = read_off(path, text);
   if (ext == ".obj") mesh = read_obj(path, text);

@@ -1,5 +1,7 @@
 #pragma once
 // Helpers shared by the mesh readers (mesh_read.cpp, mesh_read_vtk.cpp).
+#include <cstdint>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -82,6 +84,11 @@ inline long long to_integer(const std::string& path, int line, const std::string
 
 // PLY, ASCII and binary (mesh_read_ply.cpp).
 TriangleSoup read_ply(const std::string& path, const std::string& text);
+// The most bytes a binary PLY whose header `text` holds can have (header included), from its
+// element counts and property types; nothing for ASCII or while the header is incomplete.
+std::optional<std::uintmax_t> ply_binary_data_bound(const std::string& path,
+                                                    const std::string& text,
+                                                    std::uintmax_t file_size);
 
 // The legacy VTK polydata reader (ASCII and binary, file versions 4.2 and 5.1).
 TriangleSoup read_vtk_legacy(const std::string& path, const std::string& text);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <map>
 
 #include "refine/core/log.h"
@@ -67,27 +68,33 @@ class PlyBinaryCursor {
   bool swap_;
 };
 
-}  // namespace
+// The header: format, elements with their properties, and where the data starts.
+struct PlyHeader {
+  std::string format;
+  std::vector<PlyElement> elements;
+  std::size_t data_start = 0;
+};
 
-TriangleSoup read_ply(const std::string& path, const std::string& text) {
+// `file_size`: the whole file's (text may hold only its first chunks).
+PlyHeader parse_header(const std::string& path, const std::string& text, std::uintmax_t file_size) {
   if (text.rfind("ply", 0) != 0) bad(path, "not a PLY file (must start with 'ply')");
   const std::size_t header_end = text.find("end_header");
   if (header_end == std::string::npos || header_end > (1u << 20))
     bad(path, "PLY header has no 'end_header' line");
+  PlyHeader out;
   std::size_t data_start = text.find('\n', header_end);
-  data_start = data_start == std::string::npos ? text.size() : data_start + 1;
+  out.data_start = data_start == std::string::npos ? text.size() : data_start + 1;
   const AsciiLines header = split_lines(text.substr(0, header_end));
-  std::string format;
-  std::vector<PlyElement> elements;
+  std::vector<PlyElement>& elements = out.elements;
   for (std::size_t li = 1; li < header.tokens.size(); ++li) {
     const auto& t = header.tokens[li];
     if (t[0] == "format" && t.size() >= 2) {
-      format = t[1];
+      out.format = t[1];
     } else if (t[0] == "element" && t.size() >= 3) {
       PlyElement e;
       e.name = t[1];
       e.count = to_integer(path, header.line_numbers[li], t[2]);
-      check_count(path, e.name + " elements", e.count, text.size(), 1);
+      check_count(path, e.name + " elements", e.count, file_size, 1);
       elements.push_back(e);
     } else if (t[0] == "property" && !elements.empty()) {
       PlyProperty p;
@@ -104,8 +111,19 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
       elements.back().properties.push_back(p);
     }
   }
-  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-    bad(path, "PLY format '" + format + "' is unknown");
+  if (out.format != "ascii" && out.format != "binary_little_endian" &&
+      out.format != "binary_big_endian")
+    bad(path, "PLY format '" + out.format + "' is unknown");
+  return out;
+}
+
+}  // namespace
+
+TriangleSoup read_ply(const std::string& path, const std::string& text) {
+  const PlyHeader parsed = parse_header(path, text, text.size());
+  const std::string& format = parsed.format;
+  const std::vector<PlyElement>& elements = parsed.elements;
+  const std::size_t data_start = parsed.data_start;
   TriangleSoup mesh;
   int split = 0;
   auto vertex_element = std::find_if(elements.begin(), elements.end(),
@@ -195,6 +213,35 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
   }
   if (split > 0) logger()->warn("{}: {} polygon faces fan-triangulated", path, split);
   return mesh;
+}
+
+std::optional<std::uintmax_t> ply_binary_data_bound(const std::string& path,
+                                                    const std::string& text,
+                                                    std::uintmax_t file_size) {
+  if (text.find("end_header") == std::string::npos) return std::nullopt;
+  const PlyHeader h = parse_header(path, text, file_size);
+  if (h.format == "ascii") return std::nullopt;
+  // Each record's largest size: a list holds at most what its count type can say, and never
+  // more than the reader's 1000000 entries.
+  auto longest_list = [](const std::string& count_type) -> double {
+    if (count_type == "uchar" || count_type == "uint8") return 255;
+    if (count_type == "char" || count_type == "int8") return 127;
+    if (count_type == "ushort" || count_type == "uint16") return 65535;
+    if (count_type == "short" || count_type == "int16") return 32767;
+    return 1e6;
+  };
+  double bytes = static_cast<double>(h.data_start);
+  for (const PlyElement& e : h.elements) {
+    double record = 0;
+    for (const PlyProperty& p : e.properties)
+      record += p.list_count_type.empty()
+                    ? ply_type_size(path, p.type)
+                    : ply_type_size(path, p.list_count_type) +
+                          longest_list(p.list_count_type) * ply_type_size(path, p.type);
+    bytes += record * static_cast<double>(e.count);
+  }
+  return bytes >= 1.8e19 ? std::numeric_limits<std::uintmax_t>::max()
+                         : static_cast<std::uintmax_t>(bytes);
 }
 
 }  // namespace refine::mesh_read_detail
