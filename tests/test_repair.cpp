@@ -10,21 +10,14 @@
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/topology.h"
 #include "refine/phantom/phantom.h"
+#include "test_support.h"
 
 using namespace refine;
 
 namespace {
 
 TriangleSoup sphere(const Vec3& centre, double radius, int subdivisions = 2) {
-  Ellipsoid e;
-  e.centre = centre;
-  e.semi_axes = {radius, radius, radius};
-  InitialMeshSpec spec;
-  spec.subdivisions = subdivisions;
-  spec.max_deviation_mm = 0;
-  spec.tangential_jitter = 0;
-  spec.flip_fraction = 0;
-  return initial_mesh(e, spec).to_soup();
+  return refine::testing::sphere_soup(centre, radius, subdivisions);
 }
 
 double volume6(const TriangleSoup& m) {

@@ -121,6 +121,18 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth) {
   return surface_error(mesh.positions(), truth);
 }
+TriangleSoup sphere_soup(const Vec3& centre, double radius, int subdivisions) {
+  Ellipsoid e;
+  e.centre = centre;
+  e.semi_axes = {radius, radius, radius};
+  InitialMeshSpec spec;
+  spec.subdivisions = subdivisions;
+  spec.max_deviation_mm = 0;
+  spec.tangential_jitter = 0;
+  spec.flip_fraction = 0;
+  return initial_mesh(e, spec).to_soup();
+}
+
 SurfaceError vertex_error(const TriangleSoup& mesh, const Ellipsoid& truth) {
   return surface_error(mesh.positions, truth);
 }

@@ -36,6 +36,9 @@ std::string gzip(const std::string& data, std::size_t zeros = 0);
 struct SurfaceError {
   double mean_abs = 0, max_abs = 0, signed_mean = 0;
 };
+// A clean icosphere (no deviation, jitter or flips): 2 subdivisions make 320 triangles.
+TriangleSoup sphere_soup(const Vec3& centre, double radius, int subdivisions = 2);
+
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth);

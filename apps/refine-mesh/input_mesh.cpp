@@ -32,12 +32,15 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     } else {
       RepairParams rp;
       rp.min_component_triangles = c.min_component_triangles;
+      rp.fill_holes = !c.keep_holes;
+      rp.holes = {&volume, capture_distance_mm(c, volume)};
       in.repair = repair_mesh(soup, rp, c.mesh_path);
       if (in.repair.changed()) log->warn("{}: repaired: {}", c.mesh_path, in.repair.summary());
     }
     in.beyond_capture = check_mesh_inside_volume(soup.positions, volume,
                                                  capture_distance_mm(c, volume), c.mesh_path);
     in.mesh = Mesh::from_soup(soup, c.mesh_path);
+    for (int v : in.repair.holes.cap_vertices) in.mesh.set_on_scan_cap(VertexHandle(v), true);
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);

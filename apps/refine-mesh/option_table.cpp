@@ -319,6 +319,11 @@ std::vector<Option> make_options() {
           .defaulted()
           .range(1, 1 << 30)
           .in_slicer(slicer(kRepair, "Smallest component kept (triangles)", "10")),
+      Option("--keep-holes", &field<&RunConfig::keep_holes>,
+             "Repair: leave the holes of MESH open (by default every boundary loop is\n"
+             "filled, and a loop where the scan cuts the object, all of it within D of the\n"
+             "scan's border, gets a cap that ED leaves in place: output array scan_cap)")
+          .in_slicer(slicer(kRepair, "Keep holes open")),
       Option("--max-voxels", &subfield<&RunConfig::volume_options, &VolumeReadOptions::max_voxels>,
              "Refuse volumes whose header claims more voxels (guards against corrupt headers)")
           .value("N")

@@ -22,6 +22,10 @@ void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mes
   const std::vector<double> wall = refined.wall_thickness_per_vertex();
   if (std::any_of(wall.begin(), wall.end(), [](double w) { return std::isfinite(w); }))
     options.vertex_arrays.push_back({"wall_thickness_mm", wall});
+  NamedArray cap{"scan_cap", {}};
+  for (const VertexHandle v : refined.vertices()) cap.values.push_back(refined.on_scan_cap(v));
+  if (std::any_of(cap.values.begin(), cap.values.end(), [](double c) { return c != 0; }))
+    options.vertex_arrays.push_back(std::move(cap));
   if (!remeshed) {  // the same vertices as the input's
     NamedArray moved{"distance_moved", {}};
     for (std::size_t v = 0; v < input.n_vertices(); ++v)

@@ -37,6 +37,7 @@ struct RunConfig {
   // repairing it.
   bool strict = false;
   int min_component_triangles = 50;  // repair: smaller components are dropped
+  bool keep_holes = false;           // repair: leave boundary loops open
   bool quiet = false, verbose = false;
   int threads = 0;
 };

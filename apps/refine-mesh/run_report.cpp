@@ -30,7 +30,11 @@ Json repair(const RepairStats& r, bool ran) {
           {"reversed_components", r.reversed_components},
           {"dropped_components", r.dropped_components},
           {"dropped_component_triangles", r.dropped_component_triangles},
-          {"dropped_unreferenced", r.dropped_unreferenced}};
+          {"dropped_unreferenced", r.dropped_unreferenced},
+          {"holes_filled", r.holes.filled},
+          {"holes_capped_at_scan_border", r.holes.capped},
+          {"holes_left_open", r.holes.left_open},
+          {"hole_vertices_added", r.holes.added_vertices}};
 }
 
 Json vec3(const Vec3& v) {

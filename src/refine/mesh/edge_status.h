@@ -10,7 +10,8 @@ enum class EdgeStatus : std::uint8_t {
   Found,
   Crowded,       // found next to another edge (thin wall): localised again at one voxel length
   Flat,          // no grey-value gradient at the start: left where it was
-  Outside,       // the start or the search left the volume: left where it was
+  Outside,       // the start or the search left the volume, or a cap where the scan ends:
+                 // left where it was
   Unbracketed,   // no gradient maximum inside the final window: kept at the coarse maximum
   CaptureLimit,  // the edge lies beyond D along the line: moved to D towards it, no further
   ThinWall,      // a thin wall's two edges fitted together (wall_fit.h): on its own fitted edge

@@ -22,13 +22,18 @@ Mesh::Mesh() {
   add_property(wall_thickness_mm_, "refine:wall_thickness_mm");
   add_property(edge_status_, "refine:edge_status");
   add_property(held_back_, "refine:held_back");
+  add_property(on_scan_cap_, "refine:on_scan_cap");
 }
 
 Mesh Mesh::from_soup(const TriangleSoup& soup, const std::string& source) {
   Mesh m;
   m.reserve(soup.positions.size(), soup.positions.size() + soup.triangles.size(),
             soup.triangles.size());
-  for (const Vec3& p : soup.positions) m.reset_vertex_state(m.add_vertex(p));
+  for (const Vec3& p : soup.positions) {
+    const VertexHandle v = m.add_vertex(p);
+    m.reset_vertex_state(v);
+    m.set_on_scan_cap(v, false);
+  }
   for (std::size_t f = 0; f < soup.triangles.size(); ++f) {
     const Triangle& t = soup.triangles[f];
     const int n = static_cast<int>(soup.positions.size());

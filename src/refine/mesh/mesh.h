@@ -86,6 +86,11 @@ class Mesh : public MeshKernel {
   // The last ED moved the vertex less than it found, so that no triangles cross.
   bool held_back(VertexHandle v) const { return property(held_back_, v) != 0; }
   void set_held_back(VertexHandle v, bool held) { property(held_back_, v) = held; }
+  // The vertex is one of a cap that closes the mesh where the scan cuts the object
+  // (hole_filling.h): no image edge supports it, so ED leaves it where it is. Kept through
+  // reset_vertex_state; a split of an edge between two such vertices makes another.
+  bool on_scan_cap(VertexHandle v) const { return property(on_scan_cap_, v) != 0; }
+  void set_on_scan_cap(VertexHandle v, bool cap) { property(on_scan_cap_, v) = cap; }
   // Gives a vertex made by an operator (a split) the state of one no ED has seen.
   void reset_vertex_state(VertexHandle v);
   // Per vertex, in vertex order: the wall thickness (NaN where none was fitted).
@@ -96,6 +101,7 @@ class Mesh : public MeshKernel {
   OpenMesh::VPropHandleT<Vec3> ed_position_;
   OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
   OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
+  OpenMesh::VPropHandleT<char> on_scan_cap_;
 };
 
 }  // namespace refine

@@ -249,12 +249,24 @@ std::vector<int> triangle_components(const TriangleSoup& m, std::vector<char>& c
   return component;
 }
 
+// The triangles of each closed component, given each triangle's component.
+std::vector<std::vector<int>> faces_of_closed_components(const std::vector<int>& component,
+                                                         const std::vector<char>& closed) {
+  std::vector<std::vector<int>> faces_of(closed.size());
+  for (std::size_t f = 0; f < component.size(); ++f)
+    if (closed[component[f]]) faces_of[component[f]].push_back(static_cast<int>(f));
+  std::vector<std::vector<int>> out;
+  for (auto& f : faces_of)
+    if (!f.empty()) out.push_back(std::move(f));
+  return out;
+}
+
 }  // namespace
 
 bool RepairStats::changed() const {
   return merged_vertices || collapsed_degenerate || dropped_repeated || dropped_duplicates ||
          split_vertices || flipped_triangles || reversed_components || dropped_components ||
-         dropped_unreferenced;
+         dropped_unreferenced || holes.filled || holes.left_open;
 }
 
 std::string RepairStats::summary() const {
@@ -277,6 +289,13 @@ std::string RepairStats::summary() const {
       << dropped_component_triangles << " triangles)",
         sep = ", ";
   item(dropped_unreferenced, "unused vertices dropped");
+  if (holes.filled)
+    s << sep << holes.filled << " holes filled (" << holes.capped
+      << " of them capped where the scan cuts the object; " << holes.added_vertices
+      << " vertices added)",
+        sep = ", ";
+  if (holes.left_open)
+    s << sep << holes.left_open << " holes left open (their patch would cross the mesh)";
   return changed() ? s.str() : "nothing to repair";
 }
 
@@ -327,17 +346,19 @@ RepairStats repair_mesh(TriangleSoup& m, const RepairParams& params, const std::
   // Specks go before the nesting test, which compares every pair of closed components.
   const std::vector<int> kept =
       drop_small_components(m, component, params.min_component_triangles, stats);
-  {
-    std::vector<std::vector<int>> faces_of(closed.size());
-    for (std::size_t f = 0; f < kept.size(); ++f)
-      if (closed[kept[f]]) faces_of[kept[f]].push_back(static_cast<int>(f));
-    std::vector<std::vector<int>> closed_faces;
-    for (auto& f : faces_of)
-      if (!f.empty()) closed_faces.push_back(std::move(f));
-    orient_closed_components(m, closed_faces, stats);
-  }
+  orient_closed_components(m, faces_of_closed_components(kept, closed), stats);
   remove_unreferenced_vertices(m);  // those of the dropped components
   if (!valid) validate_mesh(m, source + " (after repair)");
+  if (params.fill_holes) {
+    stats.holes = fill_holes(m, params.holes);
+    if (stats.holes.filled) {
+      // The components the patches closed face outward now, like the others.
+      std::vector<char> now_closed;
+      const std::vector<int> of_face = triangle_components(m, now_closed);
+      orient_closed_components(m, faces_of_closed_components(of_face, now_closed), stats);
+      validate_mesh(m, source + " (after filling its holes)");
+    }
+  }
   return stats;
 }
 

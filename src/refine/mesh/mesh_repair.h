@@ -3,10 +3,12 @@
 // viewers, STL exports): coincident vertices, zero-area and duplicate triangles, edges on
 // three or more triangles, vertices joining several fans, triangles the wrong way round,
 // specks of a few triangles. repair_mesh turns such a triangle soup into a consistently
-// oriented 2-manifold mesh (open where the input was open), counting every change. Closed
+// oriented 2-manifold mesh (open where the input was open, unless its holes are filled),
+// counting every change. Closed
 // components face away from the solid: outward, and into a cavity for a cavity's wall.
 #include <string>
 
+#include "refine/mesh/hole_filling.h"
 #include "refine/mesh/triangle_soup.h"
 
 namespace refine {
@@ -17,6 +19,10 @@ struct RepairParams {
   int min_component_triangles = 50;
   // Vertices closer than this fraction of the bounding-box diagonal are one vertex.
   double merge_tolerance = 1e-7;
+  // Close every boundary loop (hole_filling.h; caps where the scan cuts the object, as
+  // `holes` says). Off: open meshes stay open.
+  bool fill_holes = false;
+  HoleFillParams holes;
 };
 
 struct RepairStats {
@@ -30,6 +36,7 @@ struct RepairStats {
   int dropped_components = 0;    // components under min_component_triangles
   int dropped_component_triangles = 0;
   int dropped_unreferenced = 0;  // vertices no triangle uses
+  HoleFillStats holes;           // with fill_holes
   bool changed() const;
   std::string summary() const;  // one line for the log, naming every non-zero count
 };

@@ -202,6 +202,10 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   }
   std::vector<char> retried(n, 0);
   parallel_for(n, params_.threads, [&](std::size_t v) {
+    if (mesh.on_scan_cap(VertexHandle(static_cast<int>(v)))) {  // the scan ends there
+      found[v] = {mesh.position(v), {}, 0, EdgeStatus::Outside};
+      return;
+    }
     found[v] = locate(mesh.position(v), capture, bright[v], &walls[v], start_sigma[v]);
     // A start at the motion's scale that found no maximum in its window (along this search
     // line the edge lay beyond it) searches again from D, as the first ED did.

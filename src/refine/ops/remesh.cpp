@@ -39,9 +39,10 @@ int split_long_edges(Mesh& m, TargetProperty target) {
     const HH h = m.halfedge_handle(e, 0);
     const double t = edge_target(m, target, h);
     if (m.status(e).deleted() || edge_length(m, e) <= 4.0 / 3.0 * t) continue;
-    const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
-    const VH v = m.split(e, mid);
+    const VH a = m.from_vertex_handle(h), b = m.to_vertex_handle(h);
+    const VH v = m.split(e, (m.point(a) + m.point(b)) * 0.5);
     m.reset_vertex_state(v);
+    m.set_on_scan_cap(v, m.on_scan_cap(a) && m.on_scan_cap(b));
     m.property(target, v) = t;
     ++splits;
   }

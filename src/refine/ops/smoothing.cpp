@@ -10,8 +10,13 @@
 namespace refine {
 
 std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params) {
-  const std::vector<Vec3> normal =
-      params.kind == SmoothingKind::Tangential ? vertex_normals(mesh) : std::vector<Vec3>{};
+  // A cap where the scan cuts the object (Mesh::on_scan_cap) keeps to its plane: its
+  // vertices move tangentially whatever the smoother.
+  const bool capped = std::any_of(mesh.vertices_begin(), mesh.vertices_end(),
+                                  [&](VertexHandle v) { return mesh.on_scan_cap(v); });
+  const std::vector<Vec3> normal = params.kind == SmoothingKind::Tangential || capped
+                                       ? vertex_normals(mesh)
+                                       : std::vector<Vec3>{};
   std::vector<Vec3> target(mesh.n_vertices());
   parallel_for(mesh.n_vertices(), params.threads, [&](std::size_t i) {
     const VertexHandle v(static_cast<int>(i));
@@ -29,7 +34,7 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
     for (int w : ring) mean += mesh.position(w);
     mean = mean / static_cast<double>(ring.size());
     target[i] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
-    if (params.kind == SmoothingKind::Tangential) {
+    if (params.kind == SmoothingKind::Tangential || mesh.on_scan_cap(v)) {
       const Vec3 move = target[i] - p;
       target[i] = p + move - normal[i] * dot(move, normal[i]);
     }

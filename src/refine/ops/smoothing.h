@@ -1,6 +1,7 @@
 #pragma once
 // S_L and S_C of METHOD.md section 2, both Jacobi: all new positions are computed from the
-// old ones, then applied. Boundary vertices of an open mesh stay fixed.
+// old ones, then applied. Boundary vertices of an open mesh stay fixed; the vertices of a cap
+// where the scan cuts the object move within their tangent plane.
 #include <vector>
 
 #include "refine/core/vec3.h"

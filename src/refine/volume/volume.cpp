@@ -89,6 +89,14 @@ bool Volume::contains_index(const Vec3& index, double margin) const {
   return true;
 }
 
+double Volume::distance_inside_grid_mm(const Vec3& world) const {
+  const Vec3 index = world_to_index(world);
+  double d = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a)
+    d = std::min({d, index[a] * spacing_[a], (size_[a] - 1 - index[a]) * spacing_[a]});
+  return d;
+}
+
 double Volume::min_spacing() const {
   return std::min({spacing_.x, spacing_.y, spacing_.z});
 }

@@ -73,6 +73,9 @@ class Volume {
   Vec3 world_to_index(const Vec3& world) const;
   // True when the continuous index lies within `margin` voxels inside the sampled grid.
   bool contains_index(const Vec3& index, double margin = 0.0) const;
+  // How far inside the box of voxel centres a point lies (mm, along the grid axes, to its
+  // nearest face); negative outside.
+  double distance_inside_grid_mm(const Vec3& world) const;
 
   double min_spacing() const;
   double max_spacing() const;

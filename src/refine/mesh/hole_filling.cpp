@@ -1,0 +1,272 @@
+#include "refine/mesh/hole_filling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/hole_patch.h"
+#include "refine/mesh/topology.h"
+#include "refine/volume/volume.h"
+
+namespace refine {
+using hole_detail::cap_on_scan_border;
+using hole_detail::fill_polygon;
+using hole_detail::group_cap_loops;
+using hole_detail::Patch;
+using hole_detail::Polygon;
+using hole_detail::unit_normal;
+namespace {
+
+// Per boundary edge a -> b (keyed by a: a manifold vertex starts at most one), b and the third
+// corner of its triangle.
+struct BoundaryEdges {
+  std::unordered_map<int, int> next, third;
+};
+
+BoundaryEdges boundary_edges(const TriangleSoup& m) {
+  std::unordered_map<std::uint64_t, int> corner;
+  corner.reserve(3 * m.triangles.size());
+  for (const Triangle& t : m.triangles)
+    for (int c = 0; c < 3; ++c) corner[directed_key(t[c], t[(c + 1) % 3])] = t[(c + 2) % 3];
+  BoundaryEdges out;
+  for (const auto& [key, c] : corner) {
+    const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
+    if (corner.count(directed_key(b, a))) continue;
+    out.next[a] = b;
+    out.third[a] = c;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh) {
+  const BoundaryEdges b = boundary_edges(mesh);
+  std::vector<int> starts;
+  for (const auto& [a, next] : b.next) starts.push_back(a);
+  std::sort(starts.begin(), starts.end());  // loops in a fixed order
+  std::unordered_map<int, char> seen;
+  std::vector<std::vector<int>> loops;
+  for (int s : starts) {
+    if (seen[s]) continue;
+    std::vector<int> loop;
+    for (int v = s; !seen[v]; v = b.next.at(v)) {
+      seen[v] = 1;
+      loop.push_back(v);
+      if (!b.next.count(b.next.at(v))) break;  // not closed: cannot be, on a manifold
+    }
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
+  HoleFillStats stats;
+  const BoundaryEdges b = boundary_edges(mesh);
+  struct Loop {
+    Polygon polygon;  // the corners in the patch's order
+    double target_mm = 0;
+    bool at_border = false;
+  };
+  std::unordered_set<std::uint64_t> mesh_edges;
+  for (const Triangle& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c)
+      mesh_edges.insert(
+          directed_key(std::min(t[c], t[(c + 1) % 3]), std::max(t[c], t[(c + 1) % 3])));
+  const auto joined = [&mesh_edges](int u, int v) {
+    return u >= 0 && v >= 0 && mesh_edges.count(directed_key(std::min(u, v), std::max(u, v)));
+  };
+  std::vector<Loop> loops;
+  for (const auto& boundary : boundary_loops(mesh)) {
+    if (boundary.size() < 3) continue;
+    Loop l;
+    Polygon& p = l.polygon;
+    // The patch runs each boundary edge the other way round: its corners in reverse.
+    p.corners.assign(boundary.rbegin(), boundary.rend());
+    p.joined = joined;
+    const int n = static_cast<int>(p.corners.size());
+    for (int s = 0; s < n; ++s) {
+      // Side (corner s, corner s + 1) is the boundary edge corner s + 1 -> corner s.
+      const int from = p.corners[(s + 1) % n], to = p.corners[s];
+      const Vec3& f = mesh.positions[from];
+      p.at.push_back(mesh.positions[to]);
+      p.side_normal.push_back(unit_normal(f, mesh.positions[to], mesh.positions[b.third.at(from)]));
+      l.target_mm += norm(mesh.positions[to] - f) / n;
+    }
+    // A coarse mesh's loop zigzags along the cut by up to an edge.
+    const double reach = std::max(params.border_reach_mm, l.target_mm);
+    l.at_border = params.volume && std::all_of(p.at.begin(), p.at.end(), [&](const Vec3& x) {
+                    return params.volume->distance_inside_grid_mm(x) <= reach;
+                  });
+    loops.push_back(std::move(l));
+  }
+  // Each hole's patches, in the order they are tried.
+  struct Candidate {
+    std::vector<int> loops;  // indices into `loops`, the outer one first
+    std::vector<Patch> patches;
+    bool cap = false;
+    int instead_of = -1;  // tried only if that candidate (a cap with holes) was not made
+  };
+  std::vector<Candidate> candidates;
+  auto patches_of = [&](const Loop& l) {  // refined, then as triangulated
+    std::vector<Patch> out(2);
+    fill_polygon(l.polygon, l.target_mm, out[0]);
+    fill_polygon(l.polygon, 0, out[1]);
+    return out;
+  };
+  std::vector<int> at_border;
+  std::vector<Polygon> border_polygons;
+  for (int i = 0; i < static_cast<int>(loops.size()); ++i) {
+    if (!loops[i].at_border) {
+      candidates.push_back({{i}, patches_of(loops[i]), false});
+      continue;
+    }
+    at_border.push_back(i);
+    border_polygons.push_back(loops[i].polygon);
+  }
+  // A cap lies half a voxel beyond the border voxels' centres, or a voxel or two where
+  // surface that runs along the border comes closer than that; with a collar first, without
+  // where loops run side by side.
+  auto caps_of = [&](const Polygon& outer, const std::vector<Polygon>& holes, double target) {
+    std::vector<Patch> out;
+    for (const bool collar : {true, false})
+      for (const double offset : {0.5, 1.0, 2.0}) {
+        Patch p;
+        if (cap_on_scan_border(outer, holes, *params.volume, target, offset, collar, p))
+          out.push_back(std::move(p));
+      }
+    return out;
+  };
+  if (params.volume)
+    for (const auto& group : group_cap_loops(border_polygons, *params.volume)) {
+      Candidate c{{}, {}, true};
+      std::vector<Polygon> holes;
+      for (int g : group) c.loops.push_back(at_border[g]);
+      for (std::size_t g = 1; g < group.size(); ++g) holes.push_back(border_polygons[group[g]]);
+      const Loop& outer = loops[c.loops[0]];
+      c.patches = caps_of(outer.polygon, holes, outer.target_mm);
+      const int group_candidate = c.patches.empty() ? -1 : static_cast<int>(candidates.size());
+      if (group_candidate >= 0) candidates.push_back(c);
+      if (group.size() == 1 && group_candidate >= 0) continue;
+      for (int i : c.loops) {  // each loop on its own, where the cap with holes is not made
+        Candidate alone{
+            {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate};
+        if (alone.patches.empty()) alone.patches = patches_of(loops[i]);
+        candidates.push_back(std::move(alone));
+      }
+    }
+  auto corners = [&](const Candidate& c) {
+    std::size_t n = 0;
+    for (int i : c.loops) n += loops[i].polygon.corners.size();
+    return n;
+  };
+  // Every patch in one index with the mesh, at provisional vertex numbers, each patch's
+  // triangles left out until it is made.
+  std::vector<Vec3> positions = mesh.positions;
+  std::vector<Triangle> all = mesh.triangles;
+  struct Numbered {
+    std::vector<Triangle> triangles;
+    std::vector<int> faces;
+  };
+  std::vector<std::vector<Numbered>> numbered(candidates.size());
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    for (const Patch& patch : candidates[i].patches) {
+      const int base = static_cast<int>(positions.size());
+      positions.insert(positions.end(), patch.new_positions.begin(), patch.new_positions.end());
+      Numbered n;
+      for (Triangle t : patch.triangles) {
+        for (int& v : t) v = v >= 0 ? v : base - 1 - v;
+        n.triangles.push_back(t);
+        n.faces.push_back(static_cast<int>(all.size()));
+        all.push_back(t);
+      }
+      numbered[i].push_back(std::move(n));
+    }
+  TriangleIndex index(positions, all);
+  for (std::size_t f = mesh.triangles.size(); f < all.size(); ++f)
+    index.remove(static_cast<int>(f));
+  // A patch may not use an edge of the mesh or of a patch made before it the same way round
+  // (or twice itself): the edge would be on three triangles, or its triangles would disagree
+  // on the orientation; and every edge of it needs a triangle on its other side.
+  std::unordered_set<std::uint64_t> used;
+  for (const Triangle& t : mesh.triangles)
+    for (int c = 0; c < 3; ++c) used.insert(directed_key(t[c], t[(c + 1) % 3]));
+  auto closes = [&](const std::vector<Triangle>& ts, std::vector<std::uint64_t>& edges) {
+    std::unordered_set<std::uint64_t> mine;
+    for (const Triangle& t : ts)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint64_t e = directed_key(t[k], t[(k + 1) % 3]);
+        if (used.count(e) || !mine.insert(e).second) return false;
+        edges.push_back(e);
+      }
+    return std::all_of(mine.begin(), mine.end(), [&](std::uint64_t e) {
+      const std::uint64_t back = (e << 32) | (e >> 32);
+      return mine.count(back) || used.count(back);
+    });
+  };
+  // Nor may it cross the mesh, a patch made before it or itself. Greedy, largest hole first:
+  // two sheets split apart at a non-manifold edge have holes in the same place.
+  auto fits = [&](const Numbered& n, std::vector<std::uint64_t>& edges) {
+    if (!closes(n.triangles, edges) || index.crosses_any(n.triangles, {})) return false;
+    for (std::size_t k = 0; k < n.faces.size(); ++k) index.replace(n.faces[k], n.triangles[k]);
+    for (std::size_t k = 0; k < n.faces.size(); ++k)
+      if (index.crosses_any(n.triangles[k], {n.faces[k]})) {
+        for (int g : n.faces) index.remove(g);
+        return false;
+      }
+    return true;
+  };
+  std::vector<std::size_t> order(candidates.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return corners(candidates[x]) > corners(candidates[y]);
+  });
+  std::vector<int> made(candidates.size(), -1);
+  std::vector<char> skipped(candidates.size(), 0);
+  for (std::size_t i : order) {
+    const int instead_of = candidates[i].instead_of;
+    if (instead_of >= 0 && made[instead_of] >= 0) {
+      skipped[i] = 1;
+      continue;
+    }
+    for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
+      std::vector<std::uint64_t> edges;
+      if (!fits(numbered[i][k], edges)) continue;
+      made[i] = static_cast<int>(k);
+      used.insert(edges.begin(), edges.end());
+    }
+  }
+  std::vector<char> has_fallback(candidates.size(), 0);
+  for (const Candidate& c : candidates)
+    if (c.instead_of >= 0) has_fallback[c.instead_of] = 1;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const Candidate& c = candidates[i];
+    const int loops_closed = static_cast<int>(c.loops.size());
+    if (made[i] < 0) {  // its loops count where they were tried last
+      if (!skipped[i] && !has_fallback[i]) stats.left_open += loops_closed;
+      continue;
+    }
+    const Patch& patch = c.patches[made[i]];
+    const int base = static_cast<int>(mesh.positions.size());
+    for (std::size_t j = 0; j < patch.new_positions.size(); ++j) {
+      mesh.positions.push_back(patch.new_positions[j]);
+      if (c.cap) stats.cap_vertices.push_back(base + static_cast<int>(j));
+    }
+    for (Triangle t : patch.triangles) {
+      for (int& v : t) v = v >= 0 ? v : base - 1 - v;
+      mesh.triangles.push_back(t);
+    }
+    stats.filled += loops_closed;
+    stats.capped += c.cap ? loops_closed : 0;
+    stats.added_vertices += static_cast<int>(patch.new_positions.size());
+    stats.added_triangles += static_cast<int>(patch.triangles.size());
+  }
+  return stats;
+}
+
+}  // namespace refine

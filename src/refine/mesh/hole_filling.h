@@ -1,0 +1,43 @@
+#pragma once
+// Closing the holes of a repaired mesh. Real tools leave them: marching cubes is open where the
+// scan cuts the object, decimation and the repair's splitting of non-manifold edges leave
+// small holes, and a mesh with holes has no inside for volume measurement, finite elements,
+// 3D printing or a labelmap. Each boundary loop is filled by the triangulation of least
+// dihedral angle, then least area (Liepa, "Filling holes in meshes", SGP 2003), refined to
+// the loop's edge length and faired (the patch's new vertices at the mean of their
+// neighbours), as pmp-library and CGAL's Polygon Mesh Processing do.
+//
+// A loop that lies at the scan's border (the object continues beyond the scan) is closed by a
+// cap: a surface that no image edge supports, so its vertices are reported and ED leaves them
+// where the fill put them. A patch that would cross the mesh is not made; that hole stays.
+#include <vector>
+
+#include "refine/mesh/triangle_soup.h"
+
+namespace refine {
+
+class Volume;
+
+struct HoleFillParams {
+  // A loop all of whose vertices lie within `border_reach_mm` of the box of this scan's voxel
+  // centres (or outside it) gets a cap in the box's faces. Null: no loop is a cap.
+  const Volume* volume = nullptr;
+  double border_reach_mm = 0;
+};
+
+struct HoleFillStats {
+  int filled = 0;     // loops closed, caps included
+  int capped = 0;     // of them, loops at the scan's border
+  int left_open = 0;  // loops whose patch would cross the mesh
+  int added_vertices = 0, added_triangles = 0;
+  std::vector<int> cap_vertices;  // the new vertices of the caps, ascending
+};
+
+// `mesh` must be a consistently oriented 2-manifold (repair_mesh's result). New vertices are
+// appended, so the others keep their numbers.
+HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params);
+
+// The loops of boundary edges, each in the order of its triangles' edges.
+std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh);
+
+}  // namespace refine

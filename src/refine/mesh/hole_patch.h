@@ -1,0 +1,72 @@
+#pragma once
+// The patches of hole_filling.cpp: how one polygon of a hole is triangulated, refined and
+// faired (hole_patch.cpp), and how a cap is laid on the scan's border (scan_cap.cpp). Not an
+// interface for other modules.
+#include <array>
+#include <functional>
+#include <vector>
+
+#include "refine/mesh/triangle_soup.h"
+
+namespace refine {
+class Volume;
+}
+
+namespace refine::hole_detail {
+
+// What closes one hole. Vertex ids: >= 0 a vertex of the mesh, < 0 the patch's own new
+// vertex -1 - id.
+struct Patch {
+  std::vector<Vec3> new_positions;
+  std::vector<Triangle> triangles;
+  const Vec3& at(int id, const std::vector<Vec3>& mesh) const {
+    return id >= 0 ? mesh[id] : new_positions[-1 - id];
+  }
+  int add(const Vec3& p) {
+    new_positions.push_back(p);
+    return -static_cast<int>(new_positions.size());
+  }
+};
+
+// A polygon to fill: its corners (patch ids) in the order the new triangles take them, their
+// positions, and per side s = (corner s, corner s + 1) the unit normal of the mesh triangle
+// beyond it (zero for a side with none: a chord, a cap's seam).
+struct Polygon {
+  std::vector<int> corners;
+  std::vector<Vec3> at;
+  std::vector<Vec3> side_normal;
+  // True where two corners are joined by an edge of the mesh already (a loop that runs on both
+  // sides of a strip one triangle wide): the triangulation does not join them again.
+  std::function<bool(int, int)> joined;
+  // Where the polygon lies in a plane (a cap): its corners there. The triangulation then uses
+  // only diagonals inside the polygon and triangles that wind as the polygon does.
+  std::vector<std::array<double, 2>> flat;
+};
+
+// Triangulates `p` by least dihedral angle, then least area (Liepa 2003), splits its inner
+// edges down to 4/3 of `target_mm` with Delaunay flips, and fairs the new vertices (each at
+// the mean of its neighbours, the corners fixed); `target_mm` 0: the triangulation only.
+// Adds the triangles and new vertices to `patch`; returns the ids of the new vertices.
+std::vector<int> fill_polygon(const Polygon& p, double target_mm, Patch& patch);
+
+// A cap for loops (polygons of mesh vertices, corners in the patch's order) that lie along the
+// box of the scan's voxel centres, where the scan cuts the object: `outer` and the loops of
+// `holes` inside it on the same face of the box (an airway the same cut crosses). A polygon
+// per face of the box the outer loop runs on, joined along the box's edges, the holes joined
+// to it, the new vertices in the faces' planes. False (and `patch` untouched) where the loops
+// are not of that shape: the outer loop leaves its main face for the opposite one, a run off it
+// spans two faces, or a hole cannot be joined.
+// The cap lies `offset_voxels` beyond the centres of the border voxels; `with_collar`: joined
+// to the loops by a strip of triangles normal to the faces (scan_cap.cpp says when each fits).
+bool cap_on_scan_border(const Polygon& outer, const std::vector<Polygon>& holes,
+                        const Volume& volume, double target_mm, double offset_voxels,
+                        bool with_collar, Patch& patch);
+
+// The loops at the scan's border grouped into caps: each group an outer loop's index, then
+// those of the loops inside it on the same face of the box.
+std::vector<std::vector<int>> group_cap_loops(const std::vector<Polygon>& loops,
+                                              const Volume& volume);
+
+Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c);
+
+}  // namespace refine::hole_detail

@@ -1,0 +1,214 @@
+// Hole filling (hole_filling.h): holes closed near the surface, caps in the scan's border
+// planes where the scan cuts the object, caps with holes, caps around a box edge, and patches
+// that would cross the mesh left out.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "refine/mesh/hole_filling.h"
+#include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/mesh_repair.h"
+#include "refine/mesh/topology.h"
+#include "refine/phantom/phantom.h"
+#include "refine/volume/volume.h"
+#include "test_support.h"
+
+using namespace refine;
+
+namespace {
+
+TriangleSoup sphere(const Vec3& centre, double radius, int subdivisions = 3) {
+  return refine::testing::sphere_soup(centre, radius, subdivisions);
+}
+
+// The triangles all of whose corners `keep` accepts, without the vertices left unused.
+TriangleSoup only(const TriangleSoup& m, const std::function<bool(const Vec3&)>& keep) {
+  TriangleSoup out{m.positions, {}};
+  for (const Triangle& t : m.triangles)
+    if (keep(m.positions[t[0]]) && keep(m.positions[t[1]]) && keep(m.positions[t[2]]))
+      out.triangles.push_back(t);
+  remove_unreferenced_vertices(out);
+  return out;
+}
+
+// A grid 40 x 40 x 24 at 0.8 x 0.9 x 1.5 mm, turned 30 degrees about z, off the origin.
+Volume scan() {
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  return Volume({40, 40, 24}, {0.8, 0.9, 1.5}, {-12, 7, 3},
+                Mat3{{{c, -s, 0}, {s, c, 0}, {0, 0, 1}}});
+}
+
+double mean_edge(const TriangleSoup& m, std::size_t from_triangle = 0) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t f = from_triangle; f < m.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c, ++n)
+      sum += norm(m.positions[m.triangles[f][(c + 1) % 3]] - m.positions[m.triangles[f][c]]);
+  return sum / n;
+}
+
+bool is_cap_offset(double beyond) {
+  return std::abs(beyond - 0.5) < 1e-6 || std::abs(beyond - 1) < 1e-6 ||
+         std::abs(beyond - 2) < 1e-6;
+}
+
+}  // namespace
+
+TEST(HoleFilling, HolesInASphereCloseNearItAtItsEdgeLength) {
+  const double r = 10;
+  TriangleSoup m = only(sphere({0, 0, 0}, r), [](const Vec3& p) { return p.z < 8 && p.x < 8.5; });
+  const std::size_t vertices = m.positions.size(), triangles = m.triangles.size();
+  ASSERT_EQ(boundary_loops(m).size(), 2u);
+  const HoleFillStats s = fill_holes(m, {});
+  EXPECT_EQ(s.filled, 2);
+  EXPECT_EQ(s.capped, 0);
+  EXPECT_EQ(s.left_open, 0);
+  EXPECT_GT(s.added_vertices, 5);
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus, 0);
+  EXPECT_NO_THROW(validate_mesh(m, "filled sphere"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+  // The patches span the holes' rims (z = 8, x = 8.5: at most 2 mm inside the sphere) and
+  // are refined to about the mesh's edge length.
+  for (std::size_t v = vertices; v < m.positions.size(); ++v) {
+    EXPECT_LT(norm(m.positions[v]), r + 1e-9);
+    EXPECT_GT(norm(m.positions[v]), r - 2.2);
+  }
+  const double patch_edge = mean_edge(m, triangles), mesh_edge = mean_edge(m);
+  EXPECT_GT(patch_edge, 0.6 * mesh_edge);
+  EXPECT_LT(patch_edge, 1.4 * mesh_edge);
+  EXPECT_TRUE(s.cap_vertices.empty());
+}
+
+TEST(HoleFilling, ObjectCutByTheScanGetsACapInTheBorderPlane) {
+  const Volume v = scan();
+  // A ball around voxel (20, 20, 3): the scan's first slice cuts it.
+  const Vec3 centre = v.index_to_world({20, 20, 3});
+  TriangleSoup m =
+      only(sphere(centre, 9), [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+  const std::size_t vertices = m.positions.size();
+  ASSERT_EQ(boundary_loops(m).size(), 1u);
+  // Without the scan the same hole is filled, but not as a cap.
+  TriangleSoup plain = m;
+  EXPECT_EQ(fill_holes(plain, {}).capped, 0);
+  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  EXPECT_EQ(s.filled, 1);
+  EXPECT_EQ(s.capped, 1);
+  ASSERT_FALSE(s.cap_vertices.empty());
+  EXPECT_TRUE(summarize_topology(m).closed());
+  EXPECT_EQ(summarize_topology(m).genus, 0);
+  EXPECT_NO_THROW(validate_mesh(m, "capped ball"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+  // Every cap vertex lies in a plane of the border (half a voxel, one or two beyond the
+  // centres of the first slice), in world space through the turned, anisotropic grid.
+  for (int c : s.cap_vertices) {
+    EXPECT_GE(c, static_cast<int>(vertices));
+    const double z = v.world_to_index(m.positions[c]).z;
+    EXPECT_TRUE(is_cap_offset(-z)) << "cap vertex at index z " << z;
+  }
+  EXPECT_EQ(static_cast<int>(s.cap_vertices.size()), s.added_vertices);
+}
+
+TEST(HoleFilling, CutTubeGetsARingShapedCap) {
+  const Volume v({40, 40, 30}, {1, 1, 1}, {0, 0, 0}, identity3());
+  // A thick-walled tube (radii 4 and 9 about x = y = 20) from the scan's first slice up to
+  // z = 12, closed at the top: the cut shows a ring, an outer loop and a hole in it.
+  const int n = 32, rows = 7;
+  TriangleSoup m;
+  auto ring = [&](double radius, double z) {
+    const int base = static_cast<int>(m.positions.size());
+    for (int i = 0; i < n; ++i)
+      m.positions.push_back(
+          {20 + radius * std::cos(2 * M_PI * i / n), 20 + radius * std::sin(2 * M_PI * i / n), z});
+    return base;
+  };
+  std::vector<int> outer, inner;
+  for (int r = 0; r < rows; ++r) outer.push_back(ring(9, 2.0 * r));
+  for (int r = 0; r < rows; ++r) inner.push_back(ring(4, 2.0 * r));
+  const int top = ring(6.5, 12);
+  auto band = [&](int lower, int upper) {  // counter-clockwise seen from the side it faces
+    for (int i = 0; i < n; ++i) {
+      const int j = (i + 1) % n;
+      m.triangles.push_back({lower + i, lower + j, upper + j});
+      m.triangles.push_back({lower + i, upper + j, upper + i});
+    }
+  };
+  for (int r = 0; r + 1 < rows; ++r) band(outer[r], outer[r + 1]);  // outer wall, facing out
+  band(outer[rows - 1], top);
+  band(top, inner[rows - 1]);  // the rim, then the inner wall facing the axis
+  for (int r = rows - 1; r > 0; --r) band(inner[r], inner[r - 1]);
+  RepairParams p;
+  p.fill_holes = true;
+  p.holes = {&v, 3.0};
+  const RepairStats s = repair_mesh(m, p, "tube");
+  EXPECT_EQ(s.holes.filled, 2);
+  EXPECT_EQ(s.holes.capped, 2);
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.genus, 1);  // a solid ring: the cap has the tube's bore as its hole
+  EXPECT_EQ(count_self_intersections(m), 0);
+  for (int c : s.holes.cap_vertices) {
+    const Vec3 q = v.world_to_index(m.positions[c]);
+    const double radius = std::hypot(q.x - 20, q.y - 20);
+    EXPECT_GT(radius, 4 - 1e-6);
+    EXPECT_LT(radius, 9 + 1e-6);
+  }
+}
+
+TEST(HoleFilling, CapFollowsTheBorderAroundAnEdgeOfTheBox) {
+  const Volume v({30, 30, 30}, {1, 1, 1}, {5, -3, 2}, identity3());
+  // A ball around voxel (2, 15, 2): the faces x = 0 and z = 0 both cut it, one loop over both.
+  TriangleSoup m = only(sphere(v.index_to_world({2, 15, 2}), 8), [&](const Vec3& p) {
+    const Vec3 q = v.world_to_index(p);
+    return q.x >= 0 && q.z >= 0;
+  });
+  ASSERT_EQ(boundary_loops(m).size(), 1u);
+  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  EXPECT_EQ(s.capped, 1);
+  EXPECT_TRUE(summarize_topology(m).closed());
+  EXPECT_EQ(summarize_topology(m).genus, 0);
+  EXPECT_NO_THROW(validate_mesh(m, "ball in a corner"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+  int on_x = 0, on_z = 0;
+  for (int c : s.cap_vertices) {
+    const Vec3 q = v.world_to_index(m.positions[c]);
+    EXPECT_TRUE(is_cap_offset(-q.x) || is_cap_offset(-q.z)) << q.x << " " << q.z;
+    on_x += is_cap_offset(-q.x);
+    on_z += is_cap_offset(-q.z);
+  }
+  EXPECT_GT(on_x, 0);
+  EXPECT_GT(on_z, 0);
+}
+
+TEST(HoleFilling, PatchThatWouldCrossTheMeshIsNotMade) {
+  // A sphere open at z > 8, and a small ball right where the patch would lie.
+  TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
+  append(m, sphere({0, 0, 8.3}, 1.5, 2));
+  const std::size_t triangles = m.triangles.size();
+  const HoleFillStats s = fill_holes(m, {});
+  EXPECT_EQ(s.filled, 0);
+  EXPECT_EQ(s.left_open, 1);
+  EXPECT_EQ(m.triangles.size(), triangles);
+  EXPECT_FALSE(summarize_topology(m).closed());
+}
+
+TEST(HoleFilling, RepairTurnsAClosedComponentOutward) {
+  // An open hemisphere-like shell whose first triangle faces inward: once filled, it is closed
+  // and faces outward (positive volume).
+  TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
+  for (Triangle& t : m.triangles) std::swap(t[1], t[2]);
+  RepairParams p;
+  p.fill_holes = true;
+  const RepairStats s = repair_mesh(m, p, "inward");
+  EXPECT_EQ(s.holes.filled, 1);
+  EXPECT_EQ(s.reversed_components, 1);
+  double volume6 = 0;
+  for (const Triangle& t : m.triangles)
+    volume6 += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
+  EXPECT_GT(volume6, 0);
+}
