@@ -255,7 +255,7 @@ TEST(DicomSeries, LengthsBeyondTheFileAreRefusedWithoutTheirMemory) {
   std::filesystem::resize_file(slice(tail, 2), std::uintmax_t{4} << 30);
   expect_refused(tail, "slice00002.dcm", "bytes follow the 84 bytes of pixel data");
   // A pixel data length of almost 4 GB in an 84-byte element: GDCM allocated it (4 GB, a
-  // minute); the screening child's address space is capped at what the file can need.
+  // minute). The declared length is checked against the file before GDCM reads the value.
   const std::string length = make_series("pixel_length");
   std::string bytes = read_text(slice(length, 2));
   const auto at = bytes.rfind(std::string("\xe0\x7f\x10\x00", 4));
@@ -265,7 +265,8 @@ TEST(DicomSeries, LengthsBeyondTheFileAreRefusedWithoutTheirMemory) {
   const std::uint32_t huge = 0xfffffff0;
   std::memcpy(&bytes[at + (explicit_vr ? 8 : 4)], &huge, 4);
   write_text(slice(length, 2), bytes);
-  expect_refused(length, "slice00002.dcm", "cannot be parsed");
+  expect_refused(length, "slice00002.dcm",
+                 "its pixel data element claims 4294967280 bytes, the file holds 84 after it");
 }
 
 TEST(DicomSeries, EveryTruncationIsRefused) {

@@ -15,6 +15,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -141,6 +142,46 @@ void check_pixel_bytes(const std::string& dir, const std::string& file, gdcm::Re
                " bytes of pixel data the header declares");
 }
 
+// GDCM allocates the length a pixel data element declares before it reads the value (almost
+// 4 GB from an 84-byte element): that length is checked against the file first. With the
+// pixel data among the tags to skip, GDCM stops right after the element's header without
+// reading its value; the length is the header's last four bytes.
+void check_declared_pixel_length(const std::string& dir, const std::string& file) {
+  gdcm::Reader probe;
+  probe.SetFileName(file.c_str());
+  if (!probe.ReadUpToTag(kPixelData, {kPixelData})) return;  // the full read says what is wrong
+  const std::uint64_t end = probe.GetStreamCurrentPosition();
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(file, ec);
+  if (ec || end < 12 || end > size) return;
+  unsigned char header[12];
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (f == nullptr) return;
+  const bool read = std::fseek(f, static_cast<long>(end - 12), SEEK_SET) == 0 &&
+                    std::fread(header, 1, sizeof header, f) == sizeof header;
+  std::fclose(f);
+  if (!read) return;
+  const bool big = probe.GetFile().GetHeader().GetDataSetTransferSyntax().GetSwapCode() ==
+                   gdcm::SwapCode::BigEndian;
+  // The tag starts the header: 12 bytes with an explicit VR (OB, OW: 2 reserved bytes), 8
+  // with an implicit one.
+  auto tag_at = [&](int i) {
+    return big ? header[i] == 0x7f && header[i + 1] == 0xe0 && header[i + 2] == 0x00 &&
+                     header[i + 3] == 0x10
+               : header[i] == 0xe0 && header[i + 1] == 0x7f && header[i + 2] == 0x10 &&
+                     header[i + 3] == 0x00;
+  };
+  if (!tag_at(0) && !tag_at(4)) return;  // no pixel data: the full read tells
+  const unsigned char* l = header + 8;
+  const std::uint32_t length =
+      big ? std::uint32_t{l[0]} << 24 | std::uint32_t{l[1]} << 16 | std::uint32_t{l[2]} << 8 | l[3]
+          : std::uint32_t{l[3]} << 24 | std::uint32_t{l[2]} << 16 | std::uint32_t{l[1]} << 8 | l[0];
+  if (length != 0xffffffffu && length > size - end)  // all ones: encapsulated, in fragments
+    refuse(dir, file,
+           "its pixel data element claims " + std::to_string(length) + " bytes, the file holds " +
+               std::to_string(size - end) + " after it");
+}
+
 bool has_dicm_magic(const std::string& file) {
   char magic[132] = {};
   std::FILE* f = std::fopen(file.c_str(), "rb");
@@ -161,6 +202,7 @@ bool ends_with_dcm(const std::string& file) {
 // "DICM" mark and GDCM cannot parse it) or has no image attributes.
 std::optional<DicomSliceHeader> read_slice_header(const std::string& dir, const std::string& file,
                                                   std::uint64_t max_voxels) {
+  check_declared_pixel_length(dir, file);
   gdcm::Reader reader;
   reader.SetFileName(file.c_str());
   const bool parsed = reader.ReadUpToTag(kPixelData);
