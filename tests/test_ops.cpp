@@ -112,6 +112,37 @@ TEST(EdgeSwap, NeverIncreasesRelaxationIndexAndKeepsMeshValid) {
   }
 }
 
+// With a smallest-angle target, a pair of triangles with an angle below it is swapped when
+// that raises its smallest angle, and valence swaps never push a pair below it: on the poor
+// sphere fewer triangles stay under it than with valences alone, the smallest angle is no
+// lower, and nothing folds.
+TEST(EdgeSwap, AngleTargetRaisesTheSmallestAngle) {
+  for (std::uint64_t seed : {1, 2}) {
+    Mesh valences = poor_sphere(seed), angles = valences;
+    swap_edges(valences);
+    EdgeSwapParams p;
+    p.min_angle_deg = 30;
+    const auto s = swap_edges(angles, p);
+    EXPECT_GT(s.for_angle, 0);
+    auto under = [](const Mesh& m, double deg) {
+      int n = 0;
+      for (const FaceHandle f : m.faces()) {
+        const Triangle t = m.triangle(f);
+        n += triangle_quality(m.position(t[0]), m.position(t[1]), m.position(t[2])).min_angle_deg <
+             deg;
+      }
+      return n;
+    };
+    EXPECT_GE(measure_quality(angles).min_angle_deg.min,
+              measure_quality(valences).min_angle_deg.min);
+    // Measured 207 vs 479 and 197 vs 461 triangles.
+    EXPECT_LT(under(angles, 30), 0.65 * under(valences, 30)) << "seed " << seed;
+    EXPECT_NO_THROW(validate_mesh(angles, "swapped for angles"));
+    EXPECT_EQ(count_self_intersections(angles), 0);
+    EXPECT_EQ(summarize_topology(angles).genus, 0);
+  }
+}
+
 TEST(EdgeSwap, SecondRunFindsNothingToSwap) {
   Mesh m = poor_sphere();
   swap_edges(m);

@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <memory>
+#include <utility>
 
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
+#include "refine/quality/quality.h"
 
 namespace refine {
 namespace {
@@ -64,6 +66,17 @@ bool swap_keeps_geometry(const Mesh& m, const Quad& q, double min_cos) {
   return true;
 }
 
+double smallest_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return triangle_quality(a, b, c).min_angle_deg;
+}
+
+// The smallest angle of the quad's two triangles before and after the swap.
+std::pair<double, double> pair_angles(const Mesh& m, const Quad& q) {
+  const Vec3 &a = m.point(q.a), &b = m.point(q.b), &c = m.point(q.c), &d = m.point(q.d);
+  return {std::min(smallest_angle_deg(a, b, c), smallest_angle_deg(b, a, d)),
+          std::min(smallest_angle_deg(c, a, d), smallest_angle_deg(d, b, c))};
+}
+
 }  // namespace
 
 long long total_relaxation_index(const Mesh& mesh) {
@@ -90,7 +103,16 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
           vc.term(q.a, 0) + vc.term(q.b, 0) + vc.term(q.c, 0) + vc.term(q.d, 0);
       const long long after =
           vc.term(q.a, -1) + vc.term(q.b, -1) + vc.term(q.c, 1) + vc.term(q.d, 1);
-      if (after >= before) continue;
+      bool for_angle = false;
+      if (params.min_angle_deg > 0) {
+        const auto [angle_before, angle_after] = pair_angles(m, q);
+        for_angle = angle_before < params.min_angle_deg && angle_after > angle_before + 1e-9;
+        if (!for_angle &&
+            (after >= before || angle_after < std::min(params.min_angle_deg, angle_before)))
+          continue;
+      } else if (after >= before) {
+        continue;
+      }
       // Topological legality (no duplicate edge c-d), then geometry.
       if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
       const auto f0 = m.face_handle(m.halfedge_handle(e, 0)),
@@ -112,6 +134,7 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
       --vc.valence[q.a.idx()], --vc.valence[q.b.idx()];
       ++vc.valence[q.c.idx()], ++vc.valence[q.d.idx()];
       ++swapped;
+      stats.for_angle += for_angle && after >= before;
     }
     stats.swaps += swapped;
     stats.passes = pass + 1;

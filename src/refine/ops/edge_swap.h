@@ -4,6 +4,7 @@
 // R = sum (d_k - ideal_k)^2, and the edge is swapped when that lowers R. The ideal valence is
 // 6 inside and 4 on the boundary of an open mesh (a regular triangulation's boundary
 // vertex). The legality check is kept apart from the swap (OpenMesh's is_flip_ok pattern).
+// With a smallest-angle target, the angles of the pair decide too (see min_angle_deg).
 
 namespace refine {
 
@@ -17,11 +18,17 @@ struct EdgeSwapParams {
   // A swap whose new triangles would cross another part of the mesh (a fold, a nearby sheet)
   // is not made.
   bool prevent_crossings = true;
+  // With a smallest-angle target (degrees, 0: none), a quad whose triangles have an angle
+  // below it is also swapped when that raises their smallest angle, whatever the valences;
+  // and a valence swap may not push the pair's smallest angle below the target (or below
+  // what it was), so that the two rules never undo each other.
+  double min_angle_deg = 0;
 };
 
 struct EdgeSwapStats {
   int swaps = 0;
   int refused_crossing = 0;  // swaps not made because a new triangle would cross the mesh
+  int for_angle = 0;         // of the swaps, those made for the smallest angle
   long long relaxation_before = 0, relaxation_after = 0;  // sum over vertices (d - ideal)^2
   int passes = 0;
 };

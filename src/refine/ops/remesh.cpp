@@ -144,6 +144,8 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
     m.set_point(kept, mid);
     m.reset_vertex_state(kept);  // moved: what the last ED found there no longer holds
+    // Half way between a cap and the surface is neither in the cap's plane nor on the edge.
+    m.set_on_scan_cap(kept, m.on_scan_cap(kept) && m.on_scan_cap(m.from_vertex_handle(h)));
     m.property(target, kept) = t;
     m.collapse(h);
     ++collapses;

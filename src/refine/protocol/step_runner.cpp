@@ -47,7 +47,9 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       break;
     }
     case Operation::EdgeSwap: {
-      row.swaps = swap_edges(mesh_).swaps;
+      EdgeSwapParams sp;
+      sp.min_angle_deg = params_.target_min_angle_deg;
+      row.swaps = swap_edges(mesh_, sp).swaps;
       stage = &seconds_.edge_swap;
       break;
     }
