@@ -66,6 +66,7 @@ add_library(refine_core
   src/refine/mesh/hole_filling.cpp
   src/refine/mesh/hole_patch.cpp
   src/refine/mesh/scan_cap.cpp
+  src/refine/mesh/untangle.cpp
   src/refine/mesh/mesh_orientation.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp

@@ -266,7 +266,8 @@ TEST(DicomSeries, LengthsBeyondTheFileAreRefusedWithoutTheirMemory) {
   std::memcpy(&bytes[at + (explicit_vr ? 8 : 4)], &huge, 4);
   write_text(slice(length, 2), bytes);
   expect_refused(length, "slice00002.dcm",
-                 "its pixel data element claims 4294967280 bytes, the file holds 84 after it");
+                 "pixel data is truncated: its element claims 4294967280 bytes, the file holds "
+                 "84 after it");
 }
 
 TEST(DicomSeries, EveryTruncationIsRefused) {

@@ -12,6 +12,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/smoothing.h"
 #include "refine/phantom/phantom.h"
 #include "refine/volume/volume.h"
 #include "test_support.h"
@@ -112,6 +113,17 @@ TEST(HoleFilling, ObjectCutByTheScanGetsACapInTheBorderPlane) {
     EXPECT_TRUE(is_cap_offset(-z)) << "cap vertex at index z " << z;
   }
   EXPECT_EQ(static_cast<int>(s.cap_vertices.size()), s.added_vertices);
+  // Smoothing keeps the cap in its plane.
+  Mesh h = Mesh::from_soup(m, "capped ball");
+  for (int c : s.cap_vertices) h.set_on_scan_cap(VertexHandle(c), true);
+  const double plane = v.world_to_index(m.positions[s.cap_vertices[0]]).z;
+  for (int step = 0; step < 3; ++step) smooth(h, {});
+  double moved = 0;
+  for (int c : s.cap_vertices) {
+    EXPECT_NEAR(v.world_to_index(h.position(c)).z, plane, 1e-9);
+    moved = std::max(moved, norm(h.position(c) - m.positions[c]));
+  }
+  EXPECT_GT(moved, 0.01);  // they do move, within the plane
 }
 
 TEST(HoleFilling, CutTubeGetsARingShapedCap) {
@@ -211,4 +223,41 @@ TEST(HoleFilling, RepairTurnsAClosedComponentOutward) {
   for (const Triangle& t : m.triangles)
     volume6 += dot(m.positions[t[0]], cross(m.positions[t[1]], m.positions[t[2]]));
   EXPECT_GT(volume6, 0);
+}
+
+TEST(HoleFilling, HoleNearTheBorderOfAnObjectTheScanHoldsWholeIsNoCap) {
+  const Volume v({40, 40, 40}, {1, 1, 1}, {0, 0, 0}, identity3());
+  // A ball whose top is 1.1 mm under the last slice, with a hole at its top: the hole's rim is
+  // within D of the border, but no part of it lies on the border.
+  TriangleSoup m = only(sphere({20, 20, 29}, 8.9), [](const Vec3& p) { return p.z < 36.5; });
+  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  EXPECT_EQ(s.filled, 1);
+  EXPECT_EQ(s.capped, 0);
+  EXPECT_TRUE(s.cap_vertices.empty());
+  for (const Vec3& p : m.positions) EXPECT_LT(p.z, 37.95);  // no chimney up to the border
+}
+
+TEST(HoleFilling, LongLoopsAreCutAndTheirPatchesStayBounded) {
+  const Volume v({60, 60, 40}, {1, 1, 1}, {0, 0, 0}, identity3());
+  // A tube of 600 edges around, from the scan's first slice to z = 20, open at both ends: the
+  // programme's loops are cut at 120 corners, and the patches' new vertices are bounded.
+  const int n = 600, rows = 8;
+  TriangleSoup m;
+  for (int r = 0; r < rows; ++r)
+    for (int i = 0; i < n; ++i)
+      m.positions.push_back({30 + 25 * std::cos(2 * M_PI * i / n),
+                             30 + 25 * std::sin(2 * M_PI * i / n), 20.0 * r / (rows - 1)});
+  for (int r = 0; r + 1 < rows; ++r)
+    for (int i = 0; i < n; ++i) {
+      const int a = r * n + i, b = r * n + (i + 1) % n;
+      m.triangles.push_back({a, b, b + n});
+      m.triangles.push_back({a, b + n, a + n});
+    }
+  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  EXPECT_EQ(s.filled, 2);
+  EXPECT_EQ(s.capped, 1);
+  EXPECT_LE(s.added_vertices, 2 * 4 * n + 2 * n);  // four per corner, and the cap's collar
+  EXPECT_TRUE(summarize_topology(m).closed());
+  EXPECT_NO_THROW(validate_mesh(m, "long tube"));
+  EXPECT_EQ(count_self_intersections(m), 0);
 }

@@ -4,6 +4,7 @@
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
+#include "refine/mesh/untangle.h"
 #include "refine/ops/remesh.h"
 #include "refine/protocol/mesh_from_scan.h"
 #include "refine/volume/volume_io.h"
@@ -44,9 +45,20 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);
-    in.self_intersections = count_self_intersections(in.mesh);
+    in.input_self_intersections = in.self_intersections = count_self_intersections(in.mesh);
+    if (in.self_intersections && !c.strict) {
+      // The vertices of crossing triangles are off the surface already; at most D away, the
+      // first ED still reaches the edge from there.
+      const UntangleStats u = untangle(in.mesh, capture_distance_mm(c, volume), c.threads);
+      in.self_intersections = u.after;
+      in.untangled_vertices = u.moved_vertices;
+      log->warn(
+          "{}: {} pairs of triangles cross; {} after untangling ({} vertices moved, by at "
+          "most D)",
+          c.mesh_path, u.before, u.after, u.moved_vertices);
+    }
     if (in.self_intersections)
-      log->warn("{}: {} pairs of triangles cross already; every step is guarded not to add to them",
+      log->warn("{}: {} pairs of triangles cross; every step is guarded not to add to them",
                 c.mesh_path, in.self_intersections);
     // The mesh's own resolution, never an absolute constant.
     in.default_edge_mm = mean_edge_length(in.mesh);

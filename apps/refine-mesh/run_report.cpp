@@ -77,13 +77,16 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
   add_input("volume", c.volume_path);
   if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
   if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
-  write_report(
-      c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
-      {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
-       {"self_intersections", {{"before", input.self_intersections}, {"after", crossings_after}}},
-       {"vertices_beyond_capture", input.beyond_capture},
-       {"psf_used_mm", vec3(psf_used_mm)},
-       {"blur_estimate", blur_estimate(blur)}});
+  write_report(c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
+               {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
+                {"self_intersections",
+                 {{"before", input.input_self_intersections},
+                  {"after_untangling", input.self_intersections},
+                  {"untangled_vertices", input.untangled_vertices},
+                  {"after", crossings_after}}},
+                {"vertices_beyond_capture", input.beyond_capture},
+                {"psf_used_mm", vec3(psf_used_mm)},
+                {"blur_estimate", blur_estimate(blur)}});
 }
 
 }  // namespace refine

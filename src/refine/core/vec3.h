@@ -32,6 +32,14 @@ struct Vec3 {
   }
 };
 
+// Exact comparison: whether a step moved a point at all (NaN never equals itself).
+inline bool operator==(const Vec3& a, const Vec3& b) {
+  return a.x == b.x && a.y == b.y && a.z == b.z;
+}
+inline bool operator!=(const Vec3& a, const Vec3& b) {
+  return !(a == b);
+}
+
 inline Vec3 operator+(Vec3 a, const Vec3& b) {
   return a += b;
 }

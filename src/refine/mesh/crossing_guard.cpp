@@ -100,9 +100,9 @@ class BoxGrid {
 
 }  // namespace
 
-int count_self_intersections(const TriangleSoup& mesh) {
+std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
   const std::size_t nt = mesh.triangles.size();
-  if (nt == 0) return 0;
+  if (nt == 0) return {};
   std::vector<Box> boxes(nt);
   double edge_sum = 0;
   for (std::size_t f = 0; f < nt; ++f) {
@@ -110,17 +110,24 @@ int count_self_intersections(const TriangleSoup& mesh) {
     edge_sum += norm(mesh.positions[mesh.triangles[f][1]] - mesh.positions[mesh.triangles[f][0]]);
   }
   const BoxGrid grid(boxes, std::max(edge_sum / static_cast<double>(nt), 1e-9));
-  std::vector<int> hits(nt, 0);
+  std::vector<std::vector<int>> hits(nt);
   parallel_for(nt, 0, [&](std::size_t f) {
     grid.near(boxes[f], boxes, [&](int g) {
       if (g > static_cast<int>(f) &&
           triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]))
-        ++hits[f];
+        hits[f].push_back(g);
     });
   });
-  int total = 0;
-  for (int h : hits) total += h;
-  return total;
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t f = 0; f < nt; ++f) {
+    std::sort(hits[f].begin(), hits[f].end());  // the grid's order depends on nothing, but fix it
+    for (int g : hits[f]) out.push_back({static_cast<int>(f), g});
+  }
+  return out;
+}
+
+int count_self_intersections(const TriangleSoup& mesh) {
+  return static_cast<int>(crossing_pairs(mesh).size());
 }
 
 int count_self_intersections(const Mesh& mesh) {
@@ -137,9 +144,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   if (held) held->assign(nv, 0);
   std::vector<char> moving_vertex(nv, 0);
   bool any = false;
-  for (std::size_t v = 0; v < nv; ++v)
-    any |= (moving_vertex[v] = !(target[v].x == from[v].x && target[v].y == from[v].y &&
-                                 target[v].z == from[v].z));
+  for (std::size_t v = 0; v < nv; ++v) any |= (moving_vertex[v] = target[v] != from[v]);
   if (!any || nt == 0) return stats;
   const std::vector<Vec3> proposed = target;
   std::vector<char> moving(nt, 0);

@@ -98,11 +98,20 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       p.side_normal.push_back(unit_normal(f, mesh.positions[to], mesh.positions[b.third.at(from)]));
       l.target_mm += norm(mesh.positions[to] - f) / n;
     }
-    // A coarse mesh's loop zigzags along the cut by up to an edge.
-    const double reach = std::max(params.border_reach_mm, l.target_mm);
-    l.at_border = params.volume && std::all_of(p.at.begin(), p.at.end(), [&](const Vec3& x) {
-                    return params.volume->distance_inside_grid_mm(x) <= reach;
-                  });
+    // Where the scan cuts the object, the loop runs along the border: some of it on the
+    // border voxels' centres (within half a voxel), none of it farther in than D, or an edge
+    // (a coarse mesh's loop zigzags along the cut by up to one). A hole near the border of an
+    // object the scan holds whole is no cut.
+    if (params.volume) {
+      const double reach = std::max(params.border_reach_mm, l.target_mm);
+      double nearest = INFINITY, farthest = -INFINITY;
+      for (const Vec3& x : p.at) {
+        const double d = params.volume->distance_inside_grid_mm(x);
+        nearest = std::min(nearest, d);
+        farthest = std::max(farthest, d);
+      }
+      l.at_border = farthest <= reach && nearest <= 0.5 * params.volume->max_spacing();
+    }
     loops.push_back(std::move(l));
   }
   // Each hole's patches, in the order they are tried.
@@ -121,6 +130,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   };
   std::vector<int> at_border;
   std::vector<Polygon> border_polygons;
+  std::vector<int> caps_with_holes;  // their outer loops stay open unless they are made
   for (int i = 0; i < static_cast<int>(loops.size()); ++i) {
     if (!loops[i].at_border) {
       candidates.push_back({{i}, patches_of(loops[i]), false});
@@ -153,10 +163,22 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       const int group_candidate = c.patches.empty() ? -1 : static_cast<int>(candidates.size());
       if (group_candidate >= 0) candidates.push_back(c);
       if (group.size() == 1 && group_candidate >= 0) continue;
-      for (int i : c.loops) {  // each loop on its own, where the cap with holes is not made
+      // Each loop on its own where the cap with holes is not made; but never the outer loop of
+      // holes: its cap would cover them (an airway under the body's lid). It stays open.
+      if (group.size() > 1) {
+        if (group_candidate >= 0)
+          caps_with_holes.push_back(group_candidate);
+        else
+          ++stats.left_open;
+      }
+      for (std::size_t g = group.size() > 1 ? 1 : 0; g < c.loops.size(); ++g) {
+        const int i = c.loops[g];
         Candidate alone{
             {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate};
-        if (alone.patches.empty()) alone.patches = patches_of(loops[i]);
+        if (alone.patches.empty()) {  // no cap of that shape: an ordinary patch, not a cap
+          alone.patches = patches_of(loops[i]);
+          alone.cap = false;
+        }
         candidates.push_back(std::move(alone));
       }
     }
@@ -212,7 +234,10 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   // Nor may it cross the mesh, a patch made before it or itself. Greedy, largest hole first:
   // two sheets split apart at a non-manifold edge have holes in the same place.
   auto fits = [&](const Numbered& n, std::vector<std::uint64_t>& edges) {
-    if (!closes(n.triangles, edges) || index.crosses_any(n.triangles, {})) return false;
+    if (!closes(n.triangles, edges)) return false;
+    // Triangle by triangle: a large patch's box would take in most of the mesh.
+    for (const Triangle& t : n.triangles)
+      if (index.crosses_any(t, {})) return false;
     for (std::size_t k = 0; k < n.faces.size(); ++k) index.replace(n.faces[k], n.triangles[k]);
     for (std::size_t k = 0; k < n.faces.size(); ++k)
       if (index.crosses_any(n.triangles[k], {n.faces[k]})) {
@@ -249,6 +274,8 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     const int loops_closed = static_cast<int>(c.loops.size());
     if (made[i] < 0) {  // its loops count where they were tried last
       if (!skipped[i] && !has_fallback[i]) stats.left_open += loops_closed;
+      if (std::count(caps_with_holes.begin(), caps_with_holes.end(), static_cast<int>(i)))
+        ++stats.left_open;
       continue;
     }
     const Patch& patch = c.patches[made[i]];

@@ -28,7 +28,7 @@ struct HoleFillParams {
 struct HoleFillStats {
   int filled = 0;     // loops closed, caps included
   int capped = 0;     // of them, loops at the scan's border
-  int left_open = 0;  // loops whose patch would cross the mesh
+  int left_open = 0;  // loops no patch could close without crossing the mesh or itself
   int added_vertices = 0, added_triangles = 0;
   std::vector<int> cap_vertices;  // the new vertices of the caps, ascending
 };

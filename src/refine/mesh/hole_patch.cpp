@@ -29,51 +29,49 @@ double cross2(const Point2& o, const Point2& a, const Point2& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
 }
 
-// A planar polygon's diagonals (cached) and winding; false for a polygon in space.
+// A planar polygon's diagonals and winding; false for a polygon in space. Built for the
+// corners `at` of the polygon p (a part of it cut off along diagonals: a diagonal of the part
+// is one of p), so that a check costs the part's size, not p's.
 class Planar {
  public:
-  explicit Planar(const Polygon& p) : p_(p), n_(static_cast<int>(p.flat.size())) {
-    if (!n_) return;
+  Planar(const Polygon& p, const std::vector<int>& at) {
+    if (p.flat.empty()) return;
+    for (int i : at) flat_.push_back(p.flat[i]);
+    n_ = static_cast<int>(flat_.size());
     double area = 0;
     for (int i = 0, j = n_ - 1; i < n_; j = i++)
-      area += p.flat[j][0] * p.flat[i][1] - p.flat[i][0] * p.flat[j][1];
+      area += flat_[j][0] * flat_[i][1] - flat_[i][0] * flat_[j][1];
     winding_ = area > 0 ? 1 : -1;
-    cache_.assign(static_cast<std::size_t>(n_) * n_, -1);
   }
   explicit operator bool() const { return n_ > 0; }
+  // Corners by their index in `at`.
   bool winds(int i, int j, int k) const {
-    return winding_ * cross2(p_.flat[i], p_.flat[j], p_.flat[k]) > 0;
+    return winding_ * cross2(flat_[i], flat_[j], flat_[k]) > 0;
   }
   // Segment i-k crosses no side and its midpoint lies inside.
   bool diagonal(int i, int k) const {
-    char& c = cache_[static_cast<std::size_t>(i) * n_ + k];
-    if (c < 0) c = compute(i, k);
-    return c != 0;
-  }
-
- private:
-  bool compute(int i, int k) const {
-    const Point2 &a = p_.flat[i], &b = p_.flat[k];
+    const Point2 &a = flat_[i], &b = flat_[k];
     for (int s = 0, t = n_ - 1; s < n_; t = s++) {
       if (s == i || s == k || t == i || t == k) continue;
-      const Point2 &c = p_.flat[t], &d = p_.flat[s];
+      const Point2 &c = flat_[t], &d = flat_[s];
       if (cross2(a, b, c) * cross2(a, b, d) <= 0 && cross2(c, d, a) * cross2(c, d, b) <= 0)
         return false;
     }
     const Point2 m{(a[0] + b[0]) / 2, (a[1] + b[1]) / 2};
     bool in = false;
     for (int s = 0, t = n_ - 1; s < n_; t = s++) {
-      const Point2 &u = p_.flat[s], &v = p_.flat[t];
+      const Point2 &u = flat_[s], &v = flat_[t];
       if ((u[1] > m[1]) != (v[1] > m[1]) &&
           m[0] < (v[0] - u[0]) * (m[1] - u[1]) / (v[1] - u[1]) + u[0])
         in = !in;
     }
     return in;
   }
-  const Polygon& p_;
-  int n_;
+
+ private:
+  std::vector<Point2> flat_;
+  int n_ = 0;
   double winding_ = 1;
-  mutable std::vector<char> cache_;
 };
 
 // Liepa's O(n^3) dynamic programme; triangles by corner index.
@@ -93,8 +91,13 @@ void triangulate_small(const Polygon& p, const std::vector<int>& at, std::vector
   auto chosen_normal = [&](int i, int k) {
     return unit_normal(pos(i), pos(mid[i * n + k]), pos(k));
   };
-  const Planar planar(p);
-  auto diagonal = [&](int i, int k) { return planar.diagonal(at[i], at[k]); };
+  const Planar planar(p, at);
+  std::vector<signed char> diagonals(planar ? n * n : 0, -1);
+  auto diagonal = [&](int i, int k) {
+    signed char& d = diagonals[i * n + k];
+    if (d < 0) d = planar.diagonal(i, k);
+    return d != 0;
+  };
   for (int span = 2; span < n; ++span)
     for (int i = 0; i + span < n; ++i) {
       const int k = i + span;
@@ -104,12 +107,14 @@ void triangulate_small(const Polygon& p, const std::vector<int>& at, std::vector
         const int ci = p.corners[at[i]], cj = p.corners[at[j]], ck = p.corners[at[k]];
         if (ci == cj || cj == ck || ci == ck) continue;
         if (planar &&
-            (!planar.winds(at[i], at[j], at[k]) || (j > i + 1 && !diagonal(i, j)) ||
+            (!planar.winds(i, j, k) || (j > i + 1 && !diagonal(i, j)) ||
              (k > j + 1 && !diagonal(j, k)) || (!(i == 0 && k == n - 1) && !diagonal(i, k))))
           continue;
         if (p.joined && ((j > i + 1 && p.joined(ci, cj)) || (k > j + 1 && p.joined(cj, ck)) ||
                          (!(i == 0 && k == n - 1) && p.joined(ci, ck))))
           continue;
+        // Both sides of the triangle need a triangulation of their own.
+        if (!std::isfinite(w[i * n + j].area) || !std::isfinite(w[j * n + k].area)) continue;
         const Vec3 nt = unit_normal(pos(i), pos(j), pos(k));
         Weight t{sqrnorm(nt) == 0 ? M_PI : 0.0,
                  0.5 * norm(cross(pos(j) - pos(i), pos(k) - pos(i)))};
@@ -144,31 +149,45 @@ void triangulate_small(const Polygon& p, const std::vector<int>& at, std::vector
   }
 }
 
-// Large loops (a scan's border cuts a CT surface in thousands of edges) are cut along their
-// shortest chord between corners at least a quarter of the loop apart until the cubic
-// programme is cheap.
-void triangulate(const Polygon& p, const std::vector<int>& at, std::vector<Triangle>& out) {
-  constexpr int kLargestProgramme = 120;
+// Large loops (a scan's border cuts a CT surface in thousands of edges) are cut along a short
+// chord between corners at least a quarter of the loop apart until the cubic programme is
+// cheap: the chords from 64 evenly spaced corners, shortest first, the first one allowed.
+// False when no triangulation was found (the patch is then not made).
+bool triangulate(const Polygon& p, const std::vector<int>& at, std::vector<Triangle>& out) {
+  constexpr int kLargestProgramme = 120, kChordStarts = 64;
   const int n = static_cast<int>(at.size());
-  if (n <= kLargestProgramme) return triangulate_small(p, at, out);
-  const Planar planar(p);
-  int best_a = 0, best_b = n / 2;
-  double best = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < n; ++a)
-    for (int b = a + n / 4; b <= a + n - n / 4 && b < n; ++b) {
-      // Not two copies of one corner, nor corners an edge of the mesh joins.
-      if (p.corners[at[a]] == p.corners[at[b]] ||
-          (p.joined && p.joined(p.corners[at[a]], p.corners[at[b]])) ||
-          (planar && !planar.diagonal(at[a], at[b])))
-        continue;
-      const double d = sqrnorm(p.at[at[a]] - p.at[at[b]]);
-      if (d < best) best = d, best_a = a, best_b = b;
-    }
-  std::vector<int> first(at.begin() + best_a, at.begin() + best_b + 1), second;
-  for (int i = best_b; i != best_a; i = (i + 1) % n) second.push_back(at[i]);
-  second.push_back(at[best_a]);
-  triangulate(p, first, out);
-  triangulate(p, second, out);
+  if (n <= kLargestProgramme) {
+    const std::size_t before = out.size();
+    triangulate_small(p, at, out);
+    return static_cast<int>(out.size() - before) == n - 2;
+  }
+  struct Chord {
+    double length2;
+    int a, b;
+  };
+  std::vector<Chord> chords;
+  for (int s = 0; s < kChordStarts; ++s) {
+    const int a = s * n / kChordStarts;
+    for (int b = a + n / 4; b <= a + n - n / 4 && b < n; ++b)
+      chords.push_back({sqrnorm(p.at[at[a]] - p.at[at[b]]), a, b});
+  }
+  std::sort(chords.begin(), chords.end(), [](const Chord& x, const Chord& y) {
+    return x.length2 < y.length2 ||
+           (x.length2 == y.length2 && (x.a < y.a || (x.a == y.a && x.b < y.b)));
+  });
+  const Planar planar(p, at);
+  for (const Chord& c : chords) {
+    // Not two copies of one corner, nor corners an edge of the mesh joins, nor outside.
+    if (p.corners[at[c.a]] == p.corners[at[c.b]] ||
+        (p.joined && p.joined(p.corners[at[c.a]], p.corners[at[c.b]])) ||
+        (planar && !planar.diagonal(c.a, c.b)))
+      continue;
+    std::vector<int> first(at.begin() + c.a, at.begin() + c.b + 1), second;
+    for (int i = c.b; i != c.a; i = (i + 1) % n) second.push_back(at[i]);
+    second.push_back(at[c.a]);
+    return triangulate(p, first, out) && triangulate(p, second, out);
+  }
+  return false;
 }
 
 // Delaunay flips: the angles facing an edge sum to more than pi.
@@ -199,9 +218,10 @@ double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   return squares > 0 ? 2 * std::sqrt(3.0) * norm(cross(b - a, c - a)) / squares : 0;
 }
 
-// Splitting the edge of h at its midpoint leaves no triangle worse than a fifth, or than the
-// worse of the two it splits: near a sharp corner, splitting again and again would halve a
-// sliver each time.
+// Splitting the edge of h at its midpoint leaves no triangle worse than a fifth, or than 0.7 of
+// the worse of the two it splits (a sliver of a long loop's triangulation splits into others
+// about as thin, which flips then mend): near a sharp corner, splitting again and again would
+// halve a sliver each time.
 bool split_keeps_quality(const MeshKernel& m, HalfedgeHandle h) {
   const Vec3& a = m.point(m.from_vertex_handle(h));
   const Vec3& b = m.point(m.to_vertex_handle(h));
@@ -214,7 +234,7 @@ bool split_keeps_quality(const MeshKernel& m, HalfedgeHandle h) {
     before = std::min(before, quality(u, v, c));
     after = std::min({after, quality(u, mid, c), quality(mid, v, c)});
   }
-  return after >= std::min(0.2, before);
+  return after >= std::min(0.2, 0.7 * before);
 }
 
 Vec3 face_normal(const MeshKernel& m, FaceHandle f) {
@@ -238,7 +258,16 @@ std::vector<int> fill_polygon(const Polygon& p, double target_mm, Patch& patch) 
   std::vector<int> all(fixed);
   for (int i = 0; i < fixed; ++i) all[i] = i;
   std::vector<Triangle> triangles;
-  triangulate(p, all, triangles);
+  if (!triangulate(p, all, triangles)) return {};  // `patch` gets nothing: it cannot close
+  // At most a few new vertices per corner (at least 2000): a hostile loop of 20000 edges 1 mm
+  // apart around a large opening would otherwise take tens of millions.
+  double area = 0;
+  for (const Triangle& t : triangles)
+    area += 0.5 * norm(cross(p.at[t[1]] - p.at[t[0]], p.at[t[2]] - p.at[t[0]]));
+  const double budget = std::max(4.0 * fixed, 2000.0);
+  // (Edges end between 2/3 and 4/3 of the target: half again as many as the area says.)
+  if (target_mm > 0)
+    target_mm = std::max(target_mm, std::sqrt(1.5 * area / (0.5 * std::sqrt(3.0) * budget)));
   MeshKernel pm;
   for (const Vec3& x : p.at) pm.add_vertex(x);
   bool disc = true;

@@ -45,8 +45,10 @@ struct Polygon {
 
 // Triangulates `p` by least dihedral angle, then least area (Liepa 2003), splits its inner
 // edges down to 4/3 of `target_mm` with Delaunay flips, and fairs the new vertices (each at
-// the mean of its neighbours, the corners fixed); `target_mm` 0: the triangulation only.
-// Adds the triangles and new vertices to `patch`; returns the ids of the new vertices.
+// the mean of its neighbours, the corners fixed); `target_mm` 0: the triangulation only. The
+// new vertices are at most four per corner (at least 2000 are allowed): the edges grow where
+// the target would need more. Adds the triangles and new vertices to `patch` (nothing where no
+// triangulation exists); returns the ids of the new vertices.
 std::vector<int> fill_polygon(const Polygon& p, double target_mm, Patch& patch);
 
 // A cap for loops (polygons of mesh vertices, corners in the patch's order) that lie along the

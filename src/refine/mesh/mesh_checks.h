@@ -1,6 +1,8 @@
 #pragma once
 // Validity checks, kept apart from the operators that must preserve validity.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "refine/mesh/triangle_soup.h"
 #include "refine/volume/volume.h"
@@ -53,5 +55,7 @@ int count_inverted_triangles(const Mesh& mesh, const std::vector<Vec3>& normals_
 // pairs sharing a vertex count when they meet beyond it), uniform-grid broad phase.
 int count_self_intersections(const Mesh& mesh);
 int count_self_intersections(const TriangleSoup& mesh);
+// The crossing pairs themselves (lower triangle number first, in increasing order).
+std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh);
 
 }  // namespace refine

@@ -232,7 +232,7 @@ bool has_coincident_vertices(const TriangleSoup& m) {
     return a.x != b.x ? a.x < b.x : (a.y != b.y ? a.y < b.y : a.z < b.z);
   });
   for (std::size_t i = 1; i < p.size(); ++i)
-    if (p[i].x == p[i - 1].x && p[i].y == p[i - 1].y && p[i].z == p[i - 1].z) return true;
+    if (p[i] == p[i - 1]) return true;
   return false;
 }
 
@@ -295,7 +295,8 @@ std::string RepairStats::summary() const {
       << " vertices added)",
         sep = ", ";
   if (holes.left_open)
-    s << sep << holes.left_open << " holes left open (their patch would cross the mesh)";
+    s << sep << holes.left_open
+      << " holes left open (no patch that crosses nothing and closes them)";
   return changed() ? s.str() : "nothing to repair";
 }
 

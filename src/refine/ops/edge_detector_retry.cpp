@@ -86,7 +86,7 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
     for (std::size_t v = 0; v < n; ++v) {
       const Vec3& a = proposed[v];
       const Vec3& b = target[v];
-      moved[v] = !(a.x == b.x && a.y == b.y && a.z == b.z);
+      moved[v] = a != b;
     }
     target = proposed;
     released += placed;

@@ -28,7 +28,7 @@ struct EdgeSwapParams {
 struct EdgeSwapStats {
   int swaps = 0;
   int refused_crossing = 0;  // swaps not made because a new triangle would cross the mesh
-  int for_angle = 0;         // of the swaps, those made for the smallest angle
+  int for_angle = 0;         // of the swaps, those the valence rule alone would not have made
   long long relaxation_before = 0, relaxation_after = 0;  // sum over vertices (d - ideal)^2
   int passes = 0;
 };

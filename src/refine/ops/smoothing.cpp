@@ -9,14 +9,35 @@
 
 namespace refine {
 
+namespace {
+
+// A cap where the scan cuts the object (Mesh::on_scan_cap) keeps to its plane of the scan's
+// border: the move within the plane of the cap's own triangles around the vertex (those whose
+// corners are all cap vertices), or none where they are not in one plane (a seam along an
+// edge of the box) or there are none.
+Vec3 in_cap_plane(const Mesh& mesh, VertexHandle v, const Vec3& move) {
+  Vec3 plane;
+  for (const FaceHandle f : mesh.vf_range(v)) {
+    const Triangle t = mesh.triangle(f);
+    if (!mesh.on_scan_cap(VertexHandle(t[0])) || !mesh.on_scan_cap(VertexHandle(t[1])) ||
+        !mesh.on_scan_cap(VertexHandle(t[2])))
+      continue;
+    const Vec3 n = normalized(cross(mesh.position(t[1]) - mesh.position(t[0]),
+                                    mesh.position(t[2]) - mesh.position(t[0])));
+    if (sqrnorm(plane) == 0)
+      plane = n;
+    else if (dot(plane, n) < 1 - 1e-9)
+      return {};
+  }
+  if (sqrnorm(plane) == 0) return {};
+  return move - plane * dot(move, plane);
+}
+
+}  // namespace
+
 std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& params) {
-  // A cap where the scan cuts the object (Mesh::on_scan_cap) keeps to its plane: its
-  // vertices move tangentially whatever the smoother.
-  const bool capped = std::any_of(mesh.vertices_begin(), mesh.vertices_end(),
-                                  [&](VertexHandle v) { return mesh.on_scan_cap(v); });
-  const std::vector<Vec3> normal = params.kind == SmoothingKind::Tangential || capped
-                                       ? vertex_normals(mesh)
-                                       : std::vector<Vec3>{};
+  const std::vector<Vec3> normal =
+      params.kind == SmoothingKind::Tangential ? vertex_normals(mesh) : std::vector<Vec3>{};
   std::vector<Vec3> target(mesh.n_vertices());
   parallel_for(mesh.n_vertices(), params.threads, [&](std::size_t i) {
     const VertexHandle v(static_cast<int>(i));
@@ -34,7 +55,11 @@ std::vector<Vec3> smoothing_targets(const Mesh& mesh, const SmoothingParams& par
     for (int w : ring) mean += mesh.position(w);
     mean = mean / static_cast<double>(ring.size());
     target[i] = params.kind == SmoothingKind::Laplacian ? mean : p / 3.0 + mean * (2.0 / 3.0);
-    if (params.kind == SmoothingKind::Tangential || mesh.on_scan_cap(v)) {
+    if (mesh.on_scan_cap(v)) {
+      target[i] = p + in_cap_plane(mesh, v, target[i] - p);
+      return;
+    }
+    if (params.kind == SmoothingKind::Tangential) {
       const Vec3 move = target[i] - p;
       target[i] = p + move - normal[i] * dot(move, normal[i]);
     }

@@ -1,7 +1,8 @@
 #pragma once
 // S_L and S_C of METHOD.md section 2, both Jacobi: all new positions are computed from the
 // old ones, then applied. Boundary vertices of an open mesh stay fixed; the vertices of a cap
-// where the scan cuts the object move within their tangent plane.
+// where the scan cuts the object move within the cap's plane (on a seam between two of the
+// box's faces they stay).
 #include <vector>
 
 #include "refine/core/vec3.h"

@@ -178,8 +178,8 @@ void check_declared_pixel_length(const std::string& dir, const std::string& file
           : std::uint32_t{l[3]} << 24 | std::uint32_t{l[2]} << 16 | std::uint32_t{l[1]} << 8 | l[0];
   if (length != 0xffffffffu && length > size - end)  // all ones: encapsulated, in fragments
     refuse(dir, file,
-           "its pixel data element claims " + std::to_string(length) + " bytes, the file holds " +
-               std::to_string(size - end) + " after it");
+           "pixel data is truncated: its element claims " + std::to_string(length) +
+               " bytes, the file holds " + std::to_string(size - end) + " after it");
 }
 
 bool has_dicm_magic(const std::string& file) {

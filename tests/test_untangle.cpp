@@ -1,0 +1,59 @@
+// Untangling an input that crosses itself (untangle.h).
+#include <gtest/gtest.h>
+
+#include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/untangle.h"
+#include "test_support.h"
+
+using namespace refine;
+
+namespace {
+
+// A sphere with one vertex pushed through the opposite side (to 1.1 times its antipode): its
+// triangles pierce the far side.
+Mesh folded_sphere() {
+  Mesh m = Mesh::from_soup(refine::testing::sphere_soup({0, 0, 0}, 10, 3), "sphere");
+  m.set_position(0, m.position(0) * -1.1);
+  return m;
+}
+
+}  // namespace
+
+TEST(Untangle, AVertexPushedThroughTheFarSideComesBackWithinTheAllowedMove) {
+  Mesh m = folded_sphere();
+  const std::vector<Vec3> start = m.positions();
+  const int before = count_self_intersections(m);
+  ASSERT_GT(before, 0);
+  const UntangleStats s = untangle(m, 5.0, 2);
+  EXPECT_EQ(s.before, before);
+  EXPECT_EQ(s.after, 0);
+  EXPECT_EQ(count_self_intersections(m), 0);
+  EXPECT_GT(s.moved_vertices, 0);
+  for (std::size_t v = 0; v < start.size(); ++v)
+    EXPECT_LE(norm(m.position(v) - start[v]), 5.0 + 1e-9);
+  EXPECT_NO_THROW(validate_mesh(m, "untangled"));
+  // The same with one thread.
+  Mesh one = folded_sphere();
+  untangle(one, 5.0, 1);
+  for (std::size_t v = 0; v < start.size(); ++v) EXPECT_EQ(one.position(v), m.position(v));
+}
+
+TEST(Untangle, NoVertexMovesFartherThanAllowed) {
+  Mesh m = folded_sphere();
+  const std::vector<Vec3> start = m.positions();
+  const UntangleStats s = untangle(m, 0.05, 2);
+  EXPECT_GT(s.after, 0);  // too little room to come back through the sphere
+  EXPECT_LE(s.after, s.before);
+  for (std::size_t v = 0; v < start.size(); ++v)
+    EXPECT_LE(norm(m.position(v) - start[v]), 0.05 + 1e-9);
+}
+
+TEST(Untangle, AMeshThatDoesNotCrossItselfIsLeftAlone) {
+  Mesh m = Mesh::from_soup(refine::testing::sphere_soup({1, 2, 3}, 10, 3), "sphere");
+  const std::vector<Vec3> start = m.positions();
+  const UntangleStats s = untangle(m, 5.0, 2);
+  EXPECT_EQ(s.before, 0);
+  EXPECT_EQ(s.moved_vertices, 0);
+  for (std::size_t v = 0; v < start.size(); ++v) EXPECT_EQ(m.position(v), start[v]);
+}
