@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "refine/mesh/mesh_io.h"
+#include "refine/mesh/topology.h"
 #include "test_support.h"
 
 using namespace refine::testing;
@@ -447,4 +448,46 @@ TEST_F(Cli, ReadsLegacyVtkAsParaViewAndSlicerWriteIt) {
       ASSERT_TRUE(tag.has_value());
       EXPECT_EQ(*tag, refine::CoordinateSpace::RAS);
     }
+}
+
+// An object the scan cuts, as marching cubes leaves it: open where the scan ends. The run
+// closes it with a cap in the border plane (marked scan_cap in .vtk, counted in the report)
+// and ED leaves the cap where it is; --keep-holes leaves it open.
+TEST_F(Cli, ObjectCutByTheScanIsCappedUnlessHolesAreKept) {
+  const std::string vol = dir_ + "/cut.nrrd", open = dir_ + "/cut_open.off";
+  ASSERT_EQ(run_make_phantom("-o " + vol +
+                             " --size 40 40 30 --spacing 1 1 1.5 --origin 3 -2 5 --centre 23 18 "
+                             "9 --radius 8")
+                .exit_code,
+            0);
+  // A clean sphere mesh without what lies below the first slice (z = 5): the scan never saw it.
+  TriangleSoup m = refine::testing::sphere_soup({23, 18, 9}, 8, 3), cut{m.positions, {}};
+  for (const auto& t : m.triangles)
+    if (m.positions[t[0]].z >= 5 && m.positions[t[1]].z >= 5 && m.positions[t[2]].z >= 5)
+      cut.triangles.push_back(t);
+  refine::write_mesh(cut, open);
+  const std::string out = dir_ + "/capped.vtk", report = dir_ + "/capped.json";
+  auto r =
+      run_refine_mesh(vol + " " + open + " --steps ED,ES,S,ED -o " + out + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("capped where the scan cuts the object"), std::string::npos) << r.output;
+  const nlohmann::json json = nlohmann::json::parse(read_text(report));
+  EXPECT_EQ(json["repair"]["holes_capped_at_scan_border"], 1);
+  EXPECT_EQ(json["repair"]["holes_left_open"], 0);
+  const int added = json["repair"]["hole_vertices_added"];
+  EXPECT_GT(added, 0);
+  EXPECT_NE(read_text(out).find("scan_cap"), std::string::npos);
+  const TriangleSoup capped = read_mesh(out);
+  EXPECT_TRUE(refine::summarize_topology(capped).closed());
+  // The cap's vertices are still in the border plane after two EDs and a smoothing: half a
+  // voxel (or one or two) below the first slice.
+  int in_plane = 0;
+  for (const auto& p : capped.positions)
+    for (double off : {0.5, 1.0, 2.0}) in_plane += std::abs(p.z - (5 - 1.5 * off)) < 1e-6;
+  EXPECT_GE(in_plane, added);
+
+  const std::string kept = dir_ + "/kept.off";
+  r = run_refine_mesh(vol + " " + open + " --steps ED --keep-holes -o " + kept);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(refine::summarize_topology(read_mesh(kept)).closed());
 }

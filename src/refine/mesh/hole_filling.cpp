@@ -233,8 +233,19 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   };
   // Nor may it cross the mesh, a patch made before it or itself. Greedy, largest hole first:
   // two sheets split apart at a non-manifold edge have holes in the same place.
-  auto fits = [&](const Numbered& n, std::vector<std::uint64_t>& edges) {
-    if (!closes(n.triangles, edges)) return false;
+  // And it must close its loops: each side run the other way round (a patch whose polygon had
+  // no triangulation is empty, or lacks a piece).
+  auto covers = [&](const Candidate& c, const std::vector<std::uint64_t>& edges) {
+    std::unordered_set<std::uint64_t> mine(edges.begin(), edges.end());
+    for (int i : c.loops) {
+      const std::vector<int>& l = loops[i].polygon.corners;
+      for (std::size_t k = 0; k < l.size(); ++k)
+        if (!mine.count(directed_key(l[k], l[(k + 1) % l.size()]))) return false;
+    }
+    return true;
+  };
+  auto fits = [&](const Candidate& c, const Numbered& n, std::vector<std::uint64_t>& edges) {
+    if (!closes(n.triangles, edges) || !covers(c, edges)) return false;
     // Triangle by triangle: a large patch's box would take in most of the mesh.
     for (const Triangle& t : n.triangles)
       if (index.crosses_any(t, {})) return false;
@@ -261,7 +272,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     }
     for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
       std::vector<std::uint64_t> edges;
-      if (!fits(numbered[i][k], edges)) continue;
+      if (!fits(candidates[i], numbered[i][k], edges)) continue;
       made[i] = static_cast<int>(k);
       used.insert(edges.begin(), edges.end());
     }

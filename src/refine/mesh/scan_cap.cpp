@@ -90,6 +90,40 @@ BoxFace main_face(const Polygon& loop, const Volume& volume, bool* only, double 
   return main;
 }
 
+bool simple(const std::vector<Point2>& ring) {
+  const int n = static_cast<int>(ring.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 2; j < n; ++j) {
+      if (i == 0 && j == n - 1) continue;  // neighbours
+      const Point2 &a = ring[i], &b = ring[(i + 1) % n], &c = ring[j], &d = ring[(j + 1) % n];
+      if (cross2(a, b, c) * cross2(a, b, d) <= 0 && cross2(c, d, a) * cross2(c, d, b) <= 0)
+        return false;
+    }
+  return true;
+}
+
+// A loop that zigzags along the cut (a jittered or decimated mesh) can cross itself once
+// dropped onto the face: its image is smoothed along the loop, in the face, until it does not
+// (loops over one face only). Gives up after a hundred rounds; the cap then fails its checks.
+void untangle_in_face(const Volume& volume, const std::vector<BoxFace>& faces,
+                      std::vector<Vec3>& at) {
+  const int n = static_cast<int>(at.size());
+  if (!std::all_of(faces.begin(), faces.end(), [&](const BoxFace& f) { return f == faces[0]; }))
+    return;
+  auto plane = [&] {
+    std::vector<Point2> out;
+    for (const Vec3& x : at) out.push_back(in_face(volume, x, faces[0]));
+    return out;
+  };
+  for (int round = 0; round < 100 && !simple(plane()); ++round) {
+    std::vector<Vec3> next(n);
+    for (int i = 0; i < n; ++i)
+      next[i] =
+          onto(volume, (at[(i + n - 1) % n] + at[i] * 2.0 + at[(i + 1) % n]) * 0.25, faces[0]);
+    at = std::move(next);
+  }
+}
+
 std::uint64_t side_key(int a, int b) {
   return (std::uint64_t{static_cast<std::uint32_t>(a)} << 32) | static_cast<std::uint32_t>(b);
 }
@@ -242,12 +276,12 @@ bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_ho
       const double q = volume.world_to_index(l.at[i])[f.axis];
       // The corner must lie inside its face by a quarter voxel, or the strip folds.
       if ((f.plane < 0 ? q - f.plane : f.plane - q) < 0.25) return false;
-      const Vec3 p = onto(volume, l.at[i], f);
-      flat.corners.push_back(out.add(p));
-      flat.at.push_back(p);
+      flat.at.push_back(onto(volume, l.at[i], f));
       flat.side_normal.push_back(Vec3{});
       faces.push_back(f);
     }
+    untangle_in_face(volume, faces, flat.at);
+    for (int i = 0; i < m; ++i) flat.corners.push_back(out.add(flat.at[i]));
     for (int i = 0; i < m; ++i) {
       const int j = (i + 1) % m;
       const int ci = l.corners[i], cj = l.corners[j], pi = flat.corners[i], pj = flat.corners[j];
