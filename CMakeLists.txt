@@ -69,6 +69,12 @@ add_library(refine_core
   src/refine/mesh/mesh_orientation.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
+  src/refine/mask/inside_mask.cpp
+  src/refine/mask/mask_components.cpp
+  src/refine/mask/mask_topology.cpp
+  src/refine/mask/distance_transform.cpp
+  src/refine/mask/morphology.cpp
+  src/refine/mask/topology_control.cpp
   src/refine/ops/edge_detector.cpp
   src/refine/ops/edge_localisation.cpp
   src/refine/ops/inaccuracy_cache.cpp

@@ -163,6 +163,15 @@ TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
   const nlohmann::json json = nlohmann::json::parse(read_text(report));
   EXPECT_EQ(json["topology_after"]["genus"], 0);
   EXPECT_EQ(json["parameters"]["init_threshold"], 50);
+  // Topology control: the sphere's mask is one object without handles or cavities.
+  EXPECT_NE(r.output.find("after topology control"), std::string::npos) << r.output;
+  const auto& init = json["init_surface"];
+  EXPECT_EQ(init["mask_before"]["surfaces"], 1);
+  EXPECT_EQ(init["mask_before"]["genus"], 0);
+  EXPECT_EQ(init["mask_after"], init["mask_before"]);
+  EXPECT_EQ(init["cavities_filled"], 0);
+  EXPECT_EQ(json["parameters"]["init_keep_cavities"], false);
+  EXPECT_EQ(json["parameters"]["init_close_mm"], 0);
 
   ASSERT_EQ(run_make_phantom("-o " + dir_ + "/labels.nrrd --contrast 3 --short").exit_code, 0);
   const std::string from_labels = dir_ + "/from_labels.ply";
@@ -320,11 +329,13 @@ TEST_F(Cli, ReportCarriesProvenanceAndFollowsItsSchema) {
   if (run_command("/usr/bin/python3 -c 'import jsonschema'").exit_code != 0)
     GTEST_SKIP() << "python3-jsonschema is not installed (the test command installs it)";
   const std::string schema = std::string(TESTS_DIR) + "/../src/refine/protocol/report.schema.json";
-  for (const std::string extra : {"", " --remesh --min-angle 25", " --steps ED,ES,ST,RM,ED"}) {
+  for (const std::string& extra : std::vector<std::string>{
+           " " + mesh(), " " + mesh() + " --remesh --min-angle 25",
+           " " + mesh() + " --steps ED,ES,ST,RM,ED", " --init-threshold 50 --init-close 1"}) {
     SCOPED_TRACE(extra);
     const std::string report = dir_ + "/schema.json";
-    const auto r = run_refine_mesh(vol() + " " + mesh() + extra + " -q -o " + dir_ +
-                                   "/schema.off --report " + report);
+    const auto r =
+        run_refine_mesh(vol() + extra + " -q -o " + dir_ + "/schema.off --report " + report);
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
     const auto v =
         run_command("/usr/bin/python3 -c \"import json, jsonschema; s = json.load(open('" + schema +

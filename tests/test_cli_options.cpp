@@ -144,11 +144,24 @@ TEST(CliOptions, HelpManPageSlicerXmlAndReportListTheSameOptions) {
   }
   // Not in Slicer: starts without a MESH (Slicer always passes one), outputs Slicer does not
   // load, console and safety switches, and the finest scale (its default is no number).
-  const std::set<std::string> cli_only = {"qc",           "progress",   "mesh-space",
-                                          "output-space", "steps",      "init-threshold",
-                                          "init-labels",  "label",      "init-components",
-                                          "final-sigma",  "max-voxels", "allow-data-file-anywhere",
-                                          "binary",       "quiet",      "verbose"};
+  const std::set<std::string> cli_only = {"qc",
+                                          "progress",
+                                          "mesh-space",
+                                          "output-space",
+                                          "steps",
+                                          "init-threshold",
+                                          "init-labels",
+                                          "label",
+                                          "init-components",
+                                          "init-keep-cavities",
+                                          "init-close",
+                                          "init-open",
+                                          "final-sigma",
+                                          "max-voxels",
+                                          "allow-data-file-anywhere",
+                                          "binary",
+                                          "quiet",
+                                          "verbose"};
   for (const auto& [flag, default_text] : help)
     EXPECT_EQ(in_slicer.count(flag), cli_only.count(flag) ? 0u : 1u) << "--" << flag;
 }
@@ -161,7 +174,12 @@ TEST(CliOptions, RangesAndTypesAreChecked) {
            {"--psf -1", "expected auto, a sigma in mm"},
            {"--max-cycles 2.5", "max-cycles"},
            {"--min-angle x", "not a number"},
-           {"--edge-mode fast", "edge-mode"}}) {
+           {"--edge-mode fast", "edge-mode"},
+           {"--init-close -1", "init-close"},
+           {"--init-open x", "not a number"},
+           // Topology control shapes a threshold's surface; a given MESH is used as it is.
+           {"--init-close 2", "a MESH is used as it is"},
+           {"--init-keep-cavities", "a MESH is used as it is"}}) {
     SCOPED_TRACE(args);
     const auto r = run_refine_mesh("v.nrrd m.off -o out.off " + args);
     EXPECT_EQ(r.exit_code, 1) << r.output;

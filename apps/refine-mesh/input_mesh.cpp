@@ -9,6 +9,24 @@
 #include "refine/volume/volume_io.h"
 
 namespace refine {
+namespace {
+
+void log_topology_control(const std::string& name, const ScanMeshStats& stats) {
+  const TopologyControlStats& t = stats.topology;
+  auto describe = [](const MaskTopology& m) {
+    return std::to_string(m.surfaces) + " surfaces (" + std::to_string(m.objects) + " objects, " +
+           std::to_string(m.cavities) + " cavities), genus " + std::to_string(m.genus);
+  };
+  auto log = logger();
+  log->info("{}: inside-mask {}", name, describe(t.before));
+  log->info(
+      "{}: after topology control ({} cavities filled: {} voxels; closing changed {}, "
+      "opening {} voxels; {:.1f} s): {}",
+      name, t.filled.cavities, t.filled.voxels, t.closed_voxels, t.opened_voxels,
+      stats.topology_seconds, describe(t.after));
+}
+
+}  // namespace
 
 InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   auto log = logger();
@@ -60,6 +78,9 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   sp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : in.default_edge_mm;
   sp.keep_all_components = c.init_all_components;
   sp.threads = c.threads;
+  sp.topology.fill_cavities = !c.init_keep_cavities;
+  sp.topology.close_mm = c.init_close_mm;
+  sp.topology.open_mm = c.init_open_mm;
   ScanMeshStats stats;
   if (c.init_threshold) {
     sp.threshold = *c.init_threshold;
@@ -81,12 +102,17 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
                          std::to_string(*c.init_label));
     }
   }
-  log->info("{}: iso-surface of {} vertices{}, coarsened in {} passes to {} vertices", in.name,
-            stats.isosurface_vertices,
-            stats.components_dropped
-                ? " (" + std::to_string(stats.components_dropped) + " smaller components dropped)"
-                : std::string(),
-            stats.coarsening_passes, in.mesh.n_vertices());
+  log_topology_control(in.name, stats);
+  log->info(
+      "{}: iso-surface of {} vertices{} in {:.1f} s, coarsened in {} passes ({:.1f} s) to {} "
+      "vertices",
+      in.name, stats.isosurface_vertices,
+      stats.components_dropped
+          ? " (" + std::to_string(stats.components_dropped) + " smaller components dropped)"
+          : std::string(),
+      stats.isosurface_seconds, stats.coarsening_passes, stats.coarsening_seconds,
+      in.mesh.n_vertices());
+  in.scan = stats;
   validate_mesh(in.mesh, in.name);  // by construction; a failure here is a bug
   return in;
 }

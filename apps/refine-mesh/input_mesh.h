@@ -1,10 +1,12 @@
 #pragma once
 // The initial mesh of a run: read from MESH and checked, or built from the scan
 // (--init-threshold, --init-labels).
+#include <optional>
 #include <string>
 
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_repair.h"
+#include "refine/protocol/mesh_from_scan.h"
 #include "refine/volume/volume.h"
 #include "run_config.h"
 
@@ -12,12 +14,13 @@ namespace refine {
 
 struct InputMesh {
   Mesh mesh;
-  std::string name;            // the file, or how it was made
-  bool from_scan = false;      // built here: remeshing and tangential smoothing by default
-  double default_edge_mm = 0;  // for --remesh without --edge-length
-  RepairStats repair;          // what the repair stage changed (nothing with --strict)
-  int self_intersections = 0;  // crossing triangle pairs of the mesh as it starts
-  int beyond_capture = 0;      // vertices more than D outside the grid: they stay in place
+  std::string name;                   // the file, or how it was made
+  bool from_scan = false;             // built here: remeshing and tangential smoothing by default
+  double default_edge_mm = 0;         // for --remesh without --edge-length
+  RepairStats repair;                 // what the repair stage changed (nothing with --strict)
+  int self_intersections = 0;         // crossing triangle pairs of the mesh as it starts
+  int beyond_capture = 0;             // vertices more than D outside the grid: they stay in place
+  std::optional<ScanMeshStats> scan;  // how it was built from the scan (--init-*)
 };
 
 InputMesh load_input_mesh(const RunConfig& config, const Volume& volume);

@@ -202,6 +202,26 @@ std::vector<Option> make_options() {
              "With --init-*: keep the largest connected surface or all")
           .value("WHICH")
           .defaulted(),
+      Option("--init-keep-cavities", &field<&RunConfig::init_keep_cavities>,
+             "With --init-*: keep enclosed cavities (outside voxels not connected to the\n"
+             "scan's border, e.g. ventricles, marrow) as inner surfaces. By default they\n"
+             "are filled before the iso-surface is made"),
+      Option("--init-close", &field<&RunConfig::init_close_mm>,
+             "With --init-*: morphological closing of the inside with a ball of this radius\n"
+             "(mm; r/spacing voxels per axis) before the iso-surface: fills gaps and\n"
+             "tunnels narrower than about 2 MM, removing the handles they make. 0: none")
+          .value("MM")
+          .defaulted()
+          .range(0, inf)
+          .in("mm"),
+      Option("--init-open", &field<&RunConfig::init_open_mm>,
+             "With --init-*: morphological opening of the inside with a ball of this radius\n"
+             "(mm), after the closing: cuts bridges and handles thinner than about 2 MM.\n"
+             "0: none")
+          .value("MM")
+          .defaulted()
+          .range(0, inf)
+          .in("mm"),
       Option("--max-distance", &field<&RunConfig::max_distance_mm>,
              "D, the region of capture (mm): an upper bound on the distance between the\n"
              "initial mesh and the true boundary; also the coarsest scale. 0: 3 voxel\n"

@@ -116,6 +116,12 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     std::cerr << "refine-mesh: --init-labels and --label N go together (see --help)\n";
     return kUsage;
   }
+  if (!c.mesh_path.empty() && (c.init_keep_cavities || c.init_close_mm > 0 || c.init_open_mm > 0)) {
+    std::cerr << "refine-mesh: --init-keep-cavities, --init-close and --init-open shape the "
+                 "surface of --init-threshold or --init-labels; a MESH is used as it is (see "
+                 "--help)\n";
+    return kUsage;
+  }
   if (c.edge_length_mm > 0 || c.protocol.max_deviation_mm > 0) c.remesh = true;
   try {
     c.edge.psf = parse_point_spread(c.psf_text);

@@ -24,6 +24,9 @@ struct RunConfig {
   std::string init_labels_path;
   std::optional<double> init_label;
   bool init_all_components = false;
+  // Topology control of the inside-mask before its iso-surface (mask/topology_control.h).
+  bool init_keep_cavities = false;
+  double init_close_mm = 0, init_open_mm = 0;  // 0: no closing / opening
   // Coordinate systems of the files (the work is in LPS): auto reads the input's SPACE tag.
   std::optional<CoordinateSpace> mesh_space;  // empty: auto
   CoordinateSpace output_space = CoordinateSpace::LPS;

@@ -37,6 +37,32 @@ Json repair(const RepairStats& r, bool ran) {
           {"hole_vertices_added", r.holes.added_vertices}};
 }
 
+Json mask_topology(const MaskTopology& t) {
+  return {{"surfaces", t.surfaces},
+          {"objects", t.objects},
+          {"cavities", t.cavities},
+          {"genus", t.genus}};
+}
+
+// How the initial mesh was made from the scan (--init-*); null for a given MESH.
+Json init_surface(const std::optional<ScanMeshStats>& s) {
+  if (!s) return nullptr;
+  const TopologyControlStats& t = s->topology;
+  return {{"mask_before", mask_topology(t.before)},
+          {"mask_after", mask_topology(t.after)},
+          {"cavities_filled", t.filled.cavities},
+          {"cavity_voxels", t.filled.voxels},
+          {"closed_voxels", t.closed_voxels},
+          {"opened_voxels", t.opened_voxels},
+          {"isosurface_vertices", s->isosurface_vertices},
+          {"components_dropped", s->components_dropped},
+          {"coarsening_passes", s->coarsening_passes},
+          {"seconds",
+           {{"topology_control", s->topology_seconds},
+            {"isosurface", s->isosurface_seconds},
+            {"coarsening", s->coarsening_seconds}}}};
+}
+
 Json vec3(const Vec3& v) {
   return Json::array({v.x, v.y, v.z});
 }
@@ -82,6 +108,7 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
       {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
        {"self_intersections", {{"before", input.self_intersections}, {"after", crossings_after}}},
        {"vertices_beyond_capture", input.beyond_capture},
+       {"init_surface", init_surface(input.scan)},
        {"psf_used_mm", vec3(psf_used_mm)},
        {"blur_estimate", blur_estimate(blur)}});
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "refine/mesh/mesh_checks.h"
@@ -17,8 +18,8 @@ constexpr int kTetrahedra[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
 
 class Extractor {
  public:
-  Extractor(const Volume& v, double threshold, bool below)
-      : v_(v), threshold_(threshold), below_(below) {}
+  Extractor(const Volume& v, double threshold, bool below, const InsideMask* mask)
+      : v_(v), threshold_(threshold), below_(below), mask_(mask) {}
 
   TriangleSoup run() {
     const auto& n = v_.size();
@@ -31,6 +32,9 @@ class Extractor {
 
  private:
   bool inside(int i, int j, int k) const {
+    return mask_ ? mask_->at(i, j, k) : field_inside(i, j, k);
+  }
+  bool field_inside(int i, int j, int k) const {
     const auto& n = v_.size();
     if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) return false;
     const float x = v_.at(i, j, k);
@@ -61,7 +65,11 @@ class Extractor {
     if (it != index_.end()) return it->second;
     const double va = value(a.i, a.j, a.k), vb = value(b.i, b.j, b.k);
     double t = 0.5;
-    if (std::abs(vb) < 1e300 && std::abs(va) < 1e300 && vb != va) t = (threshold_ - va) / (vb - va);
+    // Where the mask was changed (a filled cavity, a closed gap) the field does not cross
+    // the threshold along the edge: the vertex goes midway.
+    const bool crossing = !mask_ || (field_inside(a.i, a.j, a.k) && !field_inside(b.i, b.j, b.k));
+    if (crossing && std::abs(vb) < 1e300 && std::abs(va) < 1e300 && vb != va)
+      t = (threshold_ - va) / (vb - va);
     t = std::clamp(t, 0.02, 0.98);
     const Vec3 p{a.i + t * (b.i - a.i), a.j + t * (b.j - a.j), a.k + t * (b.k - a.k)};
     mesh_.positions.push_back(v_.index_to_world(p));
@@ -120,6 +128,7 @@ class Extractor {
   const Volume& v_;
   double threshold_;
   bool below_;
+  const InsideMask* mask_;
   TriangleSoup mesh_;
   std::unordered_map<std::pair<std::uint64_t, std::uint64_t>, int, PairHash> index_;
 };
@@ -132,7 +141,14 @@ int find_root(std::vector<int>& parent, int x) {
 }  // namespace
 
 TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below) {
-  return Extractor(field, threshold, inside_below).run();
+  return Extractor(field, threshold, inside_below, nullptr).run();
+}
+
+TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below,
+                        const InsideMask& inside) {
+  if (inside.size != field.size())
+    throw std::invalid_argument("isosurface: the mask's grid is not the field's");
+  return Extractor(field, threshold, inside_below, &inside).run();
 }
 
 int keep_largest_component(TriangleSoup& mesh) {

@@ -1,7 +1,9 @@
 #pragma once
-// Starting without a mesh: the iso-surface of a threshold (or of one label of a label map),
-// made a closed 2-manifold by marching tetrahedra, then coarsened to the target edge length
-// by the remeshing operators before the protocol refines it.
+// Starting without a mesh: the inside-mask of a threshold (or of one label of a label map)
+// under topology control (cavities filled, closing, opening: mask/topology_control.h), its
+// iso-surface made a closed 2-manifold by marching tetrahedra, then coarsened to the target
+// edge length by the remeshing operators before the protocol refines it.
+#include "refine/mask/topology_control.h"
 #include "refine/volume/volume.h"
 
 namespace refine {
@@ -13,14 +15,17 @@ struct ScanMeshParams {
   bool inside_below = false;         // inside: values <= threshold (dark objects)
   bool keep_all_components = false;  // default: the largest one only
   double target_edge_mm = 0;         // required, > 0
+  TopologyControlParams topology;    // its threads are `threads`
   int threads = 0;
 };
 
 struct ScanMeshStats {
   int isosurface_vertices = 0, components_dropped = 0, coarsening_passes = 0;
+  TopologyControlStats topology;
+  double topology_seconds = 0, isosurface_seconds = 0, coarsening_seconds = 0;
 };
 
-// Throws InvalidInput if nothing in `field` lies inside.
+// Throws InvalidInput if nothing in `field` lies inside, or nothing is left after the opening.
 Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params,
                          ScanMeshStats* stats = nullptr);
 
