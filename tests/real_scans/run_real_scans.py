@@ -28,9 +28,16 @@ CASES = {
     "ch2_fe_remesh": ("ch2", "ch2_flying_edges.ply",
                       ["--remesh", "--quality", "0.9", "--min-angle", "20"],
                       {"q": 0.9, "min_angle": 20.0}),
-    "ch2_threshold": ("ch2", None, ["--init-threshold", "40", "--quality", "0.8"], {"q": 0.8}),
+    # A closing of 6 mm: the threshold's mask has genus 1609 in 916 surfaces (sulci, vessels,
+    # the skull's gaps); closed and with its cavities filled it is one surface of genus 0.
+    "ch2_threshold": ("ch2", None, ["--init-threshold", "40", "--init-close", "6", "--quality",
+                                    "0.8"], {"q": 0.8, "genus_kept": True, "closed": True}),
+    "ch2_threshold_remesh": ("ch2", None, ["--init-threshold", "40", "--init-close", "6",
+                                           "--quality", "0.9", "--min-angle", "20"],
+                             {"q": 0.9, "min_angle": 20.0, "genus_kept": True,
+                              "closed": True}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
-                        {"q": 0.8, "genus_kept": True}),
+                        {"q": 0.8, "genus_kept": True, "closed": True}),
     "skull_mc": ("skull", "skull_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_mc_sinc": ("skull", "skull_mc_sinc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_discrete_mc": ("skull", "skull_discrete_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
@@ -218,6 +225,8 @@ def main():
                     fail("%d self-intersecting triangle pairs (CGAL)" % after["self_intersections"])
                 if targets.get("genus_kept") and after["genus"] != genus_before:
                     fail(f"genus {genus_before} of the threshold surface became {after['genus']}")
+                if targets.get("closed") and not after["closed"]:
+                    fail("the output of a threshold surface is not closed (CGAL)")
             if mean_q is None:
                 fail("no report")
             else:
