@@ -35,12 +35,14 @@ Mesh mesh_from_threshold(const Volume& field, const ScanMeshParams& params, Scan
                        " after the opening of " + std::to_string(tp.open_mm) + " mm");
   const auto masked = std::chrono::steady_clock::now();
   s.topology_seconds = secs(start, masked);
+  log->debug("inside-mask and topology control: {:.2f} s", s.topology_seconds);
   TriangleSoup surface = isosurface(field, params.threshold, params.inside_below, mask);
   s.isosurface_vertices = static_cast<int>(surface.positions.size());
   if (!params.keep_all_components) s.components_dropped = keep_largest_component(surface);
   Mesh m = Mesh::from_soup(surface, "the iso-surface at " + std::to_string(params.threshold));
   const auto extracted = std::chrono::steady_clock::now();
   s.isosurface_seconds = secs(masked, extracted);
+  log->debug("iso-surface: {} vertices, {:.2f} s", s.isosurface_vertices, s.isosurface_seconds);
   // The iso-surface has edges of a fraction of a voxel: collapse towards the target, with
   // swaps and tangential smoothing between passes so that collapses keep finding room,
   // until the vertex count settles (2 % per pass) or 20 passes.
