@@ -189,6 +189,31 @@ TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
   expect_failure(vol(), 1, "exactly one", dir_ + "/none.off");
 }
 
+// A CT-like shell: its cavity is filled by default (one surface), kept with
+// --init-keep-cavities (the inner wall too, with --init-components all).
+TEST_F(Cli, CavitiesAreFilledUnlessKept) {
+  ASSERT_EQ(run_make_phantom("-o " + dir_ +
+                             "/shell.nrrd --shape shell --size 56 56 56 --radius 20 "
+                             "--wall 3 --contrast 1000 --cavity 300")
+                .exit_code,
+            0);
+  for (const bool keep : {false, true}) {
+    SCOPED_TRACE(keep);
+    const std::string report = dir_ + "/cavity.json";
+    const auto r =
+        run_refine_mesh(dir_ + "/shell.nrrd --init-threshold 500 --init-components all" +
+                        std::string(keep ? " --init-keep-cavities" : "") +
+                        " --steps ES --psf 0 -q -o " + dir_ + "/cavity.off --report " + report);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const nlohmann::json json = nlohmann::json::parse(read_text(report));
+    EXPECT_EQ(json["init_surface"]["mask_before"]["cavities"], 1);
+    EXPECT_EQ(json["init_surface"]["mask_after"]["surfaces"], keep ? 2 : 1);
+    EXPECT_EQ(json["init_surface"]["cavities_filled"], keep ? 0 : 1);
+    EXPECT_EQ(json["topology_before"]["components"], keep ? 2 : 1);
+    EXPECT_EQ(json["parameters"]["init_keep_cavities"], keep);
+  }
+}
+
 TEST_F(Cli, UnreachableAngleTargetExitsThreeNamingIt) {
   const std::string out = dir_ + "/angle.off";
   const auto r = run_refine_mesh(vol() + " " + mesh() + " --remesh --min-angle 55 -o " + out);

@@ -209,15 +209,16 @@ std::vector<Option> make_options() {
       Option("--init-close", &field<&RunConfig::init_close_mm>,
              "With --init-*: morphological closing of the inside with a ball of this radius\n"
              "(mm; r/spacing voxels per axis) before the iso-surface: fills gaps and\n"
-             "tunnels narrower than about 2 MM, removing the handles they make. 0: none")
+             "tunnels narrower than about twice the radius, removing the handles they\n"
+             "make. 0: none")
           .value("MM")
           .defaulted()
           .range(0, inf)
           .in("mm"),
       Option("--init-open", &field<&RunConfig::init_open_mm>,
              "With --init-*: morphological opening of the inside with a ball of this radius\n"
-             "(mm), after the closing: cuts bridges and handles thinner than about 2 MM.\n"
-             "0: none")
+             "(mm), after the closing: cuts bridges and handles thinner than about twice\n"
+             "the radius. 0: none")
           .value("MM")
           .defaulted()
           .range(0, inf)
