@@ -165,9 +165,11 @@ TEST(Morphology, ClosingFillsATunnelNarrowerThanItsDiameter) {
   InsideMask narrow = m;
   close_mask(narrow, 0.5, 1);  // a 1 mm ball does not fill a 2 mm hole
   expect_topology(narrow, 1, 0, 1);
-  const std::size_t before = m.count_inside();
+  const InsideMask before = m;
   const std::size_t changed = close_mask(m, 2, 1);
-  EXPECT_EQ(m.count_inside(), before + changed);  // closing only adds
+  EXPECT_EQ(m.count_inside(), before.count_inside() + changed);
+  for (std::size_t i = 0; i < m.inside.size(); ++i)
+    ASSERT_GE(m.inside[i], before.inside[i]) << "closing removed voxel " << i;
   expect_topology(m, 1, 0, 0);
   // The hole held about pi 1^2 x 20 mm^3; the closing adds about that, not a shell.
   EXPECT_LT(changed * 0.7 * 0.9 * 1.3, 2.0 * M_PI * 20);
@@ -178,21 +180,32 @@ TEST(Morphology, OpeningCutsAHandleThinnerThanItsDiameter) {
   const Volume v = ball_with_wire_handle();
   InsideMask m = threshold_mask(v, 50, false);
   expect_topology(m, 1, 0, 1);
-  const std::size_t inside = m.count_inside();
+  const InsideMask before = m;
   const std::size_t changed = open_mask(m, 1.5, 1);
-  EXPECT_EQ(m.count_inside(), inside - changed);  // opening only removes
+  EXPECT_EQ(m.count_inside(), before.count_inside() - changed);
+  for (std::size_t i = 0; i < m.inside.size(); ++i)
+    ASSERT_LE(m.inside[i], before.inside[i]) << "opening added voxel " << i;
   expect_topology(m, 1, 0, 0);  // the ball stays; the wire is gone, not left in pieces
   expect_mask_topology_is_the_surfaces(v, m);
 }
 
-TEST(Morphology, SameMaskForAnyThreadCount) {
+TEST(Morphology, SameMaskForAnyThreadCountAndMonotoneAtTheBorder) {
   InsideMask one = random_mask({40, 33, 27}, {0.6, 0.9, 1.4}, 3, 45);
   InsideMask two = one;
+  const InsideMask original = one;
   close_mask(one, 1.7, 1);
   close_mask(two, 1.7, 2);
+  EXPECT_EQ(one.inside, two.inside);
+  const InsideMask closed = one;
   open_mask(one, 1.1, 1);
   open_mask(two, 1.1, 2);
   EXPECT_EQ(one.inside, two.inside);
+  // Random voxels reach the border everywhere: beyond it is neither side, so closing still
+  // only adds and opening only removes there.
+  for (std::size_t i = 0; i < one.inside.size(); ++i) {
+    ASSERT_GE(closed.inside[i], original.inside[i]) << i;
+    ASSERT_LE(one.inside[i], closed.inside[i]) << i;
+  }
   const MaskTopology a = mask_topology(one, 1), b = mask_topology(two, 2);
   EXPECT_EQ(a.euler, b.euler);
   EXPECT_EQ(a.genus, b.genus);

@@ -1,6 +1,5 @@
 #include "refine/mask/morphology.h"
 
-#include <cstdint>
 #include <vector>
 
 #include "refine/mask/distance_transform.h"
@@ -22,14 +21,15 @@ void dilate_or_erode(InsideMask& mask, double r_mm, bool grow, int threads) {
 }
 
 // Closing (dilation first) or opening (erosion first); returns how many voxels changed.
+// Closing only adds voxels and opening only removes them (see morphology.h), so the change
+// is the difference of the counts, without a copy of the mask.
 std::size_t dilate_and_erode(InsideMask& mask, double r_mm, bool dilate_first, int threads) {
   if (!(r_mm > 0)) return 0;
-  const std::vector<std::uint8_t> before = mask.inside;
+  const std::size_t before = mask.count_inside();
   dilate_or_erode(mask, r_mm, dilate_first, threads);
   dilate_or_erode(mask, r_mm, !dilate_first, threads);
-  std::size_t changed = 0;
-  for (std::size_t v = 0; v < before.size(); ++v) changed += before[v] != mask.inside[v];
-  return changed;
+  const std::size_t after = mask.count_inside();
+  return dilate_first ? after - before : before - after;
 }
 
 }  // namespace
