@@ -158,6 +158,50 @@ TEST(DistanceTransform, ExactInMillimetresOnAnisotropicSpacing) {
   }
 }
 
+namespace {
+
+// Dilation (`grow`) or erosion by a ball of r mm, voxel pair by voxel pair.
+InsideMask brute_force(const InsideMask& m, double r, bool grow) {
+  InsideMask out = m;
+  const auto& n = m.size;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        bool seen = false;  // a voxel of the other side (erosion) or inside (dilation) within r
+        for (int c = 0; c < n[2] && !seen; ++c)
+          for (int b = 0; b < n[1] && !seen; ++b)
+            for (int a = 0; a < n[0] && !seen; ++a)
+              seen = bool(m.inside[m.offset(a, b, c)]) == grow &&
+                     std::pow(m.spacing.x * (a - i), 2) + std::pow(m.spacing.y * (b - j), 2) +
+                             std::pow(m.spacing.z * (c - k), 2) <=
+                         r * r * (1 + 1e-6);
+        out.inside[out.offset(i, j, k)] = grow ? seen : !seen;
+      }
+  return out;
+}
+
+}  // namespace
+
+TEST(Morphology, ClosingAndOpeningEqualTheirDefinitionByVoxelPairs) {
+  // A random blob away from the border (so the work box is smaller than the grid) and random
+  // voxels reaching it, on anisotropic spacing.
+  InsideMask blob({17, 15, 12}, {0.7, 1.1, 1.6});
+  const InsideMask noise = random_mask(blob.size, blob.spacing, 11, 50);
+  for (int k = 3; k < 9; ++k)
+    for (int j = 4; j < 11; ++j)
+      for (int i = 5; i < 13; ++i)
+        blob.inside[blob.offset(i, j, k)] = noise.inside[noise.offset(i, j, k)];
+  for (const InsideMask& m : {blob, noise})
+    for (double r : {1.2, 2.5}) {
+      SCOPED_TRACE(r);
+      InsideMask closed = m, opened = m;
+      close_mask(closed, r, 2);
+      open_mask(opened, r, 2);
+      EXPECT_EQ(closed.inside, brute_force(brute_force(m, r, true), r, false).inside);
+      EXPECT_EQ(opened.inside, brute_force(brute_force(m, r, false), r, true).inside);
+    }
+}
+
 TEST(Morphology, ClosingFillsATunnelNarrowerThanItsDiameter) {
   const Volume v = drilled_ball();
   InsideMask m = threshold_mask(v, 50, false);
