@@ -362,6 +362,11 @@ bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_ho
   if (!cut_holes(pieces[0].polygon, holes, volume, main, main_polygons)) return false;
   pieces[0].polygon = main_polygons[0];
   for (std::size_t k = 1; k < main_polygons.size(); ++k) pieces.push_back({main_polygons[k], main});
+  std::unordered_map<int, Vec3> corner_at;  // the loops' own corners, by vertex
+  for (const Polygon* l : {&loop})
+    for (std::size_t i = 0; i < l->corners.size(); ++i) corner_at[l->corners[i]] = l->at[i];
+  for (const Polygon& l : loop_holes)
+    for (std::size_t i = 0; i < l.corners.size(); ++i) corner_at[l.corners[i]] = l.at[i];
   // Pieces share corners (the seams, the cuts to the holes): a piece joins none of them that
   // a piece filled before it joined.
   std::unordered_map<std::uint64_t, char> filled;
@@ -380,9 +385,22 @@ bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_ho
     p.side_normal.assign(p.corners.size(), Vec3{});  // the cap is flat: no dihedrals to weigh
     for (int id : fill_polygon(p, target_mm, out))
       out.new_positions[-1 - id] = onto(volume, out.new_positions[-1 - id], piece.face);
-    for (std::size_t f = before; f < out.triangles.size(); ++f)
+    // A cap folded within its own plane overlaps itself without crossing (coplanar triangles
+    // never count as crossing): every triangle of the piece must face the way the first does.
+    int facing = 0;
+    for (std::size_t f = before; f < out.triangles.size(); ++f) {
+      Vec3 q[3];
+      for (int c = 0; c < 3; ++c) {
+        const int id = out.triangles[f][c];
+        q[c] = volume.world_to_index(id >= 0 ? corner_at.at(id) : out.new_positions[-1 - id]);
+      }
+      const double along = cross(q[1] - q[0], q[2] - q[0])[piece.face.axis];
+      const int sign = along > 0 ? 1 : (along < 0 ? -1 : 0);
+      if (sign == 0 || (facing != 0 && sign != facing)) return false;
+      facing = sign;
       for (int c = 0; c < 3; ++c)
         filled[undirected(out.triangles[f][c], out.triangles[f][(c + 1) % 3])] = 1;
+    }
   }
   patch = std::move(out);
   return true;
