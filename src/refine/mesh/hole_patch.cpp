@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "refine/mesh/mesh.h"
+#include "refine/quality/quality.h"
 
 namespace refine::hole_detail {
 namespace {
@@ -203,19 +204,16 @@ bool should_flip(const MeshKernel& m, EdgeHandle e) {
   return angle(c, a, b) + angle(d, a, b) > M_PI + 1e-9;
 }
 
-// q_area of METHOD.md: 4 sqrt(3) area over the sum of the squared edges.
-double quality(const Vec3& a, const Vec3& b, const Vec3& c);
+// q_area of METHOD.md (quality.h): 4 sqrt(3) area over the sum of the squared edges.
+double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return triangle_quality(a, b, c).q_area;
+}
 
 double face_quality(const MeshKernel& m, FaceHandle f) {
   auto v = m.cfv_iter(f);
   const Vec3& a = m.point(*v);
   const Vec3& b = m.point(*++v);
   return quality(a, b, m.point(*++v));
-}
-
-double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
-  const double squares = sqrnorm(b - a) + sqrnorm(c - b) + sqrnorm(a - c);
-  return squares > 0 ? 2 * std::sqrt(3.0) * norm(cross(b - a, c - a)) / squares : 0;
 }
 
 // Splitting the edge of h at its midpoint leaves no triangle worse than a fifth, or than 0.7 of
