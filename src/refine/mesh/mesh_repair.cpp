@@ -350,7 +350,9 @@ RepairStats repair_mesh(TriangleSoup& m, const RepairParams& params, const std::
   orient_closed_components(m, faces_of_closed_components(kept, closed), stats);
   remove_unreferenced_vertices(m);  // those of the dropped components
   if (!valid) validate_mesh(m, source + " (after repair)");
-  if (params.fill_holes) {
+  // Only an open component has holes (the orientation pass knows which are closed).
+  const bool open = std::any_of(kept.begin(), kept.end(), [&](int c) { return !closed[c]; });
+  if (params.fill_holes && open) {
     stats.holes = fill_holes(m, params.holes);
     if (stats.holes.filled) {
       // The components the patches closed face outward now, like the others.
