@@ -25,7 +25,7 @@ TEST(Untangle, AVertexPushedThroughTheFarSideComesBackWithinTheAllowedMove) {
   const std::vector<Vec3> start = m.positions();
   const int before = count_self_intersections(m);
   ASSERT_GT(before, 0);
-  const UntangleStats s = untangle(m, 5.0, 2);
+  const UntangleStats s = untangle(m, 5.0, 2, crossing_pairs(m.to_soup()));
   EXPECT_EQ(s.before, before);
   EXPECT_EQ(s.after, 0);
   EXPECT_EQ(count_self_intersections(m), 0);
@@ -35,14 +35,14 @@ TEST(Untangle, AVertexPushedThroughTheFarSideComesBackWithinTheAllowedMove) {
   EXPECT_NO_THROW(validate_mesh(m, "untangled"));
   // The same with one thread.
   Mesh one = folded_sphere();
-  untangle(one, 5.0, 1);
+  untangle(one, 5.0, 1, crossing_pairs(one.to_soup()));
   for (std::size_t v = 0; v < start.size(); ++v) EXPECT_EQ(one.position(v), m.position(v));
 }
 
 TEST(Untangle, NoVertexMovesFartherThanAllowed) {
   Mesh m = folded_sphere();
   const std::vector<Vec3> start = m.positions();
-  const UntangleStats s = untangle(m, 0.05, 2);
+  const UntangleStats s = untangle(m, 0.05, 2, crossing_pairs(m.to_soup()));
   EXPECT_GT(s.after, 0);  // too little room to come back through the sphere
   EXPECT_LE(s.after, s.before);
   for (std::size_t v = 0; v < start.size(); ++v)
@@ -52,7 +52,7 @@ TEST(Untangle, NoVertexMovesFartherThanAllowed) {
 TEST(Untangle, AMeshThatDoesNotCrossItselfIsLeftAlone) {
   Mesh m = Mesh::from_soup(refine::testing::sphere_soup({1, 2, 3}, 10, 3), "sphere");
   const std::vector<Vec3> start = m.positions();
-  const UntangleStats s = untangle(m, 5.0, 2);
+  const UntangleStats s = untangle(m, 5.0, 2, crossing_pairs(m.to_soup()));
   EXPECT_EQ(s.before, 0);
   EXPECT_EQ(s.moved_vertices, 0);
   for (std::size_t v = 0; v < start.size(); ++v) EXPECT_EQ(m.position(v), start[v]);

@@ -63,11 +63,13 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);
-    in.input_self_intersections = in.self_intersections = count_self_intersections(in.mesh);
+    std::vector<std::pair<int, int>> crossing = crossing_pairs(in.mesh.to_soup());
+    in.input_self_intersections = in.self_intersections = static_cast<int>(crossing.size());
     if (in.self_intersections && !c.strict) {
       // The vertices of crossing triangles are off the surface already; at most D away, the
       // first ED still reaches the edge from there.
-      const UntangleStats u = untangle(in.mesh, capture_distance_mm(c, volume), c.threads);
+      const UntangleStats u =
+          untangle(in.mesh, capture_distance_mm(c, volume), c.threads, std::move(crossing));
       in.self_intersections = u.after;
       in.untangled_vertices = u.moved_vertices;
       log->warn(

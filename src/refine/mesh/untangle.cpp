@@ -8,11 +8,11 @@
 
 namespace refine {
 
-UntangleStats untangle(Mesh& mesh, double max_move_mm, int threads) {
+UntangleStats untangle(Mesh& mesh, double max_move_mm, int threads,
+                       std::vector<std::pair<int, int>> pairs) {
   constexpr int kMaxSteps = 40, kStallSteps = 3;
   UntangleStats s;
   const std::vector<Vec3> start = mesh.positions();
-  std::vector<std::pair<int, int>> pairs = crossing_pairs(mesh.to_soup());
   s.before = static_cast<int>(pairs.size());
   int best = s.before, stalled = 0;
   std::vector<Vec3> best_positions = start;

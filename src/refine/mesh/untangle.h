@@ -5,6 +5,9 @@
 // toward the centroid of their one-ring (the crossing guard holding back any step that would
 // make a new crossing), as long as the count falls; no vertex ends farther than
 // `max_move_mm` from where it started.
+#include <utility>
+#include <vector>
+
 namespace refine {
 
 class Mesh;
@@ -15,6 +18,9 @@ struct UntangleStats {
   int steps = 0;
 };
 
-UntangleStats untangle(Mesh& mesh, double max_move_mm, int threads);
+// `pairs`: the mesh's crossing pairs as crossing_pairs (mesh_checks.h) gives them; the caller
+// has them already, from counting.
+UntangleStats untangle(Mesh& mesh, double max_move_mm, int threads,
+                       std::vector<std::pair<int, int>> pairs);
 
 }  // namespace refine
