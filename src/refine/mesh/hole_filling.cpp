@@ -43,10 +43,7 @@ BoundaryEdges boundary_edges(const TriangleSoup& m) {
   return out;
 }
 
-}  // namespace
-
-std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh) {
-  const BoundaryEdges b = boundary_edges(mesh);
+std::vector<std::vector<int>> loops_of(const BoundaryEdges& b) {
   std::vector<int> starts;
   for (const auto& [a, next] : b.next) starts.push_back(a);
   std::sort(starts.begin(), starts.end());  // loops in a fixed order
@@ -65,6 +62,12 @@ std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh) {
   return loops;
 }
 
+}  // namespace
+
+std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh) {
+  return loops_of(boundary_edges(mesh));
+}
+
 HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   HoleFillStats stats;
   const BoundaryEdges b = boundary_edges(mesh);
@@ -73,16 +76,18 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     double target_mm = 0;
     bool at_border = false;
   };
-  std::unordered_set<std::uint64_t> mesh_edges;
+  // The mesh's directed edges: which corners an edge joins already, and (growing with each
+  // patch made) which edges a patch may not run the same way.
+  std::unordered_set<std::uint64_t> used;
   for (const Triangle& t : mesh.triangles)
-    for (int c = 0; c < 3; ++c)
-      mesh_edges.insert(
-          directed_key(std::min(t[c], t[(c + 1) % 3]), std::max(t[c], t[(c + 1) % 3])));
+    for (int c = 0; c < 3; ++c) used.insert(directed_key(t[c], t[(c + 1) % 3]));
+  const std::unordered_set<std::uint64_t> mesh_edges = used;
   const auto joined = [&mesh_edges](int u, int v) {
-    return u >= 0 && v >= 0 && mesh_edges.count(directed_key(std::min(u, v), std::max(u, v)));
+    return u >= 0 && v >= 0 &&
+           (mesh_edges.count(directed_key(u, v)) || mesh_edges.count(directed_key(v, u)));
   };
   std::vector<Loop> loops;
-  for (const auto& boundary : boundary_loops(mesh)) {
+  for (const auto& boundary : loops_of(b)) {
     if (boundary.size() < 3) continue;
     Loop l;
     Polygon& p = l.polygon;
@@ -215,9 +220,6 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   // A patch may not use an edge of the mesh or of a patch made before it the same way round
   // (or twice itself): the edge would be on three triangles, or its triangles would disagree
   // on the orientation; and every edge of it needs a triangle on its other side.
-  std::unordered_set<std::uint64_t> used;
-  for (const Triangle& t : mesh.triangles)
-    for (int c = 0; c < 3; ++c) used.insert(directed_key(t[c], t[(c + 1) % 3]));
   auto closes = [&](const std::vector<Triangle>& ts, std::vector<std::uint64_t>& edges) {
     std::unordered_set<std::uint64_t> mine;
     for (const Triangle& t : ts)
