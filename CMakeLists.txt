@@ -89,6 +89,8 @@ add_library(refine_core
   src/refine/ops/edge_swap.cpp
   src/refine/ops/smoothing.cpp
   src/refine/ops/remesh.cpp
+  src/refine/ops/edge_collapse.cpp
+  src/refine/ops/angle_repair.cpp
   src/refine/quality/quality.cpp
   src/refine/protocol/protocol.cpp
   src/refine/protocol/step_runner.cpp

@@ -46,8 +46,12 @@ class TriangleIndex {
   bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;
   void replace(int face, const Triangle& t);
   void remove(int face);
-  // Moves a vertex; the caller replaces (or skips) every face that uses it.
-  void move_vertex(int v, const Vec3& p) { positions_[v] = p; }
+  // Moves a vertex (or adds one beyond the last); the caller replaces (or skips) every face
+  // that uses it.
+  void move_vertex(int v, const Vec3& p) {
+    if (v >= static_cast<int>(positions_.size())) positions_.resize(v + 1);
+    positions_[v] = p;
+  }
   const Vec3& position(int v) const { return positions_[v]; }
 
  private:

@@ -135,6 +135,7 @@ struct LoopState {
   bool previous_rm_quiet = false;   // the RM step before this cycle's changed (almost) nothing
   bool resolution_moving = false;   // the last RM step changed the vertex count by over 1 %
   bool last_rm_rejected = false;    // the last RM step was undone
+  int vertices_after_rm = -1;       // the vertex count the last RM step left (-1: none yet)
 };
 
 // A remeshing run has reached its resolution when two RM steps in a row, neither undone, each
@@ -153,19 +154,24 @@ constexpr double kMinAngleProgressDeg = 0.1;
 // only when it gains next to nothing, never while it still adds up to a cycle's progress.
 constexpr double kMinSmoothingGain = 1e-6;
 
-bool rm_step_quiet(const StepRow& rm) {
-  return !rm.rejected && std::abs(rm.splits - rm.collapses) <= kSettledChangeFraction * rm.vertices;
+// The vertex count's change since the last RM step left it: this RM step's splits and
+// collapses, and those of the angle repair after each ED in between (angle_repair.h), which
+// RM may undo in part.
+int vertex_change(const LoopState& s, const StepRow& rm) {
+  return s.vertices_after_rm < 0 ? rm.splits - rm.collapses : rm.vertices - s.vertices_after_rm;
 }
 
 // Keeps track of the resolution after an RM step.
 void note_rm_step(LoopState& s, const StepRow& rm) {
-  const bool quiet = rm_step_quiet(rm);
+  const bool moving =
+      !rm.rejected && std::abs(vertex_change(s, rm)) > kSettledChangeFraction * rm.vertices;
+  const bool quiet = !rm.rejected && !moving;
   s.settled_this_cycle = !s.resolution_settled && quiet && s.previous_rm_quiet;
   s.resolution_settled = s.resolution_settled || s.settled_this_cycle;
   s.previous_rm_quiet = quiet;
   s.last_rm_rejected = rm.rejected;
-  s.resolution_moving =
-      !rm.rejected && std::abs(rm.splits - rm.collapses) > kSettledChangeFraction * rm.vertices;
+  s.resolution_moving = moving;
+  s.vertices_after_rm = rm.vertices;
 }
 
 // The stop rules, each a named function that returns its reason when it holds.

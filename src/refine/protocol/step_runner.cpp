@@ -5,6 +5,7 @@
 
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/ops/angle_repair.h"
 #include "refine/ops/edge_swap.h"
 #include "refine/ops/remesh.h"
 
@@ -34,7 +35,17 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   double* stage = &seconds_.smoothing;
   switch (op) {
     case Operation::EdgeDetection: {
+      const std::vector<Vec3> start = mesh_.positions();
       const auto s = ed_.apply(mesh_);
+      if (params_.target_edge_mm > 0 && params_.target_min_angle_deg > 0) {
+        AngleRepairParams ap;
+        ap.min_angle_deg = params_.target_min_angle_deg;
+        ap.target_edge_mm = params_.target_edge_mm;
+        const auto r = repair_small_angles(mesh_, ed_, start, ap);
+        row.angle_repair_splits = r.splits;
+        row.angle_repair_collapses = r.collapses;
+        row.angle_repair_moves = r.moves;
+      }
       row.wall_candidates = s.wall_candidates;
       row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;

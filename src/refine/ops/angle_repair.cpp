@@ -1,0 +1,377 @@
+#include "refine/ops/angle_repair.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <utility>
+
+#include "refine/core/errors.h"
+#include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/mesh.h"
+#include "refine/ops/edge_collapse.h"
+#include "refine/ops/edge_detector.h"
+#include "refine/quality/quality.h"
+
+namespace refine {
+namespace {
+
+using VH = VertexHandle;
+using HH = HalfedgeHandle;
+
+// A needle's collapse may lengthen the longest edge around it by this factor (or reach RM's
+// split threshold), and turn a surviving triangle by this much (degrees). RM's own guards
+// (4/3 of the target, 30 degrees) refused most needles ED leaves in sulci, where the ring is
+// stretched and bent (ch2 from a threshold: 842 of 1300 tries); RM splits what grew too long.
+constexpr double kEdgeGrowth = 1.25;
+constexpr double kMaxTurnDeg = 45;
+
+// The corners of f with vertex `moved` at `at` (any other vertex where it is).
+std::array<Vec3, 3> corners(const Mesh& m, FaceHandle f, VH moved = VH(), const Vec3& at = {}) {
+  std::array<Vec3, 3> c;
+  int k = 0;
+  for (const VH v : m.fv_range(f)) c[k++] = v == moved ? at : m.point(v);
+  return c;
+}
+
+double min_angle(const std::array<Vec3, 3>& c) {
+  return triangle_quality(c[0], c[1], c[2]).min_angle_deg;
+}
+
+Vec3 face_normal(const std::array<Vec3, 3>& c) {
+  return cross(c[1] - c[0], c[2] - c[0]);
+}
+
+bool below(const Mesh& m, FaceHandle f, double target) {
+  return min_angle(corners(m, f)) < target;
+}
+
+int count_below(const Mesh& m, double target) {
+  int n = 0;
+  for (const FaceHandle f : m.faces()) n += below(m, f, target);
+  return n;
+}
+
+class AngleRepair {
+ public:
+  AngleRepair(Mesh& m, const ScaleSpaceEdgeDetector& d, const std::vector<Vec3>& ed_start,
+              const AngleRepairParams& p)
+      : m_(m), detector_(d), start_(ed_start), p_(p), bright_(d.bright_sides(m)) {
+    if (p.prevent_crossings) index_ = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
+  }
+
+  void run(AngleRepairStats& stats) {
+    for (int round = 0; round < p_.rounds; ++round) {
+      const int splits = split_long_edges();
+      const int collapses = collapse_needles(), moves = move_vertices();
+      stats.splits += splits;
+      stats.collapses += collapses;
+      stats.moves += moves;
+      if (splits + collapses + moves == 0) break;
+    }
+  }
+
+ private:
+  bool may_move(VH v) const {
+    return !m_.is_boundary(v) && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall;
+  }
+
+  // Where the ED put v on an edge (and the crossing guard let it go there).
+  bool on_edge(VH v) const { return on_an_edge(m_.edge_status(v)) && !m_.held_back(v); }
+
+  bool within_capture(VH v, const Vec3& at) const {
+    return norm(at - start_[v.idx()]) <= detector_.params().max_distance_mm;
+  }
+
+  // A point `step` from where the ED put v, located again at the scale of that step. Vertices
+  // not on an edge are not looked for (they were not found there either).
+  std::optional<Vec3> relocate(VH v, const Vec3& at, double step) const {
+    if (!on_edge(v)) return at;
+    const double capture = detector_.params().max_distance_mm;
+    const double fine = detector_.final_sigma_mm();
+    const double start = std::min(std::max(2 * step, fine), capture);
+    const EdgeLocation e = detector_.locate(at, capture, bright_[v.idx()], nullptr, start);
+    if (!on_an_edge(e.status) || norm(e.position - at) > std::max(step, fine)) return std::nullopt;
+    return e.position;
+  }
+
+  std::vector<FaceHandle> faces_below() const {
+    std::vector<std::pair<double, FaceHandle>> bad;
+    for (const FaceHandle f : m_.faces()) {
+      const double a = min_angle(corners(m_, f));
+      if (a < p_.min_angle_deg) bad.emplace_back(a, f);
+    }
+    std::sort(bad.begin(), bad.end(), [](const auto& x, const auto& y) {
+      return x.first < y.first || (x.first == y.first && x.second.idx() < y.second.idx());
+    });
+    std::vector<FaceHandle> faces;
+    for (const auto& b : bad) faces.push_back(b.second);
+    return faces;
+  }
+
+  // f's longest (or shortest) edge and its length.
+  std::pair<HH, double> extreme_edge(FaceHandle f, bool longest) const {
+    HH best;
+    double length = 0;
+    for (const HH h : m_.fh_range(f)) {
+      const double l = norm(m_.point(m_.to_vertex_handle(h)) - m_.point(m_.from_vertex_handle(h)));
+      if (!best.is_valid() || (longest ? l > length : l < length)) best = h, length = l;
+    }
+    return {best, length};
+  }
+
+  // The longest edge of a triangle under the target, when RM would split it too (over 4/3 of
+  // the target edge): split at its midpoint, where the detector finds the edge from there.
+  int split_long_edges() {
+    int splits = 0;
+    for (const FaceHandle f : faces_below()) {
+      if (m_.status(f).deleted() || !below(m_, f, p_.min_angle_deg)) continue;
+      const auto [longest, length] = extreme_edge(f, true);
+      if (length > 4.0 / 3.0 * p_.target_edge_mm) splits += try_split(m_.edge_handle(longest));
+    }
+    return splits;
+  }
+
+  bool try_split(EdgeHandle e) {
+    if (m_.is_boundary(e)) return false;
+    const HH h = m_.halfedge_handle(e, 0), o = m_.opposite_halfedge_handle(h);
+    const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
+    if (!may_move(a) || !may_move(b)) return false;
+    const VH c = m_.to_vertex_handle(m_.next_halfedge_handle(h));
+    const VH d = m_.to_vertex_handle(m_.next_halfedge_handle(o));
+    const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
+    const Vec3 bright = bright_[a.idx()] + bright_[b.idx()];
+    const double capture = detector_.params().max_distance_mm;
+    const EdgeLocation found =
+        detector_.locate(mid, capture, norm(bright) > 0 ? normalized(bright) : Vec3{}, nullptr);
+    if (!on_an_edge(found.status)) return false;
+    const Vec3 at = found.position;
+    // Old triangles (a, b, c) and (b, a, d); new (a, at, c), (at, b, c), (b, at, d), (at, a, d).
+    const Vec3 &pa = m_.point(a), &pb = m_.point(b), &pc = m_.point(c), &pd = m_.point(d);
+    const std::array<std::array<Vec3, 3>, 4> after{
+        {{pa, at, pc}, {at, pb, pc}, {pb, at, pd}, {at, pa, pd}}};
+    const Vec3 n_left = normalized(face_normal({pa, pb, pc})),
+               n_right = normalized(face_normal({pb, pa, pd}));
+    const double before = std::min(min_angle({pa, pb, pc}), min_angle({pb, pa, pd}));
+    double worst = 180;
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 n = face_normal(after[k]);
+      if (!(norm(n) > 0) || dot(normalized(n), k < 2 ? n_left : n_right) < 0.5) return false;
+      worst = std::min(worst, min_angle(after[k]));
+    }
+    if (!(worst > before)) return false;
+    if (index_) {
+      const int v = static_cast<int>(m_.n_vertices());
+      index_->move_vertex(v, at);
+      const std::vector<int> skip{m_.face_handle(h).idx(), m_.face_handle(o).idx()};
+      const std::vector<Triangle> ts{{a.idx(), v, c.idx()},
+                                     {v, b.idx(), c.idx()},
+                                     {b.idx(), v, d.idx()},
+                                     {v, a.idx(), d.idx()}};
+      if (index_->crosses_any(ts, skip)) return false;
+    }
+    const VH v = m_.split(e, at);
+    m_.reset_vertex_state(v);
+    m_.set_on_scan_cap(v, false);
+    m_.edge_status(v) = found.status;
+    m_.ed_position(v) = at;
+    start_.resize(m_.n_vertices(), mid);
+    bright_.resize(m_.n_vertices(), norm(bright) > 0 ? normalized(bright) : Vec3{});
+    if (index_) {
+      index_->move_vertex(v.idx(), at);
+      for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+    }
+    return true;
+  }
+
+  // The smallest angle of the triangles around from and to, before and after collapsing h
+  // into `at`.
+  std::pair<double, double> collapse_angles(HH h, const Vec3& at) const {
+    const VH from = m_.from_vertex_handle(h), to = m_.to_vertex_handle(h);
+    const auto f_left = m_.face_handle(h), f_right = m_.face_handle(m_.opposite_halfedge_handle(h));
+    double before = 180, after = 180;
+    for (const VH v : {from, to})
+      for (const FaceHandle f : m_.vf_range(v)) {
+        before = std::min(before, min_angle(corners(m_, f)));
+        if (f == f_left || f == f_right) continue;
+        std::array<Vec3, 3> c = corners(m_, f);
+        int k = 0;
+        for (const VH w : m_.fv_range(f)) {
+          if (w == from || w == to) c[k] = at;
+          ++k;
+        }
+        after = std::min(after, min_angle(c));
+      }
+    return {before, after};
+  }
+
+  bool try_collapse(HH h) {
+    const VH from = m_.from_vertex_handle(h), to = m_.to_vertex_handle(h);
+    if (!may_move(from) || !may_move(to)) return false;
+    if (!m_.is_collapse_ok(h)) {
+      h = m_.opposite_halfedge_handle(h);
+      if (!m_.is_collapse_ok(h)) return false;
+    }
+    const VH kept = m_.to_vertex_handle(h);
+    const Vec3 mid = (m_.point(from) + m_.point(to)) * 0.5;
+    const double half = 0.5 * norm(m_.point(from) - m_.point(to));
+    std::optional<Vec3> located =
+        on_edge(from) && on_edge(to) ? relocate(kept, mid, half) : std::nullopt;
+    const Vec3 at = located.value_or(mid);
+    if (!within_capture(kept, at)) return false;
+    const auto [before, after] = collapse_angles(h, at);
+    if (!(after > before)) return false;
+    double longest = 4.0 / 3.0 * p_.target_edge_mm;
+    for (const VH v : {from, to})
+      for (const VH w : m_.vv_range(v))
+        longest = std::max(longest, norm(m_.point(w) - m_.point(v)));
+    if (!collapse_keeps_geometry(m_, h, at, {kEdgeGrowth * longest, kMaxTurnDeg, 0.2}))
+      return false;
+    if (index_ && collapse_crosses(m_, h, at, *index_)) return false;
+    collapse_edge(m_, h, at, index_.get());
+    if (located) {
+      m_.ed_position(kept) = at;
+    } else {
+      m_.reset_vertex_state(kept);  // half way between two edge points, not on the edge
+    }
+    return true;
+  }
+
+  int collapse_needles() {
+    int collapses = 0;
+    for (const FaceHandle f : faces_below()) {
+      if (m_.status(f).deleted() || !below(m_, f, p_.min_angle_deg)) continue;
+      const auto [shortest, length] = extreme_edge(f, false);
+      if (length < 0.5 * p_.target_edge_mm && !m_.is_boundary(m_.edge_handle(shortest)))
+        collapses += try_collapse(shortest);
+    }
+    return collapses;
+  }
+
+  bool try_move(VH v) {
+    if (!may_move(v)) return false;
+    const Vec3 p = m_.point(v);
+    Vec3 normal{0, 0, 0};
+    double before = 180, edges = 0;
+    int n = 0;
+    for (const FaceHandle f : m_.vf_range(v)) {
+      const auto c = corners(m_, f);
+      normal = normal + face_normal(c);
+      before = std::min(before, min_angle(c));
+    }
+    for (const VH w : m_.vv_range(v)) edges += norm(m_.point(w) - p), ++n;
+    if (n < 3 || !(norm(normal) > 0)) return false;
+    normal = normalized(normal);
+    const Vec3 best = best_tangential_place(v, normal, edges / n);
+    if (!(ring_angle(v, best, normal) > before + 1e-6)) return false;
+    for (const double f : {1.0, 0.5, 0.25}) {
+      const Vec3 step = (best - p) * f;
+      const auto located = relocate(v, p + step, norm(step));
+      if (!located) continue;
+      if (!within_capture(v, *located)) continue;
+      if (!(ring_angle(v, *located, normal) > before + 1e-6)) continue;
+      if (index_ && moves_across(v, *located)) continue;
+      m_.set_point(v, *located);
+      if (on_edge(v)) m_.ed_position(v) = *located;
+      if (index_)
+        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+      return true;
+    }
+    return false;
+  }
+
+  // Compass search in v's tangent plane for the place that maximises the ring's smallest
+  // angle: eight directions, the step halved when none of them gains, from a quarter of the
+  // mean edge down to a fiftieth of it.
+  Vec3 best_tangential_place(VH v, const Vec3& normal, double mean_edge) const {
+    const Vec3 any = std::abs(normal.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    const Vec3 u = normalized(cross(normal, any)), w = cross(normal, u);
+    Vec3 at = m_.point(v);
+    double score = ring_angle(v, at, normal);
+    for (double step = 0.25 * mean_edge; step > 0.02 * mean_edge;) {
+      Vec3 next = at;
+      double next_score = score;
+      for (int k = 0; k < 8; ++k) {
+        const double a = k * M_PI / 4;
+        const Vec3 q = at + (u * std::cos(a) + w * std::sin(a)) * step;
+        const double sq = ring_angle(v, q, normal);
+        if (sq > next_score) next = q, next_score = sq;
+      }
+      if (next_score > score + 1e-9)
+        at = next, score = next_score;
+      else
+        step *= 0.5;
+    }
+    return at;
+  }
+
+  // The smallest angle of the triangles around v with v at `at`; -1 where a triangle would
+  // turn against the ring's normal more than it does now (or past 60 degrees).
+  double ring_angle(VH v, const Vec3& at, const Vec3& normal) const {
+    double angle = 180;
+    for (const FaceHandle f : m_.vf_range(v)) {
+      const auto c0 = corners(m_, f), c1 = corners(m_, f, v, at);
+      const Vec3 n0 = face_normal(c0), n1 = face_normal(c1);
+      if (!(norm(n1) > 0)) return -1;
+      const double was = norm(n0) > 0 ? dot(normalized(n0), normal) : -1;
+      if (dot(normalized(n1), normal) < std::min(0.5, was)) return -1;
+      angle = std::min(angle, min_angle(c1));
+    }
+    return angle;
+  }
+
+  bool moves_across(VH v, const Vec3& at) {
+    std::vector<int> ring;
+    std::vector<Triangle> ts;
+    for (const FaceHandle f : m_.vf_range(v)) {
+      ring.push_back(f.idx());
+      ts.push_back(m_.triangle(f));
+    }
+    const Vec3 keep = index_->position(v.idx());
+    index_->move_vertex(v.idx(), at);
+    const bool crosses = index_->crosses_any(ts, ring);
+    if (crosses) index_->move_vertex(v.idx(), keep);
+    return crosses;
+  }
+
+  int move_vertices() {
+    std::vector<VH> vertices;
+    for (const FaceHandle f : faces_below())
+      for (const VH v : m_.fv_range(f)) vertices.push_back(v);
+    std::vector<char> seen(m_.n_vertices(), 0);
+    int moves = 0;
+    for (const VH v : vertices) {
+      if (seen[v.idx()]) continue;
+      seen[v.idx()] = 1;
+      moves += try_move(v);
+    }
+    return moves;
+  }
+
+  Mesh& m_;
+  const ScaleSpaceEdgeDetector& detector_;
+  std::vector<Vec3> start_;  // where the ED started each vertex; a split's at its midpoint
+  const AngleRepairParams& p_;
+  std::vector<Vec3> bright_;
+  std::unique_ptr<TriangleIndex> index_;
+};
+
+}  // namespace
+
+AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& detector,
+                                     const std::vector<Vec3>& ed_start,
+                                     const AngleRepairParams& params) {
+  if (!(params.min_angle_deg > 0) || !(params.target_edge_mm > 0))
+    throw InvalidParameter("the angle repair needs a smallest-angle target and an edge length");
+  if (ed_start.size() != mesh.n_vertices())
+    throw std::logic_error("repair_small_angles: one start position per vertex");
+  AngleRepairStats stats;
+  stats.below_before = count_below(mesh, params.min_angle_deg);
+  if (stats.below_before > 0) AngleRepair(mesh, detector, ed_start, params).run(stats);
+  if (stats.collapses > 0) mesh.garbage_collection();
+  stats.below_after = count_below(mesh, params.min_angle_deg);
+  return stats;
+}
+
+}  // namespace refine

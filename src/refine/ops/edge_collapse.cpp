@@ -1,0 +1,89 @@
+#include "refine/ops/edge_collapse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "refine/mesh/crossing_guard.h"
+#include "refine/quality/quality.h"
+
+namespace refine {
+
+using VH = VertexHandle;
+using HH = HalfedgeHandle;
+
+bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
+                             const CollapseGuards& guards) {
+  const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
+  const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+  const double min_cos = std::cos(guards.max_normal_change_deg * M_PI / 180.0);
+  double worst_before = 1, worst_after = 1;
+  for (const VH v : {from, to}) {
+    for (const VH w : m.vv_range(v))
+      if (w != from && w != to && norm(m.point(w) - target) > guards.max_edge_mm) return false;
+    for (const auto f : m.vf_range(v)) {
+      if (f == f_left || f == f_right) continue;
+      Vec3 before[3], after[3];
+      int k = 0;
+      for (const VH c : m.fv_range(f)) {
+        before[k] = m.point(c);
+        after[k] = c == from || c == to ? target : before[k];
+        ++k;
+      }
+      const Vec3 n0 = cross(before[1] - before[0], before[2] - before[0]);
+      const Vec3 n1 = cross(after[1] - after[0], after[2] - after[0]);
+      if (!(norm(n1) > 0) || dot(normalized(n0), normalized(n1)) < min_cos) return false;
+      worst_before =
+          std::min(worst_before, triangle_quality(before[0], before[1], before[2]).q_area);
+      worst_after = std::min(worst_after, triangle_quality(after[0], after[1], after[2]).q_area);
+    }
+  }
+  for (const auto f : {f_left, f_right}) {
+    if (!f.is_valid()) continue;
+    Vec3 c[3];
+    int k = 0;
+    for (const VH v : m.fv_range(f)) c[k++] = m.point(v);
+    worst_before = std::min(worst_before, triangle_quality(c[0], c[1], c[2]).q_area);
+  }
+  return worst_after >= std::min(guards.min_q_area, worst_before);
+}
+
+bool collapse_crosses(const Mesh& m, HH h, const Vec3& target, TriangleIndex& index) {
+  const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);
+  std::vector<int> around;
+  for (const VH v : {from, to})
+    for (const auto f : m.vf_range(v)) around.push_back(f.idx());
+  const Vec3 keep_from = index.position(from.idx()), keep_to = index.position(to.idx());
+  index.move_vertex(from.idx(), target);
+  index.move_vertex(to.idx(), target);
+  const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+  std::vector<Triangle> after;
+  for (const VH v : {from, to})
+    for (const auto f : m.vf_range(v)) {
+      if (f == f_left || f == f_right) continue;
+      Triangle t = m.triangle(f);
+      for (int& c : t)
+        if (c == from.idx()) c = to.idx();
+      after.push_back(t);
+    }
+  const bool crosses = index.crosses_any(after, around);
+  index.move_vertex(from.idx(), keep_from);
+  index.move_vertex(to.idx(), keep_to);
+  return crosses;
+}
+
+VH collapse_edge(Mesh& m, HH h, const Vec3& target, TriangleIndex* index) {
+  const VH kept = m.to_vertex_handle(h);
+  const auto f_left = m.face_handle(h), f_right = m.face_handle(m.opposite_halfedge_handle(h));
+  m.set_point(kept, target);
+  m.collapse(h);
+  if (index) {
+    for (const auto f : {f_left, f_right})
+      if (f.is_valid()) index->remove(f.idx());
+    index->move_vertex(kept.idx(), target);
+    for (const auto f : m.vf_range(kept)) index->replace(f.idx(), m.triangle(f));
+  }
+  return kept;
+}
+
+}  // namespace refine

@@ -1,0 +1,32 @@
+#pragma once
+// One edge collapse with the guards RM uses, shared by RM's short-edge pass and the angle
+// repair after ED (angle_repair.h): both ends of the edge merge at a given point.
+#include "refine/mesh/mesh.h"
+
+namespace refine {
+
+class TriangleIndex;
+
+struct CollapseGuards {
+  // No edge from the merged vertex may be longer (mm): RM's split would undo the collapse.
+  double max_edge_mm = 0;
+  // No surviving triangle may turn by more than this (degrees): a fold-over.
+  double max_normal_change_deg = 30;
+  // No surviving triangle may be worse than this or than the worst one the collapse replaces.
+  double min_q_area = 0.2;
+};
+
+// Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
+// around the two vertices sound?
+bool collapse_keeps_geometry(const Mesh& m, HalfedgeHandle h, const Vec3& target,
+                             const CollapseGuards& guards);
+
+// Would the triangles around the merged vertex, at `target`, cross the rest of the mesh (a
+// nearby sheet, a fold)? The index is left as it was.
+bool collapse_crosses(const Mesh& m, HalfedgeHandle h, const Vec3& target, TriangleIndex& index);
+
+// Moves h's end to `target`, collapses h into it and, with an index, re-registers the
+// surviving triangles. Returns the kept vertex; the caller sets its state.
+VertexHandle collapse_edge(Mesh& m, HalfedgeHandle h, const Vec3& target, TriangleIndex* index);
+
+}  // namespace refine
