@@ -8,10 +8,6 @@
 #include <memory>
 #include <utility>
 
-#ifndef FRACTION
-#define FRACTION 0.45
-#endif
-
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
@@ -30,24 +26,26 @@ struct SphereOnTheEdge {
   Ellipsoid truth;
   Volume volume;
   Mesh mesh;
+  std::unique_ptr<ScaleSpaceEdgeDetector> detector;
+  double placed = 0;  // the largest distance ED left a vertex from the sphere (mm)
 };
 
 // The paper's sphere, its clean icosphere put on the edge by one ED: every vertex found.
-SphereOnTheEdge sphere_on_the_edge(const ScaleSpaceEdgeDetector*& detector_out,
-                                   std::unique_ptr<ScaleSpaceEdgeDetector>& keep) {
+SphereOnTheEdge sphere_on_the_edge() {
   const PhantomSpec spec = paper_sphere_spec();
-  SphereOnTheEdge s{spec.objects[0], render_phantom(spec), {}};
+  SphereOnTheEdge s{spec.objects[0], render_phantom(spec), {}, nullptr};
   InitialMeshSpec ms;
   ms.max_deviation_mm = 0;
   ms.tangential_jitter = 0;
   ms.flip_fraction = 0;
+  ms.subdivisions = 4;
   s.mesh = initial_mesh(s.truth, ms);
   EdgeDetectorParams p;
   p.max_distance_mm = 3;
   p.psf.automatic = false;
-  keep = std::make_unique<ScaleSpaceEdgeDetector>(s.volume, p);
-  detector_out = keep.get();
-  keep->apply(s.mesh);
+  s.detector = std::make_unique<ScaleSpaceEdgeDetector>(s.volume, p);
+  s.detector->apply(s.mesh);
+  s.placed = refine::testing::vertex_error(s.mesh, s.truth).max_abs;
   return s;
 }
 
@@ -73,6 +71,32 @@ std::vector<int> make_needles(Mesh& m, const Ellipsoid& truth, int stride, doubl
   return moved;
 }
 
+// Moves every `stride`-th vertex 90 % of the way to the middle of the opposite edge of one of
+// its triangles, onto the true surface: caps, with an angle near 180 degrees, and no short
+// edge to collapse.
+void make_caps(Mesh& m, const Ellipsoid& truth, int stride, int offset) {
+  std::vector<char> touched(m.n_vertices(), 0);
+  for (std::size_t i = offset; i < m.n_vertices(); i += stride) {
+    const VertexHandle v(static_cast<int>(i));
+    bool near = touched[i];
+    for (const VertexHandle w : m.vv_range(v)) near = near || touched[w.idx()];
+    if (near) continue;
+    touched[i] = 1;
+    for (const VertexHandle w : m.vv_range(v)) touched[w.idx()] = 1;
+    const HalfedgeHandle h = m.next_halfedge_handle(*m.voh_range(v).begin());
+    const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
+    const Vec3 p = m.point(v) + (mid - m.point(v)) * 0.9;
+    m.set_point(v, truth.centre + normalized(p - truth.centre) * truth.semi_axes.x);
+    m.ed_position(v) = m.point(v);
+  }
+}
+
+// Needles and caps far apart, under 5 % of the triangles: what one ED leaves in a good mesh.
+void spoil(SphereOnTheEdge& s) {
+  make_needles(s.mesh, s.truth, 60, 0.4);
+  make_caps(s.mesh, s.truth, 60, 30);
+}
+
 int triangles_below(const Mesh& m, double angle) {
   int n = 0;
   for (const auto& t : m.triangles())
@@ -84,14 +108,14 @@ int triangles_below(const Mesh& m, double angle) {
 }  // namespace
 
 TEST(AngleRepair, NeedlesOnASphereAreMendedOnTheEdge) {
-  const ScaleSpaceEdgeDetector* ed = nullptr;
-  std::unique_ptr<ScaleSpaceEdgeDetector> keep;
-  SphereOnTheEdge s = sphere_on_the_edge(ed, keep);
-  const double placed = refine::testing::vertex_error(s.mesh, s.truth).max_abs;
-  make_needles(s.mesh, s.truth, 9, FRACTION);
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  const double placed = s.placed;
+  spoil(s);
   const std::vector<Vec3> start = s.mesh.positions();
   const int below = triangles_below(s.mesh, 20);
   ASSERT_GT(below, 20);
+  ASSERT_LT(below, 0.05 * static_cast<double>(s.mesh.n_faces()));
   AngleRepairParams p;
   p.min_angle_deg = 20;
   p.target_edge_mm = mean_edge_length(s.mesh);
@@ -108,15 +132,41 @@ TEST(AngleRepair, NeedlesOnASphereAreMendedOnTheEdge) {
   // On the edge still: every vertex as close to the sphere as ED put the clean mesh.
   const auto err = refine::testing::vertex_error(s.mesh, s.truth);
   std::printf("max |d| %.4f mm (ED alone %.4f), mean %.4f\n", err.max_abs, placed, err.mean_abs);
-  EXPECT_LE(err.max_abs, std::max(2 * placed, 0.02));
+  EXPECT_LE(err.max_abs, placed + 0.005);
+}
+
+TEST(AngleRepair, SplitsPutTheirNewVertexOnTheEdge) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  const double placed = s.placed;
+  spoil(s);
+  const std::size_t vertices = s.mesh.n_vertices();
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  // Half the mesh's edge: every bad triangle's longest edge is one RM would split.
+  p.target_edge_mm = 0.5 * mean_edge_length(s.mesh);
+  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, s.mesh.positions(), p);
+  std::printf("%d splits, %d collapses, %d moves; under 20 deg %d -> %d\n", r.splits, r.collapses,
+              r.moves, r.below_before, r.below_after);
+  EXPECT_GT(r.splits, 10);
+  EXPECT_EQ(s.mesh.n_vertices(), vertices + r.splits - r.collapses);
+  EXPECT_LT(r.below_after, r.below_before / 4);
+  EXPECT_NO_THROW(validate_mesh(s.mesh, "repaired"));
+  EXPECT_EQ(count_self_intersections(s.mesh), 0);
+  EXPECT_LE(refine::testing::vertex_error(s.mesh, s.truth).max_abs, placed + 0.005);
+  // Every vertex placed on the edge knows where: a later ED starts at the scale of its motion.
+  for (const VertexHandle v : s.mesh.vertices()) {
+    if (!on_an_edge(s.mesh.edge_status(v))) continue;
+    EXPECT_EQ(s.mesh.ed_position(v), s.mesh.point(v)) << "vertex " << v.idx();
+  }
 }
 
 TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
-  const ScaleSpaceEdgeDetector* ed = nullptr;
-  std::unique_ptr<ScaleSpaceEdgeDetector> keep;
-  SphereOnTheEdge s = sphere_on_the_edge(ed, keep);
-  const std::vector<int> moved = make_needles(s.mesh, s.truth, 9, FRACTION);
-  // Every needle's moved vertex and its ring: on a scan cap, or on a fitted thin wall.
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  const std::vector<int> moved = make_needles(s.mesh, s.truth, 60, 0.4);
+  // Every needle's moved vertex and two rings around it: on a scan cap, or on a fitted thin
+  // wall.
   std::vector<char> fixed(s.mesh.n_vertices(), 0);
   for (std::size_t k = 0; k < moved.size(); ++k) {
     const VertexHandle v(moved[k]);
@@ -130,8 +180,11 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
     const VertexHandle v(static_cast<int>(i));
     if (i % 2) {
       s.mesh.set_on_scan_cap(v, true);
-    } else {
+    } else if (i % 4 == 0) {
       s.mesh.edge_status(v) = EdgeStatus::ThinWall;
+    } else {  // a wall fit clamped at D
+      s.mesh.edge_status(v) = EdgeStatus::CaptureLimit;
+      s.mesh.wall_thickness_mm(v) = 1.5;
     }
   }
   const Mesh before = s.mesh;
@@ -151,10 +204,9 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
 }
 
 TEST(AngleRepair, NoVertexEndsFartherThanDFromWhereTheEdStartedIt) {
-  const ScaleSpaceEdgeDetector* ed = nullptr;
-  std::unique_ptr<ScaleSpaceEdgeDetector> keep;
-  SphereOnTheEdge s = sphere_on_the_edge(ed, keep);
-  make_needles(s.mesh, s.truth, 9, FRACTION);
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  make_needles(s.mesh, s.truth, 60, 0.4);
   // Pretend the ED started every vertex D away along its radius: any further move would
   // break the bound, so the repair may only move vertices back towards their starts.
   std::vector<Vec3> start = s.mesh.positions();
@@ -178,4 +230,21 @@ TEST(AngleRepair, NoVertexEndsFartherThanDFromWhereTheEdStartedIt) {
     EXPECT_LE(norm(s.mesh.point(v) - start[k]), D * (1 + 1e-12)) << "vertex " << k;
   }
   EXPECT_GE(checked, static_cast<int>(s.mesh.n_vertices()) - r.splits);
+}
+
+TEST(AngleRepair, APoorMeshIsLeftToTheProtocol) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  make_needles(s.mesh, s.truth, 3, 0.4);
+  const Mesh before = s.mesh;
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  p.target_edge_mm = mean_edge_length(s.mesh);
+  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, s.mesh.positions(), p);
+  // Over 5 % of the triangles (and over 100) under the target: RM, ES and smoothing's work.
+  EXPECT_GT(r.below_before, 100);
+  EXPECT_GT(r.below_before, 0.05 * static_cast<double>(s.mesh.n_faces()));
+  EXPECT_EQ(r.below_after, r.below_before);
+  EXPECT_EQ(r.splits + r.collapses + r.moves, 0);
+  EXPECT_EQ(s.mesh.positions(), before.positions());
 }

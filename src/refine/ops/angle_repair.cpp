@@ -73,8 +73,11 @@ class AngleRepair {
   }
 
  private:
+  // A thin wall's fit (also one clamped at D, whose status is CaptureLimit) keeps its
+  // thickness: the detector's search alone would not find that place again.
   bool may_move(VH v) const {
-    return !m_.is_boundary(v) && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall;
+    return !m_.is_boundary(v) && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall &&
+           std::isnan(m_.wall_thickness_mm(v));
   }
 
   // Where the ED put v on an edge (and the crossing guard let it go there).
@@ -96,6 +99,7 @@ class AngleRepair {
     return e.position;
   }
 
+  // The triangles under the target, worst first.
   std::vector<FaceHandle> faces_below() const {
     std::vector<std::pair<double, FaceHandle>> bad;
     for (const FaceHandle f : m_.faces()) {
@@ -216,8 +220,9 @@ class AngleRepair {
     const VH kept = m_.to_vertex_handle(h);
     const Vec3 mid = (m_.point(from) + m_.point(to)) * 0.5;
     const double half = 0.5 * norm(m_.point(from) - m_.point(to));
-    std::optional<Vec3> located =
-        on_edge(from) && on_edge(to) ? relocate(kept, mid, half) : std::nullopt;
+    const bool both_on_edge = on_edge(from) && on_edge(to);
+    const std::optional<Vec3> located = both_on_edge ? relocate(kept, mid, half) : std::nullopt;
+
     const Vec3 at = located.value_or(mid);
     if (!within_capture(kept, at)) return false;
     const auto [before, after] = collapse_angles(h, at);
@@ -368,7 +373,10 @@ AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& d
     throw std::logic_error("repair_small_angles: one start position per vertex");
   AngleRepairStats stats;
   stats.below_before = count_below(mesh, params.min_angle_deg);
-  if (stats.below_before > 0) AngleRepair(mesh, detector, ed_start, params).run(stats);
+  const double poor = std::max(params.max_fraction_below * static_cast<double>(mesh.n_faces()),
+                               static_cast<double>(params.min_triangles_below));
+  if (stats.below_before > 0 && stats.below_before <= poor)
+    AngleRepair(mesh, detector, ed_start, params).run(stats);
   if (stats.collapses > 0) mesh.garbage_collection();
   stats.below_after = count_below(mesh, params.min_angle_deg);
   return stats;

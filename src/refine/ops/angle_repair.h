@@ -10,14 +10,19 @@
 //    target), at the edge the detector finds from its midpoint (searched from D);
 //  * collapses: a needle's short edge (under half the target) at the edge found from its
 //    midpoint (or the midpoint, where either end is off the edge), with RM's guards widened
-//    (see angle_repair.cpp) and only when the ring's smallest angle rises;
+//    (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
+//    around or RM's split threshold) and only when the ring's smallest angle rises;
 //  * moves: each vertex of a triangle still under the target goes where a compass search in
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
 //    quarter), located again from there at the scale of that move.
-// A vertex the ED put on an edge must be found on an edge again (one held back by the
-// crossing guard, or left off the edge, moves as it is). No change folds a triangle (60
-// degrees from the ring's normal, or further than it was), makes triangles cross, or leaves a
-// vertex farther than D from where the ED started it (a split's from its edge's midpoint).
+// A vertex the ED put on an edge and a move or split takes must be found on an edge again
+// (one held back by the crossing guard, or left off the edge, moves as it is); a collapse
+// whose midpoint has no edge near it leaves the merged vertex there, off the edge by the
+// sagitta of an edge under half the target, its state reset as after RM's collapses. A move turns
+// no triangle past 60 degrees from the ring's normal (or further than it was), a split none past 60
+// degrees from the triangle it replaces; no change makes triangles cross the rest of the mesh or
+// leaves a vertex farther than D from where the ED started it (a split's from its edge's midpoint).
+// The caller undoes the whole repair if the mesh crosses itself more after it (as RM's step).
 // Vertices on the open boundary, on a scan cap or on a fitted thin wall stay. ES, which
 // follows, swaps what is left (its angle rule).
 #include <vector>
@@ -33,6 +38,13 @@ struct AngleRepairParams {
   double min_angle_deg = 0;   // triangles under this are mended (> 0)
   double target_edge_mm = 0;  // the remeshing's target edge length (> 0)
   int rounds = 3;             // of splits, collapses and moves
+  // A mesh with more triangles under the target than this fraction of all (and than
+  // min_triangles_below) is left as it is: a poor mesh is what RM, ES and smoothing are for,
+  // and mending it here costs as much as a remesh (a 256^3 phantom's first ED: 40k of 100k
+  // triangles under 30 degrees, 14 s serial). The few that ED spoils in a good mesh are
+  // mended (ch2 from its threshold: 2 % under 20 degrees after ED).
+  double max_fraction_below = 0.05;
+  int min_triangles_below = 100;
   bool prevent_crossings = true;
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "refine/core/log.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/angle_repair.h"
@@ -37,15 +38,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
     case Operation::EdgeDetection: {
       const std::vector<Vec3> start = mesh_.positions();
       const auto s = ed_.apply(mesh_);
-      if (params_.target_edge_mm > 0 && params_.target_min_angle_deg > 0) {
-        AngleRepairParams ap;
-        ap.min_angle_deg = params_.target_min_angle_deg;
-        ap.target_edge_mm = params_.target_edge_mm;
-        const auto r = repair_small_angles(mesh_, ed_, start, ap);
-        row.angle_repair_splits = r.splits;
-        row.angle_repair_collapses = r.collapses;
-        row.angle_repair_moves = r.moves;
-      }
+      if (params_.target_edge_mm > 0 && params_.target_min_angle_deg > 0) repair_angles(start, row);
       row.wall_candidates = s.wall_candidates;
       row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;
@@ -102,6 +95,34 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   row.seconds = watch.seconds();
   *stage += row.seconds;
   return record(row);
+}
+
+// The angle repair after ED (angle_repair.h). Its crossing checks are local, like RM's
+// collapse guards; a repair after which the mesh crosses itself more is undone as a whole.
+void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) {
+  const Stopwatch watch;
+  AngleRepairParams ap;
+  ap.min_angle_deg = params_.target_min_angle_deg;
+  ap.target_edge_mm = params_.target_edge_mm;
+  ap.prevent_crossings = ed_.params().prevent_crossings;
+  const int crossings_before = ap.prevent_crossings ? count_self_intersections(mesh_) : 0;
+  Mesh before = mesh_;
+  const AngleRepairStats r = repair_small_angles(mesh_, ed_, ed_start, ap);
+  const bool undone = ap.prevent_crossings && r.splits + r.collapses + r.moves > 0 &&
+                      count_self_intersections(mesh_) > crossings_before;
+  if (undone) {
+    mesh_ = std::move(before);
+  } else {
+    row.angle_repair_splits = r.splits;
+    row.angle_repair_collapses = r.collapses;
+    row.angle_repair_moves = r.moves;
+  }
+  logger()->debug(
+      "angle repair after ED: {} triangles under {} deg -> {} ({} splits, {} collapses, {} "
+      "moves{}, {:.2f} s)",
+      r.below_before, ap.min_angle_deg, undone ? r.below_before : r.below_after, r.splits,
+      r.collapses, r.moves, undone ? ", undone: the mesh crossed itself more" : "",
+      watch.seconds());
 }
 
 StepRow StepRunner::record(StepRow row) {

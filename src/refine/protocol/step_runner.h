@@ -34,6 +34,9 @@ class StepRunner {
   const StageSeconds& seconds() const { return seconds_; }
 
  private:
+  // With remeshing and a smallest-angle target, after ED: the angle repair (angle_repair.h),
+  // counted in the ED's row.
+  void repair_angles(const std::vector<Vec3>& ed_start, StepRow& row);
   // How far each move from `from` to `to` takes a vertex off the edge surface (see .cpp).
   std::vector<double> off_surface(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
                                   Operation op) const;
