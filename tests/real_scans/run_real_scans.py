@@ -38,6 +38,11 @@ CASES = {
                               "closed": True}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
                         {"q": 0.8, "genus_kept": True, "closed": True}),
+    # Both targets of the remeshing protocol on real CT: reached since the angle repair after ED.
+    "skull_threshold_remesh": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.9",
+                                               "--min-angle", "20"],
+                               {"q": 0.9, "min_angle": 20.0, "genus_kept": True,
+                                "closed": True}),
     "skull_mc": ("skull", "skull_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_mc_sinc": ("skull", "skull_mc_sinc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_discrete_mc": ("skull", "skull_discrete_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
