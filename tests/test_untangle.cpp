@@ -1,8 +1,11 @@
 // Untangling an input that crosses itself (untangle.h).
 #include <gtest/gtest.h>
 
+#include "refine/mesh/crossing_excision.h"
+#include "refine/mesh/hole_filling.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 #include "refine/mesh/untangle.h"
 #include "test_support.h"
 
@@ -56,4 +59,25 @@ TEST(Untangle, AMeshThatDoesNotCrossItselfIsLeftAlone) {
   EXPECT_EQ(s.before, 0);
   EXPECT_EQ(s.moved_vertices, 0);
   for (std::size_t v = 0; v < start.size(); ++v) EXPECT_EQ(m.position(v), start[v]);
+}
+
+TEST(Untangle, CrossingsLeftAreCutOutAndTheHolesFilledAgain) {
+  // One vertex of a closed sphere pushed through the far side: its fan crosses the triangles
+  // there, and no ring-centroid step short of D undoes that.
+  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
+  soup.positions[0] = soup.positions[0] * -1.3;
+  const int before = static_cast<int>(crossing_pairs(soup).size());
+  ASSERT_GT(before, 0);
+  std::vector<char> on_cap(soup.positions.size(), 0);
+  const ExcisionStats x = excise_crossings(soup, on_cap, {});
+  EXPECT_TRUE(x.applied);
+  EXPECT_EQ(x.before, before);
+  EXPECT_EQ(x.after, 0);
+  EXPECT_EQ(crossing_pairs(soup).size(), 0u);
+  EXPECT_GT(x.removed_triangles, 0);
+  EXPECT_NO_THROW(validate_mesh(soup, "excised"));
+  EXPECT_TRUE(boundary_loops(soup).empty());  // closed again
+  EXPECT_EQ(on_cap.size(), soup.positions.size());
+  const Mesh m = Mesh::from_soup(soup, "excised");
+  EXPECT_EQ(summarize_topology(m).genus, 0);
 }

@@ -2,6 +2,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/mesh/crossing_excision.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/untangle.h"
@@ -25,6 +26,29 @@ void log_topology_control(const std::string& name, const ScanMeshStats& stats) {
       "opening {} voxels; {:.1f} s): {}",
       name, t.filled.cavities, t.filled.voxels, t.closed_voxels, t.opened_voxels,
       stats.topology_seconds, describe(t.after));
+}
+
+// What untangling left: cut out and filled again (crossing_excision.h).
+void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
+  TriangleSoup soup = in.mesh.to_soup();
+  std::vector<char> on_cap(in.mesh.n_vertices(), 0);
+  for (const VertexHandle v : in.mesh.vertices()) on_cap[v.idx()] = in.mesh.on_scan_cap(v);
+  const ExcisionStats x = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(c, volume)});
+  if (!x.applied) {
+    logger()->info(
+        "{}: cutting out the {} crossing pairs left and filling the holes again did "
+        "not help; the mesh stays as untangled",
+        c.mesh_path, x.before);
+    return;
+  }
+  in.mesh = Mesh::from_soup(soup, c.mesh_path);
+  for (const VertexHandle v : in.mesh.vertices()) in.mesh.set_on_scan_cap(v, on_cap[v.idx()]);
+  in.self_intersections = x.after;
+  in.excised_triangles = x.removed_triangles;
+  logger()->warn(
+      "{}: {} crossing pairs left after untangling; {} after cutting out {} triangles "
+      "around them and filling the holes with {}",
+      c.mesh_path, x.before, x.after, x.removed_triangles, x.added_triangles);
 }
 
 }  // namespace
@@ -64,18 +88,20 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);
     std::vector<std::pair<int, int>> crossing = crossing_pairs(in.mesh.to_soup());
-    in.input_self_intersections = in.self_intersections = static_cast<int>(crossing.size());
+    in.input_self_intersections = in.self_intersections = in.after_untangling =
+        static_cast<int>(crossing.size());
     if (in.self_intersections && !c.strict) {
       // The vertices of crossing triangles are off the surface already; at most D away, the
       // first ED still reaches the edge from there.
       const UntangleStats u =
           untangle(in.mesh, capture_distance_mm(c, volume), c.threads, std::move(crossing));
-      in.self_intersections = u.after;
+      in.self_intersections = in.after_untangling = u.after;
       in.untangled_vertices = u.moved_vertices;
       log->warn(
           "{}: {} pairs of triangles cross; {} after untangling ({} vertices moved, by at "
           "most D)",
           c.mesh_path, u.before, u.after, u.moved_vertices);
+      if (u.after > 0 && !c.keep_holes) excise(in, c, volume);
     }
     if (in.self_intersections)
       log->warn("{}: {} pairs of triangles cross; every step is guarded not to add to them",

@@ -21,6 +21,8 @@ struct InputMesh {
   int input_self_intersections = 0;   // crossing triangle pairs of MESH (after the repair)
   int self_intersections = 0;         // of the mesh as it starts (after untangling)
   int untangled_vertices = 0;         // vertices untangling moved
+  int after_untangling = 0;           // crossing pairs untangling left
+  int excised_triangles = 0;          // cut out around those, the holes filled again
   int beyond_capture = 0;             // vertices more than D outside the grid: they stay in place
   std::optional<ScanMeshStats> scan;  // how it was built from the scan (--init-*)
 };

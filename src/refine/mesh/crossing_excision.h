@@ -1,0 +1,27 @@
+#pragma once
+// The crossings untangling cannot remove (sheets the repair split apart at a non-manifold
+// edge, a tenth of an edge apart; folds no vertex move undoes): the triangles of each crossing
+// pair and those sharing a vertex with them are cut out and the holes filled again (hole_filling.h,
+// whose patches never cross the mesh), as mesh-repair tools do (MeshFix, CGAL's PMP). The result is
+// kept only if it crosses itself less and no hole is left open; else the mesh is as it was.
+#include <vector>
+
+#include "refine/mesh/hole_filling.h"
+#include "refine/mesh/triangle_soup.h"
+
+namespace refine {
+
+struct ExcisionStats {
+  int before = 0, after = 0;  // crossing triangle pairs
+  int removed_triangles = 0, added_triangles = 0;
+  bool applied = false;
+};
+
+// `mesh`: a consistently oriented 2-manifold; `on_cap`: per vertex, whether it is on a scan
+// cap, updated with the mesh (new cap vertices included). The repair (mesh_repair.h) splits a
+// vertex the cut leaves joining two fans and fills the holes; vertices keep their places, and
+// those no triangle uses any more are dropped.
+ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
+                               const HoleFillParams& fill);
+
+}  // namespace refine
