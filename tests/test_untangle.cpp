@@ -81,3 +81,25 @@ TEST(Untangle, CrossingsLeftAreCutOutAndTheHolesFilledAgain) {
   const Mesh m = Mesh::from_soup(soup, "excised");
   EXPECT_EQ(summarize_topology(m).genus, 0);
 }
+
+TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
+  // A small ball half through a large sphere: the crossing triangles and their neighbours are
+  // all of the ball, so the cut would remove a component. The mesh stays as it was.
+  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
+  const TriangleSoup ball = refine::testing::sphere_soup({10, 0, 0}, 2, 0);
+  const int offset = static_cast<int>(soup.positions.size());
+  soup.positions.insert(soup.positions.end(), ball.positions.begin(), ball.positions.end());
+  for (Triangle t : ball.triangles) {
+    for (int& c : t) c += offset;
+    soup.triangles.push_back(t);
+  }
+  const TriangleSoup before = soup;
+  ASSERT_GT(crossing_pairs(soup).size(), 0u);
+  std::vector<char> on_cap(soup.positions.size(), 0);
+  const ExcisionStats x = excise_crossings(soup, on_cap, {});
+  EXPECT_FALSE(x.applied);
+  EXPECT_EQ(x.after, x.before);
+  EXPECT_EQ(soup.positions, before.positions);
+  EXPECT_EQ(soup.triangles, before.triangles);
+  EXPECT_EQ(on_cap.size(), before.positions.size());
+}

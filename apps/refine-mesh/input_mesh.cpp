@@ -36,8 +36,9 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
   const ExcisionStats x = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(c, volume)});
   if (!x.applied) {
     logger()->info(
-        "{}: cutting out the {} crossing pairs left and filling the holes again did "
-        "not help; the mesh stays as untangled",
+        "{}: cutting out the {} crossing pairs left and filling the holes again would not "
+        "cross less, or would change the topology or leave a new hole; the mesh stays as "
+        "untangled",
         c.mesh_path, x.before);
     return;
   }
@@ -45,10 +46,14 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
   for (const VertexHandle v : in.mesh.vertices()) in.mesh.set_on_scan_cap(v, on_cap[v.idx()]);
   in.self_intersections = x.after;
   in.excised_triangles = x.removed_triangles;
+  in.repair.holes.left_open = x.open_loops;
+  in.beyond_capture =
+      check_mesh_inside_volume(soup.positions, volume, capture_distance_mm(c, volume), c.mesh_path);
   logger()->warn(
-      "{}: {} crossing pairs left after untangling; {} after cutting out {} triangles "
-      "around them and filling the holes with {}",
-      c.mesh_path, x.before, x.after, x.removed_triangles, x.added_triangles);
+      "{}: {} crossing pairs left after untangling; {} after cutting out {} triangles around "
+      "them and filling the holes with {} ({} holes open, {} of them grown by the cut)",
+      c.mesh_path, x.before, x.after, x.removed_triangles, x.added_triangles, x.open_loops,
+      x.holes_grown);
 }
 
 }  // namespace

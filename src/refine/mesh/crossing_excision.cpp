@@ -3,13 +3,17 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <set>
 #include <stdexcept>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
+#include "refine/mesh/topology.h"
 
 namespace refine {
 namespace {
+
+constexpr int kMaxRings = 3;
 
 // The triangles of the crossing pairs and `rings` rings of triangles around them: a hole wide
 // enough for a patch to pass the other sheet.
@@ -28,22 +32,54 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   return cut;
 }
 
-}  // namespace
+using Point = std::array<double, 3>;
 
-ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
-                               const HoleFillParams& fill) {
-  if (on_cap.size() != mesh.positions.size())
-    throw std::logic_error("excise_crossings: one cap flag per vertex");
-  ExcisionStats s;
-  const std::vector<std::pair<int, int>> pairs = crossing_pairs(mesh);
-  s.before = s.after = static_cast<int>(pairs.size());
-  if (pairs.empty()) return s;
-  const std::vector<char> cut = excised(mesh, pairs, 1);
+Point point(const Vec3& p) {
+  return {p.x, p.y, p.z};
+}
+
+// The places of the boundary edges' ends.
+std::set<Point> boundary_points(const TriangleSoup& m) {
+  std::map<std::pair<int, int>, int> count;
+  for (const Triangle& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      ++count[{std::min(a, b), std::max(a, b)}];
+    }
+  std::set<Point> at;
+  for (const auto& [e, n] : count)
+    if (n == 1) at.insert(point(m.positions[e.first])), at.insert(point(m.positions[e.second]));
+  return at;
+}
+
+std::set<Point> cap_positions(const TriangleSoup& m, const std::vector<char>& on_cap) {
+  std::set<Point> at;
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    if (on_cap[v]) at.insert(point(m.positions[v]));
+  return at;
+}
+
+// One try at cutting out `rings` rings around the crossing pairs; on success the mesh and
+// flags are the result and `s` says what changed.
+bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const HoleFillParams& fill,
+                  const std::vector<std::pair<int, int>>& pairs, int rings, ExcisionStats& s) {
+  const std::vector<char> cut = excised(mesh, pairs, rings);
   TriangleSoup trial{mesh.positions, {}};
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     if (!cut[t]) trial.triangles.push_back(mesh.triangles[t]);
   s.removed_triangles = static_cast<int>(mesh.triangles.size() - trial.triangles.size());
-  if (trial.triangles.empty()) return s;
+  if (trial.triangles.empty()) return false;
+  // The cut's rim: where the kept triangles meet the cut ones.
+  std::set<Point> rim;
+  {
+    std::vector<char> kept_corner(mesh.positions.size(), 0);
+    for (const Triangle& t : trial.triangles)
+      for (const int c : t) kept_corner[c] = 1;
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+      if (cut[t])
+        for (const int c : mesh.triangles[t])
+          if (kept_corner[c]) rim.insert(point(mesh.positions[c]));
+  }
   // The repair splits a vertex the cut left joining two fans, and fills the holes.
   RepairParams rp;
   rp.min_component_triangles = 0;
@@ -53,25 +89,73 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   try {
     repaired = repair_mesh(trial, rp, "excision");
   } catch (const std::exception&) {
-    return s;
+    return false;
   }
+  // Nothing but the cut may change: no weld, flip or dropped piece elsewhere (a bowtie the cut
+  // left is split, which is what the repair is for here), the same components and genus (a
+  // small component inside the cut would go, a band cut around a tube would split it), and no
+  // new hole of the cut's rim left open (a rim vertex split apart at a bowtie moves a tenth of
+  // an edge and is not found there).
+  if (repaired.merged_vertices || repaired.collapsed_degenerate || repaired.dropped_repeated ||
+      repaired.dropped_duplicates || repaired.flipped_triangles || repaired.reversed_components ||
+      repaired.dropped_components)
+    return false;
+  const TopologySummary topology_before = summarize_topology(mesh),
+                        topology_after = summarize_topology(trial);
+  // A loop with rim vertices newly on it is the cut's own hole left open, unless it also runs
+  // along a hole that was open before: an old hole the patches could not close then, grown by
+  // the cut (ch2's decimated surface: its crossings lie next to such a hole).
+  const std::set<Point> open_before = boundary_points(mesh);
+  for (const std::vector<int>& loop : boundary_loops(trial)) {
+    bool rim_opened = false, old_hole = false;
+    for (const int v : loop) {
+      const Point p = point(trial.positions[v]);
+      old_hole = old_hole || open_before.count(p) > 0;
+      rim_opened = rim_opened || (rim.count(p) && !open_before.count(p));
+    }
+    if (rim_opened && !old_hole) return false;
+    s.holes_grown += rim_opened;
+  }
+  // Each old hole the fill closed on the way (a disk) adds one to the Euler characteristic.
+  const int loops_before = static_cast<int>(boundary_loops(mesh).size());
+  const int loops_after = static_cast<int>(boundary_loops(trial).size());
+  if (loops_after > loops_before) return false;
+  if (topology_after.components != topology_before.components ||
+      topology_after.genus != topology_before.genus ||
+      topology_after.euler_characteristic - topology_before.euler_characteristic !=
+          loops_before - loops_after)
+    return false;
   const int after = static_cast<int>(crossing_pairs(trial).size());
-  const int open_before = static_cast<int>(boundary_loops(mesh).size());
-  const int open_after = static_cast<int>(boundary_loops(trial).size());
-  if (open_after > open_before || after >= s.before) return s;
-  // Vertices keep their places through the repair: the caps' flags follow them there.
-  std::map<std::array<double, 3>, char> cap_at;
-  for (std::size_t v = 0; v < mesh.positions.size(); ++v)
-    if (on_cap[v]) cap_at[{mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z}] = 1;
+  if (after >= s.before) return false;
+  // Vertices keep their places through the repair (the checks above): the caps' flags follow.
+  const std::set<Point> caps = cap_positions(mesh, on_cap);
   std::vector<char> cap(trial.positions.size(), 0);
   for (std::size_t v = 0; v < trial.positions.size(); ++v)
-    cap[v] = cap_at.count({trial.positions[v].x, trial.positions[v].y, trial.positions[v].z}) > 0;
+    cap[v] = caps.count(point(trial.positions[v])) > 0;
   for (const int v : repaired.holes.cap_vertices) cap[v] = 1;
+  s.open_loops = loops_after;
   s.after = after;
   s.added_triangles = repaired.holes.added_triangles;
   s.applied = true;
   mesh = std::move(trial);
   on_cap = std::move(cap);
+  return true;
+}
+
+}  // namespace
+
+ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
+                               const HoleFillParams& fill) {
+  if (on_cap.size() != mesh.positions.size())
+    throw std::logic_error("excise_crossings: one cap flag per vertex");
+  ExcisionStats s;
+  const std::vector<std::pair<int, int>> pairs = crossing_pairs(mesh);
+  s.before = s.after = static_cast<int>(pairs.size());
+  // A wider cut where a narrow one would split a strip off or leave the patches no room.
+  for (int rings = 1; rings <= kMaxRings && !pairs.empty(); ++rings) {
+    ExcisionStats trial = s;
+    if (excise_rings(mesh, on_cap, fill, pairs, rings, trial)) return trial;
+  }
   return s;
 }
 

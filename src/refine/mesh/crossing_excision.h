@@ -3,7 +3,10 @@
 // edge, a tenth of an edge apart; folds no vertex move undoes): the triangles of each crossing
 // pair and those sharing a vertex with them are cut out and the holes filled again (hole_filling.h,
 // whose patches never cross the mesh), as mesh-repair tools do (MeshFix, CGAL's PMP). The result is
-// kept only if it crosses itself less and no hole is left open; else the mesh is as it was.
+// kept only if it crosses itself less, every hole of the cut is closed (or grows a hole that
+// was open before and stays so), no more loops are open, the components and genus are the same, the
+// Euler characteristic rose by the old holes closed on the way, and the repair changed nothing else
+// (no weld, flip or dropped piece); else the mesh is as it was.
 #include <vector>
 
 #include "refine/mesh/hole_filling.h"
@@ -14,6 +17,8 @@ namespace refine {
 struct ExcisionStats {
   int before = 0, after = 0;  // crossing triangle pairs
   int removed_triangles = 0, added_triangles = 0;
+  int open_loops = 0;   // boundary loops of the result (when applied)
+  int holes_grown = 0;  // holes open before that the cut made larger (left open still)
   bool applied = false;
 };
 
