@@ -52,6 +52,17 @@ std::set<Point> boundary_points(const TriangleSoup& m) {
   return at;
 }
 
+// A cut over the whole of a component would lose it, and the component count could still
+// agree if another cut split a strip off: each component must keep something.
+bool every_component_keeps_a_triangle(const TriangleSoup& m, const std::vector<char>& cut) {
+  int count = 0;
+  const std::vector<int> component = vertex_components(m, &count);
+  std::vector<char> keeps(count, 0);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    if (!cut[t]) keeps[component[m.triangles[t][0]]] = 1;
+  return std::all_of(keeps.begin(), keeps.end(), [](char k) { return k != 0; });
+}
+
 std::set<Point> cap_positions(const TriangleSoup& m, const std::vector<char>& on_cap) {
   std::set<Point> at;
   for (std::size_t v = 0; v < m.positions.size(); ++v)
@@ -68,7 +79,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const HoleFillP
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     if (!cut[t]) trial.triangles.push_back(mesh.triangles[t]);
   s.removed_triangles = static_cast<int>(mesh.triangles.size() - trial.triangles.size());
-  if (trial.triangles.empty()) return false;
+  if (trial.triangles.empty() || !every_component_keeps_a_triangle(mesh, cut)) return false;
   // The cut's rim: where the kept triangles meet the cut ones.
   std::set<Point> rim;
   {
@@ -127,7 +138,9 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const HoleFillP
     return false;
   const int after = static_cast<int>(crossing_pairs(trial).size());
   if (after >= s.before) return false;
-  // Vertices keep their places through the repair (the checks above): the caps' flags follow.
+  // Vertices keep their places through the repair (the checks above), except a bowtie's,
+  // which split_fans moves a tenth of the way into each fan: a cap vertex there loses its
+  // flag (ED then searches it; the crossing guard still holds it).
   const std::set<Point> caps = cap_positions(mesh, on_cap);
   std::vector<char> cap(trial.positions.size(), 0);
   for (std::size_t v = 0; v < trial.positions.size(); ++v)
