@@ -222,7 +222,6 @@ class AngleRepair {
     const double half = 0.5 * norm(m_.point(from) - m_.point(to));
     const bool both_on_edge = on_edge(from) && on_edge(to);
     const std::optional<Vec3> located = both_on_edge ? relocate(kept, mid, half) : std::nullopt;
-
     const Vec3 at = located.value_or(mid);
     if (!within_capture(kept, at)) return false;
     const auto [before, after] = collapse_angles(h, at);

@@ -63,11 +63,9 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       rp.max_deviation_mm = params_.max_deviation_mm;
       // The collapse guards are local; a collapse can still make a triangle cut a nearby
       // sheet (a thin wall, a close neighbour). Such a step is undone as a whole.
-      const int crossings_before = count_self_intersections(mesh_);
       Mesh before = mesh_;
       const auto s = remesh_resolution(mesh_, rp);
-      if (count_self_intersections(mesh_) > crossings_before) {
-        mesh_ = std::move(before);
+      if (undo_if_crossing_more(before)) {
         row.rejected = true;
       } else {
         row.splits = s.splits;
@@ -98,21 +96,19 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
 }
 
 // The angle repair after ED (angle_repair.h). Its crossing checks are local, like RM's
-// collapse guards; a repair after which the mesh crosses itself more is undone as a whole.
+// collapse guards, so it is undone as a whole like an RM step.
 void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) {
   const Stopwatch watch;
   AngleRepairParams ap;
   ap.min_angle_deg = params_.target_min_angle_deg;
   ap.target_edge_mm = params_.target_edge_mm;
   ap.prevent_crossings = ed_.params().prevent_crossings;
-  const int crossings_before = ap.prevent_crossings ? count_self_intersections(mesh_) : 0;
   Mesh before = mesh_;
   const AngleRepairStats r = repair_small_angles(mesh_, ed_, ed_start, ap);
-  const bool undone = ap.prevent_crossings && r.splits + r.collapses + r.moves > 0 &&
-                      count_self_intersections(mesh_) > crossings_before;
-  if (undone) {
-    mesh_ = std::move(before);
-  } else {
+  // Most EDs leave nothing to mend: then no crossings are counted.
+  const bool undone =
+      ap.prevent_crossings && r.splits + r.collapses + r.moves > 0 && undo_if_crossing_more(before);
+  if (!undone) {
     row.angle_repair_splits = r.splits;
     row.angle_repair_collapses = r.collapses;
     row.angle_repair_moves = r.moves;
@@ -123,6 +119,12 @@ void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) 
       r.below_before, ap.min_angle_deg, undone ? r.below_before : r.below_after, r.splits,
       r.collapses, r.moves, undone ? ", undone: the mesh crossed itself more" : "",
       watch.seconds());
+}
+
+bool StepRunner::undo_if_crossing_more(Mesh& before) {
+  if (count_self_intersections(mesh_) <= count_self_intersections(before)) return false;
+  mesh_ = std::move(before);
+  return true;
 }
 
 StepRow StepRunner::record(StepRow row) {

@@ -37,6 +37,9 @@ class StepRunner {
   // With remeshing and a smallest-angle target, after ED: the angle repair (angle_repair.h),
   // counted in the ED's row.
   void repair_angles(const std::vector<Vec3>& ed_start, StepRow& row);
+  // Local crossing checks (RM's collapse guards, the angle repair's) cannot see every pair: if
+  // the mesh now crosses itself more than `before` did, it becomes `before` again (true).
+  bool undo_if_crossing_more(Mesh& before);
   // How far each move from `from` to `to` takes a vertex off the edge surface (see .cpp).
   std::vector<double> off_surface(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
                                   Operation op) const;
