@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -38,20 +37,6 @@ Point point(const Vec3& p) {
   return {p.x, p.y, p.z};
 }
 
-// The places of the boundary edges' ends.
-std::set<Point> boundary_points(const TriangleSoup& m) {
-  std::map<std::pair<int, int>, int> count;
-  for (const Triangle& t : m.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int a = t[k], b = t[(k + 1) % 3];
-      ++count[{std::min(a, b), std::max(a, b)}];
-    }
-  std::set<Point> at;
-  for (const auto& [e, n] : count)
-    if (n == 1) at.insert(point(m.positions[e.first])), at.insert(point(m.positions[e.second]));
-  return at;
-}
-
 // A cut over the whole of a component would lose it, and the component count could still
 // agree if another cut split a strip off: each component must keep something.
 bool every_component_keeps_a_triangle(const TriangleSoup& m, const std::vector<char>& cut) {
@@ -63,17 +48,31 @@ bool every_component_keeps_a_triangle(const TriangleSoup& m, const std::vector<c
   return std::all_of(keeps.begin(), keeps.end(), [](char k) { return k != 0; });
 }
 
-std::set<Point> cap_positions(const TriangleSoup& m, const std::vector<char>& on_cap) {
-  std::set<Point> at;
+// What each try is checked against: the mesh as untangled, summarised once.
+struct Original {
+  TopologySummary topology;
+  int loops = 0;
+  std::set<Point> open;  // the places of its boundary vertices
+  std::set<Point> caps;  // of its scan-cap vertices
+};
+
+Original summarise(const TriangleSoup& m, const std::vector<char>& on_cap) {
+  Original o;
+  o.topology = summarize_topology(m);
+  const std::vector<std::vector<int>> loops = boundary_loops(m);
+  o.loops = static_cast<int>(loops.size());
+  for (const auto& loop : loops)
+    for (const int v : loop) o.open.insert(point(m.positions[v]));
   for (std::size_t v = 0; v < m.positions.size(); ++v)
-    if (on_cap[v]) at.insert(point(m.positions[v]));
-  return at;
+    if (on_cap[v]) o.caps.insert(point(m.positions[v]));
+  return o;
 }
 
 // One try at cutting out `rings` rings around the crossing pairs; on success the mesh and
 // flags are the result and `s` says what changed.
-bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const HoleFillParams& fill,
-                  const std::vector<std::pair<int, int>>& pairs, int rings, ExcisionStats& s) {
+bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original& original,
+                  const HoleFillParams& fill, const std::vector<std::pair<int, int>>& pairs,
+                  int rings, ExcisionStats& s) {
   const std::vector<char> cut = excised(mesh, pairs, rings);
   TriangleSoup trial{mesh.positions, {}};
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -111,40 +110,37 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const HoleFillP
       repaired.dropped_duplicates || repaired.flipped_triangles || repaired.reversed_components ||
       repaired.dropped_components)
     return false;
-  const TopologySummary topology_before = summarize_topology(mesh),
-                        topology_after = summarize_topology(trial);
+  const TopologySummary topology = summarize_topology(trial);
+  const std::vector<std::vector<int>> loops = boundary_loops(trial);
   // A loop with rim vertices newly on it is the cut's own hole left open, unless it also runs
   // along a hole that was open before: an old hole the patches could not close then, grown by
   // the cut (ch2's decimated surface: its crossings lie next to such a hole).
-  const std::set<Point> open_before = boundary_points(mesh);
-  for (const std::vector<int>& loop : boundary_loops(trial)) {
+  for (const std::vector<int>& loop : loops) {
     bool rim_opened = false, old_hole = false;
     for (const int v : loop) {
       const Point p = point(trial.positions[v]);
-      old_hole = old_hole || open_before.count(p) > 0;
-      rim_opened = rim_opened || (rim.count(p) && !open_before.count(p));
+      old_hole = old_hole || original.open.count(p) > 0;
+      rim_opened = rim_opened || (rim.count(p) && !original.open.count(p));
     }
     if (rim_opened && !old_hole) return false;
     s.holes_grown += rim_opened;
   }
   // Each old hole the fill closed on the way (a disk) adds one to the Euler characteristic.
-  const int loops_before = static_cast<int>(boundary_loops(mesh).size());
-  const int loops_after = static_cast<int>(boundary_loops(trial).size());
-  if (loops_after > loops_before) return false;
-  if (topology_after.components != topology_before.components ||
-      topology_after.genus != topology_before.genus ||
-      topology_after.euler_characteristic - topology_before.euler_characteristic !=
-          loops_before - loops_after)
+  const int loops_after = static_cast<int>(loops.size());
+  if (loops_after > original.loops) return false;
+  if (topology.components != original.topology.components ||
+      topology.genus != original.topology.genus ||
+      topology.euler_characteristic - original.topology.euler_characteristic !=
+          original.loops - loops_after)
     return false;
   const int after = static_cast<int>(crossing_pairs(trial).size());
   if (after >= s.before) return false;
   // Vertices keep their places through the repair (the checks above), except a bowtie's,
   // which split_fans moves a tenth of the way into each fan: a cap vertex there loses its
   // flag (ED then searches it; the crossing guard still holds it).
-  const std::set<Point> caps = cap_positions(mesh, on_cap);
   std::vector<char> cap(trial.positions.size(), 0);
   for (std::size_t v = 0; v < trial.positions.size(); ++v)
-    cap[v] = caps.count(point(trial.positions[v])) > 0;
+    cap[v] = original.caps.count(point(trial.positions[v])) > 0;
   for (const int v : repaired.holes.cap_vertices) cap[v] = 1;
   s.open_loops = loops_after;
   s.after = after;
@@ -164,10 +160,12 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   ExcisionStats s;
   const std::vector<std::pair<int, int>> pairs = crossing_pairs(mesh);
   s.before = s.after = static_cast<int>(pairs.size());
+  if (pairs.empty()) return s;
+  const Original original = summarise(mesh, on_cap);
   // A wider cut where a narrow one would split a strip off or leave the patches no room.
-  for (int rings = 1; rings <= kMaxRings && !pairs.empty(); ++rings) {
+  for (int rings = 1; rings <= kMaxRings; ++rings) {
     ExcisionStats trial = s;
-    if (excise_rings(mesh, on_cap, fill, pairs, rings, trial)) return trial;
+    if (excise_rings(mesh, on_cap, original, fill, pairs, rings, trial)) return trial;
   }
   return s;
 }
