@@ -59,3 +59,15 @@ TEST(Sha256, KnownVectors) {
   EXPECT_EQ(refine::sha256_hex(std::string(1000000, 'a')),
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
+
+// Every length around the block size and its padding boundary, in both implementations
+// (the CPU's SHA instructions where it has them, the portable rounds always).
+TEST(Sha256, CpuInstructionsAgreeWithThePortableRounds) {
+  std::string bytes;
+  for (int n = 0; n < 300; ++n) {
+    EXPECT_EQ(refine::sha256_hex(bytes), refine::sha256_hex(bytes, false)) << n << " bytes";
+    bytes.push_back(static_cast<char>(n * 7));
+  }
+  EXPECT_EQ(refine::sha256_hex(std::string(1000000, 'a'), false),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}

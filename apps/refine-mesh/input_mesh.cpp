@@ -1,5 +1,9 @@
 #include "input_mesh.h"
 
+#include <spdlog/fmt/fmt.h>
+
+#include <chrono>
+
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
 #include "refine/mesh/crossing_excision.h"
@@ -63,6 +67,14 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   InputMesh in;
   if (!c.mesh_path.empty()) {
     in.name = c.mesh_path;
+    // Seconds per stage, for --verbose: on a 200k-vertex mesh these checks take seconds.
+    std::string stage_seconds;
+    auto lap = [&stage_seconds, t = std::chrono::steady_clock::now()](const char* stage) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      stage_seconds += fmt::format("{}{} {:.2f}", stage_seconds.empty() ? "" : ", ", stage,
+                                   std::chrono::duration<double>(now - t).count());
+      t = now;
+    };
     std::optional<CoordinateSpace> tag;
     // As read, a file may not be a manifold; the repair (or --strict's check) makes sure it
     // is before the half-edge mesh is built.
@@ -71,6 +83,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     if (c.mesh_space && tag && *tag != *c.mesh_space)
       log->warn("{}: tagged SPACE={} but read as {} (--mesh-space)", c.mesh_path, space_name(*tag),
                 space_name(space));
+    lap("read");
     convert_space(soup.positions, space, CoordinateSpace::LPS);
     if (space != CoordinateSpace::LPS) log->info("{}: read as RAS, converted to LPS", c.mesh_path);
     if (c.strict) {
@@ -85,6 +98,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
       in.repair = repair_mesh(soup, rp, c.mesh_path);
       if (in.repair.changed()) log->warn("{}: repaired: {}", c.mesh_path, in.repair.summary());
     }
+    lap(c.strict ? "check" : "repair");
     in.beyond_capture = check_mesh_inside_volume(soup.positions, volume,
                                                  capture_distance_mm(c, volume), c.mesh_path);
     in.mesh = Mesh::from_soup(soup, c.mesh_path);
@@ -92,7 +106,9 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",
                 c.mesh_path, in.beyond_capture);
+    lap("half-edge mesh");
     std::vector<std::pair<int, int>> crossing = crossing_pairs(in.mesh.to_soup());
+    lap("crossings");
     in.input_self_intersections = in.self_intersections = in.after_untangling =
         static_cast<int>(crossing.size());
     if (in.self_intersections && !c.strict) {
@@ -106,13 +122,18 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
           "{}: {} pairs of triangles cross; {} after untangling ({} vertices moved, by at "
           "most D)",
           c.mesh_path, u.before, u.after, u.moved_vertices);
-      if (u.after > 0 && !c.keep_holes) excise(in, c, volume);
+      lap("untangling");
+      if (u.after > 0 && !c.keep_holes) {
+        excise(in, c, volume);
+        lap("excision");
+      }
     }
     if (in.self_intersections)
       log->warn("{}: {} pairs of triangles cross; every step is guarded not to add to them",
                 c.mesh_path, in.self_intersections);
     // The mesh's own resolution, never an absolute constant.
     in.default_edge_mm = mean_edge_length(in.mesh);
+    log->debug("{}: seconds: {}", c.mesh_path, stage_seconds);
     return in;
   }
   in.from_scan = true;

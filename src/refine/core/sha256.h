@@ -5,7 +5,9 @@
 
 namespace refine {
 
-std::string sha256_hex(const std::string& bytes);
+// `use_cpu_extensions` false: the portable rounds even where the CPU has SHA instructions
+// (the tests compare both).
+std::string sha256_hex(const std::string& bytes, bool use_cpu_extensions = true);
 
 // A file's digest; for a directory (a DICOM series) the digest of its sorted file names and
 // their digests. `bytes` receives the total size. Throws IoError when unreadable.

@@ -2,12 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <variant>
+#include <vector>
 
 namespace refine {
 namespace {
 
 constexpr int kMaxTaps = 256;
+// Rows are processed in whole vectors of this many floats (one AVX-512 register, two AVX2
+// ones): a 14-tap row is one vector instead of three and a scalar tail. The padded columns'
+// results are never read (the x pass stops at the kernel's count).
+constexpr int kRowPad = 16;
 
 // Weights of the sampled Gaussian and its first two derivatives along one axis, in voxel
 // units, for taps first..first+count-1 around the continuous coordinate x.
@@ -33,9 +39,17 @@ void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncati
   const double inv_s2 = 1.0 / (sigma_vox * sigma_vox);
   double g[kMaxTaps], u[kMaxTaps], w1[kMaxTaps], w2[kMaxTaps];
   double sum_g = 0, sum_ug = 0, sum_uug = 0;
+  // exp(-u^2 / 2s^2) by its exact recurrence in u -> u + 1 (two exp calls a row instead of
+  // one a tap; the rounding of 2 x 120 products is ~1e-14 relative).
+  const double u0 = k.first - x;
+  double gi = std::exp(-0.5 * u0 * u0 * inv_s2);
+  double ratio = std::exp(-(u0 + 0.5) * inv_s2);  // g(u + 1) / g(u) at u = u0
+  const double ratio_step = std::exp(-inv_s2);
   for (int i = 0; i < k.count; ++i) {
-    u[i] = (k.first + i) - x;  // tap position relative to the sample point
-    g[i] = std::exp(-0.5 * u[i] * u[i] * inv_s2);
+    u[i] = u0 + i;  // tap position relative to the sample point
+    g[i] = gi;
+    gi *= ratio;
+    ratio *= ratio_step;
     w1[i] = u[i] * inv_s2 * g[i];
     w2[i] = (u[i] * u[i] * inv_s2 - 1.0) * inv_s2 * g[i];
     sum_g += g[i];
@@ -81,18 +95,30 @@ struct LocalJet {
 // loop: their values are exact in float, so the result is bit for bit that of a float copy
 // of the volume, and the volume stays at 1 or 2 bytes per voxel in memory.
 template <int Order, typename Voxel>
-LocalJet convolve(const Voxel* data, const Volume& volume, const AxisKernel<double>& kx,
-                  const AxisKernel<float>& ky, const AxisKernel<float>& kz) {
+[[gnu::always_inline]] inline LocalJet convolve(const Voxel* data, const Volume& volume,
+                                                const AxisKernel<double>& kx,
+                                                const AxisKernel<float>& ky,
+                                                const AxisKernel<float>& kz) {
   const auto& size = volume.size();
-  const int n = kx.count;
+  const int n = (kx.count + kRowPad - 1) / kRowPad * kRowPad;
   int yi[kMaxTaps];
   for (int i = 0; i < ky.count; ++i) yi[i] = std::clamp(ky.first + i, 0, size[1] - 1);
   const bool x_clamped = kx.first < 0 || kx.first + n > size[0];
   // q<y><z>[x]: the row after the y and z passes, with the derivative orders along y and z.
-  alignas(64) float q00[kMaxTaps] = {}, q10[kMaxTaps] = {}, q01[kMaxTaps] = {};
-  alignas(64) float q20[kMaxTaps] = {}, q11[kMaxTaps] = {}, q02[kMaxTaps] = {};
-  alignas(64) float p0[kMaxTaps], p1[kMaxTaps], p2[kMaxTaps];
-  alignas(64) Voxel gathered[kMaxTaps];
+  alignas(64) float q00[kMaxTaps + kRowPad], q10[kMaxTaps + kRowPad], q01[kMaxTaps + kRowPad];
+  alignas(64) float q20[kMaxTaps + kRowPad], q11[kMaxTaps + kRowPad], q02[kMaxTaps + kRowPad];
+  alignas(64) float p0[kMaxTaps + kRowPad], p1[kMaxTaps + kRowPad], p2[kMaxTaps + kRowPad];
+  alignas(64) Voxel gathered[kMaxTaps + kRowPad];
+  std::fill(q00, q00 + n, 0.0f);
+  if constexpr (Order >= 1) {
+    std::fill(q10, q10 + n, 0.0f);
+    std::fill(q01, q01 + n, 0.0f);
+  }
+  if constexpr (Order >= 2) {
+    std::fill(q20, q20 + n, 0.0f);
+    std::fill(q11, q11 + n, 0.0f);
+    std::fill(q02, q02 + n, 0.0f);
+  }
   // Memory order (z outer, y inner) keeps consecutive rows on the same pages.
   for (int c = 0; c < kz.count; ++c) {
     const int z = std::clamp(kz.first + c, 0, size[2] - 1);
@@ -102,7 +128,7 @@ LocalJet convolve(const Voxel* data, const Volume& volume, const AxisKernel<doub
     for (int b = 0; b < ky.count; ++b) {
       const Voxel* row = data + volume.offset(0, yi[b], z);
       const Voxel* r = row + kx.first;
-      if (x_clamped) {  // border voxels replicated
+      if (x_clamped) {  // border voxels replicated, also into the padding
         for (int a = 0; a < n; ++a) gathered[a] = row[std::clamp(kx.first + a, 0, size[0] - 1)];
         r = gathered;
       }
@@ -135,7 +161,7 @@ LocalJet convolve(const Voxel* data, const Volume& volume, const AxisKernel<doub
     }
   }
   LocalJet j;
-  for (int a = 0; a < n; ++a) {
+  for (int a = 0; a < kx.count; ++a) {
     j.d000 += kx.w0[a] * q00[a];
     if constexpr (Order >= 1) {
       j.d100 += kx.w1[a] * q00[a];
@@ -152,6 +178,40 @@ LocalJet convolve(const Voxel* data, const Volume& volume, const AxisKernel<doub
     }
   }
   return j;
+}
+
+template <typename Voxel>
+[[gnu::always_inline]] inline LocalJet convolve_order(const Volume& volume,
+                                                      const AxisKernel<double>& kx,
+                                                      const AxisKernel<float>& ky,
+                                                      const AxisKernel<float>& kz, int order) {
+  const Voxel* data = std::get<std::vector<Voxel>>(volume.voxels()).data();
+  return order == 0   ? convolve<0>(data, volume, kx, ky, kz)
+         : order == 1 ? convolve<1>(data, volume, kx, ky, kz)
+                      : convolve<2>(data, volume, kx, ky, kz);
+}
+
+// One copy of the convolutions per instruction set, chosen once at load time by the CPU
+// (GCC's ifunc): with AVX2 and FMA the first pass takes 8 or 16 taps an instruction instead of
+// SSE2's 4, which nearly halves ED's time. Every convolution is inlined here, so that no
+// part of it runs in the baseline copy. Results differ between the copies by the rounding of
+// fused multiply-adds (~1e-7 relative), never between runs or thread counts on one machine.
+[[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]] LocalJet convolve_any(
+    const Volume& volume, const AxisKernel<double>& kx, const AxisKernel<float>& ky,
+    const AxisKernel<float>& kz, int order) {
+  switch (volume.voxel_type()) {
+    case VoxelType::Int16:
+      return convolve_order<std::int16_t>(volume, kx, ky, kz, order);
+    case VoxelType::UInt16:
+      return convolve_order<std::uint16_t>(volume, kx, ky, kz, order);
+    case VoxelType::UInt8:
+      return convolve_order<std::uint8_t>(volume, kx, ky, kz, order);
+    case VoxelType::Int8:
+      return convolve_order<std::int8_t>(volume, kx, ky, kz, order);
+    case VoxelType::Float32:
+      break;
+  }
+  return convolve_order<float>(volume, kx, ky, kz, order);
 }
 
 }  // namespace
@@ -176,14 +236,7 @@ ScaleSpaceJet GaussianSampler::sample(const Vec3& world, double sigma_mm, int or
   build_axis(ky, idx.y, sigma_mm / sp.y, truncation, order);
   build_axis(kz, idx.z, sigma_mm / sp.z, truncation, order);
 
-  const LocalJet j = std::visit(
-      [&](const auto& voxels) {
-        const auto* data = voxels.data();
-        return order == 0   ? convolve<0>(data, volume_, kx, ky, kz)
-               : order == 1 ? convolve<1>(data, volume_, kx, ky, kz)
-                            : convolve<2>(data, volume_, kx, ky, kz);
-      },
-      volume_.voxels());
+  const LocalJet j = convolve_any(volume_, kx, ky, kz, order);
   jet.value = j.d000;
   if (order >= 1) {
     // Voxel-unit derivatives -> local millimetres -> world frame.
