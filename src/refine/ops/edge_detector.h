@@ -209,7 +209,7 @@ class ScaleSpaceEdgeDetector {
                       const std::vector<double>& wall_thickness, std::vector<EdgeLocation>& found,
                       std::vector<Vec3>& target, std::vector<char>& held) const;
 
-  double truncation_for(double sigma) const;  // 0: the sampler's default
+  double window_truncation(double sigma) const;  // of the capture windows' kernels
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
   // The root of d|grad L|/dt bracketed within t +- step, or nothing when there is none.
   std::optional<double> refine_along_line(const Vec3& origin, const Vec3& dir, double t,

@@ -125,9 +125,11 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
   Mat3 blur = intrinsic_blur_;
   for (int a = 0; a < 3; ++a) blur[a][a] += sigma * sigma;
   Isophote iso = isophote_at(sampler_.sample(p, kCurvatureScale * sigma, 2));
+  double fine_gradient = -1;  // |grad L| at p and sigma, once sampled
   if (std::isfinite(iso.curvature_max) &&
       kCurvatureScale * sigma * iso.curvature_max > kMinCurvatureScaleTimesCurvature) {
     const Isophote fine = isophote_at(sampler_.sample(p, sigma, 2));
+    fine_gradient = fine.gradient;
     double difference = 0;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b)
@@ -186,7 +188,8 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
   // edge's own tails cancel by symmetry.
   const double k = kPlateauProbeSigmas * std::sqrt(sigma * sigma + psf2);
   if (curvature_ok && k * std::abs(h) < kProbeCurvatureLimit) {
-    const double g_edge = norm(sampler_.sample(p, sigma, 1).gradient);
+    const double g_edge =
+        fine_gradient >= 0 ? fine_gradient : norm(sampler_.sample(p, sigma, 1).gradient);
     const ScaleSpaceJet plus = sampler_.sample(p + w * k, sigma, 1);
     const ScaleSpaceJet minus = sampler_.sample(p - w * k, sigma, 1);
     const double slope =

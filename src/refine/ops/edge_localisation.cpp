@@ -21,7 +21,7 @@ constexpr double kRelativeTolerance = 1e-9;
 }  // namespace
 
 double ScaleSpaceEdgeDetector::edge_strength(const Vec3& p, const Vec3& dir, double sigma) const {
-  const ScaleSpaceJet j = sampler_.sample(p, sigma, 1, truncation_for(sigma));
+  const ScaleSpaceJet j = sampler_.sample(p, sigma, 1, window_truncation(sigma));
   if (!j.inside) return -std::numeric_limits<double>::infinity();
   // Paper: the gradient modulus. Accurate: its component along the search line, so that an
   // edge of the opposite polarity (the far side of a thin wall) never wins the window.
@@ -43,10 +43,16 @@ std::optional<double> ScaleSpaceEdgeDetector::refine_along_line(const Vec3& orig
   if (!(fa > 0 && fb < 0)) return std::nullopt;
   // Illinois variant of regula falsi: superlinear and always bracketed. 60 iterations are
   // far more than the 1e-5 voxel tolerance needs; they only bound a pathological profile.
+  // It stops when the bracket is that narrow or when an estimate moved the last one by less
+  // than that: one end of an Illinois bracket can stay put for long after the root is found
+  // (6.6 slope samples per vertex on the 512^3 bench before this second test).
   int side = 0;
   const double tol = 1e-5 * voxel_length_;
+  double previous = std::numeric_limits<double>::infinity();
   for (int it = 0; it < 60 && b - a > tol; ++it) {
     const double c = (a * fb - b * fa) / (fb - fa);
+    if (std::abs(c - previous) < tol) return c;
+    previous = c;
     const double fc = slope(c);
     if (fc > 0) {
       a = c;
@@ -80,7 +86,7 @@ ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::capture(const Vec3& star
   Capture out;
   const auto scales = scales_mm(start_sigma_mm);
   const ScaleSpaceJet j0 =
-      sampler_.sample(start, scales.front(), 1, truncation_for(scales.front()));
+      sampler_.sample(start, scales.front(), 1, window_truncation(scales.front()));
   if (!j0.inside) {
     out.status = EdgeStatus::Outside;
     return out;
