@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/crossing_guard.h"
@@ -9,6 +10,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_intersection.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -268,6 +270,56 @@ TEST(CrossingGuard, TriangleIndexSeesWhatANewTriangleWouldCut) {
   const Triangle ridge0{2, 0, 3}, ridge1{3, 1, 2};
   EXPECT_TRUE(index.crosses_any(ridge0, {0, 1}) || index.crosses_any(ridge1, {0, 1}));
   EXPECT_FALSE(index.crosses_any(ridge0, {0, 2}) || index.crosses_any(ridge1, {0, 2}));  // skipped
+}
+
+// The index after many changes (moved corners re-registered, faces removed and put back, its
+// cell lists rebuilt once the stale entries outnumber the live ones) answers as a brute-force
+// test over the current triangles does.
+TEST(CrossingGuard, TriangleIndexAgreesWithBruteForceAfterManyChanges) {
+  const TriangleSoup s = sphere({0, 0, 0}, 10, 4);
+  std::vector<Vec3> p = s.positions;
+  std::vector<Triangle> faces = s.triangles;
+  TriangleIndex index(p, faces);
+  std::vector<char> removed(faces.size(), 0);
+  std::vector<std::vector<int>> faces_of(p.size());
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (int c : faces[f]) faces_of[c].push_back(static_cast<int>(f));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15);
+  for (int round = 0; round < 40; ++round)
+    for (std::size_t v = 0; v < p.size(); ++v) {
+      p[v] = p[v] + Vec3{jitter(rng), jitter(rng), jitter(rng)};
+      index.move_vertex(static_cast<int>(v), p[v]);
+      for (int f : faces_of[v]) {
+        if (rng() % 50 == 0) {
+          index.remove(f);
+          removed[f] = 1;
+        } else {
+          index.replace(f, faces[f]);
+          removed[f] = 0;
+        }
+      }
+    }
+  const int base = static_cast<int>(p.size());
+  std::uniform_int_distribution<std::size_t> any_face(0, faces.size() - 1);
+  int crossing = 0;
+  for (int q = 0; q < 300; ++q) {
+    const Triangle& near = faces[any_face(rng)];
+    const Triangle t{base, base + 1, base + 2};
+    p.resize(base + 3);
+    for (int k = 0; k < 3; ++k) {
+      p[base + k] = p[near[k]] + Vec3{jitter(rng), jitter(rng), jitter(rng)} * 10.0;
+      index.move_vertex(base + k, p[base + k]);
+    }
+    bool brute = false;
+    for (std::size_t f = 0; f < faces.size() && !brute; ++f)
+      brute = !removed[f] && triangles_cross(p, t, faces[f]);
+    crossing += brute;
+    EXPECT_EQ(index.crosses_any(t, {}), brute) << "query " << q;
+    EXPECT_EQ(index.crosses_any(std::vector<Triangle>{t}, {}), brute) << "query " << q;
+  }
+  EXPECT_GT(crossing, 30);  // the queries test both answers
+  EXPECT_LT(crossing, 270);
 }
 
 // Split sheets are moved apart: after repair nothing touches where the bow tie was.

@@ -234,48 +234,104 @@ namespace refine {
 // A dense grid of linked lists in one array: no allocation per cell (a hash map of vectors
 // cost 36 s for the first coarsening pass of a 1.9M-vertex iso-surface).
 struct TriangleIndex::Cells {
+  using Range = std::array<long long, 6>;  // cells i0, i1, j0, j1, k0, k1 (inclusive)
+  static constexpr Range kNoCells = {1, 0, 1, 0, 1, 0};
   double size = 1;
   Vec3 lo;
   long long dim[3] = {1, 1, 1};
   std::vector<int> head;                     // per cell: its newest entry, or -1
   std::vector<std::pair<int, int>> entries;  // (face, next entry of the same cell)
   // Per face, the cell range it was last registered in: a face that changes is added only to
-  // the cells it did not hold already (ES and RM change the same faces over and over).
-  std::vector<std::array<long long, 6>> range;
-  std::array<long long, 6> range_of(const Box& b) const {
-    auto cell = [&](double x, int a) {
-      return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
-    };
-    return {cell(b.lo.x, 0), cell(b.hi.x, 0), cell(b.lo.y, 1),
-            cell(b.hi.y, 1), cell(b.lo.z, 2), cell(b.hi.z, 2)};
+  // the cells it did not hold already (ES and RM change the same faces over and over). The
+  // entries it leaves behind are stale: a query skips them by this range, and once they
+  // outnumber the live ones the lists are rebuilt (coarsening a 1.2M-vertex iso-surface
+  // replaces faces ~6M times; the stale entries had made its crossing checks 40 % of the run).
+  std::vector<Range> range;
+  // Per face, its box when last registered: the callers replace or skip every face whose
+  // corners move, so it is current for every face a query tests, and one load instead of
+  // three corners scattered over the positions.
+  std::vector<Box> box;
+  long long live = 0;  // sum of the faces' range sizes
+  // Per face, the last query that tested it: a face in several of a query's cells is tested
+  // once. Queries are serial (the index is not for concurrent use).
+  std::vector<unsigned> seen;
+  unsigned query = 0;
+
+  static long long cells_in(const Range& r) {
+    return std::max(0LL, r[1] - r[0] + 1) * std::max(0LL, r[3] - r[2] + 1) *
+           std::max(0LL, r[5] - r[4] + 1);
+  }
+  static bool holds(const Range& r, long long i, long long j, long long k) {
+    return i >= r[0] && i <= r[1] && j >= r[2] && j <= r[3] && k >= r[4] && k <= r[5];
+  }
+  long long axis_cell(double x, int a) const {
+    return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
+  }
+  Range range_of(const Box& b) const {
+    return {axis_cell(b.lo.x, 0), axis_cell(b.hi.x, 0), axis_cell(b.lo.y, 1),
+            axis_cell(b.hi.y, 1), axis_cell(b.lo.z, 2), axis_cell(b.hi.z, 2)};
+  }
+  std::size_t cell_index(long long i, long long j, long long k) const {
+    return static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i);
   }
   void register_face(int face, const Box& b) {
-    const auto r = range_of(b);
-    if (face >= static_cast<int>(range.size())) range.resize(face + 1, {1, 0, 1, 0, 1, 0});
-    const auto& old = range[face];
+    const Range r = range_of(b);
+    if (face >= static_cast<int>(range.size())) {
+      range.resize(face + 1, kNoCells);
+      seen.resize(face + 1, 0);
+      box.resize(face + 1);
+    }
+    box[face] = b;
+    const Range& old = range[face];
     for (long long k = r[4]; k <= r[5]; ++k)
       for (long long j = r[2]; j <= r[3]; ++j)
-        for (long long i = r[0]; i <= r[1]; ++i) {
-          const bool held = i >= old[0] && i <= old[1] && j >= old[2] && j <= old[3] &&
-                            k >= old[4] && k <= old[5];
-          if (!held) add(static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i), face);
-        }
+        for (long long i = r[0]; i <= r[1]; ++i)
+          if (!holds(old, i, j, k)) add(cell_index(i, j, k), face);
+    live += cells_in(r) - cells_in(old);
     range[face] = r;
+    if (static_cast<long long>(entries.size()) > 2 * live + 4096) rebuild();
+  }
+  void unregister_face(int face) {
+    live -= cells_in(range[face]);
+    range[face] = kNoCells;
   }
   void add(std::size_t cell, int face) {
     entries.push_back({face, head[cell]});
     head[cell] = static_cast<int>(entries.size() - 1);
   }
+  // The lists again from the ranges, without stale or repeated entries.
+  void rebuild() {
+    std::fill(head.begin(), head.end(), -1);
+    entries.clear();
+    for (std::size_t f = 0; f < range.size(); ++f) {
+      const Range& r = range[f];
+      for (long long k = r[4]; k <= r[5]; ++k)
+        for (long long j = r[2]; j <= r[3]; ++j)
+          for (long long i = r[0]; i <= r[1]; ++i) add(cell_index(i, j, k), static_cast<int>(f));
+    }
+  }
+  unsigned next_query() {
+    if (++query == 0) {  // wrapped: forget every mark
+      std::fill(seen.begin(), seen.end(), 0);
+      query = 1;
+    }
+    return query;
+  }
+  // fn(face) once for every face registered in a cell of `b`, skipping stale entries.
   template <class Fn>
-  void for_cells(const Box& b, Fn&& fn) const {
+  void for_faces(const Box& b, Fn&& fn) {
     // Clamped to the grid (never wrapped): a point outside it belongs to the border cell.
-    auto cell = [&](double x, int a) {
-      return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
-    };
-    for (long long k = cell(b.lo.z, 2); k <= cell(b.hi.z, 2); ++k)
-      for (long long j = cell(b.lo.y, 1); j <= cell(b.hi.y, 1); ++j)
-        for (long long i = cell(b.lo.x, 0); i <= cell(b.hi.x, 0); ++i)
-          fn(static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i));
+    const Range r = range_of(b);
+    const unsigned q = next_query();
+    for (long long k = r[4]; k <= r[5]; ++k)
+      for (long long j = r[2]; j <= r[3]; ++j)
+        for (long long i = r[0]; i <= r[1]; ++i)
+          for (int e = head[cell_index(i, j, k)]; e >= 0; e = entries[e].second) {
+            const int g = entries[e].first;
+            if (seen[g] == q || !holds(range[g], i, j, k)) continue;
+            seen[g] = q;
+            if (fn(g)) return;
+          }
   }
 };
 
@@ -324,17 +380,15 @@ bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
       all.hi[a] = std::max(all.hi[a], boxes.back().hi[a]);
   }
   bool hit = false;
-  cells_->for_cells(all, [&](std::size_t c) {
-    for (int e = cells_->head[c]; e >= 0 && !hit; e = cells_->entries[e].second) {
-      const int g = cells_->entries[e].first;
-      if (removed_[g]) continue;
-      const Triangle& other = triangles_[g];
-      const Box other_box = box_of(positions_, other);
-      if (!overlaps(all, other_box) || std::find(skip.begin(), skip.end(), g) != skip.end())
-        continue;
-      for (std::size_t i = 0; i < ts.size() && !hit; ++i)
-        hit = overlaps(boxes[i], other_box) && triangles_cross(positions_, ts[i], other);
-    }
+  cells_->for_faces(all, [&](int g) {
+    if (removed_[g]) return false;
+    if (std::find(skip.begin(), skip.end(), g) != skip.end()) return false;
+    const Box& other_box = cells_->box[g];
+    if (!overlaps(all, other_box)) return false;
+    const Triangle& other = triangles_[g];
+    for (std::size_t i = 0; i < ts.size() && !hit; ++i)
+      hit = overlaps(boxes[i], other_box) && triangles_cross(positions_, ts[i], other);
+    return hit;
   });
   return hit;
 }
@@ -342,23 +396,17 @@ bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
 bool TriangleIndex::crosses_any(const Triangle& t, const std::vector<int>& skip) const {
   const Box box = box_of(positions_, t);
   bool hit = false;
-  cells_->for_cells(box, [&](std::size_t c) {
-    for (int e = cells_->head[c]; e >= 0 && !hit; e = cells_->entries[e].second) {
-      const int g = cells_->entries[e].first;
-      if (removed_[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) continue;
-      const Triangle& other = triangles_[g];
-      if (!overlaps(box, box_of(positions_, other))) continue;
-      if (triangles_cross(positions_, t, other)) {
-        hit = true;
-        return;
-      }
-    }
+  cells_->for_faces(box, [&](int g) {
+    if (removed_[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) return false;
+    hit = overlaps(box, cells_->box[g]) && triangles_cross(positions_, t, triangles_[g]);
+    return hit;
   });
   return hit;
 }
 
 void TriangleIndex::remove(int face) {
   removed_[face] = 1;
+  cells_->unregister_face(face);
 }
 
 void TriangleIndex::replace(int face, const Triangle& t) {

@@ -206,7 +206,7 @@ bool should_flip(const MeshKernel& m, EdgeHandle e) {
 
 // q_area of METHOD.md (quality.h): 4 sqrt(3) area over the sum of the squared edges.
 double quality(const Vec3& a, const Vec3& b, const Vec3& c) {
-  return triangle_quality(a, b, c).q_area;
+  return q_area(a, b, c);
 }
 
 double face_quality(const MeshKernel& m, FaceHandle f) {

@@ -33,9 +33,8 @@ bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
       const Vec3 n0 = cross(before[1] - before[0], before[2] - before[0]);
       const Vec3 n1 = cross(after[1] - after[0], after[2] - after[0]);
       if (!(norm(n1) > 0) || dot(normalized(n0), normalized(n1)) < min_cos) return false;
-      worst_before =
-          std::min(worst_before, triangle_quality(before[0], before[1], before[2]).q_area);
-      worst_after = std::min(worst_after, triangle_quality(after[0], after[1], after[2]).q_area);
+      worst_before = std::min(worst_before, q_area(before[0], before[1], before[2]));
+      worst_after = std::min(worst_after, q_area(after[0], after[1], after[2]));
     }
   }
   for (const auto f : {f_left, f_right}) {
@@ -43,7 +42,7 @@ bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
     Vec3 c[3];
     int k = 0;
     for (const VH v : m.fv_range(f)) c[k++] = m.point(v);
-    worst_before = std::min(worst_before, triangle_quality(c[0], c[1], c[2]).q_area);
+    worst_before = std::min(worst_before, q_area(c[0], c[1], c[2]));
   }
   return worst_after >= std::min(guards.min_q_area, worst_before);
 }

@@ -33,12 +33,17 @@ Statistic summarize(std::vector<double> values) {
 
 }  // namespace
 
-TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
-  TriangleQuality q;
+double q_area(const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, bc = c - b, ca = a - c;
   const double l2 = sqrnorm(ab) + sqrnorm(bc) + sqrnorm(ca);
   const double area = 0.5 * norm(cross(ab, -ca));
-  q.q_area = l2 > 0 ? 4 * std::sqrt(3.0) * area / l2 : 0;
+  return l2 > 0 ? 4 * std::sqrt(3.0) * area / l2 : 0;
+}
+
+TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
+  TriangleQuality q;
+  const Vec3 ab = b - a, bc = c - b, ca = a - c;
+  q.q_area = q_area(a, b, c);
   const double la = norm(ab), lb = norm(bc), lc = norm(ca);
   const double lmax = std::max({la, lb, lc});
   q.q_length = lmax > 0 ? std::min({la, lb, lc}) / lmax : 0;

@@ -17,6 +17,8 @@ struct TriangleQuality {
 };
 
 TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c);
+// TriangleQuality::q_area alone, without the angles (the guards of every collapse need it).
+double q_area(const Vec3& a, const Vec3& b, const Vec3& c);
 
 struct Statistic {
   double mean = 0, min = 0, p5 = 0, max = 0;  // p5: 5th percentile
