@@ -18,10 +18,12 @@
 namespace refine {
 namespace {
 
-// Kernels truncated at 3 sigma (0.3 % of the mass) on the capture windows, the final scale's
-// too: they choose a window, never the position (the root is bracketed by the samples either
-// side of whichever sample wins, and found with full kernels). Halves their cost ((6 sigma)^3
-// taps against (8 sigma)^3). The final localisation and the curvature estimate keep 4 sigma;
+// Kernels truncated at 3 sigma (0.3 % of the mass) on the capture scales above the final
+// one: they choose a window, never the position. Halves their cost ((6 sigma)^3 taps against
+// (8 sigma)^3). The final window keeps 4 sigma: the root is bracketed by the samples either
+// side of its winner, and a 3-sigma winner one sample off changes that bracket (with it, CGAL's
+// skull from its threshold plateaued at a min angle of 17.6 instead of 20.2 degrees). The
+// final localisation and the curvature estimate keep 4 sigma;
 // at 3 sigma the curvature shift moved the clean sphere's signed error from -0.0001 to
 // +0.0022 voxel and R = 12 from 0.0024 to 0.0057.
 constexpr double kCoarseTruncation = 3.0;
@@ -111,9 +113,7 @@ std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {
 }
 
 double ScaleSpaceEdgeDetector::window_truncation(double sigma) const {
-  // The paper's mode takes the final window's best sample as the edge: full kernels there.
-  const bool final_position = params_.mode == EdgeMode::Paper && sigma <= final_sigma_ * (1 + 1e-9);
-  return final_position ? 0.0 : kCoarseTruncation;
+  return sigma > final_sigma_ * (1 + 1e-9) ? kCoarseTruncation : 0.0;
 }
 
 std::vector<Vec3> ScaleSpaceEdgeDetector::bright_sides(const Mesh& mesh) const {

@@ -3,17 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <variant>
 #include <vector>
+
+// The vector helpers below are always inlined; GCC's note on passing 64-byte vectors without
+// AVX-512 concerns calls that never happen.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace refine {
 namespace {
 
 constexpr int kMaxTaps = 256;
-// Rows are processed in whole vectors of this many floats (one AVX-512 register, two AVX2
-// ones): a 14-tap row is one vector instead of three and a scalar tail. The padded columns'
-// results are never read (the x pass stops at the kernel's count).
-constexpr int kRowPad = 16;
 
 // Weights of the sampled Gaussian and its first two derivatives along one axis, in voxel
 // units, for taps first..first+count-1 around the continuous coordinate x.
@@ -86,97 +87,152 @@ struct LocalJet {
   double d200 = 0, d020 = 0, d002 = 0, d110 = 0, d101 = 0, d011 = 0;
 };
 
-// Nearly all of the work is the first pass (count^3 taps against count^2 and count for the
-// others). It runs along z and y with whole x-rows as the vector: every tap is one
-// vertical multiply-add over contiguous voxels, no per-row horizontal sum, which the
-// compiler vectorises fully. It accumulates in float (sums of at most a few hundred
-// products, ~1e-6 relative, far below the noise of any scan); the last pass, along x, is in
-// double. Integer voxels are converted to float as each kernel row is read, inside the same
-// loop: their values are exact in float, so the result is bit for bit that of a float copy
-// of the volume, and the volume stays at 1 or 2 bytes per voxel in memory.
-template <int Order, typename Voxel>
-[[gnu::always_inline]] inline LocalJet convolve(const Voxel* data, const Volume& volume,
-                                                const AxisKernel<double>& kx,
-                                                const AxisKernel<float>& ky,
-                                                const AxisKernel<float>& kz) {
+// Sixteen floats: one AVX-512 register, two AVX2 ones, four SSE2 ones.
+constexpr int kLane = 16;
+using Lane = float __attribute__((vector_size(4 * kLane)));
+template <typename Voxel>
+struct VoxelLane;
+template <>
+struct VoxelLane<float> {
+  using type = float __attribute__((vector_size(4 * kLane)));
+};
+template <>
+struct VoxelLane<std::int16_t> {
+  using type = std::int16_t __attribute__((vector_size(2 * kLane)));
+};
+template <>
+struct VoxelLane<std::uint16_t> {
+  using type = std::uint16_t __attribute__((vector_size(2 * kLane)));
+};
+template <>
+struct VoxelLane<std::int8_t> {
+  using type = std::int8_t __attribute__((vector_size(kLane)));
+};
+template <>
+struct VoxelLane<std::uint8_t> {
+  using type = std::uint8_t __attribute__((vector_size(kLane)));
+};
+
+// Integer voxels are converted to float as each kernel row is read: their values are exact in
+// float, so the result is bit for bit that of a float copy of the volume, and the volume
+// stays at 1 or 2 bytes per voxel in memory.
+template <typename Voxel>
+[[gnu::always_inline]] inline Lane load_lane(const Voxel* r) {
+  typename VoxelLane<Voxel>::type v;
+  std::memcpy(&v, r, sizeof v);
+  return __builtin_convertvector(v, Lane);
+}
+
+// The taps of one block of at most kBlock columns of the x kernel, from column x0 on. Nearly
+// all of the work is the first pass (count^3 taps against count^2 and count for the others).
+// It runs along z and y with whole x-rows as vectors: every tap is one vertical
+// multiply-add over contiguous voxels, no per-row horizontal sum. The row sums stay in
+// registers through the y pass: kept in memory, each row's multiply-add waited for the last
+// row's to be stored and loaded back, and that chain, not the arithmetic, set the cost of a
+// sample (a sigma-3 Hessian took 5.1 us, now 2.5). It accumulates in float (sums of at most a
+// few hundred products, ~1e-6 relative, far below the noise of any scan); the last pass,
+// along x, is in double.
+constexpr int kBlockLanes = 2;
+constexpr int kBlock = kBlockLanes * kLane;
+
+template <int Order, int Lanes, typename Voxel>
+[[gnu::always_inline]] inline void convolve_block(const Voxel* data, const Volume& volume,
+                                                  const AxisKernel<double>& kx, int x0,
+                                                  const AxisKernel<float>& ky,
+                                                  const AxisKernel<float>& kz, LocalJet& sum) {
   const auto& size = volume.size();
-  const int n = (kx.count + kRowPad - 1) / kRowPad * kRowPad;
-  int yi[kMaxTaps];
-  for (int i = 0; i < ky.count; ++i) yi[i] = std::clamp(ky.first + i, 0, size[1] - 1);
-  const bool x_clamped = kx.first < 0 || kx.first + n > size[0];
-  // q<y><z>[x]: the row after the y and z passes, with the derivative orders along y and z.
-  alignas(64) float q00[kMaxTaps + kRowPad], q10[kMaxTaps + kRowPad], q01[kMaxTaps + kRowPad];
-  alignas(64) float q20[kMaxTaps + kRowPad], q11[kMaxTaps + kRowPad], q02[kMaxTaps + kRowPad];
-  alignas(64) float p0[kMaxTaps + kRowPad], p1[kMaxTaps + kRowPad], p2[kMaxTaps + kRowPad];
-  alignas(64) Voxel gathered[kMaxTaps + kRowPad];
-  std::fill(q00, q00 + n, 0.0f);
-  if constexpr (Order >= 1) {
-    std::fill(q10, q10 + n, 0.0f);
-    std::fill(q01, q01 + n, 0.0f);
-  }
-  if constexpr (Order >= 2) {
-    std::fill(q20, q20 + n, 0.0f);
-    std::fill(q11, q11 + n, 0.0f);
-    std::fill(q02, q02 + n, 0.0f);
-  }
-  // Memory order (z outer, y inner) keeps consecutive rows on the same pages.
+  const int columns = std::min(kBlock, kx.count - x0);
+  const int first = kx.first + x0;
+  const bool x_clamped = first < 0 || first + Lanes * kLane > size[0];
+  Lane q00[Lanes] = {}, q10[Lanes] = {}, q01[Lanes] = {};
+  Lane q20[Lanes] = {}, q11[Lanes] = {}, q02[Lanes] = {};
+  Voxel gathered[kBlock];
   for (int c = 0; c < kz.count; ++c) {
     const int z = std::clamp(kz.first + c, 0, size[2] - 1);
-    std::fill(p0, p0 + n, 0.0f);
-    if constexpr (Order >= 1) std::fill(p1, p1 + n, 0.0f);
-    if constexpr (Order >= 2) std::fill(p2, p2 + n, 0.0f);
+    Lane p0[Lanes] = {}, p1[Lanes] = {}, p2[Lanes] = {};
     for (int b = 0; b < ky.count; ++b) {
-      const Voxel* row = data + volume.offset(0, yi[b], z);
-      const Voxel* r = row + kx.first;
+      const int y = std::clamp(ky.first + b, 0, size[1] - 1);
+      const Voxel* row = data + volume.offset(0, y, z);
+      const Voxel* r = row + first;
       if (x_clamped) {  // border voxels replicated, also into the padding
-        for (int a = 0; a < n; ++a) gathered[a] = row[std::clamp(kx.first + a, 0, size[0] - 1)];
+        for (int a = 0; a < Lanes * kLane; ++a)
+          gathered[a] = row[std::clamp(first + a, 0, size[0] - 1)];
         r = gathered;
       }
       const float w0 = ky.w0[b];
       const float w1 = Order >= 1 ? ky.w1[b] : 0.0f;
       const float w2 = Order >= 2 ? ky.w2[b] : 0.0f;
-#pragma omp simd aligned(p0, p1, p2 : 64)
-      for (int a = 0; a < n; ++a) {
-        const float x = static_cast<float>(r[a]);
-        p0[a] += w0 * x;
-        if constexpr (Order >= 1) p1[a] += w1 * x;
-        if constexpr (Order >= 2) p2[a] += w2 * x;
+      for (int l = 0; l < Lanes; ++l) {
+        const Lane x = load_lane(r + kLane * l);
+        p0[l] += w0 * x;
+        if constexpr (Order >= 1) p1[l] += w1 * x;
+        if constexpr (Order >= 2) p2[l] += w2 * x;
       }
     }
     const float z0 = kz.w0[c];
     const float z1 = Order >= 1 ? kz.w1[c] : 0.0f;
     const float z2 = Order >= 2 ? kz.w2[c] : 0.0f;
-#pragma omp simd
-    for (int a = 0; a < n; ++a) {
-      q00[a] += z0 * p0[a];
+    for (int l = 0; l < Lanes; ++l) {
+      q00[l] += z0 * p0[l];
       if constexpr (Order >= 1) {
-        q10[a] += z0 * p1[a];
-        q01[a] += z1 * p0[a];
+        q10[l] += z0 * p1[l];
+        q01[l] += z1 * p0[l];
       }
       if constexpr (Order >= 2) {
-        q20[a] += z0 * p2[a];
-        q11[a] += z1 * p1[a];
-        q02[a] += z2 * p0[a];
+        q20[l] += z0 * p2[l];
+        q11[l] += z1 * p1[l];
+        q02[l] += z2 * p0[l];
       }
     }
   }
-  LocalJet j;
-  for (int a = 0; a < kx.count; ++a) {
-    j.d000 += kx.w0[a] * q00[a];
+  float f00[Lanes * kLane], f10[Lanes * kLane], f01[Lanes * kLane];
+  float f20[Lanes * kLane], f11[Lanes * kLane], f02[Lanes * kLane];
+  std::memcpy(f00, q00, sizeof f00);
+  if constexpr (Order >= 1) {
+    std::memcpy(f10, q10, sizeof f10);
+    std::memcpy(f01, q01, sizeof f01);
+  }
+  if constexpr (Order >= 2) {
+    std::memcpy(f20, q20, sizeof f20);
+    std::memcpy(f11, q11, sizeof f11);
+    std::memcpy(f02, q02, sizeof f02);
+  }
+  LocalJet j;  // in registers, added to the sum once
+  for (int a = 0; a < columns; ++a) {
+    const double u0 = kx.w0[x0 + a];
+    j.d000 += u0 * f00[a];
     if constexpr (Order >= 1) {
-      j.d100 += kx.w1[a] * q00[a];
-      j.d010 += kx.w0[a] * q10[a];
-      j.d001 += kx.w0[a] * q01[a];
-    }
-    if constexpr (Order >= 2) {
-      j.d200 += kx.w2[a] * q00[a];
-      j.d020 += kx.w0[a] * q20[a];
-      j.d002 += kx.w0[a] * q02[a];
-      j.d110 += kx.w1[a] * q10[a];
-      j.d101 += kx.w1[a] * q01[a];
-      j.d011 += kx.w0[a] * q11[a];
+      const double u1 = kx.w1[x0 + a];
+      j.d100 += u1 * f00[a];
+      j.d010 += u0 * f10[a];
+      j.d001 += u0 * f01[a];
+      if constexpr (Order >= 2) {
+        j.d200 += kx.w2[x0 + a] * f00[a];
+        j.d020 += u0 * f20[a];
+        j.d002 += u0 * f02[a];
+        j.d110 += u1 * f10[a];
+        j.d101 += u1 * f01[a];
+        j.d011 += u0 * f11[a];
+      }
     }
   }
+  sum.d000 += j.d000, sum.d100 += j.d100, sum.d010 += j.d010, sum.d001 += j.d001;
+  sum.d200 += j.d200, sum.d020 += j.d020, sum.d002 += j.d002;
+  sum.d110 += j.d110, sum.d101 += j.d101, sum.d011 += j.d011;
+}
+
+// Kernels wider than a block (coarse capture scales on fine grids) in blocks along x.
+template <int Order, typename Voxel>
+[[gnu::always_inline]] inline LocalJet convolve(const Voxel* data, const Volume& volume,
+                                                const AxisKernel<double>& kx,
+                                                const AxisKernel<float>& ky,
+                                                const AxisKernel<float>& kz) {
+  LocalJet j;
+  for (int x0 = 0; x0 < kx.count; x0 += kBlock)
+    if (kx.count - x0 > kLane)
+      convolve_block<Order, kBlockLanes>(data, volume, kx, x0, ky, kz, j);
+    else
+      convolve_block<Order, 1>(data, volume, kx, x0, ky, kz, j);
   return j;
 }
 
