@@ -18,6 +18,7 @@
 #include "itk_gradient_pass.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/volume/volume_io.h"
+#include "sampler_bench.h"
 
 namespace fs = std::filesystem;
 using namespace refine;
@@ -179,6 +180,7 @@ int main(int argc, char** argv) {
   b.thread_counts = {1, 2};
   b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
   bool ed_only = false, skip_itk = false, scaling = false, whole_body = false, issue15 = false;
+  bool sampler_only = false;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
   app.add_option("--threads", b.thread_counts, "Thread counts to time");
@@ -194,12 +196,18 @@ int main(int argc, char** argv) {
   app.add_flag("--whole-body", whole_body,
                "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
                "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
+  app.add_flag("--sampler", sampler_only,
+               "Only the sampler's cost per sample at ED's scales (one thread, in this process)");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")
       ->group("");
   CLI11_PARSE(app, argc, argv);
 
   if (!itk_pass_volume.empty()) {  // the child side of the ITK measurement
     std::printf("%.6f\n", bench::time_itk_gradient_magnitude(itk_pass_volume, 1.0));
+    return 0;
+  }
+  if (sampler_only) {
+    bench::time_sampler();
     return 0;
   }
   fs::create_directories(b.work_dir);
