@@ -322,6 +322,37 @@ TEST(CrossingGuard, TriangleIndexAgreesWithBruteForceAfterManyChanges) {
   EXPECT_LT(crossing, 270);
 }
 
+// A step's change of the crossing count, counted only where it changed the mesh, is the
+// difference of the two whole-mesh counts: for moved vertices, removed triangles and new ones.
+TEST(CrossingGuard, CrossingsAddedIsTheChangeOfTheWholeCount) {
+  const TriangleSoup before = join(sphere({0, 0, 0}, 10, 3), sphere({6, 0, 0}, 8, 3));
+  const auto all = crossing_pairs(before);
+  ASSERT_GT(all.size(), 20u);
+  std::vector<int> every(before.triangles.size());
+  for (std::size_t f = 0; f < every.size(); ++f) every[f] = static_cast<int>(f);
+  EXPECT_EQ(crossing_pairs_involving(before, every), all);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-1.5, 1.5);
+  std::uniform_int_distribution<std::size_t> any_vertex(0, before.positions.size() - 1);
+  int changed_count = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    TriangleSoup after = before;
+    for (int k = 0; k < 40; ++k) {  // moves around a few places, some into the other sphere
+      const std::size_t v = any_vertex(rng);
+      after.positions[v] = after.positions[v] + Vec3{jitter(rng), jitter(rng), jitter(rng)};
+    }
+    after.triangles.erase(after.triangles.begin() + 5 * trial,
+                          after.triangles.begin() + 5 * trial + 3);
+    const int v = static_cast<int>(after.positions.size());
+    after.positions.push_back({8.5 + 0.3 * trial, 0.5, 0.2});  // a new fan poking through
+    for (int t = 0; t < 4; ++t) after.triangles.push_back({v, t, t + 1});
+    const int whole = count_self_intersections(after) - count_self_intersections(before);
+    changed_count += whole != 0;
+    EXPECT_EQ(crossings_added(before, after), whole) << "trial " << trial;
+  }
+  EXPECT_GT(changed_count, 6);  // most trials change the count
+}
+
 // Split sheets are moved apart: after repair nothing touches where the bow tie was.
 TEST(Repair, SplitSheetsNoLongerTouch) {
   TriangleSoup a = sphere({0, 0, 0}, 10), b = sphere({0, 0, 0}, 10);

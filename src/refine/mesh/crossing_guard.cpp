@@ -126,6 +126,38 @@ std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
   return out;
 }
 
+std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
+                                                          const std::vector<int>& subset) {
+  if (subset.empty()) return {};
+  std::vector<Box> boxes(subset.size());
+  std::vector<char> in_subset(mesh.triangles.size(), 0);
+  double edge_sum = 0;
+  for (std::size_t i = 0; i < subset.size(); ++i) {
+    const Triangle& t = mesh.triangles[subset[i]];
+    boxes[i] = box_of(mesh.positions, t);
+    edge_sum += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
+    in_subset[subset[i]] = 1;
+  }
+  const BoxGrid grid(boxes, std::max(edge_sum / static_cast<double>(subset.size()), 1e-9));
+  const std::size_t nt = mesh.triangles.size();
+  std::vector<std::vector<int>> hits(nt);
+  parallel_for(nt, 0, [&](std::size_t g) {
+    grid.near(box_of(mesh.positions, mesh.triangles[g]), boxes, [&](int i) {
+      const int f = subset[i];
+      // A pair within the subset is met from both ends: kept from its lower end.
+      if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
+      if (triangles_cross(mesh.positions, mesh.triangles[g], mesh.triangles[f]))
+        hits[g].push_back(f);
+    });
+  });
+  std::vector<std::pair<int, int>> out;
+  for (std::size_t g = 0; g < nt; ++g)
+    for (int f : hits[g])
+      out.push_back({std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 int count_self_intersections(const TriangleSoup& mesh) {
   return static_cast<int>(crossing_pairs(mesh).size());
 }

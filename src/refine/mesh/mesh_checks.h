@@ -57,5 +57,14 @@ int count_self_intersections(const Mesh& mesh);
 int count_self_intersections(const TriangleSoup& mesh);
 // The crossing pairs themselves (lower triangle number first, in increasing order).
 std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh);
+// The crossing pairs with at least one triangle in `subset` (triangle numbers, no repeats), in
+// the same order: the cost follows the subset, not the mesh, beyond one pass over its boxes.
+std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
+                                                          const std::vector<int>& subset);
+// How many more pairs cross in `after` than in `before` (negative: fewer), counted only where
+// they differ: a triangle whose three corners (as points) are found in the other mesh too is
+// the same triangle there, and pairs of such triangles cross in both or in neither. Meshes
+// related by any local change (RM, the angle repair) compare at the cost of the change.
+int crossings_added(const TriangleSoup& before, const TriangleSoup& after);
 
 }  // namespace refine

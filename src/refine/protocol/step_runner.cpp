@@ -122,7 +122,9 @@ void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) 
 }
 
 bool StepRunner::undo_if_crossing_more(Mesh& before) {
-  if (count_self_intersections(mesh_) <= count_self_intersections(before)) return false;
+  // Counted where the step changed the mesh: two whole-mesh counts took 1 s per repair on the
+  // 512^3 bench, for a handful of changed triangles.
+  if (crossings_added(before.to_soup(), mesh_.to_soup()) <= 0) return false;
   mesh_ = std::move(before);
   return true;
 }
