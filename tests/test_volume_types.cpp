@@ -5,12 +5,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 #include "refine/core/errors.h"
 #include "refine/ops/edge_detector.h"
@@ -143,6 +145,56 @@ TEST(VolumeTypes, ScaledNiftiSamplesToScaledValues) {
     for (int r = 0; r < 3; ++r) {
       EXPECT_NEAR(jb.gradient[r], 2 * ja.gradient[r], 1e-4);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(jb.hessian[r][c], 2 * ja.hessian[r][c], 1e-4);
+    }
+  }
+}
+
+// The sampler's kernels are exact on ramps (first derivatives) and parabolas (second ones):
+// on polynomial volumes its jets must be the polynomial's own, at kernel widths of one vector
+// (16 taps), two (17-32), and several blocks of 32 (33 and over), on grids wider and narrower
+// than a block, with anisotropic spacing. A column mixed up between blocks or lanes breaks it.
+TEST(VolumeTypes, SamplerIsExactOnRampsAndParabolasAtEveryKernelWidth) {
+  struct Case {
+    std::array<int, 3> size;
+    double sigma_voxels;  // along x; taps 8 sigma + 1 or 2
+  };
+  const Case cases[] = {{{40, 30, 30}, 1.7}, {{40, 30, 30}, 1.9},  {{60, 40, 40}, 3.6},
+                        {{60, 40, 40}, 4.0}, {{100, 60, 60}, 8.2}, {{24, 24, 24}, 1.2}};
+  std::mt19937 rng(5);
+  for (const Case& c : cases) {
+    const Vec3 spacing{0.5, 0.8, 0.7};
+    const double sigma_mm = c.sigma_voxels * spacing.x;
+    const Mat3 identity{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+    Volume ramp(c.size, spacing, {0, 0, 0}, identity), parabola = ramp;
+    for (int k = 0; k < c.size[2]; ++k)
+      for (int j = 0; j < c.size[1]; ++j)
+        for (int i = 0; i < c.size[0]; ++i) {
+          const double x = i * spacing.x, y = j * spacing.y, z = k * spacing.z;
+          ramp.data()[ramp.offset(i, j, k)] = static_cast<float>(3 * x - 2 * y + 5 * z);
+          parabola.data()[parabola.offset(i, j, k)] =
+              static_cast<float>(0.5 * x * x + 0.25 * y * y - 0.2 * z * z + 0.3 * x * y);
+        }
+    const GaussianSampler on_ramp(ramp), on_parabola(parabola);
+    // Points whose kernels stay inside the grid (no border replication).
+    auto inside = [&](int a) {
+      const double reach = 4 * sigma_mm / spacing[a] + 2;
+      return std::uniform_real_distribution<double>(reach, c.size[a] - 1 - reach)(rng) * spacing[a];
+    };
+    SCOPED_TRACE("sigma " + std::to_string(c.sigma_voxels) + " voxels, x size " +
+                 std::to_string(c.size[0]));
+    for (int n = 0; n < 20; ++n) {
+      const Vec3 p{inside(0), inside(1), inside(2)};
+      const ScaleSpaceJet r = on_ramp.sample(p, sigma_mm, 1);
+      EXPECT_NEAR(r.gradient.x, 3, 1e-4);
+      EXPECT_NEAR(r.gradient.y, -2, 1e-4);
+      EXPECT_NEAR(r.gradient.z, 5, 1e-4);
+      const ScaleSpaceJet q = on_parabola.sample(p, sigma_mm, 2);
+      EXPECT_NEAR(q.hessian[0][0], 1.0, 1e-4);
+      EXPECT_NEAR(q.hessian[1][1], 0.5, 1e-4);
+      EXPECT_NEAR(q.hessian[2][2], -0.4, 1e-4);
+      EXPECT_NEAR(q.hessian[0][1], 0.3, 1e-4);
+      EXPECT_NEAR(q.hessian[0][2], 0.0, 1e-4);
+      EXPECT_NEAR(q.hessian[1][2], 0.0, 1e-4);
     }
   }
 }

@@ -41,13 +41,18 @@ std::vector<std::uint64_t> keys_of(const TriangleSoup& m) {
   return keys;
 }
 
-// The triangles of `m` (keys `mine`) that the other mesh (sorted keys `theirs`) does not have.
+// The triangles of `m` (keys `mine`, sorted copy `mine_sorted`) that the other mesh (sorted
+// keys `theirs`) does not have as often: a key held by a different number of triangles in the
+// two meshes marks all of them changed (coincident triangles, a sheet's copies).
 std::vector<int> changed_triangles(const std::vector<std::uint64_t>& mine,
+                                   const std::vector<std::uint64_t>& mine_sorted,
                                    const std::vector<std::uint64_t>& theirs) {
   std::vector<int> out;
-  for (std::size_t f = 0; f < mine.size(); ++f)
-    if (!std::binary_search(theirs.begin(), theirs.end(), mine[f]))
-      out.push_back(static_cast<int>(f));
+  for (std::size_t f = 0; f < mine.size(); ++f) {
+    const auto here = std::equal_range(mine_sorted.begin(), mine_sorted.end(), mine[f]);
+    const auto there = std::equal_range(theirs.begin(), theirs.end(), mine[f]);
+    if (here.second - here.first != there.second - there.first) out.push_back(static_cast<int>(f));
+  }
   return out;
 }
 
@@ -59,9 +64,9 @@ int crossings_added(const TriangleSoup& before, const TriangleSoup& after) {
   std::sort(sorted_before.begin(), sorted_before.end());
   std::sort(sorted_after.begin(), sorted_after.end());
   const auto in_after =
-      crossing_pairs_involving(after, changed_triangles(keys_after, sorted_before));
+      crossing_pairs_involving(after, changed_triangles(keys_after, sorted_after, sorted_before));
   const auto in_before =
-      crossing_pairs_involving(before, changed_triangles(keys_before, sorted_after));
+      crossing_pairs_involving(before, changed_triangles(keys_before, sorted_before, sorted_after));
   return static_cast<int>(in_after.size()) - static_cast<int>(in_before.size());
 }
 

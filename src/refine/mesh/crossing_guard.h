@@ -40,7 +40,8 @@ class TriangleIndex {
   TriangleIndex(const TriangleIndex&) = delete;
   TriangleIndex& operator=(const TriangleIndex&) = delete;
 
-  // Does `t` cross an indexed triangle other than the faces in `skip`?
+  // Does `t` cross an indexed triangle other than the faces in `skip`? Queries mark the faces
+  // they test (each is tested once): not for concurrent use, even through a const reference.
   bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
   // Does any of `ts` cross? One walk over the cells of their common box.
   bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;

@@ -62,9 +62,11 @@ std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh);
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset);
 // How many more pairs cross in `after` than in `before` (negative: fewer), counted only where
-// they differ: a triangle whose three corners (as points) are found in the other mesh too is
-// the same triangle there, and pairs of such triangles cross in both or in neither. Meshes
-// related by any local change (RM, the angle repair) compare at the cost of the change.
+// they differ: a triangle whose three corners (as points) are found in the other mesh too, as
+// many times, is the same triangle there, and pairs of such triangles cross in both or in
+// neither. Meshes related by any local change (RM, the angle repair) compare at the cost of
+// the change. Not for steps that merge coincident vertices: triangles_cross reads shared
+// vertex numbers, which such a step changes without moving a corner.
 int crossings_added(const TriangleSoup& before, const TriangleSoup& after);
 
 }  // namespace refine

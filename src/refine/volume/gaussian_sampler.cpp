@@ -11,6 +11,13 @@
 // AVX-512 concerns calls that never happen.
 #pragma GCC diagnostic ignored "-Wpsabi"
 
+// GCC's ifunc dispatch needs x86 and an ELF loader; elsewhere the one portable copy.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__ELF__)
+#define REFINE_PER_CPU_CLONES [[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]]
+#else
+#define REFINE_PER_CPU_CLONES
+#endif
+
 namespace refine {
 namespace {
 
@@ -41,14 +48,16 @@ void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncati
   double g[kMaxTaps], u[kMaxTaps], w1[kMaxTaps], w2[kMaxTaps];
   double sum_g = 0, sum_ug = 0, sum_uug = 0;
   // exp(-u^2 / 2s^2) by its exact recurrence in u -> u + 1 (two exp calls a row instead of
-  // one a tap; the rounding of 2 x 120 products is ~1e-14 relative).
+  // one a tap; the rounding of 2 x 120 products is ~1e-14 relative). Kernels far narrower
+  // than a voxel would take the recurrence's factors out of double's range: exp per tap.
   const double u0 = k.first - x;
+  const bool recurrence = 0.5 * (radius + 2) * (radius + 2) * inv_s2 < 600;
   double gi = std::exp(-0.5 * u0 * u0 * inv_s2);
   double ratio = std::exp(-(u0 + 0.5) * inv_s2);  // g(u + 1) / g(u) at u = u0
   const double ratio_step = std::exp(-inv_s2);
   for (int i = 0; i < k.count; ++i) {
     u[i] = u0 + i;  // tap position relative to the sample point
-    g[i] = gi;
+    g[i] = recurrence ? gi : std::exp(-0.5 * u[i] * u[i] * inv_s2);
     gi *= ratio;
     ratio *= ratio_step;
     w1[i] = u[i] * inv_s2 * g[i];
@@ -153,11 +162,12 @@ template <int Order, int Lanes, typename Voxel>
     for (int b = 0; b < ky.count; ++b) {
       const int y = std::clamp(ky.first + b, 0, size[1] - 1);
       const Voxel* row = data + volume.offset(0, y, z);
-      const Voxel* r = row + first;
+      const Voxel* r = gathered;
       if (x_clamped) {  // border voxels replicated, also into the padding
         for (int a = 0; a < Lanes * kLane; ++a)
           gathered[a] = row[std::clamp(first + a, 0, size[0] - 1)];
-        r = gathered;
+      } else {
+        r = row + first;
       }
       const float w0 = ky.w0[b];
       const float w1 = Order >= 1 ? ky.w1[b] : 0.0f;
@@ -252,9 +262,9 @@ template <typename Voxel>
 // SSE2's 4, which nearly halves ED's time. Every convolution is inlined here, so that no
 // part of it runs in the baseline copy. Results differ between the copies by the rounding of
 // fused multiply-adds (~1e-7 relative), never between runs or thread counts on one machine.
-[[gnu::target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")]] LocalJet convolve_any(
-    const Volume& volume, const AxisKernel<double>& kx, const AxisKernel<float>& ky,
-    const AxisKernel<float>& kz, int order) {
+REFINE_PER_CPU_CLONES LocalJet convolve_any(const Volume& volume, const AxisKernel<double>& kx,
+                                            const AxisKernel<float>& ky,
+                                            const AxisKernel<float>& kz, int order) {
   switch (volume.voxel_type()) {
     case VoxelType::Int16:
       return convolve_order<std::int16_t>(volume, kx, ky, kz, order);
