@@ -392,6 +392,9 @@ TriangleIndex::TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> 
   cells_->head.assign(static_cast<std::size_t>(cells_->dim[0] * cells_->dim[1] * cells_->dim[2]),
                       -1);
   cells_->entries.reserve(4 * triangles_.size());
+  cells_->range.assign(triangles_.size(), Cells::kNoCells);
+  cells_->seen.assign(triangles_.size(), 0);
+  cells_->box.resize(triangles_.size());
   for (std::size_t f = 0; f < triangles_.size(); ++f)
     cells_->register_face(static_cast<int>(f), box_of(positions_, triangles_[f]));
 }
