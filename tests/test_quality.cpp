@@ -49,6 +49,40 @@ TEST(Quality, MeshStatisticsAndHistograms) {
   EXPECT_EQ(q.valence_histogram.at(3), 4);
 }
 
+// The statistics of a larger mesh with deleted faces not yet collected: the same for any thread
+// count, and those of the live faces only.
+TEST(Quality, MeshStatisticsIgnoreThreadsAndDeletedFaces) {
+  std::vector<Vec3> p;
+  std::vector<Triangle> t;
+  const int n = 60;  // a wavy n x n grid of quads, two triangles each
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      p.push_back({i * 1.0, j * 1.1, std::sin(0.3 * i) * std::cos(0.2 * j)});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      t.push_back({a, a + 1, a + n + 2});
+      t.push_back({a, a + n + 2, a + n + 1});
+    }
+  Mesh m = Mesh::from_soup({p, t}, "grid");
+  const MeshQuality one = measure_quality(m, 1), three = measure_quality(m, 3);
+  EXPECT_EQ(one.q_area.mean, three.q_area.mean);
+  EXPECT_EQ(one.q_area.p5, three.q_area.p5);
+  EXPECT_EQ(one.min_angle_deg.min, three.min_angle_deg.min);
+  EXPECT_EQ(one.edge_mm.mean, three.edge_mm.mean);
+  EXPECT_EQ(one.valence_histogram, three.valence_histogram);
+  EXPECT_EQ(one.q_area_histogram, three.q_area_histogram);
+  // A deleted face no longer counts.
+  m.request_face_status();
+  m.request_edge_status();
+  m.request_vertex_status();
+  m.delete_face(FaceHandle(0), false);
+  const MeshQuality after = measure_quality(m, 2);
+  int counted = 0;
+  for (int c : after.q_area_histogram) counted += c;
+  EXPECT_EQ(counted, 2 * n * n - 1);
+}
+
 TEST(Sha256, KnownVectors) {
   EXPECT_EQ(refine::sha256_hex(""),
             "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");

@@ -236,7 +236,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
                             const ProtocolParams& params, const RowCallback& on_row) {
   params.validate();
   ProtocolResult result;
-  result.initial_quality = measure_quality(initial);
+  result.initial_quality = measure_quality(initial, params.threads);
   result.initial_topology = summarize_topology(initial);
   StepRunner run(initial, detector, params, on_row);
   StepRow init;
@@ -312,7 +312,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.rows = run.rows();
   result.inverted_total = run.inverted_total();
   result.seconds = run.seconds();
-  result.final_quality = measure_quality(result.mesh);
+  result.final_quality = measure_quality(result.mesh, params.threads);
   result.final_topology = summarize_topology(result.mesh);
   return result;
 }

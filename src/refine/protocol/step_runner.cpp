@@ -131,7 +131,7 @@ bool StepRunner::undo_if_crossing_more(Mesh& before) {
 
 StepRow StepRunner::record(StepRow row) {
   const Stopwatch watch;
-  const MeshQuality q = measure_quality(mesh_);
+  const MeshQuality q = measure_quality(mesh_, params_.threads);
   row.vertices = static_cast<int>(mesh_.n_vertices());
   row.triangles = static_cast<int>(mesh_.n_faces());
   row.mean_min_angle_deg = q.min_angle_deg.mean;

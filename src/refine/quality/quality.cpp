@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "refine/core/parallel.h"
 #include "refine/mesh/mesh.h"
 
 namespace refine {
@@ -59,32 +60,37 @@ TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   return q;
 }
 
-MeshQuality measure_quality(const Mesh& mesh) {
+MeshQuality measure_quality(const Mesh& mesh, int threads) {
   MeshQuality mq;
-  std::vector<double> qa, qg, ql, mn, mx;
-  for (const FaceHandle f : mesh.faces()) {
-    const Triangle t = mesh.triangle(f);
+  // Per triangle, edge and vertex in parallel; every sum and histogram is then taken in index
+  // order, so the result does not depend on the thread count.
+  // The live elements only (a mesh may hold deleted ones until its garbage collection).
+  const std::vector<FaceHandle> faces(mesh.faces().begin(), mesh.faces().end());
+  const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
+  const std::vector<VertexHandle> vertices(mesh.vertices().begin(), mesh.vertices().end());
+  const std::size_t nf = faces.size(), ne = edges.size(), nv = vertices.size();
+  std::vector<double> qa(nf), qg(nf), ql(nf), mn(nf), mx(nf), lengths(ne);
+  std::vector<int> valence(nv);
+  parallel_for(nf, threads, [&](std::size_t i) {
+    const Triangle t = mesh.triangle(faces[i]);
     const auto q = triangle_quality(mesh.position(t[0]), mesh.position(t[1]), mesh.position(t[2]));
-    qa.push_back(q.q_area);
-    qg.push_back(q.q_angle);
-    ql.push_back(q.q_length);
-    mn.push_back(q.min_angle_deg);
-    mx.push_back(q.max_angle_deg);
-    ++mq.q_area_histogram[std::clamp(static_cast<int>(q.q_area * 10), 0, 9)];
-  }
-  mq.q_area = summarize(qa);
-  mq.q_angle = summarize(qg);
-  mq.q_length = summarize(ql);
-  mq.min_angle_deg = summarize(mn);
-  mq.max_angle_deg = summarize(mx);
-  std::vector<double> lengths;
-  lengths.reserve(mesh.n_edges());
-  for (const EdgeHandle e : mesh.edges()) {
-    const HalfedgeHandle h = mesh.halfedge_handle(e, 0);
-    lengths.push_back(
-        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h))));
-  }
-  for (const VertexHandle v : mesh.vertices()) ++mq.valence_histogram[mesh.valence(v)];
+    qa[i] = q.q_area, qg[i] = q.q_angle, ql[i] = q.q_length;
+    mn[i] = q.min_angle_deg, mx[i] = q.max_angle_deg;
+  });
+  parallel_for(ne, threads, [&](std::size_t i) {
+    const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
+    lengths[i] =
+        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h)));
+  });
+  parallel_for(nv, threads,
+               [&](std::size_t i) { valence[i] = static_cast<int>(mesh.valence(vertices[i])); });
+  for (double q : qa) ++mq.q_area_histogram[std::clamp(static_cast<int>(q * 10), 0, 9)];
+  for (int v : valence) ++mq.valence_histogram[v];
+  mq.q_area = summarize(std::move(qa));
+  mq.q_angle = summarize(std::move(qg));
+  mq.q_length = summarize(std::move(ql));
+  mq.min_angle_deg = summarize(std::move(mn));
+  mq.max_angle_deg = summarize(std::move(mx));
   mq.edge_mm = summarize(std::move(lengths));
   return mq;
 }

@@ -31,6 +31,7 @@ struct MeshQuality {
   Statistic edge_mm;                       // edge lengths, mm
 };
 
-MeshQuality measure_quality(const Mesh& mesh);
+// `threads` as in parallel_for (1: this thread only); the result does not depend on it.
+MeshQuality measure_quality(const Mesh& mesh, int threads = 1);
 
 }  // namespace refine
