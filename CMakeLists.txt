@@ -121,9 +121,6 @@ target_compile_definitions(refine_core PUBLIC REFINE_VERSION="${PROJECT_VERSION}
 target_link_libraries(refine_core PUBLIC spdlog::spdlog Threads::Threads nlohmann_json::nlohmann_json
                                          OpenMeshCore PRIVATE ZLIB::ZLIB PNG::PNG)
 target_include_directories(refine_core SYSTEM PUBLIC ${OPENMESH_INCLUDE_DIRS})
-# `#pragma omp simd` reductions in the sampler's inner loop, without the OpenMP runtime.
-set_source_files_properties(src/refine/volume/gaussian_sampler.cpp PROPERTIES
-                            COMPILE_OPTIONS -fopenmp-simd)
 
 # The only translation units that include ITK: reading and writing volumes.
 add_library(refine_itkio src/refine/volume/volume_io_itk.cpp src/refine/volume/volume_write_itk.cpp

@@ -100,32 +100,6 @@ class BoxGrid {
 
 }  // namespace
 
-std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
-  const std::size_t nt = mesh.triangles.size();
-  if (nt == 0) return {};
-  std::vector<Box> boxes(nt);
-  double edge_sum = 0;
-  for (std::size_t f = 0; f < nt; ++f) {
-    boxes[f] = box_of(mesh.positions, mesh.triangles[f]);
-    edge_sum += norm(mesh.positions[mesh.triangles[f][1]] - mesh.positions[mesh.triangles[f][0]]);
-  }
-  const BoxGrid grid(boxes, std::max(edge_sum / static_cast<double>(nt), 1e-9));
-  std::vector<std::vector<int>> hits(nt);
-  parallel_for(nt, 0, [&](std::size_t f) {
-    grid.near(boxes[f], boxes, [&](int g) {
-      if (g > static_cast<int>(f) &&
-          triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]))
-        hits[f].push_back(g);
-    });
-  });
-  std::vector<std::pair<int, int>> out;
-  for (std::size_t f = 0; f < nt; ++f) {
-    std::sort(hits[f].begin(), hits[f].end());  // the grid's order depends on nothing, but fix it
-    for (int g : hits[f]) out.push_back({static_cast<int>(f), g});
-  }
-  return out;
-}
-
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
   if (subset.empty()) return {};
@@ -156,6 +130,12 @@ std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& me
       out.push_back({std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
   std::sort(out.begin(), out.end());
   return out;
+}
+
+std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
+  std::vector<int> every(mesh.triangles.size());
+  for (std::size_t f = 0; f < every.size(); ++f) every[f] = static_cast<int>(f);
+  return crossing_pairs_involving(mesh, every);
 }
 
 int count_self_intersections(const TriangleSoup& mesh) {
