@@ -60,9 +60,13 @@ std::string expect_rejected(const std::string& name, const std::string& content)
 }  // namespace
 
 TEST(MeshIo, AsciiFormatsRoundTripExactly) {
-  const TriangleSoup m = sample_mesh();
+  TriangleSoup m = sample_mesh();
+  // Values whose shortest text needs all 17 digits, an exponent, or is a subnormal.
+  m.positions[0] = {0.1 + 0.2, -1.0 / 3.0, 123456789.123456789};
+  m.positions[1] = {1e-300, -4.9e-324, 6.02214076e23};
+  m.positions[2] = {-0.0, std::nextafter(1.0, 2.0), std::nextafter(-100.25, 0.0)};
   const std::string dir = scratch_dir("mesh");
-  for (const char* ext : {".off", ".obj", ".ply"}) {
+  for (const char* ext : {".off", ".obj", ".ply", ".vtk"}) {
     const std::string path = dir + "/m" + ext;
     write_mesh(m, path);
     expect_same(m, read_mesh(path), 0.0);

@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <limits>
 #include <ostream>
 
 #include "refine/core/atomic_file.h"
@@ -11,12 +10,10 @@
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/mesh_write_vtk.h"
+#include "refine/mesh/text_writer.h"
 
 namespace refine {
 namespace {
-
-// Enough digits that every coordinate reads back bit-identical.
-constexpr int kDigits = std::numeric_limits<double>::max_digits10;
 
 template <typename T>
 void put(std::ostream& out, T v) {
@@ -24,19 +21,21 @@ void put(std::ostream& out, T v) {
 }
 
 void write_off(std::ostream& out, const TriangleSoup& m, const char* space) {
-  out.precision(kDigits);
-  out << "OFF\n# refine-mesh SPACE=" << space << "\n"
-      << m.positions.size() << ' ' << m.triangles.size() << " 0\n";
-  for (const auto& p : m.positions) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  for (const auto& t : m.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  TextWriter text(out);
+  text << "OFF\n# refine-mesh SPACE=" << space << "\n"
+       << m.positions.size() << ' ' << m.triangles.size() << " 0\n";
+  for (const auto& p : m.positions) text << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  for (const auto& t : m.triangles) text << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  text.flush();
 }
 
 void write_obj(std::ostream& out, const TriangleSoup& m, const char* space) {
-  out.precision(kDigits);
-  out << "# refine-mesh SPACE=" << space << "\n";
-  for (const auto& p : m.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  TextWriter text(out);
+  text << "# refine-mesh SPACE=" << space << "\n";
+  for (const auto& p : m.positions) text << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
   for (const auto& t : m.triangles)
-    out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+    text << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+  text.flush();
 }
 
 void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
@@ -57,11 +56,9 @@ void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions&
   properties(o.triangle_arrays);
   out << "end_header\n";
   // The values of element i: each array, then the first again as `quality`.
-  auto values = [](const std::vector<NamedArray>& arrays, std::size_t i) {
-    std::vector<float> v;
-    for (const auto& a : arrays) v.push_back(static_cast<float>(a.values[i]));
-    if (!arrays.empty()) v.push_back(v.front());
-    return v;
+  auto values = [](const std::vector<NamedArray>& arrays, std::size_t i, auto&& emit) {
+    for (const auto& a : arrays) emit(static_cast<float>(a.values[i]));
+    if (!arrays.empty()) emit(static_cast<float>(arrays.front().values[i]));
   };
   if (binary) {
     for (std::size_t i = 0; i < m.positions.size(); ++i) {
@@ -69,27 +66,28 @@ void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions&
       put(out, p.x);
       put(out, p.y);
       put(out, p.z);
-      for (float x : values(o.vertex_arrays, i)) put(out, x);
+      values(o.vertex_arrays, i, [&](float x) { put(out, x); });
     }
     for (std::size_t f = 0; f < m.triangles.size(); ++f) {
       put<std::uint8_t>(out, 3);
       for (int c : m.triangles[f]) put<std::int32_t>(out, c);
-      for (float x : values(o.triangle_arrays, f)) put(out, x);
+      values(o.triangle_arrays, f, [&](float x) { put(out, x); });
     }
   } else {
-    out.precision(kDigits);
+    TextWriter text(out);
     for (std::size_t i = 0; i < m.positions.size(); ++i) {
       const auto& p = m.positions[i];
-      out << p.x << ' ' << p.y << ' ' << p.z;
-      for (float x : values(o.vertex_arrays, i)) out << ' ' << x;
-      out << '\n';
+      text << p.x << ' ' << p.y << ' ' << p.z;
+      values(o.vertex_arrays, i, [&](float x) { text << ' ' << x; });
+      text << '\n';
     }
     for (std::size_t f = 0; f < m.triangles.size(); ++f) {
       const auto& t = m.triangles[f];
-      out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2];
-      for (float x : values(o.triangle_arrays, f)) out << ' ' << x;
-      out << '\n';
+      text << "3 " << t[0] << ' ' << t[1] << ' ' << t[2];
+      values(o.triangle_arrays, f, [&](float x) { text << ' ' << x; });
+      text << '\n';
     }
+    text.flush();
   }
 }
 
@@ -99,18 +97,19 @@ void write_stl(std::ostream& out, const TriangleSoup& m, bool binary, const char
         cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]));
   };
   if (!binary) {
-    out.precision(kDigits);
-    out << "solid refine-mesh SPACE=" << space << "\n";
+    TextWriter text(out);
+    text << "solid refine-mesh SPACE=" << space << "\n";
     for (const auto& t : m.triangles) {
       const Vec3 n = normal_of(t);
-      out << " facet normal " << n.x << ' ' << n.y << ' ' << n.z << "\n  outer loop\n";
+      text << " facet normal " << n.x << ' ' << n.y << ' ' << n.z << "\n  outer loop\n";
       for (int c : t) {
         const Vec3& p = m.positions[c];
-        out << "   vertex " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+        text << "   vertex " << p.x << ' ' << p.y << ' ' << p.z << '\n';
       }
-      out << "  endloop\n endfacet\n";
+      text << "  endloop\n endfacet\n";
     }
-    out << "endsolid refine-mesh\n";
+    text << "endsolid refine-mesh\n";
+    text.flush();
     return;
   }
   char header[80] = {};

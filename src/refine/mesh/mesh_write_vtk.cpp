@@ -3,12 +3,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <limits>
+
+#include "refine/mesh/text_writer.h"
 
 namespace refine {
 namespace {
-
-constexpr int kDigits = std::numeric_limits<double>::max_digits10;
 
 // Legacy binary data is big-endian.
 template <typename T>
@@ -26,20 +25,26 @@ void legacy_arrays(std::ostream& out, const char* kind, std::size_t count,
   out << kind << ' ' << count << "\nFIELD FieldData " << arrays.size() << '\n';
   for (const auto& a : arrays) {
     out << a.name << " 1 " << count << " double\n";
-    for (double v : a.values) binary ? put_big_endian(out, v) : void(out << v << '\n');
-    if (binary) out << '\n';
+    if (binary) {
+      for (double v : a.values) put_big_endian(out, v);
+      out << '\n';
+    } else {
+      TextWriter text(out);
+      for (double v : a.values) text << v << '\n';
+      text.flush();
+    }
   }
 }
 
-void xml_arrays(std::ostream& out, const char* tag, const std::vector<NamedArray>& arrays) {
+void xml_arrays(TextWriter& text, const char* tag, const std::vector<NamedArray>& arrays) {
   if (arrays.empty()) return;
-  out << "      <" << tag << " Scalars=\"" << arrays.front().name << "\">\n";
+  text << "      <" << tag << " Scalars=\"" << arrays.front().name << "\">\n";
   for (const auto& a : arrays) {
-    out << "        <DataArray type=\"Float64\" Name=\"" << a.name << "\" format=\"ascii\">\n";
-    for (double v : a.values) out << ' ' << v;
-    out << "\n        </DataArray>\n";
+    text << "        <DataArray type=\"Float64\" Name=\"" << a.name << "\" format=\"ascii\">\n";
+    for (double v : a.values) text << ' ' << v;
+    text << "\n        </DataArray>\n";
   }
-  out << "      </" << tag << ">\n";
+  text << "      </" << tag << ">\n";
 }
 
 }  // namespace
@@ -53,59 +58,58 @@ bool any_non_finite(const std::vector<NamedArray>& arrays) {
 
 void write_vtk_legacy(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
                       const char* space) {
-  out.precision(kDigits);
   // VTK's legacy ASCII reader cannot read NaN ("nan" ends its parse): such files are binary.
   const bool binary = any_non_finite(o.vertex_arrays) || any_non_finite(o.triangle_arrays);
   // Slicer reads the coordinate system from the header line.
   out << "# vtk DataFile Version 4.2\nrefine-mesh SPACE=" << space << '\n'
       << (binary ? "BINARY" : "ASCII") << "\nDATASET POLYDATA\nPOINTS " << m.positions.size()
       << " double\n";
-  for (const auto& p : m.positions) {
-    if (binary)
+  if (binary) {
+    for (const auto& p : m.positions)
       for (int a = 0; a < 3; ++a) put_big_endian(out, p[a]);
-    else
-      out << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  }
-  if (binary) out << '\n';
-  out << "POLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << '\n';
-  for (const auto& t : m.triangles) {
-    if (binary)
+    out << "\nPOLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << '\n';
+    for (const auto& t : m.triangles)
       for (const std::int32_t x : {3, t[0], t[1], t[2]}) put_big_endian(out, x);
-    else
-      out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+    out << '\n';
+  } else {
+    TextWriter text(out);
+    for (const auto& p : m.positions) text << p.x << ' ' << p.y << ' ' << p.z << '\n';
+    text << "POLYGONS " << m.triangles.size() << ' ' << 4 * m.triangles.size() << '\n';
+    for (const auto& t : m.triangles) text << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+    text.flush();
   }
-  if (binary) out << '\n';
   legacy_arrays(out, "POINT_DATA", m.positions.size(), o.vertex_arrays, binary);
   legacy_arrays(out, "CELL_DATA", m.triangles.size(), o.triangle_arrays, binary);
 }
 
 void write_vtk_xml(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions& o,
                    const char* space) {
-  out.precision(kDigits);
-  out << "<?xml version=\"1.0\"?>\n"
-      << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
-         "header_type=\"UInt64\">\n  <PolyData>\n";
+  TextWriter text(out);
+  text << "<?xml version=\"1.0\"?>\n"
+       << "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+          "header_type=\"UInt64\">\n  <PolyData>\n";
   // Slicer's convention: a string array SPACE in the field data (ASCII strings are written
   // as their character codes, each string ending in 0).
-  out << "    <FieldData>\n      <DataArray type=\"String\" Name=\"SPACE\" NumberOfTuples=\"1\" "
-         "format=\"ascii\">\n       ";
-  for (const char* c = space; *c; ++c) out << ' ' << static_cast<int>(*c);
-  out << " 0\n      </DataArray>\n    </FieldData>\n";
-  out << "    <Piece NumberOfPoints=\"" << m.positions.size() << "\" NumberOfPolys=\""
-      << m.triangles.size() << "\">\n";
-  xml_arrays(out, "PointData", o.vertex_arrays);
-  xml_arrays(out, "CellData", o.triangle_arrays);
-  out << "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
-         "format=\"ascii\">\n";
-  for (const auto& p : m.positions) out << "          " << p.x << ' ' << p.y << ' ' << p.z << '\n';
-  out << "        </DataArray>\n      </Points>\n      <Polys>\n"
-      << "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
+  text << "    <FieldData>\n      <DataArray type=\"String\" Name=\"SPACE\" NumberOfTuples=\"1\" "
+          "format=\"ascii\">\n       ";
+  for (const char* c = space; *c; ++c) text << ' ' << static_cast<int>(*c);
+  text << " 0\n      </DataArray>\n    </FieldData>\n";
+  text << "    <Piece NumberOfPoints=\"" << m.positions.size() << "\" NumberOfPolys=\""
+       << m.triangles.size() << "\">\n";
+  xml_arrays(text, "PointData", o.vertex_arrays);
+  xml_arrays(text, "CellData", o.triangle_arrays);
+  text << "      <Points>\n        <DataArray type=\"Float64\" NumberOfComponents=\"3\" "
+          "format=\"ascii\">\n";
+  for (const auto& p : m.positions) text << "          " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+  text << "        </DataArray>\n      </Points>\n      <Polys>\n"
+       << "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (const auto& t : m.triangles)
-    out << "          " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  out << "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" "
-         "format=\"ascii\">\n         ";
-  for (std::size_t f = 1; f <= m.triangles.size(); ++f) out << ' ' << 3 * f;
-  out << "\n        </DataArray>\n      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+    text << "          " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  text << "        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" "
+          "format=\"ascii\">\n         ";
+  for (std::size_t f = 1; f <= m.triangles.size(); ++f) text << ' ' << 3 * f;
+  text << "\n        </DataArray>\n      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  text.flush();
 }
 
 }  // namespace refine
