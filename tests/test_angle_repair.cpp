@@ -248,3 +248,62 @@ TEST(AngleRepair, APoorMeshIsLeftToTheProtocol) {
   EXPECT_EQ(r.splits + r.collapses + r.moves, 0);
   EXPECT_EQ(s.mesh.positions(), before.positions());
 }
+
+// The sphere cut open below its top: boundary vertices may not move (the boundary must not
+// shrink), so a needle on a boundary edge goes by collapsing that edge along the boundary,
+// each merged vertex kept where one of the two was.
+TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  TriangleSoup soup = s.mesh.to_soup();
+  const double cut = s.truth.centre.z + 0.6 * s.truth.semi_axes.z;
+  std::vector<Triangle> kept;
+  for (const Triangle& t : soup.triangles)
+    if (std::max({soup.positions[t[0]].z, soup.positions[t[1]].z, soup.positions[t[2]].z}) < cut)
+      kept.push_back(t);
+  soup.triangles = kept;
+  remove_unreferenced_vertices(soup);
+  Mesh open = Mesh::from_soup(soup, "open sphere");
+  // Every fourth edge along the boundary loop shortened to a fifth of its length, along
+  // itself.
+  HalfedgeHandle first;
+  for (const HalfedgeHandle h : open.halfedges())
+    if (open.is_boundary(h)) first = h;
+  ASSERT_TRUE(first.is_valid());
+  int needles = 0, k = 0;
+  HalfedgeHandle h = first;
+  do {
+    if (k++ % 4 == 0) {
+      const VertexHandle a = open.from_vertex_handle(h), b = open.to_vertex_handle(h);
+      const Vec3 pa = open.point(a), pb = open.point(b);
+      open.set_point(a, pa + (pb - pa) * 0.4);
+      open.set_point(b, pb + (pa - pb) * 0.4);
+      ++needles;
+    }
+    h = open.next_halfedge_handle(h);
+  } while (h != first);
+  std::vector<Vec3> boundary_before;
+  for (const VertexHandle v : open.vertices())
+    if (open.is_boundary(v)) boundary_before.push_back(open.point(v));
+  const int below = triangles_below(open, 20);
+  ASSERT_GT(needles, 5);
+  ASSERT_GE(below, needles);
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  p.target_edge_mm = mean_edge_length(open);
+  const AngleRepairStats r = repair_small_angles(open, *s.detector, open.positions(), p);
+  std::printf("%d boundary needles: under 20 deg %d -> %d, %d collapses\n", needles, r.below_before,
+              r.below_after, r.collapses);
+  EXPECT_GE(r.collapses, needles);
+  EXPECT_LE(r.below_after, below / 4);
+  EXPECT_NO_THROW(validate_mesh(open, "repaired"));
+  EXPECT_EQ(count_self_intersections(open), 0);
+  const TopologySummary topo = summarize_topology(open);
+  EXPECT_EQ(topo.components, 1);
+  EXPECT_GT(topo.boundary_edges, 0);
+  for (const VertexHandle v : open.vertices()) {
+    if (!open.is_boundary(v)) continue;
+    const bool was_there = std::find(boundary_before.begin(), boundary_before.end(),
+                                     open.point(v)) != boundary_before.end();
+    EXPECT_TRUE(was_there) << "boundary vertex " << v.idx() << " moved";
+  }
+}

@@ -272,6 +272,18 @@ TEST(CrossingGuard, TriangleIndexSeesWhatANewTriangleWouldCut) {
   EXPECT_FALSE(index.crosses_any(ridge0, {0, 2}) || index.crosses_any(ridge1, {0, 2}));  // skipped
 }
 
+// A collapse's or a move's new ring is tested against the index with its old faces skipped;
+// two of its own triangles that cut each other (here two around a shared corner, folded
+// through each other) must count as well.
+TEST(CrossingGuard, NewTrianglesThatCrossEachOtherAreSeen) {
+  const std::vector<Vec3> p = {{0, 0, 0}, {2, -1, 0}, {2, 1, 0}, {1, 0, -1}, {1, 0.2, 1}};
+  const Triangle flat{0, 1, 2}, standing{0, 3, 4};
+  const TriangleIndex index(p, {flat, standing});
+  EXPECT_TRUE(triangles_cross(p, flat, standing));
+  EXPECT_TRUE(index.crosses_any(std::vector<Triangle>{flat, standing}, {0, 1}));
+  EXPECT_FALSE(index.crosses_any(std::vector<Triangle>{flat}, {0, 1}));
+}
+
 // The index after many changes (moved corners re-registered, faces removed and put back, its
 // cell lists rebuilt once the stale entries outnumber the live ones) answers as a brute-force
 // test over the current triangles does.

@@ -386,6 +386,11 @@ TriangleIndex::~TriangleIndex() {
 bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
                                 const std::vector<int>& skip) const {
   if (ts.empty()) return false;
+  // The new triangles among themselves: a collapse's or a move's ring can fold through
+  // itself, and its old faces are in `skip`.
+  for (std::size_t i = 0; i < ts.size(); ++i)
+    for (std::size_t j = i + 1; j < ts.size(); ++j)
+      if (triangles_cross(positions_, ts[i], ts[j])) return true;
   std::vector<Box> boxes;
   Box all = box_of(positions_, ts[0]);
   for (const Triangle& t : ts) {

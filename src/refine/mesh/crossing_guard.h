@@ -43,7 +43,8 @@ class TriangleIndex {
   // Does `t` cross an indexed triangle other than the faces in `skip`? Queries mark the faces
   // they test (each is tested once): not for concurrent use, even through a const reference.
   bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
-  // Does any of `ts` cross? One walk over the cells of their common box.
+  // Does any of `ts` cross an indexed triangle (other than `skip`) or another of `ts`? One
+  // walk over the cells of their common box.
   bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;
   void replace(int face, const Triangle& t);
   void remove(int face);

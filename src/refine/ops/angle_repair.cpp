@@ -53,12 +53,45 @@ int count_below(const Mesh& m, double target) {
   return n;
 }
 
+// Why the last move of a vertex was refused, in the order in which a triangle's reasons are
+// reported (the largest of its corners').
+enum class Refusal { None, NoGain, OffTheEdge, Capture, Crossing, Pinned };
+
 class AngleRepair {
  public:
   AngleRepair(Mesh& m, const ScaleSpaceEdgeDetector& d, const std::vector<Vec3>& ed_start,
               const AngleRepairParams& p)
       : m_(m), detector_(d), start_(ed_start), p_(p), bright_(d.bright_sides(m)) {
     if (p.prevent_crossings) index_ = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
+  }
+
+  int unfolds() const { return unfolds_; }
+
+  // Counts each triangle left under the target by its corners' strongest refusal.
+  void count_what_blocks(AngleRepairStats& stats) {
+    refusal_.resize(m_.n_vertices(), Refusal::None);
+    for (const FaceHandle f : faces_below()) {
+      Refusal why = Refusal::None;
+      for (const VH v : m_.fv_range(f))
+        why = std::max(why, may_move(v) ? refusal_[v.idx()] : Refusal::Pinned);
+      switch (why) {
+        case Refusal::Pinned:
+          ++stats.left_pinned;
+          break;
+        case Refusal::Crossing:
+          ++stats.left_crossing;
+          break;
+        case Refusal::Capture:
+          ++stats.left_capture;
+          break;
+        case Refusal::OffTheEdge:
+          ++stats.left_off_edge;
+          break;
+        default:
+          ++stats.left_no_gain;
+          break;
+      }
+    }
   }
 
   void run(AngleRepairStats& stats) {
@@ -212,7 +245,7 @@ class AngleRepair {
 
   bool try_collapse(HH h) {
     const VH from = m_.from_vertex_handle(h), to = m_.to_vertex_handle(h);
-    if (!may_move(from) || !may_move(to)) return false;
+    if (!may_move(from) || !may_move(to)) return collapse_into_the_one_that_stays(h);
     if (!m_.is_collapse_ok(h)) {
       h = m_.opposite_halfedge_handle(h);
       if (!m_.is_collapse_ok(h)) return false;
@@ -226,11 +259,7 @@ class AngleRepair {
     if (!within_capture(kept, at)) return false;
     const auto [before, after] = collapse_angles(h, at);
     if (!(after > before)) return false;
-    double longest = 4.0 / 3.0 * p_.target_edge_mm;
-    for (const VH v : {from, to})
-      for (const VH w : m_.vv_range(v))
-        longest = std::max(longest, norm(m_.point(w) - m_.point(v)));
-    if (!collapse_keeps_geometry(m_, h, at, {kEdgeGrowth * longest, kMaxTurnDeg, 0.2}))
+    if (!collapse_keeps_geometry(m_, h, at, {kEdgeGrowth * longest_around(h), kMaxTurnDeg, 0.2}))
       return false;
     if (index_ && collapse_crosses(m_, h, at, *index_)) return false;
     collapse_edge(m_, h, at, index_.get());
@@ -242,19 +271,70 @@ class AngleRepair {
     return true;
   }
 
+  // A needle's short edge with an end that may not move (on the open boundary, say): the
+  // other end merges into it, where it is. On a boundary edge either end may go; the one
+  // where the boundary bends less goes first, so that the boundary is cut by the least (its
+  // corner's sagitta, under an edge of half the target). A scan cap's or a thin wall's
+  // vertex is never removed.
+  bool collapse_into_the_one_that_stays(HH h) {
+    const bool boundary_edge = m_.is_boundary(m_.edge_handle(h));
+    auto removable = [&](VH v) {
+      return may_move(v) ||
+             (boundary_edge && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall &&
+              std::isnan(m_.wall_thickness_mm(v)));
+    };
+    std::vector<HH> tries;  // from(g) goes, to(g) stays
+    for (const HH g : {h, m_.opposite_halfedge_handle(h)})
+      if (removable(m_.from_vertex_handle(g))) tries.push_back(g);
+    if (tries.size() == 2 && boundary_bend(m_.from_vertex_handle(tries[1])) <
+                                 boundary_bend(m_.from_vertex_handle(tries[0])))
+      std::swap(tries[0], tries[1]);
+    for (const HH g : tries) {
+      if (!m_.is_collapse_ok(g)) continue;
+      const Vec3 at = m_.point(m_.to_vertex_handle(g));
+      const auto [before, after] = collapse_angles(g, at);
+      if (!(after > before)) continue;
+      if (!collapse_keeps_geometry(m_, g, at, {kEdgeGrowth * longest_around(g), kMaxTurnDeg, 0.2}))
+        continue;
+      if (index_ && collapse_crosses(m_, g, at, *index_)) continue;
+      collapse_edge(m_, g, at, index_.get());  // the kept vertex did not move: its state holds
+      return true;
+    }
+    return false;
+  }
+
+  // How far the open boundary turns at v (radians; 0 where it runs straight on or v is not on it).
+  double boundary_bend(VH v) const {
+    if (!m_.is_boundary(v)) return 0;
+    const HH out = m_.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
+    const Vec3 next = m_.point(m_.to_vertex_handle(out));
+    const Vec3 prev = m_.point(m_.from_vertex_handle(m_.prev_halfedge_handle(out)));
+    const Vec3 a = m_.point(v) - prev, b = next - m_.point(v);
+    if (!(norm(a) > 0) || !(norm(b) > 0)) return 0;
+    return std::acos(std::clamp(dot(normalized(a), normalized(b)), -1.0, 1.0));
+  }
+
+  // The longest edge at either end of h, or RM's split threshold if that is longer.
+  double longest_around(HH h) const {
+    double longest = 4.0 / 3.0 * p_.target_edge_mm;
+    for (const VH v : {m_.from_vertex_handle(h), m_.to_vertex_handle(h)})
+      for (const VH w : m_.vv_range(v))
+        longest = std::max(longest, norm(m_.point(w) - m_.point(v)));
+    return longest;
+  }
+
   int collapse_needles() {
     int collapses = 0;
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, p_.min_angle_deg)) continue;
       const auto [shortest, length] = extreme_edge(f, false);
-      if (length < 0.5 * p_.target_edge_mm && !m_.is_boundary(m_.edge_handle(shortest)))
-        collapses += try_collapse(shortest);
+      if (length < 0.5 * p_.target_edge_mm) collapses += try_collapse(shortest);
     }
     return collapses;
   }
 
   bool try_move(VH v) {
-    if (!may_move(v)) return false;
+    if (!may_move(v)) return refuse(v, Refusal::Pinned);
     const Vec3 p = m_.point(v);
     Vec3 normal{0, 0, 0};
     double before = 180, edges = 0;
@@ -265,23 +345,92 @@ class AngleRepair {
       before = std::min(before, min_angle(c));
     }
     for (const VH w : m_.vv_range(v)) edges += norm(m_.point(w) - p), ++n;
-    if (n < 3 || !(norm(normal) > 0)) return false;
+    if (n < 3 || !(norm(normal) > 0)) return refuse(v, Refusal::NoGain);
     normal = normalized(normal);
     const Vec3 best = best_tangential_place(v, normal, edges / n);
-    if (!(ring_angle(v, best, normal) > before + 1e-6)) return false;
+    if (!(ring_angle(v, best, normal) > before + 1e-6)) return unfold(v, normal, before);
+    Refusal why = Refusal::NoGain;
     for (const double f : {1.0, 0.5, 0.25}) {
       const Vec3 step = (best - p) * f;
       const auto located = relocate(v, p + step, norm(step));
-      if (!located) continue;
-      if (!within_capture(v, *located)) continue;
+      if (!located) {
+        why = std::max(why, Refusal::OffTheEdge);
+        continue;
+      }
+      if (!within_capture(v, *located)) {
+        why = std::max(why, Refusal::Capture);
+        continue;
+      }
       if (!(ring_angle(v, *located, normal) > before + 1e-6)) continue;
-      if (index_ && moves_across(v, *located)) continue;
+      if (index_ && moves_across(v, *located)) {
+        why = std::max(why, Refusal::Crossing);
+        continue;
+      }
       m_.set_point(v, *located);
       if (on_edge(v)) m_.ed_position(v) = *located;
       if (index_)
         for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+      refuse(v, Refusal::None);
       return true;
     }
+    return why == Refusal::NoGain ? unfold(v, normal, before) : refuse(v, why);
+  }
+
+  // Where the surface folds back at v (ED pulled neighbours onto different edges: layered
+  // scalp, structures under the edge length), no place in the tangent plane helps. The
+  // ring's centroid unfolds it, off the edge; taken (the full way, a half or a quarter)
+  // only where a ring triangle has turned over 90 degrees from the ring's normal and the
+  // ring's smallest angle rises.
+  bool unfold(VH v, const Vec3& normal, double before) {
+    bool folded = false;
+    for (const FaceHandle f : m_.vf_range(v)) {
+      const Vec3 n = face_normal(corners(m_, f));
+      folded = folded || !(norm(n) > 0) || dot(normalized(n), normal) < 0;
+    }
+    if (!folded) return refuse(v, Refusal::NoGain);
+    Vec3 centroid{0, 0, 0};
+    int n = 0;
+    for (const VH w : m_.vv_range(v)) centroid = centroid + m_.point(w), ++n;
+    centroid = centroid * (1.0 / n);
+    const Vec3 p = m_.point(v);
+    Refusal why = Refusal::NoGain;
+    for (const double f : {1.0, 0.5, 0.25}) {
+      const Vec3 at = p + (centroid - p) * f;
+      if (!(unfolded_ring_angle(v, at) > before + 1e-6)) continue;
+      if (!within_capture(v, at)) {
+        why = std::max(why, Refusal::Capture);
+        continue;
+      }
+      if (index_ && moves_across(v, at)) {
+        why = std::max(why, Refusal::Crossing);
+        continue;
+      }
+      m_.set_point(v, at);
+      m_.reset_vertex_state(v);
+      if (index_)
+        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+      ++unfolds_;
+      refuse(v, Refusal::None);
+      return true;
+    }
+    return refuse(v, why);
+  }
+
+  // The smallest angle of the triangles around v with v at `at`; -1 where one degenerates.
+  double unfolded_ring_angle(VH v, const Vec3& at) const {
+    double angle = 180;
+    for (const FaceHandle f : m_.vf_range(v)) {
+      const auto c = corners(m_, f, v, at);
+      if (!(norm(face_normal(c)) > 0)) return -1;
+      angle = std::min(angle, min_angle(c));
+    }
+    return angle;
+  }
+
+  // Notes why v's move was refused (None: it was not); false.
+  bool refuse(VH v, Refusal why) {
+    if (refusal_.size() < m_.n_vertices()) refusal_.resize(m_.n_vertices(), Refusal::None);
+    refusal_[v.idx()] = why;
     return false;
   }
 
@@ -359,6 +508,8 @@ class AngleRepair {
   const AngleRepairParams& p_;
   std::vector<Vec3> bright_;
   std::unique_ptr<TriangleIndex> index_;
+  std::vector<Refusal> refusal_;  // by vertex number
+  int unfolds_ = 0;
 };
 
 }  // namespace
@@ -374,8 +525,12 @@ AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& d
   stats.below_before = count_below(mesh, params.min_angle_deg);
   const double poor = std::max(params.max_fraction_below * static_cast<double>(mesh.n_faces()),
                                static_cast<double>(params.min_triangles_below));
-  if (stats.below_before > 0 && stats.below_before <= poor)
-    AngleRepair(mesh, detector, ed_start, params).run(stats);
+  if (stats.below_before > 0 && stats.below_before <= poor) {
+    AngleRepair repair(mesh, detector, ed_start, params);
+    repair.run(stats);
+    repair.count_what_blocks(stats);
+    stats.unfolds = repair.unfolds();
+  }
   if (stats.collapses > 0) mesh.garbage_collection();
   stats.below_after = count_below(mesh, params.min_angle_deg);
   return stats;

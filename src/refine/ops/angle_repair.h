@@ -51,6 +51,11 @@ struct AngleRepairParams {
 struct AngleRepairStats {
   int below_before = 0, below_after = 0;  // triangles under the target
   int splits = 0, collapses = 0, moves = 0;
+  int unfolds = 0;  // of the moves, those to the ring's centroid where the surface folded back
+  // The triangles left under the target, by what refused the last move of their corners: a
+  // corner that must stay (boundary, scan cap, thin wall), a crossing, the distance D, no edge
+  // found at the new place, or no place that raises the ring's smallest angle.
+  int left_pinned = 0, left_crossing = 0, left_capture = 0, left_off_edge = 0, left_no_gain = 0;
 };
 
 // `ed_start`: each vertex's position before the ED, by vertex number.

@@ -115,10 +115,13 @@ void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) 
   }
   logger()->debug(
       "angle repair after ED: {} triangles under {} deg -> {} ({} splits, {} collapses, {} "
-      "moves{}, {:.2f} s)",
+      "moves ({} unfolding){}, {:.2f} s); left by what refused their corners' moves: {} must stay, "
+      "{} would "
+      "cross, {} beyond D, {} off the edge, {} no better place",
       r.below_before, ap.min_angle_deg, undone ? r.below_before : r.below_after, r.splits,
-      r.collapses, r.moves, undone ? ", undone: the mesh crossed itself more" : "",
-      watch.seconds());
+      r.collapses, r.moves, r.unfolds, undone ? ", undone: the mesh crossed itself more" : "",
+      watch.seconds(), r.left_pinned, r.left_crossing, r.left_capture, r.left_off_edge,
+      r.left_no_gain);
 }
 
 bool StepRunner::undo_if_crossing_more(Mesh& before) {
