@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 
 #include "refine/core/parallel.h"
@@ -174,23 +175,43 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
   std::vector<std::vector<int>> vertex_faces;
-  std::vector<Box> current;  // every triangle's box at the positions of this round
+  // The first round tests every moving triangle, binned by its box at the proposed positions.
+  // Later rounds test the few around held-back vertices, whose positions lie between start
+  // and proposal: one grid of the boxes swept from start to proposal serves them all (a grid
+  // of swept boxes for the first round would pair far more triangles than ever meet: ED's
+  // reach D is several edges).
+  std::vector<Box> current(nt), swept;
+  std::optional<BoxGrid> swept_grid;
   while (!check.empty()) {
     ++stats.rounds;
     std::vector<std::vector<int>> partners(check.size());
     std::vector<char> in_check(nt, 0);
     for (int f : check) in_check[f] = 1;
-    // The boxes at this round's positions, binned afresh: a grid of the boxes swept by whole
-    // moves (ED's reach D is several edges) would pair far more triangles than ever meet.
-    if (current.empty()) current.resize(nt);
-    parallel_for(nt, threads,
-                 [&](std::size_t f) { current[f] = box_of(target, mesh.triangles[f]); });
-    const BoxGrid grid(current, cell);
+    std::optional<BoxGrid> first_grid;
+    if (stats.rounds == 1) {
+      parallel_for(nt, threads,
+                   [&](std::size_t f) { current[f] = box_of(target, mesh.triangles[f]); });
+      first_grid.emplace(current, cell);
+    } else {
+      if (!swept_grid) {
+        swept.resize(nt);
+        parallel_for(nt, threads, [&](std::size_t f) {
+          const Box a = box_of(from, mesh.triangles[f]), b = box_of(proposed, mesh.triangles[f]);
+          for (int k = 0; k < 3; ++k)
+            swept[f].lo[k] = std::min(a.lo[k], b.lo[k]),
+            swept[f].hi[k] = std::max(a.hi[k], b.hi[k]);
+        });
+        swept_grid.emplace(swept, cell);
+      }
+      for (int f : check) current[f] = box_of(target, mesh.triangles[f]);
+    }
+    const BoxGrid& grid = first_grid ? *first_grid : *swept_grid;
+    const std::vector<Box>& binned = first_grid ? current : swept;
     parallel_for(check.size(), threads, [&](std::size_t i) {
       const int f = check[i];
       const Triangle& s = mesh.triangles[f];
       const Box& now = current[f];
-      grid.near(now, current, [&](int g) {
+      grid.near(now, binned, [&](int g) {
         // A pair of triangles both under test is tested once, by the lower number.
         if (g == f || (in_check[g] && g < f)) return;
         const Triangle& t = mesh.triangles[g];
