@@ -2,6 +2,7 @@
 #include <sys/stat.h>
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 
 #include "refine/core/errors.h"
@@ -17,12 +18,12 @@ using namespace refine::testing;
 
 namespace {
 
-TriangleSoup sample_mesh() {
+TriangleSoup sample_mesh(int subdivisions = 2) {
   Ellipsoid e;
   e.centre = {-12.345678901234, 5.5, 100.25};
   e.semi_axes = {7, 5, 3};
   InitialMeshSpec s;
-  s.subdivisions = 2;
+  s.subdivisions = subdivisions;
   s.max_deviation_mm = 0.3;
   s.tangential_jitter = 0.2;
   return initial_mesh(e, s).to_soup();
@@ -31,8 +32,17 @@ TriangleSoup sample_mesh() {
 void expect_same(const TriangleSoup& a, const TriangleSoup& b, double tol) {
   ASSERT_EQ(a.positions.size(), b.positions.size());
   ASSERT_EQ(a.triangles.size(), b.triangles.size());
-  for (std::size_t i = 0; i < a.positions.size(); ++i)
+  for (std::size_t i = 0; i < a.positions.size(); ++i) {
     EXPECT_LE(norm(a.positions[i] - b.positions[i]), tol);
+    // Exactly means bit for bit: signed zeros, and values whose difference squared underflows
+    // (subnormals), count too.
+    if (tol == 0)
+      for (int k = 0; k < 3; ++k) {
+        const double x = a.positions[i][k], y = b.positions[i][k];
+        EXPECT_EQ(std::memcmp(&x, &y, sizeof x), 0)
+            << "vertex " << i << " coordinate " << k << ": " << x << " vs " << y;
+      }
+  }
   if (tol == 0) {
     EXPECT_EQ(a.triangles, b.triangles);
   }
@@ -69,6 +79,18 @@ TEST(MeshIo, AsciiFormatsRoundTripExactly) {
   for (const char* ext : {".off", ".obj", ".ply", ".vtk"}) {
     const std::string path = dir + "/m" + ext;
     write_mesh(m, path);
+    expect_same(m, read_mesh(path), 0.0);
+  }
+}
+
+// Larger than the writer's 1 MB buffer: the text goes out in several pieces.
+TEST(MeshIo, LargeAsciiMeshesRoundTripExactly) {
+  const TriangleSoup m = sample_mesh(6);
+  const std::string dir = scratch_dir("mesh");
+  for (const char* ext : {".obj", ".ply"}) {
+    const std::string path = dir + "/large" + ext;
+    write_mesh(m, path);
+    ASSERT_GT(std::filesystem::file_size(path), 2u << 20);
     expect_same(m, read_mesh(path), 0.0);
   }
 }

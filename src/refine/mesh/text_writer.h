@@ -12,6 +12,7 @@ namespace refine {
 class TextWriter {
  public:
   explicit TextWriter(std::ostream& out) : out_(out) { buffer_.reserve(kFlushAt + kRoom); }
+  ~TextWriter() { flush(); }  // a failed write shows in the stream's state
   TextWriter(const TextWriter&) = delete;
   TextWriter& operator=(const TextWriter&) = delete;
 
@@ -35,7 +36,7 @@ class TextWriter {
     return maybe_flush();
   }
 
-  // Writes what is buffered; call it before writing to the stream directly, and at the end.
+  // Writes what is buffered; call it before writing to the stream directly.
   void flush() {
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
     buffer_.clear();

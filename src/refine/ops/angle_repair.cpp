@@ -26,6 +26,9 @@ using HH = HalfedgeHandle;
 // stretched and bent (ch2 from a threshold: 842 of 1300 tries); RM splits what grew too long.
 constexpr double kEdgeGrowth = 1.25;
 constexpr double kMaxTurnDeg = 45;
+// A boundary vertex where the boundary turns more than this is a corner (the scan's field of
+// view, a cut): a boundary needle's collapse does not remove it.
+constexpr double kMaxBoundaryBendRad = M_PI / 3;
 
 // The corners of f with vertex `moved` at `at` (any other vertex where it is).
 std::array<Vec3, 3> corners(const Mesh& m, FaceHandle f, VH moved = VH(), const Vec3& at = {}) {
@@ -275,13 +278,13 @@ class AngleRepair {
   // other end merges into it, where it is. On a boundary edge either end may go; the one
   // where the boundary bends less goes first, so that the boundary is cut by the least (its
   // corner's sagitta, under an edge of half the target). A scan cap's or a thin wall's
-  // vertex is never removed.
+  // vertex, and a boundary corner (a turn over 60 degrees), is never removed.
   bool collapse_into_the_one_that_stays(HH h) {
     const bool boundary_edge = m_.is_boundary(m_.edge_handle(h));
     auto removable = [&](VH v) {
       return may_move(v) ||
              (boundary_edge && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall &&
-              std::isnan(m_.wall_thickness_mm(v)));
+              std::isnan(m_.wall_thickness_mm(v)) && boundary_bend(v) < kMaxBoundaryBendRad);
     };
     std::vector<HH> tries;  // from(g) goes, to(g) stays
     for (const HH g : {h, m_.opposite_halfedge_handle(h)})
@@ -379,8 +382,10 @@ class AngleRepair {
   // Where the surface folds back at v (ED pulled neighbours onto different edges: layered
   // scalp, structures under the edge length), no place in the tangent plane helps. The
   // ring's centroid unfolds it, off the edge; taken (the full way, a half or a quarter)
-  // only where a ring triangle has turned over 90 degrees from the ring's normal and the
-  // ring's smallest angle rises.
+  // only where a ring triangle has turned over 90 degrees from the ring's normal, and only
+  // when the ring's smallest angle rises and no more of its triangles face against their
+  // mean normal than did (the move may not turn a triangle over; a rule that every triangle
+  // face one way refused the unfolds that take CGAL's skull to 20 degrees).
   bool unfold(VH v, const Vec3& normal, double before) {
     bool folded = false;
     for (const FaceHandle f : m_.vf_range(v)) {
@@ -394,9 +399,11 @@ class AngleRepair {
     centroid = centroid * (1.0 / n);
     const Vec3 p = m_.point(v);
     Refusal why = Refusal::NoGain;
+    const int folded_before = folded_over(v, p);
     for (const double f : {1.0, 0.5, 0.25}) {
       const Vec3 at = p + (centroid - p) * f;
       if (!(unfolded_ring_angle(v, at) > before + 1e-6)) continue;
+      if (folded_over(v, at) > folded_before) continue;
       if (!within_capture(v, at)) {
         why = std::max(why, Refusal::Capture);
         continue;
@@ -414,6 +421,16 @@ class AngleRepair {
       return true;
     }
     return refuse(v, why);
+  }
+
+  // How many triangles around v, with v at `at`, face against their mean normal there.
+  int folded_over(VH v, const Vec3& at) const {
+    Vec3 mean{0, 0, 0};
+    for (const FaceHandle f : m_.vf_range(v)) mean = mean + face_normal(corners(m_, f, v, at));
+    int n = 0;
+    for (const FaceHandle f : m_.vf_range(v))
+      n += !(dot(face_normal(corners(m_, f, v, at)), mean) > 0);
+    return n;
   }
 
   // The smallest angle of the triangles around v with v at `at`; -1 where one degenerates.

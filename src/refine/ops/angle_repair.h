@@ -11,20 +11,28 @@
 //  * collapses: a needle's short edge (under half the target) at the edge found from its
 //    midpoint (or the midpoint, where either end is off the edge), with RM's guards widened
 //    (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
-//    around or RM's split threshold) and only when the ring's smallest angle rises;
+//    around or RM's split threshold) and only when the ring's smallest angle rises. Where
+//    one end may not move, the other merges into it, where it is; on the open boundary either
+//    end of a boundary edge may go (the one where the boundary bends less; never a corner
+//    turning over 60 degrees), so the boundary loses at most a short edge's corner;
 //  * moves: each vertex of a triangle still under the target goes where a compass search in
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
-//    quarter), located again from there at the scale of that move.
+//    quarter), located again from there at the scale of that move. Where no such place helps
+//    and the surface folds back at the vertex (a ring triangle turned over 90 degrees from
+//    the ring's normal), it goes toward its ring's centroid instead, off the edge, its state
+//    reset, when that raises the smallest angle and turns no more triangles against the
+//    ring's mean normal than before.
 // A vertex the ED put on an edge and a move or split takes must be found on an edge again
 // (one held back by the crossing guard, or left off the edge, moves as it is); a collapse
 // whose midpoint has no edge near it leaves the merged vertex there, off the edge by the
-// sagitta of an edge under half the target, its state reset as after RM's collapses. A move turns
-// no triangle past 60 degrees from the ring's normal (or further than it was), a split none past 60
-// degrees from the triangle it replaces; no change makes triangles cross the rest of the mesh or
-// leaves a vertex farther than D from where the ED started it (a split's from its edge's midpoint).
-// The caller undoes the whole repair if the mesh crosses itself more after it (as RM's step).
-// Vertices on the open boundary, on a scan cap or on a fitted thin wall stay. ES, which
-// follows, swaps what is left (its angle rule).
+// sagitta of an edge under half the target, its state reset as after RM's collapses. A tangential
+// move turns no triangle past 60 degrees from the ring's normal (or further than it was), a split
+// none past 60 degrees from the triangle it replaces; no change makes triangles cross the rest of
+// the mesh or leaves a vertex farther than D from where the ED started it (a split's from its
+// edge's midpoint). The caller undoes the whole repair if the mesh crosses itself more after it (as
+// RM's step). Vertices on the open boundary, on a scan cap or on a fitted thin wall never move
+// (boundary vertices can be merged away along the boundary, as above). ES, which follows, swaps
+// what is left (its angle rule).
 #include <vector>
 
 #include "refine/core/vec3.h"

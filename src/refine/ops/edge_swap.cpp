@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 #include <utility>
+#include <vector>
 
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
@@ -70,11 +71,16 @@ double smallest_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
   return triangle_quality(a, b, c).min_angle_deg;
 }
 
-// The smallest angle of the quad's two triangles before and after the swap.
-std::pair<double, double> pair_angles(const Mesh& m, const Quad& q) {
+// The smallest angle of the quad's two triangles after the swap.
+double angle_after_swap(const Mesh& m, const Quad& q) {
   const Vec3 &a = m.point(q.a), &b = m.point(q.b), &c = m.point(q.c), &d = m.point(q.d);
-  return {std::min(smallest_angle_deg(a, b, c), smallest_angle_deg(b, a, d)),
-          std::min(smallest_angle_deg(c, a, d), smallest_angle_deg(d, b, c))};
+  return std::min(smallest_angle_deg(c, a, d), smallest_angle_deg(d, b, c));
+}
+
+double smallest_angle_deg(const Mesh& m, FaceHandle f) {
+  const Triangle t = m.triangle(f);
+  return smallest_angle_deg(m.point(VertexHandle(t[0])), m.point(VertexHandle(t[1])),
+                            m.point(VertexHandle(t[2])));
 }
 
 }  // namespace
@@ -92,6 +98,14 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
     index = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
   stats.relaxation_before = vc.total();
   const double min_cos = std::cos(params.max_normal_change_deg * M_PI / 180.0);
+  // Each face's smallest angle, kept through the flips: the angle rule reads the pair's
+  // for every edge of every pass, and most edges are then passed over without computing the
+  // swapped pair's (on the 512^3 remesh row the angles took most of ES's time).
+  std::vector<double> face_angle;
+  if (params.min_angle_deg > 0) {
+    face_angle.resize(m.n_faces());
+    for (const FaceHandle f : m.faces()) face_angle[f.idx()] = smallest_angle_deg(m, f);
+  }
   for (int pass = 0; pass < params.max_passes; ++pass) {
     int swapped = 0;
     for (auto e : m.edges()) {
@@ -103,9 +117,14 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
           vc.term(q.a, 0) + vc.term(q.b, 0) + vc.term(q.c, 0) + vc.term(q.d, 0);
       const long long after =
           vc.term(q.a, -1) + vc.term(q.b, -1) + vc.term(q.c, 1) + vc.term(q.d, 1);
+      const auto f0 = m.face_handle(m.halfedge_handle(e, 0)),
+                 f1 = m.face_handle(m.halfedge_handle(e, 1));
       bool for_angle = false;
       if (params.min_angle_deg > 0) {
-        const auto [angle_before, angle_after] = pair_angles(m, q);
+        const double angle_before = std::min(face_angle[f0.idx()], face_angle[f1.idx()]);
+        // Neither rule can take a pair at or over the target whose valences would not gain.
+        if (angle_before >= params.min_angle_deg && after >= before) continue;
+        const double angle_after = angle_after_swap(m, q);
         for_angle = angle_before < params.min_angle_deg && angle_after > angle_before + 1e-9;
         if (!for_angle &&
             (after >= before || angle_after < std::min(params.min_angle_deg, angle_before)))
@@ -115,8 +134,6 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
       }
       // Topological legality (no duplicate edge c-d), then geometry.
       if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
-      const auto f0 = m.face_handle(m.halfedge_handle(e, 0)),
-                 f1 = m.face_handle(m.halfedge_handle(e, 1));
       if (index) {
         const Triangle t0{q.c.idx(), q.a.idx(), q.d.idx()}, t1{q.d.idx(), q.b.idx(), q.c.idx()};
         const std::vector<int> skip{f0.idx(), f1.idx()};
@@ -126,10 +143,10 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
         }
       }
       m.flip(e);
-      if (index) {
-        for (auto f :
-             {m.face_handle(m.halfedge_handle(e, 0)), m.face_handle(m.halfedge_handle(e, 1))})
-          index->replace(f.idx(), m.triangle(f));
+      for (auto f :
+           {m.face_handle(m.halfedge_handle(e, 0)), m.face_handle(m.halfedge_handle(e, 1))}) {
+        if (index) index->replace(f.idx(), m.triangle(f));
+        if (!face_angle.empty()) face_angle[f.idx()] = smallest_angle_deg(m, f);
       }
       --vc.valence[q.a.idx()], --vc.valence[q.b.idx()];
       ++vc.valence[q.c.idx()], ++vc.valence[q.d.idx()];
