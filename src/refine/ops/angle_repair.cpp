@@ -46,8 +46,28 @@ Vec3 face_normal(const std::array<Vec3, 3>& c) {
   return cross(c[1] - c[0], c[2] - c[0]);
 }
 
+// A cheap superset of "smallest angle under `target`" (no atan2): some corner's cosine over
+// that of an angle 0.1 degree larger; the exact angle decides among the triangles it passes.
+// The repair asks it of every triangle several times a round, and after most EDs only a
+// handful are under the target.
+bool may_be_below(const std::array<Vec3, 3>& c, double target) {
+  const double cos_margin = std::cos((target + 0.1) * M_PI / 180.0);
+  const double cos2 = cos_margin * cos_margin;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 u = c[(i + 1) % 3] - c[i], w = c[(i + 2) % 3] - c[i];
+    const double d = dot(u, w), uu = sqrnorm(u), ww = sqrnorm(w);
+    if (!(uu > 0 && ww > 0)) return true;  // degenerate: the exact test decides
+    if (d > 0 && d * d > cos2 * uu * ww) return true;
+  }
+  return false;
+}
+
+double min_angle_if_below(const std::array<Vec3, 3>& c, double target) {
+  return may_be_below(c, target) ? min_angle(c) : 180.0;
+}
+
 bool below(const Mesh& m, FaceHandle f, double target) {
-  return min_angle(corners(m, f)) < target;
+  return min_angle_if_below(corners(m, f), target) < target;
 }
 
 int count_below(const Mesh& m, double target) {
@@ -139,7 +159,7 @@ class AngleRepair {
   std::vector<FaceHandle> faces_below() const {
     std::vector<std::pair<double, FaceHandle>> bad;
     for (const FaceHandle f : m_.faces()) {
-      const double a = min_angle(corners(m_, f));
+      const double a = min_angle_if_below(corners(m_, f), p_.min_angle_deg);
       if (a < p_.min_angle_deg) bad.emplace_back(a, f);
     }
     std::sort(bad.begin(), bad.end(), [](const auto& x, const auto& y) {
