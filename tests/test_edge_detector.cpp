@@ -363,3 +363,22 @@ TEST(EdgeDetector, WallDensityIsEstimatedOnceAndKept) {
   std::printf("wall density kept %.4f; a fresh estimate on the moved mesh %.4f\n",
               first.wall_density, fresh.wall_density);
 }
+
+// Accurate mode's final sigma (1.5 voxel lengths here) is off the 2^(1/3) ladder: it replaces
+// the ladder scale less than half a step above it (1.587 mm), whose search gained nothing.
+TEST(EdgeDetector, AnOffLadderFinalSigmaReplacesTheScaleJustAboveIt) {
+  const Volume v = render_phantom(paper_sphere_spec());
+  EdgeDetectorParams p;
+  p.max_distance_mm = 3;
+  ScaleSpaceEdgeDetector ed(v, p);
+  ASSERT_NEAR(ed.final_sigma_mm(), 1.5, 1e-12);
+  const std::vector<double> s = ed.scales_mm(3);
+  ASSERT_EQ(s.size(), 3u);
+  EXPECT_NEAR(s[0], std::pow(2.0, 4.0 / 3), 1e-12);
+  EXPECT_NEAR(s[1], 2.0, 1e-12);
+  EXPECT_EQ(s[2], 1.5);
+  // A capture that starts less than half a step above the final sigma is the final sigma.
+  EXPECT_EQ(ed.scales_mm(1.6), std::vector<double>{1.5});
+  // One more than half a step above it stays on the ladder.
+  EXPECT_EQ(ed.scales_mm(2.0).size(), 2u);
+}
