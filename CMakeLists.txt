@@ -164,7 +164,7 @@ add_library(refine_bench_itk STATIC apps/bench/itk_gradient_pass.cpp)
 target_include_directories(refine_bench_itk SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(refine_bench_itk PRIVATE ${ITK_LIBRARIES})
 add_executable(refine-bench apps/bench/main.cpp apps/bench/ct_scene.cpp apps/bench/sampler_bench.cpp
-                            apps/bench/child_process.cpp)
+                            apps/bench/child_process.cpp apps/bench/fan_pole.cpp)
 target_compile_options(refine-bench PRIVATE ${REFINE_WARNINGS})
 target_link_libraries(refine-bench PRIVATE refine_itkio refine_bench_itk CLI11::CLI11)
 add_dependencies(refine-bench refine-mesh)

@@ -4,7 +4,8 @@
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
 // own. --remesh-and-threshold adds issue 15's remeshing and threshold-start rows; --scaling adds
 // rows at a fixed volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled
-// per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume instead of the cubes. Run on demand;
+// per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume instead of the cubes; --fan-pole
+// times ED alone on a double cone whose poles have the given valences. Run on demand;
 // not part of the test suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
@@ -15,6 +16,7 @@
 
 #include "child_process.h"
 #include "ct_scene.h"
+#include "fan_pole.h"
 #include "itk_gradient_pass.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/volume/volume_io.h"
@@ -79,6 +81,27 @@ struct Bench {
     const auto t0 = std::chrono::steady_clock::now();
     return write(bench::make_whole_body_scene(512, 2000, 2, 3.0), "512x512x2000",
                  work_dir + "/ct512x512x2000", t0);
+  }
+
+  // The paper's sphere phantom (100^3) with a double cone whose two poles have `valence`
+  // triangles each.
+  Files make_fan_pole(int valence) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const PhantomSpec spec = paper_sphere_spec();
+    Files f;
+    f.label = "fan" + std::to_string(valence);
+    const std::string stem = work_dir + "/fan" + std::to_string(valence);
+    f.volume = stem + ".nrrd";
+    f.mesh = stem + "-initial.ply";
+    write_volume(render_phantom(spec), f.volume, VoxelType::Float32);
+    MeshWriteOptions binary;
+    binary.binary = true;
+    const TriangleSoup mesh = bench::make_fan_pole_mesh(spec.objects[0], valence);
+    write_mesh(mesh, f.mesh, binary);
+    f.vertices = mesh.positions.size();
+    std::fprintf(stderr, "fan pole of valence %d made in %.1f s\n", valence,
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return f;
   }
 
   Files write(const bench::CtScene& scene, const std::string& label, const std::string& stem,
@@ -181,6 +204,7 @@ int main(int argc, char** argv) {
   b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
   bool ed_only = false, skip_itk = false, scaling = false, whole_body = false, issue15 = false;
   bool sampler_only = false;
+  std::vector<int> fan_valences;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
   app.add_option("--threads", b.thread_counts, "Thread counts to time");
@@ -196,6 +220,11 @@ int main(int argc, char** argv) {
   app.add_flag("--whole-body", whole_body,
                "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
                "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
+  app.add_option(
+         "--fan-pole", fan_valences,
+         "Only ED alone on a double cone in the 100^3 sphere phantom whose two poles have "
+         "these valences (e.g. 2000 8000 32000): whether a step is quadratic in the valence")
+      ->expected(1, -1);
   app.add_flag("--sampler", sampler_only,
                "Only the sampler's cost per sample at ED's scales (one thread, in this process)");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")
@@ -218,6 +247,13 @@ int main(int argc, char** argv) {
   std::printf("%-6s %8s %-8s %3s %7s %7s %7s %7s %7s %7s %8s %8s  %s\n", "volume", "vertices",
               "run", "thr", "read s", "ED s", "ES s", "S s", "meas s", "write s", "total s",
               "RSS MB", "result");
+  if (!fan_valences.empty()) {
+    for (int valence : fan_valences) {
+      const Bench::Files f = b.make_fan_pole(valence);
+      b.run(f, Bench::ed_alone());
+    }
+    return 0;
+  }
   if (whole_body) {
     const Bench::Files f = b.make_whole_body();
     b.run(f, ed_only ? Bench::ed_alone() : Bench::protocol());
