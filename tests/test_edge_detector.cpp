@@ -377,8 +377,16 @@ TEST(EdgeDetector, AnOffLadderFinalSigmaReplacesTheScaleJustAboveIt) {
   EXPECT_NEAR(s[0], std::pow(2.0, 4.0 / 3), 1e-12);
   EXPECT_NEAR(s[1], 2.0, 1e-12);
   EXPECT_EQ(s[2], 1.5);
-  // A capture that starts less than half a step above the final sigma is the final sigma.
-  EXPECT_EQ(ed.scales_mm(1.6), std::vector<double>{1.5});
-  // One more than half a step above it stays on the ladder.
-  EXPECT_EQ(ed.scales_mm(2.0).size(), 2u);
+  // A ladder of one scale keeps it (its window is the capture's first): 1.587, then 1.5.
+  EXPECT_EQ(ed.scales_mm(1.6).size(), 2u);
+  // Half a step is the limit: 1.587 stays above a final 1.4 (ratio 1.134 > 2^(1/6) = 1.122) and
+  // goes above 1.45 (1.094).
+  for (const double final_voxels : {1.4, 1.45}) {
+    EdgeDetectorParams q = p;
+    q.final_sigma_voxels = final_voxels;
+    const std::vector<double> t = ScaleSpaceEdgeDetector(v, q).scales_mm(3);
+    ASSERT_FALSE(t.empty());
+    EXPECT_EQ(t.back(), final_voxels);
+    EXPECT_EQ(t.size(), final_voxels == 1.4 ? 4u : 3u) << "final sigma " << final_voxels;
+  }
 }

@@ -48,6 +48,8 @@ TEST(Untangle, NoVertexMovesFartherThanAllowed) {
   const UntangleStats s = untangle(m, 0.05, 2, crossing_pairs(m.to_soup()));
   EXPECT_GT(s.after, 0);  // too little room to come back through the sphere
   EXPECT_LE(s.after, s.before);
+  // The count kept step to step (only moved triangles re-tested) is the whole mesh's.
+  EXPECT_EQ(s.after, count_self_intersections(m));
   for (std::size_t v = 0; v < start.size(); ++v)
     EXPECT_LE(norm(m.position(v) - start[v]), 0.05 + 1e-9);
 }

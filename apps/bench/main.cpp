@@ -224,7 +224,8 @@ int main(int argc, char** argv) {
          "--fan-pole", fan_valences,
          "Only ED alone on a double cone in the 100^3 sphere phantom whose two poles have "
          "these valences (e.g. 2000 8000 32000): whether a step is quadratic in the valence")
-      ->expected(1, -1);
+      ->expected(1, -1)
+      ->check(CLI::Range(3, 10000000));
   app.add_flag("--sampler", sampler_only,
                "Only the sampler's cost per sample at ED's scales (one thread, in this process)");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")

@@ -56,7 +56,8 @@ bool may_be_below(const std::array<Vec3, 3>& c, double target) {
   for (int i = 0; i < 3; ++i) {
     const Vec3 u = c[(i + 1) % 3] - c[i], w = c[(i + 2) % 3] - c[i];
     const double d = dot(u, w), uu = sqrnorm(u), ww = sqrnorm(w);
-    if (!(uu > 0 && ww > 0)) return true;  // degenerate: the exact test decides
+    // Degenerate (or so short that the products underflow): the exact test decides.
+    if (!(uu * ww > 1e-300)) return true;
     if (d > 0 && d * d > cos2 * uu * ww) return true;
   }
   return false;

@@ -112,7 +112,8 @@ std::vector<double> ScaleSpaceEdgeDetector::scales_mm(double capture_mm) const {
   // less than half a step above it: on a 1 mm grid that step was 1.587 -> 1.5 mm, a whole
   // search for a twentieth of a sigma (512^3 bench: ED 4.05 -> 3.71 s, positions within
   // 1.5e-4 mm, the phantom figures the same to 1e-4).
-  const bool close_above = !out.empty() && out.back() > final_sigma_ * (1 + 1e-9) &&
+  // A ladder of one scale keeps it: its window is the capture's first.
+  const bool close_above = out.size() > 1 && out.back() > final_sigma_ * (1 + 1e-9) &&
                            out.back() < final_sigma_ * std::pow(2.0, 0.5 / n);
   if (close_above)
     out.back() = final_sigma_;
