@@ -138,7 +138,8 @@ target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} $
 
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp
-                           apps/refine-mesh/input_mesh.cpp apps/refine-mesh/progress.cpp
+                           apps/refine-mesh/input_mesh.cpp apps/refine-mesh/crossings_left.cpp
+                           apps/refine-mesh/progress.cpp
                            apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/qc_index_command.cpp
                            apps/refine-mesh/man_page.cpp apps/refine-mesh/run_report.cpp
                            apps/refine-mesh/output_arrays.cpp)

@@ -12,6 +12,7 @@
 #include <new>
 #include <optional>
 
+#include "crossings_left.h"
 #include "input_mesh.h"
 #include "options.h"
 #include "output_arrays.h"
@@ -166,7 +167,7 @@ int run(const RunConfig& c) {
   // come from the first row towards their targets.
   double q0 = -1, a0 = -1;
   std::size_t rows = 0;
-  const auto result = run_protocol(mesh, detector, pp, [&](const StepRow& row) {
+  const RowCallback on_row = [&](const StepRow& row) {
     if (!c.quiet) std::cout << table_row(row) << std::endl;
     ++rows;
     if (q0 < 0) q0 = row.mean_q_area, a0 = row.min_angle_deg;
@@ -182,9 +183,22 @@ int run(const RunConfig& c) {
       f *= 0.99;  // done only when the protocol says so
     }
     progress.update(f, row.operation);
-  });
-  progress.finish(result.target_reached ? "done" : "target not reached");
+  };
+  ProtocolResult result = run_protocol(mesh, detector, pp, on_row);
   if (!c.quiet) std::cout << table_footer(result) << std::endl;
+  CrossingsLeft crossings;
+  crossings.after_protocol = crossings.after = count_self_intersections(result.mesh);
+  // Crossings the input brought that no step removed: cut out and the protocol run again
+  // (not for an explicit step sequence, which is the request itself).
+  bool excised = false;
+  if (crossings.after > 0 && !c.strict && !c.keep_holes && pp.explicit_steps.empty()) {
+    if (auto again = excise_crossings_left(result, crossings, c, volume, detector, pp, on_row)) {
+      result = std::move(*again);
+      excised = true;
+      if (!c.quiet) std::cout << table_footer(result) << std::endl;
+    }
+  }
+  progress.finish(result.target_reached ? "done" : "target not reached");
   for (const StepRow& row : result.rows)
     if (row.operation == "ED") log->debug("ED: {}", edge_status_summary(row.edge_status));
 
@@ -194,9 +208,8 @@ int run(const RunConfig& c) {
   } catch (const InvalidInput& e) {
     throw NumericalError(std::string("internal check failed: ") + e.what());
   }
-  const int crossings_after = count_self_intersections(result.mesh);
-  if (crossings_after > input.self_intersections)
-    log->warn("the refined mesh has {} crossing triangle pairs, the input {}", crossings_after,
+  if (crossings.after > input.self_intersections)
+    log->warn("the refined mesh has {} crossing triangle pairs, the input {}", crossings.after,
               input.self_intersections);
   const TopologySummary& topo_after = result.final_topology;
   if (topo_after.genus != topo.genus || topo_after.components != topo.components)
@@ -214,7 +227,8 @@ int run(const RunConfig& c) {
   MeshWriteOptions wo;
   wo.binary = c.binary_output;
   wo.space = c.output_space;
-  add_output_arrays(wo, result.mesh, mesh, detector, pp.target_edge_mm > 0);
+  // After a cut the vertices are no longer the input's: no distance moved per vertex.
+  add_output_arrays(wo, result.mesh, mesh, detector, pp.target_edge_mm > 0 || excised);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;
@@ -253,7 +267,7 @@ int run(const RunConfig& c) {
     write_qc_s = since(t_qc);
   }
   if (!c.report_path.empty()) {
-    write_run_report(c, resolved, scales, input, result, crossings_after, detector.blur_estimate(),
+    write_run_report(c, resolved, scales, input, result, crossings, detector.blur_estimate(),
                      detector.psf_sigma_mm(),
                      {{"read_volume", read_volume_s},
                       {"read_mesh", read_mesh_s},

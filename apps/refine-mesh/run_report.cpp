@@ -91,7 +91,7 @@ std::vector<std::pair<std::string, std::string>> report_parameters_text(
 
 void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
                       const std::vector<double>& scales_mm, const InputMesh& input,
-                      const ProtocolResult& result, int crossings_after,
+                      const ProtocolResult& result, const CrossingsLeft& crossings,
                       const std::optional<BlurEstimate>& blur, const Vec3& psf_used_mm,
                       const std::vector<std::pair<std::string, double>>& timings) {
   std::vector<ReportInput> inputs;
@@ -111,7 +111,9 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
                   {"untangled_vertices", input.untangled_vertices},
                   {"excised_triangles", input.excised_triangles},
                   {"after_excision", input.self_intersections},
-                  {"after", crossings_after}}},
+                  {"after_protocol", crossings.after_protocol},
+                  {"excised_after_protocol", crossings.excised_triangles},
+                  {"after", crossings.after}}},
                 {"vertices_beyond_capture", input.beyond_capture},
                 {"init_surface", init_surface(input.scan)},
                 {"psf_used_mm", vec3(psf_used_mm)},

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "crossings_left.h"
 #include "input_mesh.h"
 #include "options.h"
 #include "refine/ops/blur_estimator.h"
@@ -14,12 +15,12 @@
 
 namespace refine {
 
-// `timings`: (stage, seconds) measured around the protocol; `crossings_after`: crossing
-// triangle pairs of the refined mesh.
+// `timings`: (stage, seconds) measured around the protocol; `crossings`: crossing triangle
+// pairs after the protocol and of the mesh written, and the triangles cut out between.
 // `blur`: the estimate when --psf auto made one; `psf_used_mm`: the PSF per grid axis ED used.
 void write_run_report(const RunConfig& config, const ResolvedOptions& resolved,
                       const std::vector<double>& scales_mm, const InputMesh& input,
-                      const ProtocolResult& result, int crossings_after,
+                      const ProtocolResult& result, const CrossingsLeft& crossings,
                       const std::optional<BlurEstimate>& blur, const Vec3& psf_used_mm,
                       const std::vector<std::pair<std::string, double>>& timings);
 
