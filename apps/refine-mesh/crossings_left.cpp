@@ -1,5 +1,7 @@
 #include "crossings_left.h"
 
+#include <algorithm>
+#include <string>
 #include <vector>
 
 #include "refine/core/log.h"
@@ -33,18 +35,39 @@ std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result
   for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
   log->warn(
       "{} crossing pairs left after the protocol; {} after cutting out {} triangles around "
-      "them and filling the holes with {}; the protocol runs again on that mesh",
-      crossings, x.after, x.removed_triangles, x.added_triangles);
-  ProtocolResult again = run_protocol(cut, detector, params, on_row);
+      "them and filling the holes with {} ({} holes open, {} of them grown by the cut); the "
+      "protocol runs again on that mesh",
+      crossings, x.after, x.removed_triangles, x.added_triangles, x.open_loops, x.holes_grown);
+  // The second run has the cycles the first left (at least one): --max-cycles bounds both.
+  int cycles_used = 0;
+  for (const StepRow& row : result.rows) cycles_used += row.operation == "ED";
+  ProtocolParams second = params;
+  second.max_cycles = std::max(1, params.max_cycles - std::max(0, cycles_used - 1));
+  ProtocolResult again = run_protocol(cut, detector, second, on_row);
   const int now = count_self_intersections(again.mesh);
-  if (now >= crossings) {
+  if (now >= crossings || (result.target_reached && !again.target_reached)) {
     log->info(
-        "the protocol's second run crosses itself as much ({} pairs); its first result is kept",
+        "the protocol's second run {} ({} crossing pairs); the first run's mesh is kept",
+        now >= crossings ? "does not cross itself less" : "misses the target the first reached",
         now);
     return std::nullopt;
   }
   left.after = now;
   left.excised_triangles = x.removed_triangles;
+  // One record of both runs: the input's figures, every row, the time of both.
+  again.initial_quality = result.initial_quality;
+  again.initial_topology = result.initial_topology;
+  std::vector<StepRow> rows = result.rows;
+  rows.insert(rows.end(), again.rows.begin(), again.rows.end());
+  again.rows = std::move(rows);
+  again.inverted_total += result.inverted_total;
+  again.seconds.edge_detection += result.seconds.edge_detection;
+  again.seconds.edge_swap += result.seconds.edge_swap;
+  again.seconds.smoothing += result.seconds.smoothing;
+  again.seconds.remesh += result.seconds.remesh;
+  again.seconds.measure += result.seconds.measure;
+  again.stop_reason = "after cutting out the " + std::to_string(crossings) +
+                      " crossing pairs a first run left: " + again.stop_reason;
   return again;
 }
 

@@ -2,7 +2,8 @@
 // After the protocol: the crossing pairs the input brought and no step removed (sheets the
 // repair split apart a tenth of an edge apart, folds no move undoes). The mesh has changed
 // since the input's excision was tried (crossing_excision.h), and a cut that was refused then
-// often goes through now (ch2's decimated surface: 1 pair left, 32 triangles cut, 0 after).
+// often goes through now (ch2's decimated surface with --quality 0.8: 3 pairs left, 30
+// triangles cut, 0 after).
 #include <optional>
 
 #include "refine/protocol/protocol.h"
@@ -18,9 +19,11 @@ struct CrossingsLeft {
 };
 
 // Cuts out the crossing pairs of `result.mesh` with the triangles around them, fills the holes
-// again and runs the protocol once more on that mesh. Returns its result when it crosses
-// itself less than `left.after` (then `left` is updated); nullopt when the cut is refused or
-// gains nothing.
+// again and runs the protocol once more on that mesh, with the cycles the first run left.
+// Returns one record of both runs (the input's figures, all rows, the time of both, the second
+// run's mesh) when the second crosses itself less than `left.after` and reaches the target if
+// the first did (then `left` is updated); nullopt when the cut is refused or gains nothing.
+// The cut mesh's vertices start without ED state: its first ED searches from D.
 std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result,
                                                     CrossingsLeft& left, const RunConfig& config,
                                                     const Volume& volume,
