@@ -1,6 +1,8 @@
 #include "crossings_left.h"
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -10,6 +12,39 @@
 #include "refine/mesh/mesh_checks.h"
 
 namespace refine {
+namespace {
+
+// The state the last ED left at each vertex, carried by position to the cut mesh (the cut
+// keeps every vertex it does not remove in its place): the second run's first ED then starts
+// each vertex at the scale of its motion, as any later ED does, instead of searching from D,
+// where a vertex on its edge could be drawn to a neighbouring one. Patch vertices start afresh.
+void carry_ed_state(const Mesh& from, Mesh& to) {
+  struct State {
+    Vec3 ed_position;
+    double travel_mm, wall_thickness_mm;
+    EdgeStatus status;
+    bool held_back;
+  };
+  std::map<std::array<double, 3>, State> by_position;
+  for (const VertexHandle v : from.vertices()) {
+    const Vec3& p = from.point(v);
+    by_position.emplace(std::array<double, 3>{p.x, p.y, p.z},
+                        State{from.ed_position(v), from.travel_mm(v), from.wall_thickness_mm(v),
+                              from.edge_status(v), from.held_back(v)});
+  }
+  for (const VertexHandle v : to.vertices()) {
+    const Vec3& p = to.point(v);
+    const auto it = by_position.find({p.x, p.y, p.z});
+    if (it == by_position.end()) continue;
+    to.ed_position(v) = it->second.ed_position;
+    to.travel_mm(v) = it->second.travel_mm;
+    to.wall_thickness_mm(v) = it->second.wall_thickness_mm;
+    to.edge_status(v) = it->second.status;
+    to.set_held_back(v, it->second.held_back);
+  }
+}
+
+}  // namespace
 
 std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result,
                                                     CrossingsLeft& left, const RunConfig& config,
@@ -33,6 +68,7 @@ std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result
   }
   Mesh cut = Mesh::from_soup(soup, "refined mesh");
   for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
+  carry_ed_state(result.mesh, cut);
   log->warn(
       "{} crossing pairs left after the protocol; {} after cutting out {} triangles around "
       "them and filling the holes with {} ({} holes open, {} of them grown by the cut); the "

@@ -23,7 +23,8 @@ struct CrossingsLeft {
 // Returns one record of both runs (the input's figures, all rows, the time of both, the second
 // run's mesh) when the second crosses itself less than `left.after` and reaches the target if
 // the first did (then `left` is updated); nullopt when the cut is refused or gains nothing.
-// The cut mesh's vertices start without ED state: its first ED searches from D.
+// The vertices the cut keeps keep their ED state (status, where the ED put them, travel
+// since): the second run's first ED starts them at the scale of their motion.
 std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result,
                                                     CrossingsLeft& left, const RunConfig& config,
                                                     const Volume& volume,
