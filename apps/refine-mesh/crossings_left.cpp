@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "refine/core/log.h"
-#include "refine/mesh/crossing_excision.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 
@@ -46,6 +45,19 @@ void carry_ed_state(const Mesh& from, Mesh& to) {
 
 }  // namespace
 
+std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
+                                      const Volume& volume, const std::string& source,
+                                      ExcisionStats& stats) {
+  TriangleSoup soup = mesh.to_soup();
+  std::vector<char> on_cap(mesh.n_vertices(), 0);
+  for (const VertexHandle v : mesh.vertices()) on_cap[v.idx()] = mesh.on_scan_cap(v);
+  stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume)});
+  if (!stats.applied) return std::nullopt;
+  Mesh cut = Mesh::from_soup(soup, source);
+  for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
+  return cut;
+}
+
 std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result,
                                                     CrossingsLeft& left, const RunConfig& config,
                                                     const Volume& volume,
@@ -54,21 +66,16 @@ std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result
                                                     const RowCallback& on_row) {
   auto log = logger();
   const int crossings = left.after;
-  TriangleSoup soup = result.mesh.to_soup();
-  std::vector<char> on_cap(result.mesh.n_vertices(), 0);
-  for (const VertexHandle v : result.mesh.vertices()) on_cap[v.idx()] = result.mesh.on_scan_cap(v);
-  const ExcisionStats x =
-      excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume)});
-  if (!x.applied || x.after >= crossings) {
+  ExcisionStats x;
+  std::optional<Mesh> cut = cut_out_crossings(result.mesh, config, volume, "refined mesh", x);
+  if (!cut || x.after >= crossings) {
     log->info(
         "{} crossing pairs left after the protocol; cutting them out and filling the holes "
         "again would not cross less, or would change the topology or leave a new hole",
         crossings);
     return std::nullopt;
   }
-  Mesh cut = Mesh::from_soup(soup, "refined mesh");
-  for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
-  carry_ed_state(result.mesh, cut);
+  carry_ed_state(result.mesh, *cut);
   log->warn(
       "{} crossing pairs left after the protocol; {} after cutting out {} triangles around "
       "them and filling the holes with {} ({} holes open, {} of them grown by the cut); the "
@@ -79,7 +86,7 @@ std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result
   for (const StepRow& row : result.rows) cycles_used += row.operation == "ED";
   ProtocolParams second = params;
   second.max_cycles = std::max(1, params.max_cycles - std::max(0, cycles_used - 1));
-  ProtocolResult again = run_protocol(cut, detector, second, on_row);
+  ProtocolResult again = run_protocol(*cut, detector, second, on_row);
   const int now = count_self_intersections(again.mesh);
   if (now >= crossings || (result.target_reached && !again.target_reached)) {
     log->info(

@@ -5,12 +5,22 @@
 // often goes through now (ch2's decimated surface with --quality 0.8: 3 pairs left, 30
 // triangles cut, 0 after).
 #include <optional>
+#include <string>
 
+#include "refine/mesh/crossing_excision.h"
 #include "refine/protocol/protocol.h"
 #include "refine/volume/volume.h"
 #include "run_config.h"
 
 namespace refine {
+
+// The cut itself, before the protocol (the input's) and after it: `mesh`'s crossing pairs cut
+// out with the triangles around them and the holes filled (crossing_excision.h), scan-cap
+// flags kept. The cut mesh (named `source` in its checks) when the cut was applied; `stats`
+// either way.
+std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
+                                      const Volume& volume, const std::string& source,
+                                      ExcisionStats& stats);
 
 struct CrossingsLeft {
   int after_protocol = 0;     // crossing triangle pairs of the protocol's result

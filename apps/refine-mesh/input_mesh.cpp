@@ -4,9 +4,9 @@
 
 #include <chrono>
 
+#include "crossings_left.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
-#include "refine/mesh/crossing_excision.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/untangle.h"
@@ -34,11 +34,9 @@ void log_topology_control(const std::string& name, const ScanMeshStats& stats) {
 
 // What untangling left: cut out and filled again (crossing_excision.h).
 void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
-  TriangleSoup soup = in.mesh.to_soup();
-  std::vector<char> on_cap(in.mesh.n_vertices(), 0);
-  for (const VertexHandle v : in.mesh.vertices()) on_cap[v.idx()] = in.mesh.on_scan_cap(v);
-  const ExcisionStats x = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(c, volume)});
-  if (!x.applied) {
+  ExcisionStats x;
+  std::optional<Mesh> cut = cut_out_crossings(in.mesh, c, volume, c.mesh_path, x);
+  if (!cut) {
     logger()->info(
         "{}: cutting out the {} crossing pairs left and filling the holes again would not "
         "cross less, or would change the topology or leave a new hole; the mesh stays as "
@@ -46,13 +44,12 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
         c.mesh_path, x.before);
     return;
   }
-  in.mesh = Mesh::from_soup(soup, c.mesh_path);
-  for (const VertexHandle v : in.mesh.vertices()) in.mesh.set_on_scan_cap(v, on_cap[v.idx()]);
+  in.mesh = std::move(*cut);
   in.self_intersections = x.after;
   in.excised_triangles = x.removed_triangles;
   in.repair.holes.left_open = x.open_loops;
-  in.beyond_capture =
-      check_mesh_inside_volume(soup.positions, volume, capture_distance_mm(c, volume), c.mesh_path);
+  in.beyond_capture = check_mesh_inside_volume(in.mesh.positions(), volume,
+                                               capture_distance_mm(c, volume), c.mesh_path);
   logger()->warn(
       "{}: {} crossing pairs left after untangling; {} after cutting out {} triangles around "
       "them and filling the holes with {} ({} holes open, {} of them grown by the cut)",

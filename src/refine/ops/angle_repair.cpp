@@ -46,13 +46,18 @@ Vec3 face_normal(const std::array<Vec3, 3>& c) {
   return cross(c[1] - c[0], c[2] - c[0]);
 }
 
-// A cheap superset of "smallest angle under `target`" (no atan2): some corner's cosine over
-// that of an angle 0.1 degree larger; the exact angle decides among the triangles it passes.
-// The repair asks it of every triangle several times a round, and after most EDs only a
-// handful are under the target.
-bool may_be_below(const std::array<Vec3, 3>& c, double target) {
-  const double cos_margin = std::cos((target + 0.1) * M_PI / 180.0);
-  const double cos2 = cos_margin * cos_margin;
+// A smallest-angle target with what a cheap superset test of "under it" needs (no atan2):
+// the squared cosine of an angle 0.1 degree larger. The repair asks it of every triangle
+// several times a round, and after most EDs only a handful are under the target.
+struct AngleTarget {
+  explicit AngleTarget(double degrees)
+      : deg(degrees), cos2(std::pow(std::cos((degrees + 0.1) * M_PI / 180.0), 2)) {}
+  double deg, cos2;
+};
+
+// Some corner's cosine over the margin's: the exact angle decides among the triangles it passes.
+bool may_be_below(const std::array<Vec3, 3>& c, const AngleTarget& target) {
+  const double cos2 = target.cos2;
   for (int i = 0; i < 3; ++i) {
     const Vec3 u = c[(i + 1) % 3] - c[i], w = c[(i + 2) % 3] - c[i];
     const double d = dot(u, w), uu = sqrnorm(u), ww = sqrnorm(w);
@@ -63,15 +68,16 @@ bool may_be_below(const std::array<Vec3, 3>& c, double target) {
   return false;
 }
 
-double min_angle_if_below(const std::array<Vec3, 3>& c, double target) {
+double min_angle_if_below(const std::array<Vec3, 3>& c, const AngleTarget& target) {
   return may_be_below(c, target) ? min_angle(c) : 180.0;
 }
 
-bool below(const Mesh& m, FaceHandle f, double target) {
-  return min_angle_if_below(corners(m, f), target) < target;
+bool below(const Mesh& m, FaceHandle f, const AngleTarget& target) {
+  return min_angle_if_below(corners(m, f), target) < target.deg;
 }
 
-int count_below(const Mesh& m, double target) {
+int count_below(const Mesh& m, double target_deg) {
+  const AngleTarget target(target_deg);
   int n = 0;
   for (const FaceHandle f : m.faces()) n += below(m, f, target);
   return n;
@@ -98,23 +104,12 @@ class AngleRepair {
       Refusal why = Refusal::None;
       for (const VH v : m_.fv_range(f))
         why = std::max(why, may_move(v) ? refusal_[v.idx()] : Refusal::Pinned);
-      switch (why) {
-        case Refusal::Pinned:
-          ++stats.left_pinned;
-          break;
-        case Refusal::Crossing:
-          ++stats.left_crossing;
-          break;
-        case Refusal::Capture:
-          ++stats.left_capture;
-          break;
-        case Refusal::OffTheEdge:
-          ++stats.left_off_edge;
-          break;
-        default:
-          ++stats.left_no_gain;
-          break;
-      }
+      // By Refusal, in its order (a corner never tried counts as no better place).
+      static constexpr int AngleRepairStats::*kLeft[] = {
+          &AngleRepairStats::left_no_gain,  &AngleRepairStats::left_no_gain,
+          &AngleRepairStats::left_off_edge, &AngleRepairStats::left_capture,
+          &AngleRepairStats::left_crossing, &AngleRepairStats::left_pinned};
+      ++(stats.*kLeft[static_cast<int>(why)]);
     }
   }
 
@@ -160,7 +155,7 @@ class AngleRepair {
   std::vector<FaceHandle> faces_below() const {
     std::vector<std::pair<double, FaceHandle>> bad;
     for (const FaceHandle f : m_.faces()) {
-      const double a = min_angle_if_below(corners(m_, f), p_.min_angle_deg);
+      const double a = min_angle_if_below(corners(m_, f), target_);
       if (a < p_.min_angle_deg) bad.emplace_back(a, f);
     }
     std::sort(bad.begin(), bad.end(), [](const auto& x, const auto& y) {
@@ -187,7 +182,7 @@ class AngleRepair {
   int split_long_edges() {
     int splits = 0;
     for (const FaceHandle f : faces_below()) {
-      if (m_.status(f).deleted() || !below(m_, f, p_.min_angle_deg)) continue;
+      if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
       const auto [longest, length] = extreme_edge(f, true);
       if (length > 4.0 / 3.0 * p_.target_edge_mm) splits += try_split(m_.edge_handle(longest));
     }
@@ -350,7 +345,7 @@ class AngleRepair {
   int collapse_needles() {
     int collapses = 0;
     for (const FaceHandle f : faces_below()) {
-      if (m_.status(f).deleted() || !below(m_, f, p_.min_angle_deg)) continue;
+      if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
       const auto [shortest, length] = extreme_edge(f, false);
       if (length < 0.5 * p_.target_edge_mm) collapses += try_collapse(shortest);
     }
@@ -423,7 +418,7 @@ class AngleRepair {
     const int folded_before = folded_over(v, p);
     for (const double f : {1.0, 0.5, 0.25}) {
       const Vec3 at = p + (centroid - p) * f;
-      if (!(unfolded_ring_angle(v, at) > before + 1e-6)) continue;
+      if (!(ring_angle(v, at, nullptr) > before + 1e-6)) continue;
       if (folded_over(v, at) > folded_before) continue;
       if (!within_capture(v, at)) {
         why = std::max(why, Refusal::Capture);
@@ -452,17 +447,6 @@ class AngleRepair {
     for (const FaceHandle f : m_.vf_range(v))
       n += !(dot(face_normal(corners(m_, f, v, at)), mean) > 0);
     return n;
-  }
-
-  // The smallest angle of the triangles around v with v at `at`; -1 where one degenerates.
-  double unfolded_ring_angle(VH v, const Vec3& at) const {
-    double angle = 180;
-    for (const FaceHandle f : m_.vf_range(v)) {
-      const auto c = corners(m_, f, v, at);
-      if (!(norm(face_normal(c)) > 0)) return -1;
-      angle = std::min(angle, min_angle(c));
-    }
-    return angle;
   }
 
   // Notes why v's move was refused (None: it was not); false.
@@ -500,13 +484,21 @@ class AngleRepair {
   // The smallest angle of the triangles around v with v at `at`; -1 where a triangle would
   // turn against the ring's normal more than it does now (or past 60 degrees).
   double ring_angle(VH v, const Vec3& at, const Vec3& normal) const {
+    return ring_angle(v, at, &normal);
+  }
+  // Without a normal (nullptr): -1 only where a triangle degenerates (the unfold's moves,
+  // which turn triangles by design).
+  double ring_angle(VH v, const Vec3& at, const Vec3* normal) const {
     double angle = 180;
     for (const FaceHandle f : m_.vf_range(v)) {
-      const auto c0 = corners(m_, f), c1 = corners(m_, f, v, at);
-      const Vec3 n0 = face_normal(c0), n1 = face_normal(c1);
+      const auto c1 = corners(m_, f, v, at);
+      const Vec3 n1 = face_normal(c1);
       if (!(norm(n1) > 0)) return -1;
-      const double was = norm(n0) > 0 ? dot(normalized(n0), normal) : -1;
-      if (dot(normalized(n1), normal) < std::min(0.5, was)) return -1;
+      if (normal) {
+        const Vec3 n0 = face_normal(corners(m_, f));
+        const double was = norm(n0) > 0 ? dot(normalized(n0), *normal) : -1;
+        if (dot(normalized(n1), *normal) < std::min(0.5, was)) return -1;
+      }
       angle = std::min(angle, min_angle(c1));
     }
     return angle;
@@ -544,6 +536,7 @@ class AngleRepair {
   const ScaleSpaceEdgeDetector& detector_;
   std::vector<Vec3> start_;  // where the ED started each vertex; a split's at its midpoint
   const AngleRepairParams& p_;
+  const AngleTarget target_{p_.min_angle_deg};
   std::vector<Vec3> bright_;
   std::unique_ptr<TriangleIndex> index_;
   std::vector<Refusal> refusal_;  // by vertex number
