@@ -112,7 +112,7 @@ TEST(AngleRepair, NeedlesOnASphereAreMendedOnTheEdge) {
   const ScaleSpaceEdgeDetector* ed = s.detector.get();
   const double placed = s.placed;
   spoil(s);
-  const std::vector<Vec3> start = s.mesh.positions();
+  std::vector<Vec3> start = s.mesh.positions();
   const int below = triangles_below(s.mesh, 20);
   ASSERT_GT(below, 20);
   ASSERT_LT(below, 0.05 * static_cast<double>(s.mesh.n_faces()));
@@ -145,7 +145,8 @@ TEST(AngleRepair, SplitsPutTheirNewVertexOnTheEdge) {
   p.min_angle_deg = 20;
   // Half the mesh's edge: every bad triangle's longest edge is one RM would split.
   p.target_edge_mm = 0.5 * mean_edge_length(s.mesh);
-  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, s.mesh.positions(), p);
+  std::vector<Vec3> start = s.mesh.positions();
+  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, start, p);
   std::printf("%d splits, %d collapses, %d moves; under 20 deg %d -> %d\n", r.splits, r.collapses,
               r.moves, r.below_before, r.below_after);
   EXPECT_GT(r.splits, 10);
@@ -188,7 +189,7 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
     }
   }
   const Mesh before = s.mesh;
-  const std::vector<Vec3> start = s.mesh.positions();
+  std::vector<Vec3> start = s.mesh.positions();
   AngleRepairParams p;
   p.min_angle_deg = 20;
   p.target_edge_mm = mean_edge_length(s.mesh);
@@ -220,14 +221,19 @@ TEST(AngleRepair, NoVertexEndsFartherThanDFromWhereTheEdStartedIt) {
   OpenMesh::VPropHandleT<int> number;
   s.mesh.add_property(number);
   for (const VertexHandle v : s.mesh.vertices()) s.mesh.property(number, v) = v.idx() + 1;
+  const std::vector<Vec3> original = start;
   const AngleRepairStats r = repair_small_angles(s.mesh, *ed, start, p);
   EXPECT_GT(r.below_before, 0);
+  EXPECT_GT(r.collapses, 0);  // so that vertices were renumbered
+  // The starts come back by the repaired mesh's vertex numbers, for a repair that follows.
+  ASSERT_EQ(start.size(), s.mesh.n_vertices());
   int checked = 0;
   for (const VertexHandle v : s.mesh.vertices()) {
     const int k = s.mesh.property(number, v) - 1;
     if (k < 0) continue;
     ++checked;
-    EXPECT_LE(norm(s.mesh.point(v) - start[k]), D * (1 + 1e-12)) << "vertex " << k;
+    EXPECT_LE(norm(s.mesh.point(v) - original[k]), D * (1 + 1e-12)) << "vertex " << k;
+    EXPECT_EQ(start[v.idx()], original[k]) << "vertex " << k;
   }
   EXPECT_GE(checked, static_cast<int>(s.mesh.n_vertices()) - r.splits);
 }
@@ -240,7 +246,8 @@ TEST(AngleRepair, APoorMeshIsLeftToTheProtocol) {
   AngleRepairParams p;
   p.min_angle_deg = 20;
   p.target_edge_mm = mean_edge_length(s.mesh);
-  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, s.mesh.positions(), p);
+  std::vector<Vec3> start = s.mesh.positions();
+  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, start, p);
   // Over 5 % of the triangles (and over 100) under the target: RM, ES and smoothing's work.
   EXPECT_GT(r.below_before, 100);
   EXPECT_GT(r.below_before, 0.05 * static_cast<double>(s.mesh.n_faces()));
@@ -290,7 +297,8 @@ TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
   AngleRepairParams p;
   p.min_angle_deg = 20;
   p.target_edge_mm = mean_edge_length(open);
-  const AngleRepairStats r = repair_small_angles(open, *s.detector, open.positions(), p);
+  std::vector<Vec3> start = open.positions();
+  const AngleRepairStats r = repair_small_angles(open, *s.detector, start, p);
   std::printf("%d boundary needles: under 20 deg %d -> %d, %d collapses\n", needles, r.below_before,
               r.below_after, r.collapses);
   EXPECT_GE(r.collapses, needles / 2);  // the others end at corners, mended by moves

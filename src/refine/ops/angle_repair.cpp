@@ -96,6 +96,7 @@ class AngleRepair {
   }
 
   int unfolds() const { return unfolds_; }
+  const std::vector<Vec3>& starts() const { return start_; }
 
   // Counts each triangle left under the target by its corners' strongest refusal.
   void count_what_blocks(AngleRepairStats& stats) {
@@ -347,7 +348,8 @@ class AngleRepair {
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
       const auto [shortest, length] = extreme_edge(f, false);
-      if (length < 0.5 * p_.target_edge_mm) collapses += try_collapse(shortest);
+      const double longest = extreme_edge(f, true).second;
+      if (length < 0.5 * std::max(p_.target_edge_mm, longest)) collapses += try_collapse(shortest);
     }
     return collapses;
   }
@@ -546,8 +548,7 @@ class AngleRepair {
 }  // namespace
 
 AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& detector,
-                                     const std::vector<Vec3>& ed_start,
-                                     const AngleRepairParams& params) {
+                                     std::vector<Vec3>& ed_start, const AngleRepairParams& params) {
   if (!(params.min_angle_deg > 0) || !(params.target_edge_mm > 0))
     throw InvalidParameter("the angle repair needs a smallest-angle target and an edge length");
   if (ed_start.size() != mesh.n_vertices())
@@ -561,8 +562,18 @@ AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& d
     repair.run(stats);
     repair.count_what_blocks(stats);
     stats.unfolds = repair.unfolds();
+    ed_start = repair.starts();
   }
-  if (stats.collapses > 0) mesh.garbage_collection();
+  if (stats.collapses > 0) {
+    // The starts follow their vertices through the renumbering.
+    OpenMesh::VPropHandleT<Vec3> start;
+    mesh.add_property(start);
+    for (const VertexHandle v : mesh.vertices()) mesh.property(start, v) = ed_start[v.idx()];
+    mesh.garbage_collection();
+    ed_start.resize(mesh.n_vertices());
+    for (const VertexHandle v : mesh.vertices()) ed_start[v.idx()] = mesh.property(start, v);
+    mesh.remove_property(start);
+  }
   stats.below_after = count_below(mesh, params.min_angle_deg);
   return stats;
 }

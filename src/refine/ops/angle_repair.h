@@ -8,9 +8,10 @@
 // they are, on the edge. Up to three rounds of:
 //  * splits: a bad triangle's longest edge, when RM would split it too (over 4/3 of the
 //    target), at the edge the detector finds from its midpoint (searched from D);
-//  * collapses: a needle's short edge (under half the target) at the edge found from its
-//    midpoint (or the midpoint, where either end is off the edge), with RM's guards widened
-//    (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
+//  * collapses: a needle's short edge (under half the target, or under half the triangle's
+//    longest edge: ED stretches needles in folds to twice the target and more) at the edge found
+//    from its midpoint (or the midpoint, where either end is off the edge), with RM's guards
+//    widened (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
 //    around or RM's split threshold) and only when the ring's smallest angle rises. Where
 //    one end may not move, the other merges into it, where it is; on the open boundary either
 //    end of a boundary edge may go (the one where the boundary bends less; never a corner
@@ -64,11 +65,13 @@ struct AngleRepairStats {
   // corner that must stay (boundary, scan cap, thin wall), a crossing, the distance D, no edge
   // found at the new place, or no place that raises the ring's smallest angle.
   int left_pinned = 0, left_crossing = 0, left_capture = 0, left_off_edge = 0, left_no_gain = 0;
+  bool undone = false;  // set by a caller that undid the repair (the mesh crossed itself more)
 };
 
-// `ed_start`: each vertex's position before the ED, by vertex number.
+// `ed_start`: each vertex's position before the ED, by vertex number; on return, the same for
+// the mesh's vertices after the repair (renumbered where collapses removed some; a split's
+// vertex starts at its edge's midpoint), so that another repair can follow.
 AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& detector,
-                                     const std::vector<Vec3>& ed_start,
-                                     const AngleRepairParams& params);
+                                     std::vector<Vec3>& ed_start, const AngleRepairParams& params);
 
 }  // namespace refine

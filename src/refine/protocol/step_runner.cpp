@@ -36,9 +36,9 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   double* stage = &seconds_.smoothing;
   switch (op) {
     case Operation::EdgeDetection: {
-      const std::vector<Vec3> start = mesh_.positions();
+      ed_start_ = mesh_.positions();
       const auto s = ed_.apply(mesh_);
-      if (params_.target_edge_mm > 0 && params_.target_min_angle_deg > 0) repair_angles(start, row);
+      if (repairs_angles()) repair_angles("ED", row);
       row.wall_candidates = s.wall_candidates;
       row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;
@@ -54,6 +54,15 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       EdgeSwapParams sp;
       sp.min_angle_deg = params_.target_min_angle_deg;
       row.swaps = swap_edges(mesh_, sp).swaps;
+      // The swaps after ED turn some of what the repair left into what it can mend, and its
+      // changes open new swaps: a few more rounds of both, while they help (ch2 from a
+      // threshold: 4-10 triangles under 20 degrees after the swaps, 1-6 after these rounds).
+      if (after_detection_ && repairs_angles())
+        for (int round = 0; round < kRepairRoundsAfterSwaps; ++round) {
+          const AngleRepairStats r = repair_angles("ES", row);
+          if (r.undone || !(r.below_after < r.below_before)) break;
+          row.swaps += swap_edges(mesh_, sp).swaps;
+        }
       stage = &seconds_.edge_swap;
       break;
     }
@@ -92,36 +101,45 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   }
   row.seconds = watch.seconds();
   *stage += row.seconds;
+  after_detection_ = op == Operation::EdgeDetection;
   return record(row);
+}
+
+bool StepRunner::repairs_angles() const {
+  return params_.target_edge_mm > 0 && params_.target_min_angle_deg > 0;
 }
 
 // The angle repair after ED (angle_repair.h). Its crossing checks are local, like RM's
 // collapse guards, so it is undone as a whole like an RM step.
-void StepRunner::repair_angles(const std::vector<Vec3>& ed_start, StepRow& row) {
+AngleRepairStats StepRunner::repair_angles(const char* after, StepRow& row) {
   const Stopwatch watch;
   AngleRepairParams ap;
   ap.min_angle_deg = params_.target_min_angle_deg;
   ap.target_edge_mm = params_.target_edge_mm;
   ap.prevent_crossings = ed_.params().prevent_crossings;
   Mesh before = mesh_;
-  const AngleRepairStats r = repair_small_angles(mesh_, ed_, ed_start, ap);
+  const std::vector<Vec3> start_before = ed_start_;
+  AngleRepairStats r = repair_small_angles(mesh_, ed_, ed_start_, ap);
   // Most EDs leave nothing to mend: then no crossings are counted.
-  const bool undone =
+  r.undone =
       ap.prevent_crossings && r.splits + r.collapses + r.moves > 0 && undo_if_crossing_more(before);
-  if (!undone) {
-    row.angle_repair_splits = r.splits;
-    row.angle_repair_collapses = r.collapses;
-    row.angle_repair_moves = r.moves;
+  if (r.undone) {
+    ed_start_ = start_before;
+    r.below_after = r.below_before;
+  } else {
+    row.angle_repair_splits += r.splits;
+    row.angle_repair_collapses += r.collapses;
+    row.angle_repair_moves += r.moves;
   }
   logger()->debug(
-      "angle repair after ED: {} triangles under {} deg -> {} ({} splits, {} collapses, {} "
+      "angle repair after {}: {} triangles under {} deg -> {} ({} splits, {} collapses, {} "
       "moves ({} unfolding){}, {:.2f} s); left by what refused their corners' moves: {} must stay, "
       "{} would "
       "cross, {} beyond D, {} off the edge, {} no better place",
-      r.below_before, ap.min_angle_deg, undone ? r.below_before : r.below_after, r.splits,
-      r.collapses, r.moves, r.unfolds, undone ? ", undone: the mesh crossed itself more" : "",
-      watch.seconds(), r.left_pinned, r.left_crossing, r.left_capture, r.left_off_edge,
-      r.left_no_gain);
+      after, r.below_before, ap.min_angle_deg, r.below_after, r.splits, r.collapses, r.moves,
+      r.unfolds, r.undone ? ", undone: the mesh crossed itself more" : "", watch.seconds(),
+      r.left_pinned, r.left_crossing, r.left_capture, r.left_off_edge, r.left_no_gain);
+  return r;
 }
 
 bool StepRunner::undo_if_crossing_more(Mesh& before) {

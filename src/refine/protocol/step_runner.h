@@ -4,6 +4,7 @@
 // travelled since the last edge detection.
 #include <vector>
 
+#include "refine/ops/angle_repair.h"
 #include "refine/ops/inaccuracy_cache.h"
 #include "refine/protocol/protocol.h"
 
@@ -34,16 +35,24 @@ class StepRunner {
   const StageSeconds& seconds() const { return seconds_; }
 
  private:
-  // With remeshing and a smallest-angle target, after ED: the angle repair (angle_repair.h),
-  // counted in the ED's row.
-  void repair_angles(const std::vector<Vec3>& ed_start, StepRow& row);
+  // With remeshing and a smallest-angle target, after ED and after the swaps that follow it:
+  // the angle repair (angle_repair.h), counted in that step's row. `after`: the step's name,
+  // for the log.
+  bool repairs_angles() const;
+  AngleRepairStats repair_angles(const char* after, StepRow& row);
   // Local crossing checks (RM's collapse guards, the angle repair's) cannot see every pair: if
   // the mesh now crosses itself more than `before` did, it becomes `before` again (true).
   bool undo_if_crossing_more(Mesh& before);
   // How far each move from `from` to `to` takes a vertex off the edge surface (see .cpp).
   std::vector<double> off_surface(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
                                   Operation op) const;
+  // Rounds of the angle repair and swaps in the ES step after an ED.
+  static constexpr int kRepairRoundsAfterSwaps = 3;
   Mesh mesh_;
+  // Where the last ED started each vertex (by vertex number, kept through the angle repair's
+  // collapses): no later move in that cycle's ED and ES takes a vertex farther than D from it.
+  std::vector<Vec3> ed_start_;
+  bool after_detection_ = false;  // the last step was ED
   const ScaleSpaceEdgeDetector& ed_;
   const ProtocolParams& params_;
   const RowCallback& on_row_;
