@@ -77,8 +77,8 @@ elseif(REFINE_REAL_SCAN_TESTS)
   add_test(NAME RealScans.inputs COMMAND ${real_scans} --inputs-only)
   set_tests_properties(RealScans.inputs PROPERTIES FIXTURES_SETUP real_scan_inputs TIMEOUT 300)
   # Not yet registered, because they do not meet the issue's targets (run them with --case):
-  # ch2_fe_remesh (min angle 4-9 deg, not 20), ch2_threshold_remesh (mean q 0.95, but min
-  # angle 10-13 deg, not 20). ch2_fe_q08 passes the script's checks (0 crossings since the
+  # ch2_fe_remesh (min angle 8-10 deg, not 20), ch2_threshold_remesh (mean q 0.95, but min
+  # angle 16.4-18 deg, not 20). ch2_fe_q08 passes the script's checks (0 crossings since the
   # crossings left after the protocol are cut out) but keeps 8 of its holes open.
   foreach(case frame_ch2 frame_skull skull_threshold skull_threshold_remesh ch2_threshold
                ch2_fe_q08 skull_mc skull_mc_sinc skull_discrete_mc skull_skimage)

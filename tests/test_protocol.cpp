@@ -230,3 +230,31 @@ TEST(Protocol, RedetectionAtTheScaleOfMotionKeepsAccuracy) {
     EXPECT_EQ(unbracketed[1], unbracketed[0]);
   }
 }
+
+// With remeshing and an angle target, the ES step right after an ED repairs the angles again
+// (on this sphere the ED leaves too many triangles under the target for its own repair, the
+// swaps bring them under the limit) and counts what it did in its row.
+TEST(Protocol, TheSwapsAfterAnEdAreFollowedByAnAngleRepairThatTheirRowCounts) {
+  const Volume v = render_phantom(paper_sphere_spec());
+  const Mesh initial = initial_mesh(paper_sphere_spec().objects[0], {});
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  ProtocolParams pp;
+  pp.explicit_steps = parse_steps("ED,ES");
+  pp.target_edge_mm = measure_quality(initial, 1).edge_mm.mean;
+  pp.target_min_angle_deg = 20;
+  const auto r = run_protocol(initial, ed, pp);
+  ASSERT_EQ(r.rows.size(), 3u);
+  const StepRow &detected = r.rows[1], &swapped = r.rows[2];
+  std::printf("ED row: %d vertices, repair %d/%d/%d; ES row: %d vertices, repair %d/%d/%d\n",
+              detected.vertices, detected.angle_repair_splits, detected.angle_repair_collapses,
+              detected.angle_repair_moves, swapped.vertices, swapped.angle_repair_splits,
+              swapped.angle_repair_collapses, swapped.angle_repair_moves);
+  EXPECT_GT(swapped.angle_repair_collapses + swapped.angle_repair_moves, 0);
+  EXPECT_EQ(swapped.vertices,
+            detected.vertices + swapped.angle_repair_splits - swapped.angle_repair_collapses);
+  EXPECT_GT(swapped.min_angle_deg, detected.min_angle_deg);
+  EXPECT_NO_THROW(validate_mesh(r.mesh, "repaired after ES"));
+  EXPECT_EQ(count_self_intersections(r.mesh), 0);
+}

@@ -294,7 +294,7 @@ class AngleRepair {
   // A needle's short edge with an end that may not move (on the open boundary, say): the
   // other end merges into it, where it is. On a boundary edge either end may go; the one
   // where the boundary bends less goes first, so that the boundary is cut by the least (its
-  // corner's sagitta, under an edge of half the target). A scan cap's or a thin wall's
+  // corner's sagitta, under an edge of 4/5 of the target). A scan cap's or a thin wall's
   // vertex, and a boundary corner (a turn over 60 degrees), is never removed.
   bool collapse_into_the_one_that_stays(HH h) {
     const bool boundary_edge = m_.is_boundary(m_.edge_handle(h));
@@ -348,8 +348,11 @@ class AngleRepair {
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
       const auto [shortest, length] = extreme_edge(f, false);
+      // Short for the target or for the triangle, but never an edge RM would keep (4/5 of the
+      // target): the merged vertex may be left off the edge by its sagitta.
       const double longest = extreme_edge(f, true).second;
-      if (length < 0.5 * std::max(p_.target_edge_mm, longest)) collapses += try_collapse(shortest);
+      if (length < std::min(0.5 * std::max(p_.target_edge_mm, longest), 0.8 * p_.target_edge_mm))
+        collapses += try_collapse(shortest);
     }
     return collapses;
   }
@@ -547,6 +550,15 @@ class AngleRepair {
 
 }  // namespace
 
+AngleRepairNeed angle_repair_need(const Mesh& mesh, const AngleRepairParams& params) {
+  AngleRepairNeed need;
+  need.below = count_below(mesh, params.min_angle_deg);
+  const double poor = std::max(params.max_fraction_below * static_cast<double>(mesh.n_faces()),
+                               static_cast<double>(params.min_triangles_below));
+  need.mend = need.below > 0 && need.below <= poor;
+  return need;
+}
+
 AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& detector,
                                      std::vector<Vec3>& ed_start, const AngleRepairParams& params) {
   if (!(params.min_angle_deg > 0) || !(params.target_edge_mm > 0))
@@ -554,10 +566,9 @@ AngleRepairStats repair_small_angles(Mesh& mesh, const ScaleSpaceEdgeDetector& d
   if (ed_start.size() != mesh.n_vertices())
     throw std::logic_error("repair_small_angles: one start position per vertex");
   AngleRepairStats stats;
-  stats.below_before = count_below(mesh, params.min_angle_deg);
-  const double poor = std::max(params.max_fraction_below * static_cast<double>(mesh.n_faces()),
-                               static_cast<double>(params.min_triangles_below));
-  if (stats.below_before > 0 && stats.below_before <= poor) {
+  const AngleRepairNeed need = angle_repair_need(mesh, params);
+  stats.below_before = need.below;
+  if (need.mend) {
     AngleRepair repair(mesh, detector, ed_start, params);
     repair.run(stats);
     repair.count_what_blocks(stats);

@@ -9,13 +9,15 @@
 //  * splits: a bad triangle's longest edge, when RM would split it too (over 4/3 of the
 //    target), at the edge the detector finds from its midpoint (searched from D);
 //  * collapses: a needle's short edge (under half the target, or under half the triangle's
-//    longest edge: ED stretches needles in folds to twice the target and more) at the edge found
+//    longest edge: ED stretches needles in folds to twice the target and more; never over
+//    4/5 of the target, the edge RM's collapses stop at) at the edge found
 //    from its midpoint (or the midpoint, where either end is off the edge), with RM's guards
 //    widened (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
 //    around or RM's split threshold) and only when the ring's smallest angle rises. Where
 //    one end may not move, the other merges into it, where it is; on the open boundary either
 //    end of a boundary edge may go (the one where the boundary bends less; never a corner
-//    turning over 60 degrees), so the boundary loses at most a short edge's corner;
+//    turning over 60 degrees), so the boundary loses at most the corner of an edge under 4/5
+//    of the target;
 //  * moves: each vertex of a triangle still under the target goes where a compass search in
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
 //    quarter), located again from there at the scale of that move. Where no such place helps
@@ -26,14 +28,15 @@
 // A vertex the ED put on an edge and a move or split takes must be found on an edge again
 // (one held back by the crossing guard, or left off the edge, moves as it is); a collapse
 // whose midpoint has no edge near it leaves the merged vertex there, off the edge by the
-// sagitta of an edge under half the target, its state reset as after RM's collapses. A tangential
+// sagitta of an edge under 4/5 of the target, its state reset as after RM's collapses. A tangential
 // move turns no triangle past 60 degrees from the ring's normal (or further than it was), a split
 // none past 60 degrees from the triangle it replaces; no change makes triangles cross the rest of
 // the mesh or leaves a vertex farther than D from where the ED started it (a split's from its
 // edge's midpoint). The caller undoes the whole repair if the mesh crosses itself more after it (as
 // RM's step). Vertices on the open boundary, on a scan cap or on a fitted thin wall never move
 // (boundary vertices can be merged away along the boundary, as above). ES, which follows, swaps
-// what is left (its angle rule).
+// what is left (its angle rule), and the protocol repairs again after it while that helps
+// (step_runner.cpp), with the starts this function hands back.
 #include <vector>
 
 #include "refine/core/vec3.h"
@@ -67,6 +70,14 @@ struct AngleRepairStats {
   int left_pinned = 0, left_crossing = 0, left_capture = 0, left_off_edge = 0, left_no_gain = 0;
   bool undone = false;  // set by a caller that undid the repair (the mesh crossed itself more)
 };
+
+// The triangles under the target, and whether the repair would mend them (some, and not too
+// many: max_fraction_below); repair_small_angles asks the same first.
+struct AngleRepairNeed {
+  int below = 0;
+  bool mend = false;
+};
+AngleRepairNeed angle_repair_need(const Mesh& mesh, const AngleRepairParams& params);
 
 // `ed_start`: each vertex's position before the ED, by vertex number; on return, the same for
 // the mesh's vertices after the repair (renumbered where collapses removed some; a split's

@@ -155,8 +155,8 @@ constexpr double kMinAngleProgressDeg = 0.1;
 constexpr double kMinSmoothingGain = 1e-6;
 
 // The vertex count's change since the last RM step left it: this RM step's splits and
-// collapses, and those of the angle repair after each ED in between (angle_repair.h), which
-// RM may undo in part.
+// collapses, and those of the angle repairs in each ED and ES in between (angle_repair.h),
+// which RM may undo in part.
 int vertex_change(const LoopState& s, const StepRow& rm) {
   return s.vertices_after_rm < 0 ? rm.splits - rm.collapses : rm.vertices - s.vertices_after_rm;
 }

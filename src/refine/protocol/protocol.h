@@ -87,8 +87,8 @@ struct StepRow {
   int released = 0;
   // ED only: vertices whose capture started at the scale of their motion, below D.
   int motion_scale_starts = 0;
-  // ED with remeshing and a smallest-angle target: the angle repair after it
-  // (angle_repair.h), its splits, collapses and moves.
+  // ED, and the ES right after it, with remeshing and a smallest-angle target: the angle
+  // repair in that step (angle_repair.h), its splits, collapses and moves.
   int angle_repair_splits = 0, angle_repair_collapses = 0, angle_repair_moves = 0;
   double wall_density = std::numeric_limits<double>::quiet_NaN();
   double seconds = 0;  // wall time of the operation itself, without the row's measurements

@@ -109,10 +109,12 @@ Json step(const StepRow& r) {
     j["wall_candidates"] = r.wall_candidates;
     j["released"] = r.released;
     j["motion_scale_starts"] = r.motion_scale_starts;
+    j["wall_density"] = r.wall_density;
+  }
+  if (r.operation == "ED" || r.operation == "ES") {
     j["angle_repair_splits"] = r.angle_repair_splits;
     j["angle_repair_collapses"] = r.angle_repair_collapses;
     j["angle_repair_moves"] = r.angle_repair_moves;
-    j["wall_density"] = r.wall_density;
   }
   j["seconds"] = r.seconds;
   return j;

@@ -33,12 +33,16 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   StepRow row;
   row.operation = operation_name(op);
   const Stopwatch watch;
+  // Set again where ED ends: a step that throws leaves it false.
+  const bool after_detection = after_detection_;
+  after_detection_ = false;
   double* stage = &seconds_.smoothing;
   switch (op) {
     case Operation::EdgeDetection: {
       ed_start_ = mesh_.positions();
       const auto s = ed_.apply(mesh_);
       if (repairs_angles()) repair_angles("ED", row);
+      after_detection_ = true;
       row.wall_candidates = s.wall_candidates;
       row.wall_density = s.wall_density;
       row.mean_move_mm = s.mean_move_mm;
@@ -56,8 +60,8 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.swaps = swap_edges(mesh_, sp).swaps;
       // The swaps after ED turn some of what the repair left into what it can mend, and its
       // changes open new swaps: a few more rounds of both, while they help (ch2 from a
-      // threshold: 4-10 triangles under 20 degrees after the swaps, 1-6 after these rounds).
-      if (after_detection_ && repairs_angles())
+      // threshold: 3-10 triangles under 20 degrees after the swaps, 1-6 after these rounds).
+      if (after_detection && repairs_angles())
         for (int round = 0; round < kRepairRoundsAfterSwaps; ++round) {
           const AngleRepairStats r = repair_angles("ES", row);
           if (r.undone || !(r.below_after < r.below_before)) break;
@@ -101,7 +105,6 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   }
   row.seconds = watch.seconds();
   *stage += row.seconds;
-  after_detection_ = op == Operation::EdgeDetection;
   return record(row);
 }
 
@@ -117,6 +120,14 @@ AngleRepairStats StepRunner::repair_angles(const char* after, StepRow& row) {
   ap.min_angle_deg = params_.target_min_angle_deg;
   ap.target_edge_mm = params_.target_edge_mm;
   ap.prevent_crossings = ed_.params().prevent_crossings;
+  const AngleRepairNeed need = angle_repair_need(mesh_, ap);
+  if (!need.mend) {  // nothing to mend, or a poor mesh left to the protocol: no copies
+    AngleRepairStats r;
+    r.below_before = r.below_after = need.below;
+    logger()->debug("angle repair after {}: {} triangles under {} deg, none mended", after,
+                    need.below, ap.min_angle_deg);
+    return r;
+  }
   Mesh before = mesh_;
   const std::vector<Vec3> start_before = ed_start_;
   AngleRepairStats r = repair_small_angles(mesh_, ed_, ed_start_, ap);
