@@ -1,6 +1,9 @@
 // The ED/ES/S protocol on the paper's phantoms: the figures of issue 4.
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <string>
+
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
@@ -33,6 +36,22 @@ PhantomSpec anisotropic_ellipsoid_spec() {
   e.semi_axes = {18, 13, 24};
   spec.objects = {e};
   return spec;
+}
+
+// The paper's sphere and its initial mesh, D = 3, through an explicit step sequence; `tune`
+// may set more of the parameters, knowing the initial mesh.
+ProtocolResult run_steps_on_paper_sphere(
+    const std::string& steps,
+    const std::function<void(const Mesh&, ProtocolParams&)>& tune = nullptr) {
+  const Volume v = render_phantom(paper_sphere_spec());
+  const Mesh initial = initial_mesh(paper_sphere_spec().objects[0], {});
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  ProtocolParams pp;
+  pp.explicit_steps = parse_steps(steps);
+  if (tune) tune(initial, pp);
+  return run_protocol(initial, ed, pp);
 }
 
 }  // namespace
@@ -89,14 +108,7 @@ TEST(Protocol, UnreachableTargetStopsHonestlyWithTheBestMesh) {
 }
 
 TEST(Protocol, ExplicitStepsRunExactly) {
-  const Volume v = render_phantom(paper_sphere_spec());
-  const Mesh initial = initial_mesh(paper_sphere_spec().objects[0], {});
-  EdgeDetectorParams ep;
-  ep.max_distance_mm = 3;
-  const ScaleSpaceEdgeDetector ed(v, ep);
-  ProtocolParams pp;
-  pp.explicit_steps = parse_steps("ED, es,S,SL,ED");
-  const auto r = run_protocol(initial, ed, pp);
+  const auto r = run_steps_on_paper_sphere("ED, es,S,SL,ED");
   ASSERT_EQ(r.rows.size(), 6u);
   EXPECT_EQ(r.rows[1].operation, "ED");
   EXPECT_EQ(r.rows[2].operation, "ES");
@@ -235,16 +247,10 @@ TEST(Protocol, RedetectionAtTheScaleOfMotionKeepsAccuracy) {
 // (on this sphere the ED leaves too many triangles under the target for its own repair, the
 // swaps bring them under the limit) and counts what it did in its row.
 TEST(Protocol, TheSwapsAfterAnEdAreFollowedByAnAngleRepairThatTheirRowCounts) {
-  const Volume v = render_phantom(paper_sphere_spec());
-  const Mesh initial = initial_mesh(paper_sphere_spec().objects[0], {});
-  EdgeDetectorParams ep;
-  ep.max_distance_mm = 3;
-  const ScaleSpaceEdgeDetector ed(v, ep);
-  ProtocolParams pp;
-  pp.explicit_steps = parse_steps("ED,ES");
-  pp.target_edge_mm = measure_quality(initial, 1).edge_mm.mean;
-  pp.target_min_angle_deg = 20;
-  const auto r = run_protocol(initial, ed, pp);
+  const auto r = run_steps_on_paper_sphere("ED,ES", [](const Mesh& initial, ProtocolParams& pp) {
+    pp.target_edge_mm = measure_quality(initial, 1).edge_mm.mean;
+    pp.target_min_angle_deg = 20;
+  });
   ASSERT_EQ(r.rows.size(), 3u);
   const StepRow &detected = r.rows[1], &swapped = r.rows[2];
   std::printf("ED row: %d vertices, repair %d/%d/%d; ES row: %d vertices, repair %d/%d/%d\n",
