@@ -63,6 +63,7 @@ add_library(refine_core
   src/refine/mesh/mesh_checks.cpp
   src/refine/mesh/crossing_change.cpp
   src/refine/mesh/crossing_guard.cpp
+  src/refine/mesh/surface_grid.cpp
   src/refine/mesh/mesh_repair.cpp
   src/refine/mesh/hole_filling.cpp
   src/refine/mesh/hole_patch.cpp

@@ -9,6 +9,7 @@
 #include "refine/core/parallel.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/surface_grid.h"
 #include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
@@ -35,93 +36,30 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
   return b;
 }
 
-// Triangles binned by the cells their boxes touch, in one compressed array (cell -> its
-// triangles).
-class BoxGrid {
- public:
-  BoxGrid(const std::vector<Box>& boxes, double cell) : cell_(cell) {
-    lo_ = boxes.empty() ? Vec3{} : boxes[0].lo;
-    Vec3 hi = lo_;
-    for (const Box& b : boxes)
-      for (int a = 0; a < 3; ++a)
-        lo_[a] = std::min(lo_[a], b.lo[a]), hi[a] = std::max(hi[a], b.hi[a]);
-    // At most about 8 cells per triangle overall: a coarser grid for sparse, far-flung meshes.
-    const double cells_wanted = 8.0 * static_cast<double>(boxes.size()) + 64;
-    // Sized in doubles first: a far-flung vertex must not overflow the integer cell counts.
-    auto cells_along = [&](int a) { return std::floor((hi[a] - lo_[a]) / cell_) + 1; };
-    while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted)) cell_ *= 1.5;
-    for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>(cells_along(a));
-    const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
-    start_.assign(cells + 1, 0);
-    for (const Box& b : boxes) for_cells(b, [&](std::size_t c) { ++start_[c + 1]; });
-    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
-    entries_.resize(start_[cells]);
-    std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t f = 0; f < boxes.size(); ++f)
-      for_cells(boxes[f], [&](std::size_t c) { entries_[fill[c]++] = static_cast<int>(f); });
-  }
-
-  // Calls fn(g) once for every triangle g whose box overlaps `box` in some cell: in the cell
-  // holding the lowest corner of the two boxes' overlap.
-  template <class Fn>
-  void near(const Box& box, const std::vector<Box>& boxes, Fn&& fn) const {
-    for_cells(box, [&](std::size_t c) {
-      for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
-        const int g = entries_[i];
-        const Box& other = boxes[g];
-        if (!overlaps(box, other)) continue;
-        Vec3 corner;
-        for (int a = 0; a < 3; ++a) corner[a] = std::max(box.lo[a], other.lo[a]);
-        if (cell_of(corner) == c) fn(g);
-      }
-    });
-  }
-
- private:
-  long long axis_cell(double x, int a) const {
-    return std::clamp(static_cast<long long>((x - lo_[a]) / cell_), 0LL, dim_[a] - 1);
-  }
-  std::size_t cell_of(const Vec3& p) const {
-    return static_cast<std::size_t>((axis_cell(p.z, 2) * dim_[1] + axis_cell(p.y, 1)) * dim_[0] +
-                                    axis_cell(p.x, 0));
-  }
-  template <class Fn>
-  void for_cells(const Box& b, Fn&& fn) const {
-    for (long long k = axis_cell(b.lo.z, 2); k <= axis_cell(b.hi.z, 2); ++k)
-      for (long long j = axis_cell(b.lo.y, 1); j <= axis_cell(b.hi.y, 1); ++j)
-        for (long long i = axis_cell(b.lo.x, 0); i <= axis_cell(b.hi.x, 0); ++i)
-          fn(static_cast<std::size_t>((k * dim_[1] + j) * dim_[0] + i));
-  }
-  double cell_;
-  Vec3 lo_;
-  long long dim_[3] = {1, 1, 1};
-  std::vector<std::size_t> start_;
-  std::vector<int> entries_;
-};
-
 }  // namespace
 
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
   if (subset.empty()) return {};
-  std::vector<Box> boxes(subset.size());
-  std::vector<char> in_subset(mesh.triangles.size(), 0);
-  double edge_sum = 0;
-  for (std::size_t i = 0; i < subset.size(); ++i) {
-    const Triangle& t = mesh.triangles[subset[i]];
-    boxes[i] = box_of(mesh.positions, t);
-    edge_sum += norm(mesh.positions[t[1]] - mesh.positions[t[0]]);
-    in_subset[subset[i]] = 1;
-  }
-  const BoxGrid grid(boxes, std::max(edge_sum / static_cast<double>(subset.size()), 1e-9));
   const std::size_t nt = mesh.triangles.size();
+  const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
+  std::vector<char> in_subset(nt, 0);
+  std::vector<Triangle> corners;
+  for (const int f : subset) {
+    in_subset[f] = 1;
+    corners.push_back(mesh.triangles[f]);
+  }
+  const CrossingBroadPhase grid({mesh.positions, mesh.positions, mesh.triangles, subset, hub},
+                                grid_cell_size(mesh.positions, corners));
   std::vector<std::vector<int>> hits(nt);
   parallel_for(nt, 0, [&](std::size_t g) {
-    grid.near(box_of(mesh.positions, mesh.triangles[g]), boxes, [&](int i) {
-      const int f = subset[i];
+    const Triangle& t = mesh.triangles[g];
+    const Box box = box_of(mesh.positions, t);
+    grid.candidates(extent_at(mesh.positions, t), t, hub[g], [&](int f) {
       // A pair within the subset is met from both ends: kept from its lower end.
       if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-      if (triangles_cross(mesh.positions, mesh.triangles[g], mesh.triangles[f]))
+      const Triangle& other = mesh.triangles[f];
+      if (overlaps(box, box_of(mesh.positions, other)) && triangles_cross(mesh.positions, t, other))
         hits[g].push_back(f);
     });
   });
@@ -130,6 +68,7 @@ std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& me
     for (int f : hits[g])
       out.push_back({std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
   std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
 }
 
@@ -161,37 +100,36 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   if (!any || nt == 0) return stats;
   const std::vector<Vec3> proposed = target;
   std::vector<char> moving(nt, 0);
-  double edge_sum = 0;
   for (std::size_t f = 0; f < nt; ++f) {
     const Triangle& t = mesh.triangles[f];
     moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
-    edge_sum += norm(from[t[1]] - from[t[0]]);
   }
-  // One mean edge length: a triangle's box touches a few cells (coarser where the grid would
-  // exceed about 8 cells per triangle).
-  const double cell = std::max(edge_sum / static_cast<double>(nt), 1e-9);
+  const double cell = grid_cell_size(from, mesh.triangles);
+  const std::vector<int> hub = hub_of_triangles(mesh.triangles, nv);
+  std::vector<int> every(nt);
+  for (std::size_t f = 0; f < nt; ++f) every[f] = static_cast<int>(f);
   std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
   std::vector<std::vector<int>> vertex_faces;
-  // The first round tests every moving triangle, binned by its box at the proposed positions.
-  // Later rounds test the few around held-back vertices, whose positions lie between start
-  // and proposal: one grid of the boxes swept from start to proposal serves them all (a grid
-  // of swept boxes for the first round would pair far more triangles than ever meet: ED's
-  // reach D is several edges).
+  // The first round tests every moving triangle, binned where the proposal puts it. Later
+  // rounds test the few around held-back vertices, whose positions lie between start and
+  // proposal: one grid of the triangles swept from start to proposal serves them all (such a
+  // grid for the first round would pair far more triangles than ever meet: ED's reach D is
+  // several edges).
   std::vector<Box> current(nt), swept;
-  std::optional<BoxGrid> swept_grid;
+  std::optional<CrossingBroadPhase> swept_grid;
   while (!check.empty()) {
     ++stats.rounds;
     std::vector<std::vector<int>> partners(check.size());
     std::vector<char> in_check(nt, 0);
     for (int f : check) in_check[f] = 1;
-    std::optional<BoxGrid> first_grid;
+    std::optional<CrossingBroadPhase> first_grid;
     if (stats.rounds == 1) {
       parallel_for(nt, threads,
                    [&](std::size_t f) { current[f] = box_of(target, mesh.triangles[f]); });
-      first_grid.emplace(current, cell);
+      first_grid.emplace(GridTriangles{target, target, mesh.triangles, every, hub}, cell);
     } else {
       if (!swept_grid) {
         swept.resize(nt);
@@ -201,19 +139,19 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
             swept[f].lo[k] = std::min(a.lo[k], b.lo[k]),
             swept[f].hi[k] = std::max(a.hi[k], b.hi[k]);
         });
-        swept_grid.emplace(swept, cell);
+        swept_grid.emplace(GridTriangles{from, proposed, mesh.triangles, every, hub}, cell);
       }
       for (int f : check) current[f] = box_of(target, mesh.triangles[f]);
     }
-    const BoxGrid& grid = first_grid ? *first_grid : *swept_grid;
+    const CrossingBroadPhase& grid = first_grid ? *first_grid : *swept_grid;
     const std::vector<Box>& binned = first_grid ? current : swept;
     parallel_for(check.size(), threads, [&](std::size_t i) {
       const int f = check[i];
       const Triangle& s = mesh.triangles[f];
       const Box& now = current[f];
-      grid.near(now, binned, [&](int g) {
+      grid.candidates(extent_at(target, s), s, hub[f], [&](int g) {
         // A pair of triangles both under test is tested once, by the lower number.
-        if (g == f || (in_check[g] && g < f)) return;
+        if (g == f || (in_check[g] && g < f) || !overlaps(now, binned[g])) return;
         const Triangle& t = mesh.triangles[g];
         if (triangles_cross(target, s, t) && !triangles_cross(from, s, t)) partners[i].push_back(g);
       });

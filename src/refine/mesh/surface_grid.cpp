@@ -1,0 +1,157 @@
+#include "refine/mesh/surface_grid.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace refine {
+
+TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t) {
+  TriangleExtent e;
+  for (int k = 0; k < 3; ++k) e.lo[k] = e.hi[k] = positions[t[k]];
+  return e;
+}
+
+TriangleExtent extent_between(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                              const Triangle& t) {
+  TriangleExtent e;
+  for (int k = 0; k < 3; ++k)
+    for (int x = 0; x < 3; ++x) {
+      e.lo[k][x] = std::min(a[t[k]][x], b[t[k]][x]);
+      e.hi[k][x] = std::max(a[t[k]][x], b[t[k]][x]);
+    }
+  return e;
+}
+
+TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub) {
+  int k = 0;
+  while (k < 2 && corners[k] != hub) ++k;
+  const int a = (k + 1) % 3, b = (k + 2) % 3;
+  TriangleExtent e;
+  e.lo = {t.lo[a], t.lo[b], t.lo[b]};
+  e.hi = {t.hi[a], t.hi[b], t.hi[b]};
+  return e;
+}
+
+std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::size_t vertices) {
+  std::vector<int> valence(vertices, 0);
+  for (const Triangle& t : triangles)
+    for (int c : t) ++valence[c];
+  std::vector<int> hub(triangles.size(), -1);
+  for (std::size_t f = 0; f < triangles.size(); ++f) {
+    int best = -1;
+    for (int c : triangles[f])
+      if (valence[c] >= kHubValence &&
+          (best < 0 || valence[c] > valence[best] || (valence[c] == valence[best] && c < best)))
+        best = c;
+    hub[f] = best;
+  }
+  return hub;
+}
+
+double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles) {
+  double area = 0;
+  for (const Triangle& t : triangles)
+    area += 0.5 * norm(cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]));
+  const double mean = area / static_cast<double>(std::max<std::size_t>(1, triangles.size()));
+  const double cell = 1.5 * std::sqrt(mean);
+  return std::isfinite(cell) && cell > 1e-9 ? cell : 1e-9;
+}
+
+std::vector<TriangleExtent>& SurfaceGrid::pieces() {
+  thread_local std::vector<TriangleExtent> stack;
+  return stack;
+}
+
+SurfaceGrid::Visit SurfaceGrid::begin_visit() const {
+  thread_local std::vector<unsigned> seen;
+  thread_local unsigned stamp = 0;
+  if (seen.size() < faces_) seen.resize(faces_, 0);
+  if (++stamp == 0) {  // wrapped: forget every mark
+    std::fill(seen.begin(), seen.end(), 0);
+    stamp = 1;
+  }
+  return Visit(seen, stamp);
+}
+
+long long SurfaceGrid::axis_cell(double x, int a) const {
+  // Clamped to the grid (never wrapped); NaN goes to the first cell.
+  const double c = (x - lo_[a]) / cell_;
+  if (!(c > 0)) return 0;
+  return std::min(static_cast<long long>(std::min(c, 9e15)), dim_[a] - 1);
+}
+
+std::size_t SurfaceGrid::end_of_group(std::size_t i, std::size_t cell) const {
+  const int group = entries_[i].group;
+  const auto end = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell + 1]);
+  const auto past = std::upper_bound(entries_.begin() + static_cast<std::ptrdiff_t>(i), end, group,
+                                     [](int g, const Entry& e) { return g < e.group; });
+  return static_cast<std::size_t>(past - entries_.begin()) - 1;
+}
+
+std::size_t SurfaceGrid::group_start(std::size_t cell, int group) const {
+  const auto begin = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell]);
+  const auto end = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell + 1]);
+  return static_cast<std::size_t>(
+      std::lower_bound(begin, end, group, [](const Entry& e, int g) { return e.group < g; }) -
+      entries_.begin());
+}
+
+SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges)
+    : cell_(cell), faces_(set.triangles.size()) {
+  auto registered = [&](int f) { return !opposite_edges || set.hub[f] >= 0; };
+  auto extent = [&](int f) {
+    const TriangleExtent e = set.extent(f);
+    return opposite_edges ? opposite_edge(e, set.triangles[f], set.hub[f]) : e;
+  };
+  bool first = true;
+  lo_ = Vec3{};
+  Vec3 hi{};
+  std::size_t count = 0;
+  for (const int f : set.faces) {
+    if (!registered(f)) continue;
+    ++count;
+    const TriangleExtent t = extent(f);
+    if (first) lo_ = hi = t.lo[0], first = false;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a)
+        lo_[a] = std::min(lo_[a], t.lo[k][a]), hi[a] = std::max(hi[a], t.hi[k][a]);
+  }
+  // At most about 8 cells per triangle overall: coarser for sparse, far-flung meshes. Sized in
+  // doubles first, so that a far-flung vertex cannot overflow the integer cell counts.
+  const double cells_wanted = 8.0 * static_cast<double>(count) + 64;
+  // A non-finite corner (which the readers refuse) would leave no finite size: one cell.
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(lo_[a]) || !std::isfinite(hi[a])) lo_[a] = hi[a] = 0;
+  auto cells_along = [&](int a) { return std::floor((hi[a] - lo_[a]) / cell_) + 1; };
+  while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted)) cell_ *= 1.5;
+  for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>(cells_along(a));
+  const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
+  // Each triangle's cells once (its pieces overlap: a cell remembers the last face that
+  // entered it): counted, then placed, then sorted by group per cell. Rasterized twice rather
+  // than kept per triangle (400k small allocations).
+  std::vector<int> last(cells, -1);
+  start_.assign(cells + 1, 0);
+  for (const int f : set.faces)
+    if (registered(f))
+      for_cells(extent(f), [&](std::size_t c) {
+        if (last[c] != f) last[c] = f, ++start_[c + 1];
+      });
+  for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
+  entries_.resize(start_[cells]);
+  std::fill(last.begin(), last.end(), -1);
+  std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
+  for (const int f : set.faces)
+    if (registered(f))
+      for_cells(extent(f), [&](std::size_t c) {
+        if (last[c] != f) last[c] = f, entries_[fill[c]++] = {set.hub[f], f};
+      });
+  // Sorted by group, so that a query passes over its own group's run at once.
+  const auto by_group = [](const Entry& a, const Entry& b) { return a.group < b.group; };
+  for (std::size_t c = 0; c < cells; ++c) {
+    const auto begin = entries_.begin() + static_cast<std::ptrdiff_t>(start_[c]);
+    const auto end = entries_.begin() + static_cast<std::ptrdiff_t>(start_[c + 1]);
+    if (!std::is_sorted(begin, end, by_group)) std::stable_sort(begin, end, by_group);
+  }
+}
+
+}  // namespace refine

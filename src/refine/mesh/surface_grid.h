@@ -1,0 +1,214 @@
+#pragma once
+// The broad phase of the crossing checks (mesh_checks.h, crossing_guard.h): triangles binned in
+// a uniform grid by the cells their surface passes through, not by their boxes. A needle from a
+// pole of valence N to the far side of the mesh has a box that holds much of the mesh; binned by
+// boxes, every one of the pole's triangles met every other (a double cone of valence 16,000:
+// 29 s for ED alone). Binned by their surface, two needles of one fan meet only near the pole,
+// and there they share it: a pair of triangles with a common corner crosses only where the edge
+// of one opposite that corner meets the other (triangle_intersection.h). So the triangles of
+// each hub (a vertex of high valence) are a group: a query skips its own group's entries in a
+// cell at once, and finds the pairs within its group from the cells of its edge opposite the hub.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include "refine/core/vec3.h"
+#include "refine/mesh/triangle_soup.h"
+
+namespace refine {
+
+// A triangle whose every corner lies somewhere in a box, lo to hi: lo = hi for a triangle where
+// it is; the two ends of a move for a triangle between its start and its proposal (any mix of
+// its corners' places then lies in the extent's cells, its bounds being linear in the corners).
+struct TriangleExtent {
+  std::array<Vec3, 3> lo, hi;
+};
+
+TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t);
+TriangleExtent extent_between(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                              const Triangle& t);
+// The segment of t opposite its corner `hub` (which must be one of t's), as a flat extent.
+TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub);
+
+// The hub of each triangle: its corner of highest valence (ties: the lower number) where that
+// valence is at least kHubValence, else -1.
+constexpr int kHubValence = 32;
+std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::size_t vertices);
+
+// A cell edge for the triangles: about one edge length for a mesh of even triangles (1.5 times
+// the square root of the mean area), finer for needles; the grid coarsens it where the cells
+// would outnumber about 8 per triangle.
+double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles);
+
+// The triangles a grid holds: `faces` of `triangles`, each corner between its place in `a` and
+// in `b` (the same array for triangles where they are).
+struct GridTriangles {
+  const std::vector<Vec3>& a;
+  const std::vector<Vec3>& b;
+  const std::vector<Triangle>& triangles;
+  const std::vector<int>& faces;
+  const std::vector<int>& hub;  // by face: hub_of_triangles
+  TriangleExtent extent(int f) const { return extent_between(a, b, triangles[f]); }
+};
+
+class SurfaceGrid {
+ public:
+  // Holds each triangle by its surface, or (`opposite_edges`) each triangle with a hub by its
+  // edge opposite the hub. Queries report face numbers.
+  SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges);
+
+  // fn(g) once for every face g sharing a cell with `t`, except those of group `skip` (-1: none
+  // skipped). Safe to call from several threads at once.
+  template <class Fn>
+  void near(const TriangleExtent& t, int skip, Fn&& fn) const {
+    Visit visit = begin_visit();
+    for_cells(t, [&](std::size_t c) {
+      for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
+        const Entry& e = entries_[i];
+        if (skip >= 0 && e.group == skip) {
+          i = end_of_group(i, c);
+          continue;
+        }
+        if (visit.first_time(e.face)) fn(e.face);
+      }
+    });
+  }
+
+  // fn(g) once for every triangle g of group `group` sharing a cell with `t`.
+  template <class Fn>
+  void near_in_group(const TriangleExtent& t, int group, Fn&& fn) const {
+    Visit visit = begin_visit();
+    for_cells(t, [&](std::size_t c) {
+      for (std::size_t i = group_start(c, group); i < start_[c + 1]; ++i) {
+        const Entry& e = entries_[i];
+        if (e.group != group) break;
+        if (visit.first_time(e.face)) fn(e.face);
+      }
+    });
+  }
+
+ private:
+  struct Entry {
+    int group, face;  // sorted by (group, face) within each cell
+  };
+  // Marks the faces a query met, per thread (a query's cells hold a face several times).
+  class Visit {
+   public:
+    Visit(std::vector<unsigned>& seen, unsigned stamp) : seen_(seen), stamp_(stamp) {}
+    bool first_time(int face) {
+      if (seen_[face] == stamp_) return false;
+      seen_[face] = stamp_;
+      return true;
+    }
+
+   private:
+    std::vector<unsigned>& seen_;
+    unsigned stamp_;
+  };
+  Visit begin_visit() const;
+  std::size_t end_of_group(std::size_t i, std::size_t cell) const;  // the run's last entry
+  std::size_t group_start(std::size_t cell, int group) const;
+
+  long long axis_cell(double x, int a) const;
+  // The cell range of t's box (x0, x1, y0, y1, z0, z1); true where it spans at most two cells
+  // along every axis.
+  bool cell_range(const TriangleExtent& t, long long (&r)[3][2]) const {
+    Vec3 lo = t.lo[0], hi = t.hi[0];
+    for (int k = 1; k < 3; ++k)
+      for (int a = 0; a < 3; ++a)
+        lo[a] = std::min(lo[a], t.lo[k][a]), hi[a] = std::max(hi[a], t.hi[k][a]);
+    bool small = true;
+    for (int a = 0; a < 3; ++a) {
+      r[a][0] = axis_cell(lo[a], a), r[a][1] = axis_cell(hi[a], a);
+      small = small && r[a][1] - r[a][0] <= 1;
+    }
+    return small;
+  }
+  template <class Fn>
+  void for_range(const long long (&r)[3][2], Fn& fn) const {
+    for (long long z = r[2][0]; z <= r[2][1]; ++z)
+      for (long long y = r[1][0]; y <= r[1][1]; ++y)
+        for (long long x = r[0][0]; x <= r[0][1]; ++x)
+          fn(static_cast<std::size_t>((z * dim_[1] + y) * dim_[0] + x));
+  }
+  // fn(cell) for the cells the surface of t passes through, each at least once; true where
+  // they are just those of its box, each once (a triangle of about a cell: most of them). A
+  // larger t is halved at its longest edge until a piece spans at most two cells along every
+  // axis, or its edges are shorter than a cell (a moving piece's extent is then the move's).
+  template <class Fn>
+  bool for_cells(const TriangleExtent& t, Fn&& fn) const {
+    long long r[3][2];
+    if (cell_range(t, r)) {
+      for_range(r, fn);
+      return true;
+    }
+    // The pieces above `base` are this call's (a callback may query a grid too).
+    std::vector<TriangleExtent>& stack = pieces();
+    const std::size_t base = stack.size();
+    stack.push_back(t);
+    std::size_t splits = 0;
+    while (stack.size() > base) {
+      const TriangleExtent p = stack.back();
+      stack.pop_back();
+      const bool small = cell_range(p, r);
+      int longest = 0;
+      double length = -1, motion = 0;
+      for (int k = 0; k < 3 && !small; ++k) {
+        const int j = (k + 1) % 3;
+        const double l = norm((p.lo[j] + p.hi[j]) - (p.lo[k] + p.hi[k])) * 0.5;
+        if (l > length) length = l, longest = k;
+        motion = std::max(motion, norm(p.hi[k] - p.lo[k]));
+      }
+      // Past a cell (or the corners' own moves, which no halving shrinks), after kMaxSplits,
+      // or with a corner at infinity: the piece's box it is.
+      if (small || !(length > std::max(cell_, motion)) || !std::isfinite(length) ||
+          ++splits > kMaxSplits) {
+        for_range(r, fn);
+        continue;
+      }
+      const int k = longest, j = (longest + 1) % 3;
+      TriangleExtent a = p, b = p;
+      const Vec3 mid_lo = (p.lo[k] + p.lo[j]) * 0.5, mid_hi = (p.hi[k] + p.hi[j]) * 0.5;
+      a.lo[j] = mid_lo, a.hi[j] = mid_hi;
+      b.lo[k] = mid_lo, b.hi[k] = mid_hi;
+      stack.push_back(a);
+      stack.push_back(b);
+    }
+    return false;
+  }
+  static std::vector<TriangleExtent>& pieces();  // per thread
+  static constexpr std::size_t kMaxSplits = 1 << 16;
+
+  double cell_;
+  Vec3 lo_;
+  long long dim_[3] = {1, 1, 1};
+  std::vector<std::size_t> start_;  // cell -> its entries
+  std::vector<Entry> entries_;
+  std::size_t faces_ = 0;
+};
+
+// The triangles that may cross a query triangle, by both grids: the registered triangles'
+// surfaces, and the edges of the hubs' triangles opposite their hub. A pair in one group is met
+// where the query's opposite edge meets the other's surface or the other's opposite edge meets
+// the query's surface, so one query finds every pair it is in, whichever end is registered.
+class CrossingBroadPhase {
+ public:
+  CrossingBroadPhase(const GridTriangles& set, double cell)
+      : surfaces_(set, cell, false), edges_(set, cell, true) {}
+  // fn(g) for every registered face g that shares a cell with the query (its extent, corners
+  // and hub) or, in its group, with either's opposite edge: at least once each (twice at most).
+  template <class Fn>
+  void candidates(const TriangleExtent& q, const Triangle& corners, int hub, Fn&& fn) const {
+    surfaces_.near(q, hub, fn);
+    if (hub < 0) return;
+    surfaces_.near_in_group(opposite_edge(q, corners, hub), hub, fn);
+    edges_.near_in_group(q, hub, fn);
+  }
+
+ private:
+  SurfaceGrid surfaces_, edges_;
+};
+
+}  // namespace refine
