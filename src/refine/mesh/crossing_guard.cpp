@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
-#include <optional>
 #include <unordered_map>
 
 #include "refine/core/parallel.h"
@@ -36,30 +35,34 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
   return b;
 }
 
-}  // namespace
-
-std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
-                                                          const std::vector<int>& subset) {
+// The pairs (f, g), f < g, with one of them in `subset`, of triangles at `positions` whose
+// surfaces share a cell (surface_grid.h) and that `test(f, g)` accepts: the subset in a grid,
+// every triangle a query, so that a subset of a few triangles costs a few grid cells and one
+// cheap query per triangle.
+template <class Test>
+std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positions,
+                                                 const std::vector<Triangle>& triangles,
+                                                 const std::vector<int>& hub,
+                                                 const std::vector<int>& subset, int threads,
+                                                 const Test& test) {
   if (subset.empty()) return {};
-  const std::size_t nt = mesh.triangles.size();
-  const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
+  const std::size_t nt = triangles.size();
   std::vector<char> in_subset(nt, 0);
   std::vector<Triangle> corners;
   for (const int f : subset) {
     in_subset[f] = 1;
-    corners.push_back(mesh.triangles[f]);
+    corners.push_back(triangles[f]);
   }
-  const CrossingBroadPhase grid({mesh.positions, mesh.positions, mesh.triangles, subset, hub},
-                                grid_cell_size(mesh.positions, corners));
+  const CrossingBroadPhase grid({positions, positions, triangles, subset, hub},
+                                grid_cell_size(positions, corners));
   std::vector<std::vector<int>> hits(nt);
-  parallel_for(nt, 0, [&](std::size_t g) {
-    const Triangle& t = mesh.triangles[g];
-    const Box box = box_of(mesh.positions, t);
-    grid.candidates(extent_at(mesh.positions, t), t, hub[g], [&](int f) {
+  parallel_for(nt, threads, [&](std::size_t g) {
+    const Triangle& t = triangles[g];
+    const Box box = box_of(positions, t);
+    grid.candidates(extent_at(positions, t), t, hub[g], [&](int f) {
       // A pair within the subset is met from both ends: kept from its lower end.
       if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-      const Triangle& other = mesh.triangles[f];
-      if (overlaps(box, box_of(mesh.positions, other)) && triangles_cross(mesh.positions, t, other))
+      if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
         hits[g].push_back(f);
     });
   });
@@ -70,6 +73,16 @@ std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& me
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
+}
+
+}  // namespace
+
+std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
+                                                          const std::vector<int>& subset) {
+  const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
+  return pairs_involving(mesh.positions, mesh.triangles, hub, subset, 0, [&](int f, int g) {
+    return triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]);
+  });
 }
 
 std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
@@ -104,67 +117,28 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
     const Triangle& t = mesh.triangles[f];
     moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
   }
-  const double cell = grid_cell_size(from, mesh.triangles);
   const std::vector<int> hub = hub_of_triangles(mesh.triangles, nv);
-  std::vector<int> every(nt);
-  for (std::size_t f = 0; f < nt; ++f) every[f] = static_cast<int>(f);
   std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
   std::vector<std::vector<int>> vertex_faces;
-  // The first round tests every moving triangle, binned where the proposal puts it. Later
-  // rounds test the few around held-back vertices, whose positions lie between start and
-  // proposal: one grid of the triangles swept from start to proposal serves them all (such a
-  // grid for the first round would pair far more triangles than ever meet: ED's reach D is
-  // several edges).
-  std::vector<Box> current(nt), swept;
-  std::optional<CrossingBroadPhase> swept_grid;
+  // Each round tests the triangles to check against every triangle, all where they are now:
+  // the first round every moving triangle, the later ones the few around held-back vertices
+  // (in a grid of their own, which every triangle queries at the cost of a few empty cells).
   while (!check.empty()) {
     ++stats.rounds;
-    std::vector<std::vector<int>> partners(check.size());
-    std::vector<char> in_check(nt, 0);
-    for (int f : check) in_check[f] = 1;
-    std::optional<CrossingBroadPhase> first_grid;
-    if (stats.rounds == 1) {
-      parallel_for(nt, threads,
-                   [&](std::size_t f) { current[f] = box_of(target, mesh.triangles[f]); });
-      first_grid.emplace(GridTriangles{target, target, mesh.triangles, every, hub}, cell);
-    } else {
-      if (!swept_grid) {
-        swept.resize(nt);
-        parallel_for(nt, threads, [&](std::size_t f) {
-          const Box a = box_of(from, mesh.triangles[f]), b = box_of(proposed, mesh.triangles[f]);
-          for (int k = 0; k < 3; ++k)
-            swept[f].lo[k] = std::min(a.lo[k], b.lo[k]),
-            swept[f].hi[k] = std::max(a.hi[k], b.hi[k]);
+    const auto pairs =
+        pairs_involving(target, mesh.triangles, hub, check, threads, [&](int f, int g) {
+          const Triangle &s = mesh.triangles[f], &t = mesh.triangles[g];
+          return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
         });
-        swept_grid.emplace(GridTriangles{from, proposed, mesh.triangles, every, hub}, cell);
-      }
-      for (int f : check) current[f] = box_of(target, mesh.triangles[f]);
-    }
-    const CrossingBroadPhase& grid = first_grid ? *first_grid : *swept_grid;
-    const std::vector<Box>& binned = first_grid ? current : swept;
-    parallel_for(check.size(), threads, [&](std::size_t i) {
-      const int f = check[i];
-      const Triangle& s = mesh.triangles[f];
-      const Box& now = current[f];
-      grid.candidates(extent_at(target, s), s, hub[f], [&](int g) {
-        // A pair of triangles both under test is tested once, by the lower number.
-        if (g == f || (in_check[g] && g < f) || !overlaps(now, binned[g])) return;
-        const Triangle& t = mesh.triangles[g];
-        if (triangles_cross(target, s, t) && !triangles_cross(from, s, t)) partners[i].push_back(g);
-      });
-    });
+    if (pairs.empty()) break;
     std::vector<char> step_back(nv, 0);
-    bool crossing = false;
-    for (std::size_t i = 0; i < check.size(); ++i)
-      for (int g : partners[i]) {
-        crossing = true;
-        for (int c : mesh.triangles[check[i]]) step_back[c] = 1;
-        for (int c : mesh.triangles[g]) step_back[c] = 1;
-      }
-    if (!crossing) break;
+    for (const auto& [f, g] : pairs) {
+      for (int c : mesh.triangles[f]) step_back[c] = 1;
+      for (int c : mesh.triangles[g]) step_back[c] = 1;
+    }
     // Every vertex of a crossing pair that still moves goes back by half its move (or all
     // of it); the triangles around the vertices that changed are tested again.
     std::vector<char> retest(nt, 0);
