@@ -230,7 +230,7 @@ TEST(CrossingGuard, SheetIsStoppedShortOfAnotherSheet) {
   after.positions = target;
   EXPECT_EQ(count_self_intersections(after), 0);
   EXPECT_GT(s.held_back, 0);
-  EXPECT_GT(s.rounds, 2);  // the rounds after the first test against the swept boxes' grid
+  EXPECT_GT(s.rounds, 2);  // the rounds after the first test the triangles around held-back ones
   int free_moves = 0;
   for (std::size_t v = 0; v < lower.positions.size(); ++v) {
     EXPECT_LE(target[v].z, 2.0);

@@ -83,8 +83,8 @@ TEST(SurfaceGrid, CrossingPairsAroundFanPolesAreThoseOfTestingEveryPair) {
   }
 }
 
-// The guard's rounds test against the proposal's grid, then the grid of the triangles swept
-// from start to proposal: neither may miss a pair that the moves make cross.
+// The guard's rounds, the first over every moving triangle and the later ones over the few
+// around held-back vertices, may not miss a pair that the moves make cross.
 TEST(SurfaceGrid, TheGuardLeavesNoNewCrossingAroundFanPoles) {
   const TriangleSoup m = fan_poles_and_a_sphere(300, 0.3, 5);
   const PairSet before = pairs_by_testing_all(m);

@@ -53,7 +53,7 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
     in_subset[f] = 1;
     corners.push_back(triangles[f]);
   }
-  const CrossingBroadPhase grid({positions, positions, triangles, subset, hub},
+  const CrossingBroadPhase grid({positions, triangles, subset, hub},
                                 grid_cell_size(positions, corners));
   std::vector<std::vector<int>> hits(nt);
   parallel_for(nt, threads, [&](std::size_t g) {

@@ -6,30 +6,13 @@
 namespace refine {
 
 TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t) {
-  TriangleExtent e;
-  for (int k = 0; k < 3; ++k) e.lo[k] = e.hi[k] = positions[t[k]];
-  return e;
-}
-
-TriangleExtent extent_between(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
-                              const Triangle& t) {
-  TriangleExtent e;
-  for (int k = 0; k < 3; ++k)
-    for (int x = 0; x < 3; ++x) {
-      e.lo[k][x] = std::min(a[t[k]][x], b[t[k]][x]);
-      e.hi[k][x] = std::max(a[t[k]][x], b[t[k]][x]);
-    }
-  return e;
+  return {positions[t[0]], positions[t[1]], positions[t[2]]};
 }
 
 TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub) {
   int k = 0;
   while (k < 2 && corners[k] != hub) ++k;
-  const int a = (k + 1) % 3, b = (k + 2) % 3;
-  TriangleExtent e;
-  e.lo = {t.lo[a], t.lo[b], t.lo[b]};
-  e.hi = {t.hi[a], t.hi[b], t.hi[b]};
-  return e;
+  return {t[(k + 1) % 3], t[(k + 2) % 3], t[(k + 2) % 3]};
 }
 
 std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::size_t vertices) {
@@ -111,10 +94,10 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
     if (!registered(f)) continue;
     ++count;
     const TriangleExtent t = extent(f);
-    if (first) lo_ = hi = t.lo[0], first = false;
+    if (first) lo_ = hi = t[0], first = false;
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
-        lo_[a] = std::min(lo_[a], t.lo[k][a]), hi[a] = std::max(hi[a], t.hi[k][a]);
+        lo_[a] = std::min(lo_[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
   }
   // At most about 8 cells per triangle overall: coarser for sparse, far-flung meshes. Sized in
   // doubles first, so that a far-flung vertex cannot overflow the integer cell counts.

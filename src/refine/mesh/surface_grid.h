@@ -19,17 +19,11 @@
 
 namespace refine {
 
-// A triangle whose every corner lies somewhere in a box, lo to hi: lo = hi for a triangle where
-// it is; the two ends of a move for a triangle between its start and its proposal (any mix of
-// its corners' places then lies in the extent's cells, its bounds being linear in the corners).
-struct TriangleExtent {
-  std::array<Vec3, 3> lo, hi;
-};
+// A triangle by its corners' places (an edge: two equal corners).
+using TriangleExtent = std::array<Vec3, 3>;
 
 TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t);
-TriangleExtent extent_between(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
-                              const Triangle& t);
-// The segment of t opposite its corner `hub` (which must be one of t's), as a flat extent.
+// The segment of t opposite its corner `hub` (which must be one of t's), as a flat triangle.
 TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub);
 
 // The hub of each triangle: its corner of highest valence (ties: the lower number) where that
@@ -42,15 +36,13 @@ std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::s
 // would outnumber about 8 per triangle.
 double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles);
 
-// The triangles a grid holds: `faces` of `triangles`, each corner between its place in `a` and
-// in `b` (the same array for triangles where they are).
+// The triangles a grid holds: `faces` of `triangles`, at `positions`.
 struct GridTriangles {
-  const std::vector<Vec3>& a;
-  const std::vector<Vec3>& b;
+  const std::vector<Vec3>& positions;
   const std::vector<Triangle>& triangles;
   const std::vector<int>& faces;
   const std::vector<int>& hub;  // by face: hub_of_triangles
-  TriangleExtent extent(int f) const { return extent_between(a, b, triangles[f]); }
+  TriangleExtent extent(int f) const { return extent_at(positions, triangles[f]); }
 };
 
 class SurfaceGrid {
@@ -115,10 +107,10 @@ class SurfaceGrid {
   // The cell range of t's box (x0, x1, y0, y1, z0, z1); true where it spans at most two cells
   // along every axis.
   bool cell_range(const TriangleExtent& t, long long (&r)[3][2]) const {
-    Vec3 lo = t.lo[0], hi = t.hi[0];
+    Vec3 lo = t[0], hi = t[0];
     for (int k = 1; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
-        lo[a] = std::min(lo[a], t.lo[k][a]), hi[a] = std::max(hi[a], t.hi[k][a]);
+        lo[a] = std::min(lo[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
     bool small = true;
     for (int a = 0; a < 3; ++a) {
       r[a][0] = axis_cell(lo[a], a), r[a][1] = axis_cell(hi[a], a);
@@ -136,7 +128,7 @@ class SurfaceGrid {
   // fn(cell) for the cells the surface of t passes through, each at least once; true where
   // they are just those of its box, each once (a triangle of about a cell: most of them). A
   // larger t is halved at its longest edge until a piece spans at most two cells along every
-  // axis, or its edges are shorter than a cell (a moving piece's extent is then the move's).
+  // axis, or its edges are shorter than a cell.
   template <class Fn>
   bool for_cells(const TriangleExtent& t, Fn&& fn) const {
     long long r[3][2];
@@ -154,25 +146,20 @@ class SurfaceGrid {
       stack.pop_back();
       const bool small = cell_range(p, r);
       int longest = 0;
-      double length = -1, motion = 0;
+      double length = -1;
       for (int k = 0; k < 3 && !small; ++k) {
-        const int j = (k + 1) % 3;
-        const double l = norm((p.lo[j] + p.hi[j]) - (p.lo[k] + p.hi[k])) * 0.5;
+        const double l = norm(p[(k + 1) % 3] - p[k]);
         if (l > length) length = l, longest = k;
-        motion = std::max(motion, norm(p.hi[k] - p.lo[k]));
       }
-      // Past a cell (or the corners' own moves, which no halving shrinks), after kMaxSplits,
-      // or with a corner at infinity: the piece's box it is.
-      if (small || !(length > std::max(cell_, motion)) || !std::isfinite(length) ||
-          ++splits > kMaxSplits) {
+      // Shorter than a cell, after kMaxSplits, or with a corner at infinity: the piece's box
+      // it is.
+      if (small || !(length > cell_) || !std::isfinite(length) || ++splits > kMaxSplits) {
         for_range(r, fn);
         continue;
       }
       const int k = longest, j = (longest + 1) % 3;
       TriangleExtent a = p, b = p;
-      const Vec3 mid_lo = (p.lo[k] + p.lo[j]) * 0.5, mid_hi = (p.hi[k] + p.hi[j]) * 0.5;
-      a.lo[j] = mid_lo, a.hi[j] = mid_hi;
-      b.lo[k] = mid_lo, b.hi[k] = mid_hi;
+      a[j] = b[k] = (p[k] + p[j]) * 0.5;
       stack.push_back(a);
       stack.push_back(b);
     }
