@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdint>
-#include <unordered_map>
 
 #include "refine/core/parallel.h"
 #include "refine/mesh/mesh.h"
@@ -38,7 +36,7 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
 // The pairs (f, g), f < g, with one of them in `subset`, of triangles at `positions` whose
 // surfaces share a cell (surface_grid.h) and that `test(f, g)` accepts: the subset in a grid,
 // every triangle a query, so that a subset of a few triangles costs a few grid cells and one
-// cheap query per triangle.
+// box test per triangle outside the subset's box.
 template <class Test>
 std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positions,
                                                  const std::vector<Triangle>& triangles,
@@ -55,21 +53,34 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
   }
   const CrossingBroadPhase grid({positions, triangles, subset, hub},
                                 grid_cell_size(positions, corners));
-  std::vector<std::vector<int>> hits(nt);
-  parallel_for(nt, threads, [&](std::size_t g) {
-    const Triangle& t = triangles[g];
-    const Box box = box_of(positions, t);
-    grid.candidates(extent_at(positions, t), t, hub[g], [&](int f) {
-      // A pair within the subset is met from both ends: kept from its lower end.
-      if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-      if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
-        hits[g].push_back(f);
-    });
+  // A query outside the subset's box would be clamped into the grid's border cells and test
+  // their entries in vain: passed over at once.
+  Box reach = box_of(positions, corners[0]);
+  for (const Triangle& t : corners) {
+    const Box b = box_of(positions, t);
+    for (int a = 0; a < 3; ++a)
+      reach.lo[a] = std::min(reach.lo[a], b.lo[a]), reach.hi[a] = std::max(reach.hi[a], b.hi[a]);
+  }
+  // The pairs per block of queries (not per triangle: a round of the guard over a handful of
+  // triangles would allocate a list for each of the mesh's).
+  constexpr std::size_t kBlock = 4096;
+  std::vector<std::vector<std::pair<int, int>>> hits((nt + kBlock - 1) / kBlock);
+  parallel_for(hits.size(), threads, [&](std::size_t block) {
+    for (std::size_t g = block * kBlock; g < std::min(nt, (block + 1) * kBlock); ++g) {
+      const Triangle& t = triangles[g];
+      const Box box = box_of(positions, t);
+      if (!overlaps(box, reach)) continue;
+      grid.candidates(extent_at(positions, t), t, hub[g], [&](int f) {
+        // A pair within the subset is met from both ends: kept from its lower end.
+        if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
+        if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
+          hits[block].push_back(
+              {std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
+      });
+    }
   });
   std::vector<std::pair<int, int>> out;
-  for (std::size_t g = 0; g < nt; ++g)
-    for (int f : hits[g])
-      out.push_back({std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
+  for (const auto& h : hits) out.insert(out.end(), h.begin(), h.end());
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
@@ -125,7 +136,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   std::vector<std::vector<int>> vertex_faces;
   // Each round tests the triangles to check against every triangle, all where they are now:
   // the first round every moving triangle, the later ones the few around held-back vertices
-  // (in a grid of their own, which every triangle queries at the cost of a few empty cells).
+  // (in a grid of their own, which a triangle outside their box passes over at once).
   while (!check.empty()) {
     ++stats.rounds;
     const auto pairs =

@@ -58,7 +58,8 @@ int count_self_intersections(const TriangleSoup& mesh);
 // The crossing pairs themselves (lower triangle number first, in increasing order).
 std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh);
 // The crossing pairs with at least one triangle in `subset` (triangle numbers, no repeats), in
-// the same order: the cost follows the subset, not the mesh, beyond one pass over its boxes.
+// the same order: the subset in a grid, every triangle a query (one box test for those
+// outside the subset's box).
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset);
 // How many more pairs cross in `after` than in `before` (negative: fewer), counted only where
