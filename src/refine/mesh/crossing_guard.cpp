@@ -36,10 +36,11 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
 // The pairs (f, g), f < g, with one of them in `subset`, of triangles at `positions` whose
 // surfaces share a cell (surface_grid.h) and that `test(f, g)` accepts: the subset in a grid,
 // every triangle a query, so that a subset of a few triangles costs a few grid cells and one
-// box test per triangle outside the subset's box.
+// box test per triangle outside the subset's box. `boxes`: every triangle's at `positions`.
 template <class Test>
 std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positions,
                                                  const std::vector<Triangle>& triangles,
+                                                 const std::vector<Box>& boxes,
                                                  const std::vector<int>& hub,
                                                  const std::vector<int>& subset, int threads,
                                                  const Test& test) {
@@ -55,9 +56,9 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
                                 grid_cell_size(positions, corners));
   // A query outside the subset's box would be clamped into the grid's border cells and test
   // their entries in vain: passed over at once.
-  Box reach = box_of(positions, corners[0]);
-  for (const Triangle& t : corners) {
-    const Box b = box_of(positions, t);
+  Box reach = boxes[subset[0]];
+  for (const int f : subset) {
+    const Box& b = boxes[f];
     for (int a = 0; a < 3; ++a)
       reach.lo[a] = std::min(reach.lo[a], b.lo[a]), reach.hi[a] = std::max(reach.hi[a], b.hi[a]);
   }
@@ -67,13 +68,13 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
   std::vector<std::vector<std::pair<int, int>>> hits((nt + kBlock - 1) / kBlock);
   parallel_for(hits.size(), threads, [&](std::size_t block) {
     for (std::size_t g = block * kBlock; g < std::min(nt, (block + 1) * kBlock); ++g) {
-      const Triangle& t = triangles[g];
-      const Box box = box_of(positions, t);
+      const Box& box = boxes[g];
       if (!overlaps(box, reach)) continue;
+      const Triangle& t = triangles[g];
       grid.candidates(extent_at(positions, t), t, hub[g], [&](int f) {
         // A pair within the subset is met from both ends: kept from its lower end.
         if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-        if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
+        if (overlaps(box, boxes[f]) && test(f, static_cast<int>(g)))
           hits[block].push_back(
               {std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
       });
@@ -91,7 +92,10 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
   const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
-  return pairs_involving(mesh.positions, mesh.triangles, hub, subset, 0, [&](int f, int g) {
+  std::vector<Box> boxes(mesh.triangles.size());
+  parallel_for(boxes.size(), 0,
+               [&](std::size_t f) { boxes[f] = box_of(mesh.positions, mesh.triangles[f]); });
+  return pairs_involving(mesh.positions, mesh.triangles, boxes, hub, subset, 0, [&](int f, int g) {
     return triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]);
   });
 }
@@ -137,10 +141,13 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   // Each round tests the triangles to check against every triangle, all where they are now:
   // the first round every moving triangle, the later ones the few around held-back vertices
   // (in a grid of their own, which a triangle outside their box passes over at once).
+  // Every triangle's box where it is now: the rounds after the first change a few.
+  std::vector<Box> boxes(nt);
+  parallel_for(nt, threads, [&](std::size_t f) { boxes[f] = box_of(target, mesh.triangles[f]); });
   while (!check.empty()) {
     ++stats.rounds;
     const auto pairs =
-        pairs_involving(target, mesh.triangles, hub, check, threads, [&](int f, int g) {
+        pairs_involving(target, mesh.triangles, boxes, hub, check, threads, [&](int f, int g) {
           const Triangle &s = mesh.triangles[f], &t = mesh.triangles[g];
           return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
         });
@@ -173,7 +180,10 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
     if (!changed) break;
     check.clear();
     for (std::size_t f = 0; f < nt; ++f)
-      if (retest[f]) check.push_back(static_cast<int>(f));
+      if (retest[f]) {
+        check.push_back(static_cast<int>(f));
+        boxes[f] = box_of(target, mesh.triangles[f]);
+      }
   }
   for (std::size_t v = 0; v < nv; ++v)
     if (level[v] > 0) {
