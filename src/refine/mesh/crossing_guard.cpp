@@ -71,7 +71,7 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
       const Box& box = boxes[g];
       if (!overlaps(box, reach)) continue;
       const Triangle& t = triangles[g];
-      grid.candidates(extent_at(positions, t), t, hub[g], [&](int f) {
+      grid.candidates(points_at(positions, t), t, hub[g], [&](int f) {
         // A pair within the subset is met from both ends: kept from its lower end.
         if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
         if (overlaps(box, boxes[f]) && test(f, static_cast<int>(g)))

@@ -5,11 +5,11 @@
 
 namespace refine {
 
-TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t) {
+TrianglePoints points_at(const std::vector<Vec3>& positions, const Triangle& t) {
   return {positions[t[0]], positions[t[1]], positions[t[2]]};
 }
 
-TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub) {
+TrianglePoints opposite_edge(const TrianglePoints& t, const Triangle& corners, int hub) {
   int k = 0;
   while (k < 2 && corners[k] != hub) ++k;
   return {t[(k + 1) % 3], t[(k + 2) % 3], t[(k + 2) % 3]};
@@ -40,8 +40,8 @@ double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Tria
   return std::isfinite(cell) && cell > 1e-9 ? cell : 1e-9;
 }
 
-std::vector<TriangleExtent>& SurfaceGrid::pieces() {
-  thread_local std::vector<TriangleExtent> stack;
+std::vector<TrianglePoints>& SurfaceGrid::pieces() {
+  thread_local std::vector<TrianglePoints> stack;
   return stack;
 }
 
@@ -82,8 +82,8 @@ std::size_t SurfaceGrid::group_start(std::size_t cell, int group) const {
 SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges)
     : cell_(cell), faces_(set.triangles.size()) {
   auto registered = [&](int f) { return !opposite_edges || set.hub[f] >= 0; };
-  auto extent = [&](int f) {
-    const TriangleExtent e = set.extent(f);
+  auto held_points = [&](int f) {
+    const TrianglePoints e = set.points(f);
     return opposite_edges ? opposite_edge(e, set.triangles[f], set.hub[f]) : e;
   };
   bool first = true;
@@ -93,7 +93,7 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
   for (const int f : set.faces) {
     if (!registered(f)) continue;
     ++count;
-    const TriangleExtent t = extent(f);
+    const TrianglePoints t = held_points(f);
     if (first) lo_ = hi = t[0], first = false;
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
@@ -116,7 +116,7 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
   start_.assign(cells + 1, 0);
   for (const int f : set.faces)
     if (registered(f))
-      for_cells(extent(f), [&](std::size_t c) {
+      for_cells(held_points(f), [&](std::size_t c) {
         if (last[c] != f) last[c] = f, ++start_[c + 1];
       });
   for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
@@ -125,7 +125,7 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
   std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
   for (const int f : set.faces)
     if (registered(f))
-      for_cells(extent(f), [&](std::size_t c) {
+      for_cells(held_points(f), [&](std::size_t c) {
         if (last[c] != f) last[c] = f, entries_[fill[c]++] = {set.hub[f], f};
       });
   // Sorted by group, so that a query passes over its own group's run at once.

@@ -20,11 +20,11 @@
 namespace refine {
 
 // A triangle by its corners' places (an edge: two equal corners).
-using TriangleExtent = std::array<Vec3, 3>;
+using TrianglePoints = std::array<Vec3, 3>;
 
-TriangleExtent extent_at(const std::vector<Vec3>& positions, const Triangle& t);
+TrianglePoints points_at(const std::vector<Vec3>& positions, const Triangle& t);
 // The segment of t opposite its corner `hub` (which must be one of t's), as a flat triangle.
-TriangleExtent opposite_edge(const TriangleExtent& t, const Triangle& corners, int hub);
+TrianglePoints opposite_edge(const TrianglePoints& t, const Triangle& corners, int hub);
 
 // The hub of each triangle: its corner of highest valence (ties: the lower number) where that
 // valence is at least kHubValence, else -1.
@@ -42,7 +42,7 @@ struct GridTriangles {
   const std::vector<Triangle>& triangles;
   const std::vector<int>& faces;
   const std::vector<int>& hub;  // by face: hub_of_triangles
-  TriangleExtent extent(int f) const { return extent_at(positions, triangles[f]); }
+  TrianglePoints points(int f) const { return points_at(positions, triangles[f]); }
 };
 
 class SurfaceGrid {
@@ -54,7 +54,7 @@ class SurfaceGrid {
   // fn(g) once for every face g sharing a cell with `t`, except those of group `skip` (-1: none
   // skipped). Safe to call from several threads at once.
   template <class Fn>
-  void near(const TriangleExtent& t, int skip, Fn&& fn) const {
+  void near(const TrianglePoints& t, int skip, Fn&& fn) const {
     Visit visit = begin_visit();
     for_cells(t, [&](std::size_t c) {
       for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
@@ -70,7 +70,7 @@ class SurfaceGrid {
 
   // fn(g) once for every triangle g of group `group` sharing a cell with `t`.
   template <class Fn>
-  void near_in_group(const TriangleExtent& t, int group, Fn&& fn) const {
+  void near_in_group(const TrianglePoints& t, int group, Fn&& fn) const {
     Visit visit = begin_visit();
     for_cells(t, [&](std::size_t c) {
       for (std::size_t i = group_start(c, group); i < start_[c + 1]; ++i) {
@@ -83,7 +83,7 @@ class SurfaceGrid {
 
  private:
   struct Entry {
-    int group, face;  // sorted by (group, face) within each cell
+    int group, face;  // sorted by group within each cell
   };
   // Marks the faces a query met, per thread (a query's cells hold a face several times).
   class Visit {
@@ -106,7 +106,7 @@ class SurfaceGrid {
   long long axis_cell(double x, int a) const;
   // The cell range of t's box (x0, x1, y0, y1, z0, z1); true where it spans at most two cells
   // along every axis.
-  bool cell_range(const TriangleExtent& t, long long (&r)[3][2]) const {
+  bool cell_range(const TrianglePoints& t, long long (&r)[3][2]) const {
     Vec3 lo = t[0], hi = t[0];
     for (int k = 1; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
@@ -130,19 +130,19 @@ class SurfaceGrid {
   // larger t is halved at its longest edge until a piece spans at most two cells along every
   // axis, or its edges are shorter than a cell.
   template <class Fn>
-  bool for_cells(const TriangleExtent& t, Fn&& fn) const {
+  bool for_cells(const TrianglePoints& t, Fn&& fn) const {
     long long r[3][2];
     if (cell_range(t, r)) {
       for_range(r, fn);
       return true;
     }
     // The pieces above `base` are this call's (a callback may query a grid too).
-    std::vector<TriangleExtent>& stack = pieces();
+    std::vector<TrianglePoints>& stack = pieces();
     const std::size_t base = stack.size();
     stack.push_back(t);
     std::size_t splits = 0;
     while (stack.size() > base) {
-      const TriangleExtent p = stack.back();
+      const TrianglePoints p = stack.back();
       stack.pop_back();
       const bool small = cell_range(p, r);
       int longest = 0;
@@ -158,14 +158,14 @@ class SurfaceGrid {
         continue;
       }
       const int k = longest, j = (longest + 1) % 3;
-      TriangleExtent a = p, b = p;
+      TrianglePoints a = p, b = p;
       a[j] = b[k] = (p[k] + p[j]) * 0.5;
       stack.push_back(a);
       stack.push_back(b);
     }
     return false;
   }
-  static std::vector<TriangleExtent>& pieces();  // per thread
+  static std::vector<TrianglePoints>& pieces();  // per thread
   static constexpr std::size_t kMaxSplits = 1 << 16;
 
   double cell_;
@@ -184,10 +184,10 @@ class CrossingBroadPhase {
  public:
   CrossingBroadPhase(const GridTriangles& set, double cell)
       : surfaces_(set, cell, false), edges_(set, cell, true) {}
-  // fn(g) for every registered face g that shares a cell with the query (its extent, corners
+  // fn(g) for every registered face g that shares a cell with the query (its points, corners
   // and hub) or, in its group, with either's opposite edge: at least once each (twice at most).
   template <class Fn>
-  void candidates(const TriangleExtent& q, const Triangle& corners, int hub, Fn&& fn) const {
+  void candidates(const TrianglePoints& q, const Triangle& corners, int hub, Fn&& fn) const {
     surfaces_.near(q, hub, fn);
     if (hub < 0) return;
     surfaces_.near_in_group(opposite_edge(q, corners, hub), hub, fn);
