@@ -78,9 +78,10 @@ elseif(REFINE_REAL_SCAN_TESTS)
   add_test(NAME RealScans.inputs COMMAND ${real_scans} --inputs-only)
   set_tests_properties(RealScans.inputs PROPERTIES FIXTURES_SETUP real_scan_inputs TIMEOUT 300)
   # Not yet registered, because they do not meet the issue's targets (run them with --case):
-  # ch2_fe_remesh (min angle 8-10 deg, not 20), ch2_threshold_remesh (mean q 0.95, but min
+  # ch2_fe_remesh (min angle 7-10 deg, not 20), ch2_threshold_remesh (mean q 0.95, but min
   # angle 16.4-18 deg, not 20). ch2_fe_q08 passes the script's checks (0 crossings since the
-  # crossings left after the protocol are cut out) but keeps 8 of its holes open.
+  # crossings left after the protocol are cut out) but keeps 1 of its holes open (8 before
+  # the holes were widened).
   foreach(case frame_ch2 frame_skull skull_threshold skull_threshold_remesh ch2_threshold
                ch2_fe_q08 skull_mc skull_mc_sinc skull_discrete_mc skull_skimage)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)

@@ -51,6 +51,16 @@ double mean_edge(const TriangleSoup& m, std::size_t from_triangle = 0) {
   return sum / n;
 }
 
+// One closed 2-manifold of genus 0 that does not cross itself.
+void expect_closed_sphere(const TriangleSoup& m) {
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus, 0);
+  EXPECT_NO_THROW(validate_mesh(m, "filled"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+}
+
 bool is_cap_offset(double beyond) {
   return std::abs(beyond - 0.5) < 1e-6 || std::abs(beyond - 1) < 1e-6 ||
          std::abs(beyond - 2) < 1e-6;
@@ -68,12 +78,7 @@ TEST(HoleFilling, HolesInASphereCloseNearItAtItsEdgeLength) {
   EXPECT_EQ(s.capped, 0);
   EXPECT_EQ(s.left_open, 0);
   EXPECT_GT(s.added_vertices, 5);
-  const TopologySummary t = summarize_topology(m);
-  EXPECT_TRUE(t.closed());
-  EXPECT_EQ(t.components, 1);
-  EXPECT_EQ(t.genus, 0);
-  EXPECT_NO_THROW(validate_mesh(m, "filled sphere"));
-  EXPECT_EQ(count_self_intersections(m), 0);
+  expect_closed_sphere(m);
   // The patches span the holes' rims (z = 8, x = 8.5: at most 2 mm inside the sphere) and
   // are refined to about the mesh's edge length.
   for (std::size_t v = vertices; v < m.positions.size(); ++v) {
@@ -198,13 +203,15 @@ TEST(HoleFilling, CapFollowsTheBorderAroundAnEdgeOfTheBox) {
 }
 
 TEST(HoleFilling, PatchThatWouldCrossTheMeshIsNotMade) {
-  // A sphere open at z > 8, and a small ball right where the patch would lie.
+  // A sphere open at z > 8, and a ball where the patch would lie, down to z = 3: also in the
+  // way of a patch of the hole widened by two rings.
   TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
-  append(m, sphere({0, 0, 8.3}, 1.5, 2));
+  append(m, sphere({0, 0, 7}, 4, 2));
   const std::size_t triangles = m.triangles.size();
   const HoleFillStats s = fill_holes(m, {});
   EXPECT_EQ(s.filled, 0);
   EXPECT_EQ(s.left_open, 1);
+  EXPECT_EQ(s.widened, 0);
   EXPECT_EQ(m.triangles.size(), triangles);
   EXPECT_FALSE(summarize_topology(m).closed());
 }
@@ -260,4 +267,66 @@ TEST(HoleFilling, LongLoopsAreCutAndTheirPatchesStayBounded) {
   EXPECT_TRUE(summarize_topology(m).closed());
   EXPECT_NO_THROW(validate_mesh(m, "long tube"));
   EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+namespace {
+
+// A sphere open at z > 8 with one vertex next to its hole's rim lifted over the hole's middle:
+// its triangles fold over the hole, so that every patch of the hole crosses them. The hole's
+// loop goes to `rim_vertices`, the lifted vertex to `lifted_vertex`.
+TriangleSoup sphere_with_folded_rim(std::vector<int>* rim_vertices = nullptr,
+                                    int* lifted_vertex = nullptr) {
+  TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
+  const std::vector<std::vector<int>> loops = boundary_loops(m);
+  std::vector<char> on_loop(m.positions.size(), 0);
+  for (const int v : loops.at(0)) on_loop[v] = 1;
+  int lifted = -1;
+  for (const Triangle& t : m.triangles)
+    for (int c = 0; c < 3 && lifted < 0; ++c)
+      if (on_loop[t[c]] && !on_loop[t[(c + 1) % 3]]) lifted = t[(c + 1) % 3];
+  m.positions[lifted] = {0, 0, 9};
+  if (rim_vertices) *rim_vertices = loops[0];
+  if (lifted_vertex) *lifted_vertex = lifted;
+  return m;
+}
+
+}  // namespace
+
+TEST(HoleFilling, HoleWhoseRimFoldsOverItIsClosedByReplacingTheBandAroundIt) {
+  TriangleSoup m = sphere_with_folded_rim();
+  const HoleFillStats s = fill_holes(m, {});
+  EXPECT_EQ(s.filled, 1);
+  EXPECT_EQ(s.left_open, 0);
+  EXPECT_EQ(s.widened, 1);
+  EXPECT_GT(s.replaced_triangles, 0);
+  expect_closed_sphere(m);
+}
+
+TEST(HoleFilling, WideningTakesInASmallHoleNextToTheFoldedOneAndClosesBoth) {
+  std::vector<int> rim;
+  int lifted = -1;
+  TriangleSoup m = sphere_with_folded_rim(&rim, &lifted);
+  // A second hole, one triangle, off the first's rim but in its band's reach: a triangle with
+  // a corner next to the rim, none on it, and not the lifted vertex's.
+  std::vector<char> on_rim(m.positions.size(), 0), next_to_rim(m.positions.size(), 0);
+  for (const int v : rim) on_rim[v] = 1;
+  for (const Triangle& t : m.triangles)
+    for (int c = 0; c < 3; ++c)
+      if (on_rim[t[c]]) next_to_rim[t[(c + 1) % 3]] = next_to_rim[t[(c + 2) % 3]] = 1;
+  std::size_t removed = m.triangles.size();
+  for (std::size_t f = 0; f < m.triangles.size() && removed == m.triangles.size(); ++f) {
+    const Triangle& t = m.triangles[f];
+    const bool off_rim = !on_rim[t[0]] && !on_rim[t[1]] && !on_rim[t[2]];
+    const bool lifted_corner = t[0] == lifted || t[1] == lifted || t[2] == lifted;
+    if (off_rim && !lifted_corner && (next_to_rim[t[0]] || next_to_rim[t[1]] || next_to_rim[t[2]]))
+      removed = f;
+  }
+  ASSERT_LT(removed, m.triangles.size());
+  m.triangles.erase(m.triangles.begin() + static_cast<long>(removed));
+  ASSERT_EQ(boundary_loops(m).size(), 2u);
+  const HoleFillStats s = fill_holes(m, {});
+  EXPECT_EQ(s.filled, 2);
+  EXPECT_EQ(s.left_open, 0);
+  EXPECT_EQ(s.widened, 1);
+  expect_closed_sphere(m);
 }

@@ -34,6 +34,8 @@ Json repair(const RepairStats& r, bool ran) {
           {"holes_filled", r.holes.filled},
           {"holes_capped_at_scan_border", r.holes.capped},
           {"holes_left_open", r.holes.left_open},
+          {"holes_widened", r.holes.widened},
+          {"hole_band_triangles_replaced", r.holes.replaced_triangles},
           {"hole_vertices_added", r.holes.added_vertices}};
 }
 

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -21,6 +23,9 @@ using hole_detail::Patch;
 using hole_detail::Polygon;
 using hole_detail::unit_normal;
 namespace {
+
+// A hole whose patches cross the mesh is widened by up to this many rings of triangles.
+constexpr int kMaxWideningRings = 2;
 
 // Per boundary edge a -> b (keyed by a: a manifold vertex starts at most one), b and the third
 // corner of its triangle.
@@ -87,22 +92,30 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
            (mesh_edges.count(directed_key(u, v)) || mesh_edges.count(directed_key(v, u)));
   };
   std::vector<Loop> loops;
-  for (const auto& boundary : loops_of(b)) {
-    if (boundary.size() < 3) continue;
+  // `third(v)`: the third corner of the triangle on the boundary edge from v.
+  auto loop_of = [&](const std::vector<int>& boundary, auto third,
+                     std::function<bool(int, int)> joined_by) {
     Loop l;
     Polygon& p = l.polygon;
     // The patch runs each boundary edge the other way round: its corners in reverse.
     p.corners.assign(boundary.rbegin(), boundary.rend());
-    p.joined = joined;
+    p.joined = std::move(joined_by);
     const int n = static_cast<int>(p.corners.size());
     for (int s = 0; s < n; ++s) {
       // Side (corner s, corner s + 1) is the boundary edge corner s + 1 -> corner s.
       const int from = p.corners[(s + 1) % n], to = p.corners[s];
       const Vec3& f = mesh.positions[from];
       p.at.push_back(mesh.positions[to]);
-      p.side_normal.push_back(unit_normal(f, mesh.positions[to], mesh.positions[b.third.at(from)]));
+      p.side_normal.push_back(unit_normal(f, mesh.positions[to], mesh.positions[third(from)]));
       l.target_mm += norm(mesh.positions[to] - f) / n;
     }
+    return l;
+  };
+  for (const auto& boundary : loops_of(b)) {
+    if (boundary.size() < 3) continue;
+    Loop l = loop_of(
+        boundary, [&b](int v) { return b.third.at(v); }, joined);
+    Polygon& p = l.polygon;
     // Where the scan cuts the object, the loop runs along the border: some of it on the
     // border voxels' centres (within half a voxel), none of it farther in than D, or an edge
     // (a coarse mesh's loop zigzags along the cut by up to one). A hole near the border of an
@@ -124,7 +137,9 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     std::vector<int> loops;  // indices into `loops`, the outer one first
     std::vector<Patch> patches;
     bool cap = false;
-    int instead_of = -1;  // tried only if that candidate (a cap with holes) was not made
+    int instead_of = -1;        // tried only if that candidate (a cap with holes) was not made
+    std::vector<int> replaces;  // a widened hole's band of mesh triangles (widen_hole)
+    int holes_closed = -1;      // a widened hole's: the holes in its band
   };
   std::vector<Candidate> candidates;
   auto patches_of = [&](const Loop& l) {  // refined, then as triangulated
@@ -138,7 +153,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   std::vector<int> caps_with_holes;  // their outer loops stay open unless they are made
   for (int i = 0; i < static_cast<int>(loops.size()); ++i) {
     if (!loops[i].at_border) {
-      candidates.push_back({{i}, patches_of(loops[i]), false});
+      candidates.push_back({{i}, patches_of(loops[i]), false, -1, {}, -1});
       continue;
     }
     at_border.push_back(i);
@@ -159,7 +174,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   };
   if (params.volume)
     for (const auto& group : group_cap_loops(border_polygons, *params.volume)) {
-      Candidate c{{}, {}, true};
+      Candidate c{{}, {}, true, -1, {}, -1};
       std::vector<Polygon> holes;
       for (int g : group) c.loops.push_back(at_border[g]);
       for (std::size_t g = 1; g < group.size(); ++g) holes.push_back(border_polygons[group[g]]);
@@ -179,7 +194,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       for (std::size_t g = group.size() > 1 ? 1 : 0; g < c.loops.size(); ++g) {
         const int i = c.loops[g];
         Candidate alone{
-            {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate};
+            {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate, {}, -1};
         if (alone.patches.empty()) {  // no cap of that shape: an ordinary patch, not a cap
           alone.patches = patches_of(loops[i]);
           alone.cap = false;
@@ -201,18 +216,22 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     std::vector<int> faces;
   };
   std::vector<std::vector<Numbered>> numbered(candidates.size());
+  // A patch's triangles at the provisional numbers of its new vertices from `base` on.
+  auto numbered_patch = [&all](const Patch& patch, int base) {
+    Numbered n;
+    for (Triangle t : patch.triangles) {
+      for (int& v : t) v = v >= 0 ? v : base - 1 - v;
+      n.triangles.push_back(t);
+      n.faces.push_back(static_cast<int>(all.size()));
+      all.push_back(t);
+    }
+    return n;
+  };
   for (std::size_t i = 0; i < candidates.size(); ++i)
     for (const Patch& patch : candidates[i].patches) {
       const int base = static_cast<int>(positions.size());
       positions.insert(positions.end(), patch.new_positions.begin(), patch.new_positions.end());
-      Numbered n;
-      for (Triangle t : patch.triangles) {
-        for (int& v : t) v = v >= 0 ? v : base - 1 - v;
-        n.triangles.push_back(t);
-        n.faces.push_back(static_cast<int>(all.size()));
-        all.push_back(t);
-      }
-      numbered[i].push_back(std::move(n));
+      numbered[i].push_back(numbered_patch(patch, base));
     }
   TriangleIndex index(positions, all);
   for (std::size_t f = mesh.triangles.size(); f < all.size(); ++f)
@@ -279,12 +298,140 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       used.insert(edges.begin(), edges.end());
     }
   }
+  // A hole all of whose patches cross the mesh: where decimation folded its rim over it, the
+  // triangles within one, then two rings of it go too (where they form a band around it,
+  // taking in any other open holes there), and the band's rim is filled instead (widen_hole).
+  hole_detail::HoleMap holes{std::vector<int>(mesh.positions.size(), -1),
+                             {},
+                             std::vector<char>(loops.size(), 0),
+                             std::vector<char>(mesh.triangles.size(), 0)};
+  std::vector<char>&closed = holes.closed, &gone = holes.gone;
+  std::vector<int> patched_by(loops.size(), -1);
+  for (std::size_t l = 0; l < loops.size(); ++l) {
+    for (const int v : loops[l].polygon.corners) holes.at_vertex[v] = static_cast<int>(l);
+    holes.corners.push_back(loops[l].polygon.corners);
+  }
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    if (made[i] < 0) continue;
+    const Candidate& c = candidates[i];
+    if (c.loops.size() == 1 && !c.cap)
+      patched_by[c.loops[0]] = static_cast<int>(i);
+    else
+      for (const int l : c.loops) closed[l] = 1;
+  }
+  // Takes candidate i's patch out of the mesh (`in` false) or puts it back.
+  auto set_patch = [&](int i, int patch, bool in) {
+    const Numbered& n = numbered[i][patch];
+    for (std::size_t k = 0; k < n.faces.size(); ++k) {
+      if (in)
+        index.replace(n.faces[k], n.triangles[k]);
+      else
+        index.remove(n.faces[k]);
+      const Triangle& t = n.triangles[k];
+      for (int e = 0; e < 3; ++e) {
+        const std::uint64_t key = directed_key(t[e], t[(e + 1) % 3]);
+        if (in)
+          used.insert(key);
+        else
+          used.erase(key);
+      }
+    }
+  };
+  std::optional<hole_detail::TriangleAdjacency> adjacency;
+  // Fills the rim of a widened hole where a patch of it fits with the band gone; the band
+  // stays where none does.
+  auto try_widened = [&](const hole_detail::WidenedHole& w) {
+    std::unordered_map<int, int> third;
+    for (std::size_t k = 0; k < w.loop.size(); ++k) third[w.loop[k]] = w.third[k];
+    const std::unordered_set<int> band(w.replaced.begin(), w.replaced.end());
+    const hole_detail::TriangleAdjacency* adj = &*adjacency;
+    auto joined_around = [adj, band, &gone](int u, int v) {  // by a triangle that stays
+      if (u < 0 || v < 0) return false;
+      for (const auto& [from, to] : {std::pair{u, v}, std::pair{v, u}}) {
+        const int f = adj->triangle_along(from, to);
+        if (f >= 0 && !gone[f] && !band.count(f)) return true;
+      }
+      return false;
+    };
+    const Loop rim = loop_of(
+        w.loop, [&third](int v) { return third.at(v); }, joined_around);
+    Candidate wide{{static_cast<int>(loops.size())}, patches_of(rim), false, -1, w.replaced,
+                   static_cast<int>(w.holes.size())};
+    loops.push_back(rim);
+    std::vector<Numbered> numbers;
+    for (const Patch& patch : wide.patches) {
+      const int base = static_cast<int>(positions.size());
+      for (const Vec3& x : patch.new_positions) {
+        index.move_vertex(static_cast<int>(positions.size()), x);
+        positions.push_back(x);
+      }
+      numbers.push_back(numbered_patch(patch, base));
+    }
+    std::vector<std::uint64_t> band_edges;
+    for (const int f : w.replaced) {
+      index.remove(f);
+      const Triangle& t = mesh.triangles[f];
+      for (int k = 0; k < 3; ++k) band_edges.push_back(directed_key(t[k], t[(k + 1) % 3]));
+    }
+    for (const std::uint64_t e : band_edges) used.erase(e);
+    std::vector<std::pair<int, int>> taken_in;  // candidate, its patch
+    for (const int l : w.holes)
+      if (patched_by[l] >= 0) {
+        taken_in.emplace_back(patched_by[l], made[patched_by[l]]);
+        set_patch(patched_by[l], made[patched_by[l]], false);
+        made[patched_by[l]] = -1;
+      }
+    for (std::size_t k = 0; k < numbers.size(); ++k) {
+      std::vector<std::uint64_t> edges;
+      if (!fits(wide, numbers[k], edges)) continue;
+      used.insert(edges.begin(), edges.end());
+      candidates.push_back(std::move(wide));
+      numbered.push_back(std::move(numbers));
+      made.push_back(static_cast<int>(k));
+      skipped.push_back(0);
+      return true;
+    }
+    for (const auto& [i, patch] : taken_in) {
+      set_patch(i, patch, true);
+      made[i] = patch;
+    }
+    for (const int f : w.replaced) index.replace(f, mesh.triangles[f]);
+    used.insert(band_edges.begin(), band_edges.end());
+    loops.pop_back();
+    return false;
+  };
+  for (const std::size_t i : order) {
+    const Candidate& c = candidates[i];  // not valid once a widened candidate is added
+    if (made[i] >= 0 || skipped[i] || c.cap || c.loops.size() != 1 || closed[c.loops[0]] ||
+        patched_by[c.loops[0]] >= 0)
+      continue;
+    const int hole = c.loops[0];
+    if (!adjacency) adjacency.emplace(mesh);
+    for (int rings = 1; rings <= kMaxWideningRings && !closed[hole]; ++rings) {
+      const std::optional<hole_detail::WidenedHole> w =
+          hole_detail::widen_hole(mesh, *adjacency, holes, hole, rings);
+      if (!w) continue;
+      if (try_widened(*w)) {
+        for (const int l : w->holes) closed[l] = 1, patched_by[l] = -1;
+        closed.push_back(1);
+        patched_by.push_back(-1);
+        holes.corners.push_back(w->loop);
+        for (const int v : w->loop) holes.at_vertex[v] = static_cast<int>(loops.size()) - 1;
+        for (const int f : w->replaced) gone[f] = 1;
+      }
+    }
+  }
   std::vector<char> has_fallback(candidates.size(), 0);
   for (const Candidate& c : candidates)
     if (c.instead_of >= 0) has_fallback[c.instead_of] = 1;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     const Candidate& c = candidates[i];
-    const int loops_closed = static_cast<int>(c.loops.size());
+    const int loops_closed =
+        c.holes_closed >= 0 ? c.holes_closed : static_cast<int>(c.loops.size());
+    if (made[i] < 0 && std::all_of(c.loops.begin(), c.loops.end(), [&](int l) {
+          return closed[l] != 0;  // by a widened hole's patch
+        }))
+      continue;
     if (made[i] < 0) {  // its loops count where they were tried last
       if (!skipped[i] && !has_fallback[i]) stats.left_open += loops_closed;
       if (std::count(caps_with_holes.begin(), caps_with_holes.end(), static_cast<int>(i)))
@@ -305,7 +452,11 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     stats.capped += c.cap ? loops_closed : 0;
     stats.added_vertices += static_cast<int>(patch.new_positions.size());
     stats.added_triangles += static_cast<int>(patch.triangles.size());
+    stats.widened += c.replaces.empty() ? 0 : 1;
+    stats.replaced_triangles += static_cast<int>(c.replaces.size());
   }
+  if (stats.replaced_triangles > 0)
+    stats.dropped_vertices = hole_detail::drop_replaced(mesh, gone, stats.cap_vertices);
   return stats;
 }
 

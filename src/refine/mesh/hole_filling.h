@@ -5,7 +5,9 @@
 // 3D printing or a labelmap. Each boundary loop is filled by the triangulation of least
 // dihedral angle, then least area (Liepa, "Filling holes in meshes", SGP 2003), refined to
 // the loop's edge length and faired (the patch's new vertices at the mean of their
-// neighbours), as pmp-library and CGAL's Polygon Mesh Processing do.
+// neighbours), as pmp-library and CGAL's Polygon Mesh Processing do. Where every patch of a
+// hole crosses the mesh, the band of triangles around it (one or two rings) is replaced by the
+// patch of the band's outer loop.
 //
 // A loop that lies at the scan's border (the object continues beyond the scan) is closed by a
 // cap: a surface that no image edge supports, so its vertices are reported and ED leaves them
@@ -30,11 +32,15 @@ struct HoleFillStats {
   int capped = 0;     // of them, loops at the scan's border
   int left_open = 0;  // loops no patch could close without crossing the mesh or itself
   int added_vertices = 0, added_triangles = 0;
+  // Of the filled, holes whose own patches all crossed the mesh, closed by the patch of a wider
+  // loop instead: the triangles around them that it replaced, and the vertices only those used.
+  int widened = 0, replaced_triangles = 0, dropped_vertices = 0;
   std::vector<int> cap_vertices;  // the new vertices of the caps, ascending
 };
 
 // `mesh` must be a consistently oriented 2-manifold (repair_mesh's result). New vertices are
-// appended, so the others keep their numbers.
+// appended, so the others keep their numbers, unless a hole was widened: then the vertices
+// only its replaced triangles used are dropped and the rest renumbered in order.
 HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params);
 
 // The loops of boundary edges, each in the order of its triangles' edges.

@@ -3,7 +3,10 @@
 // faired (hole_patch.cpp), and how a cap is laid on the scan's border (scan_cap.cpp). Not an
 // interface for other modules.
 #include <array>
+#include <cstdint>
 #include <functional>
+#include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "refine/mesh/triangle_soup.h"
@@ -70,5 +73,46 @@ std::vector<std::vector<int>> group_cap_loops(const std::vector<Polygon>& loops,
                                               const Volume& volume);
 
 Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c);
+
+// Which triangles meet at a vertex, and which triangle runs a directed edge: what widening a
+// hole looks up around it.
+struct TriangleAdjacency {
+  explicit TriangleAdjacency(const TriangleSoup& mesh);
+  std::vector<std::vector<int>> at_vertex;
+  std::unordered_map<std::uint64_t, int> along;  // directed_key(a, b) -> the triangle with a -> b
+  int triangle_along(int a, int b) const;        // -1 where none
+};
+
+// A hole grown by the triangles around it: they are replaced, with the hole, by the patch of
+// the wider loop.
+struct WidenedHole {
+  std::vector<int> replaced;  // triangle numbers, ascending
+  // The wider loop as boundary_loops gives one (each vertex's boundary edge to the next), and
+  // per edge the third corner of the triangle that keeps it.
+  std::vector<int> loop, third;
+  std::vector<int> holes;  // the holes the band takes in (the hole itself, and neighbours)
+};
+
+// The holes of the mesh as widening sees them, by hole number.
+struct HoleMap {
+  std::vector<int> at_vertex;             // the hole a vertex lies on, or -1
+  std::vector<std::vector<int>> corners;  // each hole's vertices
+  std::vector<char> closed;               // a band may not take the hole in (a cap closes it)
+  std::vector<char> gone;                 // by triangle: in the band of a widened hole
+};
+
+// The triangles within `rings` rings of `hole` (those with a corner on it, then those with a
+// corner on them, ...), with every other hole they reach taken in whole (the fans of its
+// corners), where they form a band around it: none `gone`, no hole `closed`, one piece whose
+// rim is a simple loop, a disk with the holes cut out (Euler characteristic 1 - holes).
+// Filling the rim then closes them with the topology of filling each. Nothing where they do
+// not.
+std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAdjacency& adjacency,
+                                      const HoleMap& holes, int hole, int rings);
+
+// Drops the triangles `gone` says (by number) and the vertices only they used, renumbering the
+// rest in order (`cap_vertices` too); returns how many vertices went.
+int drop_replaced(TriangleSoup& mesh, const std::vector<char>& gone,
+                  std::vector<int>& cap_vertices);
 
 }  // namespace refine::hole_detail

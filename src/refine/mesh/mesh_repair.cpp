@@ -294,6 +294,9 @@ std::string RepairStats::summary() const {
       << " of them capped where the scan cuts the object; " << holes.added_vertices
       << " vertices added)",
         sep = ", ";
+  if (holes.widened)
+    s << sep << holes.widened << " of the holes widened first, their patches crossing the mesh ("
+      << holes.replaced_triangles << " triangles around them replaced)";
   if (holes.left_open)
     s << sep << holes.left_open
       << " holes left open (no patch that crosses nothing and closes them)";
