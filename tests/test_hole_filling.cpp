@@ -102,7 +102,7 @@ TEST(HoleFilling, ObjectCutByTheScanGetsACapInTheBorderPlane) {
   // Without the scan the same hole is filled, but not as a cap.
   TriangleSoup plain = m;
   EXPECT_EQ(fill_holes(plain, {}).capped, 0);
-  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
   EXPECT_EQ(s.filled, 1);
   EXPECT_EQ(s.capped, 1);
   ASSERT_FALSE(s.cap_vertices.empty());
@@ -161,7 +161,7 @@ TEST(HoleFilling, CutTubeGetsARingShapedCap) {
   for (int r = rows - 1; r > 0; --r) band(inner[r], inner[r - 1]);
   RepairParams p;
   p.fill_holes = true;
-  p.holes = {&v, 3.0};
+  p.holes = {&v, 3.0, {}};
   const RepairStats s = repair_mesh(m, p, "tube");
   EXPECT_EQ(s.holes.filled, 2);
   EXPECT_EQ(s.holes.capped, 2);
@@ -185,7 +185,7 @@ TEST(HoleFilling, CapFollowsTheBorderAroundAnEdgeOfTheBox) {
     return q.x >= 0 && q.z >= 0;
   });
   ASSERT_EQ(boundary_loops(m).size(), 1u);
-  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
   EXPECT_EQ(s.capped, 1);
   EXPECT_TRUE(summarize_topology(m).closed());
   EXPECT_EQ(summarize_topology(m).genus, 0);
@@ -237,7 +237,7 @@ TEST(HoleFilling, HoleNearTheBorderOfAnObjectTheScanHoldsWholeIsNoCap) {
   // A ball whose top is 1.1 mm under the last slice, with a hole at its top: the hole's rim is
   // within D of the border, but no part of it lies on the border.
   TriangleSoup m = only(sphere({20, 20, 29}, 8.9), [](const Vec3& p) { return p.z < 36.5; });
-  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
   EXPECT_EQ(s.filled, 1);
   EXPECT_EQ(s.capped, 0);
   EXPECT_TRUE(s.cap_vertices.empty());
@@ -260,7 +260,7 @@ TEST(HoleFilling, LongLoopsAreCutAndTheirPatchesStayBounded) {
       m.triangles.push_back({a, b, b + n});
       m.triangles.push_back({a, b + n, a + n});
     }
-  const HoleFillStats s = fill_holes(m, {&v, 3.0});
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
   EXPECT_EQ(s.filled, 2);
   EXPECT_EQ(s.capped, 1);
   EXPECT_LE(s.added_vertices, 2 * 4 * n + 2 * n);  // four per corner, and the cap's collar
@@ -302,31 +302,52 @@ TEST(HoleFilling, HoleWhoseRimFoldsOverItIsClosedByReplacingTheBandAroundIt) {
   expect_closed_sphere(m);
 }
 
-TEST(HoleFilling, WideningTakesInASmallHoleNextToTheFoldedOneAndClosesBoth) {
-  std::vector<int> rim;
-  int lifted = -1;
-  TriangleSoup m = sphere_with_folded_rim(&rim, &lifted);
-  // A second hole, one triangle, off the first's rim but in its band's reach: a triangle with
-  // a corner next to the rim, none on it, and not the lifted vertex's.
+// Cuts a second hole, one triangle, off the loop `rim` but in a widened band's reach: a
+// triangle with a corner next to the rim, none on it, and not `avoid`.
+void cut_a_triangle_next_to(TriangleSoup& m, const std::vector<int>& rim, int avoid) {
   std::vector<char> on_rim(m.positions.size(), 0), next_to_rim(m.positions.size(), 0);
   for (const int v : rim) on_rim[v] = 1;
   for (const Triangle& t : m.triangles)
     for (int c = 0; c < 3; ++c)
       if (on_rim[t[c]]) next_to_rim[t[(c + 1) % 3]] = next_to_rim[t[(c + 2) % 3]] = 1;
-  std::size_t removed = m.triangles.size();
-  for (std::size_t f = 0; f < m.triangles.size() && removed == m.triangles.size(); ++f) {
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
     const Triangle& t = m.triangles[f];
     const bool off_rim = !on_rim[t[0]] && !on_rim[t[1]] && !on_rim[t[2]];
-    const bool lifted_corner = t[0] == lifted || t[1] == lifted || t[2] == lifted;
-    if (off_rim && !lifted_corner && (next_to_rim[t[0]] || next_to_rim[t[1]] || next_to_rim[t[2]]))
-      removed = f;
+    const bool avoided = t[0] == avoid || t[1] == avoid || t[2] == avoid;
+    if (off_rim && !avoided && (next_to_rim[t[0]] || next_to_rim[t[1]] || next_to_rim[t[2]])) {
+      m.triangles.erase(m.triangles.begin() + static_cast<long>(f));
+      return;
+    }
   }
-  ASSERT_LT(removed, m.triangles.size());
-  m.triangles.erase(m.triangles.begin() + static_cast<long>(removed));
+  FAIL() << "no triangle next to the rim";
+}
+
+TEST(HoleFilling, WideningTakesInASmallHoleNextToTheFoldedOneAndClosesBoth) {
+  std::vector<int> rim;
+  int lifted = -1;
+  TriangleSoup m = sphere_with_folded_rim(&rim, &lifted);
+  cut_a_triangle_next_to(m, rim, lifted);
   ASSERT_EQ(boundary_loops(m).size(), 2u);
   const HoleFillStats s = fill_holes(m, {});
   EXPECT_EQ(s.filled, 2);
   EXPECT_EQ(s.left_open, 0);
   EXPECT_EQ(s.widened, 1);
   expect_closed_sphere(m);
+}
+
+TEST(HoleFilling, AWideningThatFailsGivesBackThePatchOfTheHoleItTookIn) {
+  // The blocked hole of PatchThatWouldCrossTheMeshIsNotMade, with a small hole next to it:
+  // each band of the large hole takes the small one in, and no patch of its rim fits.
+  TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
+  const std::vector<int> rim = boundary_loops(m).at(0);
+  cut_a_triangle_next_to(m, rim, -1);
+  append(m, sphere({0, 0, 7}, 4, 2));
+  ASSERT_EQ(boundary_loops(m).size(), 2u);
+  const HoleFillStats s = fill_holes(m, {});
+  EXPECT_EQ(s.filled, 1);
+  EXPECT_EQ(s.left_open, 1);
+  EXPECT_EQ(s.widened, 0);
+  EXPECT_EQ(boundary_loops(m).size(), 1u);
+  EXPECT_NO_THROW(validate_mesh(m, "one hole open"));
+  EXPECT_EQ(count_self_intersections(m), 0);
 }

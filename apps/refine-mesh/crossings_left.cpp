@@ -51,7 +51,7 @@ std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
   TriangleSoup soup = mesh.to_soup();
   std::vector<char> on_cap(mesh.n_vertices(), 0);
   for (const VertexHandle v : mesh.vertices()) on_cap[v.idx()] = mesh.on_scan_cap(v);
-  stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume)});
+  stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}});
   if (!stats.applied) return std::nullopt;
   Mesh cut = Mesh::from_soup(soup, source);
   for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);

@@ -91,7 +91,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
       RepairParams rp;
       rp.min_component_triangles = c.min_component_triangles;
       rp.fill_holes = !c.keep_holes;
-      rp.holes = {&volume, capture_distance_mm(c, volume)};
+      rp.holes = {&volume, capture_distance_mm(c, volume), {}};
       in.repair = repair_mesh(soup, rp, c.mesh_path);
       if (in.repair.changed()) log->warn("{}: repaired: {}", c.mesh_path, in.repair.summary());
     }

@@ -36,6 +36,7 @@ Json repair(const RepairStats& r, bool ran) {
           {"holes_left_open", r.holes.left_open},
           {"holes_widened", r.holes.widened},
           {"hole_band_triangles_replaced", r.holes.replaced_triangles},
+          {"hole_band_vertices_dropped", r.holes.dropped_vertices},
           {"hole_vertices_added", r.holes.added_vertices}};
 }
 

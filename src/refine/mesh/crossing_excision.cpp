@@ -95,17 +95,19 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   rp.min_component_triangles = 0;
   rp.fill_holes = true;
   rp.holes = fill;
+  // A hole of the cut may be widened (hole_filling.h), but not over a cap made before.
+  rp.holes.pinned = [&original](const Vec3& p) { return original.caps.count(point(p)) > 0; };
   RepairStats repaired;
   try {
     repaired = repair_mesh(trial, rp, "excision");
   } catch (const std::exception&) {
     return false;
   }
-  // Nothing but the cut may change: no weld, flip or dropped piece elsewhere (a bowtie the cut
-  // left is split, which is what the repair is for here), the same components and genus (a
-  // small component inside the cut would go, a band cut around a tube would split it), and no
-  // new hole of the cut's rim left open (a rim vertex split apart at a bowtie moves a tenth of
-  // an edge and is not found there).
+  // Nothing but the cut (and the bands of its holes that were widened) may change: no weld, flip or
+  // dropped piece elsewhere (a bowtie the cut left is split, which is what the repair is for here),
+  // the same components and genus (a small component inside the cut would go, a band cut around a
+  // tube would split it), and no new hole of the cut's rim left open (a rim vertex split apart at a
+  // bowtie moves a tenth of an edge and is not found there).
   if (repaired.merged_vertices || repaired.collapsed_degenerate || repaired.dropped_repeated ||
       repaired.dropped_duplicates || repaired.flipped_triangles || repaired.reversed_components ||
       repaired.dropped_components)
@@ -142,6 +144,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   for (std::size_t v = 0; v < trial.positions.size(); ++v)
     cap[v] = original.caps.count(point(trial.positions[v])) > 0;
   for (const int v : repaired.holes.cap_vertices) cap[v] = 1;
+  s.removed_triangles += repaired.holes.replaced_triangles;  // the widened holes' bands
   s.open_loops = loops_after;
   s.after = after;
   s.added_triangles = repaired.holes.added_triangles;

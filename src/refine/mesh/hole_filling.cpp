@@ -298,19 +298,27 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       used.insert(edges.begin(), edges.end());
     }
   }
-  // A hole all of whose patches cross the mesh: where decimation folded its rim over it, the
-  // triangles within one, then two rings of it go too (where they form a band around it,
-  // taking in any other open holes there), and the band's rim is filled instead (widen_hole).
+  // A hole none of whose patches fits (most cross the mesh: decimation folds a hole's rim over
+  // it): the triangles within one, then two rings of it go too (where they form a band around
+  // it, taking in any other open holes there), and the band's rim is filled instead
+  // (widen_hole). A loop at the scan's border is never taken in (it is a cap's, or stays open),
+  // nor a triangle with a corner `params.pinned` names (a cap made before).
   hole_detail::HoleMap holes{std::vector<int>(mesh.positions.size(), -1),
                              {},
                              std::vector<char>(loops.size(), 0),
                              std::vector<char>(mesh.triangles.size(), 0)};
   std::vector<char>&closed = holes.closed, &gone = holes.gone;
+  std::vector<char> replaced(mesh.triangles.size(), 0);  // by a widened hole's patch
   std::vector<int> patched_by(loops.size(), -1);
   for (std::size_t l = 0; l < loops.size(); ++l) {
     for (const int v : loops[l].polygon.corners) holes.at_vertex[v] = static_cast<int>(l);
     holes.corners.push_back(loops[l].polygon.corners);
+    closed[l] = loops[l].at_border;
   }
+  if (params.pinned)
+    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+      for (const int c : mesh.triangles[f])
+        if (params.pinned(mesh.positions[c])) gone[f] = 1;
   for (std::size_t i = 0; i < candidates.size(); ++i) {
     if (made[i] < 0) continue;
     const Candidate& c = candidates[i];
@@ -345,11 +353,11 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     for (std::size_t k = 0; k < w.loop.size(); ++k) third[w.loop[k]] = w.third[k];
     const std::unordered_set<int> band(w.replaced.begin(), w.replaced.end());
     const hole_detail::TriangleAdjacency* adj = &*adjacency;
-    auto joined_around = [adj, band, &gone](int u, int v) {  // by a triangle that stays
+    auto joined_around = [adj, band, &replaced](int u, int v) {  // by a triangle that stays
       if (u < 0 || v < 0) return false;
       for (const auto& [from, to] : {std::pair{u, v}, std::pair{v, u}}) {
         const int f = adj->triangle_along(from, to);
-        if (f >= 0 && !gone[f] && !band.count(f)) return true;
+        if (f >= 0 && !replaced[f] && !band.count(f)) return true;
       }
       return false;
     };
@@ -401,11 +409,10 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     return false;
   };
   for (const std::size_t i : order) {
-    const Candidate& c = candidates[i];  // not valid once a widened candidate is added
-    if (made[i] >= 0 || skipped[i] || c.cap || c.loops.size() != 1 || closed[c.loops[0]] ||
-        patched_by[c.loops[0]] >= 0)
+    if (made[i] >= 0 || skipped[i] || candidates[i].cap || candidates[i].loops.size() != 1)
       continue;
-    const int hole = c.loops[0];
+    const int hole = candidates[i].loops[0];
+    if (closed[hole] || patched_by[hole] >= 0) continue;
     if (!adjacency) adjacency.emplace(mesh);
     for (int rings = 1; rings <= kMaxWideningRings && !closed[hole]; ++rings) {
       const std::optional<hole_detail::WidenedHole> w =
@@ -417,7 +424,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
         patched_by.push_back(-1);
         holes.corners.push_back(w->loop);
         for (const int v : w->loop) holes.at_vertex[v] = static_cast<int>(loops.size()) - 1;
-        for (const int f : w->replaced) gone[f] = 1;
+        for (const int f : w->replaced) gone[f] = replaced[f] = 1;
       }
     }
   }
@@ -456,7 +463,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     stats.replaced_triangles += static_cast<int>(c.replaces.size());
   }
   if (stats.replaced_triangles > 0)
-    stats.dropped_vertices = hole_detail::drop_replaced(mesh, gone, stats.cap_vertices);
+    stats.dropped_vertices = hole_detail::drop_replaced(mesh, replaced, stats.cap_vertices);
   return stats;
 }
 

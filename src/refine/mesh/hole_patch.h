@@ -103,15 +103,18 @@ struct HoleMap {
 
 // The triangles within `rings` rings of `hole` (those with a corner on it, then those with a
 // corner on them, ...), with every other hole they reach taken in whole (the fans of its
-// corners), where they form a band around it: none `gone`, no hole `closed`, one piece whose
-// rim is a simple loop, a disk with the holes cut out (Euler characteristic 1 - holes).
-// Filling the rim then closes them with the topology of filling each. Nothing where they do
-// not.
+// corners), where they form a band around it: none `gone`, no hole `closed`, its rim a simple
+// loop (one rim edge from each rim vertex), a disk with the holes cut out (Euler
+// characteristic 1 - holes). The band is one piece by construction (fans of vertices joined by
+// edges, on a manifold; a contact at a vertex only would put two rim edges there), so the
+// Euler characteristic says it has no handle. Filling the rim then closes the holes with the
+// topology of filling each. Nothing where they do not.
 std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAdjacency& adjacency,
                                       const HoleMap& holes, int hole, int rings);
 
-// Drops the triangles `gone` says (by number) and the vertices only they used, renumbering the
-// rest in order (`cap_vertices` too); returns how many vertices went.
+// Drops the triangles `gone` says (by number) and the corners of theirs that no other
+// triangle uses, renumbering the rest in order (`cap_vertices` too); returns how many vertices
+// went.
 int drop_replaced(TriangleSoup& mesh, const std::vector<char>& gone,
                   std::vector<int>& cap_vertices);
 

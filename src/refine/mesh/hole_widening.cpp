@@ -1,7 +1,8 @@
-// Widening a hole whose patch would cross the mesh (hole_filling.cpp): decimation and the
-// repair's splitting of non-manifold edges leave holes whose rim is folded over them, so that
-// every patch of the hole itself cuts through the rim.
+// Widening a hole no patch of which fits (hole_filling.cpp): decimation and the repair's
+// splitting of non-manifold edges leave holes whose rim is folded over them, so that every
+// patch of the hole itself cuts through the rim.
 #include <algorithm>
+#include <stdexcept>
 #include <unordered_set>
 
 #include "refine/mesh/hole_patch.h"
@@ -99,16 +100,21 @@ std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAd
 
 int drop_replaced(TriangleSoup& mesh, const std::vector<char>& gone,
                   std::vector<int>& cap_vertices) {
+  // -1: a corner of a gone triangle, unless a kept one uses it too; 0 any other vertex.
+  std::vector<int> number(mesh.positions.size(), 0);
   std::vector<Triangle> kept;
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    if (f >= gone.size() || !gone[f]) kept.push_back(mesh.triangles[f]);
+    if (f < gone.size() && gone[f])
+      for (const int c : mesh.triangles[f]) number[c] = -1;
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    if (!(f < gone.size() && gone[f])) {
+      kept.push_back(mesh.triangles[f]);
+      for (const int c : mesh.triangles[f]) number[c] = 0;
+    }
   mesh.triangles = std::move(kept);
-  std::vector<int> number(mesh.positions.size(), -1);
-  for (const Triangle& t : mesh.triangles)
-    for (const int c : t) number[c] = 0;
   std::vector<Vec3> positions;
   for (std::size_t v = 0; v < number.size(); ++v)
-    if (number[v] >= 0) {
+    if (number[v] == 0) {
       number[v] = static_cast<int>(positions.size());
       positions.push_back(mesh.positions[v]);
     }
@@ -116,7 +122,10 @@ int drop_replaced(TriangleSoup& mesh, const std::vector<char>& gone,
   mesh.positions = std::move(positions);
   for (Triangle& t : mesh.triangles)
     for (int& c : t) c = number[c];
-  for (int& v : cap_vertices) v = number[v];
+  for (int& v : cap_vertices) {
+    if (number[v] < 0) throw std::logic_error("drop_replaced: a cap's vertex in a band");
+    v = number[v];
+  }
   return dropped;
 }
 

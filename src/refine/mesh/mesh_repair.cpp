@@ -295,8 +295,10 @@ std::string RepairStats::summary() const {
       << " vertices added)",
         sep = ", ";
   if (holes.widened)
-    s << sep << holes.widened << " of the holes widened first, their patches crossing the mesh ("
-      << holes.replaced_triangles << " triangles around them replaced)";
+    s << sep << holes.widened << " of the holes widened first, no patch of theirs fitting ("
+      << holes.replaced_triangles << " triangles and " << holes.dropped_vertices
+      << " vertices around them replaced)",
+        sep = ", ";
   if (holes.left_open)
     s << sep << holes.left_open
       << " holes left open (no patch that crosses nothing and closes them)";
