@@ -1,6 +1,6 @@
 // Hole filling (hole_filling.h): holes closed near the surface, caps in the scan's border
 // planes where the scan cuts the object, caps with holes, caps around a box edge, and patches
-// that would cross the mesh left out.
+// that would cross the mesh left out, or made after widening the hole (hole_widening.cpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +8,7 @@
 #include <functional>
 
 #include "refine/mesh/hole_filling.h"
+#include "refine/mesh/hole_patch.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
@@ -350,4 +351,35 @@ TEST(HoleFilling, AWideningThatFailsGivesBackThePatchOfTheHoleItTookIn) {
   EXPECT_EQ(boundary_loops(m).size(), 1u);
   EXPECT_NO_THROW(validate_mesh(m, "one hole open"));
   EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+TEST(HoleFilling, ABandTakesInAnOpenNeighbourHoleButNeverAClosedOneOrAGoneTriangle) {
+  TriangleSoup m = only(sphere({0, 0, 0}, 10), [](const Vec3& p) { return p.z < 8; });
+  cut_a_triangle_next_to(m, boundary_loops(m).at(0), -1);
+  const std::vector<std::vector<int>> loops = boundary_loops(m);
+  ASSERT_EQ(loops.size(), 2u);
+  const int large = loops[0].size() > loops[1].size() ? 0 : 1, small = 1 - large;
+  hole_detail::HoleMap holes{std::vector<int>(m.positions.size(), -1), loops,
+                             std::vector<char>(2, 0), std::vector<char>(m.triangles.size(), 0)};
+  for (int l = 0; l < 2; ++l)
+    for (const int v : loops[l]) holes.at_vertex[v] = l;
+  const hole_detail::TriangleAdjacency adjacency(m);
+  const auto w = hole_detail::widen_hole(m, adjacency, holes, large, 1);
+  ASSERT_TRUE(w.has_value());
+  EXPECT_EQ(w->holes, (std::vector<int>{0, 1}));
+  // Its rim: a simple loop of vertices off both holes, each edge on a triangle that stays.
+  std::vector<int> sorted = w->loop;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
+  for (const int v : w->loop) EXPECT_EQ(holes.at_vertex[v], -1);
+  for (std::size_t k = 0; k < w->loop.size(); ++k) {
+    const int f = adjacency.triangle_along(w->loop[k], w->loop[(k + 1) % w->loop.size()]);
+    ASSERT_GE(f, 0);
+    EXPECT_FALSE(std::binary_search(w->replaced.begin(), w->replaced.end(), f));
+  }
+  holes.closed[small] = 1;  // a cap's loop, say
+  EXPECT_FALSE(hole_detail::widen_hole(m, adjacency, holes, large, 1).has_value());
+  holes.closed[small] = 0;
+  holes.gone[w->replaced.front()] = 1;  // in another band
+  EXPECT_FALSE(hole_detail::widen_hole(m, adjacency, holes, large, 1).has_value());
 }
