@@ -22,7 +22,7 @@ packages=(cmake g++ make libinsighttoolkit5-dev libopenmesh-dev libcli11-dev lib
 # to install all three).
 [[ "$mode" == test ]] &&
   packages+=(python3-vtk9 python3-jsonschema libxml2-utils snakemake dpkg-dev file groff-base
-             libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage
+             libcgal-dev mricron-data libcgal-demo python3-nibabel python3-skimage python3-scipy
              chromium slurm-wlm munge)
 missing=()
 for p in "${packages[@]}"; do

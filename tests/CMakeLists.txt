@@ -82,8 +82,9 @@ elseif(REFINE_REAL_SCAN_TESTS)
   # angle 16.4-18 deg, not 20). ch2_fe_q08 passes the script's checks (0 crossings since the
   # crossings left after the protocol are cut out) but keeps 1 of its holes open (8 before
   # the holes were widened).
-  foreach(case frame_ch2 frame_skull skull_threshold skull_threshold_remesh ch2_threshold
-               ch2_fe_q08 skull_mc skull_mc_sinc skull_discrete_mc skull_skimage)
+  foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh
+               ch2_threshold ch2_oblique_threshold_remesh ch2_fe_q08 skull_mc skull_mc_sinc
+               skull_discrete_mc skull_skimage)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)
     # Each case's limit is 120 s (checked by the script); the timeout only stops a hang.
     set_tests_properties(RealScans.${case} PROPERTIES FIXTURES_REQUIRED real_scan_inputs

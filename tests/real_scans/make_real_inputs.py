@@ -14,7 +14,10 @@ and writes
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
   skull_skimage.ply          (e) skimage.measure.marching_cubes of the skull at 2.9 (if installed)
   skull_labels.nrrd          the label map of (d)
-  frame_ch2.nii.gz, frame_skull.nrrd  a bright block at voxel (30, 50, 40) in each geometry
+  ch2_oblique.nii.gz         ch2 resampled (cubic spline) onto an oblique 2 x 2 x 3 mm grid,
+                             turned 20 degrees about z and 10 about x, int16 (if scipy is installed)
+  frame_ch2.nii.gz, frame_skull.nrrd, frame_ch2_oblique.nii.gz
+                             a bright block at voxel (30, 50, 40) in each geometry
   inputs.json                what was written, with the volume each mesh belongs to
 
 Every mesh is in world LPS millimetres exactly as refine-mesh (ITK) reads the volume, and is
@@ -201,6 +204,37 @@ def nifti_index_to_lps(path):
     return img, flip @ img.affine
 
 
+def rotation(axis, degrees):
+    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    i, j = [(1, 2), (0, 2), (0, 1)][axis]
+    r = np.eye(3)
+    r[i, i] = r[j, j] = c
+    r[i, j], r[j, i] = -s, s
+    return r
+
+
+def oblique_resample(img, ndimage):
+    """img resampled by cubic spline onto a 2 x 2 x 3 mm grid turned 20 degrees about z and 10
+    about x (RAS), centred on it and covering the head; NIfTI int16 with qform = sform (code 1)."""
+    data = np.asarray(img.dataobj).astype(np.float32)
+    affine = img.affine
+    shape = (100, 118, 68)
+    axes = rotation(2, 20) @ rotation(0, 10) @ np.diag([2.0, 2.0, 3.0])
+    centre = affine[:3, :3] @ ((np.array(data.shape) - 1) / 2) + affine[:3, 3]
+    new_affine = np.eye(4)
+    new_affine[:3, :3] = axes
+    new_affine[:3, 3] = centre - axes @ ((np.array(shape) - 1) / 2)
+    index = np.indices(shape).reshape(3, -1).astype(np.float64)
+    old_index = np.linalg.solve(affine[:3, :3],
+                                axes @ index + (new_affine[:3, 3] - affine[:3, 3])[:, None])
+    values = ndimage.map_coordinates(data, old_index, order=3, mode="constant", cval=0.0)
+    values = np.clip(np.rint(values), 0, 255).astype(np.int16).reshape(shape)
+    out = nibabel.Nifti1Image(values, new_affine)
+    out.set_qform(new_affine, code=1)
+    out.set_sform(new_affine, code=1)
+    return out, np.diag([-1.0, -1.0, 1.0, 1.0]) @ new_affine
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("outdir")
@@ -271,6 +305,21 @@ def main():
           "triangles, %(duplicate_points)d duplicate points, %(unused_points)d unused" %
           raw_check])
     print("  (before vtkCleanPolyData and decimation: %s)" % json.dumps(raw_check))
+
+    # ch2 as an oblique 2 x 2 x 3 mm acquisition of the same head would be: what clinical MR
+    # gives (thick slices, a tilted slab), read through the qform and sform (both code 1).
+    try:
+        from scipy import ndimage
+    except ImportError:
+        ndimage = None
+        print("ch2_oblique.nii.gz: skipped (python3-scipy missing)")
+    if ndimage is not None:
+        oblique, oblique_to_lps = oblique_resample(ch2_img, ndimage)
+        nibabel.save(oblique, out("ch2_oblique.nii.gz"))
+        manifest["volumes"]["ch2_oblique"] = {"path": os.path.abspath(out("ch2_oblique.nii.gz")),
+                                              "index_to_lps": oblique_to_lps.tolist(),
+                                              "shape_ijk": list(oblique.shape)}
+        print(f"ch2_oblique.nii.gz: {oblique.shape} voxels of 2 x 2 x 3 mm")
 
     # Skull CT: INRIMAGE-4 out of CGAL's data tarball.
     with tarfile.open(args.cgal_data) as tar:
@@ -354,6 +403,19 @@ def main():
         "frame_skull.nrrd": {"like": "skull", "threshold": 100,
                              "centre_lps": (skull_to_lps @ centre)[:3].tolist()},
     }
+    if "ch2_oblique" in manifest["volumes"]:
+        # The oblique grid too: its direction matrix is no flip or permutation.
+        oblique_img = nibabel.load(out("ch2_oblique.nii.gz"))
+        oblique_block = np.zeros(oblique_img.shape, np.int16)
+        oblique_block[block] = 200
+        oblique_frame = nibabel.Nifti1Image(oblique_block, oblique_img.affine)
+        oblique_frame.set_qform(oblique_img.affine, code=1)
+        oblique_frame.set_sform(oblique_img.affine, code=1)
+        nibabel.save(oblique_frame, out("frame_ch2_oblique.nii.gz"))
+        oblique_to_lps = np.array(manifest["volumes"]["ch2_oblique"]["index_to_lps"])
+        manifest["frames"]["frame_ch2_oblique.nii.gz"] = {
+            "like": "ch2_oblique", "threshold": 100,
+            "centre_lps": (oblique_to_lps @ centre)[:3].tolist()}
     for name, fr in manifest["frames"].items():
         print(f"{name}: block at voxel (30, 50, 40) = LPS {np.round(fr['centre_lps'], 3).tolist()}")
 

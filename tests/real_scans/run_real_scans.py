@@ -36,6 +36,12 @@ CASES = {
                                            "--quality", "0.9", "--min-angle", "20"],
                              {"q": 0.9, "min_angle": 20.0, "genus_kept": True,
                               "closed": True}),
+    # The same head as a clinical scan gives it: 2 x 2 x 3 mm, oblique (make_real_inputs.py).
+    "ch2_oblique_threshold_remesh": ("ch2_oblique", None,
+                                     ["--init-threshold", "40", "--init-close", "6", "--quality",
+                                      "0.9", "--min-angle", "20"],
+                                     {"q": 0.9, "min_angle": 20.0, "genus_kept": True,
+                                      "closed": True}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
                         {"q": 0.8, "genus_kept": True, "closed": True}),
     # Both targets of the remeshing protocol on real CT: reached since the angle repair after ED.
@@ -48,7 +54,8 @@ CASES = {
     "skull_discrete_mc": ("skull", "skull_discrete_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_skimage": ("skull", "skull_skimage.ply", ["--quality", "0.8"], {"q": 0.8}),
 }
-FRAMES = {"frame_ch2": "frame_ch2.nii.gz", "frame_skull": "frame_skull.nrrd"}
+FRAMES = {"frame_ch2": "frame_ch2.nii.gz", "frame_skull": "frame_skull.nrrd",
+          "frame_ch2_oblique": "frame_ch2_oblique.nii.gz"}
 FRAME_TOLERANCE_MM = 1.0
 
 
@@ -152,8 +159,11 @@ def main():
     failures, rows, frame_rows, ran = [], [], [], []
     for name in selected:
         if name in FRAMES:
-            ran.append(name)
             fname = FRAMES[name]
+            if fname not in manifest["frames"]:
+                print(f"{name}: skipped, {fname} was not made (scipy missing?)")
+                continue
+            ran.append(name)
             frame = manifest["frames"][fname]
             out_mesh = os.path.join(outputs, name + ".ply")
             code, seconds, output = run_refine(
@@ -173,6 +183,9 @@ def main():
         volume_key, mesh_name, options, targets = CASES[name]
         if mesh_name and mesh_name not in manifest["meshes"]:
             print(f"{name}: skipped, {mesh_name} was not made (skimage missing?)")
+            continue
+        if volume_key not in manifest["volumes"]:
+            print(f"{name}: skipped, its volume {volume_key} was not made (scipy missing?)")
             continue
         ran.append(name)
         volume = manifest["volumes"][volume_key]["path"]
