@@ -67,7 +67,8 @@ set_tests_properties(Workflow.SlurmSingleNode PROPERTIES SKIP_RETURN_CODE 77 TIM
 # scikit-image make from Debian's ch2 MR head (mricron-data) and CGAL's skull CT (libcgal-demo),
 # checked with cgal-mesh-check. On wherever CGAL is found (the test command installs it).
 option(REFINE_REAL_SCAN_TESTS "Run the real-scan tests (RealScans.*; needs libcgal-dev, \
-mricron-data, libcgal-demo, python3-vtk9, python3-nibabel)" ON)
+mricron-data, libcgal-demo, python3-vtk9, python3-nibabel; python3-scipy and python3-skimage \
+for three cases, skipped without them)" ON)
 if(REFINE_REAL_SCAN_TESTS AND NOT TARGET cgal-mesh-check)
   message(WARNING "RealScans tests skipped: CGAL not found (apt-get install libcgal-dev)")
 elseif(REFINE_REAL_SCAN_TESTS)
@@ -81,13 +82,13 @@ elseif(REFINE_REAL_SCAN_TESTS)
   # ch2_fe_remesh (min angle 7-10 deg, not 20), ch2_threshold_remesh (mean q 0.95, but min
   # angle 16.4-18 deg, not 20). ch2_fe_q08 passes the script's checks (0 crossings since the
   # crossings left after the protocol are cut out) but keeps 1 of its holes open (8 before
-  # the holes were widened).
+  # the holes were widened); ch2_oblique_fe_q08 keeps 2 open.
   foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh
-               ch2_threshold ch2_oblique_threshold_remesh ch2_fe_q08 skull_mc skull_mc_sinc
-               skull_discrete_mc skull_skimage)
+               ch2_threshold ch2_oblique_threshold_remesh ch2_fe_q08 ch2_oblique_fe_q08 skull_mc
+               skull_mc_sinc skull_discrete_mc skull_skimage)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)
     # Each case's limit is 120 s (checked by the script); the timeout only stops a hang.
     set_tests_properties(RealScans.${case} PROPERTIES FIXTURES_REQUIRED real_scan_inputs
-                         TIMEOUT 900 RUN_SERIAL TRUE)
+                         TIMEOUT 900 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
   endforeach()
 endif()

@@ -14,8 +14,9 @@ and writes
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
   skull_skimage.ply          (e) skimage.measure.marching_cubes of the skull at 2.9 (if installed)
   skull_labels.nrrd          the label map of (d)
-  ch2_oblique.nii.gz         ch2 resampled (cubic spline) onto an oblique 2 x 2 x 3 mm grid,
-                             turned 20 degrees about z and 10 about x, int16 (if scipy is installed)
+  ch2_oblique.nii.gz         ch2 on an oblique 2 x 2 x 3 mm grid, turned 20 degrees about z and
+                             10 about x, each voxel the mean over its box, int16 (needs scipy)
+  ch2_oblique_flying_edges.ply  (f) as (a), on ch2_oblique.nii.gz
   frame_ch2.nii.gz, frame_skull.nrrd, frame_ch2_oblique.nii.gz
                              a bright block at voxel (30, 50, 40) in each geometry
   inputs.json                what was written, with the volume each mesh belongs to
@@ -204,35 +205,80 @@ def nifti_index_to_lps(path):
     return img, flip @ img.affine
 
 
-def rotation(axis, degrees):
-    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
-    i, j = [(1, 2), (0, 2), (0, 1)][axis]
-    r = np.eye(3)
-    r[i, i] = r[j, j] = c
-    r[i, j], r[j, i] = -s, s
-    return r
+def rotation_z_then_x(z_degrees, x_degrees):
+    """R_z(z) @ R_x(x), right-handed rotations."""
+    cz, sz = np.cos(np.radians(z_degrees)), np.sin(np.radians(z_degrees))
+    cx, sx = np.cos(np.radians(x_degrees)), np.sin(np.radians(x_degrees))
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    return rz @ rx
 
 
 def oblique_resample(img, ndimage):
-    """img resampled by cubic spline onto a 2 x 2 x 3 mm grid turned 20 degrees about z and 10
-    about x (RAS), centred on it and covering the head; NIfTI int16 with qform = sform (code 1)."""
+    """img on a 2 x 2 x 3 mm grid turned 20 degrees about z and 10 about x (RAS), centred on the
+    volume's centre (it cuts the neck obliquely); NIfTI int16 with qform = sform (code 1). Each
+    new voxel is the mean of 3 x 3 x 3 linear samples spread over it, a box profile of its size,
+    as thick slices integrate the signal, not a point sample of the 1 mm data."""
     data = np.asarray(img.dataobj).astype(np.float32)
     affine = img.affine
     shape = (100, 118, 68)
-    axes = rotation(2, 20) @ rotation(0, 10) @ np.diag([2.0, 2.0, 3.0])
+    axes = rotation_z_then_x(20, 10) @ np.diag([2.0, 2.0, 3.0])
     centre = affine[:3, :3] @ ((np.array(data.shape) - 1) / 2) + affine[:3, 3]
     new_affine = np.eye(4)
     new_affine[:3, :3] = axes
     new_affine[:3, 3] = centre - axes @ ((np.array(shape) - 1) / 2)
     index = np.indices(shape).reshape(3, -1).astype(np.float64)
-    old_index = np.linalg.solve(affine[:3, :3],
-                                axes @ index + (new_affine[:3, 3] - affine[:3, 3])[:, None])
-    values = ndimage.map_coordinates(data, old_index, order=3, mode="constant", cval=0.0)
-    values = np.clip(np.rint(values), 0, 255).astype(np.int16).reshape(shape)
+    values = np.zeros(index.shape[1])
+    offsets = (-1.0 / 3, 0.0, 1.0 / 3)
+    for du in offsets:
+        for dv in offsets:
+            for dw in offsets:
+                at = index + np.array([[du], [dv], [dw]])
+                old_index = np.linalg.solve(
+                    affine[:3, :3], axes @ at + (new_affine[:3, 3] - affine[:3, 3])[:, None])
+                values += ndimage.map_coordinates(data, old_index, order=1, mode="constant",
+                                                  cval=0.0)
+    values = np.clip(np.rint(values / 27), 0, 255).astype(np.int16).reshape(shape)
     out = nibabel.Nifti1Image(values, new_affine)
     out.set_qform(new_affine, code=1)
     out.set_sform(new_affine, code=1)
     return out, np.diag([-1.0, -1.0, 1.0, 1.0]) @ new_affine
+
+
+def flying_edges_decimated(volume_ijk, index_to_lps, target_vertices):
+    """What a VTK user makes of a head: vtkFlyingEdges3D at 40 in index space, the largest
+    region, vtkCleanPolyData (defaults), vtkQuadricDecimation to about target_vertices,
+    vtkTriangleFilter; in LPS. Also the largest region's own check, before cleaning."""
+    fe = vtk.vtkFlyingEdges3D()
+    fe.SetInputData(image_data(np.transpose(volume_ijk, (2, 1, 0))))
+    fe.SetValue(0, 40)
+    fe.ComputeNormalsOff()
+    fe.ComputeGradientsOff()
+    fe.ComputeScalarsOff()
+    conn = vtk.vtkPolyDataConnectivityFilter()
+    conn.SetInputConnection(fe.GetOutputPort())
+    conn.SetExtractionModeToLargestRegion()
+    conn.Update()
+    largest = transform_points(conn.GetOutput(), index_to_lps)
+    raw_check = quick_check(*triangles_of(largest))
+    # What a user does before decimating: vtkCleanPolyData with its defaults. Flying edges on
+    # this uint8 volume at the integer level 40 puts several vertices on a voxel whose value is
+    # exactly 40; vtkQuadricDecimation leaves such a mesh untouched, so they must be merged
+    # (the triangles this collapses become lines and points, dropped below).
+    clean = vtk.vtkCleanPolyData()
+    clean.SetInputData(largest)
+    clean.Update()
+    dec = vtk.vtkQuadricDecimation()
+    dec.SetInputConnection(clean.GetOutputPort())
+    n = clean.GetOutput().GetNumberOfPolys()
+    # A closed surface has about twice as many triangles as vertices.
+    dec.SetTargetReduction(max(0.0, 1.0 - 2.0 * target_vertices / float(n)))
+    tri = vtk.vtkTriangleFilter()
+    tri.SetInputConnection(dec.GetOutputPort())
+    tri.PassVertsOff()
+    tri.PassLinesOff()
+    tri.Update()
+    return tri.GetOutput(), raw_check
 
 
 def main():
@@ -268,38 +314,8 @@ def main():
     manifest["volumes"]["ch2"] = {"path": os.path.abspath(args.ch2),
                                   "index_to_lps": ch2_to_lps.tolist(),
                                   "shape_ijk": list(ch2.shape)}
-    ch2_vtk = image_data(np.transpose(ch2, (2, 1, 0)))  # index space: spacing 1, origin 0
-
-    fe = vtk.vtkFlyingEdges3D()
-    fe.SetInputData(ch2_vtk)
-    fe.SetValue(0, 40)
-    fe.ComputeNormalsOff()
-    fe.ComputeGradientsOff()
-    fe.ComputeScalarsOff()
-    conn = vtk.vtkPolyDataConnectivityFilter()
-    conn.SetInputConnection(fe.GetOutputPort())
-    conn.SetExtractionModeToLargestRegion()
-    conn.Update()
-    largest = transform_points(conn.GetOutput(), ch2_to_lps)
-    raw_check = quick_check(*triangles_of(largest))
-    # What a user does before decimating: vtkCleanPolyData with its defaults. Flying edges on
-    # this uint8 volume at the integer level 40 puts several vertices on a voxel whose value is
-    # exactly 40; vtkQuadricDecimation leaves such a mesh untouched, so they must be merged
-    # (the triangles this collapses become lines and points, dropped below).
-    clean = vtk.vtkCleanPolyData()
-    clean.SetInputData(largest)
-    clean.Update()
-    dec = vtk.vtkQuadricDecimation()
-    dec.SetInputConnection(clean.GetOutputPort())
-    n = clean.GetOutput().GetNumberOfPolys()
-    # A closed surface has about twice as many triangles as vertices.
-    dec.SetTargetReduction(max(0.0, 1.0 - 2.0 * args.target_vertices / float(n)))
-    tri = vtk.vtkTriangleFilter()
-    tri.SetInputConnection(dec.GetOutputPort())
-    tri.PassVertsOff()
-    tri.PassLinesOff()
-    tri.Update()
-    save("ch2_flying_edges.ply", tri.GetOutput(), "ch2",
+    ch2_fe, raw_check = flying_edges_decimated(ch2, ch2_to_lps, args.target_vertices)
+    save("ch2_flying_edges.ply", ch2_fe, "ch2",
          "vtkFlyingEdges3D 40, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation",
          ["largest component as flying edges wrote it: %(points)d points, %(triangles)d "
           "triangles, %(duplicate_points)d duplicate points, %(unused_points)d unused" %
@@ -320,6 +336,10 @@ def main():
                                               "index_to_lps": oblique_to_lps.tolist(),
                                               "shape_ijk": list(oblique.shape)}
         print(f"ch2_oblique.nii.gz: {oblique.shape} voxels of 2 x 2 x 3 mm")
+        oblique_fe, _ = flying_edges_decimated(np.asarray(oblique.dataobj), oblique_to_lps,
+                                               args.target_vertices)
+        save("ch2_oblique_flying_edges.ply", oblique_fe, "ch2_oblique",
+             "vtkFlyingEdges3D 40, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
 
     # Skull CT: INRIMAGE-4 out of CGAL's data tarball.
     with tarfile.open(args.cgal_data) as tar:

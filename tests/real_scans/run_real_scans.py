@@ -42,6 +42,9 @@ CASES = {
                                       "0.9", "--min-angle", "20"],
                                      {"q": 0.9, "min_angle": 20.0, "genus_kept": True,
                                       "closed": True}),
+    # Its decimated flying-edges surface, made as (a).
+    "ch2_oblique_fe_q08": ("ch2_oblique", "ch2_oblique_flying_edges.ply", ["--quality", "0.8"],
+                           {"q": 0.8}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
                         {"q": 0.8, "genus_kept": True, "closed": True}),
     # Both targets of the remeshing protocol on real CT: reached since the angle repair after ED.
@@ -57,6 +60,7 @@ CASES = {
 FRAMES = {"frame_ch2": "frame_ch2.nii.gz", "frame_skull": "frame_skull.nrrd",
           "frame_ch2_oblique": "frame_ch2_oblique.nii.gz"}
 FRAME_TOLERANCE_MM = 1.0
+SKIPPED = 77  # ctest's SKIP_RETURN_CODE: nothing selected could run
 
 
 _cgal_cache = {}
@@ -156,12 +160,14 @@ def main():
             return 1
 
     selected = args.case or (sorted(FRAMES) + list(CASES))
-    failures, rows, frame_rows, ran = [], [], [], []
+    failures, rows, frame_rows, ran, skipped = [], [], [], [], []
     for name in selected:
         if name in FRAMES:
             fname = FRAMES[name]
             if fname not in manifest["frames"]:
-                print(f"{name}: skipped, {fname} was not made (scipy missing?)")
+                print(f"{name}: skipped, {fname} was not made (scipy missing, or an "
+                      "inputs.json from before it was added reused)")
+                skipped.append(name)
                 continue
             ran.append(name)
             frame = manifest["frames"][fname]
@@ -176,6 +182,8 @@ def main():
             frame_rows.append((name, code, frame["centre_lps"], centre, off))
             if code != 0:
                 failures.append(f"{name}: exit {code}: {last_line(output)}")
+            elif off is None:
+                failures.append(f"{name}: exit 0 but no mesh was written")
             elif off > FRAME_TOLERANCE_MM:
                 failures.append(f"{name}: refine-mesh's surface is centred at {centre}, the "
                                 f"block is at LPS {frame['centre_lps']} ({off:.2f} mm off)")
@@ -183,9 +191,12 @@ def main():
         volume_key, mesh_name, options, targets = CASES[name]
         if mesh_name and mesh_name not in manifest["meshes"]:
             print(f"{name}: skipped, {mesh_name} was not made (skimage missing?)")
+            skipped.append(name)
             continue
         if volume_key not in manifest["volumes"]:
-            print(f"{name}: skipped, its volume {volume_key} was not made (scipy missing?)")
+            print(f"{name}: skipped, its volume {volume_key} was not made (scipy missing, or "
+                  "an inputs.json from before it was added reused)")
+            skipped.append(name)
             continue
         ran.append(name)
         volume = manifest["volumes"][volume_key]["path"]
@@ -303,8 +314,11 @@ def main():
         for msg in failures:
             print("FAIL " + msg)
         failed = {m.split(":")[0] for m in failures}
-        print(f"real scans: {len(ran) - len(failed)} passed, {len(failed)} failed")
-        return 1 if failures else 0
+        print(f"real scans: {len(ran) - len(failed)} passed, {len(failed)} failed, "
+              f"{len(skipped)} skipped")
+        if failures:
+            return 1
+        return SKIPPED if skipped and not ran else 0
     return 0
 
 
