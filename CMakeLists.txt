@@ -65,6 +65,7 @@ add_library(refine_core
   src/refine/mesh/crossing_guard.cpp
   src/refine/mesh/surface_grid.cpp
   src/refine/mesh/mesh_repair.cpp
+  src/refine/mesh/boundary_loops.cpp
   src/refine/mesh/hole_filling.cpp
   src/refine/mesh/hole_patch.cpp
   src/refine/mesh/hole_widening.cpp

@@ -16,9 +16,12 @@
 #include "refine/volume/volume.h"
 
 namespace refine {
+using hole_detail::boundary_edges;
+using hole_detail::BoundaryEdges;
 using hole_detail::cap_on_scan_border;
 using hole_detail::fill_polygon;
 using hole_detail::group_cap_loops;
+using hole_detail::loops_of;
 using hole_detail::Patch;
 using hole_detail::Polygon;
 using hole_detail::unit_normal;
@@ -27,51 +30,7 @@ namespace {
 // A hole whose patches cross the mesh is widened by up to this many rings of triangles.
 constexpr int kMaxWideningRings = 2;
 
-// Per boundary edge a -> b (keyed by a: a manifold vertex starts at most one), b and the third
-// corner of its triangle.
-struct BoundaryEdges {
-  std::unordered_map<int, int> next, third;
-};
-
-BoundaryEdges boundary_edges(const TriangleSoup& m) {
-  std::unordered_map<std::uint64_t, int> corner;
-  corner.reserve(3 * m.triangles.size());
-  for (const Triangle& t : m.triangles)
-    for (int c = 0; c < 3; ++c) corner[directed_key(t[c], t[(c + 1) % 3])] = t[(c + 2) % 3];
-  BoundaryEdges out;
-  for (const auto& [key, c] : corner) {
-    const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
-    if (corner.count(directed_key(b, a))) continue;
-    out.next[a] = b;
-    out.third[a] = c;
-  }
-  return out;
-}
-
-std::vector<std::vector<int>> loops_of(const BoundaryEdges& b) {
-  std::vector<int> starts;
-  for (const auto& [a, next] : b.next) starts.push_back(a);
-  std::sort(starts.begin(), starts.end());  // loops in a fixed order
-  std::unordered_map<int, char> seen;
-  std::vector<std::vector<int>> loops;
-  for (int s : starts) {
-    if (seen[s]) continue;
-    std::vector<int> loop;
-    for (int v = s; !seen[v]; v = b.next.at(v)) {
-      seen[v] = 1;
-      loop.push_back(v);
-      if (!b.next.count(b.next.at(v))) break;  // not closed: cannot be, on a manifold
-    }
-    loops.push_back(std::move(loop));
-  }
-  return loops;
-}
-
 }  // namespace
-
-std::vector<std::vector<int>> boundary_loops(const TriangleSoup& mesh) {
-  return loops_of(boundary_edges(mesh));
-}
 
 HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   HoleFillStats stats;

@@ -74,6 +74,15 @@ std::vector<std::vector<int>> group_cap_loops(const std::vector<Polygon>& loops,
 
 Vec3 unit_normal(const Vec3& a, const Vec3& b, const Vec3& c);
 
+// Per boundary edge a -> b (keyed by a: a manifold vertex starts at most one), b and the third
+// corner of its triangle (boundary_loops.cpp).
+struct BoundaryEdges {
+  std::unordered_map<int, int> next, third;
+};
+BoundaryEdges boundary_edges(const TriangleSoup& mesh);
+// The loops, each in the order of its triangles' edges, in a fixed order.
+std::vector<std::vector<int>> loops_of(const BoundaryEdges& edges);
+
 // Which triangles meet at a vertex, and which triangle runs a directed edge: what widening a
 // hole looks up around it.
 struct TriangleAdjacency {
