@@ -4,7 +4,8 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
-#include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "refine/mesh/mesh_checks.h"
 
@@ -23,14 +24,42 @@ class Extractor {
 
   TriangleSoup run() {
     const auto& n = v_.size();
+    const std::size_t plane = static_cast<std::size_t>(n[0] + 2) * (n[1] + 2) * kDirections;
+    for (auto& layer : layer_) layer.assign(plane, -1);
+    // Which lattice points are inside, a plane at a time (with the padding): each is a corner
+    // of eight cubes, and nearly every cube is wholly in or out.
+    const std::size_t points = static_cast<std::size_t>(n[0] + 2) * (n[1] + 2);
+    std::vector<char> below(points), above(points);
+    auto fill = [&](std::vector<char>& flags, int k) {
+      for (int j = -1; j <= n[1]; ++j)
+        for (int i = -1; i <= n[0]; ++i) flags[point(i, j)] = inside(i, j, k);
+    };
+    fill(above, -1);
     // Cubes from -1 to n-1 along each axis: the padding layer closes surfaces at the border.
-    for (int k = -1; k < n[2]; ++k)
+    for (int k = -1; k < n[2]; ++k) {
+      std::swap(below, above);
+      fill(above, k + 1);
       for (int j = -1; j < n[1]; ++j)
-        for (int i = -1; i < n[0]; ++i) cube(i, j, k);
+        for (int i = -1; i < n[0]; ++i) {
+          const std::size_t p = point(i, j), row = static_cast<std::size_t>(n[0] + 2);
+          const int count = below[p] + below[p + 1] + below[p + row] + below[p + row + 1] +
+                            above[p] + above[p + 1] + above[p + row] + above[p + row + 1];
+          if (count != 0 && count != 8) cube(i, j, k);
+        }
+      // The next cubes' lower plane is this one's upper plane; the old lower one, emptied
+      // where it was set, becomes their upper plane.
+      for (const std::size_t at : set_[lower_]) layer_[lower_][at] = -1;
+      set_[lower_].clear();
+      lower_ = 1 - lower_;
+      lower_plane_ = k + 1;
+    }
     return std::move(mesh_);
   }
 
  private:
+  std::size_t point(int i, int j) const {
+    return static_cast<std::size_t>(j + 1) * (v_.size()[0] + 2) + (i + 1);
+  }
   bool inside(int i, int j, int k) const {
     return mask_ ? mask_->at(i, j, k) : field_inside(i, j, k);
   }
@@ -52,17 +81,26 @@ class Extractor {
     bool in;
   };
 
+  // The slot of the edge between grid corners a and b: the tetrahedra's edges all run from a
+  // corner towards +x, +y and +z, one of seven directions from their lower corner, which lies
+  // in this row of cubes' lower or upper lattice plane.
+  std::pair<int, std::size_t> slot(const Corner& a, const Corner& b) const {
+    const Corner& lo = a.i + a.j + a.k < b.i + b.j + b.k ? a : b;
+    const Corner& hi = &lo == &a ? b : a;
+    const int direction = (hi.i - lo.i) | (hi.j - lo.j) << 1 | (hi.k - lo.k) << 2;  // 1..7
+    const auto& n = v_.size();
+    const std::size_t at =
+        (static_cast<std::size_t>(lo.j + 1) * (n[0] + 2) + (lo.i + 1)) * kDirections +
+        (direction - 1);
+    return {lo.k == lower_plane_ ? lower_ : 1 - lower_, at};
+  }
+
   // The mesh vertex on the edge between grid corners a (inside) and b (outside).
   int vertex(const Corner& a, const Corner& b) {
-    const auto& n = v_.size();
-    auto id = [&](const Corner& c) {
-      return (static_cast<std::uint64_t>(c.k + 1) * (n[1] + 2) + (c.j + 1)) * (n[0] + 2) +
-             (c.i + 1);
-    };
-    const std::uint64_t ia = id(a), ib = id(b);
-    const auto edge = std::make_pair(std::min(ia, ib), std::max(ia, ib));
-    const auto it = index_.find(edge);
-    if (it != index_.end()) return it->second;
+    const auto [layer, at] = slot(a, b);
+    int& known = layer_[layer][at];
+    if (known >= 0) return known;
+    set_[layer].push_back(at);
     const double va = value(a.i, a.j, a.k), vb = value(b.i, b.j, b.k);
     double t = 0.5;
     // Where the mask was changed (a filled cavity, a closed gap) the field does not cross
@@ -73,9 +111,8 @@ class Extractor {
     t = std::clamp(t, 0.02, 0.98);
     const Vec3 p{a.i + t * (b.i - a.i), a.j + t * (b.j - a.j), a.k + t * (b.k - a.k)};
     mesh_.positions.push_back(v_.index_to_world(p));
-    const int idx = static_cast<int>(mesh_.positions.size()) - 1;
-    index_.emplace(edge, idx);
-    return idx;
+    known = static_cast<int>(mesh_.positions.size()) - 1;
+    return known;
   }
 
   // Adds the triangle with its normal pointing from `in` towards `out`.
@@ -119,18 +156,20 @@ class Extractor {
     }
   }
 
-  struct PairHash {
-    std::size_t operator()(const std::pair<std::uint64_t, std::uint64_t>& p) const {
-      return std::hash<std::uint64_t>()(p.first * 0x9E3779B97F4A7C15ull ^ p.second);
-    }
-  };
+  static constexpr int kDirections = 7;
 
   const Volume& v_;
   double threshold_;
   bool below_;
   const InsideMask* mask_;
   TriangleSoup mesh_;
-  std::unordered_map<std::pair<std::uint64_t, std::uint64_t>, int, PairHash> index_;
+  // The vertex on each edge whose lower corner lies in the lattice plane k = lower_plane_
+  // (layer_[lower_]) or the next (the other layer), -1 where none yet, and where each layer
+  // was set: two planes of the grid instead of a hash map over every edge (0.5 s of the 4.3 s
+  // of a 512^3 threshold start's iso-surface; testing each corner eight times took 1.9 s).
+  std::vector<int> layer_[2];
+  std::vector<std::size_t> set_[2];
+  int lower_ = 0, lower_plane_ = -1;
 };
 
 int find_root(std::vector<int>& parent, int x) {
