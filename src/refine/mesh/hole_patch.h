@@ -1,7 +1,8 @@
 #pragma once
-// The patches of hole_filling.cpp: how one polygon of a hole is triangulated, refined and
-// faired (hole_patch.cpp), and how a cap is laid on the scan's border (scan_cap.cpp). Not an
-// interface for other modules.
+// The parts of hole_filling.cpp: how one polygon of a hole is triangulated, refined and faired
+// (hole_patch.cpp), how a cap is laid on the scan's border (scan_cap.cpp), how a hole no patch
+// fits is widened (hole_widening.cpp), and the loops of boundary edges (boundary_loops.cpp).
+// Not an interface for other modules.
 #include <array>
 #include <cstdint>
 #include <functional>

@@ -26,8 +26,8 @@ class Extractor {
     const auto& n = v_.size();
     const std::size_t plane = static_cast<std::size_t>(n[0] + 2) * (n[1] + 2) * kDirections;
     for (auto& layer : layer_) layer.assign(plane, -1);
-    // Which lattice points are inside, a plane at a time (with the padding): each is a corner
-    // of eight cubes, and nearly every cube is wholly in or out.
+    // Which lattice points are inside, a plane at a time (with the padding): each point of the
+    // grid is a corner of eight cubes, and nearly every cube is wholly in or out.
     const std::size_t points = static_cast<std::size_t>(n[0] + 2) * (n[1] + 2);
     std::vector<char> below(points), above(points);
     auto fill = [&](std::vector<char>& flags, int k) {
