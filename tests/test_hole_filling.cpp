@@ -132,6 +132,24 @@ TEST(HoleFilling, ObjectCutByTheScanGetsACapInTheBorderPlane) {
   EXPECT_GT(moved, 0.01);  // they do move, within the plane
 }
 
+TEST(HoleFilling, ACapThatWouldCrossTheMeshIsNotMadeAndItsHoleIsCountedOpen) {
+  const Volume v = scan();
+  // The cut ball of ObjectCutByTheScanGetsACapInTheBorderPlane, and a small ball across the
+  // planes its caps would lie in (half a voxel to two voxels beyond the first slice).
+  const Vec3 centre = v.index_to_world({20, 20, 3});
+  TriangleSoup m =
+      only(sphere(centre, 9), [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+  append(m, sphere(v.index_to_world({20, 20, -1.25}), 2, 2));
+  ASSERT_EQ(count_self_intersections(m), 0);
+  const std::size_t triangles = m.triangles.size();
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
+  EXPECT_EQ(s.filled, 0);
+  EXPECT_EQ(s.capped, 0);
+  EXPECT_EQ(s.left_open, 1);
+  EXPECT_EQ(s.widened, 0);
+  EXPECT_EQ(m.triangles.size(), triangles);
+}
+
 TEST(HoleFilling, CutTubeGetsARingShapedCap) {
   const Volume v({40, 40, 30}, {1, 1, 1}, {0, 0, 0}, identity3());
   // A thick-walled tube (radii 4 and 9 about x = y = 20) from the scan's first slice up to

@@ -268,6 +268,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
                              std::vector<char>(mesh.triangles.size(), 0)};
   std::vector<char>&closed = holes.closed, &gone = holes.gone;
   std::vector<char> replaced(mesh.triangles.size(), 0);  // by a widened hole's patch
+  std::vector<char> in_band(loops.size(), 0);            // closed by a widened hole's patch
   std::vector<int> patched_by(loops.size(), -1);
   for (std::size_t l = 0; l < loops.size(); ++l) {
     for (const int v : loops[l].polygon.corners) holes.at_vertex[v] = static_cast<int>(l);
@@ -378,8 +379,9 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
           hole_detail::widen_hole(mesh, *adjacency, holes, hole, rings);
       if (!w) continue;
       if (try_widened(*w)) {
-        for (const int l : w->holes) closed[l] = 1, patched_by[l] = -1;
+        for (const int l : w->holes) closed[l] = in_band[l] = 1, patched_by[l] = -1;
         closed.push_back(1);
+        in_band.push_back(0);
         patched_by.push_back(-1);
         holes.corners.push_back(w->loop);
         for (const int v : w->loop) holes.at_vertex[v] = static_cast<int>(loops.size()) - 1;
@@ -394,10 +396,9 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     const Candidate& c = candidates[i];
     const int loops_closed =
         c.holes_closed >= 0 ? c.holes_closed : static_cast<int>(c.loops.size());
-    if (made[i] < 0 && std::all_of(c.loops.begin(), c.loops.end(), [&](int l) {
-          return closed[l] != 0;  // by a widened hole's patch
-        }))
-      continue;
+    if (made[i] < 0 &&
+        std::all_of(c.loops.begin(), c.loops.end(), [&](int l) { return in_band[l] != 0; }))
+      continue;         // its loops closed by a widened hole's patch
     if (made[i] < 0) {  // its loops count where they were tried last
       if (!skipped[i] && !has_fallback[i]) stats.left_open += loops_closed;
       if (std::count(caps_with_holes.begin(), caps_with_holes.end(), static_cast<int>(i)))
