@@ -309,8 +309,6 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   // Fills the rim of a widened hole where a patch of it fits with the band gone; the band
   // stays where none does.
   auto try_widened = [&](const hole_detail::WidenedHole& w) {
-    std::unordered_map<int, int> third;
-    for (std::size_t k = 0; k < w.loop.size(); ++k) third[w.loop[k]] = w.third[k];
     const std::unordered_set<int> band(w.replaced.begin(), w.replaced.end());
     const hole_detail::TriangleAdjacency* adj = &*adjacency;
     auto joined_around = [adj, band, &replaced](int u, int v) {  // by a triangle that stays
@@ -322,7 +320,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       return false;
     };
     const Loop rim = loop_of(
-        w.loop, [&third](int v) { return third.at(v); }, joined_around);
+        w.loop, [&w](int v) { return w.third.at(v); }, joined_around);
     Candidate wide{{static_cast<int>(loops.size())}, patches_of(rim), false, -1, w.replaced,
                    static_cast<int>(w.holes.size())};
     loops.push_back(rim);

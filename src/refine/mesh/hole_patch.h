@@ -98,8 +98,9 @@ struct TriangleAdjacency {
 struct WidenedHole {
   std::vector<int> replaced;  // triangle numbers, ascending
   // The wider loop as boundary_loops gives one (each vertex's boundary edge to the next), and
-  // per edge the third corner of the triangle that keeps it.
-  std::vector<int> loop, third;
+  // per vertex of it the third corner of the triangle that keeps its edge to the next.
+  std::vector<int> loop;
+  std::unordered_map<int, int> third;
   std::vector<int> holes;  // the holes the band takes in (the hole itself, and neighbours)
 };
 

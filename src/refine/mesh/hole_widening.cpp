@@ -60,7 +60,8 @@ std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAd
   for (const int f : band)
     if (holes_around.gone[f]) return std::nullopt;  // another widened hole's band
   std::unordered_set<std::uint64_t> edges;          // undirected
-  std::unordered_map<int, int> next, third;
+  WidenedHole w;
+  std::unordered_map<int, int> next;
   for (const int f : band) {
     const Triangle& t = mesh.triangles[f];
     for (int c = 0; c < 3; ++c) {
@@ -73,7 +74,7 @@ std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAd
       if (band.count(g)) continue;
       if (holes_around.gone[g] || !next.emplace(b, a).second) return std::nullopt;
       for (const int x : mesh.triangles[g])
-        if (x != a && x != b) third[b] = x;
+        if (x != a && x != b) w.third[b] = x;
     }
   }
   // A disk with the holes cut out (Euler characteristic 1 - holes) whose rim is one loop:
@@ -81,11 +82,9 @@ std::optional<WidenedHole> widen_hole(const TriangleSoup& mesh, const TriangleAd
   const long euler = static_cast<long>(corners.size()) - static_cast<long>(edges.size()) +
                      static_cast<long>(band.size());
   if (euler != 1 - static_cast<long>(holes.size()) || next.size() < 3) return std::nullopt;
-  WidenedHole w;
   const int start = std::min_element(next.begin(), next.end())->first;  // a fixed order
   for (int v = start;;) {
     w.loop.push_back(v);
-    w.third.push_back(third.at(v));
     v = next.at(v);
     if (v == start) break;
     if (!next.count(v) || w.loop.size() > next.size()) return std::nullopt;  // the rim is open
