@@ -44,7 +44,7 @@ class Extractor {
           const std::size_t p = point(i, j), row = static_cast<std::size_t>(n[0] + 2);
           const int count = below[p] + below[p + 1] + below[p + row] + below[p + row + 1] +
                             above[p] + above[p + 1] + above[p + row] + above[p + row + 1];
-          if (count != 0 && count != 8) cube(i, j, k);
+          if (count != 0 && count != 8) cube(i, j, k, below, above);
         }
       // The next cubes' lower plane is this one's upper plane; the old lower one, emptied
       // where it was set, becomes their upper plane.
@@ -127,15 +127,13 @@ class Extractor {
       mesh_.triangles.push_back({a, c, b});
   }
 
-  void cube(int i, int j, int k) {
+  // A cube some of whose corners are inside: `below` and `above` say which, in its planes.
+  void cube(int i, int j, int k, const std::vector<char>& below, const std::vector<char>& above) {
     Corner c[8];
-    int count = 0;
     for (int q = 0; q < 8; ++q) {
       c[q] = {i + (q & 1), j + (q >> 1 & 1), k + (q >> 2 & 1), false};
-      c[q].in = inside(c[q].i, c[q].j, c[q].k);
-      count += c[q].in;
+      c[q].in = (q >> 2 ? above : below)[point(c[q].i, c[q].j)] != 0;
     }
-    if (count == 0 || count == 8) return;
     for (const auto& tet : kTetrahedra) {
       Corner in[4], out[4];
       int ni = 0, no = 0;
