@@ -102,6 +102,18 @@ def run_refine(args, volume, mesh, options, out_mesh, report, log):
     return code, seconds, output
 
 
+def missing_input(name, manifest):
+    """The input of case or frame `name` that make_real_inputs.py did not make, or None."""
+    if name in FRAMES:
+        return None if FRAMES[name] in manifest["frames"] else FRAMES[name]
+    volume_key, mesh_name = CASES[name][:2]
+    if volume_key not in manifest["volumes"]:
+        return "the volume " + volume_key
+    if mesh_name and mesh_name not in manifest["meshes"]:
+        return mesh_name
+    return None
+
+
 def last_line(text):
     lines = [l for l in text.strip().splitlines() if l.strip()]
     return lines[-1] if lines else ""
@@ -162,14 +174,15 @@ def main():
     selected = args.case or (sorted(FRAMES) + list(CASES))
     failures, rows, frame_rows, ran, skipped = [], [], [], [], []
     for name in selected:
+        missing = missing_input(name, manifest)
+        if missing:
+            print(f"{name}: skipped, {missing} was not made (python3-scipy or python3-skimage "
+                  "missing, or an inputs.json from before it was added reused)")
+            skipped.append(name)
+            continue
+        ran.append(name)
         if name in FRAMES:
             fname = FRAMES[name]
-            if fname not in manifest["frames"]:
-                print(f"{name}: skipped, {fname} was not made (scipy missing, or an "
-                      "inputs.json from before it was added reused)")
-                skipped.append(name)
-                continue
-            ran.append(name)
             frame = manifest["frames"][fname]
             out_mesh = os.path.join(outputs, name + ".ply")
             code, seconds, output = run_refine(
@@ -189,16 +202,6 @@ def main():
                                 f"block is at LPS {frame['centre_lps']} ({off:.2f} mm off)")
             continue
         volume_key, mesh_name, options, targets = CASES[name]
-        if mesh_name and mesh_name not in manifest["meshes"]:
-            print(f"{name}: skipped, {mesh_name} was not made (skimage missing?)")
-            skipped.append(name)
-            continue
-        if volume_key not in manifest["volumes"]:
-            print(f"{name}: skipped, its volume {volume_key} was not made (scipy missing, or "
-                  "an inputs.json from before it was added reused)")
-            skipped.append(name)
-            continue
-        ran.append(name)
         volume = manifest["volumes"][volume_key]["path"]
         mesh = os.path.join(inputs, mesh_name) if mesh_name else None
         out_mesh = os.path.join(outputs, name + ".ply")
