@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <utility>
 
+#include "refine/core/closest_point.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
@@ -162,6 +164,14 @@ TEST(AngleRepair, SplitsPutTheirNewVertexOnTheEdge) {
   }
 }
 
+// Vertex numbers change when collapses are collected; a property follows each vertex.
+OpenMesh::VPropHandleT<int> number_vertices(Mesh& m) {
+  OpenMesh::VPropHandleT<int> number;
+  m.add_property(number);
+  for (const VertexHandle v : m.vertices()) m.property(number, v) = v.idx();
+  return number;
+}
+
 TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
   SphereOnTheEdge s = sphere_on_the_edge();
   const ScaleSpaceEdgeDetector* ed = s.detector.get();
@@ -176,11 +186,13 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
       for (const VertexHandle x : s.mesh.vv_range(w)) fixed[x.idx()] = 1;
     }
   }
+  int caps = 0;
   for (std::size_t i = 0; i < fixed.size(); ++i) {
     if (!fixed[i]) continue;
     const VertexHandle v(static_cast<int>(i));
     if (i % 2) {
       s.mesh.set_on_scan_cap(v, true);
+      ++caps;
     } else if (i % 4 == 0) {
       s.mesh.edge_status(v) = EdgeStatus::ThinWall;
     } else {  // a wall fit clamped at D
@@ -189,18 +201,102 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
     }
   }
   const Mesh before = s.mesh;
+  const auto number = number_vertices(s.mesh);
   std::vector<Vec3> start = s.mesh.positions();
   AngleRepairParams p;
   p.min_angle_deg = 20;
   p.target_edge_mm = mean_edge_length(s.mesh);
   const AngleRepairStats r = repair_small_angles(s.mesh, *ed, start, p);
+  std::printf("under 20 deg %d -> %d, %d collapses\n", r.below_before, r.below_after, r.collapses);
   EXPECT_GT(r.below_before, 0);
+  // A needle between a cap's vertex and a wall's: the wall's merges into the cap's, which
+  // stays where it is.
+  EXPECT_GT(r.collapses, 0);
+  EXPECT_LT(r.below_after, r.below_before);
+  EXPECT_EQ(count_self_intersections(s.mesh), 0);
+  int caps_left = 0;
+  for (const VertexHandle v : s.mesh.vertices()) {
+    const int k = s.mesh.property(number, v);
+    if (!fixed[k]) continue;
+    caps_left += k % 2;
+    EXPECT_EQ(s.mesh.point(v), before.position(k)) << "vertex " << k;
+  }
+  EXPECT_EQ(caps_left, caps);  // a scan cap's vertex is never merged away
+}
+
+// A vertex off the edge (merged at a midpoint: its state reset) on a spike, its ring's
+// triangles needles: no place in the tangent plane helps, its ring's centroid does. The ring
+// is pinned (a scan cap), so that no collapse or split mends the spike instead.
+TEST(AngleRepair, AVertexOffTheEdgeOnASpikeGoesToItsRingsCentroid) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const VertexHandle tip(0);
+  Vec3 centroid{0, 0, 0};
+  int n = 0;
+  for (const VertexHandle w : s.mesh.vv_range(tip)) {
+    centroid = centroid + s.mesh.point(w), ++n;
+    s.mesh.set_on_scan_cap(w, true);
+  }
+  centroid = centroid * (1.0 / n);
+  const double edge = mean_edge_length(s.mesh);
+  const Vec3 out = normalized(s.mesh.point(tip) - s.truth.centre);
+  const double height = 4 * edge;
+  s.mesh.set_point(tip, s.mesh.point(tip) + out * height);
+  s.mesh.reset_vertex_state(tip);
+  ASSERT_GE(triangles_below(s.mesh, 20), n);
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  p.target_edge_mm = 2 * edge;  // nothing RM would split
+  std::vector<Vec3> start = s.mesh.positions();
+  const AngleRepairStats r = repair_small_angles(s.mesh, *s.detector, start, p);
+  std::printf("spike %.2f mm: under 20 deg %d -> %d, %d moves, %d collapses\n", height,
+              r.below_before, r.below_after, r.moves, r.collapses);
+  EXPECT_EQ(r.below_after, 0);
   EXPECT_EQ(r.collapses, 0);
-  ASSERT_EQ(s.mesh.n_vertices(), before.n_vertices());
-  for (std::size_t i = 0; i < fixed.size(); ++i) {
-    if (fixed[i]) {
-      EXPECT_EQ(s.mesh.position(i), before.position(i)) << "vertex " << i;
+  EXPECT_EQ(s.mesh.n_vertices(), start.size());
+  // Toward the centroid (the full way is beyond D here: half of it).
+  EXPECT_LT(norm(s.mesh.point(tip) - centroid), 0.6 * height);
+  EXPECT_LE(norm(s.mesh.point(tip) - start[tip.idx()]), s.detector->params().max_distance_mm);
+  EXPECT_EQ(count_self_intersections(s.mesh), 0);
+}
+
+// Where the detector finds no edge near a tangential move's place (here: the mesh put 2.5 mm
+// outside the sphere, its vertices still marked as found), the move goes all the same,
+// within a tenth of a voxel length of the vertex's ring.
+TEST(AngleRepair, WithoutAnEdgeToFindMovesStayWithinATenthOfAVoxelOfTheSurface) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  make_caps(s.mesh, s.truth, 60, 30);
+  for (const VertexHandle v : s.mesh.vertices()) {
+    const Vec3 q = s.mesh.point(v);
+    s.mesh.set_point(v, q + normalized(q - s.truth.centre) * 2.5);
+  }
+  const ScaleSpaceEdgeDetector& ed = *s.detector;
+  const Mesh before = s.mesh;
+  const auto number = number_vertices(s.mesh);
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  // Half the mesh's edge: no edge short enough to collapse, and no split finds an edge.
+  p.target_edge_mm = 0.5 * mean_edge_length(s.mesh);
+  std::vector<Vec3> start = s.mesh.positions();
+  const AngleRepairStats r = repair_small_angles(s.mesh, ed, start, p);
+  std::printf("caps: under 20 deg %d -> %d, %d moves, %d collapses, %d splits\n", r.below_before,
+              r.below_after, r.moves, r.collapses, r.splits);
+  EXPECT_EQ(r.collapses + r.splits, 0);
+  EXPECT_GT(r.moves, 0);
+  EXPECT_LT(r.below_after, r.below_before / 2);
+  const double tolerance = 0.1 * ed.voxel_length_mm();
+  for (const VertexHandle v : s.mesh.vertices()) {
+    const int k = s.mesh.property(number, v);
+    const Vec3 q = s.mesh.point(v);
+    if (q == before.position(k)) continue;
+    EXPECT_FALSE(on_an_edge(s.mesh.edge_status(v))) << "vertex " << k << " kept its state";
+    double d = std::numeric_limits<double>::infinity();
+    for (const FaceHandle f : before.vf_range(VertexHandle(k))) {
+      const Triangle t = before.triangle(f);
+      d = std::min(
+          d, norm(q - closest_point_on_triangle(q, before.position(t[0]), before.position(t[1]),
+                                                before.position(t[2]))));
     }
+    EXPECT_LE(d, tolerance * (1 + 1e-9)) << "vertex " << k;
   }
 }
 

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
 
+#include "refine/core/closest_point.h"
 #include "refine/core/errors.h"
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
@@ -29,6 +31,9 @@ constexpr double kMaxTurnDeg = 45;
 // A boundary vertex where the boundary turns more than this is a corner (the scan's field of
 // view, a cut): a boundary needle's collapse does not remove it.
 constexpr double kMaxBoundaryBendRad = M_PI / 3;
+// A tangential move the detector finds no edge for may still leave the vertex this far from
+// the surface its ring spans (voxel lengths).
+constexpr double kOffTheEdgeVoxels = 0.1;
 
 // The corners of f with vertex `moved` at `at` (any other vertex where it is).
 std::array<Vec3, 3> corners(const Mesh& m, FaceHandle f, VH moved = VH(), const Vec3& at = {}) {
@@ -129,8 +134,7 @@ class AngleRepair {
   // A thin wall's fit (also one clamped at D, whose status is CaptureLimit) keeps its
   // thickness: the detector's search alone would not find that place again.
   bool may_move(VH v) const {
-    return !m_.is_boundary(v) && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall &&
-           std::isnan(m_.wall_thickness_mm(v));
+    return !m_.is_boundary(v) && !m_.on_scan_cap(v) && !on_fitted_wall(v);
   }
 
   // Where the ED put v on an edge (and the crossing guard let it go there).
@@ -263,64 +267,70 @@ class AngleRepair {
     return {before, after};
   }
 
+  // A needle's short edge, collapsed the way that leaves the highest smallest angle around
+  // it: both ends to the edge found from the midpoint (or to the midpoint, where either end
+  // is off the edge), or one end into the other, which stays where it is with its state. Where
+  // one end may not move, only the other merges into it. On a boundary edge either end may go
+  // (where the boundary bends less, the boundary is cut by less: its corner's sagitta, under
+  // an edge of 4/5 of the target); a boundary corner (a turn over 60 degrees) and a scan
+  // cap's vertex are never removed. A fitted thin wall's vertex may be merged into a
+  // neighbour: the one kept keeps its own fit (ch2 from a threshold: needles of 3 degrees
+  // between wall vertices were left otherwise).
   bool try_collapse(HH h) {
-    const VH from = m_.from_vertex_handle(h), to = m_.to_vertex_handle(h);
-    if (!may_move(from) || !may_move(to)) return collapse_into_the_one_that_stays(h);
-    if (!m_.is_collapse_ok(h)) {
-      h = m_.opposite_halfedge_handle(h);
-      if (!m_.is_collapse_ok(h)) return false;
+    struct Choice {
+      HH h;             // from(h) goes, to(h) is kept
+      Vec3 at;          // where the kept vertex goes
+      bool located;     // on the edge found from the midpoint
+      bool kept_stays;  // the kept vertex does not move: its state holds
+    };
+    std::vector<Choice> choices;
+    const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
+    if (may_move(a) && may_move(b)) {
+      HH g = h;
+      if (!m_.is_collapse_ok(g)) g = m_.opposite_halfedge_handle(h);
+      if (m_.is_collapse_ok(g)) {
+        const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
+        const VH kept = m_.to_vertex_handle(g);
+        if (on_edge(a) && on_edge(b))
+          if (const auto located = relocate(kept, mid, 0.5 * norm(m_.point(a) - m_.point(b))))
+            if (within_capture(kept, *located)) choices.push_back({g, *located, true, false});
+        if (within_capture(kept, mid)) choices.push_back({g, mid, false, false});
+      }
     }
-    const VH kept = m_.to_vertex_handle(h);
-    const Vec3 mid = (m_.point(from) + m_.point(to)) * 0.5;
-    const double half = 0.5 * norm(m_.point(from) - m_.point(to));
-    const bool both_on_edge = on_edge(from) && on_edge(to);
-    const std::optional<Vec3> located = both_on_edge ? relocate(kept, mid, half) : std::nullopt;
-    const Vec3 at = located.value_or(mid);
-    if (!within_capture(kept, at)) return false;
-    const auto [before, after] = collapse_angles(h, at);
-    if (!(after > before)) return false;
-    if (!collapse_keeps_geometry(m_, h, at, {kEdgeGrowth * longest_around(h), kMaxTurnDeg, 0.2}))
-      return false;
-    if (index_ && collapse_crosses(m_, h, at, *index_)) return false;
-    collapse_edge(m_, h, at, index_.get());
-    if (located) {
-      m_.ed_position(kept) = at;
-    } else {
+    const bool boundary_edge = m_.is_boundary(m_.edge_handle(h));
+    auto removable = [&](VH v) {
+      if (m_.on_scan_cap(v)) return false;
+      if (!m_.is_boundary(v)) return true;
+      return boundary_edge && !on_fitted_wall(v) && boundary_bend(v) < kMaxBoundaryBendRad;
+    };
+    for (const HH g : {h, m_.opposite_halfedge_handle(h)})
+      if (removable(m_.from_vertex_handle(g)) && m_.is_collapse_ok(g))
+        choices.push_back({g, m_.point(m_.to_vertex_handle(g)), false, true});
+    const Choice* best = nullptr;
+    double best_after = 0;
+    for (const Choice& c : choices) {
+      const auto [before, after] = collapse_angles(c.h, c.at);
+      // Ties go to the earlier choice: on the edge before off it.
+      if (!(after > before) || (best && !(after > best_after))) continue;
+      if (!collapse_keeps_geometry(m_, c.h, c.at,
+                                   {kEdgeGrowth * longest_around(c.h), kMaxTurnDeg, 0.2}))
+        continue;
+      if (index_ && collapse_crosses(m_, c.h, c.at, *index_)) continue;
+      best = &c;
+      best_after = after;
+    }
+    if (!best) return false;
+    const VH kept = collapse_edge(m_, best->h, best->at, index_.get());
+    if (best->located) {
+      m_.ed_position(kept) = best->at;
+    } else if (!best->kept_stays) {
       m_.reset_vertex_state(kept);  // half way between two edge points, not on the edge
     }
     return true;
   }
 
-  // A needle's short edge with an end that may not move (on the open boundary, say): the
-  // other end merges into it, where it is. On a boundary edge either end may go; the one
-  // where the boundary bends less goes first, so that the boundary is cut by the least (its
-  // corner's sagitta, under an edge of 4/5 of the target). A scan cap's or a thin wall's
-  // vertex, and a boundary corner (a turn over 60 degrees), is never removed.
-  bool collapse_into_the_one_that_stays(HH h) {
-    const bool boundary_edge = m_.is_boundary(m_.edge_handle(h));
-    auto removable = [&](VH v) {
-      return may_move(v) ||
-             (boundary_edge && !m_.on_scan_cap(v) && m_.edge_status(v) != EdgeStatus::ThinWall &&
-              std::isnan(m_.wall_thickness_mm(v)) && boundary_bend(v) < kMaxBoundaryBendRad);
-    };
-    std::vector<HH> tries;  // from(g) goes, to(g) stays
-    for (const HH g : {h, m_.opposite_halfedge_handle(h)})
-      if (removable(m_.from_vertex_handle(g))) tries.push_back(g);
-    if (tries.size() == 2 && boundary_bend(m_.from_vertex_handle(tries[1])) <
-                                 boundary_bend(m_.from_vertex_handle(tries[0])))
-      std::swap(tries[0], tries[1]);
-    for (const HH g : tries) {
-      if (!m_.is_collapse_ok(g)) continue;
-      const Vec3 at = m_.point(m_.to_vertex_handle(g));
-      const auto [before, after] = collapse_angles(g, at);
-      if (!(after > before)) continue;
-      if (!collapse_keeps_geometry(m_, g, at, {kEdgeGrowth * longest_around(g), kMaxTurnDeg, 0.2}))
-        continue;
-      if (index_ && collapse_crosses(m_, g, at, *index_)) continue;
-      collapse_edge(m_, g, at, index_.get());  // the kept vertex did not move: its state holds
-      return true;
-    }
-    return false;
+  bool on_fitted_wall(VH v) const {
+    return m_.edge_status(v) == EdgeStatus::ThinWall || !std::isnan(m_.wall_thickness_mm(v));
   }
 
   // How far the open boundary turns at v (radians; 0 where it runs straight on or v is not on it).
@@ -397,7 +407,40 @@ class AngleRepair {
       refuse(v, Refusal::None);
       return true;
     }
+    if (why == Refusal::OffTheEdge && move_off_the_edge(v, best, normal, before)) return true;
     return why == Refusal::NoGain ? unfold(v, normal, before) : refuse(v, why);
+  }
+
+  // Where the detector finds no edge at the tangential place (a crowded edge, a maximum out
+  // of its window), the vertex goes there all the same if that is within a tenth of a voxel
+  // length of its ring's triangles, the surface the ED left there; its state is reset. ch2
+  // from a threshold: the last one to three triangles under 20 degrees after the repairs.
+  bool move_off_the_edge(VH v, const Vec3& best, const Vec3& normal, double before) {
+    const Vec3 p = m_.point(v);
+    const double tolerance = kOffTheEdgeVoxels * detector_.voxel_length_mm();
+    for (const double f : {1.0, 0.5, 0.25}) {
+      const Vec3 at = p + (best - p) * f;
+      if (!within_capture(v, at) || !(ring_angle(v, at, normal) > before + 1e-6)) continue;
+      if (distance_to_ring(v, at) > tolerance) continue;
+      if (index_ && moves_across(v, at)) continue;
+      m_.set_point(v, at);
+      m_.reset_vertex_state(v);
+      if (index_)
+        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+      refuse(v, Refusal::None);
+      return true;
+    }
+    return false;
+  }
+
+  // The distance from `at` to the nearest triangle around v, v where it is.
+  double distance_to_ring(VH v, const Vec3& at) const {
+    double d = std::numeric_limits<double>::infinity();
+    for (const FaceHandle f : m_.vf_range(v)) {
+      const auto c = corners(m_, f);
+      d = std::min(d, norm(at - closest_point_on_triangle(at, c[0], c[1], c[2])));
+    }
+    return d;
   }
 
   // Where the surface folds back at v (ED pulled neighbours onto different edges: layered
@@ -413,7 +456,8 @@ class AngleRepair {
       const Vec3 n = face_normal(corners(m_, f));
       folded = folded || !(norm(n) > 0) || dot(normalized(n), normal) < 0;
     }
-    if (!folded) return refuse(v, Refusal::NoGain);
+    // A vertex off the edge (merged at a midpoint, held back, never found) loses nothing there.
+    if (!folded && on_edge(v)) return refuse(v, Refusal::NoGain);
     Vec3 centroid{0, 0, 0};
     int n = 0;
     for (const VH w : m_.vv_range(v)) centroid = centroid + m_.point(w), ++n;

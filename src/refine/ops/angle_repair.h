@@ -10,21 +10,25 @@
 //    target), at the edge the detector finds from its midpoint (searched from D);
 //  * collapses: a needle's short edge (under half the target, or under half the triangle's
 //    longest edge: ED stretches needles in folds to twice the target and more; never over
-//    4/5 of the target, the edge RM's collapses stop at) at the edge found
-//    from its midpoint (or the midpoint, where either end is off the edge), with RM's guards
-//    widened (no surviving triangle turned by over 45 degrees, no edge over 1.25 times the longest
-//    around or RM's split threshold) and only when the ring's smallest angle rises. Where
-//    one end may not move, the other merges into it, where it is; on the open boundary either
-//    end of a boundary edge may go (the one where the boundary bends less; never a corner
-//    turning over 60 degrees), so the boundary loses at most the corner of an edge under 4/5
-//    of the target;
+//    4/5 of the target, the edge RM's collapses stop at), the way that leaves the highest
+//    smallest angle around it: both ends to the edge found from the midpoint (or to the
+//    midpoint), or one end into the other, which stays where it is with its state; with
+//    RM's guards widened (no surviving triangle turned by over 45 degrees, no edge over 1.25
+//    times the longest around or RM's split threshold) and only when the ring's smallest
+//    angle rises. Where one end may not move, only the other merges into it; a fitted thin
+//    wall's vertex may merge into a neighbour (the kept vertex keeps its own fit); on the
+//    open boundary either end of a boundary edge may go (never a corner turning over 60
+//    degrees, never a scan cap's vertex), so the boundary loses at most the corner of an
+//    edge under 4/5 of the target;
 //  * moves: each vertex of a triangle still under the target goes where a compass search in
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
-//    quarter), located again from there at the scale of that move. Where no such place helps
-//    and the surface folds back at the vertex (a ring triangle turned over 90 degrees from
-//    the ring's normal), it goes toward its ring's centroid instead, off the edge, its state
-//    reset, when that raises the smallest angle and turns no more triangles against the
-//    ring's mean normal than before.
+//    quarter), located again from there at the scale of that move; where the detector finds
+//    no edge there, it goes all the same if that is within 0.1 voxel length of its ring's
+//    triangles (its state reset). Where no such place helps and the surface folds back at
+//    the vertex (a ring triangle turned over 90 degrees from the ring's normal), or the vertex
+//    is off the edge anyway (merged at a midpoint, never found), it goes toward its ring's
+//    centroid instead, its state reset, when that raises the smallest angle and turns no
+//    more triangles against the ring's mean normal than before.
 // A vertex the ED put on an edge and a move or split takes must be found on an edge again
 // (one held back by the crossing guard, or left off the edge, moves as it is); a collapse
 // whose midpoint has no edge near it leaves the merged vertex there, off the edge by the
@@ -34,7 +38,7 @@
 // the mesh or leaves a vertex farther than D from where the ED started it (a split's from its
 // edge's midpoint). The caller undoes the whole repair if the mesh crosses itself more after it (as
 // RM's step). Vertices on the open boundary, on a scan cap or on a fitted thin wall never move
-// (boundary vertices can be merged away along the boundary, as above). ES, which follows, swaps
+// (some can be merged away, as above). ES, which follows, swaps
 // what is left (its angle rule), and the protocol repairs again after it while that helps
 // (step_runner.cpp), with the starts this function hands back.
 #include <vector>
