@@ -169,6 +169,15 @@ TEST(Protocol, UnreachableAngleTargetIsNamed) {
   const RemeshRun run = remeshing_protocol(paper_sphere_spec(), 3, 0, 0.8, 55);
   EXPECT_FALSE(run.result.target_reached);
   EXPECT_NE(run.result.stop_reason.find("min angle"), std::string::npos) << run.result.stop_reason;
+  // The smallest angle a remeshing cycle ends with is a draw: a plateau takes three cycles in
+  // a row without progress.
+  EXPECT_NE(run.result.stop_reason.find("(nor in the 2 before it)"), std::string::npos)
+      << run.result.stop_reason;
+  int cycle_ends = 0;  // a cycle ends with ED and ES
+  for (std::size_t k = 1; k < run.result.rows.size(); ++k)
+    cycle_ends += run.result.rows[k].operation == "ES" && run.result.rows[k - 1].operation == "ED";
+  std::printf("%d cycle ends: %s\n", cycle_ends, run.result.stop_reason.c_str());
+  EXPECT_GE(cycle_ends, 4);
   expect_sound(run.result, "unreachable angle");
 }
 

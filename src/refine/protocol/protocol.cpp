@@ -136,6 +136,7 @@ struct LoopState {
   bool resolution_moving = false;   // the last RM step changed the vertex count by over 1 %
   bool last_rm_rejected = false;    // the last RM step was undone
   int vertices_after_rm = -1;       // the vertex count the last RM step left (-1: none yet)
+  int stalled_cycles = 0;           // cycles in a row that made no progress (made_progress)
 };
 
 // A remeshing run has reached its resolution when two RM steps in a row, neither undone, each
@@ -153,6 +154,12 @@ constexpr double kMinAngleProgressDeg = 0.1;
 // of the smallest progress a cycle must make (ProtocolParams::min_progress): a step is cut
 // only when it gains next to nothing, never while it still adds up to a cycle's progress.
 constexpr double kMinSmoothingGain = 1e-6;
+// With remeshing and a smallest-angle target, the smallest angle a cycle ends with is a draw:
+// RM's splits and collapses and the next ED make a few new needles each cycle and the angle
+// repair mends most (ch2 from a threshold, its cycles: 16.5, 14.7, 20.0, 16.0, 18.6, 19.2
+// degrees for a target of 20). A plateau is called there after this many cycles in a row
+// without progress, elsewhere after one.
+constexpr int kAngleDrawCycles = 3;
 
 // The vertex count's change since the last RM step left it: this RM step's splits and
 // collapses, and those of the angle repairs in each ED and ES in between (angle_repair.h),
@@ -197,18 +204,27 @@ std::optional<std::string> cycle_limit(const LoopState& s, const ProtocolParams&
          (resolution_settled(s) ? "" : "; the resolution never settled");
 }
 
+// Did this cycle raise the best score, the best mean q_area or the best smallest angle?
+bool made_progress(const LoopState& s, const ProtocolParams& p, const Targets& t) {
+  return t.score(s.best) >= s.best_score_before + p.min_progress ||
+         s.best_q >= s.best_q_before + p.min_progress ||
+         (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg);
+}
+
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
   // While remeshing has not settled (real anatomy takes several cycles), quality has not had
   // its chance; an RM step that had to be undone will not settle it.
   if (s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving ||
                       (!s.resolution_settled && !s.last_rm_rejected)))
     return std::nullopt;
-  if (t.score(s.best) >= s.best_score_before + p.min_progress) return std::nullopt;
-  if (s.best_q >= s.best_q_before + p.min_progress) return std::nullopt;
-  if (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg)
-    return std::nullopt;
+  const int patience = s.remeshing && p.target_min_angle_deg > 0 ? kAngleDrawCycles : 1;
+  if (s.stalled_cycles < patience) return std::nullopt;
   std::ostringstream m;
-  m << "no progress after cycle " << s.cycle << ": "
+  m << "no progress after cycle " << s.cycle
+    << (s.stalled_cycles > 1
+            ? " (nor in the " + std::to_string(s.stalled_cycles - 1) + " before it)"
+            : "")
+    << ": "
     << (t.met(s.best) ? "the resolution has not settled (no two RM steps in a row changed the "
                         "vertex count by at most 1 % without being undone)"
                       : t.missed(s.best))
@@ -303,6 +319,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         s.best = s.last;
         best = run.mesh();
       }
+      s.stalled_cycles =
+          s.settled_this_cycle || made_progress(s, params, targets) ? 0 : s.stalled_cycles + 1;
     }
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && resolution_settled(s);
