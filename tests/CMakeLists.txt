@@ -79,7 +79,7 @@ elseif(REFINE_REAL_SCAN_TESTS)
   add_test(NAME RealScans.inputs COMMAND ${real_scans} --inputs-only)
   set_tests_properties(RealScans.inputs PROPERTIES FIXTURES_SETUP real_scan_inputs TIMEOUT 300)
   # Not yet registered, because it does not meet the issue's targets (run it with --case):
-  # ch2_fe_remesh (min angle 17.8 deg, not 20). ch2_fe_q08 passes the script's checks (0
+  # ch2_fe_remesh (min angle 16-18 deg, not 20). ch2_fe_q08 passes the script's checks (0
   # crossings since the crossings left after the protocol are cut out) but keeps 1 of its
   # holes open (8 before the holes were widened); ch2_oblique_fe_q08 keeps 2 open.
   foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh

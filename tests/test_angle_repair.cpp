@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -220,6 +221,13 @@ TEST(AngleRepair, VerticesThatMustStayDoNotMove) {
     if (!fixed[k]) continue;
     caps_left += k % 2;
     EXPECT_EQ(s.mesh.point(v), before.position(k)) << "vertex " << k;
+    // A wall's vertex that a merge kept keeps its own fit.
+    const VertexHandle was(k);
+    EXPECT_EQ(s.mesh.edge_status(v), before.edge_status(was)) << "vertex " << k;
+    EXPECT_EQ(std::isnan(s.mesh.wall_thickness_mm(v)), std::isnan(before.wall_thickness_mm(was)));
+    if (!std::isnan(before.wall_thickness_mm(was))) {
+      EXPECT_EQ(s.mesh.wall_thickness_mm(v), before.wall_thickness_mm(was)) << "vertex " << k;
+    }
   }
   EXPECT_EQ(caps_left, caps);  // a scan cap's vertex is never merged away
 }
@@ -288,7 +296,9 @@ TEST(AngleRepair, WithoutAnEdgeToFindMovesStayWithinATenthOfAVoxelOfTheSurface) 
     const int k = s.mesh.property(number, v);
     const Vec3 q = s.mesh.point(v);
     if (q == before.position(k)) continue;
-    EXPECT_FALSE(on_an_edge(s.mesh.edge_status(v))) << "vertex " << k << " kept its state";
+    // The place the ED found stays recorded: the next ED starts at the scale of the motion.
+    EXPECT_EQ(s.mesh.edge_status(v), before.edge_status(VertexHandle(k))) << "vertex " << k;
+    EXPECT_EQ(s.mesh.ed_position(v), before.ed_position(VertexHandle(k))) << "vertex " << k;
     double d = std::numeric_limits<double>::infinity();
     for (const FaceHandle f : before.vf_range(VertexHandle(k))) {
       const Triangle t = before.triangle(f);
@@ -409,5 +419,33 @@ TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
     const bool was_there = std::find(boundary_before.begin(), boundary_before.end(),
                                      open.point(v)) != boundary_before.end();
     EXPECT_TRUE(was_there) << "boundary vertex " << v.idx() << " moved";
+  }
+}
+
+// The nearest point of a triangle, against a dense sampling of it, from points all around
+// (each of the seven regions: corners, edges, face), and on degenerate triangles.
+TEST(ClosestPoint, NearestPointOfATriangleMatchesSampling) {
+  const std::array<std::array<Vec3, 3>, 4> triangles{{
+      {{{0, 0, 0}, {2, 0, 0}, {0.5, 1.5, 0.3}}},
+      {{{1, 1, 1}, {-1, 2, 0}, {0, -1, 2}}},
+      {{{0, 0, 0}, {0, 0, 0}, {1, 1, 0}}},  // two corners equal
+      {{{0, 0, 0}, {1, 0, 0}, {3, 0, 0}}},  // in a line
+  }};
+  const int n = 200;
+  for (const auto& t : triangles) {
+    std::vector<Vec3> samples;
+    for (int i = 0; i <= n; ++i)
+      for (int j = 0; i + j <= n; ++j)
+        samples.push_back(t[0] + (t[1] - t[0]) * (double(i) / n) + (t[2] - t[0]) * (double(j) / n));
+    for (int k = 0; k < 125; ++k) {
+      const Vec3 p{-2.0 + (k % 5), -2.0 + (k / 5 % 5), -2.0 + (k / 25)};
+      const Vec3 q = closest_point_on_triangle(p, t[0], t[1], t[2]);
+      ASSERT_TRUE(is_finite(q)) << k;
+      double sampled = std::numeric_limits<double>::infinity();
+      for (const Vec3& x : samples) sampled = std::min(sampled, norm(p - x));
+      // Exact: never farther than the nearest sample, and the samples are 1/200 apart.
+      EXPECT_LE(norm(p - q), sampled + 1e-12) << k;
+      EXPECT_GE(norm(p - q), sampled - 0.02) << k;
+    }
   }
 }

@@ -268,13 +268,12 @@ class AngleRepair {
   }
 
   // A needle's short edge, collapsed the way that leaves the highest smallest angle around
-  // it: both ends to the edge found from the midpoint (or to the midpoint, where either end
-  // is off the edge), or one end into the other, which stays where it is with its state. Where
-  // one end may not move, only the other merges into it. On a boundary edge either end may go
-  // (where the boundary bends less, the boundary is cut by less: its corner's sagitta, under
-  // an edge of 4/5 of the target); a boundary corner (a turn over 60 degrees) and a scan
-  // cap's vertex are never removed. A fitted thin wall's vertex may be merged into a
-  // neighbour: the one kept keeps its own fit (ch2 from a threshold: needles of 3 degrees
+  // it: both ends to the edge found from the midpoint (or to the midpoint), or one end into
+  // the other, which stays where it is with its state. Where one end may not move, only the
+  // other merges into it. On a boundary edge either end may go (the boundary is cut by its
+  // corner's sagitta, under an edge of 4/5 of the target); a boundary corner (a turn over 60
+  // degrees) and a scan cap's vertex are never removed. A fitted thin wall's vertex may be merged
+  // into a neighbour: the one kept keeps its own fit (ch2 from a threshold: needles of 3 degrees
   // between wall vertices were left otherwise).
   bool try_collapse(HH h) {
     struct Choice {
@@ -286,10 +285,10 @@ class AngleRepair {
     std::vector<Choice> choices;
     const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
     if (may_move(a) && may_move(b)) {
-      HH g = h;
-      if (!m_.is_collapse_ok(g)) g = m_.opposite_halfedge_handle(h);
-      if (m_.is_collapse_ok(g)) {
-        const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
+      const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
+      // Either end may be the one kept: D is measured from its start, the search uses its side.
+      for (const HH g : {h, m_.opposite_halfedge_handle(h)}) {
+        if (!m_.is_collapse_ok(g)) continue;
         const VH kept = m_.to_vertex_handle(g);
         if (on_edge(a) && on_edge(b))
           if (const auto located = relocate(kept, mid, 0.5 * norm(m_.point(a) - m_.point(b))))
@@ -413,8 +412,10 @@ class AngleRepair {
 
   // Where the detector finds no edge at the tangential place (a crowded edge, a maximum out
   // of its window), the vertex goes there all the same if that is within a tenth of a voxel
-  // length of its ring's triangles, the surface the ED left there; its state is reset. ch2
-  // from a threshold: the last one to three triangles under 20 degrees after the repairs.
+  // length of its ring's triangles, the surface the ED left there (ch2 from a threshold: the
+  // last one to three triangles under 20 degrees after the repairs). Its state stays, and with
+  // it the place the ED found: every later move must be found on an edge again or pass this
+  // test again, and the next ED starts at the scale of the whole motion.
   bool move_off_the_edge(VH v, const Vec3& best, const Vec3& normal, double before) {
     const Vec3 p = m_.point(v);
     const double tolerance = kOffTheEdgeVoxels * detector_.voxel_length_mm();
@@ -424,7 +425,6 @@ class AngleRepair {
       if (distance_to_ring(v, at) > tolerance) continue;
       if (index_ && moves_across(v, at)) continue;
       m_.set_point(v, at);
-      m_.reset_vertex_state(v);
       if (index_)
         for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
       refuse(v, Refusal::None);
@@ -446,10 +446,11 @@ class AngleRepair {
   // Where the surface folds back at v (ED pulled neighbours onto different edges: layered
   // scalp, structures under the edge length), no place in the tangent plane helps. The
   // ring's centroid unfolds it, off the edge; taken (the full way, a half or a quarter)
-  // only where a ring triangle has turned over 90 degrees from the ring's normal, and only
-  // when the ring's smallest angle rises and no more of its triangles face against their
-  // mean normal than did (the move may not turn a triangle over; a rule that every triangle
-  // face one way refused the unfolds that take CGAL's skull to 20 degrees).
+  // only where a ring triangle has turned over 90 degrees from the ring's normal or the
+  // vertex is off the edge anyway, and only when the ring's smallest angle rises and no more of its
+  // triangles face against their mean normal than did (the move may not turn a triangle over; a
+  // rule that every triangle face one way refused the unfolds that take CGAL's skull to 20
+  // degrees).
   bool unfold(VH v, const Vec3& normal, double before) {
     bool folded = false;
     for (const FaceHandle f : m_.vf_range(v)) {

@@ -24,11 +24,11 @@
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
 //    quarter), located again from there at the scale of that move; where the detector finds
 //    no edge there, it goes all the same if that is within 0.1 voxel length of its ring's
-//    triangles (its state reset). Where no such place helps and the surface folds back at
-//    the vertex (a ring triangle turned over 90 degrees from the ring's normal), or the vertex
-//    is off the edge anyway (merged at a midpoint, never found), it goes toward its ring's
-//    centroid instead, its state reset, when that raises the smallest angle and turns no
-//    more triangles against the ring's mean normal than before.
+//    triangles (its state and the place the ED found kept). Where no such place helps and the
+//    surface folds back at the vertex (a ring triangle turned over 90 degrees from the ring's
+//    normal), or the vertex is off the edge anyway (merged at a midpoint, never found), it goes
+//    toward its ring's centroid instead, its state reset, when that raises the smallest angle and
+//    turns no more triangles against the ring's mean normal than before.
 // A vertex the ED put on an edge and a move or split takes must be found on an edge again
 // (one held back by the crossing guard, or left off the edge, moves as it is); a collapse
 // whose midpoint has no edge near it leaves the merged vertex there, off the edge by the

@@ -211,12 +211,15 @@ bool made_progress(const LoopState& s, const ProtocolParams& p, const Targets& t
          (p.target_min_angle_deg > 0 && s.best_angle >= s.best_angle_before + kMinAngleProgressDeg);
 }
 
+// While remeshing has not settled (real anatomy takes several cycles), quality has not had
+// its chance; an RM step that had to be undone will not settle it.
+bool plateau_may_be_called(const LoopState& s) {
+  return !(s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving ||
+                           (!s.resolution_settled && !s.last_rm_rejected)));
+}
+
 std::optional<std::string> plateau(const LoopState& s, const ProtocolParams& p, const Targets& t) {
-  // While remeshing has not settled (real anatomy takes several cycles), quality has not had
-  // its chance; an RM step that had to be undone will not settle it.
-  if (s.remeshing && (s.cycle <= kSettlingCycles || s.resolution_moving ||
-                      (!s.resolution_settled && !s.last_rm_rejected)))
-    return std::nullopt;
+  if (!plateau_may_be_called(s)) return std::nullopt;
   const int patience = s.remeshing && p.target_min_angle_deg > 0 ? kAngleDrawCycles : 1;
   if (s.stalled_cycles < patience) return std::nullopt;
   std::ostringstream m;
@@ -319,8 +322,11 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
         s.best = s.last;
         best = run.mesh();
       }
+      // Counted only where a plateau may be called: the cycles before do not use up patience.
       s.stalled_cycles =
-          s.settled_this_cycle || made_progress(s, params, targets) ? 0 : s.stalled_cycles + 1;
+          s.settled_this_cycle || !plateau_may_be_called(s) || made_progress(s, params, targets)
+              ? 0
+              : s.stalled_cycles + 1;
     }
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && resolution_settled(s);
