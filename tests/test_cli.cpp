@@ -163,6 +163,7 @@ TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
   EXPECT_TRUE(file_exists(out));
   const nlohmann::json json = nlohmann::json::parse(read_text(report));
   EXPECT_EQ(json["topology_after"]["genus"], 0);
+  EXPECT_EQ(json["topology_after"]["boundary_loops"], 0);
   EXPECT_EQ(json["parameters"]["init_threshold"], 50);
   // Topology control: the sphere's mask is one object without handles or cavities.
   EXPECT_NE(r.output.find("after topology control"), std::string::npos) << r.output;

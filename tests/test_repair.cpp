@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "refine/core/errors.h"
@@ -394,4 +395,55 @@ TEST(Repair, CavityWallFacesIntoTheCavity) {
   // Components keep their order of first appearance.
   EXPECT_GT(volume6(a), 0);
   EXPECT_LT(volume6(b), 0);
+}
+
+namespace {
+
+// An n x m grid of quads on a torus (R 10, r 3), each quad two triangles; `wrap_u`/`wrap_v`
+// close it around either way (without: a cylinder or a sheet, its rim open).
+TriangleSoup grid_surface(int n, int m, bool wrap_u, bool wrap_v) {
+  TriangleSoup s;
+  const int nu = wrap_u ? n : n + 1, nv = wrap_v ? m : m + 1;
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const double u = 2 * M_PI * i / n * (wrap_u ? 1 : 0.8),
+                   v = 2 * M_PI * j / m * (wrap_v ? 1 : 0.8);
+      s.positions.push_back({(10 + 3 * std::cos(v)) * std::cos(u),
+                             (10 + 3 * std::cos(v)) * std::sin(u), 3 * std::sin(v)});
+    }
+  auto id = [&](int i, int j) { return (i % nu) * nv + (j % nv); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) {
+      s.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      s.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return s;
+}
+
+}  // namespace
+
+// chi = 2 - 2g - b per component: a handle counts on an open surface too (ch2's flying-edges
+// surface after repair: genus 38 by CGAL, where closed components alone gave 0).
+TEST(Topology, GenusCountsTheHandlesOfOpenComponents) {
+  TriangleSoup torus = grid_surface(12, 8, true, true);
+  EXPECT_EQ(summarize_topology(torus).genus, 1);
+  EXPECT_EQ(summarize_topology(torus).boundary_loops, 0);
+  TriangleSoup holed = torus;
+  holed.triangles.erase(holed.triangles.begin(), holed.triangles.begin() + 2);  // one quad
+  const TopologySummary h = summarize_topology(holed);
+  EXPECT_EQ(h.boundary_loops, 1);
+  EXPECT_EQ(h.genus, 1);
+  const TopologySummary cylinder = summarize_topology(grid_surface(12, 8, true, false));
+  EXPECT_EQ(cylinder.boundary_loops, 2);
+  EXPECT_EQ(cylinder.genus, 0);
+  const TopologySummary sheet = summarize_topology(grid_surface(12, 8, false, false));
+  EXPECT_EQ(sheet.boundary_loops, 1);
+  EXPECT_EQ(sheet.genus, 0);
+  // Per component: the holed torus and a sheet beside it.
+  TriangleSoup both = holed;
+  append(both, grid_surface(6, 4, false, false));
+  const TopologySummary b = summarize_topology(both);
+  EXPECT_EQ(b.components, 2);
+  EXPECT_EQ(b.boundary_loops, 2);
+  EXPECT_EQ(b.genus, 1);
 }

@@ -100,20 +100,31 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
     if (e.face_count == 1) ++s.boundary_edges;
     parent[find_root(parent, e.a)] = find_root(parent, e.b);
   }
-  std::vector<int> comp_v(n, 0), comp_e(n, 0), comp_f(n, 0), comp_b(n, 0);
-  for (int v = 0; v < n; ++v) ++comp_v[find_root(parent, v)];
-  for (const auto& e : edges) {
-    const int r = find_root(parent, e.a);
-    ++comp_e[r];
-    if (e.face_count == 1) ++comp_b[r];
+  // The boundary loops: the pieces of the graph of boundary edges (on a manifold mesh each
+  // boundary vertex has two of them).
+  std::vector<int> loop_parent(n);
+  std::iota(loop_parent.begin(), loop_parent.end(), 0);
+  std::vector<char> on_boundary(n, 0);
+  for (const auto& e : edges)
+    if (e.face_count == 1) {
+      loop_parent[find_root(loop_parent, e.a)] = find_root(loop_parent, e.b);
+      on_boundary[e.a] = on_boundary[e.b] = 1;
+    }
+  std::vector<int> comp_v(n, 0), comp_e(n, 0), comp_f(n, 0), comp_loops(n, 0);
+  for (int v = 0; v < n; ++v) {
+    ++comp_v[find_root(parent, v)];
+    if (on_boundary[v] && find_root(loop_parent, v) == v) ++comp_loops[find_root(parent, v)];
   }
+  for (const auto& e : edges) ++comp_e[find_root(parent, e.a)];
   for (const auto& t : mesh.triangles) ++comp_f[find_root(parent, t[0])];
   for (int v = 0; v < n; ++v) {
     if (find_root(parent, v) != v || comp_f[v] == 0) continue;
     ++s.components;
+    s.boundary_loops += comp_loops[v];
     const int chi = comp_v[v] - comp_e[v] + comp_f[v];
     s.euler_characteristic += chi;
-    if (comp_b[v] == 0) s.genus += (2 - chi) / 2;
+    // chi = 2 - 2 g - b for a surface with b boundary loops.
+    s.genus += (2 - chi - comp_loops[v]) / 2;
   }
   return s;
 }

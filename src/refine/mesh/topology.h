@@ -44,9 +44,12 @@ std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh);
 struct TopologySummary {
   int vertices = 0, edges = 0, triangles = 0;
   int boundary_edges = 0;
+  int boundary_loops = 0;  // the pieces of the graph of boundary edges
   int components = 0;
   int euler_characteristic = 0;
-  int genus = 0;  // sum over closed components of (2 - chi_c) / 2
+  // The sum over components of (2 - chi_c - b_c) / 2, b_c its boundary loops: the handles of
+  // open components count too (a non-manifold soup's figure is a count, not a genus).
+  int genus = 0;
   bool closed() const { return boundary_edges == 0; }
 };
 

@@ -73,9 +73,10 @@ Json quality(const MeshQuality& q) {
 }
 
 Json topology(const TopologySummary& t, const Statistic& edge) {
-  return {{"vertices", t.vertices},    {"triangles", t.triangles}, {"components", t.components},
-          {"genus", t.genus},          {"closed", t.closed()},     {"mean_edge_mm", edge.mean},
-          {"edge_mm", statistic(edge)}};
+  return {{"vertices", t.vertices},     {"triangles", t.triangles},
+          {"components", t.components}, {"genus", t.genus},
+          {"closed", t.closed()},       {"boundary_loops", t.boundary_loops},
+          {"mean_edge_mm", edge.mean},  {"edge_mm", statistic(edge)}};
 }
 
 // "changes" in the table counts connectivity changes: swaps for ES, splits + collapses for RM.
