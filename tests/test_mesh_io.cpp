@@ -345,6 +345,51 @@ TEST(MeshIo, PlyFloatIndicesMustBeIntegers) {
   EXPECT_NE(expect_rejected("float_index.ply", ply).find("not an integer"), std::string::npos);
 }
 
+// The binary reader decodes each property's type once (not per value) and names the face
+// only for a message: the messages are those of a reader that looked everything up per value.
+TEST(MeshIo, BinaryPlyErrorsNameTheTypeAndTheFace) {
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 2\n";
+  std::string vertices(36, '\0');
+  std::string face;
+  face += '\x03';
+  for (int i : {0, 1, 2}) face.append(reinterpret_cast<const char*>(&i), 4);
+  const std::string list = "property list uchar int vertex_indices\nend_header\n";
+  // Face 1 names vertex 7 of 3.
+  std::string far = face;
+  far += '\x03';
+  const int big = 7;
+  far.append(reinterpret_cast<const char*>(&big), 4);
+  far.append(std::string(8, '\0'));
+  const std::string out_of_range = expect_rejected("range.ply", header + list + vertices + far);
+  EXPECT_NE(out_of_range.find("face 1: vertex index 7 is out of range [0, 3)"), std::string::npos)
+      << out_of_range;
+  const std::string truncated =
+      expect_rejected("short.ply", header + list + vertices + face + face.substr(0, 5));
+  EXPECT_NE(truncated.find("binary data ends early"), std::string::npos) << truncated;
+  const std::string unknown = expect_rejected(
+      "type.ply",
+      header + "property list uchar int128 vertex_indices\nend_header\n" + vertices + face + face);
+  EXPECT_NE(unknown.find("PLY property type 'int128' is unknown"), std::string::npos) << unknown;
+  // Counts and values in other types: ushort counts, double coordinates, uint indices.
+  std::string wide =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\n"
+      "property double y\nproperty double z\nelement face 1\n"
+      "property list ushort uint vertex_indices\nend_header\n";
+  for (double c : {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0})
+    wide.append(reinterpret_cast<const char*>(&c), 8);
+  const std::uint16_t three = 3;
+  wide.append(reinterpret_cast<const char*>(&three), 2);
+  for (std::uint32_t i : {0u, 1u, 2u}) wide.append(reinterpret_cast<const char*>(&i), 4);
+  const std::string dir = scratch_dir("ply_types");
+  write_text(dir + "/wide.ply", wide);
+  const TriangleSoup m = read_mesh(dir + "/wide.ply");
+  ASSERT_EQ(m.triangles.size(), 1u);
+  EXPECT_EQ(m.positions[1].x, 1.0);
+  EXPECT_EQ(m.positions[2].y, 1.0);
+}
+
 TEST(MeshIo, SparseOrPaddedFilesAreRefusedBeforeBeingReadWhole) {
   // A text header before 4 GB of holes: refused at the NUL after it, from the first 1 MB read
   // (read whole, the 4 GB and the copies of its one "line" ended in exit 4, out of memory).

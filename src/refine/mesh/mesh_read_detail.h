@@ -4,6 +4,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "refine/core/errors.h"
@@ -16,13 +17,24 @@ namespace refine::mesh_read_detail {
 }
 
 // Adds a polygon, fan-triangulating it; indices are checked here so that none is dropped.
-inline void add_polygon(TriangleSoup& mesh, const std::vector<long long>& poly,
-                        const std::string& path, const std::string& where, int& polygons_split) {
-  if (poly.size() < 3) bad(path, where + ": a face needs at least 3 vertices");
+// `where` names the face for a message: a string, or a callable that makes one (built only
+// when a message needs it: a PLY of 400k faces named every row before).
+inline std::string where_text(const std::string& where) {
+  return where;
+}
+template <typename Describe, typename = decltype(std::declval<const Describe&>()())>
+std::string where_text(const Describe& describe) {
+  return describe();
+}
+
+template <typename Where>
+void add_polygon(TriangleSoup& mesh, const std::vector<long long>& poly, const std::string& path,
+                 const Where& where, int& polygons_split) {
+  if (poly.size() < 3) bad(path, where_text(where) + ": a face needs at least 3 vertices");
   for (long long i : poly)
     if (i < 0 || i >= static_cast<long long>(mesh.positions.size()))
-      bad(path, where + ": vertex index " + std::to_string(i) + " is out of range [0, " +
-                    std::to_string(mesh.positions.size()) + ")");
+      bad(path, where_text(where) + ": vertex index " + std::to_string(i) +
+                    " is out of range [0, " + std::to_string(mesh.positions.size()) + ")");
   if (poly.size() > 3) ++polygons_split;
   for (std::size_t k = 1; k + 1 < poly.size(); ++k)
     mesh.triangles.push_back(

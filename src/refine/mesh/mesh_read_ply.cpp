@@ -13,8 +13,13 @@
 namespace refine::mesh_read_detail {
 namespace {
 
+// The binary types, each its size in bytes.
+enum class PlyType : std::uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, Float32, Float64 };
+
 struct PlyProperty {
   std::string name, type, list_count_type;  // list_count_type empty for scalars
+  // Binary only: `type` and `list_count_type` decoded once, not per value.
+  PlyType type_code = PlyType::Float32, count_code = PlyType::UInt8;
 };
 struct PlyElement {
   std::string name;
@@ -22,34 +27,66 @@ struct PlyElement {
   std::vector<PlyProperty> properties;
 };
 
-int ply_type_size(const std::string& path, const std::string& t) {
-  static const std::map<std::string, int> sizes = {
-      {"char", 1},   {"int8", 1},    {"uchar", 1},  {"uint8", 1},  {"short", 2}, {"int16", 2},
-      {"ushort", 2}, {"uint16", 2},  {"int", 4},    {"int32", 4},  {"uint", 4},  {"uint32", 4},
-      {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
-  const auto it = sizes.find(t);
-  if (it == sizes.end()) bad(path, "PLY property type '" + t + "' is unknown");
+PlyType ply_type(const std::string& path, const std::string& t) {
+  static const std::map<std::string, PlyType> types = {
+      {"char", PlyType::Int8},      {"int8", PlyType::Int8},       {"uchar", PlyType::UInt8},
+      {"uint8", PlyType::UInt8},    {"short", PlyType::Int16},     {"int16", PlyType::Int16},
+      {"ushort", PlyType::UInt16},  {"uint16", PlyType::UInt16},   {"int", PlyType::Int32},
+      {"int32", PlyType::Int32},    {"uint", PlyType::UInt32},     {"uint32", PlyType::UInt32},
+      {"float", PlyType::Float32},  {"float32", PlyType::Float32}, {"double", PlyType::Float64},
+      {"float64", PlyType::Float64}};
+  const auto it = types.find(t);
+  if (it == types.end()) bad(path, "PLY property type '" + t + "' is unknown");
   return it->second;
+}
+
+int ply_type_size(PlyType t) {
+  switch (t) {
+    case PlyType::Int8:
+    case PlyType::UInt8:
+      return 1;
+    case PlyType::Int16:
+    case PlyType::UInt16:
+      return 2;
+    case PlyType::Int32:
+    case PlyType::UInt32:
+    case PlyType::Float32:
+      return 4;
+    case PlyType::Float64:
+      break;
+  }
+  return 8;
 }
 
 class PlyBinaryCursor {
  public:
   PlyBinaryCursor(const std::string& path, const std::string& data, std::size_t pos, bool swap)
       : path_(path), data_(data), pos_(pos), swap_(swap) {}
-  double read(const std::string& type) {
-    const int n = ply_type_size(path_, type);
+  double read(PlyType type) {
+    const int n = ply_type_size(type);
     if (pos_ + n > data_.size()) bad(path_, "binary data ends early (truncated file)");
     unsigned char b[8];
     std::memcpy(b, data_.data() + pos_, n);
     pos_ += n;
     if (swap_) std::reverse(b, b + n);
-    if (type == "char" || type == "int8") return static_cast<std::int8_t>(b[0]);
-    if (type == "uchar" || type == "uint8") return b[0];
-    if (type == "short" || type == "int16") return as<std::int16_t>(b);
-    if (type == "ushort" || type == "uint16") return as<std::uint16_t>(b);
-    if (type == "int" || type == "int32") return as<std::int32_t>(b);
-    if (type == "uint" || type == "uint32") return as<std::uint32_t>(b);
-    if (type == "float" || type == "float32") return as<float>(b);
+    switch (type) {
+      case PlyType::Int8:
+        return static_cast<std::int8_t>(b[0]);
+      case PlyType::UInt8:
+        return b[0];
+      case PlyType::Int16:
+        return as<std::int16_t>(b);
+      case PlyType::UInt16:
+        return as<std::uint16_t>(b);
+      case PlyType::Int32:
+        return as<std::int32_t>(b);
+      case PlyType::UInt32:
+        return as<std::uint32_t>(b);
+      case PlyType::Float32:
+        return as<float>(b);
+      case PlyType::Float64:
+        break;
+    }
     return as<double>(b);
   }
 
@@ -144,38 +181,42 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
       if (found != 3) bad(path, "PLY vertex element lacks x, y or z");
     }
 
-  // One decoder for both encodings; `next(type, integral)` supplies the record's numbers.
-  auto decode = [&](const PlyElement& e, const std::string& where, auto&& next) {
+  // One decoder for both encodings; `next(property, field)` supplies the record's numbers and
+  // `where()` names the record for a message.
+  enum class Field { Count, Index, Value };
+  std::vector<long long> poly;
+  auto decode = [&](const PlyElement& e, auto&& where, auto&& next) {
+    const bool is_face = e.name == "face", is_vertex = e.name == "vertex";
     Vec3 p;
-    std::vector<long long> poly;
+    poly.clear();
     for (const auto& prop : e.properties) {
       if (!prop.list_count_type.empty()) {
-        const double n = next(prop.list_count_type, true);
+        const double n = next(prop, Field::Count);
         // A float or double count may be NaN or fractional: only whole counts are lengths.
         if (!(n >= 0 && n <= 1e6 && std::floor(n) == n)) {
           std::ostringstream m;
-          m << where << ": PLY list length " << n << " in element " << e.name
+          m << where() << ": PLY list length " << n << " in element " << e.name
             << " is not an integer from 0 to 1000000";
           bad(path, m.str());
         }
         for (int j = 0; j < static_cast<int>(n); ++j) {
-          const double idx = next(prop.type, true);
-          if (e.name != "face") continue;
+          const double idx = next(prop, Field::Index);
+          if (!is_face) continue;
           if (!(std::floor(idx) == idx && std::abs(idx) < 9e18))
-            bad(path, where + ": vertex index " + std::to_string(idx) + " is not an integer");
+            bad(path, where() + ": vertex index " + std::to_string(idx) + " is not an integer");
           poly.push_back(static_cast<long long>(idx));
         }
       } else {
-        const double v = next(prop.type, false);
-        if (e.name == "vertex") {
+        const double v = next(prop, Field::Value);
+        if (is_vertex) {
           if (prop.name == "x") p.x = v;
           if (prop.name == "y") p.y = v;
           if (prop.name == "z") p.z = v;
         }
       }
     }
-    if (e.name == "vertex") mesh.positions.push_back(p);
-    if (e.name == "face") add_polygon(mesh, poly, path, where, split);
+    if (is_vertex) mesh.positions.push_back(p);
+    if (is_face) add_polygon(mesh, poly, path, where, split);
   };
 
   if (format == "ascii") {
@@ -188,11 +229,12 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
         const auto& t = body.tokens[li];
         const int ln = body.line_numbers[li];
         std::size_t k = 0;
-        decode(e, "line " + std::to_string(ln), [&](const std::string&, bool integral) {
-          if (k >= t.size()) bad(path, "line " + std::to_string(ln) + ": too few values");
+        const auto where = [&] { return "line " + std::to_string(ln); };
+        decode(e, where, [&](const PlyProperty&, Field field) {
+          if (k >= t.size()) bad(path, where() + ": too few values");
           const std::string& tok = t[k++];
-          return integral ? static_cast<double>(to_integer(path, ln, tok))
-                          : to_double(path, ln, tok);
+          return field != Field::Value ? static_cast<double>(to_integer(path, ln, tok))
+                                       : to_double(path, ln, tok);
         });
       }
     }
@@ -201,10 +243,21 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
     const std::uint16_t probe = 1;
     const bool host_little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
     PlyBinaryCursor cur(path, text, data_start, big == host_little);
-    for (const auto& e : elements)
+    std::vector<PlyElement> typed = elements;
+    for (PlyElement& e : typed) {
+      if (e.count == 0) continue;  // its types are never read
+      for (PlyProperty& prop : e.properties) {
+        if (!prop.list_count_type.empty()) prop.count_code = ply_type(path, prop.list_count_type);
+        prop.type_code = ply_type(path, prop.type);
+      }
+    }
+    for (const auto& e : typed)
       for (long long r = 0; r < e.count; ++r)
-        decode(e, "face " + std::to_string(r),
-               [&](const std::string& type, bool) { return cur.read(type); });
+        decode(
+            e, [&] { return "face " + std::to_string(r); },
+            [&](const PlyProperty& prop, Field field) {
+              return cur.read(field == Field::Count ? prop.count_code : prop.type_code);
+            });
     // A few bytes of padding (a line end) are harmless; more mean the header does not
     // describe the file (a sparse or padded file would otherwise be read whole and accepted).
     if (text.size() > cur.position() + 16)
@@ -235,9 +288,9 @@ std::optional<std::uintmax_t> ply_binary_data_bound(const std::string& path,
     double record = 0;
     for (const PlyProperty& p : e.properties)
       record += p.list_count_type.empty()
-                    ? ply_type_size(path, p.type)
-                    : ply_type_size(path, p.list_count_type) +
-                          longest_list(p.list_count_type) * ply_type_size(path, p.type);
+                    ? ply_type_size(ply_type(path, p.type))
+                    : ply_type_size(ply_type(path, p.list_count_type)) +
+                          longest_list(p.list_count_type) * ply_type_size(ply_type(path, p.type));
     bytes += record * static_cast<double>(e.count);
   }
   return bytes >= 1.8e19 ? std::numeric_limits<std::uintmax_t>::max()
