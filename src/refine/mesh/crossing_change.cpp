@@ -41,18 +41,33 @@ std::vector<std::uint64_t> keys_of(const TriangleSoup& m) {
   return keys;
 }
 
-// The triangles of `m` (keys `mine`, sorted copy `mine_sorted`) that the other mesh (sorted
-// keys `theirs`) does not have as often: a key held by a different number of triangles in the
-// two meshes marks all of them changed (coincident triangles, a sheet's copies).
-std::vector<int> changed_triangles(const std::vector<std::uint64_t>& mine,
-                                   const std::vector<std::uint64_t>& mine_sorted,
-                                   const std::vector<std::uint64_t>& theirs) {
-  std::vector<int> out;
-  for (std::size_t f = 0; f < mine.size(); ++f) {
-    const auto here = std::equal_range(mine_sorted.begin(), mine_sorted.end(), mine[f]);
-    const auto there = std::equal_range(theirs.begin(), theirs.end(), mine[f]);
-    if (here.second - here.first != there.second - there.first) out.push_back(static_cast<int>(f));
+// The keys held by a different number of triangles in the two meshes (sorted keys `a`, `b`):
+// one merge of the two lists, in key order.
+std::vector<std::uint64_t> keys_changed(const std::vector<std::uint64_t>& a,
+                                        const std::vector<std::uint64_t>& b) {
+  std::vector<std::uint64_t> out;
+  std::size_t i = 0, j = 0;
+  while (i < a.size() || j < b.size()) {
+    const std::uint64_t key = j == b.size() || (i < a.size() && a[i] < b[j]) ? a[i] : b[j];
+    std::size_t in_a = 0, in_b = 0;
+    while (i < a.size() && a[i] == key) ++i, ++in_a;
+    while (j < b.size() && b[j] == key) ++j, ++in_b;
+    if (in_a != in_b) out.push_back(key);
   }
+  return out;
+}
+
+// The triangles of a mesh (keys `mine`) whose key is one of `changed` (sorted; a step changes
+// few): a key held by a different number of triangles in the two meshes marks all of them
+// changed (coincident triangles, a sheet's copies). Two binary searches per triangle over
+// the whole sorted lists, missing the cache, took 1.3 s of the 512^3 remesh row.
+std::vector<int> changed_triangles(const std::vector<std::uint64_t>& mine,
+                                   const std::vector<std::uint64_t>& changed) {
+  std::vector<int> out;
+  if (changed.empty()) return out;
+  for (std::size_t f = 0; f < mine.size(); ++f)
+    if (std::binary_search(changed.begin(), changed.end(), mine[f]))
+      out.push_back(static_cast<int>(f));
   return out;
 }
 
@@ -63,10 +78,9 @@ int crossings_added(const TriangleSoup& before, const TriangleSoup& after) {
   std::vector<std::uint64_t> sorted_before = keys_before, sorted_after = keys_after;
   std::sort(sorted_before.begin(), sorted_before.end());
   std::sort(sorted_after.begin(), sorted_after.end());
-  const auto in_after =
-      crossing_pairs_involving(after, changed_triangles(keys_after, sorted_after, sorted_before));
-  const auto in_before =
-      crossing_pairs_involving(before, changed_triangles(keys_before, sorted_before, sorted_after));
+  const std::vector<std::uint64_t> changed = keys_changed(sorted_before, sorted_after);
+  const auto in_after = crossing_pairs_involving(after, changed_triangles(keys_after, changed));
+  const auto in_before = crossing_pairs_involving(before, changed_triangles(keys_before, changed));
   return static_cast<int>(in_after.size()) - static_cast<int>(in_before.size());
 }
 
