@@ -100,8 +100,9 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
     if (e.face_count == 1) ++s.boundary_edges;
     parent[find_root(parent, e.a)] = find_root(parent, e.b);
   }
-  // The boundary loops: the pieces of the graph of boundary edges (on a manifold mesh each
-  // boundary vertex has two of them).
+  // The boundary loops: the independent cycles of the graph of boundary edges, per component
+  // its edges - vertices + pieces (on a manifold mesh each boundary vertex has two edges and
+  // each piece is one loop; two loops pinched at a vertex are one piece but two cycles).
   std::vector<int> loop_parent(n);
   std::iota(loop_parent.begin(), loop_parent.end(), 0);
   std::vector<char> on_boundary(n, 0);
@@ -113,9 +114,15 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
   std::vector<int> comp_v(n, 0), comp_e(n, 0), comp_f(n, 0), comp_loops(n, 0);
   for (int v = 0; v < n; ++v) {
     ++comp_v[find_root(parent, v)];
-    if (on_boundary[v] && find_root(loop_parent, v) == v) ++comp_loops[find_root(parent, v)];
+    if (!on_boundary[v]) continue;
+    const int c = find_root(parent, v);
+    --comp_loops[c];                                      // a vertex of the boundary graph
+    if (find_root(loop_parent, v) == v) ++comp_loops[c];  // a piece of it
   }
-  for (const auto& e : edges) ++comp_e[find_root(parent, e.a)];
+  for (const auto& e : edges) {
+    ++comp_e[find_root(parent, e.a)];
+    if (e.face_count == 1) ++comp_loops[find_root(parent, e.a)];
+  }
   for (const auto& t : mesh.triangles) ++comp_f[find_root(parent, t[0])];
   for (int v = 0; v < n; ++v) {
     if (find_root(parent, v) != v || comp_f[v] == 0) continue;

@@ -44,7 +44,7 @@ std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh);
 struct TopologySummary {
   int vertices = 0, edges = 0, triangles = 0;
   int boundary_edges = 0;
-  int boundary_loops = 0;  // the pieces of the graph of boundary edges
+  int boundary_loops = 0;  // the independent cycles of the graph of boundary edges
   int components = 0;
   int euler_characteristic = 0;
   // The sum over components of (2 - chi_c - b_c) / 2, b_c its boundary loops: the handles of
