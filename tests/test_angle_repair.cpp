@@ -344,6 +344,45 @@ TEST(AngleRepair, NoVertexEndsFartherThanDFromWhereTheEdStartedIt) {
   EXPECT_GE(checked, static_cast<int>(s.mesh.n_vertices()) - r.splits);
 }
 
+// Where the merged vertex may not go to the midpoint (here: beyond D from where the ED started
+// either end), a needle still goes by merging one end into the other, which stays where it
+// is with its state.
+TEST(AngleRepair, ANeedleMergesIntoAnEndWhereTheMidpointIsBeyondD) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  const ScaleSpaceEdgeDetector* ed = s.detector.get();
+  const std::vector<int> pairs = make_needles(s.mesh, s.truth, 60, 0.4);
+  const double D = ed->params().max_distance_mm;
+  std::vector<Vec3> start = s.mesh.positions();
+  std::vector<int> partner(s.mesh.n_vertices(), -1);
+  for (const int i : pairs) {
+    const VertexHandle a(i), b = *s.mesh.vv_range(a).begin();
+    partner[a.idx()] = b.idx(), partner[b.idx()] = a.idx();
+    // Each end's start 0.99 D beyond it, away from the other: the midpoint is beyond D of both.
+    start[a.idx()] = s.mesh.point(a) + normalized(s.mesh.point(a) - s.mesh.point(b)) * (0.99 * D);
+    start[b.idx()] = s.mesh.point(b) + normalized(s.mesh.point(b) - s.mesh.point(a)) * (0.99 * D);
+  }
+  const Mesh before = s.mesh;
+  const auto number = number_vertices(s.mesh);
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  p.target_edge_mm = mean_edge_length(s.mesh);
+  const AngleRepairStats r = repair_small_angles(s.mesh, *ed, start, p);
+  std::vector<char> survives(before.n_vertices(), 0);
+  for (const VertexHandle v : s.mesh.vertices()) survives[s.mesh.property(number, v)] = 1;
+  int merged = 0;
+  for (const VertexHandle v : s.mesh.vertices()) {
+    const int k = s.mesh.property(number, v);
+    if (partner[k] < 0 || survives[partner[k]]) continue;
+    ++merged;  // its partner merged into it: it stayed where it was, with its state
+    EXPECT_EQ(s.mesh.point(v), before.position(k)) << "vertex " << k;
+    EXPECT_EQ(s.mesh.edge_status(v), before.edge_status(VertexHandle(k))) << "vertex " << k;
+  }
+  std::printf("%zu needles: %d merged into an end; %d collapses, under 20 deg %d -> %d\n",
+              pairs.size(), merged, r.collapses, r.below_before, r.below_after);
+  EXPECT_GE(merged, static_cast<int>(pairs.size()) / 2);
+  EXPECT_EQ(count_self_intersections(s.mesh), 0);
+}
+
 TEST(AngleRepair, APoorMeshIsLeftToTheProtocol) {
   SphereOnTheEdge s = sphere_on_the_edge();
   const ScaleSpaceEdgeDetector* ed = s.detector.get();
