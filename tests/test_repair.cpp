@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <random>
 
 #include "refine/core/errors.h"
@@ -446,4 +447,38 @@ TEST(Topology, GenusCountsTheHandlesOfOpenComponents) {
   EXPECT_EQ(b.components, 2);
   EXPECT_EQ(b.boundary_loops, 2);
   EXPECT_EQ(b.genus, 1);
+}
+
+// The edge lists the summaries use (sorted by a counting pass over the first vertex, then
+// within each vertex): every edge once with its triangle count, in key order, as a map of
+// all edges gives them; the directed edges by key, then triangle.
+TEST(Topology, EdgeListsAreSortedAndCountedAsAMapOfAllEdges) {
+  std::mt19937 rng(3);
+  TriangleSoup soup;
+  const int n = 500;
+  for (int v = 0; v < n; ++v) soup.positions.push_back({double(v), 0, 0});
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  for (int f = 0; f < 3000; ++f) soup.triangles.push_back({pick(rng), pick(rng), pick(rng)});
+  std::map<std::pair<int, int>, int> count;
+  for (const Triangle& t : soup.triangles)
+    for (int c = 0; c < 3; ++c)
+      ++count[{std::min(t[c], t[(c + 1) % 3]), std::max(t[c], t[(c + 1) % 3])}];
+  const std::vector<EdgeRecord> edges = edge_list(soup);
+  ASSERT_EQ(edges.size(), count.size());
+  std::size_t k = 0;
+  for (const auto& [ab, c] : count) {
+    EXPECT_EQ(edges[k].a, ab.first);
+    EXPECT_EQ(edges[k].b, ab.second);
+    EXPECT_EQ(edges[k].face_count, c);
+    ++k;
+  }
+  const std::vector<DirectedEdge> directed = directed_edges(soup);
+  ASSERT_EQ(directed.size(), 3 * soup.triangles.size());
+  EXPECT_TRUE(std::is_sorted(directed.begin(), directed.end()));
+  std::vector<DirectedEdge> by_sort = directed;
+  std::sort(by_sort.begin(), by_sort.end());
+  for (std::size_t i = 0; i < directed.size(); ++i) {
+    EXPECT_EQ(directed[i].key, by_sort[i].key);
+    EXPECT_EQ(directed[i].triangle, by_sort[i].triangle);
+  }
 }

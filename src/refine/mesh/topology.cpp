@@ -4,6 +4,34 @@
 #include <numeric>
 
 namespace refine {
+namespace {
+
+// Sorts items whose key() holds a vertex number in its high 32 bits: one counting pass over
+// those (at most `vertices` of them), then each vertex's few items by `<`. The same order as
+// std::sort, in linear time: the topology summaries sort three keys per triangle each time
+// (1.2M keys for the 512^3 bench mesh, ~80 ms a sort).
+template <typename T, typename Key>
+void sort_by_vertex(std::vector<T>& items, std::size_t vertices, Key key) {
+  if (items.size() < 2) return;
+  std::size_t high = 0;
+  for (const T& x : items) high = std::max<std::size_t>(high, key(x) >> 32);
+  if (high >= std::max<std::size_t>(vertices, items.size())) {  // not a vertex number: no buckets
+    std::sort(items.begin(), items.end());
+    return;
+  }
+  std::vector<std::size_t> start(high + 2, 0);
+  for (const T& x : items) ++start[(key(x) >> 32) + 1];
+  for (std::size_t v = 1; v < start.size(); ++v) start[v] += start[v - 1];
+  std::vector<T> sorted(items.size());
+  std::vector<std::size_t> next(start.begin(), start.end() - 1);
+  for (const T& x : items) sorted[next[key(x) >> 32]++] = x;
+  for (std::size_t v = 0; v + 1 < start.size(); ++v)
+    if (start[v + 1] - start[v] > 1)
+      std::sort(sorted.begin() + start[v], sorted.begin() + start[v + 1]);
+  items.swap(sorted);
+}
+
+}  // namespace
 
 std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh) {
   std::vector<std::uint64_t> keys;
@@ -14,7 +42,7 @@ std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh) {
       const auto b = static_cast<std::uint32_t>(std::max(t[c], t[(c + 1) % 3]));
       keys.push_back((std::uint64_t{a} << 32) | b);
     }
-  std::sort(keys.begin(), keys.end());
+  sort_by_vertex(keys, mesh.positions.size(), [](std::uint64_t k) { return k; });
   std::vector<EdgeRecord> edges;
   for (std::size_t i = 0; i < keys.size();) {
     std::size_t j = i;
@@ -34,7 +62,7 @@ std::vector<DirectedEdge> directed_edges(const TriangleSoup& mesh) {
     for (int c = 0; c < 3; ++c)
       edges.push_back({directed_key(t[c], t[(c + 1) % 3]), static_cast<int>(f)});
   }
-  std::sort(edges.begin(), edges.end());
+  sort_by_vertex(edges, mesh.positions.size(), [](const DirectedEdge& e) { return e.key; });
   return edges;
 }
 
