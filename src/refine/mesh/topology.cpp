@@ -141,15 +141,16 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
     }
   std::vector<int> comp_v(n, 0), comp_e(n, 0), comp_f(n, 0), comp_loops(n, 0);
   for (int v = 0; v < n; ++v) {
-    ++comp_v[find_root(parent, v)];
-    if (!on_boundary[v]) continue;
     const int c = find_root(parent, v);
+    ++comp_v[c];
+    if (!on_boundary[v]) continue;
     --comp_loops[c];                                      // a vertex of the boundary graph
     if (find_root(loop_parent, v) == v) ++comp_loops[c];  // a piece of it
   }
   for (const auto& e : edges) {
-    ++comp_e[find_root(parent, e.a)];
-    if (e.face_count == 1) ++comp_loops[find_root(parent, e.a)];
+    const int c = find_root(parent, e.a);
+    ++comp_e[c];
+    if (e.face_count == 1) ++comp_loops[c];  // an edge of it
   }
   for (const auto& t : mesh.triangles) ++comp_f[find_root(parent, t[0])];
   for (int v = 0; v < n; ++v) {

@@ -399,10 +399,8 @@ class AngleRepair {
         why = std::max(why, Refusal::Crossing);
         continue;
       }
-      m_.set_point(v, *located);
+      place(v, *located);
       if (on_edge(v)) m_.ed_position(v) = *located;
-      if (index_)
-        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
       refuse(v, Refusal::None);
       return true;
     }
@@ -424,13 +422,19 @@ class AngleRepair {
       if (!within_capture(v, at) || !(ring_angle(v, at, normal) > before + 1e-6)) continue;
       if (distance_to_ring(v, at) > tolerance) continue;
       if (index_ && moves_across(v, at)) continue;
-      m_.set_point(v, at);
-      if (index_)
-        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
+      place(v, at);
       refuse(v, Refusal::None);
       return true;
     }
     return false;
+  }
+
+  // Puts v at `at` (moves_across has moved it in the index already) and registers the
+  // triangles around it again.
+  void place(VH v, const Vec3& at) {
+    m_.set_point(v, at);
+    if (index_)
+      for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
   }
 
   // The distance from `at` to the nearest triangle around v, v where it is.
@@ -478,10 +482,8 @@ class AngleRepair {
         why = std::max(why, Refusal::Crossing);
         continue;
       }
-      m_.set_point(v, at);
+      place(v, at);
       m_.reset_vertex_state(v);
-      if (index_)
-        for (const FaceHandle g : m_.vf_range(v)) index_->replace(g.idx(), m_.triangle(g));
       ++unfolds_;
       refuse(v, Refusal::None);
       return true;
