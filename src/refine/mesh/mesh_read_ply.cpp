@@ -18,7 +18,7 @@ enum class PlyType : std::uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, F
 
 struct PlyProperty {
   std::string name, type, list_count_type;  // list_count_type empty for scalars
-  // Binary only: `type` and `list_count_type` decoded once, not per value.
+  // Binary only: `type` and `list_count_type` decoded once by parse_header, not per value.
   PlyType type_code = PlyType::Float32, count_code = PlyType::UInt8;
 };
 struct PlyElement {
@@ -151,6 +151,12 @@ PlyHeader parse_header(const std::string& path, const std::string& text, std::ui
   if (out.format != "ascii" && out.format != "binary_little_endian" &&
       out.format != "binary_big_endian")
     bad(path, "PLY format '" + out.format + "' is unknown");
+  if (out.format != "ascii")  // each binary value's type, decoded once here
+    for (PlyElement& e : elements)
+      for (PlyProperty& p : e.properties) {
+        if (!p.list_count_type.empty()) p.count_code = ply_type(path, p.list_count_type);
+        p.type_code = ply_type(path, p.type);
+      }
   return out;
 }
 
@@ -243,15 +249,7 @@ TriangleSoup read_ply(const std::string& path, const std::string& text) {
     const std::uint16_t probe = 1;
     const bool host_little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
     PlyBinaryCursor cur(path, text, data_start, big == host_little);
-    std::vector<PlyElement> typed = elements;
-    for (PlyElement& e : typed) {
-      if (e.count == 0) continue;  // its types are never read
-      for (PlyProperty& prop : e.properties) {
-        if (!prop.list_count_type.empty()) prop.count_code = ply_type(path, prop.list_count_type);
-        prop.type_code = ply_type(path, prop.type);
-      }
-    }
-    for (const auto& e : typed)
+    for (const auto& e : elements)
       for (long long r = 0; r < e.count; ++r)
         decode(
             e, [&] { return "face " + std::to_string(r); },
@@ -276,21 +274,28 @@ std::optional<std::uintmax_t> ply_binary_data_bound(const std::string& path,
   if (h.format == "ascii") return std::nullopt;
   // Each record's largest size: a list holds at most what its count type can say, and never
   // more than the reader's 1000000 entries.
-  auto longest_list = [](const std::string& count_type) -> double {
-    if (count_type == "uchar" || count_type == "uint8") return 255;
-    if (count_type == "char" || count_type == "int8") return 127;
-    if (count_type == "ushort" || count_type == "uint16") return 65535;
-    if (count_type == "short" || count_type == "int16") return 32767;
-    return 1e6;
+  auto longest_list = [](PlyType count_type) -> double {
+    switch (count_type) {
+      case PlyType::UInt8:
+        return 255;
+      case PlyType::Int8:
+        return 127;
+      case PlyType::UInt16:
+        return 65535;
+      case PlyType::Int16:
+        return 32767;
+      default:
+        return 1e6;
+    }
   };
   double bytes = static_cast<double>(h.data_start);
   for (const PlyElement& e : h.elements) {
     double record = 0;
     for (const PlyProperty& p : e.properties)
       record += p.list_count_type.empty()
-                    ? ply_type_size(ply_type(path, p.type))
-                    : ply_type_size(ply_type(path, p.list_count_type)) +
-                          longest_list(p.list_count_type) * ply_type_size(ply_type(path, p.type));
+                    ? ply_type_size(p.type_code)
+                    : ply_type_size(p.count_code) +
+                          longest_list(p.count_code) * ply_type_size(p.type_code);
     bytes += record * static_cast<double>(e.count);
   }
   return bytes >= 1.8e19 ? std::numeric_limits<std::uintmax_t>::max()
