@@ -198,33 +198,31 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   // A patch may not use an edge of the mesh or of a patch made before it the same way round
   // (or twice itself): the edge would be on three triangles, or its triangles would disagree
   // on the orientation; and every edge of it needs a triangle on its other side.
-  auto closes = [&](const std::vector<Triangle>& ts, std::vector<std::uint64_t>& edges) {
-    std::unordered_set<std::uint64_t> mine;
+  // `edges`: the patch's directed edges, for the checks after this one and for `used`.
+  auto closes = [&](const std::vector<Triangle>& ts, std::unordered_set<std::uint64_t>& edges) {
     for (const Triangle& t : ts)
       for (int k = 0; k < 3; ++k) {
         const std::uint64_t e = directed_key(t[k], t[(k + 1) % 3]);
-        if (used.count(e) || !mine.insert(e).second) return false;
-        edges.push_back(e);
+        if (used.count(e) || !edges.insert(e).second) return false;
       }
-    return std::all_of(mine.begin(), mine.end(), [&](std::uint64_t e) {
+    return std::all_of(edges.begin(), edges.end(), [&](std::uint64_t e) {
       const std::uint64_t back = (e << 32) | (e >> 32);
-      return mine.count(back) || used.count(back);
+      return edges.count(back) || used.count(back);
     });
   };
   // Nor may it cross the mesh, a patch made before it or itself. Greedy, largest hole first:
   // two sheets split apart at a non-manifold edge have holes in the same place.
   // And it must close its loops: each side run the other way round (a patch whose polygon had
   // no triangulation is empty, or lacks a piece).
-  auto covers = [&](const Candidate& c, const std::vector<std::uint64_t>& edges) {
-    std::unordered_set<std::uint64_t> mine(edges.begin(), edges.end());
+  auto covers = [&](const Candidate& c, const std::unordered_set<std::uint64_t>& edges) {
     for (int i : c.loops) {
       const std::vector<int>& l = loops[i].polygon.corners;
       for (std::size_t k = 0; k < l.size(); ++k)
-        if (!mine.count(directed_key(l[k], l[(k + 1) % l.size()]))) return false;
+        if (!edges.count(directed_key(l[k], l[(k + 1) % l.size()]))) return false;
     }
     return true;
   };
-  auto fits = [&](const Candidate& c, const Numbered& n, std::vector<std::uint64_t>& edges) {
+  auto fits = [&](const Candidate& c, const Numbered& n, std::unordered_set<std::uint64_t>& edges) {
     if (!closes(n.triangles, edges) || !covers(c, edges)) return false;
     // Triangle by triangle: a large patch's box would take in most of the mesh.
     for (const Triangle& t : n.triangles)
@@ -251,7 +249,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       continue;
     }
     for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
-      std::vector<std::uint64_t> edges;
+      std::unordered_set<std::uint64_t> edges;
       if (!fits(candidates[i], numbered[i][k], edges)) continue;
       made[i] = static_cast<int>(k);
       used.insert(edges.begin(), edges.end());
@@ -348,7 +346,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
         made[patched_by[l]] = -1;
       }
     for (std::size_t k = 0; k < numbers.size(); ++k) {
-      std::vector<std::uint64_t> edges;
+      std::unordered_set<std::uint64_t> edges;
       if (!fits(wide, numbers[k], edges)) continue;
       used.insert(edges.begin(), edges.end());
       candidates.push_back(std::move(wide));
