@@ -83,6 +83,45 @@ TEST(Quality, MeshStatisticsIgnoreThreadsAndDeletedFaces) {
   EXPECT_EQ(counted, 2 * n * n - 1);
 }
 
+// A row's figures are the full measurement's to the bit (the protocol compares them with the
+// targets the operators test), for any thread count; deleted faces do not count.
+TEST(Quality, RowFiguresAreTheFullMeasurementsOnes) {
+  std::vector<Vec3> p;
+  std::vector<Triangle> t;
+  const int n = 40;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      p.push_back(
+          {i * 1.0 + 0.3 * std::sin(1.7 * j), j * 0.9, std::sin(0.5 * i) * std::cos(0.4 * j)});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      t.push_back({a, a + 1, a + n + 2});
+      t.push_back({a, a + n + 2, a + n + 1});
+    }
+  p[5] = p[4];  // a degenerate triangle: smallest angle 0
+  Mesh m = Mesh::from_soup({p, t}, "grid");
+  m.request_face_status();
+  m.request_edge_status();
+  m.request_vertex_status();
+  m.delete_face(FaceHandle(100), false);
+  const MeshQuality full = measure_quality(m, 2);
+  for (const int threads : {1, 3}) {
+    const RowQuality row = measure_row_quality(m, threads);
+    EXPECT_EQ(row.mean_q_area, full.q_area.mean);
+    EXPECT_EQ(row.min_q_area, full.q_area.min);
+    EXPECT_EQ(row.mean_min_angle_deg, full.min_angle_deg.mean);
+    EXPECT_EQ(row.min_angle_deg, full.min_angle_deg.min);
+    EXPECT_EQ(row.mean_edge_mm, full.edge_mm.mean);
+  }
+  EXPECT_EQ(full.min_angle_deg.min, 0.0);
+  for (const FaceHandle f : m.faces()) {
+    const Triangle c = m.triangle(f);
+    const Vec3 &a = m.position(c[0]), &b = m.position(c[1]), &d = m.position(c[2]);
+    ASSERT_EQ(smallest_angle_deg(a, b, d), triangle_quality(a, b, d).min_angle_deg);
+  }
+}
+
 TEST(Sha256, KnownVectors) {
   EXPECT_EQ(refine::sha256_hex(""),
             "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");

@@ -44,7 +44,7 @@ std::array<Vec3, 3> corners(const Mesh& m, FaceHandle f, VH moved = VH(), const 
 }
 
 double min_angle(const std::array<Vec3, 3>& c) {
-  return triangle_quality(c[0], c[1], c[2]).min_angle_deg;
+  return smallest_angle_deg(c[0], c[1], c[2]);
 }
 
 Vec3 face_normal(const std::array<Vec3, 3>& c) {

@@ -66,10 +66,6 @@ bool swap_keeps_geometry(const Mesh& m, const Quad& q, double min_cos) {
   return true;
 }
 
-double smallest_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
-  return triangle_quality(a, b, c).min_angle_deg;
-}
-
 // The smallest angle of the quad's two triangles after the swap.
 double angle_after_swap(const Mesh& m, const Quad& q) {
   const Vec3 &a = m.point(q.a), &b = m.point(q.b), &c = m.point(q.c), &d = m.point(q.d);

@@ -163,14 +163,14 @@ bool StepRunner::undo_if_crossing_more(Mesh& before) {
 
 StepRow StepRunner::record(StepRow row) {
   const Stopwatch watch;
-  const MeshQuality q = measure_quality(mesh_, params_.threads);
+  const RowQuality q = measure_row_quality(mesh_, params_.threads);
   row.vertices = static_cast<int>(mesh_.n_vertices());
   row.triangles = static_cast<int>(mesh_.n_faces());
-  row.mean_min_angle_deg = q.min_angle_deg.mean;
-  row.min_angle_deg = q.min_angle_deg.min;
-  row.mean_q_area = q.q_area.mean;
-  row.min_q_area = q.q_area.min;
-  row.mean_edge_mm = q.edge_mm.mean;
+  row.mean_min_angle_deg = q.mean_min_angle_deg;
+  row.min_angle_deg = q.min_angle_deg;
+  row.mean_q_area = q.mean_q_area;
+  row.min_q_area = q.min_q_area;
+  row.mean_edge_mm = q.mean_edge_mm;
   row.inaccuracy_mm =
       ed_.mean_inaccuracy_mm(mesh_, params_.inaccuracy_triangles, &inaccuracy_cache_);
   seconds_.measure += watch.seconds();

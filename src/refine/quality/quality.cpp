@@ -41,6 +41,13 @@ double q_area(const Vec3& a, const Vec3& b, const Vec3& c) {
   return l2 > 0 ? 4 * std::sqrt(3.0) * area / l2 : 0;
 }
 
+double smallest_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, bc = c - b, ca = a - c;
+  if (sqrnorm(ab) == 0 || sqrnorm(bc) == 0 || sqrnorm(ca) == 0) return 0;
+  const double A = angle_between(ab, -ca), B = angle_between(bc, -ab), C = angle_between(ca, -bc);
+  return std::min({A, B, C}) * 180 / M_PI;
+}
+
 TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
   TriangleQuality q;
   const Vec3 ab = b - a, bc = c - b, ca = a - c;
@@ -93,6 +100,38 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
   mq.max_angle_deg = summarize(std::move(mx));
   mq.edge_mm = summarize(std::move(lengths));
   return mq;
+}
+
+RowQuality measure_row_quality(const Mesh& mesh, int threads) {
+  const std::vector<FaceHandle> faces(mesh.faces().begin(), mesh.faces().end());
+  const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
+  const std::size_t nf = faces.size(), ne = edges.size();
+  std::vector<double> qa(nf), mn(nf), lengths(ne);
+  parallel_for(nf, threads, [&](std::size_t i) {
+    const Triangle t = mesh.triangle(faces[i]);
+    const Vec3 &a = mesh.position(t[0]), &b = mesh.position(t[1]), &c = mesh.position(t[2]);
+    qa[i] = q_area(a, b, c);
+    mn[i] = smallest_angle_deg(a, b, c);
+  });
+  parallel_for(ne, threads, [&](std::size_t i) {
+    const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
+    lengths[i] =
+        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h)));
+  });
+  // Sums in index order, as summarize() takes them.
+  const auto mean_and_min = [](const std::vector<double>& v, double& mean, double& min) {
+    if (v.empty()) return;
+    double sum = 0;
+    for (double x : v) sum += x;
+    mean = sum / static_cast<double>(v.size());
+    min = *std::min_element(v.begin(), v.end());
+  };
+  RowQuality r;
+  double unused = 0;
+  mean_and_min(qa, r.mean_q_area, r.min_q_area);
+  mean_and_min(mn, r.mean_min_angle_deg, r.min_angle_deg);
+  mean_and_min(lengths, r.mean_edge_mm, unused);
+  return r;
 }
 
 }  // namespace refine
