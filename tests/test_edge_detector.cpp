@@ -337,6 +337,55 @@ TEST(EdgeDetector, RedetectionStartsAtTheScaleOfTheMotion) {
   EXPECT_EQ(ScaleSpaceEdgeDetector(v, p).apply(paper).motion_scale_starts, 0);
 }
 
+// Issue 15: a vertex that moved less than half the final scale since the last ED finds its
+// edge without the final window, where the window would have put it; a vertex whose last
+// thin-wall probe found no wall is not probed again nearby, one that had a wall always is.
+TEST(EdgeDetector, ASmallMoveTracksTheEdgeAndReusesAClearWallProbe) {
+  auto run = [](const PhantomSpec& spec, const Ellipsoid& object, const char* name) {
+    const Volume v = render_phantom(spec);
+    EdgeDetectorParams p;
+    p.max_distance_mm = 3;
+    const ScaleSpaceEdgeDetector ed(v, p);
+    Mesh placed = initial_mesh(object, InitialMeshSpec{});
+    const EdgeDetectorStats first = ed.apply(placed);
+    // 0.3 mm along the surface, less than half the final scale (1.5 mm). Both objects are
+    // spheres: the radius is what either search gets right (their lines differ, and with
+    // them where along the surface they end, by up to 1e-3 mm).
+    Mesh moved = placed;
+    for (const VertexHandle h : moved.vertices()) {
+      const Vec3 q = moved.position(h.idx());
+      const Vec3 n = normalized(q - object.centre);
+      const Vec3 t = normalized(cross(n, std::abs(n.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0}));
+      moved.set_position(h.idx(), q + t * 0.3);
+    }
+    Mesh fresh = moved;  // the same start, as if no ED had seen it: capture from D
+    for (const VertexHandle h : fresh.vertices()) fresh.reset_vertex_state(h);
+    const EdgeDetectorStats tracked = ed.apply(moved), full = ed.apply(fresh);
+    double max_diff = 0;
+    for (std::size_t i = 0; i < moved.n_vertices(); ++i)
+      max_diff = std::max(max_diff, std::abs(norm(moved.position(i) - object.centre) -
+                                             norm(fresh.position(i) - object.centre)));
+    std::printf(
+        "%s: %d of %d tracked, %d wall probes reused, %d / %d / %d wall candidates, "
+        "radii differ by %.2g mm at most\n",
+        name, tracked.tracked, tracked.vertices, tracked.wall_probes_reused, first.wall_candidates,
+        tracked.wall_candidates, full.wall_candidates, max_diff);
+    EXPECT_EQ(full.tracked, 0);
+    EXPECT_EQ(full.wall_probes_reused, 0);
+    EXPECT_GT(tracked.tracked, tracked.vertices * 9 / 10) << name;
+    EXPECT_LT(max_diff, 1e-4) << name;
+    EXPECT_EQ(tracked.wall_candidates, full.wall_candidates) << name;
+    return tracked;
+  };
+  const PhantomSpec sphere = paper_sphere_spec();
+  const EdgeDetectorStats solid = run(sphere, sphere.objects[0], "sphere");
+  EXPECT_GT(solid.wall_probes_reused, solid.vertices * 9 / 10);
+  const Shell shell(3.0);
+  const EdgeDetectorStats walled = run(shell.spec, shell.outer, "3-voxel wall");
+  EXPECT_GT(walled.wall_candidates, walled.vertices / 2);
+  EXPECT_LT(walled.wall_probes_reused, walled.vertices - walled.wall_candidates + 1);
+}
+
 // The walls' density is the scan's: the first ED that can estimate it keeps it, and later EDs
 // on the same detector place their vertices against the same value. A fresh detector on the
 // moved mesh estimates another density (so the kept one was not re-estimated by chance).

@@ -19,6 +19,7 @@ Mesh::Mesh() {
   (void)silenced;
   add_property(travel_mm_, "refine:travel_mm");
   add_property(ed_position_, "refine:ed_position");
+  add_property(wall_clear_at_, "refine:wall_clear_at");
   add_property(wall_thickness_mm_, "refine:wall_thickness_mm");
   add_property(edge_status_, "refine:edge_status");
   add_property(held_back_, "refine:held_back");
@@ -62,6 +63,7 @@ void Mesh::reset_vertex_state(VertexHandle v) {
   travel_mm(v) = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   ed_position(v) = Vec3{nan, nan, nan};
+  wall_clear_at(v) = Vec3{nan, nan, nan};
   wall_thickness_mm(v) = nan;
   edge_status(v) = EdgeStatus::NotDetected;
   set_held_back(v, false);

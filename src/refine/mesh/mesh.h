@@ -79,6 +79,10 @@ class Mesh : public MeshKernel {
   const Vec3& ed_position(VertexHandle v) const { return property(ed_position_, v); }
   double& travel_mm(VertexHandle v) { return property(travel_mm_, v); }
   double travel_mm(VertexHandle v) const { return property(travel_mm_, v); }
+  // Where the last thin-wall probe (ED) found no wall behind the vertex; NaN where it found
+  // one, or no probe was made since the vertex was made.
+  Vec3& wall_clear_at(VertexHandle v) { return property(wall_clear_at_, v); }
+  const Vec3& wall_clear_at(VertexHandle v) const { return property(wall_clear_at_, v); }
   double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }
   double wall_thickness_mm(VertexHandle v) const { return property(wall_thickness_mm_, v); }
   EdgeStatus& edge_status(VertexHandle v) { return property(edge_status_, v); }
@@ -98,7 +102,7 @@ class Mesh : public MeshKernel {
 
  private:
   OpenMesh::VPropHandleT<double> travel_mm_, wall_thickness_mm_;
-  OpenMesh::VPropHandleT<Vec3> ed_position_;
+  OpenMesh::VPropHandleT<Vec3> ed_position_, wall_clear_at_;
   OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
   OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
   OpenMesh::VPropHandleT<char> on_scan_cap_;

@@ -32,6 +32,10 @@ constexpr double kCoarseTruncation = 3.0;
 // up to 2d away: the capture starts at the largest scale of the ladder below 2d, whose window
 // (+-sigma) reaches past d.
 constexpr double kMotionScaleMargin = 2.0;
+// A vertex that starts at the final scale within this many voxel lengths of where the last
+// probe found no thin wall behind it is not probed again: the probe's line moved by less than
+// the scan's step, and on the 512^3 bench its nine samples were a fifth of such a vertex's.
+constexpr double kWallClearReuseVoxels = 0.5;
 
 }  // namespace
 
@@ -213,24 +217,41 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     // Only a shorter ladder saves work (2d may still round down to D's top scale).
     start_sigma[v] = scales_mm(s).front() < coarsest ? s : capture;
   }
-  std::vector<char> retried(n, 0);
+  std::vector<char> retried(n, 0), probed(n, 0);
   parallel_for(n, params_.threads, [&](std::size_t v) {
-    if (mesh.on_scan_cap(VertexHandle(static_cast<int>(v)))) {  // the scan ends there
+    const VertexHandle h(static_cast<int>(v));
+    if (mesh.on_scan_cap(h)) {  // the scan ends there
       found[v] = {mesh.position(v), {}, 0, EdgeStatus::Outside};
       return;
     }
-    found[v] = locate(mesh.position(v), capture, bright[v], &walls[v], start_sigma[v]);
+    probed[v] =
+        !(start_sigma[v] <= final_sigma_ &&
+          norm(mesh.position(v) - mesh.wall_clear_at(h)) <= kWallClearReuseVoxels * voxel_length_);
+    found[v] = locate(mesh.position(v), capture, bright[v], probed[v] ? &walls[v] : nullptr,
+                      start_sigma[v]);
     // A start at the motion's scale that found no maximum in its window (along this search
     // line the edge lay beyond it) searches again from D, as the first ED did.
     const EdgeStatus s = found[v].status;
     if (start_sigma[v] < capture &&
         (s == EdgeStatus::Unbracketed || s == EdgeStatus::CaptureLimit)) {
       found[v] = locate(mesh.position(v), capture, bright[v], &walls[v]);
-      retried[v] = 1;
+      retried[v] = probed[v] = 1;
     }
   });
-  for (std::size_t v = 0; v < n; ++v)
+  for (std::size_t v = 0; v < n; ++v) {
     stats.motion_scale_starts += start_sigma[v] < capture && !retried[v];
+    stats.tracked += found[v].tracked;
+    stats.wall_probes_reused += !probed[v] && !mesh.on_scan_cap(VertexHandle(static_cast<int>(v)));
+    // A probe runs after the capture unless that ends the search first (Outside, Flat).
+    const EdgeStatus s = found[v].status;
+    if (probed[v] && s != EdgeStatus::Outside && s != EdgeStatus::Flat) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      mesh.wall_clear_at(VertexHandle(static_cast<int>(v))) =
+          walls[v] || !params_.fit_thin_walls || params_.mode != EdgeMode::Accurate
+              ? Vec3{nan, nan, nan}
+              : found[v].position;
+    }
+  }
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
   const WallPlacements placed = place_on_walls(walls, params_.threads, wall_density_);
   if (!wall_density_) wall_density_ = placed.density;

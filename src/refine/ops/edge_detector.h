@@ -87,6 +87,8 @@ struct EdgeLocation {
   Vec3 normal;          // unit grey-value gradient direction at the edge (towards bright)
   double strength = 0;  // |grad L| at the finest scale, intensity per mm
   EdgeStatus status = EdgeStatus::Found;
+  // Found from a start at the final scale without its window (see locate()).
+  bool tracked = false;
 };
 
 // Vertices per EdgeStatus (see there), and the moves made.
@@ -105,6 +107,10 @@ struct EdgeDetectorStats {
   // Vertices whose capture started below D, at the scale of their motion since the last ED, and
   // found a maximum there (the others searched again from D).
   int motion_scale_starts = 0;
+  // Of those, the ones that started at the final scale and found their edge without its
+  // window, and the ones whose thin-wall probe was not repeated (no wall behind them at the
+  // last probe, within half a voxel length).
+  int tracked = 0, wall_probes_reused = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
   // too few to estimate it) and the voxel noise SD the guards used.
@@ -194,6 +200,13 @@ class ScaleSpaceEdgeDetector {
     double at = 0;                          // the maximum along the line (mm)
   };
   Refinement refine_maximum(const Vec3& start, const Capture& c, double capture_mm) const;
+  // Stages 1-3 for a start at the final scale, without its window: the line as capture()
+  // chooses it and, in `at`, the maximum bracketed within half a window step of the start
+  // (none against the polarity, or where there is none). See locate().
+  Capture track(const Vec3& start, const Vec3& bright_side, std::optional<double>& at) const;
+  // Stages 4-5 and the thin-wall probe, from a capture and (accurate mode) its refinement.
+  EdgeLocation finish(const Vec3& start, const Capture& c, const Refinement& r, double capture_mm,
+                      std::shared_ptr<const WallProfile>* wall) const;
   struct Correction {
     double at = 0;  // the maximum, relocated at one voxel length on small or crowded edges
     Vec3 shift;     // from the maximum to the edge

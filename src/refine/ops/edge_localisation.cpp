@@ -172,22 +172,76 @@ ScaleSpaceEdgeDetector::Correction ScaleSpaceEdgeDetector::correct(const Vec3& s
   return out;
 }
 
+ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::track(const Vec3& start,
+                                                              const Vec3& bright_side,
+                                                              std::optional<double>& at) const {
+  // The final scale's first sample, as capture() takes it on a ladder of one scale.
+  Capture out;
+  const ScaleSpaceJet j0 = sampler_.sample(start, final_sigma_, 1);
+  if (!j0.inside) {
+    out.status = EdgeStatus::Outside;
+    return out;
+  }
+  const double g0 = norm(j0.gradient);
+  if (!(g0 > flat_threshold_)) {
+    out.status = EdgeStatus::Flat;
+    return out;
+  }
+  const Vec3 up = j0.gradient / g0;
+  out.direction = search_direction(up, bright_side);
+  // Against the polarity the window decides which edge along the normal is the object's.
+  if (out.direction == up)
+    at = refine_along_line(start, up, 0, kWindowStepSigmas * final_sigma_, final_sigma_);
+  return out;
+}
+
 EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
                                             const Vec3& bright_side,
                                             std::shared_ptr<const WallProfile>* wall,
                                             double start_sigma_mm) const {
-  EdgeLocation out;
-  out.position = start;
-  const Capture c =
-      capture(start, capture_mm,
-              start_sigma_mm > 0 ? std::min(start_sigma_mm, capture_mm) : capture_mm, bright_side);
+  const double start_sigma = start_sigma_mm > 0 ? std::min(start_sigma_mm, capture_mm) : capture_mm;
+  // A start at the final scale (a vertex that moved less than half of it since the last ED)
+  // tracks its edge: the maximum bracketed within half a window step either side is the one
+  // the final window centres on when the start is within a quarter of a step of it, and the
+  // same root when it is within the step. The window's four samples are taken only where the
+  // bracket holds no maximum (the paper protocol's second ED on the 512^3 bench: 2.04 s with
+  // them, 1.81 s without).
+  if (params_.mode == EdgeMode::Accurate && start_sigma_mm > 0 &&
+      scales_mm(start_sigma).size() == 1) {
+    std::optional<double> at;
+    const Capture c = track(start, bright_side, at);
+    if (c.status != EdgeStatus::Found) {
+      EdgeLocation out;
+      out.position = start;
+      out.status = c.status;
+      return out;
+    }
+    if (at) {
+      EdgeLocation e = finish(start, c, {EdgeStatus::Found, *at}, capture_mm, wall);
+      e.tracked = true;
+      // The far side of a wall rises against the line: the window chooses there.
+      if (e.status == EdgeStatus::Outside || dot(e.normal, c.direction) > 0) return e;
+    }
+  }
+  const Capture c = capture(start, capture_mm, start_sigma, bright_side);
   if (c.status != EdgeStatus::Found) {
+    EdgeLocation out;
+    out.position = start;
     out.status = c.status;
     return out;
   }
+  const Refinement r =
+      params_.mode == EdgeMode::Accurate ? refine_maximum(start, c, capture_mm) : Refinement{};
+  return finish(start, c, r, capture_mm, wall);
+}
+
+EdgeLocation ScaleSpaceEdgeDetector::finish(const Vec3& start, const Capture& c,
+                                            const Refinement& r, double capture_mm,
+                                            std::shared_ptr<const WallProfile>* wall) const {
+  EdgeLocation out;
+  out.position = start;
   Vec3 p = start + c.direction * c.centre;
   if (params_.mode == EdgeMode::Accurate) {
-    const Refinement r = refine_maximum(start, c, capture_mm);
     out.status = r.status;
     if (r.status == EdgeStatus::Found) {
       const Correction k = correct(start, c.direction, r.at);
