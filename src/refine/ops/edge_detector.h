@@ -192,6 +192,10 @@ class ScaleSpaceEdgeDetector {
   };
   Capture capture(const Vec3& start, double capture_mm, double start_sigma_mm,
                   const Vec3& bright_side) const;
+  // The search line through `start` from the gradient at `sigma` (returned in `gradient`), or
+  // the status that ends the search there (Outside, Flat).
+  Capture search_line(const Vec3& start, double sigma, const Vec3& bright_side,
+                      Vec3& gradient) const;
   // The coarsest capture scale for vertex v in apply(): see redetect_at_motion_scale.
   double capture_start_mm(const Mesh& mesh, int v) const;
   Vec3 search_direction(const Vec3& gradient_direction, const Vec3& bright_side) const;

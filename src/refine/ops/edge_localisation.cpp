@@ -79,14 +79,11 @@ Vec3 ScaleSpaceEdgeDetector::search_direction(const Vec3& gradient_direction,
   return gradient_direction;
 }
 
-ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::capture(const Vec3& start,
-                                                                double capture_mm,
-                                                                double start_sigma_mm,
-                                                                const Vec3& bright_side) const {
+ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::search_line(const Vec3& start, double sigma,
+                                                                    const Vec3& bright_side,
+                                                                    Vec3& gradient) const {
   Capture out;
-  const auto scales = scales_mm(start_sigma_mm);
-  const ScaleSpaceJet j0 =
-      sampler_.sample(start, scales.front(), 1, window_truncation(scales.front()));
+  const ScaleSpaceJet j0 = sampler_.sample(start, sigma, 1, window_truncation(sigma));
   if (!j0.inside) {
     out.status = EdgeStatus::Outside;
     return out;
@@ -96,9 +93,21 @@ ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::capture(const Vec3& star
     out.status = EdgeStatus::Flat;
     return out;
   }
-  const Vec3 dir = search_direction(j0.gradient / g0, bright_side);
-  out.direction = dir;
-  const double start_strength = params_.mode == EdgeMode::Paper ? g0 : dot(j0.gradient, dir);
+  gradient = j0.gradient;
+  out.direction = search_direction(j0.gradient / g0, bright_side);
+  return out;
+}
+
+ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::capture(const Vec3& start,
+                                                                double capture_mm,
+                                                                double start_sigma_mm,
+                                                                const Vec3& bright_side) const {
+  const auto scales = scales_mm(start_sigma_mm);
+  Vec3 g;
+  Capture out = search_line(start, scales.front(), bright_side, g);
+  if (out.status != EdgeStatus::Found) return out;
+  const Vec3 dir = out.direction;
+  const double start_strength = params_.mode == EdgeMode::Paper ? norm(g) : dot(g, dir);
   double centre = 0;
   bool first = true;
   for (double sigma : scales) {
@@ -175,20 +184,11 @@ ScaleSpaceEdgeDetector::Correction ScaleSpaceEdgeDetector::correct(const Vec3& s
 ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::track(const Vec3& start,
                                                               const Vec3& bright_side,
                                                               std::optional<double>& at) const {
-  // The final scale's first sample, as capture() takes it on a ladder of one scale.
-  Capture out;
-  const ScaleSpaceJet j0 = sampler_.sample(start, final_sigma_, 1);
-  if (!j0.inside) {
-    out.status = EdgeStatus::Outside;
-    return out;
-  }
-  const double g0 = norm(j0.gradient);
-  if (!(g0 > flat_threshold_)) {
-    out.status = EdgeStatus::Flat;
-    return out;
-  }
-  const Vec3 up = j0.gradient / g0;
-  out.direction = search_direction(up, bright_side);
+  // The line capture() takes on a ladder of one scale.
+  Vec3 g;
+  Capture out = search_line(start, final_sigma_, bright_side, g);
+  if (out.status != EdgeStatus::Found) return out;
+  const Vec3 up = g / norm(g);
   // Against the polarity the window decides which edge along the normal is the object's.
   if (out.direction == up)
     at = refine_along_line(start, up, 0, kWindowStepSigmas * final_sigma_, final_sigma_);
