@@ -53,7 +53,7 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
     corners.push_back(triangles[f]);
   }
   const CrossingBroadPhase grid({positions, triangles, subset, hub},
-                                grid_cell_size(positions, corners));
+                                grid_cell_size(positions, corners), threads);
   // A query outside the subset's box would be clamped into the grid's border cells and test
   // their entries in vain: passed over at once.
   Box reach = boxes[subset[0]];

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+
+#include "refine/core/parallel.h"
 
 namespace refine {
 
@@ -79,20 +84,21 @@ std::size_t SurfaceGrid::group_start(std::size_t cell, int group) const {
       entries_.begin());
 }
 
-SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges)
+SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges, int threads)
     : cell_(cell), faces_(set.triangles.size()) {
   auto registered = [&](int f) { return !opposite_edges || set.hub[f] >= 0; };
   auto held_points = [&](int f) {
     const TrianglePoints e = set.points(f);
     return opposite_edges ? opposite_edge(e, set.triangles[f], set.hub[f]) : e;
   };
-  bool first = true;
+  bool first = true, any_group = false;
   lo_ = Vec3{};
   Vec3 hi{};
   std::size_t count = 0;
   for (const int f : set.faces) {
     if (!registered(f)) continue;
     ++count;
+    any_group = any_group || set.hub[f] >= 0;
     const TrianglePoints t = held_points(f);
     if (first) lo_ = hi = t[0], first = false;
     for (int k = 0; k < 3; ++k)
@@ -109,26 +115,48 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
   while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted)) cell_ *= 1.5;
   for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>(cells_along(a));
   const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
-  // Each triangle's cells once (its pieces overlap: a cell remembers the last face that
-  // entered it): counted, then placed, then sorted by group per cell. Rasterized twice rather
-  // than kept per triangle (400k small allocations).
-  std::vector<int> last(cells, -1);
-  start_.assign(cells + 1, 0);
-  for (const int f : set.faces)
-    if (registered(f))
-      for_cells(held_points(f), [&](std::size_t c) {
-        if (last[c] != f) last[c] = f, ++start_[c + 1];
+  // Each triangle's cells once (the pieces of a split one overlap), rasterized in blocks of
+  // faces on the threads, then placed cell by cell in face order: the same grid for any
+  // thread count. The rasterization was most of a serial build (0.1-0.14 s of a 0.35 s guard
+  // round over the 512^3 bench's 415k triangles).
+  constexpr std::size_t kBlock = 8192;
+  const std::size_t nf = set.faces.size();
+  // Cells and entries are counted in 32 bits (8 cells a triangle at most; entries are a few
+  // per triangle): half the memory traffic of the counting passes.
+  if (cells > std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("SurfaceGrid: more cells than 32 bits count");
+  std::vector<std::vector<std::pair<std::uint32_t, int>>> hits((nf + kBlock - 1) / kBlock);
+  parallel_for(hits.size(), threads, [&](std::size_t block) {
+    auto& out = hits[block];
+    for (std::size_t i = block * kBlock; i < std::min(nf, (block + 1) * kBlock); ++i) {
+      const int f = set.faces[i];
+      if (!registered(f)) continue;
+      const std::size_t from = out.size();
+      const bool once = for_cells(held_points(f), [&](std::size_t c) {
+        out.push_back({static_cast<std::uint32_t>(c), f});
       });
+      if (!once) {
+        std::sort(out.begin() + static_cast<std::ptrdiff_t>(from), out.end());
+        out.erase(std::unique(out.begin() + static_cast<std::ptrdiff_t>(from), out.end()),
+                  out.end());
+      }
+    }
+  });
+  std::size_t total = 0;
+  for (const auto& block : hits) total += block.size();
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("SurfaceGrid: more entries than 32 bits count");
+  start_.assign(cells + 1, 0);
+  for (const auto& block : hits)
+    for (const auto& h : block) ++start_[h.first + 1];
   for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
   entries_.resize(start_[cells]);
-  std::fill(last.begin(), last.end(), -1);
-  std::vector<std::size_t> fill(start_.begin(), start_.end() - 1);
-  for (const int f : set.faces)
-    if (registered(f))
-      for_cells(held_points(f), [&](std::size_t c) {
-        if (last[c] != f) last[c] = f, entries_[fill[c]++] = {set.hub[f], f};
-      });
-  // Sorted by group, so that a query passes over its own group's run at once.
+  std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
+  for (const auto& block : hits)
+    for (const auto& [c, f] : block) entries_[fill[c]++] = {set.hub[f], f};
+  // Sorted by group, so that a query passes over its own group's run at once (without hubs
+  // every entry is of group -1).
+  if (!any_group) return;
   const auto by_group = [](const Entry& a, const Entry& b) { return a.group < b.group; };
   for (std::size_t c = 0; c < cells; ++c) {
     const auto begin = entries_.begin() + static_cast<std::ptrdiff_t>(start_[c]);

@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "refine/core/vec3.h"
@@ -48,8 +49,9 @@ struct GridTriangles {
 class SurfaceGrid {
  public:
   // Holds each triangle by its surface, or (`opposite_edges`) each triangle with a hub by its
-  // edge opposite the hub. Queries report face numbers.
-  SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges);
+  // edge opposite the hub. Queries report face numbers. `threads` as in parallel_for: the
+  // grid does not depend on it.
+  SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges, int threads = 1);
 
   // fn(g) once for every face g sharing a cell with `t`, except those of group `skip` (-1: none
   // skipped). Safe to call from several threads at once.
@@ -171,7 +173,7 @@ class SurfaceGrid {
   double cell_;
   Vec3 lo_;
   long long dim_[3] = {1, 1, 1};
-  std::vector<std::size_t> start_;  // cell -> its entries
+  std::vector<std::uint32_t> start_;  // cell -> its entries
   std::vector<Entry> entries_;
   std::size_t faces_ = 0;
 };
@@ -182,8 +184,8 @@ class SurfaceGrid {
 // the query's surface, so one query finds every pair it is in, whichever end is registered.
 class CrossingBroadPhase {
  public:
-  CrossingBroadPhase(const GridTriangles& set, double cell)
-      : surfaces_(set, cell, false), edges_(set, cell, true) {}
+  CrossingBroadPhase(const GridTriangles& set, double cell, int threads = 1)
+      : surfaces_(set, cell, false, threads), edges_(set, cell, true, threads) {}
   // fn(g) for every registered face g that shares a cell with the query (its points, corners
   // and hub) or, in its group, with either's opposite edge: at least once each (twice at most).
   template <class Fn>
