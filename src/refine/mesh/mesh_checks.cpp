@@ -1,10 +1,10 @@
 #include "refine/mesh/mesh_checks.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <sstream>
-#include <unordered_map>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh.h"
@@ -76,26 +76,39 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
       throw InvalidInput(source + ": edge (" + std::to_string(e.a) + ", " + std::to_string(e.b) +
                          ") is shared by " + std::to_string(e.face_count) +
                          " triangles (non-manifold)");
-  // A vertex is manifold when the opposite edges of its triangles form one connected fan.
-  const auto vt = vertex_triangles(mesh);
-  std::unordered_map<int, int> local;
+  // A vertex is manifold when the opposite edges of its triangles form one connected fan. The
+  // triangles of each vertex in one array, and each fan's vertices numbered by a sorted list:
+  // a vector and a hash map per vertex took half of this check on 200k vertices.
+  std::vector<int> first(n + 1, 0);
+  for (const Triangle& t : mesh.triangles)
+    for (int c : t) ++first[c + 1];
+  for (int v = 0; v < n; ++v) first[v + 1] += first[v];
+  std::vector<int> around(first[n]), fill(first.begin(), first.end() - 1);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int c : mesh.triangles[f]) around[fill[c]++] = static_cast<int>(f);
+  std::vector<std::array<int, 2>> opposite;
+  std::vector<int> fan, parent;
   for (int v = 0; v < n; ++v) {
-    if (vt[v].empty()) continue;
-    local.clear();
-    std::vector<int> parent;
-    auto id = [&](int w) {
-      const auto [it, inserted] = local.emplace(w, static_cast<int>(parent.size()));
-      if (inserted) parent.push_back(it->second);
-      return it->second;
-    };
-    for (int f : vt[v]) {
-      const Triangle& t = mesh.triangles[f];
-      int others[2], k = 0;
+    if (first[v] == first[v + 1]) continue;
+    opposite.clear();
+    fan.clear();
+    for (int i = first[v]; i < first[v + 1]; ++i) {
+      const Triangle& t = mesh.triangles[around[i]];
+      std::array<int, 2> others{};
+      int k = 0;
       for (int c : t)
         if (c != v) others[k++] = c;
-      const int a = id(others[0]), b = id(others[1]);
-      parent[root_of(parent, a)] = root_of(parent, b);
+      opposite.push_back(others);
+      fan.insert(fan.end(), others.begin(), others.end());
     }
+    std::sort(fan.begin(), fan.end());
+    fan.erase(std::unique(fan.begin(), fan.end()), fan.end());
+    const auto id = [&](int w) {
+      return static_cast<int>(std::lower_bound(fan.begin(), fan.end(), w) - fan.begin());
+    };
+    parent.resize(fan.size());
+    std::iota(parent.begin(), parent.end(), 0);
+    for (const auto& [a, b] : opposite) parent[root_of(parent, id(a))] = root_of(parent, id(b));
     int roots = 0;
     for (int i = 0; i < static_cast<int>(parent.size()); ++i) roots += root_of(parent, i) == i;
     if (roots != 1)

@@ -82,13 +82,6 @@ std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh) {
   return nb;
 }
 
-std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh) {
-  std::vector<std::vector<int>> vt(mesh.positions.size());
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int c : mesh.triangles[f]) vt[c].push_back(static_cast<int>(f));
-  return vt;
-}
-
 namespace {
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];

@@ -38,9 +38,6 @@ int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to);
 // Neighbours of every vertex, in increasing index order.
 std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh);
 
-// Triangles around every vertex.
-std::vector<std::vector<int>> vertex_triangles(const TriangleSoup& mesh);
-
 struct TopologySummary {
   int vertices = 0, edges = 0, triangles = 0;
   int boundary_edges = 0;
