@@ -1,6 +1,7 @@
 // refine-mesh: reads a volume and an initial mesh, runs the ED/ES/S protocol (or --steps),
 // writes the refined mesh. main() alone maps failures to exit codes; outputs are written only
 // on success, atomically.
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <new>
 #include <optional>
 
@@ -289,6 +291,13 @@ int run(const RunConfig& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The operators allocate and free arrays of tens of MB per step (a guard round's grid, the
+  // checks' edge lists). By default glibc maps each of those afresh and unmaps it on free, so
+  // every step pays its page faults again; kept on the heap up to 32 MB (glibc's largest
+  // threshold) and never trimmed, they are faulted in once. 512^3 paper protocol: 8.4-8.7 ->
+  // 7.8 s, peak RSS 565 -> 574 MB.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
   remove_temporary_files_on_signals();
   if (argc > 1 && std::string(argv[1]) == "qc-index") return run_qc_index(argc - 1, argv + 1);
   RunConfig config;

@@ -350,7 +350,9 @@ double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh, std::size_t 
     if (known[i]) return;
     const Triangle t = mesh.triangle(i * total / n);
     const Vec3 c = (mesh.position(t[0]) + mesh.position(t[1]) + mesh.position(t[2])) / 3.0;
-    const EdgeLocation e = locate(c, final_sigma_);
+    // Searched within one final sigma, from that scale: a centroid next to its edge is tracked
+    // (locate()), without the window.
+    const EdgeLocation e = locate(c, final_sigma_, {}, nullptr, final_sigma_);
     d[i] = norm(e.position - c);
   });
   if (cache)
