@@ -104,3 +104,49 @@ TEST(Isosurface, FromThresholdToBothTargetsWithTheAccuracyOfAGivenMesh) {
       err_given);
   EXPECT_LE(err, 0.0027);  // measured 0.0018, as from the given mesh; 1.5x
 }
+
+// Issue 15: the first coarsening pass runs without crossing checks and is counted once. Two
+// lenses less than a voxel apart: their facing sheets cross after it, untangling separates
+// them, and the surface is as sound as with the checks (and without untangling, made again
+// with them). One lens: nothing crosses, nothing is made twice.
+TEST(Isosurface, AnUncheckedFirstPassThatCrossesIsUntangledOrMadeAgain) {
+  auto coarsen = [](double gap, bool untangle_first_pass, ScanMeshStats& stats) {
+    PhantomSpec spec;
+    spec.size = {48, 48, 40};
+    Ellipsoid a, b;  // two lenses, one on the other, `gap` apart at their centres
+    a.semi_axes = b.semi_axes = {20, 20, 6};
+    a.centre = {23.5, 23.5, 19.5 - 6 - gap / 2};
+    b.centre = {23.5, 23.5, 19.5 + 6 + gap / 2};
+    spec.objects = {a, b};
+    if (gap > 100) {  // one lens at the centre
+      a.centre.z = 19.5;
+      spec.objects = {a};
+    }
+    const Volume v = render_phantom(spec);
+    ScanMeshParams sp;
+    sp.threshold = 50;
+    sp.target_edge_mm = 2;
+    sp.keep_all_components = true;
+    sp.untangle_first_pass = untangle_first_pass;
+    return mesh_from_threshold(v, sp, &stats);
+  };
+  // 0.4 voxel: measured 2 crossing pairs after the unchecked pass (0.2, 0.6 and 0.9: none).
+  for (const bool untangle : {true, false}) {
+    ScanMeshStats s;
+    const Mesh m = coarsen(0.4, untangle, s);
+    std::printf(
+        "untangle %d: %d pairs crossed after the unchecked pass; checked again %d; %zu "
+        "vertices\n",
+        untangle, s.first_pass_crossings, s.first_pass_checked, m.n_vertices());
+    EXPECT_GT(s.first_pass_crossings, 0);
+    EXPECT_EQ(s.first_pass_checked, !untangle);
+    EXPECT_EQ(s.first_pass_crossings_left, 0);
+    EXPECT_EQ(count_self_intersections(m), 0);
+    ASSERT_NO_THROW(validate_mesh(m, "two lenses"));
+  }
+  ScanMeshStats one;
+  const Mesh lens = coarsen(1000, true, one);
+  EXPECT_EQ(one.first_pass_crossings, 0);
+  EXPECT_FALSE(one.first_pass_checked);
+  EXPECT_EQ(count_self_intersections(lens), 0);
+}

@@ -17,10 +17,19 @@ struct ScanMeshParams {
   double target_edge_mm = 0;         // required, > 0
   TopologyControlParams topology;    // its threads are `threads`
   int threads = 0;
+  // false: a first coarsening pass that made triangles cross is made again with the checks at
+  // once, without untangling it (see first_pass_crossings).
+  bool untangle_first_pass = true;
 };
 
 struct ScanMeshStats {
   int isosurface_vertices = 0, components_dropped = 0, coarsening_passes = 0;
+  // Pairs of triangles that crossed after the first coarsening pass, made without crossing
+  // checks (0: it was kept as it was), and whether untangling left some, so that the pass was
+  // made again with the checks.
+  int first_pass_crossings = 0;
+  bool first_pass_checked = false;
+  int first_pass_crossings_left = 0;  // after the untangling, or the pass made again
   TopologyControlStats topology;
   double topology_seconds = 0, isosurface_seconds = 0, coarsening_seconds = 0;
 };
