@@ -360,6 +360,12 @@ TEST(EdgeDetector, ASmallMoveTracksTheEdgeAndReusesAClearWallProbe) {
     }
     Mesh fresh = moved;  // the same start, as if no ED had seen it: capture from D
     for (const VertexHandle h : fresh.vertices()) fresh.reset_vertex_state(h);
+    // With D at the final scale every ladder is that one scale, but only a vertex that started
+    // at the scale of its motion, below D, is known to be next to its edge.
+    EdgeDetectorParams at_final = p;
+    at_final.max_distance_mm = ed.final_sigma_mm();
+    Mesh small_d = moved;
+    EXPECT_EQ(ScaleSpaceEdgeDetector(v, at_final).apply(small_d).tracked, 0) << name;
     const EdgeDetectorStats tracked = ed.apply(moved), full = ed.apply(fresh);
     double max_diff = 0;
     for (std::size_t i = 0; i < moved.n_vertices(); ++i)

@@ -19,7 +19,7 @@ namespace {
 // where a vertex on its edge could be drawn to a neighbouring one. Patch vertices start afresh.
 void carry_ed_state(const Mesh& from, Mesh& to) {
   struct State {
-    Vec3 ed_position;
+    Vec3 ed_position, wall_clear_at;
     double travel_mm, wall_thickness_mm;
     EdgeStatus status;
     bool held_back;
@@ -28,14 +28,15 @@ void carry_ed_state(const Mesh& from, Mesh& to) {
   for (const VertexHandle v : from.vertices()) {
     const Vec3& p = from.point(v);
     by_position.emplace(std::array<double, 3>{p.x, p.y, p.z},
-                        State{from.ed_position(v), from.travel_mm(v), from.wall_thickness_mm(v),
-                              from.edge_status(v), from.held_back(v)});
+                        State{from.ed_position(v), from.wall_clear_at(v), from.travel_mm(v),
+                              from.wall_thickness_mm(v), from.edge_status(v), from.held_back(v)});
   }
   for (const VertexHandle v : to.vertices()) {
     const Vec3& p = to.point(v);
     const auto it = by_position.find({p.x, p.y, p.z});
     if (it == by_position.end()) continue;
     to.ed_position(v) = it->second.ed_position;
+    to.wall_clear_at(v) = it->second.wall_clear_at;
     to.travel_mm(v) = it->second.travel_mm;
     to.wall_thickness_mm(v) = it->second.wall_thickness_mm;
     to.edge_status(v) = it->second.status;

@@ -141,6 +141,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
   sp.target_edge_mm = c.edge_length_mm > 0 ? c.edge_length_mm : in.default_edge_mm;
   sp.keep_all_components = c.init_all_components;
   sp.threads = c.threads;
+  sp.capture_mm = capture_distance_mm(c, volume);
   sp.topology.fill_cavities = !c.init_keep_cavities;
   sp.topology.close_mm = c.init_close_mm;
   sp.topology.open_mm = c.init_open_mm;

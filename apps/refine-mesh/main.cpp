@@ -296,8 +296,10 @@ int main(int argc, char** argv) {
   // every step pays its page faults again; kept on the heap up to 32 MB (glibc's largest
   // threshold) and never trimmed, they are faulted in once. 512^3 paper protocol: 8.4-8.7 ->
   // 7.8 s, peak RSS 565 -> 574 MB.
+#ifdef __GLIBC__
   mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
   mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+#endif
   remove_temporary_files_on_signals();
   if (argc > 1 && std::string(argv[1]) == "qc-index") return run_qc_index(argc - 1, argv + 1);
   RunConfig config;

@@ -121,8 +121,8 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
   // round over the 512^3 bench's 415k triangles).
   constexpr std::size_t kBlock = 8192;
   const std::size_t nf = set.faces.size();
-  // Cells and entries are counted in 32 bits (8 cells a triangle at most; entries are a few
-  // per triangle): half the memory traffic of the counting passes.
+  // Cells and entries are counted in 32 bits (about 8 cells a triangle; entries are a few per
+  // triangle): half the memory traffic of the counting passes over the cells.
   if (cells > std::numeric_limits<std::uint32_t>::max())
     throw std::length_error("SurfaceGrid: more cells than 32 bits count");
   std::vector<std::vector<std::pair<std::uint32_t, int>>> hits((nf + kBlock - 1) / kBlock);

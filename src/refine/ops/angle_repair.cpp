@@ -144,14 +144,16 @@ class AngleRepair {
     return norm(at - start_[v.idx()]) <= detector_.params().max_distance_mm;
   }
 
-  // A point `step` from where the ED put v, located again at the scale of that step. Vertices
-  // not on an edge are not looked for (they were not found there either).
+  // A point `step` from where the ED put v, located again at the scale of that step, as ED
+  // does a vertex that moved that far (tracked, where that is the final scale). Vertices not on
+  // an edge are not looked for (they were not found there either).
   std::optional<Vec3> relocate(VH v, const Vec3& at, double step) const {
     if (!on_edge(v)) return at;
     const double capture = detector_.params().max_distance_mm;
     const double fine = detector_.final_sigma_mm();
     const double start = std::min(std::max(2 * step, fine), capture);
-    const EdgeLocation e = detector_.locate(at, capture, bright_[v.idx()], nullptr, start);
+    const EdgeLocation e =
+        detector_.locate(at, capture, bright_[v.idx()], nullptr, start, start < capture);
     if (!on_an_edge(e.status) || norm(e.position - at) > std::max(step, fine)) return std::nullopt;
     return e.position;
   }

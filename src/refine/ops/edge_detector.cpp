@@ -33,8 +33,9 @@ constexpr double kCoarseTruncation = 3.0;
 // (+-sigma) reaches past d.
 constexpr double kMotionScaleMargin = 2.0;
 // A vertex that starts at the final scale within this many voxel lengths of where the last
-// probe found no thin wall behind it is not probed again: the probe's line moved by less than
-// the scan's step, and on the 512^3 bench its nine samples were a fifth of such a vertex's.
+// probe found no thin wall behind it, and is tracked, is not probed again: the probe's line
+// moved by about the scan's step, and on the 512^3 bench its nine samples were a fifth of such
+// a vertex's.
 constexpr double kWallClearReuseVoxels = 0.5;
 
 }  // namespace
@@ -218,39 +219,51 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     start_sigma[v] = scales_mm(s).front() < coarsest ? s : capture;
   }
   std::vector<char> retried(n, 0), probed(n, 0);
+  const bool probes = params_.fit_thin_walls && params_.mode == EdgeMode::Accurate;
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const VertexHandle h(static_cast<int>(v));
     if (mesh.on_scan_cap(h)) {  // the scan ends there
       found[v] = {mesh.position(v), {}, 0, EdgeStatus::Outside};
       return;
     }
-    probed[v] =
-        !(start_sigma[v] <= final_sigma_ &&
-          norm(mesh.position(v) - mesh.wall_clear_at(h)) <= kWallClearReuseVoxels * voxel_length_);
-    found[v] = locate(mesh.position(v), capture, bright[v], probed[v] ? &walls[v] : nullptr,
-                      start_sigma[v]);
+    // A start at the motion's scale that is the final one is tracked (locate()). Its probe is
+    // not made again if it starts near where the last one saw no wall and is tracked (then it
+    // ends within about a window step of its start).
+    const bool near_edge = start_sigma[v] < capture && start_sigma[v] <= final_sigma_;
+    const bool may_reuse =
+        near_edge && probes &&
+        norm(mesh.position(v) - mesh.wall_clear_at(h)) <= kWallClearReuseVoxels * voxel_length_;
+    found[v] = locate(mesh.position(v), capture, bright[v], may_reuse ? nullptr : &walls[v],
+                      start_sigma[v], near_edge);
+    probed[v] = probes && !may_reuse;
     // A start at the motion's scale that found no maximum in its window (along this search
     // line the edge lay beyond it) searches again from D, as the first ED did.
     const EdgeStatus s = found[v].status;
     if (start_sigma[v] < capture &&
         (s == EdgeStatus::Unbracketed || s == EdgeStatus::CaptureLimit)) {
       found[v] = locate(mesh.position(v), capture, bright[v], &walls[v]);
-      retried[v] = probed[v] = 1;
+      retried[v] = 1;
+      probed[v] = probes;
+    } else if (may_reuse && !found[v].tracked && s != EdgeStatus::Outside &&
+               s != EdgeStatus::Flat) {
+      walls[v] = probe_wall(found[v].position);  // the window took it farther
+      probed[v] = 1;
     }
   });
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t v = 0; v < n; ++v) {
+    const VertexHandle h(static_cast<int>(v));
     stats.motion_scale_starts += start_sigma[v] < capture && !retried[v];
     stats.tracked += found[v].tracked;
-    stats.wall_probes_reused += !probed[v] && !mesh.on_scan_cap(VertexHandle(static_cast<int>(v)));
-    // A probe runs after the capture unless that ends the search first (Outside, Flat).
     const EdgeStatus s = found[v].status;
-    if (probed[v] && s != EdgeStatus::Outside && s != EdgeStatus::Flat) {
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      mesh.wall_clear_at(VertexHandle(static_cast<int>(v))) =
-          walls[v] || !params_.fit_thin_walls || params_.mode != EdgeMode::Accurate
-              ? Vec3{nan, nan, nan}
-              : found[v].position;
-    }
+    const bool ended_early = s == EdgeStatus::Outside || s == EdgeStatus::Flat;
+    stats.wall_probes_reused += probes && !probed[v] && !ended_early && !mesh.on_scan_cap(h);
+    // Where the last probe saw no wall; a probe (or a search that ended before one) since
+    // forgets the old place.
+    if (ended_early || !probes)
+      mesh.wall_clear_at(h) = Vec3{nan, nan, nan};
+    else if (probed[v])
+      mesh.wall_clear_at(h) = walls[v] ? Vec3{nan, nan, nan} : found[v].position;
   }
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
   const WallPlacements placed = place_on_walls(walls, params_.threads, wall_density_);
@@ -299,7 +312,6 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     mesh.wall_thickness_mm(h) = wall_thickness[v];
     mesh.travel_mm(h) = 0;
     const bool placed_on_edge = on_an_edge(found[v].status) && !mesh.held_back(h);
-    const double nan = std::numeric_limits<double>::quiet_NaN();
     mesh.ed_position(h) = placed_on_edge ? target[v] : Vec3{nan, nan, nan};
   }
   stats.mean_move_mm = n ? sum / static_cast<double>(n) : 0;
@@ -352,7 +364,7 @@ double ScaleSpaceEdgeDetector::mean_inaccuracy_mm(const Mesh& mesh, std::size_t 
     const Vec3 c = (mesh.position(t[0]) + mesh.position(t[1]) + mesh.position(t[2])) / 3.0;
     // Searched within one final sigma, from that scale: a centroid next to its edge is tracked
     // (locate()), without the window.
-    const EdgeLocation e = locate(c, final_sigma_, {}, nullptr, final_sigma_);
+    const EdgeLocation e = locate(c, final_sigma_, {}, nullptr, final_sigma_, true);
     d[i] = norm(e.position - c);
   });
   if (cache)

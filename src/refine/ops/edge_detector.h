@@ -87,7 +87,7 @@ struct EdgeLocation {
   Vec3 normal;          // unit grey-value gradient direction at the edge (towards bright)
   double strength = 0;  // |grad L| at the finest scale, intensity per mm
   EdgeStatus status = EdgeStatus::Found;
-  // Found from a start at the final scale without its window (see locate()).
+  // Found on an edge from a start at the final scale, without its window (see locate()).
   bool tracked = false;
 };
 
@@ -131,10 +131,12 @@ class ScaleSpaceEdgeDetector {
   // (from the mesh normal and the polarity); see EdgeDetectorParams::polarity.
   // `wall`, if given, receives the thin-wall profile behind the edge (null where none).
   // `start_sigma_mm` (0: capture_mm) is the coarsest scale of the capture; the search line
-  // stays `capture_mm` long either side.
+  // stays `capture_mm` long either side. `near_edge`: the start is known to lie next to its
+  // edge (a vertex the last ED placed, moved little since): at the final scale it is tracked
+  // (see the .cpp) instead of searched with the window.
   EdgeLocation locate(const Vec3& start, double capture_mm, const Vec3& bright_side = {},
-                      std::shared_ptr<const WallProfile>* wall = nullptr,
-                      double start_sigma_mm = 0) const;
+                      std::shared_ptr<const WallProfile>* wall = nullptr, double start_sigma_mm = 0,
+                      bool near_edge = false) const;
   EdgeLocation locate(const Vec3& start) const { return locate(start, params_.max_distance_mm); }
 
   // Per vertex: the direction in which the object's edge rises (towards bright), from the
@@ -205,12 +207,14 @@ class ScaleSpaceEdgeDetector {
   };
   Refinement refine_maximum(const Vec3& start, const Capture& c, double capture_mm) const;
   // Stages 1-3 for a start at the final scale, without its window: the line as capture()
-  // chooses it and, in `at`, the maximum bracketed within half a window step of the start
-  // (none against the polarity, or where there is none). See locate().
+  // chooses it and, in `at`, the maximum bracketed within one window step (half a sigma) of
+  // the start (none against the polarity, or where there is none). See locate().
   Capture track(const Vec3& start, const Vec3& bright_side, std::optional<double>& at) const;
   // Stages 4-5 and the thin-wall probe, from a capture and (accurate mode) its refinement.
   EdgeLocation finish(const Vec3& start, const Capture& c, const Refinement& r, double capture_mm,
                       std::shared_ptr<const WallProfile>* wall) const;
+  // The thin-wall profile behind the edge point p (null where none; walls_.probe).
+  std::shared_ptr<const WallProfile> probe_wall(const Vec3& p) const;
   struct Correction {
     double at = 0;  // the maximum, relocated at one voxel length on small or crowded edges
     Vec3 shift;     // from the maximum to the edge

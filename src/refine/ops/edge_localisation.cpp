@@ -198,16 +198,15 @@ ScaleSpaceEdgeDetector::Capture ScaleSpaceEdgeDetector::track(const Vec3& start,
 EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm,
                                             const Vec3& bright_side,
                                             std::shared_ptr<const WallProfile>* wall,
-                                            double start_sigma_mm) const {
+                                            double start_sigma_mm, bool near_edge) const {
   const double start_sigma = start_sigma_mm > 0 ? std::min(start_sigma_mm, capture_mm) : capture_mm;
-  // A start at the final scale (a vertex that moved less than half of it since the last ED)
-  // tracks its edge: the maximum bracketed within half a window step either side is the one
-  // the final window centres on when the start is within a quarter of a step of it, and the
-  // same root when it is within the step. The window's four samples are taken only where the
-  // bracket holds no maximum (the paper protocol's second ED on the 512^3 bench: 2.04 s with
-  // them, 1.81 s without).
-  if (params_.mode == EdgeMode::Accurate && start_sigma_mm > 0 &&
-      scales_mm(start_sigma).size() == 1) {
+  // A start next to its edge at the final scale (a vertex that moved less than half of it
+  // since the last ED) tracks the edge: the maximum bracketed within one window step (half a
+  // sigma) either side is the bracket the final window gives when the start is within half a
+  // step of the maximum, and the same root when it is within the step. The window's four
+  // samples are taken only where the bracket holds no maximum (the paper protocol's second ED
+  // on the 512^3 bench: 2.04 s with them, 1.81 s without).
+  if (near_edge && params_.mode == EdgeMode::Accurate && scales_mm(start_sigma).size() == 1) {
     std::optional<double> at;
     const Capture c = track(start, bright_side, at);
     if (c.status != EdgeStatus::Found) {
@@ -218,9 +217,12 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     }
     if (at) {
       EdgeLocation e = finish(start, c, {EdgeStatus::Found, *at}, capture_mm, wall);
-      e.tracked = true;
+      if (e.status == EdgeStatus::Outside) return e;
       // The far side of a wall rises against the line: the window chooses there.
-      if (e.status == EdgeStatus::Outside || dot(e.normal, c.direction) > 0) return e;
+      if (dot(e.normal, c.direction) > 0) {
+        e.tracked = true;
+        return e;
+      }
     }
   }
   const Capture c = capture(start, capture_mm, start_sigma, bright_side);
@@ -233,6 +235,12 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   const Refinement r =
       params_.mode == EdgeMode::Accurate ? refine_maximum(start, c, capture_mm) : Refinement{};
   return finish(start, c, r, capture_mm, wall);
+}
+
+std::shared_ptr<const WallProfile> ScaleSpaceEdgeDetector::probe_wall(const Vec3& p) const {
+  return walls_.probe(p, [this](const Vec3& w) {
+    return quadratic_form(intrinsic_blur_, w, w);  // PSF and voxel box along w
+  });
 }
 
 EdgeLocation ScaleSpaceEdgeDetector::finish(const Vec3& start, const Capture& c,
@@ -257,10 +265,7 @@ EdgeLocation ScaleSpaceEdgeDetector::finish(const Vec3& start, const Capture& c,
   }
   // Thin walls: the profile behind this edge, for the joint fit in apply(). Also at the capture
   // limit: the walls' edges push their maxima apart, beyond D where the edge itself is within.
-  if (wall && params_.fit_thin_walls && params_.mode == EdgeMode::Accurate)
-    *wall = walls_.probe(p, [this](const Vec3& w) {
-      return quadratic_form(intrinsic_blur_, w, w);  // PSF and voxel box along w
-    });
+  if (wall && params_.fit_thin_walls && params_.mode == EdgeMode::Accurate) *wall = probe_wall(p);
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
   if (!jf.inside) {
     out.status = EdgeStatus::Outside;

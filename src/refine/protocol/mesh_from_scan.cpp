@@ -1,5 +1,6 @@
 #include "refine/protocol/mesh_from_scan.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -26,8 +27,8 @@ namespace {
 // apart, none of them would cross. It runs without the checks per collapse (8 of its 12.7 s
 // there) and its result is counted once. Where sheets lie a voxel apart some cross (ch2's
 // head: 23 pairs); those are untangled (untangle.h: their corners step toward their rings'
-// centroids, by at most a target edge, which the first ED's region of capture exceeds), and
-// if any are left the pass is made again from the iso-surface with the checks. (A second try
+// centroids, by at most a target edge and the first ED's region of capture), and if any are
+// left the pass is made again from the iso-surface with the checks. (A second try
 // with checks only near the first try's crossings crossed 24 mm away: the collapses run in
 // the iso-surface's scan order, and a change carries along it. The second pass's longer
 // collapses crossed on the bench: it is always checked.)
@@ -42,7 +43,10 @@ void coarsen_first(Mesh& m, const TriangleSoup& surface, const std::string& name
   UntangleStats u;
   u.before = u.after = s.first_pass_crossings;
   if (params.untangle_first_pass)
-    u = untangle(m, rp.target_edge_mm, params.threads, std::move(crossing));
+    u = untangle(
+        m,
+        params.capture_mm > 0 ? std::min(params.capture_mm, rp.target_edge_mm) : rp.target_edge_mm,
+        params.threads, std::move(crossing));
   s.first_pass_crossings_left = u.after;
   s.first_pass_checked = u.after > 0;
   logger()->debug(

@@ -20,6 +20,9 @@ struct ScanMeshParams {
   // false: a first coarsening pass that made triangles cross is made again with the checks at
   // once, without untangling it (see first_pass_crossings).
   bool untangle_first_pass = true;
+  // The first ED's region of capture D (mm): untangling moves no vertex farther than it or a
+  // target edge. 0: a target edge.
+  double capture_mm = 0;
 };
 
 struct ScanMeshStats {
