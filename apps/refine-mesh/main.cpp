@@ -1,8 +1,10 @@
 // refine-mesh: reads a volume and an initial mesh, runs the ED/ES/S protocol (or --steps),
 // writes the refined mesh. main() alone maps failures to exit codes; outputs are written only
 // on success, atomically.
-#include <malloc.h>
 #include <unistd.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include <algorithm>
 #include <chrono>

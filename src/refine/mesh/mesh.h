@@ -80,8 +80,8 @@ class Mesh : public MeshKernel {
   double& travel_mm(VertexHandle v) { return property(travel_mm_, v); }
   double travel_mm(VertexHandle v) const { return property(travel_mm_, v); }
   // Where the last thin-wall probe (ED) found no wall behind the vertex; NaN where it found
-  // one, where the last ED's search ended before a probe, and on a vertex no ED has seen. An
-  // ED that reuses it (edge_detector.cpp) keeps it.
+  // one, where the last ED ended Outside or Flat or made no probes (paper mode, no wall fit),
+  // and on a vertex no ED has seen. An ED that reuses it (edge_detector.cpp) keeps it.
   Vec3& wall_clear_at(VertexHandle v) { return property(wall_clear_at_, v); }
   const Vec3& wall_clear_at(VertexHandle v) const { return property(wall_clear_at_, v); }
   double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }

@@ -227,8 +227,11 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
       return;
     }
     // A start at the motion's scale that is the final one is tracked (locate()). Its probe is
-    // not made again if it starts near where the last one saw no wall and is tracked (then it
-    // ends within about a window step of its start).
+    // not made again if it starts near where the last one saw no wall and is tracked: it then
+    // ends on its own search line within a window step (and the curvature shift) of the start,
+    // and the probe, which scans along that line from the edge, sees the same profile shifted
+    // by the start's offset. A crowded edge (another edge pushing it: a wall's case) is
+    // probed again.
     const bool near_edge = start_sigma[v] < capture && start_sigma[v] <= final_sigma_;
     const bool may_reuse =
         near_edge && probes &&
@@ -241,12 +244,13 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     const EdgeStatus s = found[v].status;
     if (start_sigma[v] < capture &&
         (s == EdgeStatus::Unbracketed || s == EdgeStatus::CaptureLimit)) {
+      walls[v].reset();  // a search that ends early (Flat) makes no probe of its own
       found[v] = locate(mesh.position(v), capture, bright[v], &walls[v]);
       retried[v] = 1;
       probed[v] = probes;
-    } else if (may_reuse && !found[v].tracked && s != EdgeStatus::Outside &&
-               s != EdgeStatus::Flat) {
-      walls[v] = probe_wall(found[v].position);  // the window took it farther
+    } else if (may_reuse && (!found[v].tracked || s == EdgeStatus::Crowded) &&
+               s != EdgeStatus::Outside && s != EdgeStatus::Flat) {
+      walls[v] = probe_wall(found[v].position);  // the window took it farther, or crowded
       probed[v] = 1;
     }
   });
@@ -258,8 +262,8 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     const EdgeStatus s = found[v].status;
     const bool ended_early = s == EdgeStatus::Outside || s == EdgeStatus::Flat;
     stats.wall_probes_reused += probes && !probed[v] && !ended_early && !mesh.on_scan_cap(h);
-    // Where the last probe saw no wall; a probe (or a search that ended before one) since
-    // forgets the old place.
+    // Where the last probe saw no wall: a probe that saw one, a search that ended Outside or
+    // Flat, and a detector without probes forget the old place.
     if (ended_early || !probes)
       mesh.wall_clear_at(h) = Vec3{nan, nan, nan};
     else if (probed[v])

@@ -220,7 +220,7 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
       if (e.status == EdgeStatus::Outside) return e;
       // The far side of a wall rises against the line: the window chooses there.
       if (dot(e.normal, c.direction) > 0) {
-        e.tracked = true;
+        e.tracked = on_an_edge(e.status);
         return e;
       }
     }
