@@ -28,6 +28,8 @@ std::map<Key, double> mark(Mesh& m) {
     m.travel_mm(v) = 2 * w;
     m.edge_status(v) = EdgeStatus::Crowded;
     m.set_held_back(v, v.idx() % 2 == 0);
+    m.ed_position(v) = m.point(v) + Vec3{w, 0, 0};
+    m.wall_clear_at(v) = m.point(v) + Vec3{0, w, 0};
     marks[key(m.point(v))] = w;
   }
   return marks;
@@ -56,6 +58,8 @@ TEST(MeshState, CopiesCarryEveryVertexProperty) {
       EXPECT_EQ(c->travel_mm(v), m.travel_mm(v));
       EXPECT_EQ(c->edge_status(v), EdgeStatus::Crowded);
       EXPECT_EQ(c->held_back(v), v.idx() % 2 == 0);
+      EXPECT_EQ(c->ed_position(v), m.ed_position(v));
+      EXPECT_EQ(c->wall_clear_at(v), m.wall_clear_at(v));
     }
 }
 
@@ -77,12 +81,16 @@ TEST(MeshState, FollowsSplitsCollapsesAndGarbageCollection) {
         EXPECT_TRUE(std::isnan(m.wall_thickness_mm(v)));
         EXPECT_EQ(m.travel_mm(v), 0.0);
         EXPECT_FALSE(m.held_back(v));
+        EXPECT_TRUE(std::isnan(m.ed_position(v).x));
+        EXPECT_TRUE(std::isnan(m.wall_clear_at(v).x));  // no probe was made here
         continue;
       }
       // Untouched: still where it was, with its own marks (vertex numbers changed).
       ASSERT_NE(it, marks.end()) << "a vertex that kept its state moved";
       EXPECT_EQ(m.wall_thickness_mm(v), it->second);
       EXPECT_EQ(m.travel_mm(v), 2 * it->second);
+      EXPECT_EQ(m.ed_position(v), (m.point(v) + Vec3{it->second, 0, 0}));
+      EXPECT_EQ(m.wall_clear_at(v), (m.point(v) + Vec3{0, it->second, 0}));
       ++kept;
     }
     EXPECT_GT(kept, 0);
