@@ -219,7 +219,7 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     start_sigma[v] = scales_mm(s).front() < coarsest ? s : capture;
   }
   std::vector<char> retried(n, 0), probed(n, 0);
-  const bool probes = params_.fit_thin_walls && params_.mode == EdgeMode::Accurate;
+  const bool probes = probes_walls();
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const VertexHandle h(static_cast<int>(v));
     if (mesh.on_scan_cap(h)) {  // the scan ends there
@@ -261,7 +261,7 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     stats.tracked += found[v].tracked;
     const EdgeStatus s = found[v].status;
     const bool ended_early = s == EdgeStatus::Outside || s == EdgeStatus::Flat;
-    stats.wall_probes_reused += probes && !probed[v] && !ended_early && !mesh.on_scan_cap(h);
+    stats.wall_probes_reused += probes && !probed[v] && !ended_early;  // scan caps: Outside
     // Where the last probe saw no wall: a probe that saw one, a search that ended Outside or
     // Flat, and a detector without probes forget the old place.
     if (ended_early || !probes)

@@ -213,8 +213,10 @@ class ScaleSpaceEdgeDetector {
   // Stages 4-5 and the thin-wall probe, from a capture and (accurate mode) its refinement.
   EdgeLocation finish(const Vec3& start, const Capture& c, const Refinement& r, double capture_mm,
                       std::shared_ptr<const WallProfile>* wall) const;
-  // The thin-wall profile behind the edge point p (null where none; walls_.probe).
+  // The thin-wall profile behind the edge point p (null where none; walls_.probe), and whether
+  // ED probes at all (accurate mode with the wall fit).
   std::shared_ptr<const WallProfile> probe_wall(const Vec3& p) const;
+  bool probes_walls() const { return params_.fit_thin_walls && params_.mode == EdgeMode::Accurate; }
   struct Correction {
     double at = 0;  // the maximum, relocated at one voxel length on small or crowded edges
     Vec3 shift;     // from the maximum to the edge

@@ -18,6 +18,14 @@ constexpr double kSmallObjectBlurCurvature = 0.6;
 // Relative tolerances on scale and distance comparisons (rounding of 2^(i/n) and sums).
 constexpr double kRelativeTolerance = 1e-9;
 
+// A search that ended at `start` with `status` (Outside, Flat) before any edge was found.
+EdgeLocation not_found(const Vec3& start, EdgeStatus status) {
+  EdgeLocation out;
+  out.position = start;
+  out.status = status;
+  return out;
+}
+
 }  // namespace
 
 double ScaleSpaceEdgeDetector::edge_strength(const Vec3& p, const Vec3& dir, double sigma) const {
@@ -209,12 +217,7 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
   if (near_edge && params_.mode == EdgeMode::Accurate && scales_mm(start_sigma).size() == 1) {
     std::optional<double> at;
     const Capture c = track(start, bright_side, at);
-    if (c.status != EdgeStatus::Found) {
-      EdgeLocation out;
-      out.position = start;
-      out.status = c.status;
-      return out;
-    }
+    if (c.status != EdgeStatus::Found) return not_found(start, c.status);
     if (at) {
       EdgeLocation e = finish(start, c, {EdgeStatus::Found, *at}, capture_mm, wall);
       if (e.status == EdgeStatus::Outside) return e;
@@ -226,12 +229,7 @@ EdgeLocation ScaleSpaceEdgeDetector::locate(const Vec3& start, double capture_mm
     }
   }
   const Capture c = capture(start, capture_mm, start_sigma, bright_side);
-  if (c.status != EdgeStatus::Found) {
-    EdgeLocation out;
-    out.position = start;
-    out.status = c.status;
-    return out;
-  }
+  if (c.status != EdgeStatus::Found) return not_found(start, c.status);
   const Refinement r =
       params_.mode == EdgeMode::Accurate ? refine_maximum(start, c, capture_mm) : Refinement{};
   return finish(start, c, r, capture_mm, wall);
@@ -265,7 +263,7 @@ EdgeLocation ScaleSpaceEdgeDetector::finish(const Vec3& start, const Capture& c,
   }
   // Thin walls: the profile behind this edge, for the joint fit in apply(). Also at the capture
   // limit: the walls' edges push their maxima apart, beyond D where the edge itself is within.
-  if (wall && params_.fit_thin_walls && params_.mode == EdgeMode::Accurate) *wall = probe_wall(p);
+  if (wall && probes_walls()) *wall = probe_wall(p);
   const ScaleSpaceJet jf = sampler_.sample(p, final_sigma_, 1);
   if (!jf.inside) {
     out.status = EdgeStatus::Outside;

@@ -1,6 +1,7 @@
 #include "refine/quality/quality.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -15,7 +16,27 @@ double angle_between(const Vec3& u, const Vec3& v) {
   return std::atan2(norm(cross(u, v)), dot(u, v));
 }
 
-Statistic summarize(std::vector<double> values) {
+// The corner angles (radians) at a, b and c of the triangle with sides ab = b - a, bc = c - b,
+// ca = a - c, none of zero length.
+std::array<double, 3> corner_angles(const Vec3& ab, const Vec3& bc, const Vec3& ca) {
+  return {angle_between(ab, -ca), angle_between(bc, -ab), angle_between(ca, -bc)};
+}
+
+// Every edge's length, in the order of `edges`.
+std::vector<double> edge_lengths(const Mesh& mesh, const std::vector<EdgeHandle>& edges,
+                                 int threads) {
+  std::vector<double> lengths(edges.size());
+  parallel_for(edges.size(), threads, [&](std::size_t i) {
+    const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
+    lengths[i] =
+        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h)));
+  });
+  return lengths;
+}
+
+// The mean (summed in index order, so that it does not depend on the thread count), smallest
+// and largest value; no percentile.
+Statistic mean_and_extremes(const std::vector<double>& values) {
   Statistic s;
   if (values.empty()) return s;
   double sum = 0;
@@ -24,6 +45,12 @@ Statistic summarize(std::vector<double> values) {
   const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
   s.min = *lo;
   s.max = *hi;
+  return s;
+}
+
+Statistic summarize(std::vector<double> values) {
+  Statistic s = mean_and_extremes(values);
+  if (values.empty()) return s;
   // The same order statistic a full sort would give, in linear time.
   const auto p5 =
       values.begin() + static_cast<std::ptrdiff_t>(0.05 * static_cast<double>(values.size() - 1));
@@ -44,7 +71,7 @@ double q_area(const Vec3& a, const Vec3& b, const Vec3& c) {
 double smallest_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, bc = c - b, ca = a - c;
   if (sqrnorm(ab) == 0 || sqrnorm(bc) == 0 || sqrnorm(ca) == 0) return 0;
-  const double A = angle_between(ab, -ca), B = angle_between(bc, -ab), C = angle_between(ca, -bc);
+  const auto [A, B, C] = corner_angles(ab, bc, ca);
   return std::min({A, B, C}) * 180 / M_PI;
 }
 
@@ -59,7 +86,7 @@ TriangleQuality triangle_quality(const Vec3& a, const Vec3& b, const Vec3& c) {
     q.max_angle_deg = 180;
     return q;
   }
-  const double A = angle_between(ab, -ca), B = angle_between(bc, -ab), C = angle_between(ca, -bc);
+  const auto [A, B, C] = corner_angles(ab, bc, ca);
   const double amin = std::min({A, B, C}), amax = std::max({A, B, C});
   q.min_angle_deg = amin * 180 / M_PI;
   q.max_angle_deg = amax * 180 / M_PI;
@@ -75,8 +102,8 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
   const std::vector<FaceHandle> faces(mesh.faces().begin(), mesh.faces().end());
   const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
   const std::vector<VertexHandle> vertices(mesh.vertices().begin(), mesh.vertices().end());
-  const std::size_t nf = faces.size(), ne = edges.size(), nv = vertices.size();
-  std::vector<double> qa(nf), qg(nf), ql(nf), mn(nf), mx(nf), lengths(ne);
+  const std::size_t nf = faces.size(), nv = vertices.size();
+  std::vector<double> qa(nf), qg(nf), ql(nf), mn(nf), mx(nf);
   std::vector<int> valence(nv);
   parallel_for(nf, threads, [&](std::size_t i) {
     const Triangle t = mesh.triangle(faces[i]);
@@ -84,11 +111,7 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
     qa[i] = q.q_area, qg[i] = q.q_angle, ql[i] = q.q_length;
     mn[i] = q.min_angle_deg, mx[i] = q.max_angle_deg;
   });
-  parallel_for(ne, threads, [&](std::size_t i) {
-    const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
-    lengths[i] =
-        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h)));
-  });
+  std::vector<double> lengths = edge_lengths(mesh, edges, threads);
   parallel_for(nv, threads,
                [&](std::size_t i) { valence[i] = static_cast<int>(mesh.valence(vertices[i])); });
   for (double q : qa) ++mq.q_area_histogram[std::clamp(static_cast<int>(q * 10), 0, 9)];
@@ -105,32 +128,22 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
 RowQuality measure_row_quality(const Mesh& mesh, int threads) {
   const std::vector<FaceHandle> faces(mesh.faces().begin(), mesh.faces().end());
   const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
-  const std::size_t nf = faces.size(), ne = edges.size();
-  std::vector<double> qa(nf), mn(nf), lengths(ne);
+  const std::size_t nf = faces.size();
+  std::vector<double> qa(nf), mn(nf);
   parallel_for(nf, threads, [&](std::size_t i) {
     const Triangle t = mesh.triangle(faces[i]);
     const Vec3 &a = mesh.position(t[0]), &b = mesh.position(t[1]), &c = mesh.position(t[2]);
     qa[i] = q_area(a, b, c);
     mn[i] = smallest_angle_deg(a, b, c);
   });
-  parallel_for(ne, threads, [&](std::size_t i) {
-    const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
-    lengths[i] =
-        norm(mesh.point(mesh.to_vertex_handle(h)) - mesh.point(mesh.from_vertex_handle(h)));
-  });
-  // Sums in index order, as summarize() takes them.
-  const auto mean_and_min = [](const std::vector<double>& v, double& mean, double& min) {
-    if (v.empty()) return;
-    double sum = 0;
-    for (double x : v) sum += x;
-    mean = sum / static_cast<double>(v.size());
-    min = *std::min_element(v.begin(), v.end());
-  };
+  const Statistic q = mean_and_extremes(qa), angle = mean_and_extremes(mn),
+                  edge = mean_and_extremes(edge_lengths(mesh, edges, threads));
   RowQuality r;
-  double unused = 0;
-  mean_and_min(qa, r.mean_q_area, r.min_q_area);
-  mean_and_min(mn, r.mean_min_angle_deg, r.min_angle_deg);
-  mean_and_min(lengths, r.mean_edge_mm, unused);
+  r.mean_q_area = q.mean;
+  r.min_q_area = q.min;
+  r.mean_min_angle_deg = angle.mean;
+  r.min_angle_deg = angle.min;
+  r.mean_edge_mm = edge.mean;
   return r;
 }
 
