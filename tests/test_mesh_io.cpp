@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -176,6 +177,55 @@ TEST(MeshChecks, NonManifoldVertexIsRejected) {
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("non-manifold vertex"), std::string::npos) << e.what();
   }
+}
+
+TEST(MeshChecks, DuplicateTrianglesAreNamedFromTheSmallestCorners) {
+  TriangleSoup m = sphere_soup({1.5, -2, 30}, 10);
+  const Triangle late = m.triangles[200], early = m.triangles[7];
+  m.triangles.push_back({late[0], late[2], late[1]});  // 320, reversed
+  m.triangles.push_back(early);                        // 321, the same way
+  const auto smallest = [](Triangle t) {
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  // The duplicate reported is the pair whose sorted corners come first.
+  const bool early_first = smallest(early) < smallest(late);
+  const std::string expected = early_first ? "triangle 321 (" : "triangle 320 (";
+  const std::string original = early_first ? "duplicates triangle 7" : "duplicates triangle 200";
+  try {
+    validate_mesh(m, "pillows");
+    FAIL() << "accepted";
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(expected), std::string::npos) << what;
+    EXPECT_NE(what.find(original), std::string::npos) << what;
+  }
+}
+
+TEST(MeshChecks, TheHalfEdgeMeshsTopologyIsTheSoups) {
+  // Two spheres, one with two holes (one of them two triangles wide), the other closed, and an
+  // unused vertex.
+  TriangleSoup m = sphere_soup({0, 0, 0}, 10);
+  append(m, sphere_soup({40, 0, 0}, 5, 1));
+  m.triangles.erase(m.triangles.begin() + 100);
+  m.triangles.erase(m.triangles.begin() + 10, m.triangles.begin() + 12);
+  m.positions.push_back({99, 99, 99});
+  const Mesh mesh = Mesh::from_soup(m, "two spheres");
+  const TopologySummary a = summarize_topology(m), b = summarize_topology(mesh);
+  EXPECT_EQ(a.boundary_loops, 2);
+  EXPECT_EQ(a.components, 2);
+  EXPECT_EQ(b.vertices, a.vertices);
+  EXPECT_EQ(b.edges, a.edges);
+  EXPECT_EQ(b.triangles, a.triangles);
+  EXPECT_EQ(b.boundary_edges, a.boundary_edges);
+  EXPECT_EQ(b.boundary_loops, a.boundary_loops);
+  EXPECT_EQ(b.components, a.components);
+  EXPECT_EQ(b.euler_characteristic, a.euler_characteristic);
+  EXPECT_EQ(b.genus, a.genus);
+  int soup_count = 0, mesh_count = 0;
+  EXPECT_EQ(vertex_components(mesh, &mesh_count), vertex_components(m, &soup_count));
+  EXPECT_EQ(mesh_count, soup_count);
+  EXPECT_EQ(soup_count, 3);  // the unused vertex is a component of its own
 }
 
 TEST(MeshChecks, SelfIntersectionCounter) {

@@ -35,17 +35,24 @@ std::vector<SceneObject> scene_objects(int n, double z, int level_shift) {
           object(0.78, 0.2, 0.04, 0.04, 0.04, 1400, 2)};  // a vessel-sized ball
 }
 
-CtScene render_scene(std::array<int, 3> size, const std::vector<SceneObject>& objects,
-                     double max_deviation_mm) {
+// Blur and noise as a CT scanner's, in voxels; stored as a 16-bit scanner stores it (the float
+// rendering is freed here).
+Volume render_volume(std::array<int, 3> size, double spacing_mm,
+                     const std::vector<SceneObject>& objects) {
   PhantomSpec spec;
   spec.size = size;
+  spec.spacing = Vec3{spacing_mm, spacing_mm, spacing_mm};
   spec.background = 40;  // soft tissue, HU-like
-  spec.psf_sigma_mm = 1;
+  spec.psf_sigma_mm = spacing_mm;
   spec.noise_sigma = 20;
   spec.subsamples = 4;
   for (const SceneObject& o : objects) spec.objects.push_back(o.shape);
-  // Stored as a 16-bit scanner stores it; the float rendering is freed here.
-  CtScene scene{convert_voxels(render_phantom(spec), VoxelType::Int16), {}};
+  return convert_voxels(render_phantom(spec), VoxelType::Int16);
+}
+
+CtScene render_scene(std::array<int, 3> size, const std::vector<SceneObject>& objects,
+                     double max_deviation_mm) {
+  CtScene scene{render_volume(size, 1.0, objects), {}};
   std::uint64_t seed = 7;
   TriangleSoup all;
   for (const SceneObject& o : objects) {
@@ -63,6 +70,15 @@ CtScene render_scene(std::array<int, 3> size, const std::vector<SceneObject>& ob
 
 CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift) {
   return render_scene({n, n, n}, scene_objects(n, 0.5 * n, level_shift), max_deviation_mm);
+}
+
+Volume make_fine_ct_volume(int n, double spacing_mm) {
+  std::vector<SceneObject> objects = scene_objects(n, 0.5 * n, 0);
+  for (SceneObject& o : objects) {
+    o.shape.centre = o.shape.centre * spacing_mm;
+    o.shape.semi_axes = o.shape.semi_axes * spacing_mm;
+  }
+  return render_volume({n, n, n}, spacing_mm, objects);
 }
 
 CtScene make_whole_body_scene(int n, int slices, int copies, double max_deviation_mm) {

@@ -5,8 +5,9 @@
 // own. --remesh-and-threshold adds issue 15's remeshing and threshold-start rows; --scaling adds
 // rows at a fixed volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled
 // per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume instead of the cubes; --fan-pole
-// times ED alone on a double cone whose poles have the given valences. Run on demand;
-// not part of the test suite.
+// times ED alone on a double cone whose poles have the given valences; --fine-ct runs the
+// 5M-triangle rows on the iso-surface of a CT of 0.5 mm voxels. Run on demand; not part of the test
+// suite.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "ct_scene.h"
 #include "fan_pole.h"
 #include "itk_gradient_pass.h"
+#include "refine/mesh/isosurface.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/volume/volume_io.h"
 #include "sampler_bench.h"
@@ -63,12 +65,18 @@ double report_seconds(const std::string& report, const std::string& key) {
 struct Bench {
   std::string work_dir, refine_mesh, self;
   std::vector<int> thread_counts;
-  bool qc = false;  // also write the QC page (--qc) and report its time and size
+  bool qc = false;           // also write the QC page (--qc) and report its time and size
+  bool keep_inputs = false;  // leave the phantoms in work_dir (to profile a row by hand)
 
   struct Files {
     std::string volume, mesh, label;
     std::size_t vertices = 0;
   };
+
+  // The volumes are up to 1 GB: each goes once its rows ran, unless kept.
+  void done_with(const Files& f) const {
+    if (!keep_inputs) fs::remove(f.volume);
+  }
 
   Files make(int n, int level_shift) const {
     const std::string stem =
@@ -81,6 +89,29 @@ struct Bench {
     const auto t0 = std::chrono::steady_clock::now();
     return write(bench::make_whole_body_scene(512, 2000, 2, 3.0), "512x512x2000",
                  work_dir + "/ct512x512x2000", t0);
+  }
+
+  // The 5M-triangle rows' input: the iso-surface at 500 of the scene in an n^3 CT of 0.5 mm voxels
+  // (all three objects), as marching tetrahedra make it.
+  Files make_fine_ct(int n) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Volume volume = bench::make_fine_ct_volume(n, 0.5);
+    Files f;
+    f.label = "iso" + std::to_string(n);
+    const std::string stem = work_dir + "/fine" + std::to_string(n);
+    f.volume = stem + ".nrrd";
+    f.mesh = stem + "-iso.ply";
+    write_volume(volume, f.volume, VoxelType::Int16);
+    MeshWriteOptions binary;
+    binary.binary = true;
+    const TriangleSoup mesh = isosurface(volume, 500);
+    write_mesh(mesh, f.mesh, binary);
+    f.vertices = mesh.positions.size();
+    std::fprintf(stderr,
+                 "%d^3 CT of 0.5 mm voxels and its iso-surface (%zu triangles) made in %.1f s\n", n,
+                 mesh.triangles.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return f;
   }
 
   // The paper's sphere phantom (100^3) with a double cone whose two poles have `valence`
@@ -204,6 +235,7 @@ int main(int argc, char** argv) {
   b.work_dir = (fs::temp_directory_path() / "refine-bench").string();
   bool ed_only = false, skip_itk = false, scaling = false, whole_body = false, issue15 = false;
   bool sampler_only = false;
+  int fine_ct = 0;
   std::vector<int> fan_valences;
   std::string itk_pass_volume;
   app.add_option("--sizes", sizes, "Volume sizes n (n^3 voxels of 1 mm)");
@@ -211,6 +243,8 @@ int main(int argc, char** argv) {
   app.add_option("--work-dir", b.work_dir, "Where the phantoms and outputs go");
   app.add_flag("--ed-only", ed_only, "Time ED alone (--steps ED), not the protocol");
   app.add_flag("--no-itk", skip_itk, "Skip the ITK full-volume pass");
+  app.add_flag("--keep-inputs", b.keep_inputs,
+               "Leave the volumes and meshes made in --work-dir (to run a row by hand)");
   app.add_flag("--qc", b.qc, "Also write the QC page (--qc) and report its time and size");
   app.add_flag("--scaling", scaling,
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
@@ -226,6 +260,11 @@ int main(int argc, char** argv) {
          "these valences (e.g. 2000 8000 32000): whether a step is quadratic in the valence")
       ->expected(1, -1)
       ->check(CLI::Range(3, 10000000));
+  app.add_option("--fine-ct", fine_ct,
+                 "Only ED alone and the paper protocol on the iso-surface of an n^3 CT of 0.5 mm "
+                 "voxels holding the scene (about 9.2 n^2 triangles: 740 makes 5M); the bench "
+                 "process needs ~3 GB to make it")
+      ->check(CLI::Range(64, 1024));
   app.add_flag("--sampler", sampler_only,
                "Only the sampler's cost per sample at ED's scales (one thread, in this process)");
   app.add_option("--itk-pass", itk_pass_volume, "(internal) time the ITK pass on this volume")
@@ -255,10 +294,17 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (fine_ct > 0) {
+    const Bench::Files f = b.make_fine_ct(fine_ct);
+    b.run(f, Bench::ed_alone());
+    if (!ed_only) b.run(f, Bench::protocol());
+    b.done_with(f);
+    return 0;
+  }
   if (whole_body) {
     const Bench::Files f = b.make_whole_body();
     b.run(f, ed_only ? Bench::ed_alone() : Bench::protocol());
-    fs::remove(f.volume);
+    b.done_with(f);
     return 0;
   }
   for (int n : sizes) {
@@ -270,19 +316,19 @@ int main(int argc, char** argv) {
       b.run(f, Bench::threshold());
     }
     if (!skip_itk) b.itk_pass(f, protocol_s);
-    fs::remove(f.volume);
+    b.done_with(f);
   }
   if (scaling && !ed_only) {
     std::printf("scaling: fixed 256^3 volume, vertices x4 per row; then a fixed mesh, volume x8\n");
     for (int shift : {-1, 1}) {
       const Bench::Files f = b.make(256, shift);
       b.run(f, Bench::protocol());
-      fs::remove(f.volume);
+      b.done_with(f);
     }
     for (int n : {128, 512}) {  // the 256^3 mesh level (~52k vertices) at other volume sizes
       const Bench::Files f = b.make(n, n == 128 ? 1 : -1);
       b.run(f, Bench::protocol());
-      fs::remove(f.volume);
+      b.done_with(f);
     }
   }
   return 0;

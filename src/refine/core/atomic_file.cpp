@@ -11,7 +11,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <sstream>
+#include <ostream>
+#include <streambuf>
+#include <vector>
 
 #include "refine/core/errors.h"
 
@@ -33,29 +35,56 @@ void set_pending(const std::string& tmp) {
   pending = 1;
 }
 
-void write_all(int fd, const std::string& bytes, const std::string& path) {
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw IoError(path + ": cannot write: " + std::strerror(errno));
+// The bytes go to the file through a 1 MB buffer and are counted; a failed write() keeps its
+// errno. Formed in memory first, a 5M-triangle output was copied three times (the stream's
+// growth, then str()) and held 0.5 GB more at the run's peak.
+class FileBuffer : public std::streambuf {
+ public:
+  explicit FileBuffer(int fd) : fd_(fd), buffer_(std::size_t{1} << 20) { reset(); }
+  std::size_t written() const { return written_; }
+  int error() const { return error_; }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (!drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
     }
-    done += static_cast<std::size_t>(n);
+    return traits_type::not_eof(c);
   }
-}
+  int sync() override { return drain() ? 0 : -1; }
+
+ private:
+  void reset() { setp(buffer_.data(), buffer_.data() + buffer_.size()); }
+  bool drain() {
+    const char* p = pbase();
+    std::size_t left = static_cast<std::size_t>(pptr() - pbase());
+    while (left > 0) {
+      const ssize_t n = ::write(fd_, p, left);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        error_ = errno;
+        return false;
+      }
+      p += n;
+      left -= static_cast<std::size_t>(n);
+      written_ += static_cast<std::size_t>(n);
+    }
+    reset();
+    return true;
+  }
+
+  int fd_;
+  std::vector<char> buffer_;
+  std::size_t written_ = 0;
+  int error_ = 0;
+};
 
 }  // namespace
 
 void write_file_atomically(const std::string& path,
                            const std::function<void(std::ostream&)>& write) {
-  // The whole output is formed in memory first: meshes are small next to volumes, and it
-  // lets the byte count be verified against what reached the disk.
-  std::ostringstream buffer(std::ios::binary);
-  write(buffer);
-  if (!buffer) throw IoError(path + ": cannot format output");
-  const std::string bytes = buffer.str();
-
   const std::filesystem::path target(path);
   std::filesystem::path dir = target.parent_path();
   if (dir.empty()) dir = ".";
@@ -74,10 +103,15 @@ void write_file_atomically(const std::string& path,
     throw IoError(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
   bool open = true;
   try {
-    write_all(fd, bytes, path);
+    FileBuffer file(fd);
+    std::ostream out(&file);
+    write(out);
+    out.flush();
+    if (file.error() != 0) throw IoError(path + ": cannot write: " + std::strerror(file.error()));
+    if (!out) throw IoError(path + ": cannot format output");
     if (::fsync(fd) != 0) throw IoError(path + ": cannot flush to disk: " + std::strerror(errno));
     struct stat st {};
-    if (::fstat(fd, &st) != 0 || static_cast<std::size_t>(st.st_size) != bytes.size())
+    if (::fstat(fd, &st) != 0 || static_cast<std::size_t>(st.st_size) != file.written())
       throw IoError(path + ": written size does not match (disk full?)");
     ::fchmod(fd, 0644);
     open = false;  // close() is called once, whatever it returns

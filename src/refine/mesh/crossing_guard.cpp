@@ -36,11 +36,11 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
 // The pairs (f, g), f < g, with one of them in `subset`, of triangles at `positions` whose
 // surfaces share a cell (surface_grid.h) and that `test(f, g)` accepts: the subset in a grid,
 // every triangle a query, so that a subset of a few triangles costs a few grid cells and one
-// box test per triangle outside the subset's box. `boxes`: every triangle's at `positions`.
+// box test per triangle outside the subset's box. The boxes are made where they are needed: an
+// array of them is 48 bytes a triangle, allocated and faulted in again at every call.
 template <class Test>
 std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positions,
                                                  const std::vector<Triangle>& triangles,
-                                                 const std::vector<Box>& boxes,
                                                  const std::vector<int>& hub,
                                                  const std::vector<int>& subset, int threads,
                                                  const Test& test) {
@@ -56,9 +56,9 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
                                 grid_cell_size(positions, corners), threads);
   // A query outside the subset's box would be clamped into the grid's border cells and test
   // their entries in vain: passed over at once.
-  Box reach = boxes[subset[0]];
+  Box reach = box_of(positions, triangles[subset[0]]);
   for (const int f : subset) {
-    const Box& b = boxes[f];
+    const Box b = box_of(positions, triangles[f]);
     for (int a = 0; a < 3; ++a)
       reach.lo[a] = std::min(reach.lo[a], b.lo[a]), reach.hi[a] = std::max(reach.hi[a], b.hi[a]);
   }
@@ -68,13 +68,13 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
   std::vector<std::vector<std::pair<int, int>>> hits((nt + kBlock - 1) / kBlock);
   parallel_for(hits.size(), threads, [&](std::size_t block) {
     for (std::size_t g = block * kBlock; g < std::min(nt, (block + 1) * kBlock); ++g) {
-      const Box& box = boxes[g];
+      const Box box = box_of(positions, triangles[g]);
       if (!overlaps(box, reach)) continue;
       const Triangle& t = triangles[g];
       grid.candidates(points_at(positions, t), t, hub[g], [&](int f) {
         // A pair within the subset is met from both ends: kept from its lower end.
         if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-        if (overlaps(box, boxes[f]) && test(f, static_cast<int>(g)))
+        if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
           hits[block].push_back(
               {std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
       });
@@ -92,10 +92,7 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
   const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
-  std::vector<Box> boxes(mesh.triangles.size());
-  parallel_for(boxes.size(), 0,
-               [&](std::size_t f) { boxes[f] = box_of(mesh.positions, mesh.triangles[f]); });
-  return pairs_involving(mesh.positions, mesh.triangles, boxes, hub, subset, 0, [&](int f, int g) {
+  return pairs_involving(mesh.positions, mesh.triangles, hub, subset, 0, [&](int f, int g) {
     return triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]);
   });
 }
@@ -137,17 +134,14 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
-  std::vector<std::vector<int>> vertex_faces;
+  std::vector<int> faces_start, faces_of;  // each vertex's triangles, built at the first hold
   // Each round tests the triangles to check against every triangle, all where they are now:
   // the first round every moving triangle, the later ones the few around held-back vertices
   // (in a grid of their own, which a triangle outside their box passes over at once).
-  // Every triangle's box where it is now: the rounds after the first change a few.
-  std::vector<Box> boxes(nt);
-  parallel_for(nt, threads, [&](std::size_t f) { boxes[f] = box_of(target, mesh.triangles[f]); });
   while (!check.empty()) {
     ++stats.rounds;
     const auto pairs =
-        pairs_involving(target, mesh.triangles, boxes, hub, check, threads, [&](int f, int g) {
+        pairs_involving(target, mesh.triangles, hub, check, threads, [&](int f, int g) {
           const Triangle &s = mesh.triangles[f], &t = mesh.triangles[g];
           return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
         });
@@ -160,10 +154,15 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
     // Every vertex of a crossing pair that still moves goes back by half its move (or all
     // of it); the triangles around the vertices that changed are tested again.
     std::vector<char> retest(nt, 0);
-    if (vertex_faces.empty()) {
-      vertex_faces.assign(nv, {});
+    if (faces_start.empty()) {
+      faces_start.assign(nv + 1, 0);
+      for (const Triangle& t : mesh.triangles)
+        for (int c : t) ++faces_start[c + 1];
+      for (std::size_t v = 0; v < nv; ++v) faces_start[v + 1] += faces_start[v];
+      faces_of.resize(faces_start[nv]);
+      std::vector<int> fill(faces_start.begin(), faces_start.end() - 1);
       for (std::size_t f = 0; f < nt; ++f)
-        for (int c : mesh.triangles[f]) vertex_faces[c].push_back(static_cast<int>(f));
+        for (int c : mesh.triangles[f]) faces_of[fill[c]++] = static_cast<int>(f);
     }
     bool changed = false;
     for (std::size_t v = 0; v < nv; ++v) {
@@ -172,7 +171,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
       const double keep = level[v] > kHalvings ? 0.0 : 1.0 / static_cast<double>(1 << level[v]);
       target[v] = from[v] + (proposed[v] - from[v]) * keep;
       changed = true;
-      for (int f : vertex_faces[v]) retest[f] = 1;
+      for (int i = faces_start[v]; i < faces_start[v + 1]; ++i) retest[faces_of[i]] = 1;
     }
     // A pair whose every moving corner is back at its start crosses as it did before: the
     // loop cannot end with a new crossing, and it ends, since each vertex changes at most
@@ -180,10 +179,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
     if (!changed) break;
     check.clear();
     for (std::size_t f = 0; f < nt; ++f)
-      if (retest[f]) {
-        check.push_back(static_cast<int>(f));
-        boxes[f] = box_of(target, mesh.triangles[f]);
-      }
+      if (retest[f]) check.push_back(static_cast<int>(f));
   }
   for (std::size_t v = 0; v < nv; ++v)
     if (level[v] > 0) {

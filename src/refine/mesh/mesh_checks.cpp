@@ -34,8 +34,6 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
         std::abs(mesh.positions[v].y) > 1e12 || std::abs(mesh.positions[v].z) > 1e12)
       throw InvalidInput(source + ": vertex " + std::to_string(v) +
                          " is not finite or beyond 1e12 mm");
-  std::vector<std::pair<std::array<int, 3>, std::size_t>> sorted_corners;
-  sorted_corners.reserve(mesh.triangles.size());
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     const Triangle& t = mesh.triangles[f];
     for (int c : t)
@@ -47,19 +45,38 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
     const double longest2 = std::max({sqrnorm(b - a), sqrnorm(c - b), sqrnorm(a - c)});
     if (!(area2 > 1e-12 * longest2))
       throw InvalidInput(source + ": " + tri_name(f, t) + " is degenerate (zero area)");
-    std::array<int, 3> key = t;
-    std::sort(key.begin(), key.end());
-    sorted_corners.emplace_back(key, f);
   }
-  std::sort(sorted_corners.begin(), sorted_corners.end());
-  for (std::size_t i = 1; i < sorted_corners.size(); ++i)
-    if (sorted_corners[i].first == sorted_corners[i - 1].first) {
-      const std::size_t f = sorted_corners[i].second;
-      throw InvalidInput(source + ": " + tri_name(f, mesh.triangles[f]) + " duplicates triangle " +
-                         std::to_string(sorted_corners[i - 1].second));
+  // The triangles of each vertex in one array (a vector and a hash map per vertex took half of
+  // this check on 200k vertices), in increasing order.
+  std::vector<int> first(n + 1, 0);
+  for (const Triangle& t : mesh.triangles)
+    for (int c : t) ++first[c + 1];
+  for (int v = 0; v < n; ++v) first[v + 1] += first[v];
+  std::vector<int> around(first[n]), fill(first.begin(), first.end() - 1);
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int c : mesh.triangles[f]) around[fill[c]++] = static_cast<int>(f);
+  // Duplicates meet at their smallest corner: per vertex, its triangles' other two corners
+  // sorted, then by triangle. The first duplicate reported is the one of the smallest corners,
+  // as a sort of every triangle's sorted corners would find it, without that 5M-key sort.
+  std::vector<std::pair<std::array<int, 2>, int>> others_of;
+  for (int v = 0; v < n; ++v) {
+    others_of.clear();
+    for (int i = first[v]; i < first[v + 1]; ++i) {
+      std::array<int, 3> key = mesh.triangles[around[i]];
+      std::sort(key.begin(), key.end());
+      if (key[0] == v) others_of.push_back({{key[1], key[2]}, around[i]});
     }
+    std::sort(others_of.begin(), others_of.end());
+    for (std::size_t i = 1; i < others_of.size(); ++i)
+      if (others_of[i].first == others_of[i - 1].first) {
+        const int f = others_of[i].second;
+        throw InvalidInput(source + ": " + tri_name(f, mesh.triangles[f]) +
+                           " duplicates triangle " + std::to_string(others_of[i - 1].second));
+      }
+  }
   // Each directed edge may occur once: twice means two triangles disagree on orientation
-  // (or a non-manifold edge); an undirected edge on three or more triangles is non-manifold.
+  // (or a non-manifold edge). Then no undirected edge is on three or more triangles either:
+  // three would repeat one of its two directions.
   const auto directed = directed_edges(mesh);
   for (std::size_t i = 1; i < directed.size(); ++i)
     if (directed[i].key == directed[i - 1].key) {
@@ -71,21 +88,8 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
         << " (inconsistent orientation or non-manifold edge)";
       throw InvalidInput(m.str());
     }
-  for (const auto& e : edge_list(mesh))
-    if (e.face_count > 2)
-      throw InvalidInput(source + ": edge (" + std::to_string(e.a) + ", " + std::to_string(e.b) +
-                         ") is shared by " + std::to_string(e.face_count) +
-                         " triangles (non-manifold)");
-  // A vertex is manifold when the opposite edges of its triangles form one connected fan. The
-  // triangles of each vertex in one array, and each fan's vertices numbered by a sorted list:
-  // a vector and a hash map per vertex took half of this check on 200k vertices.
-  std::vector<int> first(n + 1, 0);
-  for (const Triangle& t : mesh.triangles)
-    for (int c : t) ++first[c + 1];
-  for (int v = 0; v < n; ++v) first[v + 1] += first[v];
-  std::vector<int> around(first[n]), fill(first.begin(), first.end() - 1);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int c : mesh.triangles[f]) around[fill[c]++] = static_cast<int>(f);
+  // A vertex is manifold when the opposite edges of its triangles form one connected fan, each
+  // fan's vertices numbered by a sorted list.
   std::vector<std::array<int, 2>> opposite;
   std::vector<int> fan, parent;
   for (int v = 0; v < n; ++v) {

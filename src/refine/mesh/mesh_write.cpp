@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <ostream>
+#include <vector>
 
 #include "refine/core/atomic_file.h"
 #include "refine/core/errors.h"
@@ -15,10 +16,28 @@
 namespace refine {
 namespace {
 
-template <typename T>
-void put(std::ostream& out, T v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof(T));  // little-endian hosts only
-}
+// Little-endian values gathered into 64 KB blocks: one stream write a value took 1.5 s of a
+// 5M-triangle PLY's 4.7 s.
+class BinaryBlocks {
+ public:
+  explicit BinaryBlocks(std::ostream& out) : out_(out) { bytes_.reserve(kBlock + 64); }
+  ~BinaryBlocks() { flush(); }
+  template <typename T>
+  void put(T v) {  // little-endian hosts only
+    const auto* p = reinterpret_cast<const char*>(&v);
+    bytes_.insert(bytes_.end(), p, p + sizeof(T));
+    if (bytes_.size() >= kBlock) flush();
+  }
+  void flush() {
+    out_.write(bytes_.data(), static_cast<std::streamsize>(bytes_.size()));
+    bytes_.clear();
+  }
+
+ private:
+  static constexpr std::size_t kBlock = std::size_t{1} << 16;
+  std::ostream& out_;
+  std::vector<char> bytes_;
+};
 
 void write_off(std::ostream& out, const TriangleSoup& m, const char* space) {
   TextWriter text(out);
@@ -61,17 +80,18 @@ void write_ply(std::ostream& out, const TriangleSoup& m, const MeshWriteOptions&
     if (!arrays.empty()) emit(static_cast<float>(arrays.front().values[i]));
   };
   if (binary) {
+    BinaryBlocks bytes(out);
     for (std::size_t i = 0; i < m.positions.size(); ++i) {
       const auto& p = m.positions[i];
-      put(out, p.x);
-      put(out, p.y);
-      put(out, p.z);
-      values(o.vertex_arrays, i, [&](float x) { put(out, x); });
+      bytes.put(p.x);
+      bytes.put(p.y);
+      bytes.put(p.z);
+      values(o.vertex_arrays, i, [&](float x) { bytes.put(x); });
     }
     for (std::size_t f = 0; f < m.triangles.size(); ++f) {
-      put<std::uint8_t>(out, 3);
-      for (int c : m.triangles[f]) put<std::int32_t>(out, c);
-      values(o.triangle_arrays, f, [&](float x) { put(out, x); });
+      bytes.put<std::uint8_t>(3);
+      for (int c : m.triangles[f]) bytes.put<std::int32_t>(c);
+      values(o.triangle_arrays, f, [&](float x) { bytes.put(x); });
     }
   } else {
     TextWriter text(out);
@@ -115,13 +135,14 @@ void write_stl(std::ostream& out, const TriangleSoup& m, bool binary, const char
   char header[80] = {};
   std::snprintf(header, sizeof header, "binary STL written by refine-mesh SPACE=%s", space);
   out.write(header, 80);
-  put<std::uint32_t>(out, static_cast<std::uint32_t>(m.triangles.size()));
+  BinaryBlocks bytes(out);
+  bytes.put<std::uint32_t>(static_cast<std::uint32_t>(m.triangles.size()));
   for (const auto& t : m.triangles) {
     const Vec3 n = normal_of(t);
-    for (double v : {n.x, n.y, n.z}) put<float>(out, static_cast<float>(v));
+    for (double v : {n.x, n.y, n.z}) bytes.put<float>(static_cast<float>(v));
     for (int c : t)
-      for (int a = 0; a < 3; ++a) put<float>(out, static_cast<float>(m.positions[c][a]));
-    put<std::uint16_t>(out, 0);
+      for (int a = 0; a < 3; ++a) bytes.put<float>(static_cast<float>(m.positions[c][a]));
+    bytes.put<std::uint16_t>(0);
   }
 }
 

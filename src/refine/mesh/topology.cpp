@@ -108,13 +108,13 @@ std::vector<int> vertex_components(const TriangleSoup& mesh, int* count) {
   return component;
 }
 
-TopologySummary summarize_topology(const TriangleSoup& mesh) {
+TopologySummary summarize_topology(int vertices, const std::vector<EdgeRecord>& edges,
+                                   const std::vector<Triangle>& triangles) {
   TopologySummary s;
-  const int n = static_cast<int>(mesh.positions.size());
-  const auto edges = edge_list(mesh);
+  const int n = vertices;
   s.vertices = n;
   s.edges = static_cast<int>(edges.size());
-  s.triangles = static_cast<int>(mesh.triangles.size());
+  s.triangles = static_cast<int>(triangles.size());
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   for (const auto& e : edges) {
@@ -145,7 +145,7 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
     ++comp_e[c];
     if (e.face_count == 1) ++comp_loops[c];  // an edge of it
   }
-  for (const auto& t : mesh.triangles) ++comp_f[find_root(parent, t[0])];
+  for (const auto& t : triangles) ++comp_f[find_root(parent, t[0])];
   for (int v = 0; v < n; ++v) {
     if (find_root(parent, v) != v || comp_f[v] == 0) continue;
     ++s.components;
@@ -156,6 +156,11 @@ TopologySummary summarize_topology(const TriangleSoup& mesh) {
     s.genus += (2 - chi - comp_loops[v]) / 2;
   }
   return s;
+}
+
+TopologySummary summarize_topology(const TriangleSoup& mesh) {
+  return summarize_topology(static_cast<int>(mesh.positions.size()), edge_list(mesh),
+                            mesh.triangles);
 }
 
 }  // namespace refine

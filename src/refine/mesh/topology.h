@@ -51,6 +51,9 @@ struct TopologySummary {
 };
 
 TopologySummary summarize_topology(const TriangleSoup& mesh);
+// The same from the mesh's edges, each once (a half-edge mesh has them without a sort).
+TopologySummary summarize_topology(int vertices, const std::vector<EdgeRecord>& edges,
+                                   const std::vector<Triangle>& triangles);
 TopologySummary summarize_topology(const Mesh& mesh);
 
 // The connected component of every vertex, numbered 0.. in order of their smallest vertex;

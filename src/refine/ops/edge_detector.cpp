@@ -213,11 +213,11 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   EdgeDetectorStats stats;
   const double capture = params_.max_distance_mm;
   const double coarsest = scales_mm(capture).front();
-  for (std::size_t v = 0; v < n; ++v) {
+  parallel_for(n, params_.threads, [&](std::size_t v) {
     const double s = capture_start_mm(mesh, static_cast<int>(v));
     // Only a shorter ladder saves work (2d may still round down to D's top scale).
     start_sigma[v] = scales_mm(s).front() < coarsest ? s : capture;
-  }
+  });
   std::vector<char> retried(n, 0), probed(n, 0);
   const bool probes = probes_walls();
   parallel_for(n, params_.threads, [&](std::size_t v) {
