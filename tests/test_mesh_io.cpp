@@ -202,6 +202,42 @@ TEST(MeshChecks, DuplicateTrianglesAreNamedFromTheSmallestCorners) {
   }
 }
 
+TEST(MeshChecks, AFlippedTriangleIsNamedAtItsSmallestRepeatedEdge) {
+  TriangleSoup m = sphere_soup({1.5, -2, 30}, 10);
+  std::swap(m.triangles[150][1], m.triangles[150][2]);
+  // What a sort of every directed edge (from, to, triangle) would meet first.
+  std::vector<std::array<int, 3>> edges;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f)
+    for (int c = 0; c < 3; ++c)
+      edges.push_back({m.triangles[f][c], m.triangles[f][(c + 1) % 3], static_cast<int>(f)});
+  std::sort(edges.begin(), edges.end());
+  std::size_t i = 1;
+  while (edges[i][0] != edges[i - 1][0] || edges[i][1] != edges[i - 1][1]) ++i;
+  const std::string expected = "edge (" + std::to_string(edges[i][0]) + ", " +
+                               std::to_string(edges[i][1]) + ") of triangle " +
+                               std::to_string(edges[i][2]) + " (";
+  const std::string other = "runs the same way in triangle " + std::to_string(edges[i - 1][2]);
+  try {
+    validate_mesh(m, "flipped");
+    FAIL() << "accepted";
+  } catch (const InvalidInput& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(expected), std::string::npos) << what << " / " << expected;
+    EXPECT_NE(what.find(other), std::string::npos) << what;
+  }
+  // Closed, then with a hole: the boundary vertices are the hole's three corners.
+  std::swap(m.triangles[150][1], m.triangles[150][2]);
+  const VertexTriangles closed(m.triangles, m.positions.size());
+  const std::vector<char> none = boundary_vertices(m.triangles, closed);
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+  const Triangle hole = m.triangles[150];
+  m.triangles.erase(m.triangles.begin() + 150);
+  const std::vector<char> corners =
+      boundary_vertices(m.triangles, VertexTriangles(m.triangles, m.positions.size()));
+  EXPECT_EQ(std::count(corners.begin(), corners.end(), 1), 3);
+  for (int c : hole) EXPECT_TRUE(corners[c]);
+}
+
 TEST(MeshChecks, TheHalfEdgeMeshsTopologyIsTheSoups) {
   // Two spheres, one with two holes (one of them two triangles wide), the other closed, and an
   // unused vertex.

@@ -451,7 +451,7 @@ TEST(Topology, GenusCountsTheHandlesOfOpenComponents) {
 
 // The edge lists the summaries use (sorted by a counting pass over the first vertex, then
 // within each vertex): every edge once with its triangle count, in key order, as a map of
-// all edges gives them; the directed edges by key, then triangle.
+// all edges gives them.
 TEST(Topology, EdgeListsAreSortedAndCountedAsAMapOfAllEdges) {
   std::mt19937 rng(3);
   TriangleSoup soup;
@@ -471,14 +471,5 @@ TEST(Topology, EdgeListsAreSortedAndCountedAsAMapOfAllEdges) {
     EXPECT_EQ(edges[k].b, ab.second);
     EXPECT_EQ(edges[k].face_count, c);
     ++k;
-  }
-  const std::vector<DirectedEdge> directed = directed_edges(soup);
-  ASSERT_EQ(directed.size(), 3 * soup.triangles.size());
-  EXPECT_TRUE(std::is_sorted(directed.begin(), directed.end()));
-  std::vector<DirectedEdge> by_sort = directed;
-  std::sort(by_sort.begin(), by_sort.end());
-  for (std::size_t i = 0; i < directed.size(); ++i) {
-    EXPECT_EQ(directed[i].key, by_sort[i].key);
-    EXPECT_EQ(directed[i].triangle, by_sort[i].triangle);
   }
 }

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <memory>
 
 #include "refine/core/parallel.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/surface_grid.h"
+#include "refine/mesh/topology.h"
 #include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
@@ -134,7 +136,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
-  std::vector<int> faces_start, faces_of;  // each vertex's triangles, built at the first hold
+  std::unique_ptr<VertexTriangles> of_vertex;  // made at the first hold
   // Each round tests the triangles to check against every triangle, all where they are now:
   // the first round every moving triangle, the later ones the few around held-back vertices
   // (in a grid of their own, which a triangle outside their box passes over at once).
@@ -154,16 +156,7 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
     // Every vertex of a crossing pair that still moves goes back by half its move (or all
     // of it); the triangles around the vertices that changed are tested again.
     std::vector<char> retest(nt, 0);
-    if (faces_start.empty()) {
-      faces_start.assign(nv + 1, 0);
-      for (const Triangle& t : mesh.triangles)
-        for (int c : t) ++faces_start[c + 1];
-      for (std::size_t v = 0; v < nv; ++v) faces_start[v + 1] += faces_start[v];
-      faces_of.resize(faces_start[nv]);
-      std::vector<int> fill(faces_start.begin(), faces_start.end() - 1);
-      for (std::size_t f = 0; f < nt; ++f)
-        for (int c : mesh.triangles[f]) faces_of[fill[c]++] = static_cast<int>(f);
-    }
+    if (!of_vertex) of_vertex = std::make_unique<VertexTriangles>(mesh.triangles, nv);
     bool changed = false;
     for (std::size_t v = 0; v < nv; ++v) {
       if (!step_back[v] || !moving_vertex[v] || level[v] > kHalvings) continue;
@@ -171,7 +164,8 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
       const double keep = level[v] > kHalvings ? 0.0 : 1.0 / static_cast<double>(1 << level[v]);
       target[v] = from[v] + (proposed[v] - from[v]) * keep;
       changed = true;
-      for (int i = faces_start[v]; i < faces_start[v + 1]; ++i) retest[faces_of[i]] = 1;
+      for (int i = of_vertex->first[v]; i < of_vertex->first[v + 1]; ++i)
+        retest[of_vertex->around[i]] = 1;
     }
     // A pair whose every moving corner is back at its start crosses as it did before: the
     // loop cannot end with a new crossing, and it ends, since each vertex changes at most

@@ -46,15 +46,9 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
     if (!(area2 > 1e-12 * longest2))
       throw InvalidInput(source + ": " + tri_name(f, t) + " is degenerate (zero area)");
   }
-  // The triangles of each vertex in one array (a vector and a hash map per vertex took half of
-  // this check on 200k vertices), in increasing order.
-  std::vector<int> first(n + 1, 0);
-  for (const Triangle& t : mesh.triangles)
-    for (int c : t) ++first[c + 1];
-  for (int v = 0; v < n; ++v) first[v + 1] += first[v];
-  std::vector<int> around(first[n]), fill(first.begin(), first.end() - 1);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int c : mesh.triangles[f]) around[fill[c]++] = static_cast<int>(f);
+  const VertexTriangles of_vertex(mesh.triangles, static_cast<std::size_t>(n));
+  const std::vector<int>& first = of_vertex.first;
+  const std::vector<int>& around = of_vertex.around;
   // Duplicates meet at their smallest corner: per vertex, its triangles' other two corners
   // sorted, then by triangle. The first duplicate reported is the one of the smallest corners,
   // as a sort of every triangle's sorted corners would find it, without that 5M-key sort.
@@ -77,17 +71,27 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
   // Each directed edge may occur once: twice means two triangles disagree on orientation
   // (or a non-manifold edge). Then no undirected edge is on three or more triangles either:
   // three would repeat one of its two directions.
-  const auto directed = directed_edges(mesh);
-  for (std::size_t i = 1; i < directed.size(); ++i)
-    if (directed[i].key == directed[i - 1].key) {
-      const int f = directed[i].triangle;
-      std::ostringstream m;
-      m << source << ": edge (" << (directed[i].key >> 32) << ", "
-        << (directed[i].key & 0xffffffffu) << ") of " << tri_name(f, mesh.triangles[f])
-        << " runs the same way in triangle " << directed[i - 1].triangle
-        << " (inconsistent orientation or non-manifold edge)";
-      throw InvalidInput(m.str());
+  // Per vertex, the edges out of it by their other end, then triangle: the first repeat is
+  // the smallest repeated edge, as a sort of every directed edge would find it.
+  std::vector<std::pair<int, int>> out;
+  for (int v = 0; v < n; ++v) {
+    out.clear();
+    for (int i = first[v]; i < first[v + 1]; ++i) {
+      const Triangle& t = mesh.triangles[around[i]];
+      const int c = t[0] == v ? 0 : t[1] == v ? 1 : 2;
+      out.push_back({t[(c + 1) % 3], around[i]});
     }
+    std::sort(out.begin(), out.end());
+    for (std::size_t i = 1; i < out.size(); ++i)
+      if (out[i].first == out[i - 1].first) {
+        const int f = out[i].second;
+        std::ostringstream m;
+        m << source << ": edge (" << v << ", " << out[i].first << ") of "
+          << tri_name(f, mesh.triangles[f]) << " runs the same way in triangle "
+          << out[i - 1].second << " (inconsistent orientation or non-manifold edge)";
+        throw InvalidInput(m.str());
+      }
+  }
   // A vertex is manifold when the opposite edges of its triangles form one connected fan, each
   // fan's vertices numbered by a sorted list.
   std::vector<std::array<int, 2>> opposite;
@@ -127,17 +131,16 @@ int remove_unreferenced_vertices(TriangleSoup& mesh) {
   for (const auto& t : mesh.triangles)
     for (int c : t)
       if (c >= 0 && c < static_cast<int>(remap.size())) remap[c] = 0;
-  int next = 0, dropped = 0;
-  std::vector<Vec3> kept;
-  for (std::size_t v = 0; v < remap.size(); ++v) {
-    if (remap[v] < 0) {
-      ++dropped;
-      continue;
-    }
-    remap[v] = next++;
-    kept.push_back(mesh.positions[v]);
-  }
+  const int dropped = static_cast<int>(std::count(remap.begin(), remap.end(), -1));
   if (dropped == 0) return 0;
+  int next = 0;
+  std::vector<Vec3> kept;
+  kept.reserve(remap.size() - static_cast<std::size_t>(dropped));
+  for (std::size_t v = 0; v < remap.size(); ++v)
+    if (remap[v] == 0) {
+      remap[v] = next++;
+      kept.push_back(mesh.positions[v]);
+    }
   for (auto& t : mesh.triangles)
     for (int& c : t) c = remap[c];
   mesh.positions = std::move(kept);

@@ -244,8 +244,10 @@ std::vector<int> triangle_components(const TriangleSoup& m, std::vector<char>& c
   std::vector<int> component(m.triangles.size());
   for (std::size_t f = 0; f < m.triangles.size(); ++f) component[f] = of_vertex[m.triangles[f][0]];
   closed.assign(count, 1);
-  for (const auto& e : edge_list(m))
-    if (e.face_count == 1) closed[of_vertex[e.a]] = 0;
+  const std::vector<char> boundary =
+      boundary_vertices(m.triangles, VertexTriangles(m.triangles, m.positions.size()));
+  for (std::size_t v = 0; v < boundary.size(); ++v)
+    if (boundary[v]) closed[of_vertex[v]] = 0;
   return component;
 }
 

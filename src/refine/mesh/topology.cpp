@@ -54,22 +54,36 @@ std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh) {
   return edges;
 }
 
-std::vector<DirectedEdge> directed_edges(const TriangleSoup& mesh) {
-  std::vector<DirectedEdge> edges;
-  edges.reserve(mesh.triangles.size() * 3);
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
-    const Triangle& t = mesh.triangles[f];
-    for (int c = 0; c < 3; ++c)
-      edges.push_back({directed_key(t[c], t[(c + 1) % 3]), static_cast<int>(f)});
-  }
-  sort_by_vertex(edges, mesh.positions.size(), [](const DirectedEdge& e) { return e.key; });
-  return edges;
+VertexTriangles::VertexTriangles(const std::vector<Triangle>& triangles, std::size_t vertices)
+    : first(vertices + 1, 0) {
+  for (const Triangle& t : triangles)
+    for (int c : t) ++first[c + 1];
+  for (std::size_t v = 0; v < vertices; ++v) first[v + 1] += first[v];
+  around.resize(first[vertices]);
+  std::vector<int> fill(first.begin(), first.end() - 1);
+  for (std::size_t f = 0; f < triangles.size(); ++f)
+    for (int c : triangles[f]) around[fill[c]++] = static_cast<int>(f);
 }
 
-int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to) {
-  const std::uint64_t key = directed_key(to, from);
-  const auto it = std::lower_bound(edges.begin(), edges.end(), DirectedEdge{key, -1});
-  return it != edges.end() && it->key == key ? it->triangle : -1;
+std::vector<char> boundary_vertices(const std::vector<Triangle>& triangles,
+                                    const VertexTriangles& of_vertex) {
+  const std::size_t n = of_vertex.first.size() - 1;
+  std::vector<char> boundary(n, 0);
+  std::vector<int> out, in;
+  for (std::size_t v = 0; v < n; ++v) {
+    out.clear();
+    in.clear();
+    for (int i = of_vertex.first[v]; i < of_vertex.first[v + 1]; ++i) {
+      const Triangle& t = triangles[of_vertex.around[i]];
+      const int c = t[0] == static_cast<int>(v) ? 0 : t[1] == static_cast<int>(v) ? 1 : 2;
+      out.push_back(t[(c + 1) % 3]);
+      in.push_back(t[(c + 2) % 3]);
+    }
+    std::sort(out.begin(), out.end());
+    std::sort(in.begin(), in.end());
+    boundary[v] = out != in;
+  }
+  return boundary;
 }
 
 std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh) {

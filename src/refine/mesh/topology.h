@@ -18,22 +18,23 @@ struct EdgeRecord {
 // All undirected edges, sorted by (a, b): deterministic order for every caller.
 std::vector<EdgeRecord> edge_list(const TriangleSoup& mesh);
 
-// Every triangle's directed edges t[c] -> t[c+1] as (from << 32 | to, triangle), sorted by
-// key then triangle: a repeated key is an orientation conflict or a non-manifold edge, and
-// the triangle across an edge is found by binary search for the reversed key.
-struct DirectedEdge {
-  std::uint64_t key;
-  int triangle;
-  bool operator<(const DirectedEdge& o) const {
-    return key != o.key ? key < o.key : triangle < o.triangle;
-  }
-};
+// A directed edge from -> to as one key, ordered by from, then to.
 inline std::uint64_t directed_key(int from, int to) {
   return (std::uint64_t{static_cast<std::uint32_t>(from)} << 32) | static_cast<std::uint32_t>(to);
 }
-std::vector<DirectedEdge> directed_edges(const TriangleSoup& mesh);
-// The triangle on the other side of from -> to (the one holding to -> from), or -1.
-int triangle_across(const std::vector<DirectedEdge>& edges, int from, int to);
+
+// Each vertex's triangles in one array, in increasing order (a vector per vertex was an
+// allocation each, and a sort of every edge key the checks' main cost on 5M triangles).
+struct VertexTriangles {
+  VertexTriangles(const std::vector<Triangle>& triangles, std::size_t vertices);
+  std::vector<int> first;  // vertex v's triangles: around[first[v]] .. around[first[v + 1] - 1]
+  std::vector<int> around;
+};
+
+// Whether each vertex is on a boundary edge, given that no directed edge repeats (a vertex
+// whose triangles' edges out of it are not the reverses of those into it).
+std::vector<char> boundary_vertices(const std::vector<Triangle>& triangles,
+                                    const VertexTriangles& of_vertex);
 
 // Neighbours of every vertex, in increasing index order.
 std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh);

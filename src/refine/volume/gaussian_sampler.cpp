@@ -45,8 +45,11 @@ void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncati
   const int last = static_cast<int>(std::ceil(x + radius));
   k.count = last - k.first + 1;
   const double inv_s2 = 1.0 / (sigma_vox * sigma_vox);
-  double g[kMaxTaps], u[kMaxTaps], w1[kMaxTaps], w2[kMaxTaps];
-  double sum_g = 0, sum_ug = 0, sum_uug = 0;
+  double g[kMaxTaps], u[kMaxTaps];
+  // The corrections need the kernel's moments sum u^k g, k = 0..4: one pass with independent
+  // sums (a pass per correction waited on one long chain of additions each), then the
+  // weights tap by tap.
+  double m0 = 0, m1 = 0, m2 = 0, m3 = 0, m4 = 0;
   // exp(-u^2 / 2s^2) by its exact recurrence in u -> u + 1 (two exp calls a row instead of
   // one a tap; the rounding of 2 x 120 products is ~1e-14 relative). Kernels far narrower
   // than a voxel would take the recurrence's factors out of double's range: exp per tap.
@@ -56,37 +59,42 @@ void build_axis(AxisKernel<Real>& k, double x, double sigma_vox, double truncati
   double ratio = std::exp(-(u0 + 0.5) * inv_s2);  // g(u + 1) / g(u) at u = u0
   const double ratio_step = std::exp(-inv_s2);
   for (int i = 0; i < k.count; ++i) {
-    u[i] = u0 + i;  // tap position relative to the sample point
-    g[i] = recurrence ? gi : std::exp(-0.5 * u[i] * u[i] * inv_s2);
+    const double ui = u0 + i;  // tap position relative to the sample point
+    u[i] = ui;
+    const double gu = recurrence ? gi : std::exp(-0.5 * ui * ui * inv_s2);
+    g[i] = gu;
     gi *= ratio;
     ratio *= ratio_step;
-    w1[i] = u[i] * inv_s2 * g[i];
-    w2[i] = (u[i] * u[i] * inv_s2 - 1.0) * inv_s2 * g[i];
-    sum_g += g[i];
-    sum_ug += u[i] * g[i];
-    sum_uug += u[i] * u[i] * g[i];
+    const double u2 = ui * ui;
+    m0 += gu;
+    m1 += ui * gu;
+    m2 += u2 * gu;
+    m3 += u2 * ui * gu;
+    m4 += u2 * u2 * gu;
   }
-  for (int i = 0; i < k.count; ++i) k.w0[i] = static_cast<Real>(g[i] / sum_g);
+  const double inv_m0 = 1.0 / m0;
+  for (int i = 0; i < k.count; ++i) k.w0[i] = static_cast<Real>(g[i] * inv_m0);
   if (order >= 1) {
-    double c = 0, m = 0;
-    for (int i = 0; i < k.count; ++i) c += w1[i];
-    for (int i = 0; i < k.count; ++i) m += (w1[i] -= c * g[i] / sum_g) * u[i];
-    for (int i = 0; i < k.count; ++i) k.w1[i] = static_cast<Real>(w1[i] / m);
+    // w1 = u g / s^2 less its response to a constant, scaled to slope 1 on a ramp.
+    const double c = m1 * inv_s2 * inv_m0;
+    const double m = m2 * inv_s2 - c * m1;
+    const double scale = 1.0 / m;
+    for (int i = 0; i < k.count; ++i)
+      k.w1[i] = static_cast<Real>((u[i] * inv_s2 - c) * g[i] * scale);
   }
   if (order >= 2) {
-    // Remove the constant and linear responses, then scale the quadratic one to 2.
-    double c = 0;
-    for (int i = 0; i < k.count; ++i) c += w2[i];
-    for (int i = 0; i < k.count; ++i) w2[i] -= c * g[i] / sum_g;
-    double l = 0;
-    for (int i = 0; i < k.count; ++i) l += w2[i] * u[i];
-    const double denom = sum_uug - sum_ug * sum_ug / sum_g;
-    double q = 0;
+    // w2 = (u^2 / s^2 - 1) g / s^2 less its constant and linear responses, scaled so that a
+    // parabola u^2 gives 2.
+    const double c = (m2 * inv_s2 - m0) * inv_s2 * inv_m0;
+    const double mean = m1 * inv_m0;
+    const double l = (m3 * inv_s2 - m1) * inv_s2 - c * m1;
+    const double denom = m2 - m1 * mean;
+    const double q = (m4 * inv_s2 - m2) * inv_s2 - c * m2 - l * (m3 - mean * m2) / denom;
+    const double scale = 2.0 / q;
     for (int i = 0; i < k.count; ++i) {
-      w2[i] -= l * (u[i] - sum_ug / sum_g) * g[i] / denom;
-      q += w2[i] * u[i] * u[i];
+      const double w = ((u[i] * u[i] * inv_s2 - 1.0) * inv_s2 - c - l * (u[i] - mean) / denom);
+      k.w2[i] = static_cast<Real>(w * g[i] * scale);
     }
-    for (int i = 0; i < k.count; ++i) k.w2[i] = static_cast<Real>(2.0 * w2[i] / q);
   }
 }
 
