@@ -113,13 +113,18 @@ int count_self_intersections(const Mesh& mesh) {
   return count_self_intersections(mesh.to_soup());
 }
 
-CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vector<Vec3>& target,
+CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>& target,
                                             int threads, std::vector<char>* held) {
-  CrossingGuardStats stats;
   // The rounds visit every triangle's corners many times: plain arrays, taken once.
-  const TriangleSoup mesh = half_edge_mesh.to_soup();
-  const std::vector<Vec3>& from = mesh.positions;
-  const std::size_t nv = from.size(), nt = mesh.triangles.size();
+  return hold_back_crossing_moves(mesh.triangles(), mesh.positions(), target, threads, held);
+}
+
+CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangles,
+                                            const std::vector<Vec3>& from,
+                                            std::vector<Vec3>& target, int threads,
+                                            std::vector<char>* held) {
+  CrossingGuardStats stats;
+  const std::size_t nv = from.size(), nt = triangles.size();
   if (held) held->assign(nv, 0);
   std::vector<char> moving_vertex(nv, 0);
   bool any = false;
@@ -128,10 +133,10 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   const std::vector<Vec3> proposed = target;
   std::vector<char> moving(nt, 0);
   for (std::size_t f = 0; f < nt; ++f) {
-    const Triangle& t = mesh.triangles[f];
+    const Triangle& t = triangles[f];
     moving[f] = moving_vertex[t[0]] || moving_vertex[t[1]] || moving_vertex[t[2]];
   }
-  const std::vector<int> hub = hub_of_triangles(mesh.triangles, nv);
+  const std::vector<int> hub = hub_of_triangles(triangles, nv);
   std::vector<int> level(nv, 0);  // halvings so far; kHalvings + 1 = stays
   std::vector<int> check;         // triangles to test this round
   for (std::size_t f = 0; f < nt; ++f)
@@ -142,21 +147,20 @@ CrossingGuardStats hold_back_crossing_moves(const Mesh& half_edge_mesh, std::vec
   // (in a grid of their own, which a triangle outside their box passes over at once).
   while (!check.empty()) {
     ++stats.rounds;
-    const auto pairs =
-        pairs_involving(target, mesh.triangles, hub, check, threads, [&](int f, int g) {
-          const Triangle &s = mesh.triangles[f], &t = mesh.triangles[g];
-          return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
-        });
+    const auto pairs = pairs_involving(target, triangles, hub, check, threads, [&](int f, int g) {
+      const Triangle &s = triangles[f], &t = triangles[g];
+      return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
+    });
     if (pairs.empty()) break;
     std::vector<char> step_back(nv, 0);
     for (const auto& [f, g] : pairs) {
-      for (int c : mesh.triangles[f]) step_back[c] = 1;
-      for (int c : mesh.triangles[g]) step_back[c] = 1;
+      for (int c : triangles[f]) step_back[c] = 1;
+      for (int c : triangles[g]) step_back[c] = 1;
     }
     // Every vertex of a crossing pair that still moves goes back by half its move (or all
     // of it); the triangles around the vertices that changed are tested again.
     std::vector<char> retest(nt, 0);
-    if (!of_vertex) of_vertex = std::make_unique<VertexTriangles>(mesh.triangles, nv);
+    if (!of_vertex) of_vertex = std::make_unique<VertexTriangles>(triangles, nv);
     bool changed = false;
     for (std::size_t v = 0; v < nv; ++v) {
       if (!step_back[v] || !moving_vertex[v] || level[v] > kHalvings) continue;

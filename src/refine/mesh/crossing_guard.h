@@ -25,6 +25,12 @@ struct CrossingGuardStats {
 // not depend on it. `held`, if given, receives 1 for every held-back vertex.
 CrossingGuardStats hold_back_crossing_moves(const Mesh& mesh, std::vector<Vec3>& target,
                                             int threads, std::vector<char>* held = nullptr);
+// The same on the mesh's triangles with its vertices at `from`: for callers that check one
+// mesh's moves again and again (the triangle list of 5M triangles takes a while to make).
+CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangles,
+                                            const std::vector<Vec3>& from,
+                                            std::vector<Vec3>& target, int threads,
+                                            std::vector<char>* held = nullptr);
 
 }  // namespace refine
 

@@ -35,6 +35,7 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
   const double capture = params_.max_distance_mm;
   int released = 0;
   std::vector<char> moved(n, 1);  // in the previous round (every vertex before the first)
+  const std::vector<Triangle> triangles = mesh.triangles();
   for (int round = 0; round < kRetryRounds; ++round) {
     for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
     std::vector<int> retry;
@@ -74,7 +75,7 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
     for (std::size_t i = 0; i < retry.size(); ++i)
       if (again[i].status != EdgeStatus::NotDetected) proposed[retry[i]] = again[i].position;
     std::vector<char> held_again;
-    hold_back_crossing_moves(mesh, proposed, params_.threads, &held_again);
+    hold_back_crossing_moves(triangles, target, proposed, params_.threads, &held_again);
     int placed = 0;
     for (std::size_t i = 0; i < retry.size(); ++i) {
       const int v = retry[i];

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
+#include <new>
+#include <utility>
 #include <vector>
 
 #include "refine/core/parallel.h"
@@ -10,6 +13,29 @@
 
 namespace refine {
 namespace {
+
+// Leaves the values uninitialised: each array below is filled at once on the run's threads,
+// which fault its pages in too (zeroed first, on one thread, the arrays of 5M triangles took a
+// second of every full measurement).
+template <typename T>
+struct Uninitialised : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = Uninitialised<U>;
+  };
+  Uninitialised() = default;
+  template <typename U>
+  Uninitialised(const Uninitialised<U>&) {}
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+using Values = std::vector<double, Uninitialised<double>>;
 
 double angle_between(const Vec3& u, const Vec3& v) {
   // atan2 of |u x v| and u.v stays accurate for angles near 0 and 180 degrees.
@@ -23,9 +49,8 @@ std::array<double, 3> corner_angles(const Vec3& ab, const Vec3& bc, const Vec3& 
 }
 
 // Every edge's length, in the order of `edges`.
-std::vector<double> edge_lengths(const Mesh& mesh, const std::vector<EdgeHandle>& edges,
-                                 int threads) {
-  std::vector<double> lengths(edges.size());
+Values edge_lengths(const Mesh& mesh, const std::vector<EdgeHandle>& edges, int threads) {
+  Values lengths(edges.size());
   parallel_for(edges.size(), threads, [&](std::size_t i) {
     const HalfedgeHandle h = mesh.halfedge_handle(edges[i], 0);
     lengths[i] =
@@ -36,7 +61,7 @@ std::vector<double> edge_lengths(const Mesh& mesh, const std::vector<EdgeHandle>
 
 // The mean (summed in index order, so that it does not depend on the thread count), smallest
 // and largest value; no percentile.
-Statistic mean_and_extremes(const std::vector<double>& values) {
+Statistic mean_and_extremes(const Values& values) {
   Statistic s;
   if (values.empty()) return s;
   double sum = 0;
@@ -48,7 +73,7 @@ Statistic mean_and_extremes(const std::vector<double>& values) {
   return s;
 }
 
-Statistic summarize(std::vector<double> values) {
+Statistic summarize(Values values) {
   Statistic s = mean_and_extremes(values);
   if (values.empty()) return s;
   // The same order statistic a full sort would give, in linear time.
@@ -103,7 +128,7 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
   const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
   const std::vector<VertexHandle> vertices(mesh.vertices().begin(), mesh.vertices().end());
   const std::size_t nf = faces.size(), nv = vertices.size();
-  std::vector<double> qa(nf), qg(nf), ql(nf), mn(nf), mx(nf);
+  Values qa(nf), qg(nf), ql(nf), mn(nf), mx(nf);
   std::vector<int> valence(nv);
   parallel_for(nf, threads, [&](std::size_t i) {
     const Triangle t = mesh.triangle(faces[i]);
@@ -111,7 +136,7 @@ MeshQuality measure_quality(const Mesh& mesh, int threads) {
     qa[i] = q.q_area, qg[i] = q.q_angle, ql[i] = q.q_length;
     mn[i] = q.min_angle_deg, mx[i] = q.max_angle_deg;
   });
-  std::vector<double> lengths = edge_lengths(mesh, edges, threads);
+  Values lengths = edge_lengths(mesh, edges, threads);
   parallel_for(nv, threads,
                [&](std::size_t i) { valence[i] = static_cast<int>(mesh.valence(vertices[i])); });
   for (double q : qa) ++mq.q_area_histogram[std::clamp(static_cast<int>(q * 10), 0, 9)];
@@ -129,7 +154,7 @@ RowQuality measure_row_quality(const Mesh& mesh, int threads) {
   const std::vector<FaceHandle> faces(mesh.faces().begin(), mesh.faces().end());
   const std::vector<EdgeHandle> edges(mesh.edges().begin(), mesh.edges().end());
   const std::size_t nf = faces.size();
-  std::vector<double> qa(nf), mn(nf);
+  Values qa(nf), mn(nf);
   parallel_for(nf, threads, [&](std::size_t i) {
     const Triangle t = mesh.triangle(faces[i]);
     const Vec3 &a = mesh.position(t[0]), &b = mesh.position(t[1]), &c = mesh.position(t[2]);
