@@ -181,24 +181,24 @@ TEST(MeshChecks, NonManifoldVertexIsRejected) {
 
 TEST(MeshChecks, DuplicateTrianglesAreNamedFromTheSmallestCorners) {
   TriangleSoup m = sphere_soup({1.5, -2, 30}, 10);
-  const Triangle late = m.triangles[200], early = m.triangles[7];
-  m.triangles.push_back({late[0], late[2], late[1]});  // 320, reversed
-  m.triangles.push_back(early);                        // 321, the same way
   const auto smallest = [](Triangle t) {
     std::sort(t.begin(), t.end());
     return t;
   };
-  // The duplicate reported is the pair whose sorted corners come first.
-  const bool early_first = smallest(early) < smallest(late);
-  const std::string expected = early_first ? "triangle 321 (" : "triangle 320 (";
-  const std::string original = early_first ? "duplicates triangle 7" : "duplicates triangle 200";
+  // Two duplicates; the one of the smaller corners is added last, so that a scan in triangle
+  // order would name the other.
+  int small = 200, large = 7;
+  if (smallest(m.triangles[large]) < smallest(m.triangles[small])) std::swap(small, large);
+  const Triangle a = m.triangles[large], b = m.triangles[small];
+  m.triangles.push_back(a);                   // 320, the same way
+  m.triangles.push_back({b[0], b[2], b[1]});  // 321, reversed
   try {
     validate_mesh(m, "pillows");
     FAIL() << "accepted";
   } catch (const InvalidInput& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find(expected), std::string::npos) << what;
-    EXPECT_NE(what.find(original), std::string::npos) << what;
+    EXPECT_NE(what.find("triangle 321 ("), std::string::npos) << what;
+    EXPECT_NE(what.find("duplicates triangle " + std::to_string(small)), std::string::npos) << what;
   }
 }
 

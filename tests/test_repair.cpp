@@ -449,7 +449,7 @@ TEST(Topology, GenusCountsTheHandlesOfOpenComponents) {
   EXPECT_EQ(b.genus, 1);
 }
 
-// The edge lists the summaries use (sorted by a counting pass over the first vertex, then
+// The edge lists the soup's summaries use (sorted by a counting pass over the first vertex, then
 // within each vertex): every edge once with its triangle count, in key order, as a map of
 // all edges gives them.
 TEST(Topology, EdgeListsAreSortedAndCountedAsAMapOfAllEdges) {

@@ -21,7 +21,7 @@ struct CtScene {
 CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift = 0);
 
 // The scene's objects, blur and noise in an n^3 volume of `spacing_mm` voxels (the objects scaled
-// with it): a fine CT whose iso-surface at 500 has about 9.2 n^2 triangles (5M at n = 736).
+// with it): a fine CT whose iso-surface at 500 has about 9.4 n^2 triangles (5.17M at n = 740).
 Volume make_fine_ct_volume(int n, double spacing_mm);
 
 // A whole-body-like n x n x `slices` volume: `copies` of the scene's objects (as at n^3)

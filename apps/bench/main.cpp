@@ -244,7 +244,7 @@ int main(int argc, char** argv) {
   app.add_flag("--ed-only", ed_only, "Time ED alone (--steps ED), not the protocol");
   app.add_flag("--no-itk", skip_itk, "Skip the ITK full-volume pass");
   app.add_flag("--keep-inputs", b.keep_inputs,
-               "Leave the volumes and meshes made in --work-dir (to run a row by hand)");
+               "Leave the volumes made in --work-dir beside their meshes (to run a row by hand)");
   app.add_flag("--qc", b.qc, "Also write the QC page (--qc) and report its time and size");
   app.add_flag("--scaling", scaling,
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
@@ -262,7 +262,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(3, 10000000));
   app.add_option("--fine-ct", fine_ct,
                  "Only ED alone and the paper protocol on the iso-surface of an n^3 CT of 0.5 mm "
-                 "voxels holding the scene (about 9.2 n^2 triangles: 740 makes 5M); the bench "
+                 "voxels holding the scene (about 9.4 n^2 triangles: 740 makes 5.17M); the bench "
                  "process needs ~3 GB to make it")
       ->check(CLI::Range(64, 1024));
   app.add_flag("--sampler", sampler_only,

@@ -7,9 +7,10 @@
 
 namespace refine {
 
-// Calls write(stream) on a temporary file in the target's directory, then fsyncs and renames
-// it onto `path`. On any failure the temporary file is removed, `path` is left as it was,
-// and IoError is thrown naming `path`.
+// Calls write(stream) on a temporary file in the target's directory (created before write()
+// runs: a directory that takes no file fails first), then fsyncs and renames it onto `path`. On any
+// failure the temporary file is removed, `path` is left as it was, and IoError is thrown naming
+// `path`.
 void write_file_atomically(const std::string& path,
                            const std::function<void(std::ostream&)>& write);
 

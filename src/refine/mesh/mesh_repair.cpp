@@ -362,11 +362,13 @@ RepairStats repair_mesh(TriangleSoup& m, const RepairParams& params, const std::
   if (params.fill_holes && open) {
     stats.holes = fill_holes(m, params.holes);
     if (stats.holes.filled) {
-      // The components the patches closed face outward now, like the others.
+      // The components the patches closed face outward now, like the others (checked first:
+      // triangle_components() reads closed components off a valid mesh; turning whole
+      // components over keeps it valid).
+      validate_mesh(m, source + " (after filling its holes)");
       std::vector<char> now_closed;
       const std::vector<int> of_face = triangle_components(m, now_closed);
       orient_closed_components(m, faces_of_closed_components(of_face, now_closed), stats);
-      validate_mesh(m, source + " (after filling its holes)");
     }
   }
   return stats;

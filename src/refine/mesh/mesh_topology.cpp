@@ -1,5 +1,5 @@
-// The topology measures on the half-edge mesh: the soup's, on its triangles (a linear
-// union-find; the summary from the half-edge mesh's own edges).
+// The topology measures on the half-edge mesh, the soup's figures from its own edges (no copy
+// to a soup, no sort of its edges).
 #include <numeric>
 
 #include "refine/mesh/mesh.h"
