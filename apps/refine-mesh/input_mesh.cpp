@@ -98,7 +98,7 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
     lap(c.strict ? "check" : "repair");
     in.beyond_capture = check_mesh_inside_volume(soup.positions, volume,
                                                  capture_distance_mm(c, volume), c.mesh_path);
-    in.mesh = Mesh::from_soup(soup, c.mesh_path);
+    in.mesh.assign_soup(soup, c.mesh_path);
     for (int v : in.repair.holes.cap_vertices) in.mesh.set_on_scan_cap(VertexHandle(v), true);
     if (in.beyond_capture)
       log->warn("{}: {} vertices lie more than D outside the scan; they stay where they are",

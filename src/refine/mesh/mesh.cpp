@@ -28,6 +28,13 @@ Mesh::Mesh() {
 
 Mesh Mesh::from_soup(const TriangleSoup& soup, const std::string& source) {
   Mesh m;
+  m.assign_soup(soup, source);
+  return m;
+}
+
+void Mesh::assign_soup(const TriangleSoup& soup, const std::string& source) {
+  Mesh& m = *this;
+  m.clear();
   m.reserve(soup.positions.size(), soup.positions.size() + soup.triangles.size(),
             soup.triangles.size());
   for (const Vec3& p : soup.positions) {
@@ -45,7 +52,6 @@ Mesh Mesh::from_soup(const TriangleSoup& soup, const std::string& source) {
       throw InvalidInput(source + ": triangle " + std::to_string(f) +
                          " makes the mesh a non-manifold or inconsistently oriented");
   }
-  return m;
 }
 
 TriangleSoup Mesh::to_soup() const {

@@ -52,6 +52,10 @@ class Mesh : public MeshKernel {
   // triangle f keep their numbers. Throws InvalidInput naming `source` where OpenMesh refuses
   // a triangle (validate_mesh names the exact fault; run it first on untrusted input).
   static Mesh from_soup(const TriangleSoup& soup, const std::string& source);
+  // The same in place of this mesh's contents. A Mesh has no move (OpenMesh's property
+  // containers declare only their copies), so `m = Mesh::from_soup(...)` copies the mesh whole:
+  // a second at 5M triangles.
+  void assign_soup(const TriangleSoup& soup, const std::string& source);
   TriangleSoup to_soup() const;
 
   std::size_t vertex_count() const { return n_vertices(); }

@@ -257,7 +257,8 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   ProtocolResult result;
   result.initial_quality = measure_quality(initial, params.threads);
   result.initial_topology = summarize_topology(initial);
-  StepRunner run(initial, detector, params, on_row);
+  result.mesh = initial;
+  StepRunner run(result.mesh, detector, params, on_row);
   StepRow init;
   init.operation = "initial";
   run.record(init);
@@ -265,7 +266,6 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
 
   if (!params.explicit_steps.empty()) {
     for (Operation op : params.explicit_steps) run.apply(op);
-    result.mesh = run.mesh();
     result.stop_reason = "explicit step sequence done";
     // Without a target asked for, the sequence itself is the request: done is success.
     result.target_reached = !params.targets_apply_to_steps || targets.met(run.rows().back());
@@ -281,9 +281,13 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     s.last = s.best = run.apply(Operation::EdgeSwap);
     s.best_q = s.last.mean_q_area;
     s.best_angle = s.last.min_angle_deg;
-    Mesh best = run.mesh();
+    // The best mesh seen is copied out of the working mesh only when a cycle is about to change
+    // it (a copy of 5M triangles takes a second; a Mesh has no move).
+    Mesh best;
+    bool best_is_working = true;
     std::optional<std::string> stop;
     while (!(stop = first_stop_rule(s, params, targets))) {
+      if (best_is_working) best = run.mesh(), best_is_working = false;
       ++s.cycle;
       s.settled_this_cycle = false;
       s.best_score_before = targets.score(s.best);
@@ -320,7 +324,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
       // resolution: the first cycle end after it starts the choice afresh.
       if (s.settled_this_cycle || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
-        best = run.mesh();
+        best_is_working = true;
       }
       // Counted only where a plateau may be called: the cycles before do not use up patience.
       s.stalled_cycles =
@@ -331,7 +335,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && resolution_settled(s);
     // The mesh written is the best seen: every candidate ends with ED and ES.
-    result.mesh = std::move(best);
+    if (!best_is_working) result.mesh = best;
   }
   result.rows = run.rows();
   result.inverted_total = run.inverted_total();

@@ -25,9 +25,9 @@ class Stopwatch {
 
 }  // namespace
 
-StepRunner::StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed,
-                       const ProtocolParams& p, const RowCallback& on_row)
-    : mesh_(initial), ed_(ed), params_(p), on_row_(on_row) {}
+StepRunner::StepRunner(Mesh& mesh, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
+                       const RowCallback& on_row)
+    : mesh_(mesh), ed_(ed), params_(p), on_row_(on_row) {}
 
 StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
   StepRow row;

@@ -12,7 +12,8 @@ namespace refine {
 
 class StepRunner {
  public:
-  StepRunner(const Mesh& initial, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
+  // Works on `mesh` itself (the caller's copy of the initial mesh: no copy to take at the end).
+  StepRunner(Mesh& mesh, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
              const RowCallback& on_row);
 
   // `targets`: for smoothing, the step's targets when the caller already computed them.
@@ -48,7 +49,7 @@ class StepRunner {
                                   Operation op) const;
   // Rounds of the angle repair and swaps in the ES step after an ED.
   static constexpr int kRepairRoundsAfterSwaps = 3;
-  Mesh mesh_;
+  Mesh& mesh_;
   // Where the last ED started each vertex (by vertex number, kept through the angle repair's
   // collapses): no later move in that cycle's ED and ES takes a vertex farther than D from it.
   std::vector<Vec3> ed_start_;
