@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <memory>
 
 #include "refine/core/parallel.h"
@@ -35,14 +37,67 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
   return b;
 }
 
+// A triangle's box in floats rounded outward: a prefilter that never drops a pair whose double
+// boxes meet (the exact test decides), at half the memory.
+struct FloatBox {
+  std::array<float, 3> lo, hi;
+};
+
+bool overlaps(const FloatBox& a, const FloatBox& b) {
+  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] &&
+         a.lo[2] <= b.hi[2] && b.lo[2] <= a.hi[2];
+}
+
+FloatBox float_box_of(const std::vector<Vec3>& p, const Triangle& t) {
+  const Box b = box_of(p, t);
+  FloatBox f;
+  for (int a = 0; a < 3; ++a) {
+    f.lo[a] = std::nextafter(static_cast<float>(b.lo[a]), -std::numeric_limits<float>::infinity());
+    f.hi[a] = std::nextafter(static_cast<float>(b.hi[a]), std::numeric_limits<float>::infinity());
+  }
+  return f;
+}
+
+// Every triangle's box, in an array each thread keeps between calls: at 5M triangles it is
+// 124 MB, which a fresh allocation faulted in again at every guard call (mmap'd, being over
+// glibc's largest heap threshold), while making the boxes where they are tested cost a tenth
+// more smoothing time on the 512^3 bench's remesh row. A nested call finds the array taken
+// and makes its own.
+class TriangleBoxes {
+ public:
+  TriangleBoxes(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
+                int threads)
+      : boxes_(std::move(kept())) {
+    boxes_.resize(triangles.size());
+    parallel_for(triangles.size(), threads,
+                 [&](std::size_t f) { boxes_[f] = float_box_of(positions, triangles[f]); });
+  }
+  ~TriangleBoxes() {
+    if (kept().capacity() < boxes_.capacity()) kept() = std::move(boxes_);
+  }
+  TriangleBoxes(const TriangleBoxes&) = delete;
+  TriangleBoxes& operator=(const TriangleBoxes&) = delete;
+  const std::vector<FloatBox>& all() const { return boxes_; }
+  void update(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles, int f) {
+    boxes_[f] = float_box_of(positions, triangles[f]);
+  }
+
+ private:
+  static std::vector<FloatBox>& kept() {
+    thread_local std::vector<FloatBox> boxes;
+    return boxes;
+  }
+  std::vector<FloatBox> boxes_;
+};
+
 // The pairs (f, g), f < g, with one of them in `subset`, of triangles at `positions` whose
 // surfaces share a cell (surface_grid.h) and that `test(f, g)` accepts: the subset in a grid,
 // every triangle a query, so that a subset of a few triangles costs a few grid cells and one
-// box test per triangle outside the subset's box. The boxes are made where they are needed: an
-// array of them is 48 bytes a triangle, allocated and faulted in again at every call.
+// box test per triangle outside the subset's box. `boxes`: every triangle's at `positions`.
 template <class Test>
 std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positions,
                                                  const std::vector<Triangle>& triangles,
+                                                 const std::vector<FloatBox>& boxes,
                                                  const std::vector<int>& hub,
                                                  const std::vector<int>& subset, int threads,
                                                  const Test& test) {
@@ -58,9 +113,9 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
                                 grid_cell_size(positions, corners), threads);
   // A query outside the subset's box would be clamped into the grid's border cells and test
   // their entries in vain: passed over at once.
-  Box reach = box_of(positions, triangles[subset[0]]);
+  FloatBox reach = boxes[subset[0]];
   for (const int f : subset) {
-    const Box b = box_of(positions, triangles[f]);
+    const FloatBox& b = boxes[f];
     for (int a = 0; a < 3; ++a)
       reach.lo[a] = std::min(reach.lo[a], b.lo[a]), reach.hi[a] = std::max(reach.hi[a], b.hi[a]);
   }
@@ -70,13 +125,13 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
   std::vector<std::vector<std::pair<int, int>>> hits((nt + kBlock - 1) / kBlock);
   parallel_for(hits.size(), threads, [&](std::size_t block) {
     for (std::size_t g = block * kBlock; g < std::min(nt, (block + 1) * kBlock); ++g) {
-      const Box box = box_of(positions, triangles[g]);
+      const FloatBox& box = boxes[g];
       if (!overlaps(box, reach)) continue;
       const Triangle& t = triangles[g];
       grid.candidates(points_at(positions, t), t, hub[g], [&](int f) {
         // A pair within the subset is met from both ends: kept from its lower end.
         if (f == static_cast<int>(g) || (in_subset[g] && f < static_cast<int>(g))) return;
-        if (overlaps(box, box_of(positions, triangles[f])) && test(f, static_cast<int>(g)))
+        if (overlaps(box, boxes[f]) && test(f, static_cast<int>(g)))
           hits[block].push_back(
               {std::min(f, static_cast<int>(g)), std::max(f, static_cast<int>(g))});
       });
@@ -94,9 +149,11 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
   const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
-  return pairs_involving(mesh.positions, mesh.triangles, hub, subset, 0, [&](int f, int g) {
-    return triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]);
-  });
+  const TriangleBoxes boxes(mesh.positions, mesh.triangles, 0);
+  return pairs_involving(
+      mesh.positions, mesh.triangles, boxes.all(), hub, subset, 0, [&](int f, int g) {
+        return triangles_cross(mesh.positions, mesh.triangles[f], mesh.triangles[g]);
+      });
 }
 
 std::vector<std::pair<int, int>> crossing_pairs(const TriangleSoup& mesh) {
@@ -142,15 +199,17 @@ CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangl
   for (std::size_t f = 0; f < nt; ++f)
     if (moving[f]) check.push_back(static_cast<int>(f));
   std::unique_ptr<VertexTriangles> of_vertex;  // made at the first hold
+  TriangleBoxes boxes(target, triangles, threads);
   // Each round tests the triangles to check against every triangle, all where they are now:
   // the first round every moving triangle, the later ones the few around held-back vertices
   // (in a grid of their own, which a triangle outside their box passes over at once).
   while (!check.empty()) {
     ++stats.rounds;
-    const auto pairs = pairs_involving(target, triangles, hub, check, threads, [&](int f, int g) {
-      const Triangle &s = triangles[f], &t = triangles[g];
-      return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
-    });
+    const auto pairs =
+        pairs_involving(target, triangles, boxes.all(), hub, check, threads, [&](int f, int g) {
+          const Triangle &s = triangles[f], &t = triangles[g];
+          return triangles_cross(target, s, t) && !triangles_cross(from, s, t);
+        });
     if (pairs.empty()) break;
     std::vector<char> step_back(nv, 0);
     for (const auto& [f, g] : pairs) {
@@ -177,7 +236,10 @@ CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangl
     if (!changed) break;
     check.clear();
     for (std::size_t f = 0; f < nt; ++f)
-      if (retest[f]) check.push_back(static_cast<int>(f));
+      if (retest[f]) {
+        check.push_back(static_cast<int>(f));
+        boxes.update(target, triangles, static_cast<int>(f));
+      }
   }
   for (std::size_t v = 0; v < nv; ++v)
     if (level[v] > 0) {
