@@ -107,6 +107,23 @@ TEST(Protocol, UnreachableTargetStopsHonestlyWithTheBestMesh) {
   expect_sound(o.result, "plateau");
 }
 
+// A target met after the first ES stops at once, a reachable one at the cycle end that met it:
+// either way the mesh written is the working one, which the protocol no longer copies out.
+TEST(Protocol, TheMeshWrittenIsTheLastCycleEndWhenItMeetsTheTarget) {
+  for (const double target : {0.5, 0.8}) {
+    const Outcome o = run(paper_sphere_spec(), target);
+    ASSERT_TRUE(o.result.target_reached) << target << ": " << o.result.stop_reason;
+    const StepRow& last = o.result.rows.back();
+    EXPECT_EQ(last.operation, "ES");
+    if (target == 0.5) {
+      EXPECT_EQ(o.result.rows.size(), 3u);  // initial, ED, ES
+    }
+    EXPECT_NEAR(o.result.final_quality.q_area.mean, last.mean_q_area, 1e-12) << target;
+    EXPECT_EQ(static_cast<int>(o.result.mesh.n_vertices()), last.vertices) << target;
+    expect_sound(o.result, "cycle end");
+  }
+}
+
 TEST(Protocol, ExplicitStepsRunExactly) {
   const auto r = run_steps_on_paper_sphere("ED, es,S,SL,ED");
   ASSERT_EQ(r.rows.size(), 6u);

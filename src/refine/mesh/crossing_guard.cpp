@@ -38,7 +38,8 @@ Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
 }
 
 // A triangle's box in floats rounded outward: a prefilter that never drops a pair whose double
-// boxes meet (the exact test decides), at half the memory.
+// boxes meet (triangles_cross decides; it may see a few more pairs a float step apart), at
+// half the memory.
 struct FloatBox {
   std::array<float, 3> lo, hi;
 };
@@ -62,7 +63,8 @@ FloatBox float_box_of(const std::vector<Vec3>& p, const Triangle& t) {
 // 124 MB, which a fresh allocation faulted in again at every guard call (mmap'd, being over
 // glibc's largest heap threshold), while making the boxes where they are tested cost a tenth
 // more smoothing time on the 512^3 bench's remesh row. A nested call finds the array taken
-// and makes its own.
+// and makes its own. The largest array stays until the thread ends (the main thread's: the
+// run), 24 bytes a triangle.
 class TriangleBoxes {
  public:
   TriangleBoxes(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
@@ -148,6 +150,7 @@ std::vector<std::pair<int, int>> pairs_involving(const std::vector<Vec3>& positi
 
 std::vector<std::pair<int, int>> crossing_pairs_involving(const TriangleSoup& mesh,
                                                           const std::vector<int>& subset) {
+  if (subset.empty()) return {};
   const std::vector<int> hub = hub_of_triangles(mesh.triangles, mesh.positions.size());
   const TriangleBoxes boxes(mesh.positions, mesh.triangles, 0);
   return pairs_involving(

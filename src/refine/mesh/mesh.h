@@ -54,7 +54,7 @@ class Mesh : public MeshKernel {
   static Mesh from_soup(const TriangleSoup& soup, const std::string& source);
   // The same in place of this mesh's contents. A Mesh has no move (OpenMesh's property
   // containers declare only their copies), so `m = Mesh::from_soup(...)` copies the mesh whole:
-  // a second at 5M triangles.
+  // a second at 5M triangles. On an exception the mesh is left part-built.
   void assign_soup(const TriangleSoup& soup, const std::string& source);
   TriangleSoup to_soup() const;
 

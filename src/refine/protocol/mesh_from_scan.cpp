@@ -54,7 +54,7 @@ void coarsen_first(Mesh& m, const TriangleSoup& surface, const std::string& name
       "untangling ({} vertices moved){}",
       u.before, u.after, u.moved_vertices, u.after > 0 ? ": made again with the checks" : "");
   if (u.after == 0) return;
-  m = Mesh::from_soup(surface, name);
+  m.assign_soup(surface, name);
   remesh_resolution(m, rp);
   s.first_pass_crossings_left = count_self_intersections(m);  // local checks: not all pairs
 }

@@ -12,7 +12,8 @@ namespace refine {
 
 class StepRunner {
  public:
-  // Works on `mesh` itself (the caller's copy of the initial mesh: no copy to take at the end).
+  // Works on `mesh` itself (the caller's copy of the initial mesh: no copy to take at the end),
+  // which must outlive the runner.
   StepRunner(Mesh& mesh, const ScaleSpaceEdgeDetector& ed, const ProtocolParams& p,
              const RowCallback& on_row);
 
