@@ -155,6 +155,28 @@ TEST(Protocol, ResultDoesNotDependOnThreadCount) {
   EXPECT_EQ(out[0].triangles(), out[1].triangles());
 }
 
+// The releasing variant empties the input once copied and gives the same result.
+TEST(Protocol, ReleasingTheInputGivesTheSameResultAndEmptiesIt) {
+  const PhantomSpec spec = paper_sphere_spec();
+  const Volume v = render_phantom(spec);
+  const Mesh initial = initial_mesh(spec.objects[0], {});
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 3;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  const ProtocolParams pp;
+  const ProtocolResult kept = run_protocol(initial, ed, pp);
+  Mesh input = initial;
+  const ProtocolResult released = run_protocol_releasing_input(input, ed, pp);
+  EXPECT_EQ(input.n_vertices(), 0u);
+  EXPECT_EQ(input.n_faces(), 0u);
+  EXPECT_EQ(released.initial_topology.vertices, static_cast<int>(initial.n_vertices()));
+  EXPECT_EQ(released.initial_quality.q_area.mean, kept.initial_quality.q_area.mean);
+  ASSERT_EQ(released.mesh.n_vertices(), kept.mesh.n_vertices());
+  for (std::size_t i = 0; i < kept.mesh.n_vertices(); ++i)
+    EXPECT_EQ(norm(released.mesh.position(i) - kept.mesh.position(i)), 0.0);
+  EXPECT_EQ(released.mesh.triangles(), kept.mesh.triangles());
+}
+
 // A mesh much coarser than D (edges of 8 mm, D = 3 mm): smoothing moves reach the travel
 // budget, each vertex stops at it, the cycle ends and ED brings them back; no move exceeds D.
 TEST(Protocol, CoarseMeshImprovesWithinTheTravelBudget) {

@@ -123,7 +123,7 @@ int run(const RunConfig& c) {
       volume.spacing().y, volume.spacing().z, voxel_type_name(volume.voxel_type()),
       volume.bytes() / 1e6);
   const auto t_mesh = std::chrono::steady_clock::now();
-  const InputMesh input = load_input_mesh(c, volume);
+  InputMesh input = load_input_mesh(c, volume);
   const Mesh& mesh = input.mesh;
   const TopologySummary topo = summarize_topology(mesh);
   const double read_mesh_s = since(t_mesh);
@@ -188,7 +188,12 @@ int run(const RunConfig& c) {
     }
     progress.update(f, row.operation);
   };
-  ProtocolResult result = run_protocol(mesh, detector, pp, on_row);
+  // The input's positions give each vertex's distance moved; the QC page draws the input mesh
+  // itself, which otherwise goes once the protocol has its copy.
+  const std::vector<Vec3> input_positions = mesh.positions();
+  ProtocolResult result = c.qc_dir.empty()
+                              ? run_protocol_releasing_input(input.mesh, detector, pp, on_row)
+                              : run_protocol(mesh, detector, pp, on_row);
   if (!c.quiet) std::cout << table_footer(result) << std::endl;
   CrossingsLeft crossings;
   crossings.after_protocol = crossings.after = count_self_intersections(result.mesh);
@@ -232,7 +237,7 @@ int run(const RunConfig& c) {
   wo.binary = c.binary_output;
   wo.space = c.output_space;
   // After a cut the vertices are no longer the input's: no distance moved per vertex.
-  add_output_arrays(wo, result.mesh, mesh, detector, pp.target_edge_mm > 0 || excised);
+  add_output_arrays(wo, result.mesh, input_positions, detector, pp.target_edge_mm > 0 || excised);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;

@@ -7,7 +7,8 @@
 
 namespace refine {
 
-void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
+void add_output_arrays(MeshWriteOptions& options, const Mesh& refined,
+                       const std::vector<Vec3>& input_positions,
                        const ScaleSpaceEdgeDetector& detector, bool remeshed) {
   options.vertex_arrays.push_back({"edge_strength", detector.edge_strengths(refined)});
   NamedArray status{"edge_status", {}}, held{"held_back", {}};
@@ -28,8 +29,8 @@ void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mes
     options.vertex_arrays.push_back(std::move(cap));
   if (!remeshed) {  // the same vertices as the input's
     NamedArray moved{"distance_moved", {}};
-    for (std::size_t v = 0; v < input.n_vertices(); ++v)
-      moved.values.push_back(norm(refined.position(v) - input.position(v)));
+    for (std::size_t v = 0; v < input_positions.size(); ++v)
+      moved.values.push_back(norm(refined.position(v) - input_positions[v]));
     options.vertex_arrays.push_back(std::move(moved));
   }
   NamedArray q_area{"q_area", {}}, min_angle{"min_angle_deg", {}};

@@ -10,7 +10,8 @@ namespace refine {
 // last ED; wall_thickness_mm where a thin wall was fitted anywhere; distance_moved unless
 // `remeshed` (then vertex i of the input is not vertex i of the result). Triangle arrays:
 // q_area and min_angle_deg.
-void add_output_arrays(MeshWriteOptions& options, const Mesh& refined, const Mesh& input,
+void add_output_arrays(MeshWriteOptions& options, const Mesh& refined,
+                       const std::vector<Vec3>& input_positions,
                        const ScaleSpaceEdgeDetector& detector, bool remeshed);
 
 }  // namespace refine

@@ -251,13 +251,16 @@ std::optional<std::string> first_stop_rule(const LoopState& s, const ProtocolPar
 
 }  // namespace
 
-ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& detector,
-                            const ProtocolParams& params, const RowCallback& on_row) {
+namespace {
+
+ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdgeDetector& detector,
+                        const ProtocolParams& params, const RowCallback& on_row) {
   params.validate();
   ProtocolResult result;
   result.initial_quality = measure_quality(initial, params.threads);
   result.initial_topology = summarize_topology(initial);
   result.mesh = initial;
+  if (release) release->clear();
   StepRunner run(result.mesh, detector, params, on_row);
   StepRow init;
   init.operation = "initial";
@@ -343,6 +346,19 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
   result.final_quality = measure_quality(result.mesh, params.threads);
   result.final_topology = summarize_topology(result.mesh);
   return result;
+}
+
+}  // namespace
+
+ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& detector,
+                            const ProtocolParams& params, const RowCallback& on_row) {
+  return run_from(initial, nullptr, detector, params, on_row);
+}
+
+ProtocolResult run_protocol_releasing_input(Mesh& initial, const ScaleSpaceEdgeDetector& detector,
+                                            const ProtocolParams& params,
+                                            const RowCallback& on_row) {
+  return run_from(initial, &initial, detector, params, on_row);
 }
 
 }  // namespace refine
