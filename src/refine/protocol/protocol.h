@@ -118,7 +118,7 @@ ProtocolResult run_protocol(const Mesh& initial, const ScaleSpaceEdgeDetector& d
                             const ProtocolParams& params, const RowCallback& on_row = {});
 // The same, emptying `initial` (OpenMesh's clear(), which frees its storage) once the result
 // holds its copy: a caller done with the input mesh then holds one mesh fewer through the
-// steps (800 MB at 5M triangles; a Mesh has no move to hand it over).
+// steps (about 0.5 GB at 5M triangles; a Mesh has no move to hand it over).
 ProtocolResult run_protocol_releasing_input(Mesh& initial, const ScaleSpaceEdgeDetector& detector,
                                             const ProtocolParams& params,
                                             const RowCallback& on_row = {});
