@@ -152,6 +152,9 @@ TEST_F(Cli, FailedWriteLeavesExistingOutputIntact) {
   const int status = std::system(cmd.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_EQ(read_text(out), "precious");
+  // The output streams to its temporary file while it is formed: that file goes too.
+  for (const auto& entry : std::filesystem::directory_iterator(dir_))
+    EXPECT_NE(entry.path().filename().string().rfind(".refine-mesh-", 0), 0u) << entry.path();
 }
 
 TEST_F(Cli, StartsFromAThresholdOrALabelMap) {
