@@ -78,7 +78,7 @@ void validate_mesh(const TriangleSoup& mesh, const std::string& source) {
     out.clear();
     for (int i = first[v]; i < first[v + 1]; ++i) {
       const Triangle& t = mesh.triangles[around[i]];
-      const int c = t[0] == v ? 0 : t[1] == v ? 1 : 2;
+      const int c = corner_of(t, v);
       out.push_back({t[(c + 1) % 3], around[i]});
     }
     std::sort(out.begin(), out.end());

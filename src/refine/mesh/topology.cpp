@@ -75,7 +75,7 @@ std::vector<char> boundary_vertices(const std::vector<Triangle>& triangles,
     in.clear();
     for (int i = of_vertex.first[v]; i < of_vertex.first[v + 1]; ++i) {
       const Triangle& t = triangles[of_vertex.around[i]];
-      const int c = t[0] == static_cast<int>(v) ? 0 : t[1] == static_cast<int>(v) ? 1 : 2;
+      const int c = corner_of(t, static_cast<int>(v));
       out.push_back(t[(c + 1) % 3]);
       in.push_back(t[(c + 2) % 3]);
     }
@@ -101,6 +101,21 @@ int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
+
+// The roots of a union-find over the vertices numbered 0.. in order of their smallest vertex.
+std::vector<int> number_components(std::vector<int>& parent, int* count) {
+  const int n = static_cast<int>(parent.size());
+  std::vector<int> id(n, -1), component(n);
+  int next = 0;
+  for (int v = 0; v < n; ++v) {
+    const int r = find_root(parent, v);
+    if (id[r] < 0) id[r] = next++;
+    component[v] = id[r];
+  }
+  if (count) *count = next;
+  return component;
+}
+
 }  // namespace
 
 std::vector<int> vertex_components(const TriangleSoup& mesh, int* count) {
@@ -111,15 +126,14 @@ std::vector<int> vertex_components(const TriangleSoup& mesh, int* count) {
     parent[find_root(parent, t[0])] = find_root(parent, t[1]);
     parent[find_root(parent, t[1])] = find_root(parent, t[2]);
   }
-  std::vector<int> id(n, -1), component(n);
-  int next = 0;
-  for (int v = 0; v < n; ++v) {
-    const int r = find_root(parent, v);
-    if (id[r] < 0) id[r] = next++;
-    component[v] = id[r];
-  }
-  if (count) *count = next;
-  return component;
+  return number_components(parent, count);
+}
+
+std::vector<int> vertex_components(int vertices, const std::vector<EdgeRecord>& edges, int* count) {
+  std::vector<int> parent(vertices);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const EdgeRecord& e : edges) parent[find_root(parent, e.a)] = find_root(parent, e.b);
+  return number_components(parent, count);
 }
 
 TopologySummary summarize_topology(int vertices, const std::vector<EdgeRecord>& edges,

@@ -31,6 +31,11 @@ struct VertexTriangles {
   std::vector<int> around;
 };
 
+// Which corner of `t` (0, 1 or 2) vertex v is; v must be one of them.
+inline int corner_of(const Triangle& t, int v) {
+  return t[0] == v ? 0 : t[1] == v ? 1 : 2;
+}
+
 // Whether each vertex is on a boundary edge, given that no directed edge repeats (a vertex
 // whose triangles' edges out of it are not the reverses of those into it).
 std::vector<char> boundary_vertices(const std::vector<Triangle>& triangles,
@@ -61,5 +66,8 @@ TopologySummary summarize_topology(const Mesh& mesh);
 // `count` receives how many there are.
 std::vector<int> vertex_components(const TriangleSoup& mesh, int* count = nullptr);
 std::vector<int> vertex_components(const Mesh& mesh, int* count = nullptr);
+// The same joined along `edges` (each once; an edge with no triangle is not one of them).
+std::vector<int> vertex_components(int vertices, const std::vector<EdgeRecord>& edges,
+                                   int* count = nullptr);
 
 }  // namespace refine
