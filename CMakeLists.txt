@@ -53,6 +53,7 @@ add_library(refine_core
   src/refine/volume/gaussian_sampler.cpp
   src/refine/volume/noise_estimate.cpp
   src/refine/mesh/mesh.cpp
+  src/refine/mesh/half_edge_build.cpp
   src/refine/mesh/mesh_topology.cpp
   src/refine/mesh/mesh_read.cpp
   src/refine/mesh/mesh_read_ply.cpp
@@ -64,6 +65,7 @@ add_library(refine_core
   src/refine/mesh/crossing_change.cpp
   src/refine/mesh/crossing_guard.cpp
   src/refine/mesh/surface_grid.cpp
+  src/refine/mesh/cell_raster.cpp
   src/refine/mesh/mesh_repair.cpp
   src/refine/mesh/boundary_loops.cpp
   src/refine/mesh/hole_filling.cpp

@@ -1,9 +1,11 @@
 #include "refine/mesh/mesh.h"
 
 #include <OpenMesh/Core/System/omstream.hh>
+#include <algorithm>
 #include <limits>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/half_edge_build.h"
 
 namespace refine {
 
@@ -42,16 +44,39 @@ void Mesh::assign_soup(const TriangleSoup& soup, const std::string& source) {
     m.reset_vertex_state(v);
     m.set_on_scan_cap(v, false);
   }
-  for (std::size_t f = 0; f < soup.triangles.size(); ++f) {
-    const Triangle& t = soup.triangles[f];
-    const int n = static_cast<int>(soup.positions.size());
-    for (int c : t)
-      if (c < 0 || c >= n)
-        throw InvalidInput(source + ": triangle " + std::to_string(f) + " has a bad index");
-    if (!m.add_face(VertexHandle(t[0]), VertexHandle(t[1]), VertexHandle(t[2])).is_valid())
-      throw InvalidInput(source + ": triangle " + std::to_string(f) +
-                         " makes the mesh a non-manifold or inconsistently oriented");
+  // The first triangle with a corner out of range; those before it are added.
+  const int n = static_cast<int>(soup.positions.size());
+  std::size_t bad = 0;
+  while (bad < soup.triangles.size() &&
+         std::all_of(soup.triangles[bad].begin(), soup.triangles[bad].end(),
+                     [&](int c) { return c >= 0 && c < n; }))
+    ++bad;
+  HalfEdgeArrays h;
+  const int refused = build_half_edges(soup.positions.size(), soup.triangles, bad, h);
+  // add_face's connectivity, entered directly (half_edge_build.h).
+  for (std::size_t e = 0; e < h.edges(); ++e)
+    m.new_edge(VertexHandle(h.to_vertex[2 * e + 1]), VertexHandle(h.to_vertex[2 * e]));
+  for (std::size_t f = 0; f < h.face_halfedge.size(); ++f)
+    m.set_halfedge_handle(m.new_face(), HalfedgeHandle(h.face_halfedge[f]));
+  for (std::size_t i = 0; i < h.to_vertex.size(); ++i) {
+    const HalfedgeHandle he(static_cast<int>(i));
+    if (h.next[i] >= 0) m.set_next_halfedge_handle(he, HalfedgeHandle(h.next[i]));
+    if (h.face[i] >= 0) m.set_face_handle(he, FaceHandle(h.face[i]));
   }
+  // set_next_halfedge_handle set each next's previous too, in halfedge order: add_face's are
+  // the ones it set last.
+  for (std::size_t i = 0; i < h.to_vertex.size(); ++i)
+    if (h.prev[i] >= 0)
+      m.set_prev_halfedge_handle(HalfedgeHandle(static_cast<int>(i)), HalfedgeHandle(h.prev[i]));
+  for (std::size_t v = 0; v < h.vertex_halfedge.size(); ++v)
+    if (h.vertex_halfedge[v] >= 0)
+      m.set_halfedge_handle(VertexHandle(static_cast<int>(v)),
+                            HalfedgeHandle(h.vertex_halfedge[v]));
+  if (refused >= 0)
+    throw InvalidInput(source + ": triangle " + std::to_string(refused) +
+                       " makes the mesh a non-manifold or inconsistently oriented");
+  if (bad < soup.triangles.size())
+    throw InvalidInput(source + ": triangle " + std::to_string(bad) + " has a bad index");
 }
 
 TriangleSoup Mesh::to_soup() const {

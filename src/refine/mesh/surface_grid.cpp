@@ -45,11 +45,6 @@ double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Tria
   return std::isfinite(cell) && cell > 1e-9 ? cell : 1e-9;
 }
 
-std::vector<TrianglePoints>& SurfaceGrid::pieces() {
-  thread_local std::vector<TrianglePoints> stack;
-  return stack;
-}
-
 SurfaceGrid::Visit SurfaceGrid::begin_visit() const {
   thread_local std::vector<unsigned> seen;
   thread_local unsigned stamp = 0;
@@ -59,13 +54,6 @@ SurfaceGrid::Visit SurfaceGrid::begin_visit() const {
     stamp = 1;
   }
   return Visit(seen, stamp);
-}
-
-long long SurfaceGrid::axis_cell(double x, int a) const {
-  // Clamped to the grid (never wrapped); NaN goes to the first cell.
-  const double c = (x - lo_[a]) / cell_;
-  if (!(c > 0)) return 0;
-  return std::min(static_cast<long long>(std::min(c, 9e15)), dim_[a] - 1);
 }
 
 std::size_t SurfaceGrid::end_of_group(std::size_t i, std::size_t cell) const {
@@ -85,36 +73,28 @@ std::size_t SurfaceGrid::group_start(std::size_t cell, int group) const {
 }
 
 SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges, int threads)
-    : cell_(cell), faces_(set.triangles.size()) {
+    : faces_(set.triangles.size()) {
   auto registered = [&](int f) { return !opposite_edges || set.hub[f] >= 0; };
   auto held_points = [&](int f) {
     const TrianglePoints e = set.points(f);
     return opposite_edges ? opposite_edge(e, set.triangles[f], set.hub[f]) : e;
   };
   bool first = true, any_group = false;
-  lo_ = Vec3{};
-  Vec3 hi{};
+  Vec3 lo{}, hi{};
   std::size_t count = 0;
   for (const int f : set.faces) {
     if (!registered(f)) continue;
     ++count;
     any_group = any_group || set.hub[f] >= 0;
     const TrianglePoints t = held_points(f);
-    if (first) lo_ = hi = t[0], first = false;
+    if (first) lo = hi = t[0], first = false;
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
-        lo_[a] = std::min(lo_[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
+        lo[a] = std::min(lo[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
   }
-  // At most about 8 cells per triangle overall: coarser for sparse, far-flung meshes. Sized in
-  // doubles first, so that a far-flung vertex cannot overflow the integer cell counts.
-  const double cells_wanted = 8.0 * static_cast<double>(count) + 64;
-  // A non-finite corner (which the readers refuse) would leave no finite size: one cell.
-  for (int a = 0; a < 3; ++a)
-    if (!std::isfinite(lo_[a]) || !std::isfinite(hi[a])) lo_[a] = hi[a] = 0;
-  auto cells_along = [&](int a) { return std::floor((hi[a] - lo_[a]) / cell_) + 1; };
-  while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted)) cell_ *= 1.5;
-  for (int a = 0; a < 3; ++a) dim_[a] = static_cast<long long>(cells_along(a));
-  const std::size_t cells = static_cast<std::size_t>(dim_[0] * dim_[1] * dim_[2]);
+  // At most about 8 cells per triangle overall: coarser for sparse, far-flung meshes.
+  raster_ = CellRaster(lo, hi, cell, 8.0 * static_cast<double>(count) + 64);
+  const std::size_t cells = raster_.cells();
   // Each triangle's cells once (the pieces of a split one overlap), rasterized in blocks of
   // faces on the threads, then placed cell by cell in face order: the same grid for any
   // thread count. The rasterization was most of a serial build (0.1-0.14 s of a 0.35 s guard
@@ -132,7 +112,7 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
       const int f = set.faces[i];
       if (!registered(f)) continue;
       const std::size_t from = out.size();
-      const bool once = for_cells(held_points(f), [&](std::size_t c) {
+      const bool once = raster_.for_cells(held_points(f), [&](std::size_t c) {
         out.push_back({static_cast<std::uint32_t>(c), f});
       });
       if (!once) {

@@ -16,12 +16,10 @@
 #include <vector>
 
 #include "refine/core/vec3.h"
+#include "refine/mesh/cell_raster.h"
 #include "refine/mesh/triangle_soup.h"
 
 namespace refine {
-
-// A triangle by its corners' places (an edge: two equal corners).
-using TrianglePoints = std::array<Vec3, 3>;
 
 TrianglePoints points_at(const std::vector<Vec3>& positions, const Triangle& t);
 // The segment of t opposite its corner `hub` (which must be one of t's), as a flat triangle.
@@ -58,7 +56,7 @@ class SurfaceGrid {
   template <class Fn>
   void near(const TrianglePoints& t, int skip, Fn&& fn) const {
     Visit visit = begin_visit();
-    for_cells(t, [&](std::size_t c) {
+    raster_.for_cells(t, [&](std::size_t c) {
       for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
         const Entry& e = entries_[i];
         if (skip >= 0 && e.group == skip) {
@@ -74,7 +72,7 @@ class SurfaceGrid {
   template <class Fn>
   void near_in_group(const TrianglePoints& t, int group, Fn&& fn) const {
     Visit visit = begin_visit();
-    for_cells(t, [&](std::size_t c) {
+    raster_.for_cells(t, [&](std::size_t c) {
       for (std::size_t i = group_start(c, group); i < start_[c + 1]; ++i) {
         const Entry& e = entries_[i];
         if (e.group != group) break;
@@ -105,74 +103,7 @@ class SurfaceGrid {
   std::size_t end_of_group(std::size_t i, std::size_t cell) const;  // the run's last entry
   std::size_t group_start(std::size_t cell, int group) const;
 
-  long long axis_cell(double x, int a) const;
-  // The cell range of t's box (x0, x1, y0, y1, z0, z1); true where it spans at most two cells
-  // along every axis.
-  bool cell_range(const TrianglePoints& t, long long (&r)[3][2]) const {
-    Vec3 lo = t[0], hi = t[0];
-    for (int k = 1; k < 3; ++k)
-      for (int a = 0; a < 3; ++a)
-        lo[a] = std::min(lo[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
-    bool small = true;
-    for (int a = 0; a < 3; ++a) {
-      r[a][0] = axis_cell(lo[a], a), r[a][1] = axis_cell(hi[a], a);
-      small = small && r[a][1] - r[a][0] <= 1;
-    }
-    return small;
-  }
-  template <class Fn>
-  void for_range(const long long (&r)[3][2], Fn& fn) const {
-    for (long long z = r[2][0]; z <= r[2][1]; ++z)
-      for (long long y = r[1][0]; y <= r[1][1]; ++y)
-        for (long long x = r[0][0]; x <= r[0][1]; ++x)
-          fn(static_cast<std::size_t>((z * dim_[1] + y) * dim_[0] + x));
-  }
-  // fn(cell) for the cells the surface of t passes through, each at least once; true where
-  // they are just those of its box, each once (a triangle of about a cell: most of them). A
-  // larger t is halved at its longest edge until a piece spans at most two cells along every
-  // axis, or its edges are shorter than a cell.
-  template <class Fn>
-  bool for_cells(const TrianglePoints& t, Fn&& fn) const {
-    long long r[3][2];
-    if (cell_range(t, r)) {
-      for_range(r, fn);
-      return true;
-    }
-    // The pieces above `base` are this call's (a callback may query a grid too).
-    std::vector<TrianglePoints>& stack = pieces();
-    const std::size_t base = stack.size();
-    stack.push_back(t);
-    std::size_t splits = 0;
-    while (stack.size() > base) {
-      const TrianglePoints p = stack.back();
-      stack.pop_back();
-      const bool small = cell_range(p, r);
-      int longest = 0;
-      double length = -1;
-      for (int k = 0; k < 3 && !small; ++k) {
-        const double l = norm(p[(k + 1) % 3] - p[k]);
-        if (l > length) length = l, longest = k;
-      }
-      // Shorter than a cell, after kMaxSplits, or with a corner at infinity: the piece's box
-      // it is.
-      if (small || !(length > cell_) || !std::isfinite(length) || ++splits > kMaxSplits) {
-        for_range(r, fn);
-        continue;
-      }
-      const int k = longest, j = (longest + 1) % 3;
-      TrianglePoints a = p, b = p;
-      a[j] = b[k] = (p[k] + p[j]) * 0.5;
-      stack.push_back(a);
-      stack.push_back(b);
-    }
-    return false;
-  }
-  static std::vector<TrianglePoints>& pieces();  // per thread
-  static constexpr std::size_t kMaxSplits = 1 << 16;
-
-  double cell_;
-  Vec3 lo_;
-  long long dim_[3] = {1, 1, 1};
+  CellRaster raster_;
   std::vector<std::uint32_t> start_;  // cell -> its entries
   std::vector<Entry> entries_;
   std::size_t faces_ = 0;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "refine/mesh/crossing_guard.h"
@@ -38,6 +39,19 @@ struct ValenceCache {
     return r;
   }
 };
+
+// OpenMesh's is_flip_ok(), walking the smaller of the two one-rings for the edge the flip
+// would make (it walks c's, at a fan pole a walk around the pole for each of its edges).
+bool flip_is_ok(const Mesh& m, EdgeHandle e, const ValenceCache& vc) {
+  if (m.is_boundary(e)) return false;
+  VertexHandle c = m.to_vertex_handle(m.next_halfedge_handle(m.halfedge_handle(e, 0)));
+  VertexHandle d = m.to_vertex_handle(m.next_halfedge_handle(m.halfedge_handle(e, 1)));
+  if (c == d) return false;
+  if (vc.valence[c.idx()] > vc.valence[d.idx()]) std::swap(c, d);
+  for (const VertexHandle w : m.vv_range(c))
+    if (w == d) return false;
+  return true;
+}
 
 struct Quad {
   VertexHandle a, b, c, d;  // edge a-b; c opposite in a's face, d in b's face
@@ -128,7 +142,7 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
         continue;
       }
       // Topological legality (no duplicate edge c-d), then geometry.
-      if (!m.is_flip_ok(e) || !swap_keeps_geometry(m, q, min_cos)) continue;
+      if (!flip_is_ok(m, e, vc) || !swap_keeps_geometry(m, q, min_cos)) continue;
       if (index) {
         const Triangle t0{q.c.idx(), q.a.idx(), q.d.idx()}, t1{q.d.idx(), q.b.idx(), q.c.idx()};
         const std::vector<int> skip{f0.idx(), f1.idx()};
