@@ -66,6 +66,8 @@ add_library(refine_core
   src/refine/mesh/crossing_guard.cpp
   src/refine/mesh/surface_grid.cpp
   src/refine/mesh/cell_raster.cpp
+  src/refine/mesh/hub_directions.cpp
+  src/refine/mesh/triangle_index.cpp
   src/refine/mesh/mesh_repair.cpp
   src/refine/mesh/boundary_loops.cpp
   src/refine/mesh/hole_filling.cpp

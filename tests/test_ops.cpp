@@ -1,6 +1,7 @@
 // ES and S on meshes with known answers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -195,6 +196,36 @@ TEST(EdgeSwap, ValenceThreeVerticesKeepTheirEdges) {
   Mesh m = fan;
   EXPECT_EQ(swap_edges(m).swaps, 0);
   EXPECT_EQ(valences(m), valences(fan));
+}
+
+// A fan pole is thinned in rounds: in one pass every other of its edges is swapped, so that no
+// triangle at the pole spans more than two steps of the ring (its edges swapped in turn merged
+// into one triangle that widened at every swap, and took in the crossing index anew each time).
+TEST(EdgeSwap, AFanPoleIsThinnedEveryOtherEdgeAPass) {
+  const int n = 200;
+  TriangleSoup cone;
+  cone.positions = {{0, 0, 12}, {0, 0, -12}};
+  for (int i = 0; i < n; ++i)
+    cone.positions.push_back({10 * std::cos(2 * M_PI * i / n), 10 * std::sin(2 * M_PI * i / n), 0});
+  for (int i = 0; i < n; ++i) {
+    cone.triangles.push_back({0, 2 + i, 2 + (i + 1) % n});
+    cone.triangles.push_back({1, 2 + (i + 1) % n, 2 + i});
+  }
+  Mesh m = Mesh::from_soup(cone, "double cone");
+  EdgeSwapParams one_pass;
+  one_pass.max_passes = 1;
+  const EdgeSwapStats s = swap_edges(m, one_pass);
+  EXPECT_GT(s.swaps, n / 2);  // about half of each pole's edges
+  int widest = 0;
+  for (const FaceHandle f : m.faces()) {
+    const Triangle t = m.triangle(f);
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] > 1) continue;  // the steps of the ring between the other two corners
+      const int a = t[(k + 1) % 3] - 2, b = t[(k + 2) % 3] - 2;
+      widest = std::max(widest, std::min(std::abs(a - b), n - std::abs(a - b)));
+    }
+  }
+  EXPECT_EQ(widest, 2);
 }
 
 TEST(Smoothing, LaplacianInvertsWhereCentroidDoesNot) {

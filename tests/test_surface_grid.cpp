@@ -12,6 +12,7 @@
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/surface_grid.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/mesh/triangle_intersection.h"
 #include "test_support.h"
 
@@ -103,4 +104,91 @@ TEST(SurfaceGrid, TheGuardLeavesNoNewCrossingAroundFanPoles) {
   after.positions = target;
   for (const auto& p : pairs_by_testing_all(after))
     EXPECT_TRUE(before.count(p)) << "new crossing " << p.first << ", " << p.second;
+}
+
+// The index behind ES and remeshing (triangle_index.h) around fan poles, after its faces moved,
+// left and came back: it answers as a test of every triangle does, for new triangles that share
+// the pole with its fan, share an edge of it, or share nothing.
+TEST(SurfaceGrid, TheTriangleIndexAgreesWithTestingEveryTriangleAroundFanPoles) {
+  TriangleSoup m = fan_poles_and_a_sphere(300, 0.5, 21);
+  std::vector<Vec3> p = m.positions;
+  const std::vector<Triangle> faces = m.triangles;
+  TriangleIndex index(p, faces);
+  std::vector<char> removed(faces.size(), 0);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int ring = 300;
+  for (int round = 0; round < 3; ++round)
+    for (int v = 2; v < 2 + ring; v += 3) {
+      p[v] = p[v] + Vec3{u(rng), u(rng), u(rng)} * 0.1;
+      index.move_vertex(v, p[v]);
+      for (std::size_t f = 0; f < faces.size(); ++f) {
+        const Triangle& t = faces[f];
+        if (t[0] != v && t[1] != v && t[2] != v) continue;
+        if (rng() % 7 == 0) {
+          index.remove(static_cast<int>(f));
+          removed[f] = 1;
+        } else {
+          index.replace(static_cast<int>(f), t);
+          removed[f] = 0;
+        }
+      }
+    }
+  const int extra = static_cast<int>(p.size());
+  p.resize(extra + 1);
+  std::uniform_int_distribution<int> any_ring(2, 1 + ring);
+  int crossing[3] = {0, 0, 0}, queries[3] = {0, 0, 0};
+  for (int q = 0; q < 600; ++q) {
+    const int kind = q % 3;
+    const int pole = q % 2;
+    const int a = any_ring(rng), near_a = 2 + (a - 2 + 1 + static_cast<int>(rng() % 4)) % ring;
+    p[extra] = p[a] + Vec3{u(rng), u(rng), u(rng)} * 3.0;
+    index.move_vertex(extra, p[extra]);
+    const Triangle t = kind == 0   ? Triangle{pole, a, any_ring(rng)}  // the pole's group
+                       : kind == 1 ? Triangle{pole, a, extra}          // with an edge to the ring
+                                   : Triangle{a, extra, near_a};       // no hub corner
+    if (t[1] == t[2]) continue;
+    bool brute = false;
+    for (std::size_t f = 0; f < faces.size() && !brute; ++f)
+      brute = !removed[f] && triangles_cross(p, t, faces[f]);
+    crossing[kind] += brute;
+    ++queries[kind];
+    EXPECT_EQ(index.crosses_any(t, {}), brute) << "query " << q << " of kind " << kind;
+    EXPECT_EQ(index.crosses_any(std::vector<Triangle>{t}, {}), brute) << "query " << q;
+  }
+  for (int kind = 0; kind < 3; ++kind) {
+    std::printf("kind %d: %d of %d new triangles cross\n", kind, crossing[kind], queries[kind]);
+    EXPECT_GT(crossing[kind], queries[kind] / 10);  // the queries test both answers
+    EXPECT_LT(crossing[kind], queries[kind] * 9 / 10);
+  }
+}
+
+// A new triangle at a fan's hub that reaches past the fan is cut by the far edge of one of the
+// fan's triangles, and by nothing else: its own far edge is clear of the fan, and the fan's
+// surfaces meet it only in the pole's group, which a query at the pole passes over in its cells.
+TEST(SurfaceGrid, TheTriangleIndexSeesAFansFarEdgeCutANewTriangleAtTheHub) {
+  const int valence = 40;
+  std::vector<Vec3> p = {{0, 0, 0}};
+  std::vector<Triangle> fan;
+  for (int i = 0; i < valence; ++i) {
+    const double a = 2 * M_PI * (i + 0.5) / valence;
+    p.push_back({10 * std::cos(a), 10 * std::sin(a), 0});
+  }
+  for (int i = 0; i < valence; ++i) fan.push_back({0, 1 + i, 1 + (i + 1) % valence});
+  p.push_back({40, 0, 1});
+  p.push_back({40, 0, -1});
+  const Triangle reaching{0, valence + 1, valence + 2};
+  std::vector<int> cut;
+  for (std::size_t f = 0; f < fan.size(); ++f)
+    if (triangles_cross(p, reaching, fan[f])) cut.push_back(static_cast<int>(f));
+  ASSERT_EQ(cut.size(), 1u);
+  const TriangleIndex index(p, fan);
+  EXPECT_TRUE(index.crosses_any(reaching, {}));
+  EXPECT_FALSE(index.crosses_any(reaching, cut));  // the cut one, skipped
+  // The static checks find the pair too, with the new triangle in the fan's group.
+  TriangleSoup with_it{p, fan};
+  with_it.triangles.push_back(reaching);
+  const auto pairs = crossing_pairs(with_it);
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0], std::make_pair(cut[0], valence));
 }

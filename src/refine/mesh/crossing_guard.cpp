@@ -7,10 +7,12 @@
 #include <memory>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/crossing_broad_phase.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/surface_grid.h"
 #include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_box.h"
 #include "refine/mesh/triangle_intersection.h"
 
 namespace refine {
@@ -19,23 +21,6 @@ namespace {
 // A move is taken whole, then halved three times, then dropped: five states per vertex, four
 // changes at most, so the rounds end (a round changes at least one vertex).
 constexpr int kHalvings = 3;
-
-struct Box {
-  Vec3 lo, hi;
-};
-
-bool overlaps(const Box& a, const Box& b) {
-  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y &&
-         a.lo.z <= b.hi.z && b.lo.z <= a.hi.z;
-}
-
-Box box_of(const std::vector<Vec3>& p, const Triangle& t) {
-  Box b{p[t[0]], p[t[0]]};
-  for (int c : t)
-    for (int a = 0; a < 3; ++a)
-      b.lo[a] = std::min(b.lo[a], p[c][a]), b.hi[a] = std::max(b.hi[a], p[c][a]);
-  return b;
-}
 
 // A triangle's box in floats rounded outward: a prefilter that never drops a pair whose double
 // boxes meet (triangles_cross decides; it may see a few more pairs a float step apart), at
@@ -250,207 +235,6 @@ CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangl
       if (held) (*held)[v] = 1;
     }
   return stats;
-}
-
-}  // namespace refine
-
-namespace refine {
-
-// A dense grid of linked lists in one array: no allocation per cell (a hash map of vectors
-// cost 36 s for the first coarsening pass of a 1.9M-vertex iso-surface).
-struct TriangleIndex::Cells {
-  using Range = std::array<long long, 6>;  // cells i0, i1, j0, j1, k0, k1 (inclusive)
-  static constexpr Range kNoCells = {1, 0, 1, 0, 1, 0};
-  double size = 1;
-  Vec3 lo;
-  long long dim[3] = {1, 1, 1};
-  std::vector<int> head;                     // per cell: its newest entry, or -1
-  std::vector<std::pair<int, int>> entries;  // (face, next entry of the same cell)
-  // Per face, the cell range it was last registered in: a face that changes is added only to
-  // the cells it did not hold already (ES and RM change the same faces over and over). The
-  // entries it leaves behind are stale: a query skips them by this range, and once they
-  // outnumber the live ones the lists are rebuilt (coarsening a 1.2M-vertex iso-surface
-  // replaces faces ~6M times; the stale entries had made its crossing checks 40 % of the run).
-  std::vector<Range> range;
-  // Per face, its box when last registered: the callers replace or skip every face whose
-  // corners move, so it is current for every face a query tests, and one load instead of
-  // three corners scattered over the positions.
-  std::vector<Box> box;
-  long long live = 0;  // sum of the faces' range sizes
-  // Per face, the last query that tested it: a face in several of a query's cells is tested
-  // once. Queries are serial (the index is not for concurrent use).
-  std::vector<unsigned> seen;
-  unsigned query = 0;
-
-  static long long cells_in(const Range& r) {
-    return std::max(0LL, r[1] - r[0] + 1) * std::max(0LL, r[3] - r[2] + 1) *
-           std::max(0LL, r[5] - r[4] + 1);
-  }
-  static bool holds(const Range& r, long long i, long long j, long long k) {
-    return i >= r[0] && i <= r[1] && j >= r[2] && j <= r[3] && k >= r[4] && k <= r[5];
-  }
-  long long axis_cell(double x, int a) const {
-    return std::clamp(static_cast<long long>((x - lo[a]) / size), 0LL, dim[a] - 1);
-  }
-  Range range_of(const Box& b) const {
-    return {axis_cell(b.lo.x, 0), axis_cell(b.hi.x, 0), axis_cell(b.lo.y, 1),
-            axis_cell(b.hi.y, 1), axis_cell(b.lo.z, 2), axis_cell(b.hi.z, 2)};
-  }
-  std::size_t cell_index(long long i, long long j, long long k) const {
-    return static_cast<std::size_t>((k * dim[1] + j) * dim[0] + i);
-  }
-  void register_face(int face, const Box& b) {
-    const Range r = range_of(b);
-    if (face >= static_cast<int>(range.size())) {
-      range.resize(face + 1, kNoCells);
-      seen.resize(face + 1, 0);
-      box.resize(face + 1);
-    }
-    box[face] = b;
-    const Range& old = range[face];
-    for (long long k = r[4]; k <= r[5]; ++k)
-      for (long long j = r[2]; j <= r[3]; ++j)
-        for (long long i = r[0]; i <= r[1]; ++i)
-          if (!holds(old, i, j, k)) add(cell_index(i, j, k), face);
-    live += cells_in(r) - cells_in(old);
-    range[face] = r;
-    if (static_cast<long long>(entries.size()) > 2 * live + 4096) rebuild();
-  }
-  void unregister_face(int face) {
-    live -= cells_in(range[face]);
-    range[face] = kNoCells;
-  }
-  void add(std::size_t cell, int face) {
-    entries.push_back({face, head[cell]});
-    head[cell] = static_cast<int>(entries.size() - 1);
-  }
-  // The lists again from the ranges, without stale or repeated entries.
-  void rebuild() {
-    std::fill(head.begin(), head.end(), -1);
-    entries.clear();
-    for (std::size_t f = 0; f < range.size(); ++f) {
-      const Range& r = range[f];
-      for (long long k = r[4]; k <= r[5]; ++k)
-        for (long long j = r[2]; j <= r[3]; ++j)
-          for (long long i = r[0]; i <= r[1]; ++i) add(cell_index(i, j, k), static_cast<int>(f));
-    }
-  }
-  unsigned next_query() {
-    if (++query == 0) {  // wrapped: forget every mark
-      std::fill(seen.begin(), seen.end(), 0);
-      query = 1;
-    }
-    return query;
-  }
-  // fn(face) once for every face registered in a cell of `b`, skipping stale entries.
-  template <class Fn>
-  void for_faces(const Box& b, Fn&& fn) {
-    // Clamped to the grid (never wrapped): a point outside it belongs to the border cell.
-    const Range r = range_of(b);
-    const unsigned q = next_query();
-    for (long long k = r[4]; k <= r[5]; ++k)
-      for (long long j = r[2]; j <= r[3]; ++j)
-        for (long long i = r[0]; i <= r[1]; ++i)
-          for (int e = head[cell_index(i, j, k)]; e >= 0; e = entries[e].second) {
-            const int g = entries[e].first;
-            if (seen[g] == q || !holds(range[g], i, j, k)) continue;
-            seen[g] = q;
-            if (fn(g)) return;
-          }
-  }
-};
-
-TriangleIndex::TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> triangles)
-    : positions_(std::move(positions)),
-      triangles_(std::move(triangles)),
-      removed_(triangles_.size(), 0),
-      cells_(new Cells) {
-  double edge_sum = 0;
-  cells_->lo = positions_.empty() ? Vec3{} : positions_[0];
-  Vec3 hi = cells_->lo;
-  for (const Vec3& p : positions_)
-    for (int a = 0; a < 3; ++a)
-      cells_->lo[a] = std::min(cells_->lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
-  for (const Triangle& t : triangles_) edge_sum += norm(positions_[t[1]] - positions_[t[0]]);
-  cells_->size = std::max(
-      2 * edge_sum / static_cast<double>(std::max<std::size_t>(1, triangles_.size())), 1e-9);
-  // At most about 8 cells per triangle over the mesh's box, so that one huge triangle (or a
-  // far vertex) cannot make a triangle touch billions of cells.
-  const double cells_wanted = 4.0 * static_cast<double>(triangles_.size()) + 64;
-  auto cells_along = [&](int a) { return std::floor((hi[a] - cells_->lo[a]) / cells_->size) + 1; };
-  while (!(cells_along(0) * cells_along(1) * cells_along(2) <= cells_wanted &&
-           std::max({cells_along(0), cells_along(1), cells_along(2)}) < (1 << 21)))
-    cells_->size *= 1.5;
-  for (int a = 0; a < 3; ++a) cells_->dim[a] = static_cast<long long>(cells_along(a));
-  cells_->head.assign(static_cast<std::size_t>(cells_->dim[0] * cells_->dim[1] * cells_->dim[2]),
-                      -1);
-  cells_->entries.reserve(4 * triangles_.size());
-  cells_->range.assign(triangles_.size(), Cells::kNoCells);
-  cells_->seen.assign(triangles_.size(), 0);
-  cells_->box.resize(triangles_.size());
-  for (std::size_t f = 0; f < triangles_.size(); ++f)
-    cells_->register_face(static_cast<int>(f), box_of(positions_, triangles_[f]));
-}
-
-TriangleIndex::~TriangleIndex() {
-  delete cells_;
-}
-
-bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
-                                const std::vector<int>& skip) const {
-  if (ts.empty()) return false;
-  // The new triangles among themselves: a collapse's or a move's ring can fold through
-  // itself, and its old faces are in `skip`.
-  for (std::size_t i = 0; i < ts.size(); ++i)
-    for (std::size_t j = i + 1; j < ts.size(); ++j)
-      if (triangles_cross(positions_, ts[i], ts[j])) return true;
-  std::vector<Box> boxes;
-  Box all = box_of(positions_, ts[0]);
-  for (const Triangle& t : ts) {
-    boxes.push_back(box_of(positions_, t));
-    for (int a = 0; a < 3; ++a)
-      all.lo[a] = std::min(all.lo[a], boxes.back().lo[a]),
-      all.hi[a] = std::max(all.hi[a], boxes.back().hi[a]);
-  }
-  bool hit = false;
-  cells_->for_faces(all, [&](int g) {
-    if (removed_[g]) return false;
-    if (std::find(skip.begin(), skip.end(), g) != skip.end()) return false;
-    const Box& other_box = cells_->box[g];
-    if (!overlaps(all, other_box)) return false;
-    const Triangle& other = triangles_[g];
-    for (std::size_t i = 0; i < ts.size() && !hit; ++i)
-      hit = overlaps(boxes[i], other_box) && triangles_cross(positions_, ts[i], other);
-    return hit;
-  });
-  return hit;
-}
-
-bool TriangleIndex::crosses_any(const Triangle& t, const std::vector<int>& skip) const {
-  const Box box = box_of(positions_, t);
-  bool hit = false;
-  cells_->for_faces(box, [&](int g) {
-    if (removed_[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) return false;
-    hit = overlaps(box, cells_->box[g]) && triangles_cross(positions_, t, triangles_[g]);
-    return hit;
-  });
-  return hit;
-}
-
-void TriangleIndex::remove(int face) {
-  removed_[face] = 1;
-  cells_->unregister_face(face);
-}
-
-void TriangleIndex::replace(int face, const Triangle& t) {
-  if (face >= static_cast<int>(triangles_.size())) {
-    triangles_.resize(face + 1, t);
-    removed_.resize(face + 1, 0);
-  }
-  triangles_[face] = t;
-  removed_[face] = 0;
-  // Stale entries of the old corners stay: they only cost a box test.
-  cells_->register_face(face, box_of(positions_, t));
 }
 
 }  // namespace refine

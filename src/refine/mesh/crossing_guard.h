@@ -9,6 +9,7 @@
 // by a fraction of an edge, so a sheet would have to be thinner than that all around.
 #include <vector>
 
+#include "refine/mesh/triangle_index.h"
 #include "refine/mesh/triangle_soup.h"
 
 namespace refine {
@@ -31,43 +32,5 @@ CrossingGuardStats hold_back_crossing_moves(const std::vector<Triangle>& triangl
                                             const std::vector<Vec3>& from,
                                             std::vector<Vec3>& target, int threads,
                                             std::vector<char>* held = nullptr);
-
-}  // namespace refine
-
-namespace refine {
-
-// The triangles of a mesh while its connectivity changes (edge swaps, collapses): would a
-// new triangle cross any of them? Vertices and faces keep their numbers (OpenMesh handles
-// before garbage collection); a face whose corners change is re-registered with replace().
-class TriangleIndex {
- public:
-  TriangleIndex(std::vector<Vec3> positions, std::vector<Triangle> triangles);
-  ~TriangleIndex();
-  TriangleIndex(const TriangleIndex&) = delete;
-  TriangleIndex& operator=(const TriangleIndex&) = delete;
-
-  // Does `t` cross an indexed triangle other than the faces in `skip`? Queries mark the faces
-  // they test (each is tested once): not for concurrent use, even through a const reference.
-  bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
-  // Does any of `ts` cross an indexed triangle (other than `skip`) or another of `ts`? One
-  // walk over the cells of their common box.
-  bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;
-  void replace(int face, const Triangle& t);
-  void remove(int face);
-  // Moves a vertex (or adds one beyond the last); the caller replaces (or skips) every face
-  // that uses it.
-  void move_vertex(int v, const Vec3& p) {
-    if (v >= static_cast<int>(positions_.size())) positions_.resize(v + 1);
-    positions_[v] = p;
-  }
-  const Vec3& position(int v) const { return positions_[v]; }
-
- private:
-  struct Cells;
-  std::vector<Vec3> positions_;
-  std::vector<Triangle> triangles_;
-  std::vector<char> removed_;
-  Cells* cells_;
-};
 
 }  // namespace refine

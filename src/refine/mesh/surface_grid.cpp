@@ -45,17 +45,6 @@ double grid_cell_size(const std::vector<Vec3>& positions, const std::vector<Tria
   return std::isfinite(cell) && cell > 1e-9 ? cell : 1e-9;
 }
 
-SurfaceGrid::Visit SurfaceGrid::begin_visit() const {
-  thread_local std::vector<unsigned> seen;
-  thread_local unsigned stamp = 0;
-  if (seen.size() < faces_) seen.resize(faces_, 0);
-  if (++stamp == 0) {  // wrapped: forget every mark
-    std::fill(seen.begin(), seen.end(), 0);
-    stamp = 1;
-  }
-  return Visit(seen, stamp);
-}
-
 std::size_t SurfaceGrid::end_of_group(std::size_t i, std::size_t cell) const {
   const int group = entries_[i].group;
   const auto end = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell + 1]);
@@ -64,29 +53,15 @@ std::size_t SurfaceGrid::end_of_group(std::size_t i, std::size_t cell) const {
   return static_cast<std::size_t>(past - entries_.begin()) - 1;
 }
 
-std::size_t SurfaceGrid::group_start(std::size_t cell, int group) const {
-  const auto begin = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell]);
-  const auto end = entries_.begin() + static_cast<std::ptrdiff_t>(start_[cell + 1]);
-  return static_cast<std::size_t>(
-      std::lower_bound(begin, end, group, [](const Entry& e, int g) { return e.group < g; }) -
-      entries_.begin());
-}
-
-SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges, int threads)
+SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, int threads)
     : faces_(set.triangles.size()) {
-  auto registered = [&](int f) { return !opposite_edges || set.hub[f] >= 0; };
-  auto held_points = [&](int f) {
-    const TrianglePoints e = set.points(f);
-    return opposite_edges ? opposite_edge(e, set.triangles[f], set.hub[f]) : e;
-  };
   bool first = true, any_group = false;
   Vec3 lo{}, hi{};
   std::size_t count = 0;
   for (const int f : set.faces) {
-    if (!registered(f)) continue;
     ++count;
     any_group = any_group || set.hub[f] >= 0;
-    const TrianglePoints t = held_points(f);
+    const TrianglePoints t = set.points(f);
     if (first) lo = hi = t[0], first = false;
     for (int k = 0; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
@@ -110,9 +85,8 @@ SurfaceGrid::SurfaceGrid(const GridTriangles& set, double cell, bool opposite_ed
     auto& out = hits[block];
     for (std::size_t i = block * kBlock; i < std::min(nf, (block + 1) * kBlock); ++i) {
       const int f = set.faces[i];
-      if (!registered(f)) continue;
       const std::size_t from = out.size();
-      const bool once = raster_.for_cells(held_points(f), [&](std::size_t c) {
+      const bool once = raster_.for_cells(set.points(f), [&](std::size_t c) {
         out.push_back({static_cast<std::uint32_t>(c), f});
       });
       if (!once) {

@@ -7,7 +7,8 @@
 // and there they share it: a pair of triangles with a common corner crosses only where the edge
 // of one opposite that corner meets the other (triangle_intersection.h). So the triangles of
 // each hub (a vertex of high valence) are a group: a query skips its own group's entries in a
-// cell at once, and finds the pairs within its group from the cells of its edge opposite the hub.
+// cell at once, and finds the pairs within its group by their directions from the hub
+// (hub_directions.h).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -18,6 +19,7 @@
 #include "refine/core/vec3.h"
 #include "refine/mesh/cell_raster.h"
 #include "refine/mesh/triangle_soup.h"
+#include "refine/mesh/visit_marks.h"
 
 namespace refine {
 
@@ -46,16 +48,15 @@ struct GridTriangles {
 
 class SurfaceGrid {
  public:
-  // Holds each triangle by its surface, or (`opposite_edges`) each triangle with a hub by its
-  // edge opposite the hub. Queries report face numbers. `threads` as in parallel_for: the
-  // grid does not depend on it.
-  SurfaceGrid(const GridTriangles& set, double cell, bool opposite_edges, int threads = 1);
+  // Holds each triangle by its surface. Queries report face numbers. `threads` as in
+  // parallel_for: the grid does not depend on it.
+  SurfaceGrid(const GridTriangles& set, double cell, int threads = 1);
 
   // fn(g) once for every face g sharing a cell with `t`, except those of group `skip` (-1: none
   // skipped). Safe to call from several threads at once.
   template <class Fn>
   void near(const TrianglePoints& t, int skip, Fn&& fn) const {
-    Visit visit = begin_visit();
+    VisitMarks visit = VisitMarks::begin<SurfaceGrid>(faces_);
     raster_.for_cells(t, [&](std::size_t c) {
       for (std::size_t i = start_[c]; i < start_[c + 1]; ++i) {
         const Entry& e = entries_[i];
@@ -68,67 +69,16 @@ class SurfaceGrid {
     });
   }
 
-  // fn(g) once for every triangle g of group `group` sharing a cell with `t`.
-  template <class Fn>
-  void near_in_group(const TrianglePoints& t, int group, Fn&& fn) const {
-    Visit visit = begin_visit();
-    raster_.for_cells(t, [&](std::size_t c) {
-      for (std::size_t i = group_start(c, group); i < start_[c + 1]; ++i) {
-        const Entry& e = entries_[i];
-        if (e.group != group) break;
-        if (visit.first_time(e.face)) fn(e.face);
-      }
-    });
-  }
-
  private:
   struct Entry {
     int group, face;  // sorted by group within each cell
   };
-  // Marks the faces a query met, per thread (a query's cells hold a face several times).
-  class Visit {
-   public:
-    Visit(std::vector<unsigned>& seen, unsigned stamp) : seen_(seen), stamp_(stamp) {}
-    bool first_time(int face) {
-      if (seen_[face] == stamp_) return false;
-      seen_[face] = stamp_;
-      return true;
-    }
-
-   private:
-    std::vector<unsigned>& seen_;
-    unsigned stamp_;
-  };
-  Visit begin_visit() const;
   std::size_t end_of_group(std::size_t i, std::size_t cell) const;  // the run's last entry
-  std::size_t group_start(std::size_t cell, int group) const;
 
   CellRaster raster_;
   std::vector<std::uint32_t> start_;  // cell -> its entries
   std::vector<Entry> entries_;
   std::size_t faces_ = 0;
-};
-
-// The triangles that may cross a query triangle, by both grids: the registered triangles'
-// surfaces, and the edges of the hubs' triangles opposite their hub. A pair in one group is met
-// where the query's opposite edge meets the other's surface or the other's opposite edge meets
-// the query's surface, so one query finds every pair it is in, whichever end is registered.
-class CrossingBroadPhase {
- public:
-  CrossingBroadPhase(const GridTriangles& set, double cell, int threads = 1)
-      : surfaces_(set, cell, false, threads), edges_(set, cell, true, threads) {}
-  // fn(g) for every registered face g that shares a cell with the query (its points, corners
-  // and hub) or, in its group, with either's opposite edge: at least once each (twice at most).
-  template <class Fn>
-  void candidates(const TrianglePoints& q, const Triangle& corners, int hub, Fn&& fn) const {
-    surfaces_.near(q, hub, fn);
-    if (hub < 0) return;
-    surfaces_.near_in_group(opposite_edge(q, corners, hub), hub, fn);
-    edges_.near_in_group(q, hub, fn);
-  }
-
- private:
-  SurfaceGrid surfaces_, edges_;
 };
 
 }  // namespace refine

@@ -7,6 +7,7 @@
 
 #include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
+#include "refine/mesh/surface_grid.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
@@ -115,6 +116,11 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
     face_angle.resize(m.n_faces());
     for (const FaceHandle f : m.faces()) face_angle[f.idx()] = smallest_angle_deg(m, f);
   }
+  // The faces a swap made in this pass (the pass number). A hub's edge (kHubValence) whose
+  // faces a swap made in the same pass waits for the next: a fan pole is thinned every other
+  // edge a pass, in rounds, where swapping its edges in turn merged them into one triangle,
+  // wider at each swap, that the crossing index took in anew each time (N^2 / 2 cells).
+  std::vector<int> made_in_pass(m.n_faces(), -1);
   for (int pass = 0; pass < params.max_passes; ++pass) {
     int swapped = 0;
     for (auto e : m.edges()) {
@@ -122,6 +128,10 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
       const Quad q = quad_of(m, e);
       // a and b lose an edge: valence 3 would become 2 (a degenerate fan).
       if (vc.valence[q.a.idx()] <= 3 || vc.valence[q.b.idx()] <= 3) continue;
+      if ((vc.valence[q.a.idx()] >= kHubValence || vc.valence[q.b.idx()] >= kHubValence) &&
+          (made_in_pass[m.face_handle(m.halfedge_handle(e, 0)).idx()] == pass ||
+           made_in_pass[m.face_handle(m.halfedge_handle(e, 1)).idx()] == pass))
+        continue;
       const long long before =
           vc.term(q.a, 0) + vc.term(q.b, 0) + vc.term(q.c, 0) + vc.term(q.d, 0);
       const long long after =
@@ -154,6 +164,7 @@ EdgeSwapStats swap_edges(Mesh& m, const EdgeSwapParams& params) {
       m.flip(e);
       for (auto f :
            {m.face_handle(m.halfedge_handle(e, 0)), m.face_handle(m.halfedge_handle(e, 1))}) {
+        made_in_pass[f.idx()] = pass;
         if (index) index->replace(f.idx(), m.triangle(f));
         if (!face_angle.empty()) face_angle[f.idx()] = smallest_angle_deg(m, f);
       }
