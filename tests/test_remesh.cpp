@@ -1,6 +1,7 @@
 // Resolution control (RM), tangential smoothing (S_T) and the two-target protocol: issue 7.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "refine/mesh/mesh_checks.h"
@@ -81,6 +82,37 @@ TEST(Remesh, TetrahedronCannotCollapse) {
   EXPECT_EQ(s.collapses, 0);
   EXPECT_EQ(t.n_vertices(), 4u);
   EXPECT_NO_THROW(validate_mesh(t, "tetrahedron"));
+}
+
+// RM leaves a hub's edges to ES (edge_collapse.h): a double cone's needles, 33 mm long for a
+// target of 1 mm, are not split, while the ring's edges (2.9 mm) are, each adding a needle.
+TEST(Remesh, LeavesTheEdgesOfAFanPoleToEs) {
+  const int valence = 64;
+  TriangleSoup cone;
+  cone.positions = {{0, 0, 12}, {0, 0, -12}};
+  for (int i = 0; i < valence; ++i) {
+    const double a = 2 * M_PI * i / valence;
+    cone.positions.push_back({30 * std::cos(a), 30 * std::sin(a), 0});
+  }
+  for (int i = 0; i < valence; ++i) {
+    cone.triangles.push_back({0, 2 + i, 2 + (i + 1) % valence});
+    cone.triangles.push_back({1, 2 + (i + 1) % valence, 2 + i});
+  }
+  Mesh m = Mesh::from_soup(cone, "double cone");
+  RemeshParams p;
+  p.target_edge_mm = 1;
+  const auto s = remesh_resolution(m, p);
+  EXPECT_EQ(s.splits, valence);
+  EXPECT_NO_THROW(validate_mesh(m, "remeshed"));
+  for (const int pole : {0, 1}) {
+    int neighbours = 0, off_the_ring = 0;
+    for (const VertexHandle w : m.vv_range(VertexHandle(pole))) {
+      ++neighbours;
+      off_the_ring += m.point(w).z != 0;
+    }
+    EXPECT_EQ(neighbours, 2 * valence) << "pole " << pole;
+    EXPECT_EQ(off_the_ring, 0) << "pole " << pole;
+  }
 }
 
 TEST(Smoothing, TangentialMovesStayInTheTangentPlane) {

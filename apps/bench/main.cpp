@@ -5,7 +5,8 @@
 // own. --remesh-and-threshold adds issue 15's remeshing and threshold-start rows; --scaling adds
 // rows at a fixed volume with 4x more or fewer vertices and at a fixed mesh with the volume doubled
 // per axis; --whole-body runs a 512 x 512 x 2000 16-bit volume instead of the cubes; --fan-pole
-// times ED alone on a double cone whose poles have the given valences; --fine-ct runs the
+// times ED alone and two cycles of every step (with and without remeshing) on a double cone
+// whose poles have the given valences; --fine-ct runs the
 // 5M-triangle rows on the iso-surface of a CT of 0.5 mm voxels. Run on demand; not part of the test
 // suite.
 #include <CLI/CLI.hpp>
@@ -164,6 +165,18 @@ struct Bench {
     return {"ED", {"--quality", "0.8", "--steps", "ED"}, true, "ED alone (--steps ED)"};
   }
   static Run protocol() { return {"protocol", {"--quality", "0.8"}}; }
+  // A fan pole's rows past ED alone: two cycles of every step, without and with remeshing
+  // (the cone never reaches a target, and every cycle costs about the same).
+  static Run two_cycles() {
+    return {
+        "2 cycles", {"--quality", "0.8", "--max-cycles", "2"}, true, "paper protocol, 2 cycles"};
+  }
+  static Run two_remesh_cycles() {
+    return {"2 RM cyc",
+            {"--remesh", "--quality", "0.8", "--max-cycles", "2"},
+            true,
+            "--remesh, 2 cycles"};
+  }
   // Issue 15's rows: remeshing to both targets, and a start from a threshold keeping every
   // connected surface (the scene's objects are 600-1400 over a background of 40).
   static Run remesh() { return {"remesh", {"--remesh", "--quality", "0.95", "--min-angle", "30"}}; }
@@ -256,8 +269,10 @@ int main(int argc, char** argv) {
                "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
   app.add_option(
          "--fan-pole", fan_valences,
-         "Only ED alone on a double cone in the 100^3 sphere phantom whose two poles have "
-         "these valences (e.g. 2000 8000 32000): whether a step is quadratic in the valence")
+         "Only a double cone in the 100^3 sphere phantom whose two poles have these valences "
+         "(e.g. 16000 32000 64000 100000): ED alone, then two cycles of the paper protocol "
+         "without and with --remesh (not with --ed-only); whether a step is quadratic in the "
+         "valence")
       ->expected(1, -1)
       ->check(CLI::Range(3, 10000000));
   app.add_option("--fine-ct", fine_ct,
@@ -291,6 +306,9 @@ int main(int argc, char** argv) {
     for (int valence : fan_valences) {
       const Bench::Files f = b.make_fan_pole(valence);
       b.run(f, Bench::ed_alone());
+      if (ed_only) continue;
+      b.run(f, Bench::two_cycles());
+      b.run(f, Bench::two_remesh_cycles());
     }
     return 0;
   }

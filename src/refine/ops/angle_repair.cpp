@@ -286,6 +286,7 @@ class AngleRepair {
     };
     std::vector<Choice> choices;
     const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
+    if (is_hub(m_, a) || is_hub(m_, b)) return false;
     if (may_move(a) && may_move(b)) {
       const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
       // Either end may be the one kept: D is measured from its start, the search uses its side.

@@ -5,12 +5,20 @@
 #include <vector>
 
 #include "refine/mesh/crossing_guard.h"
+#include "refine/mesh/surface_grid.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
 
 using VH = VertexHandle;
 using HH = HalfedgeHandle;
+
+bool is_hub(const Mesh& m, VH v) {
+  int neighbours = 0;
+  for (auto it = m.cvv_iter(v); it.is_valid(); ++it)
+    if (++neighbours >= kHubValence) return true;
+  return false;
+}
 
 bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
                              const CollapseGuards& guards) {

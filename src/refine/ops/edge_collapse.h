@@ -16,6 +16,13 @@ struct CollapseGuards {
   double min_q_area = 0.2;
 };
 
+// Whether v has at least kHubValence (surface_grid.h) neighbours, found without walking
+// further. RM and the angle repair neither collapse nor split an edge at a hub: a collapse
+// changes and checks the hub's whole fan (N steps at a fan pole of valence N, for each of its
+// N edges), and splits ring the hub with N small triangles that meet all N of its fan in the
+// crossing index. ES thins a hub's fan instead (edge_swap.h), and then RM takes it.
+bool is_hub(const Mesh& m, VertexHandle v);
+
 // Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
 // around the two vertices sound?
 bool collapse_keeps_geometry(const Mesh& m, HalfedgeHandle h, const Vec3& target,

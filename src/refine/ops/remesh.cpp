@@ -40,6 +40,7 @@ int split_long_edges(Mesh& m, TargetProperty target) {
     const double t = edge_target(m, target, h);
     if (m.status(e).deleted() || edge_length(m, e) <= 4.0 / 3.0 * t) continue;
     const VH a = m.from_vertex_handle(h), b = m.to_vertex_handle(h);
+    if (is_hub(m, a) || is_hub(m, b)) continue;
     const VH v = m.split(e, (m.point(a) + m.point(b)) * 0.5);
     m.reset_vertex_state(v);
     m.set_on_scan_cap(v, m.on_scan_cap(a) && m.on_scan_cap(b));
@@ -65,6 +66,7 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     if (edge_length(m, e) >= 4.0 / 5.0 * t) continue;
     const double high = 4.0 / 3.0 * t;
     if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
+    if (is_hub(m, m.from_vertex_handle(h)) || is_hub(m, m.to_vertex_handle(h))) continue;
     const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
     if (!m.is_collapse_ok(h)) {
       h = m.opposite_halfedge_handle(h);
