@@ -86,21 +86,6 @@ TriangleSoup without_every(TriangleSoup m, int k) {
   return out;
 }
 
-TriangleSoup double_cone(int valence) {
-  TriangleSoup m;
-  m.positions = {{0, 0, 12}, {0, 0, -12}};
-  for (int i = 0; i < valence; ++i) {
-    const double a = 2 * M_PI * i / valence;
-    m.positions.push_back({10 * std::cos(a), 10 * std::sin(a), 0});
-  }
-  for (int i = 0; i < valence; ++i) {
-    const int a = 2 + i, b = 2 + (i + 1) % valence;
-    m.triangles.push_back({0, a, b});
-    m.triangles.push_back({1, b, a});
-  }
-  return m;
-}
-
 }  // namespace
 
 TEST(HalfEdgeBuild, IsAddFacesMeshHandleForHandle) {
@@ -115,9 +100,10 @@ TEST(HalfEdgeBuild, IsAddFacesMeshHandleForHandle) {
   TriangleSoup two = sphere;
   append(two, refine::testing::sphere_soup({20, 0, 0}, 4, 2));
   expect_same_connectivity(shuffled(two, 6), "two spheres");
-  expect_same_connectivity(double_cone(500), "double cone");
-  expect_same_connectivity(shuffled(double_cone(500), 7), "shuffled double cone");
-  expect_same_connectivity(without_every(shuffled(double_cone(500), 8), 5),
+  expect_same_connectivity(refine::testing::double_cone_soup(500), "double cone");
+  expect_same_connectivity(shuffled(refine::testing::double_cone_soup(500), 7),
+                           "shuffled double cone");
+  expect_same_connectivity(without_every(shuffled(refine::testing::double_cone_soup(500), 8), 5),
                            "shuffled double cone with gaps");
   TriangleSoup unused = sphere;
   unused.positions.push_back({100, 0, 0});

@@ -12,6 +12,7 @@
 #include "refine/ops/smoothing.h"
 #include "refine/phantom/phantom.h"
 #include "refine/quality/quality.h"
+#include "test_support.h"
 
 using namespace refine;
 
@@ -203,14 +204,7 @@ TEST(EdgeSwap, ValenceThreeVerticesKeepTheirEdges) {
 // into one triangle that widened at every swap, and took in the crossing index anew each time).
 TEST(EdgeSwap, AFanPoleIsThinnedEveryOtherEdgeAPass) {
   const int n = 200;
-  TriangleSoup cone;
-  cone.positions = {{0, 0, 12}, {0, 0, -12}};
-  for (int i = 0; i < n; ++i)
-    cone.positions.push_back({10 * std::cos(2 * M_PI * i / n), 10 * std::sin(2 * M_PI * i / n), 0});
-  for (int i = 0; i < n; ++i) {
-    cone.triangles.push_back({0, 2 + i, 2 + (i + 1) % n});
-    cone.triangles.push_back({1, 2 + (i + 1) % n, 2 + i});
-  }
+  const TriangleSoup cone = refine::testing::double_cone_soup(n);
   Mesh m = Mesh::from_soup(cone, "double cone");
   EdgeSwapParams one_pass;
   one_pass.max_passes = 1;

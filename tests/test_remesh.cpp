@@ -88,16 +88,7 @@ TEST(Remesh, TetrahedronCannotCollapse) {
 // target of 1 mm, are not split, while the ring's edges (2.9 mm) are, each adding a needle.
 TEST(Remesh, LeavesTheEdgesOfAFanPoleToEs) {
   const int valence = 64;
-  TriangleSoup cone;
-  cone.positions = {{0, 0, 12}, {0, 0, -12}};
-  for (int i = 0; i < valence; ++i) {
-    const double a = 2 * M_PI * i / valence;
-    cone.positions.push_back({30 * std::cos(a), 30 * std::sin(a), 0});
-  }
-  for (int i = 0; i < valence; ++i) {
-    cone.triangles.push_back({0, 2 + i, 2 + (i + 1) % valence});
-    cone.triangles.push_back({1, 2 + (i + 1) % valence, 2 + i});
-  }
+  const TriangleSoup cone = refine::testing::double_cone_soup(valence, 30, 12);
   Mesh m = Mesh::from_soup(cone, "double cone");
   RemeshParams p;
   p.target_edge_mm = 1;

@@ -121,6 +121,21 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth) {
   return surface_error(mesh.positions(), truth);
 }
+TriangleSoup double_cone_soup(int valence, double radius, double height) {
+  TriangleSoup m;
+  m.positions = {{0, 0, height}, {0, 0, -height}};
+  for (int i = 0; i < valence; ++i) {
+    const double a = 2 * M_PI * i / valence;
+    m.positions.push_back({radius * std::cos(a), radius * std::sin(a), 0});
+  }
+  for (int i = 0; i < valence; ++i) {
+    const int a = 2 + i, b = 2 + (i + 1) % valence;
+    m.triangles.push_back({0, a, b});
+    m.triangles.push_back({1, b, a});
+  }
+  return m;
+}
+
 TriangleSoup sphere_soup(const Vec3& centre, double radius, int subdivisions) {
   Ellipsoid e;
   e.centre = centre;

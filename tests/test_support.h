@@ -38,6 +38,9 @@ struct SurfaceError {
 };
 // A clean icosphere (no deviation, jitter or flips): 2 subdivisions make 320 triangles.
 TriangleSoup sphere_soup(const Vec3& centre, double radius, int subdivisions = 2);
+// A double cone: `valence` vertices on a ring of `radius` in z = 0 (vertices 2..), joined to
+// poles at z = +-height (vertices 0 and 1), which have that valence; outward facing.
+TriangleSoup double_cone_soup(int valence, double radius = 10, double height = 12);
 
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);

@@ -24,21 +24,12 @@ namespace {
 // A double cone: a ring of `valence` vertices, jittered by `jitter` ring spacings, joined to two
 // poles; with a sphere through its equator, so that other sheets cross the fans too.
 TriangleSoup fan_poles_and_a_sphere(int valence, double jitter, unsigned seed) {
-  TriangleSoup m;
-  const double r = 10, h = 12, spacing = 2 * M_PI * r / valence;
-  m.positions = {{0, 0, h}, {0, 0, -h}};
+  const double r = 10, spacing = 2 * M_PI * r / valence;
+  TriangleSoup m = refine::testing::double_cone_soup(valence, r, 12);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
-  for (int i = 0; i < valence; ++i) {
-    const double a = 2 * M_PI * i / valence;
-    m.positions.push_back(Vec3{r * std::cos(a), r * std::sin(a), 0} +
-                          Vec3{u(rng), u(rng), u(rng)} * (jitter * spacing));
-  }
-  for (int i = 0; i < valence; ++i) {
-    const int a = 2 + i, b = 2 + (i + 1) % valence;
-    m.triangles.push_back({0, a, b});
-    m.triangles.push_back({1, b, a});
-  }
+  for (std::size_t v = 2; v < m.positions.size(); ++v)
+    m.positions[v] = m.positions[v] + Vec3{u(rng), u(rng), u(rng)} * (jitter * spacing);
   append(m, refine::testing::sphere_soup({r, 0, 0}, 3, 2));
   return m;
 }
