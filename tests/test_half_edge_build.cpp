@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/half_edge_build.h"
@@ -131,4 +132,37 @@ TEST(HalfEdgeBuild, RefusesWhereAddFaceDoes) {
             static_cast<int>(sphere.triangles.size()));
   for (unsigned seed = 9; seed < 13; ++seed)
     expect_same_connectivity(shuffled(bowtie, seed), "shuffled bowtie");
+}
+
+// The pipeline's mesh names the first triangle it cannot take, whether OpenMesh would refuse
+// it or a corner is out of range, as add_face one by one did.
+TEST(HalfEdgeBuild, TheMeshNamesTheFirstTriangleItCannotTake) {
+  const TriangleSoup sphere = refine::testing::sphere_soup({0, 0, 0}, 5, 2);
+  auto message = [](const TriangleSoup& soup) {
+    try {
+      Mesh::from_soup(soup, "soup.ply");
+    } catch (const InvalidInput& e) {
+      return std::string(e.what());
+    }
+    return std::string("taken");
+  };
+  TriangleSoup bad_first = sphere;
+  bad_first.triangles[0][1] = static_cast<int>(sphere.positions.size());
+  EXPECT_EQ(message(bad_first), "soup.ply: triangle 0 has a bad index");
+  TriangleSoup refused_then_bad = sphere;
+  std::swap(refused_then_bad.triangles[30][0], refused_then_bad.triangles[30][1]);
+  refused_then_bad.triangles[200][2] = -1;
+  const std::string refused = message(refused_then_bad);
+  EXPECT_NE(refused.find("soup.ply: triangle "), std::string::npos) << refused;
+  EXPECT_NE(refused.find("non-manifold or inconsistently oriented"), std::string::npos) << refused;
+  EXPECT_LT(std::stoi(refused.substr(refused.find("triangle ") + 9)), 200);  // before the bad one
+  TriangleSoup bad_then_refused = sphere;
+  bad_then_refused.triangles[5][0] = -7;
+  std::swap(bad_then_refused.triangles[30][0], bad_then_refused.triangles[30][1]);
+  EXPECT_EQ(message(bad_then_refused), "soup.ply: triangle 5 has a bad index");
+  TriangleSoup repeated = sphere;
+  repeated.triangles[40][2] = repeated.triangles[40][0];
+  EXPECT_EQ(message(repeated),
+            "soup.ply: triangle 40 makes the mesh a non-manifold or inconsistently oriented");
+  EXPECT_EQ(message(sphere), "taken");
 }

@@ -97,21 +97,23 @@ TEST(SurfaceGrid, TheGuardLeavesNoNewCrossingAroundFanPoles) {
     EXPECT_TRUE(before.count(p)) << "new crossing " << p.first << ", " << p.second;
 }
 
-// The index behind ES and remeshing (triangle_index.h) around fan poles, after its faces moved,
-// left and came back: it answers as a test of every triangle does, for new triangles that share
-// the pole with its fan, share an edge of it, or share nothing.
+// The index behind ES and remeshing (triangle_index.h) around fan poles, after its faces moved
+// (often enough for its lists to be made again), left and came back, swapped their corners
+// (out of the pole's group) and were added past its first faces: it answers as a test of
+// every triangle does, for new triangles that share the pole with its fan, share an edge of
+// it, or share nothing.
 TEST(SurfaceGrid, TheTriangleIndexAgreesWithTestingEveryTriangleAroundFanPoles) {
   TriangleSoup m = fan_poles_and_a_sphere(300, 0.5, 21);
   std::vector<Vec3> p = m.positions;
-  const std::vector<Triangle> faces = m.triangles;
+  std::vector<Triangle> faces = m.triangles;
   TriangleIndex index(p, faces);
   std::vector<char> removed(faces.size(), 0);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1, 1);
   const int ring = 300;
-  for (int round = 0; round < 3; ++round)
+  for (int round = 0; round < 12; ++round)
     for (int v = 2; v < 2 + ring; v += 3) {
-      p[v] = p[v] + Vec3{u(rng), u(rng), u(rng)} * 0.1;
+      p[v] = p[v] + Vec3{u(rng), u(rng), u(rng)} * 0.03;
       index.move_vertex(v, p[v]);
       for (std::size_t f = 0; f < faces.size(); ++f) {
         const Triangle& t = faces[f];
@@ -125,6 +127,26 @@ TEST(SurfaceGrid, TheTriangleIndexAgreesWithTestingEveryTriangleAroundFanPoles) 
         }
       }
     }
+  // Swaps in the top fan (faces 2i: pole, ring i, ring i + 1), as ES makes them: one triangle
+  // stays at the pole, the other leaves its group.
+  for (int i = 0; i + 1 < ring; i += 10) {
+    const int a = 2 + i, b = 3 + i, c = 4 + i % (ring - 2);
+    faces[2 * i] = {0, a, c};
+    faces[2 * i + 2] = {a, b, c};
+    for (const int f : {2 * i, 2 * i + 2}) {
+      index.replace(f, faces[f]);
+      removed[f] = 0;
+    }
+  }
+  // And faces past the first: copies of bottom-fan triangles, lifted.
+  for (int i = 1; i < ring; i += 25) {
+    const int v = static_cast<int>(p.size());
+    p.push_back(p[2 + i] + Vec3{0, 0, 0.5});
+    index.move_vertex(v, p[v]);
+    faces.push_back({1, 2 + i, v});
+    removed.push_back(0);
+    index.replace(static_cast<int>(faces.size()) - 1, faces.back());
+  }
   const int extra = static_cast<int>(p.size());
   p.resize(extra + 1);
   std::uniform_int_distribution<int> any_ring(2, 1 + ring);

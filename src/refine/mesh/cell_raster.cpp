@@ -39,7 +39,7 @@ std::size_t CellRaster::cut_into_strips(const TrianglePoints& p, int shortest, d
     stack.push_back({a0, a1, b1});
     if (i > 0) stack.push_back({a0, b1, b0});  // the first strip is a triangle
   }
-  return 2 * strips;
+  return 2 * strips - 1;
 }
 
 }  // namespace refine

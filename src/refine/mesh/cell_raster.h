@@ -34,9 +34,12 @@ class CellRaster {
     for (int k = 1; k < 3; ++k)
       for (int a = 0; a < 3; ++a)
         lo[a] = std::min(lo[a], t[k][a]), hi[a] = std::max(hi[a], t[k][a]);
+    // Grown by far more than a rounding: the pieces of a split triangle have rounded corners,
+    // and their union may leave a seam an ulp wide on which a touching pair meets.
+    const double pad = 1e-9 * cell_;
     bool small = true;
     for (int a = 0; a < 3; ++a) {
-      r[a][0] = axis_cell(lo[a], a), r[a][1] = axis_cell(hi[a], a);
+      r[a][0] = axis_cell(lo[a] - pad, a), r[a][1] = axis_cell(hi[a] + pad, a);
       small = small && r[a][1] - r[a][0] <= 1;
     }
     return small;
@@ -95,7 +98,8 @@ class CellRaster {
     return false;
   }
   // Cuts a needle (its edge `shortest` under a cell) across, parallel to that edge, into
-  // strips about a cell long, two triangles each, onto `stack`; returns the pieces made.
+  // strips about a cell long, two triangles each (the first: one), onto `stack`; returns the
+  // pieces made.
   // Halving at the longest edge leaves three needles of half the length per two halvings:
   // (L / cell)^1.58 pieces, where a fan pole's needles (about 70 cells long at valence 32,000)
   // spent most of a crossing check in making and sorting their cells.

@@ -54,6 +54,7 @@ class Builder {
   }
 
   bool add(std::size_t f, const Triangle& v) {
+    if (v[0] == v[1] || v[1] == v[2] || v[2] == v[0]) return false;
     struct Side {
       int halfedge;
       bool is_new, needs_adjust;

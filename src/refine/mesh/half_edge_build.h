@@ -26,8 +26,8 @@ struct HalfEdgeArrays {
 
 // Adds the first `count` of `triangles` in order as add_face() would; their corners must be
 // vertex numbers below `vertices`. Returns -1, or the first triangle that add_face() would
-// refuse (a complex vertex or edge, or a fan it cannot relink), and then `out` holds the
-// triangles before it.
+// refuse (a complex vertex or edge, or a fan it cannot relink) or that repeats a corner
+// (which add_face asserts against), and then `out` holds the triangles before it.
 int build_half_edges(std::size_t vertices, const std::vector<Triangle>& triangles,
                      std::size_t count, HalfEdgeArrays& out);
 

@@ -37,6 +37,12 @@ class HubDirections {
       for (int face : g.all) report(face);
       return;
     }
+    // The cell comes from the held faces' arcs (a few in a guard round's subset), the query
+    // from anywhere: past as many pieces as the group has faces, testing them all is cheaper.
+    if (arc.angle / g.cell > std::max<double>(64, static_cast<double>(g.all.size()))) {
+      for (int face : g.all) report(face);
+      return;
+    }
     for (int face : g.wide) report(face);
     for (const std::uint64_t key : cell_keys(arc, g.cell, hub)) {
       auto range =

@@ -25,14 +25,7 @@ std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::s
   for (const Triangle& t : triangles)
     for (int c : t) ++valence[c];
   std::vector<int> hub(triangles.size(), -1);
-  for (std::size_t f = 0; f < triangles.size(); ++f) {
-    int best = -1;
-    for (int c : triangles[f])
-      if (valence[c] >= kHubValence &&
-          (best < 0 || valence[c] > valence[best] || (valence[c] == valence[best] && c < best)))
-        best = c;
-    hub[f] = best;
-  }
+  for (std::size_t f = 0; f < triangles.size(); ++f) hub[f] = hub_of(triangles[f], valence);
   return hub;
 }
 

@@ -31,6 +31,15 @@ TrianglePoints opposite_edge(const TrianglePoints& t, const Triangle& corners, i
 // valence is at least kHubValence, else -1.
 constexpr int kHubValence = 32;
 std::vector<int> hub_of_triangles(const std::vector<Triangle>& triangles, std::size_t vertices);
+// The same for one triangle, given every vertex's valence.
+inline int hub_of(const Triangle& t, const std::vector<int>& valence) {
+  int best = -1;
+  for (int c : t)
+    if (valence[c] >= kHubValence &&
+        (best < 0 || valence[c] > valence[best] || (valence[c] == valence[best] && c < best)))
+      best = c;
+  return best;
+}
 
 // A cell edge for the triangles: about one edge length for a mesh of even triangles (1.5 times
 // the square root of the mean area), finer for needles; the grid coarsens it where the cells

@@ -64,14 +64,6 @@ struct TriangleIndex::Cells {
     valence.resize(n, 0);
     group_size.resize(n, 0);
   }
-  int hub_of(const Triangle& t) const {
-    int best = -1;
-    for (int c : t)
-      if (valence[c] >= kHubValence &&
-          (best < 0 || valence[c] > valence[best] || (valence[c] == valence[best] && c < best)))
-        best = c;
-    return best;
-  }
   void push(int& list, int face, unsigned v) {
     entries.push_back({face, v, list});
     list = static_cast<int>(entries.size() - 1);
@@ -103,7 +95,7 @@ struct TriangleIndex::Cells {
   void enter(int f, const std::vector<Vec3>& positions, const Triangle& t) {
     const TrianglePoints points = points_at(positions, t);
     const unsigned v = ++version[f];
-    const int g = group[f] = hub_of(t);
+    const int g = group[f] = refine::hub_of(t, valence);
     int count = 0;
     for_each_cell(points, [&](std::size_t c) {
       push(g < 0 ? head[c] : bucket_list(surface_buckets, c, g, true), f, v);

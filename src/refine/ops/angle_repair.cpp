@@ -200,7 +200,7 @@ class AngleRepair {
     if (m_.is_boundary(e)) return false;
     const HH h = m_.halfedge_handle(e, 0), o = m_.opposite_halfedge_handle(h);
     const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
-    if (!may_move(a) || !may_move(b)) return false;
+    if (!may_move(a) || !may_move(b) || is_hub(m_, a) || is_hub(m_, b)) return false;
     const VH c = m_.to_vertex_handle(m_.next_halfedge_handle(h));
     const VH d = m_.to_vertex_handle(m_.next_halfedge_handle(o));
     const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;

@@ -20,7 +20,8 @@ struct CollapseGuards {
 // further. RM and the angle repair neither collapse nor split an edge at a hub: a collapse
 // changes and checks the hub's whole fan (N steps at a fan pole of valence N, for each of its
 // N edges), and splits ring the hub with N small triangles that meet all N of its fan in the
-// crossing index. ES thins a hub's fan instead (edge_swap.h), and then RM takes it.
+// crossing index. ES thins a hub's fan instead (swap_edges in edge_swap.cpp), and then RM
+// takes it.
 bool is_hub(const Mesh& m, VertexHandle v);
 
 // Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
