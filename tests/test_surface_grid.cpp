@@ -151,6 +151,8 @@ TEST(SurfaceGrid, TheTriangleIndexAgreesWithTestingEveryTriangleAroundFanPoles) 
   p.resize(extra + 1);
   std::uniform_int_distribution<int> any_ring(2, 1 + ring);
   int crossing[3] = {0, 0, 0}, queries[3] = {0, 0, 0};
+  Triangle last_at_a_pole[2] = {{-1, -1, -1}, {-1, -1, -1}};
+  bool last_crossed[2] = {false, false};
   for (int q = 0; q < 600; ++q) {
     const int kind = q % 3;
     const int pole = q % 2;
@@ -168,6 +170,15 @@ TEST(SurfaceGrid, TheTriangleIndexAgreesWithTestingEveryTriangleAroundFanPoles) 
     ++queries[kind];
     EXPECT_EQ(index.crosses_any(t, {}), brute) << "query " << q << " of kind " << kind;
     EXPECT_EQ(index.crosses_any(std::vector<Triangle>{t}, {}), brute) << "query " << q;
+    // With the last one at the other pole (a ring of new triangles, as a collapse tests):
+    // each is passed over its own pole's group only.
+    if (kind == 0 && last_at_a_pole[1 - pole][0] >= 0) {
+      const Triangle& other = last_at_a_pole[1 - pole];
+      EXPECT_EQ(index.crosses_any(std::vector<Triangle>{t, other}, {}),
+                brute || last_crossed[1 - pole] || triangles_cross(p, t, other))
+          << "query " << q;
+    }
+    if (kind == 0) last_at_a_pole[pole] = t, last_crossed[pole] = brute;
   }
   for (int kind = 0; kind < 3; ++kind) {
     std::printf("kind %d: %d of %d new triangles cross\n", kind, crossing[kind], queries[kind]);

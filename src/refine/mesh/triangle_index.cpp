@@ -146,48 +146,74 @@ struct TriangleIndex::Cells {
     return query;
   }
 
+  // Does one of ts[0 .. n) cross a live face not in `skip`? One walk over their cells (a
+  // collapse's ring of triangles shares most of them), each face met tested against each.
   bool crosses(const std::vector<Vec3>& positions, const std::vector<Triangle>& triangles,
-               const Triangle& t, const std::vector<int>& skip) {
-    const TrianglePoints points = points_at(positions, t);
-    const Box t_box = box_of(positions, t);
-    const unsigned q = next_query();
+               const Triangle* ts, std::size_t n, const std::vector<int>& skip) {
+    thread_local std::vector<Box> boxes;
+    thread_local std::vector<std::size_t> all_cells;
+    boxes.clear();
+    all_cells.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      boxes.push_back(box_of(positions, ts[i]));
+      for_each_cell(points_at(positions, ts[i]), [&](std::size_t c) { all_cells.push_back(c); });
+    }
+    if (n > 1) {
+      std::sort(all_cells.begin(), all_cells.end());
+      all_cells.erase(std::unique(all_cells.begin(), all_cells.end()), all_cells.end());
+    }
     bool hit = false;
-    auto test = [&](int g) {
+    unsigned q = next_query();
+    // g against those of ts whose boxes it meets; `only`: just that one.
+    auto test = [&](int g, std::size_t only) {
       if (seen[g] == q) return;
       seen[g] = q;
       if (!live[g] || std::find(skip.begin(), skip.end(), g) != skip.end()) return;
-      hit = overlaps(t_box, box[g]) && triangles_cross(positions, t, triangles[g]);
+      const std::size_t from = only < n ? only : 0, to = only < n ? only + 1 : n;
+      for (std::size_t i = from; i < to && !hit; ++i)
+        hit = overlaps(boxes[i], box[g]) && triangles_cross(positions, ts[i], triangles[g]);
     };
-    auto scan = [&](int e) {
+    auto scan = [&](int e, std::size_t only) {
       for (; e >= 0 && !hit; e = entries[e].next)
-        if (entries[e].version == version[entries[e].face]) test(entries[e].face);
+        if (entries[e].version == version[entries[e].face]) test(entries[e].face, only);
     };
-    auto is_corner = [&](int v) { return v == t[0] || v == t[1] || v == t[2]; };
-    // Every face in t's cells, but for those of the groups of t's corners.
-    for_each_cell(points, [&](std::size_t c) {
+    // A group's faces share its hub with those of ts that have it as a corner: passed over
+    // where all of ts do, and found below.
+    auto corner_of_all = [&](int v) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (v != ts[i][0] && v != ts[i][1] && v != ts[i][2]) return false;
+      return true;
+    };
+    for (const std::size_t c : all_cells) {
       for (int e = head[c]; e >= 0 && !hit; e = entries[e].next) {
         const Entry& entry = entries[e];
         if (entry.face < 0) {
           const Bucket& b = buckets[-1 - entry.face];
-          if (!is_corner(b.group)) scan(b.head);
+          if (!corner_of_all(b.group)) scan(b.head, n);
         } else if (entry.version == version[entry.face]) {
-          test(entry.face);
+          test(entry.face, n);
         }
       }
-    });
+      if (hit) return true;
+    }
     // Those: where t's edge opposite the corner meets their surfaces, or theirs meets t.
-    for (int k = 0; k < 3 && !hit; ++k) {
-      const int g = t[k];
-      if ((k > 0 && g == t[0]) || (k > 1 && g == t[1])) continue;
-      if (g >= static_cast<int>(group_size.size()) || group_size[g] == 0) continue;
-      for_each_cell(opposite_edge(points, t, g), [&](std::size_t c) {
-        const auto it = surface_buckets.find(key(c, g));
-        if (!hit && it != surface_buckets.end()) scan(buckets[it->second].head);
-      });
-      for_each_cell(points, [&](std::size_t c) {
-        const auto it = edge_buckets.find(key(c, g));
-        if (!hit && it != edge_buckets.end()) scan(buckets[it->second].head);
-      });
+    for (std::size_t i = 0; i < n && !hit; ++i) {
+      const Triangle& t = ts[i];
+      const TrianglePoints points = points_at(positions, t);
+      for (int k = 0; k < 3 && !hit; ++k) {
+        const int g = t[k];
+        if ((k > 0 && g == t[0]) || (k > 1 && g == t[1])) continue;
+        if (g >= static_cast<int>(group_size.size()) || group_size[g] == 0) continue;
+        q = next_query();
+        for_each_cell(opposite_edge(points, t, g), [&](std::size_t c) {
+          const auto it = surface_buckets.find(key(c, g));
+          if (!hit && it != surface_buckets.end()) scan(buckets[it->second].head, i);
+        });
+        for_each_cell(points, [&](std::size_t c) {
+          const auto it = edge_buckets.find(key(c, g));
+          if (!hit && it != edge_buckets.end()) scan(buckets[it->second].head, i);
+        });
+      }
     }
     return hit;
   }
@@ -224,13 +250,11 @@ bool TriangleIndex::crosses_any(const std::vector<Triangle>& ts,
   for (std::size_t i = 0; i < ts.size(); ++i)
     for (std::size_t j = i + 1; j < ts.size(); ++j)
       if (triangles_cross(positions_, ts[i], ts[j])) return true;
-  for (const Triangle& t : ts)
-    if (cells_->crosses(positions_, triangles_, t, skip)) return true;
-  return false;
+  return !ts.empty() && cells_->crosses(positions_, triangles_, ts.data(), ts.size(), skip);
 }
 
 bool TriangleIndex::crosses_any(const Triangle& t, const std::vector<int>& skip) const {
-  return cells_->crosses(positions_, triangles_, t, skip);
+  return cells_->crosses(positions_, triangles_, &t, 1, skip);
 }
 
 void TriangleIndex::remove(int face) {
