@@ -165,4 +165,20 @@ TEST(HalfEdgeBuild, TheMeshNamesTheFirstTriangleItCannotTake) {
   EXPECT_EQ(message(repeated),
             "soup.ply: triangle 40 makes the mesh a non-manifold or inconsistently oriented");
   EXPECT_EQ(message(sphere), "taken");
+  // The same where the mesh is built from the arrays (a vertex of valence 256 or more).
+  const TriangleSoup cone = refine::testing::double_cone_soup(300);
+  EXPECT_EQ(message(cone), "taken");
+  TriangleSoup cone_bad_first = cone;
+  cone_bad_first.triangles[0][2] = static_cast<int>(cone.positions.size());
+  EXPECT_EQ(message(cone_bad_first), "soup.ply: triangle 0 has a bad index");
+  TriangleSoup cone_repeated = cone;
+  cone_repeated.triangles[40][2] = cone_repeated.triangles[40][0];
+  EXPECT_EQ(message(cone_repeated),
+            "soup.ply: triangle 40 makes the mesh a non-manifold or inconsistently oriented");
+  TriangleSoup cone_flipped_then_bad = cone;
+  std::swap(cone_flipped_then_bad.triangles[30][1], cone_flipped_then_bad.triangles[30][2]);
+  cone_flipped_then_bad.triangles[500][0] = -1;
+  const std::string flipped = message(cone_flipped_then_bad);
+  EXPECT_NE(flipped.find("non-manifold or inconsistently oriented"), std::string::npos) << flipped;
+  EXPECT_LT(std::stoi(flipped.substr(flipped.find("triangle ") + 9)), 500);
 }

@@ -7,7 +7,8 @@
 // vertex of valence N cost N^2 / 2 steps (2.2 s at a fan pole of valence 32,000); here they
 // come from a table of the soup's edges made in one sort. Its walks to relink fans (where
 // triangles around a vertex arrive out of order) and to find a vertex's boundary halfedge are
-// add_face's own.
+// add_face's own. Mesh::assign_soup uses it where a vertex has 256 triangles or more; below,
+// add_face itself is faster.
 #include <cstddef>
 #include <vector>
 
