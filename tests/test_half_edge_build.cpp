@@ -55,7 +55,8 @@ int expect_same_connectivity(const TriangleSoup& soup, const std::string& what) 
     differences +=
         h.face_halfedge[f] != reference.halfedge_handle(FaceHandle(static_cast<int>(f))).idx();
   EXPECT_EQ(differences, 0);
-  // The mesh the pipeline uses is entered from the arrays.
+  // The pipeline's mesh: from add_face below valence 256 (these spheres), from the arrays
+  // above (the cones of valence 500).
   if (refused_by_add_face >= 0) {
     EXPECT_THROW(Mesh::from_soup(soup, "soup"), InvalidInput);
     return refused_by_add_face;
@@ -165,20 +166,21 @@ TEST(HalfEdgeBuild, TheMeshNamesTheFirstTriangleItCannotTake) {
   EXPECT_EQ(message(repeated),
             "soup.ply: triangle 40 makes the mesh a non-manifold or inconsistently oriented");
   EXPECT_EQ(message(sphere), "taken");
-  // The same where the mesh is built from the arrays (a vertex of valence 256 or more).
-  const TriangleSoup cone = refine::testing::double_cone_soup(300);
+  // The same where the mesh is built from the arrays: a vertex with 256 triangles or more
+  // before the first bad index (the two fans' triangles alternate: 600 of each).
+  const TriangleSoup cone = refine::testing::double_cone_soup(600);
   EXPECT_EQ(message(cone), "taken");
   TriangleSoup cone_bad_first = cone;
-  cone_bad_first.triangles[0][2] = static_cast<int>(cone.positions.size());
-  EXPECT_EQ(message(cone_bad_first), "soup.ply: triangle 0 has a bad index");
+  cone_bad_first.triangles[1100][2] = static_cast<int>(cone.positions.size());
+  EXPECT_EQ(message(cone_bad_first), "soup.ply: triangle 1100 has a bad index");
   TriangleSoup cone_repeated = cone;
   cone_repeated.triangles[40][2] = cone_repeated.triangles[40][0];
   EXPECT_EQ(message(cone_repeated),
             "soup.ply: triangle 40 makes the mesh a non-manifold or inconsistently oriented");
   TriangleSoup cone_flipped_then_bad = cone;
   std::swap(cone_flipped_then_bad.triangles[30][1], cone_flipped_then_bad.triangles[30][2]);
-  cone_flipped_then_bad.triangles[500][0] = -1;
+  cone_flipped_then_bad.triangles[1150][0] = -1;
   const std::string flipped = message(cone_flipped_then_bad);
   EXPECT_NE(flipped.find("non-manifold or inconsistently oriented"), std::string::npos) << flipped;
-  EXPECT_LT(std::stoi(flipped.substr(flipped.find("triangle ") + 9)), 500);
+  EXPECT_LT(std::stoi(flipped.substr(flipped.find("triangle ") + 9)), 1150);
 }

@@ -2,9 +2,9 @@
 // The triangles of a mesh while its connectivity changes (edge swaps, collapses, hole
 // patches): would a new triangle cross any of them? Triangles are binned by the cells their
 // surface passes through (cell_raster.h), and the triangles around a vertex of high valence
-// (a hub) are a group, as in the static grids of surface_grid.h: a query passes over the
-// groups of its own corners in a cell at once, and finds the pairs it shares a corner with
-// where the edge of one opposite that corner meets the other. Binned by boxes, each edge swap
+// (a hub) are a group, as in the static grids of surface_grid.h: a query passes over a group
+// in a cell at once where each of its new triangles has the hub as a corner, and finds those
+// pairs where the edge of one opposite the hub meets the other. Binned by boxes, each edge swap
 // at a fan pole of valence N met the pole's N needles (a quadratic ES).
 #include <memory>
 #include <vector>
@@ -24,7 +24,8 @@ class TriangleIndex {
   TriangleIndex& operator=(const TriangleIndex&) = delete;
 
   // Does `t` cross an indexed triangle other than the faces in `skip`? Queries mark the faces
-  // they test (each is tested once): not for concurrent use, even through a const reference.
+  // they test (a face is tested once a pass): not for concurrent use, even through a const
+  // reference.
   bool crosses_any(const Triangle& t, const std::vector<int>& skip) const;
   // Does any of `ts` cross an indexed triangle (other than `skip`) or another of `ts`?
   bool crosses_any(const std::vector<Triangle>& ts, const std::vector<int>& skip) const;
