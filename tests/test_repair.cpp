@@ -12,6 +12,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/mesh/triangle_intersection.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"

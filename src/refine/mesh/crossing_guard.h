@@ -9,7 +9,6 @@
 // by a fraction of an edge, so a sheet would have to be thinner than that all around.
 #include <vector>
 
-#include "refine/mesh/triangle_index.h"
 #include "refine/mesh/triangle_soup.h"
 
 namespace refine {

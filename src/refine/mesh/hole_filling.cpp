@@ -10,9 +10,9 @@
 #include <unordered_map>
 #include <unordered_set>
 
-#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/hole_patch.h"
 #include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/volume/volume.h"
 
 namespace refine {

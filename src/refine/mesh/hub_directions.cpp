@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "refine/mesh/topology.h"
+
 namespace refine {
 namespace {
 
@@ -18,8 +20,7 @@ std::uint64_t mix(std::uint64_t h) {  // splitmix64's finaliser
 
 HubDirections::Arc HubDirections::arc_of(const TrianglePoints& t, const Triangle& corners,
                                          int hub) {
-  int k = 0;
-  while (k < 2 && corners[k] != hub) ++k;
+  const int k = corner_of(corners, hub);
   const Vec3 a = t[(k + 1) % 3] - t[k], b = t[(k + 2) % 3] - t[k];
   Arc arc;
   const double la = norm(a), lb = norm(b);

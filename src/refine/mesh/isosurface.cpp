@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <limits>
-#include <numeric>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
 
 namespace refine {
 namespace {
@@ -170,11 +170,6 @@ class Extractor {
   int lower_ = 0, lower_plane_ = -1;
 };
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[x] != x) x = parent[x] = parent[parent[x]];
-  return x;
-}
-
 }  // namespace
 
 TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below) {
@@ -190,12 +185,7 @@ TriangleSoup isosurface(const Volume& field, double threshold, bool inside_below
 
 int keep_largest_component(TriangleSoup& mesh) {
   const int n = static_cast<int>(mesh.positions.size());
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const auto& t : mesh.triangles) {
-    parent[find_root(parent, t[0])] = find_root(parent, t[1]);
-    parent[find_root(parent, t[1])] = find_root(parent, t[2]);
-  }
+  std::vector<int> parent = triangle_union_find(mesh);
   std::vector<int> size(n, 0);
   for (const auto& t : mesh.triangles) ++size[find_root(parent, t[0])];
   const int best = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());

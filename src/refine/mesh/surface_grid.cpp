@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "refine/core/parallel.h"
+#include "refine/mesh/topology.h"
 
 namespace refine {
 
@@ -15,8 +16,7 @@ TrianglePoints points_at(const std::vector<Vec3>& positions, const Triangle& t) 
 }
 
 TrianglePoints opposite_edge(const TrianglePoints& t, const Triangle& corners, int hub) {
-  int k = 0;
-  while (k < 2 && corners[k] != hub) ++k;
+  const int k = corner_of(corners, hub);
   return {t[(k + 1) % 3], t[(k + 2) % 3], t[(k + 2) % 3]};
 }
 

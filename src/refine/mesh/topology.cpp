@@ -96,11 +96,22 @@ std::vector<std::vector<int>> vertex_neighbours(const TriangleSoup& mesh) {
   return nb;
 }
 
-namespace {
 int find_root(std::vector<int>& parent, int x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
+
+std::vector<int> triangle_union_find(const TriangleSoup& mesh) {
+  std::vector<int> parent(mesh.positions.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (const auto& t : mesh.triangles) {
+    parent[find_root(parent, t[0])] = find_root(parent, t[1]);
+    parent[find_root(parent, t[1])] = find_root(parent, t[2]);
+  }
+  return parent;
+}
+
+namespace {
 
 // The roots of a union-find over the vertices numbered 0.. in order of their smallest vertex.
 std::vector<int> number_components(std::vector<int>& parent, int* count) {
@@ -119,13 +130,7 @@ std::vector<int> number_components(std::vector<int>& parent, int* count) {
 }  // namespace
 
 std::vector<int> vertex_components(const TriangleSoup& mesh, int* count) {
-  const int n = static_cast<int>(mesh.positions.size());
-  std::vector<int> parent(n);
-  std::iota(parent.begin(), parent.end(), 0);
-  for (const auto& t : mesh.triangles) {
-    parent[find_root(parent, t[0])] = find_root(parent, t[1]);
-    parent[find_root(parent, t[1])] = find_root(parent, t[2]);
-  }
+  std::vector<int> parent = triangle_union_find(mesh);
   return number_components(parent, count);
 }
 

@@ -65,6 +65,10 @@ TopologySummary summarize_topology(const Mesh& mesh);
 // The connected component of every vertex, numbered 0.. in order of their smallest vertex;
 // `count` receives how many there are.
 std::vector<int> vertex_components(const TriangleSoup& mesh, int* count = nullptr);
+// The union-find behind it: each vertex's parent, joined over every triangle's corners, and
+// the root of x (halving the path to it).
+std::vector<int> triangle_union_find(const TriangleSoup& mesh);
+int find_root(std::vector<int>& parent, int x);
 std::vector<int> vertex_components(const Mesh& mesh, int* count = nullptr);
 // The same joined along `edges` (each once; an edge with no triangle is not one of them).
 std::vector<int> vertex_components(int vertices, const std::vector<EdgeRecord>& edges,

@@ -10,8 +10,8 @@
 
 #include "refine/core/closest_point.h"
 #include "refine/core/errors.h"
-#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/ops/edge_collapse.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/quality/quality.h"

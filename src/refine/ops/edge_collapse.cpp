@@ -4,8 +4,8 @@
 #include <cmath>
 #include <vector>
 
-#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/surface_grid.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/quality/quality.h"
 
 namespace refine {

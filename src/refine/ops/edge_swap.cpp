@@ -5,9 +5,9 @@
 #include <utility>
 #include <vector>
 
-#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/surface_grid.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/quality/quality.h"
 
 namespace refine {

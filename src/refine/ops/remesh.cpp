@@ -5,9 +5,9 @@
 #include <memory>
 
 #include "refine/core/errors.h"
-#include "refine/mesh/crossing_guard.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/triangle_index.h"
 #include "refine/ops/edge_collapse.h"
 
 namespace refine {
