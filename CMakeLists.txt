@@ -99,6 +99,7 @@ add_library(refine_core
   src/refine/ops/smoothing.cpp
   src/refine/ops/remesh.cpp
   src/refine/ops/edge_collapse.cpp
+  src/refine/ops/handle_cut.cpp
   src/refine/ops/angle_repair.cpp
   src/refine/quality/quality.cpp
   src/refine/protocol/protocol.cpp
@@ -146,6 +147,7 @@ target_link_libraries(refine_itkio PUBLIC refine_core PRIVATE ${ITK_LIBRARIES} $
 add_executable(refine-mesh apps/refine-mesh/main.cpp apps/refine-mesh/run_config.cpp
                            apps/refine-mesh/options.cpp apps/refine-mesh/option_table.cpp
                            apps/refine-mesh/input_mesh.cpp apps/refine-mesh/crossings_left.cpp
+                           apps/refine-mesh/second_run.cpp apps/refine-mesh/holes_left.cpp
                            apps/refine-mesh/progress.cpp
                            apps/refine-mesh/slicer_xml.cpp apps/refine-mesh/qc_index_command.cpp
                            apps/refine-mesh/man_page.cpp apps/refine-mesh/run_report.cpp

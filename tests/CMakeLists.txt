@@ -41,6 +41,7 @@ refine_test(test_qc PNG::PNG nlohmann_json::nlohmann_json)
 refine_test(test_repair)
 refine_test(test_surface_grid)
 refine_test(test_half_edge_build)
+refine_test(test_handle_cut)
 refine_test(test_hole_filling)
 refine_test(test_untangle)
 refine_test(test_angle_repair)
@@ -79,12 +80,11 @@ elseif(REFINE_REAL_SCAN_TESTS)
       --out ${real_scans_dir})
   add_test(NAME RealScans.inputs COMMAND ${real_scans} --inputs-only)
   set_tests_properties(RealScans.inputs PROPERTIES FIXTURES_SETUP real_scan_inputs TIMEOUT 300)
-  # Not yet registered, because it does not meet the issue's targets (run it with --case):
-  # ch2_fe_remesh (min angle 16-18 deg, not 20). ch2_fe_q08 passes the script's checks (0
-  # crossings since the crossings left after the protocol are cut out) but keeps 1 of its
-  # holes open (8 before the holes were widened); ch2_oblique_fe_q08 keeps 2 open.
+  # Every case of the script (the decimated ch2 surfaces come out closed since their last holes
+  # are filled after the protocol, and reach 20 degrees since thin handles are cut).
   foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh
-               ch2_threshold ch2_threshold_remesh ch2_oblique_threshold_remesh ch2_fe_q08 ch2_oblique_fe_q08 skull_mc
+               ch2_threshold ch2_threshold_remesh ch2_oblique_threshold_remesh ch2_fe_q08
+               ch2_fe_remesh ch2_oblique_fe_q08 skull_mc
                skull_mc_sinc skull_discrete_mc skull_skimage)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)
     # Each case's limit is 120 s (checked by the script); the timeout only stops a hang.

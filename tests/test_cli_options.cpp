@@ -177,6 +177,8 @@ TEST(CliOptions, RangesAndTypesAreChecked) {
            {"--edge-mode fast", "edge-mode"},
            {"--init-close -1", "init-close"},
            {"--init-open x", "not a number"},
+           {"--cut-handles sometimes", "--cut-handles takes auto, off or a length"},
+           {"--cut-handles -2", "--cut-handles takes auto, off or a length"},
            // Topology control shapes a threshold's surface; a given MESH is used as it is.
            {"--init-close 2", "a MESH is used as it is"},
            {"--init-keep-cavities", "a MESH is used as it is"}}) {
@@ -186,7 +188,8 @@ TEST(CliOptions, RangesAndTypesAreChecked) {
     EXPECT_NE(r.output.find(needle), std::string::npos) << r.output;
   }
   // Choices ignore case: the run gets past parsing to the missing volume.
-  const auto upper = run_refine_mesh("v.nrrd m.off -o out.off --edge-mode PAPER --polarity Auto");
+  const auto upper = run_refine_mesh(
+      "v.nrrd m.off -o out.off --edge-mode PAPER --polarity Auto --cut-handles OFF");
   EXPECT_EQ(upper.exit_code, 2) << upper.output;
   EXPECT_NE(upper.output.find("v.nrrd"), std::string::npos) << upper.output;
 }

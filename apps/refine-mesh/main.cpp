@@ -17,6 +17,7 @@
 #include <optional>
 
 #include "crossings_left.h"
+#include "holes_left.h"
 #include "input_mesh.h"
 #include "options.h"
 #include "output_arrays.h"
@@ -199,11 +200,23 @@ int run(const RunConfig& c) {
   crossings.after_protocol = crossings.after = count_self_intersections(result.mesh);
   // Crossings the input brought that no step removed: cut out and the protocol run again
   // (not for an explicit step sequence, which is the request itself).
-  bool excised = false;
+  bool remade = false;  // a second run on a mesh cut or filled between: not the input's vertices
   if (crossings.after > 0 && !c.strict && !c.keep_holes && pp.explicit_steps.empty()) {
     if (auto again = excise_crossings_left(result, crossings, c, volume, detector, pp, on_row)) {
       result = std::move(*again);
-      excised = true;
+      remade = true;
+      if (!c.quiet) std::cout << table_footer(result) << std::endl;
+    }
+  }
+  // Holes the repair could not close on the input: filled on the refined mesh and the protocol
+  // run again (not for an explicit step sequence either).
+  HolesLeft holes;
+  if (!c.strict && !c.keep_holes && pp.explicit_steps.empty()) {
+    if (auto again =
+            fill_holes_left(result, crossings.after, holes, c, volume, detector, pp, on_row)) {
+      result = std::move(*again);
+      crossings.after = count_self_intersections(result.mesh);
+      remade = true;
       if (!c.quiet) std::cout << table_footer(result) << std::endl;
     }
   }
@@ -221,8 +234,15 @@ int run(const RunConfig& c) {
     log->warn("the refined mesh has {} crossing triangle pairs, the input {}", crossings.after,
               input.self_intersections);
   const TopologySummary& topo_after = result.final_topology;
-  if (topo_after.genus != topo.genus || topo_after.components != topo.components)
+  // Each handle cut (--cut-handles) takes one handle.
+  const int handles_cut = result.mesh.handles_cut();
+  if (topo_after.genus != topo.genus - handles_cut || topo_after.components != topo.components)
     throw NumericalError("internal check failed: refinement changed the topology");
+  if (handles_cut > 0)
+    log->warn(
+        "{} thin handle(s) cut (--cut-handles {}): genus {} -> {}; --cut-handles off "
+        "keeps the topology",
+        handles_cut, c.cut_handles_text, topo.genus, topo_after.genus);
   log->info(
       "refined mesh: {} vertices, {} triangles, {} component(s), genus {}; edges {:.4g} mm "
       "mean, {:.4g} to {:.4g} (input {:.4g} mean, {:.4g} to {:.4g})",
@@ -237,7 +257,7 @@ int run(const RunConfig& c) {
   wo.binary = c.binary_output;
   wo.space = c.output_space;
   // After a cut the vertices are no longer the input's: no distance moved per vertex.
-  add_output_arrays(wo, result.mesh, input_positions, detector, pp.target_edge_mm > 0 || excised);
+  add_output_arrays(wo, result.mesh, input_positions, detector, pp.target_edge_mm > 0 || remade);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;
@@ -276,7 +296,7 @@ int run(const RunConfig& c) {
     write_qc_s = since(t_qc);
   }
   if (!c.report_path.empty()) {
-    write_run_report(c, resolved, scales, input, result, crossings, detector.blur_estimate(),
+    write_run_report(c, resolved, scales, input, result, crossings, holes, detector.blur_estimate(),
                      detector.psf_sigma_mm(),
                      {{"read_volume", read_volume_s},
                       {"read_mesh", read_mesh_s},

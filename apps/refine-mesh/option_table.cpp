@@ -176,6 +176,16 @@ std::vector<Option> make_options() {
           .range(0, inf)
           .in("mm")
           .in_slicer(slicer(kTargets, "Adaptive sizing: max deviation (mm)")),
+      Option("--cut-handles", &field<&RunConfig::cut_handles_text>,
+             "With --remesh: cut handles whose tube has only three edges around (they keep\n"
+             "needles that no swap or collapse can mend) and close both ends: genus - 1\n"
+             "each, logged and reported; a neck between two parts is never cut. auto: only\n"
+             "where a run that misses --min-angle has plateaued, the tubes shorter round than\n"
+             "3 target edges at its worst triangles; MM: every remeshing step, all tubes\n"
+             "shorter round than MM; off: never")
+          .value("auto|MM|off")
+          .defaulted()
+          .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),
       Option("--steps", &field<&RunConfig::steps>,
              "Run exactly this comma-separated sequence instead of the protocol, e.g.\n"
              "ED,ES,S,S,ED (ED edge detection, ES edge swap, S or SC centroid smoothing,\n"

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <type_traits>
@@ -19,6 +20,19 @@ namespace {
 std::string lower(std::string s) {
   for (char& ch : s) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   return s;
+}
+
+// --cut-handles: auto, off (or 0) or a loop length in mm.
+bool parse_handle_cut(const std::string& text, ProtocolParams& p) {
+  const std::string t = lower(text);
+  p.cut_handles_where_needed = t == "auto";
+  p.max_handle_perimeter_mm = 0;
+  if (t == "auto" || t == "off") return true;
+  char* end = nullptr;
+  const double mm = std::strtod(t.c_str(), &end);
+  if (end == t.c_str() || *end != '\0' || !std::isfinite(mm) || mm < 0) return false;
+  p.max_handle_perimeter_mm = mm;
+  return true;
 }
 
 // The option's bounds as one check that names them.
@@ -127,6 +141,11 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     c.edge.psf = parse_point_spread(c.psf_text);
   } catch (const InvalidParameter& e) {
     std::cerr << "refine-mesh: " << e.what() << " (see --help)\n";
+    return kUsage;
+  }
+  if (!parse_handle_cut(c.cut_handles_text, c.protocol)) {
+    std::cerr << "refine-mesh: --cut-handles takes auto, off or a length in mm > 0, not '"
+              << c.cut_handles_text << "' (see --help)\n";
     return kUsage;
   }
   c.edge.correct_curvature = !c.no_curvature_correction;

@@ -33,6 +33,7 @@ struct RunConfig {
   ProgressMode progress = ProgressMode::Auto;
   EdgeDetectorParams edge;
   std::string psf_text = "auto";  // --psf, parsed into edge.psf
+  std::string cut_handles_text = "auto";  // --cut-handles, parsed into protocol
   ProtocolParams protocol;
   VolumeReadOptions volume_options;
   bool binary_output = false;

@@ -95,7 +95,8 @@ std::vector<std::pair<std::string, std::string>> report_parameters_text(
 void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
                       const std::vector<double>& scales_mm, const InputMesh& input,
                       const ProtocolResult& result, const CrossingsLeft& crossings,
-                      const std::optional<BlurEstimate>& blur, const Vec3& psf_used_mm,
+                      const HolesLeft& holes, const std::optional<BlurEstimate>& blur,
+                      const Vec3& psf_used_mm,
                       const std::vector<std::pair<std::string, double>>& timings) {
   std::vector<ReportInput> inputs;
   auto add_input = [&](const char* role, const std::string& path) {
@@ -117,6 +118,10 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
                   {"after_protocol", crossings.after_protocol},
                   {"excised_after_protocol", crossings.excised_triangles},
                   {"after", crossings.after}}},
+                {"topology_changes",
+                 {{"handles_cut", result.mesh.handles_cut()},
+                  {"holes_open_after_protocol", holes.after_protocol},
+                  {"holes_filled_after_protocol", holes.filled}}},
                 {"vertices_beyond_capture", input.beyond_capture},
                 {"init_surface", init_surface(input.scan)},
                 {"psf_used_mm", vec3(psf_used_mm)},

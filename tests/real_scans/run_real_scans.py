@@ -24,10 +24,14 @@ MAX_SECONDS = 120.0
 
 # name: (volume key, mesh file or None, refine-mesh options, targets)
 CASES = {
-    "ch2_fe_q08": ("ch2", "ch2_flying_edges.ply", ["--quality", "0.8"], {"q": 0.8}),
+    # Issue 11 asks the decimated surface (open where ch2 ends, non-manifold spots split apart)
+    # to come out closed: its last hole closes only on the refined mesh (holes_left.h), and the
+    # min angle needs its thinnest handles cut (--cut-handles auto).
+    "ch2_fe_q08": ("ch2", "ch2_flying_edges.ply", ["--quality", "0.8"],
+                   {"q": 0.8, "closed": True}),
     "ch2_fe_remesh": ("ch2", "ch2_flying_edges.ply",
                       ["--remesh", "--quality", "0.9", "--min-angle", "20"],
-                      {"q": 0.9, "min_angle": 20.0}),
+                      {"q": 0.9, "min_angle": 20.0, "closed": True}),
     # A closing of 6 mm: the threshold's mask has genus 1609 in 916 surfaces (sulci, vessels,
     # the skull's gaps); closed and with its cavities filled it is one surface of genus 0.
     "ch2_threshold": ("ch2", None, ["--init-threshold", "40", "--init-close", "6", "--quality",
@@ -44,7 +48,7 @@ CASES = {
                                       "closed": True}),
     # Its decimated flying-edges surface, made as (a).
     "ch2_oblique_fe_q08": ("ch2_oblique", "ch2_oblique_flying_edges.ply", ["--quality", "0.8"],
-                           {"q": 0.8}),
+                           {"q": 0.8, "closed": True}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
                         {"q": 0.8, "genus_kept": True, "closed": True}),
     # Both targets of the remeshing protocol on real CT: reached since the angle repair after ED.
@@ -258,7 +262,7 @@ def main():
                 if targets.get("genus_kept") and after["genus"] != genus_before:
                     fail(f"genus {genus_before} of the threshold surface became {after['genus']}")
                 if targets.get("closed") and not after["closed"]:
-                    fail("the output of a threshold surface is not closed (CGAL)")
+                    fail("the output is not closed (CGAL)")
             if mean_q is None:
                 fail("no report")
             else:

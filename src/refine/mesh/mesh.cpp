@@ -41,6 +41,7 @@ constexpr int kArrayBuildValence = 256;
 void Mesh::assign_soup(const TriangleSoup& soup, const std::string& source) {
   Mesh& m = *this;
   m.clear();
+  handles_cut_ = 0;
   m.reserve(soup.positions.size(), soup.positions.size() + soup.triangles.size(),
             soup.triangles.size());
   for (const Vec3& p : soup.positions) {

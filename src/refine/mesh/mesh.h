@@ -105,12 +105,18 @@ class Mesh : public MeshKernel {
   // Per vertex, in vertex order: the wall thickness (NaN where none was fitted).
   std::vector<double> wall_thickness_per_vertex() const;
 
+  // Handles cut so far (handle_cut.h), each genus - 1: the final topology check expects the
+  // input's genus less these.
+  int handles_cut() const { return handles_cut_; }
+  void add_handles_cut(int n) { handles_cut_ += n; }
+
  private:
   OpenMesh::VPropHandleT<double> travel_mm_, wall_thickness_mm_;
   OpenMesh::VPropHandleT<Vec3> ed_position_, wall_clear_at_;
   OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
   OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
   OpenMesh::VPropHandleT<char> on_scan_cap_;
+  int handles_cut_ = 0;
 };
 
 }  // namespace refine

@@ -9,6 +9,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/triangle_index.h"
 #include "refine/ops/edge_collapse.h"
+#include "refine/ops/handle_cut.h"
 
 namespace refine {
 namespace {
@@ -51,12 +52,8 @@ int split_long_edges(Mesh& m, TargetProperty target) {
 }
 
 int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
-                         int* refused_crossing) {
+                         TriangleIndex* index, int* refused_crossing) {
   int collapses = 0;
-  std::unique_ptr<TriangleIndex> index;
-  if (p.prevent_crossings) {
-    index = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
-  }
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
     const auto e = m.edge_handle(static_cast<int>(i));
@@ -81,7 +78,7 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     // Half way between a cap and the surface is neither in the cap's plane nor on the edge.
     const bool on_cap =
         m.on_scan_cap(m.to_vertex_handle(h)) && m.on_scan_cap(m.from_vertex_handle(h));
-    const VH kept = collapse_edge(m, h, mid, index.get());
+    const VH kept = collapse_edge(m, h, mid, index);
     m.reset_vertex_state(kept);  // moved: what the last ED found there no longer holds
     m.set_on_scan_cap(kept, on_cap);
     m.property(target, kept) = t;
@@ -155,7 +152,20 @@ RemeshStats remesh_resolution(Mesh& mesh, const RemeshParams& params) {
                                   : std::vector<double>(mesh.n_vertices(), params.target_edge_mm);
   for (auto v : m.vertices()) m.property(target, v) = targets[v.idx()];
   s.splits = split_long_edges(m, target);
-  s.collapses = collapse_short_edges(m, target, params, &s.refused_crossing);
+  std::unique_ptr<TriangleIndex> index;
+  if (params.prevent_crossings)
+    index = std::make_unique<TriangleIndex>(m.positions(), m.triangles());
+  if (params.max_handle_perimeter_mm > 0) {
+    std::vector<char> at;
+    if (params.cut_handles_at_angles_under_deg > 0)
+      at = corners_of_triangles_under(m, params.cut_handles_at_angles_under_deg);
+    const HandleCutStats cut = cut_thin_handles(m, params.max_handle_perimeter_mm, index.get(),
+                                                at.empty() ? nullptr : &at);
+    for (const auto& [copy, original] : cut.copies)
+      m.property(target, VH(copy)) = m.property(target, VH(original));
+    s.handles_cut = cut.cut;
+  }
+  s.collapses = collapse_short_edges(m, target, params, index.get(), &s.refused_crossing);
   m.garbage_collection();
   m.remove_property(target);
   s.vertices_after = static_cast<int>(mesh.n_vertices());

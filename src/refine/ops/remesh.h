@@ -29,11 +29,17 @@ struct RemeshParams {
   // A collapse whose surviving triangles would cross another part of the mesh is not made
   // (splits keep the geometry as it is).
   bool prevent_crossings = true;
+  // > 0: after the splits, tubes whose loop of three edges is shorter than this (mm) are cut
+  // and closed (handle_cut.h): a topology change, counted in the mesh.
+  double max_handle_perimeter_mm = 0;
+  // > 0: only the loops with a corner on a triangle whose smallest angle is under this.
+  double cut_handles_at_angles_under_deg = 0;
 };
 
 struct RemeshStats {
   int splits = 0, collapses = 0;
   int refused_crossing = 0;  // collapses not made because they would make triangles cross
+  int handles_cut = 0;
   int vertices_before = 0, vertices_after = 0;
 };
 

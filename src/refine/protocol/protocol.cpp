@@ -7,6 +7,7 @@
 
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/ops/handle_cut.h"
 #include "refine/protocol/step_runner.h"
 
 namespace refine {
@@ -249,6 +250,12 @@ std::optional<std::string> first_stop_rule(const LoopState& s, const ProtocolPar
   return cycle_limit(s, p, t);
 }
 
+// Where a plateau may cut thin handles (ProtocolParams::cut_handles_where_needed): is there one?
+bool has_handles_to_cut(const Mesh& mesh, const ProtocolParams& p) {
+  const std::vector<char> at = corners_of_triangles_under(mesh, p.target_min_angle_deg);
+  return count_thin_handles(mesh, kHandleCutEdges * p.target_edge_mm, &at) > 0;
+}
+
 }  // namespace
 
 namespace {
@@ -289,7 +296,23 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     Mesh best;
     bool best_is_working = true;
     std::optional<std::string> stop;
-    while (!(stop = first_stop_rule(s, params, targets))) {
+    int cut_rounds_left = params.cut_handles_where_needed && s.remeshing &&
+                                  params.target_min_angle_deg > 0 &&
+                                  !(params.max_handle_perimeter_mm > 0)
+                              ? kHandleCutRounds
+                              : 0;
+    int stalled_before_cut = -1;  // >= 0: this cycle's RM step was asked to cut thin handles
+    while (true) {
+      // A plateau that misses the smallest angle: thin handles may be what blocks it.
+      if (cut_rounds_left > 0 && s.cycle > 0 && !s.settled_this_cycle &&
+          !targets_met_on_best(s, targets) && plateau(s, params, targets) &&
+          has_handles_to_cut(run.mesh(), params)) {
+        run.cut_handles_in_next_remesh(kHandleCutEdges * params.target_edge_mm);
+        --cut_rounds_left;
+        stalled_before_cut = s.stalled_cycles;
+        s.stalled_cycles = 0;
+      }
+      if ((stop = first_stop_rule(s, params, targets))) break;
       if (best_is_working) best = run.mesh(), best_is_working = false;
       ++s.cycle;
       s.settled_this_cycle = false;
@@ -299,6 +322,12 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
       // Resolution first, so that smoothing works on the triangles that will stay.
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
+        // Asked to cut and found nothing to cut: the plateau stands.
+        if (stalled_before_cut >= 0 && rm.handles_cut == 0) {
+          s.stalled_cycles = stalled_before_cut;
+          cut_rounds_left = 0;
+        }
+        stalled_before_cut = -1;
         if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
         note_rm_step(s, rm);
       }

@@ -28,6 +28,12 @@ enum class Operation {
 std::vector<Operation> parse_steps(const std::string& comma_separated);
 std::string operation_name(Operation op);
 
+// Cutting thin handles where a plateau needs it (ProtocolParams::cut_handles_where_needed): a
+// tube of three edges around is cut if it is shorter than this many target edges (three edges
+// of the target length could go round it otherwise), in at most this many rounds a run.
+constexpr double kHandleCutEdges = 3;
+constexpr int kHandleCutRounds = 3;
+
 struct ProtocolParams {
   // Mean q_area to reach, 0-1; 0.8 is what the paper's sphere reaches in its first cycle.
   double target_quality = 0.8;
@@ -39,6 +45,13 @@ struct ProtocolParams {
   // With remeshing, > 0: adaptive sizing, edges shorter where the surface bends so that no
   // edge is farther than this (mm) from the surface (see RemeshParams::max_deviation_mm).
   double max_deviation_mm = 0;
+  // With remeshing, thin handles (handle_cut.h). > 0: every RM step cuts the tubes whose loop
+  // of three edges is shorter than this (mm). Else, with `cut_handles_where_needed` and a
+  // smallest-angle target, a plateau that misses it makes the next RM step cut the loops
+  // shorter than kHandleCutEdges target edges with a corner on a triangle under the target
+  // angle, at most kHandleCutRounds times a run; the run goes on from there.
+  double max_handle_perimeter_mm = 0;
+  bool cut_handles_where_needed = true;
   // ED/ES/S cycles before giving up: a guard against a run that gains a little per cycle for
   // ever, not a tuning (the plateau rule ends runs that gain nothing).
   int max_cycles = 30;
@@ -74,7 +87,7 @@ struct StepRow {
   double mean_min_angle_deg = 0, min_angle_deg = 0, mean_q_area = 0, min_q_area = 0;
   double mean_edge_mm = 0;
   double inaccuracy_mm = 0;
-  int swaps = 0, splits = 0, collapses = 0;
+  int swaps = 0, splits = 0, collapses = 0, handles_cut = 0;
   bool rejected = false;  // RM only: the step made triangles cross and was undone
   double mean_move_mm = 0, max_move_mm = 0;
   int inverted = 0;

@@ -93,6 +93,7 @@ Json step(const StepRow& r) {
             {"swaps", r.swaps},
             {"splits", r.splits},
             {"collapses", r.collapses},
+            {"handles_cut", r.handles_cut},
             {"rejected", r.rejected},
             {"mean_move_mm", r.mean_move_mm},
             {"max_move_mm", r.max_move_mm},

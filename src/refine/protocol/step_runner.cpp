@@ -74,6 +74,12 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       RemeshParams rp;
       rp.target_edge_mm = params_.target_edge_mm;
       rp.max_deviation_mm = params_.max_deviation_mm;
+      rp.max_handle_perimeter_mm = params_.max_handle_perimeter_mm;
+      if (cut_request_mm_ > 0 && !(rp.max_handle_perimeter_mm > 0)) {
+        rp.max_handle_perimeter_mm = cut_request_mm_;
+        rp.cut_handles_at_angles_under_deg = params_.target_min_angle_deg;
+      }
+      cut_request_mm_ = 0;
       // The collapse guards are local; a collapse can still make a triangle cut a nearby
       // sheet (a thin wall, a close neighbour). Such a step is undone as a whole.
       Mesh before = mesh_;
@@ -83,6 +89,12 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       } else {
         row.splits = s.splits;
         row.collapses = s.collapses;
+        row.handles_cut = s.handles_cut;
+        if (s.handles_cut > 0)
+          logger()->info(
+              "RM: {} thin handle(s) cut (loops under {:.3g} mm{})", s.handles_cut,
+              rp.max_handle_perimeter_mm,
+              rp.cut_handles_at_angles_under_deg > 0 ? " at triangles under the target angle" : "");
       }
       stage = &seconds_.remesh;
       break;

@@ -1,0 +1,178 @@
+// Cutting thin handles (handle_cut.h): issue 11's decimated ch2 surface, whose needles lay on
+// tubes with three edges around.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "refine/mesh/mesh.h"
+#include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/topology.h"
+#include "refine/mesh/triangle_index.h"
+#include "refine/ops/handle_cut.h"
+#include "refine/quality/quality.h"
+#include "test_support.h"
+
+using namespace refine;
+
+namespace {
+
+// A torus of `rings` rings of three vertices round its tube (centre line radius 10 mm, in the
+// xy plane), outward. The tube's radius is `thin_radius` at ring 0 and grows to `radius`
+// opposite it, so that a loop length can pick ring 0 alone.
+TriangleSoup three_edge_torus(int rings, double radius, double thin_radius) {
+  TriangleSoup s;
+  for (int i = 0; i < rings; ++i) {
+    const double u = 2 * M_PI * i / rings;
+    const double r = thin_radius + (radius - thin_radius) * 0.5 * (1 - std::cos(u));
+    for (int j = 0; j < 3; ++j) {
+      const double v = 2 * M_PI * j / 3;
+      s.positions.push_back({(10 + r * std::cos(v)) * std::cos(u),
+                             (10 + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+    }
+  }
+  auto at = [rings](int i, int j) { return 3 * ((i + rings) % rings) + (j + 3) % 3; };
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < 3; ++j) {
+      s.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      s.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  return s;
+}
+
+double ring_perimeter(double r) {
+  return 3 * std::sqrt(3.0) * r;
+}
+
+void expect_closed_manifold(const Mesh& m, int genus) {
+  const TriangleSoup soup = m.to_soup();
+  EXPECT_NO_THROW(validate_mesh(soup, "cut mesh"));
+  const TopologySummary t = summarize_topology(soup);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus, genus);
+  EXPECT_EQ(t.boundary_loops, 0);
+  EXPECT_EQ(count_self_intersections(m), 0);
+}
+
+}  // namespace
+
+TEST(HandleCut, FindsEachLoopOfThreeEdgesThatIsNoTriangleOnceShortestFirst) {
+  const Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  // Every ring is such a loop; the length picks the thin ones.
+  EXPECT_EQ(thin_handle_loops(m, 100).size(), 24u);
+  const auto thin = thin_handle_loops(m, ring_perimeter(1.0) * 1.001);
+  ASSERT_EQ(thin.size(), 1u);
+  EXPECT_EQ(thin[0], (std::array<int, 3>{0, 1, 2}));
+  EXPECT_TRUE(thin_handle_loops(m, ring_perimeter(1.0) * 0.999).empty());
+  const auto all = thin_handle_loops(m, 100);
+  for (std::size_t k = 1; k < all.size(); ++k) {
+    auto length = [&](const std::array<int, 3>& l) {
+      return norm(m.position(l[0]) - m.position(l[1])) + norm(m.position(l[1]) - m.position(l[2])) +
+             norm(m.position(l[2]) - m.position(l[0]));
+    };
+    EXPECT_LE(length(all[k - 1]), length(all[k]));
+  }
+}
+
+TEST(HandleCut, CutsAHandleOnceAndClosesBothEndsOfItsTube) {
+  for (const bool with_index : {false, true}) {
+    Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+    // Before any cut every ring runs round the handle.
+    EXPECT_EQ(count_thin_handles(m, 100), 24);
+    const int vertices = static_cast<int>(m.n_vertices());
+    TriangleIndex index(m.positions(), m.triangles());
+    const HandleCutStats s = cut_thin_handles(m, 100, with_index ? &index : nullptr);
+    m.garbage_collection();
+    // The first cut leaves a tube closed at both ends, whose rings then part the surface.
+    EXPECT_EQ(s.cut, 1);
+    EXPECT_EQ(s.not_handles, 23);
+    EXPECT_EQ(m.handles_cut(), 1);
+    EXPECT_EQ(static_cast<int>(m.n_vertices()), vertices + 3);
+    EXPECT_EQ(s.copies.size(), 3u);
+    expect_closed_manifold(m, 0);
+    EXPECT_EQ(count_thin_handles(m, 100), 0);
+  }
+}
+
+TEST(HandleCut, LeavesTheRingOfAVertexOfValenceThree) {
+  TriangleSoup sphere = refine::testing::sphere_soup({0, 0, 0}, 10, 1);
+  // A vertex in the middle of a triangle: its ring is a loop of three edges.
+  const Triangle t = sphere.triangles[0];
+  const Vec3 mid =
+      (sphere.positions[t[0]] + sphere.positions[t[1]] + sphere.positions[t[2]]) * (1.0 / 3) * 1.01;
+  const int c = static_cast<int>(sphere.positions.size());
+  sphere.positions.push_back(mid);
+  sphere.triangles[0] = {t[0], t[1], c};
+  sphere.triangles.push_back({t[1], t[2], c});
+  sphere.triangles.push_back({t[2], t[0], c});
+  Mesh m = Mesh::from_soup(sphere, "sphere");
+  ASSERT_EQ(thin_handle_loops(m, 100).size(), 1u);
+  EXPECT_EQ(count_thin_handles(m, 100), 0);
+  const HandleCutStats s = cut_thin_handles(m, 100, nullptr);
+  EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.not_handles, 1);
+  EXPECT_EQ(m.handles_cut(), 0);
+  EXPECT_EQ(m.n_faces(), sphere.triangles.size());
+}
+
+TEST(HandleCut, DoesNotCutWhereTheClosedEndsWouldCrossTheMesh) {
+  TriangleSoup torus = three_edge_torus(24, 1.5, 1.0);
+  // A small triangle inside the tube along its axis past ring 0 (x = 10, y = 0, the axis along
+  // y there): clear of the tube, whose faces are 0.5 mm from the axis, but in the way of the
+  // triangle that closes the side towards ring 1 (its corners move about 0.5 mm along y).
+  const int n = static_cast<int>(torus.positions.size());
+  torus.positions.push_back({10.0, 0.1, -0.25});
+  torus.positions.push_back({10.0, 0.9, -0.25});
+  torus.positions.push_back({10.0, 0.5, 0.3});
+  torus.triangles.push_back({n, n + 1, n + 2});
+  Mesh m = Mesh::from_soup(torus, "torus and a triangle inside it");
+  ASSERT_EQ(count_self_intersections(m), 0);
+  const double thin = ring_perimeter(1.0) * 1.001;
+  TriangleIndex index(m.positions(), m.triangles());
+  const HandleCutStats s = cut_thin_handles(m, thin, &index);
+  EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.refused_crossing, 1);
+  EXPECT_EQ(count_self_intersections(m), 0);
+  // Without the triangle in the way the same handle is cut.
+  Mesh clear = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  TriangleIndex clear_index(clear.positions(), clear.triangles());
+  EXPECT_EQ(cut_thin_handles(clear, thin, &clear_index).cut, 1);
+}
+
+TEST(HandleCut, CutsOnlyLoopsAtTrianglesUnderTheAngleAsked) {
+  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+  // The torus's triangles are long across the tube's 2.6 mm ring edges: about 1.7 by 2.6 mm.
+  double smallest = 180;
+  for (const FaceHandle f : m.faces()) {
+    const Triangle t = m.triangle(f);
+    smallest = std::min(smallest,
+                        smallest_angle_deg(m.position(t[0]), m.position(t[1]), m.position(t[2])));
+  }
+  const std::vector<char> none = corners_of_triangles_under(m, smallest * 0.99);
+  const std::vector<char> all = corners_of_triangles_under(m, smallest * 1.01);
+  EXPECT_TRUE(thin_handle_loops(m, 100, &none).empty());
+  EXPECT_EQ(thin_handle_loops(m, 100, &all).size(), 24u);
+  EXPECT_EQ(cut_thin_handles(m, 100, nullptr, &none).cut, 0);
+  EXPECT_EQ(cut_thin_handles(m, 100, nullptr, &all).cut, 1);
+}
+
+TEST(HandleCut, VerticesNearTheBoundaryAreThoseWithinTheRingsAsked) {
+  TriangleSoup torus = three_edge_torus(24, 1.5, 1.5);
+  torus.triangles.erase(torus.triangles.begin());  // a hole at ring 0: corners 0, 3, 4
+  const Mesh m = Mesh::from_soup(torus, "torus with a hole");
+  auto count = [](const std::vector<char>& at) { return std::count(at.begin(), at.end(), 1); };
+  const std::vector<char> rim = vertices_near_boundary(m, 0);
+  EXPECT_EQ(count(rim), 3);
+  EXPECT_TRUE(rim[0] && rim[3] && rim[4]);
+  // One ring further: the rim and every neighbour of it.
+  const std::vector<char> near = vertices_near_boundary(m, 1);
+  int expected = 0;
+  for (VertexHandle v : m.vertices()) {
+    bool next_to_rim = rim[v.idx()];
+    for (VertexHandle w : m.vv_range(v)) next_to_rim = next_to_rim || rim[w.idx()];
+    expected += next_to_rim;
+    EXPECT_EQ(near[v.idx()] != 0, next_to_rim) << v.idx();
+  }
+  EXPECT_EQ(count(near), expected);
+  EXPECT_GT(expected, 3);
+}
