@@ -176,3 +176,37 @@ TEST(HandleCut, VerticesNearTheBoundaryAreThoseWithinTheRingsAsked) {
   EXPECT_EQ(count(near), expected);
   EXPECT_GT(expected, 3);
 }
+
+// The index a cut keeps up to date answers as one built afresh from the cut mesh: a small
+// triangle piercing each face that the cut changed or made is seen to cross it by both.
+TEST(HandleCut, TheIndexFollowsTheCut) {
+  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+  TriangleIndex index(m.positions(), m.triangles());
+  ASSERT_EQ(cut_thin_handles(m, 100, &index).cut, 1);
+  TriangleIndex fresh(m.positions(), m.triangles());
+  const int n = static_cast<int>(m.n_vertices());
+  int probed = 0;
+  for (const FaceHandle f : m.faces()) {
+    const Triangle t = m.triangle(f);
+    bool moved = false;  // a corner is a copy or a loop vertex (rings 0's, numbers 0-2)
+    for (const int c : t) moved = moved || c >= n - 3 || c < 3;
+    if (!moved) continue;
+    const Vec3 a = m.position(t[0]), b = m.position(t[1]), c = m.position(t[2]);
+    const Vec3 centre = (a + b + c) * (1.0 / 3);
+    const Vec3 normal = normalized(cross(b - a, c - a));
+    const Vec3 along = normalized(b - a) * 0.05;
+    // Corners numbered past the mesh's: the probe shares none with it.
+    index.move_vertex(n, centre + normal * 0.05);
+    index.move_vertex(n + 1, centre - normal * 0.05 + along);
+    index.move_vertex(n + 2, centre - normal * 0.05 - along);
+    fresh.move_vertex(n, index.position(n));
+    fresh.move_vertex(n + 1, index.position(n + 1));
+    fresh.move_vertex(n + 2, index.position(n + 2));
+    const Triangle probe{n, n + 1, n + 2};
+    EXPECT_TRUE(fresh.crosses_any(probe, {})) << "face " << f.idx();
+    EXPECT_TRUE(index.crosses_any(probe, {})) << "face " << f.idx();
+    ++probed;
+  }
+  // The caps, both sides' faces around the loop: 2 + 2 x 6.
+  EXPECT_GE(probed, 14);
+}

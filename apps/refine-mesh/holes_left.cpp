@@ -16,6 +16,68 @@
 #include "second_run.h"
 
 namespace refine {
+namespace {
+
+constexpr int kSecondRunCycles = 8;
+
+}  // namespace
+
+std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double capture_mm,
+                                const ProtocolParams& params, const std::string& name,
+                                HolesClosed& stats) {
+  stats = {};
+  if (std::none_of(mesh.halfedges_begin(), mesh.halfedges_end(),
+                   [&](const HalfedgeHandle h) { return mesh.is_boundary(h); }))
+    return std::nullopt;
+  TriangleSoup soup = mesh.to_soup();
+  stats.open_before = static_cast<int>(boundary_loops(soup).size());
+  // The caps made before stay caps, and a widened hole may not take them in.
+  using Point = std::array<double, 3>;
+  std::set<Point> caps;
+  for (const VertexHandle v : mesh.vertices())
+    if (mesh.on_scan_cap(v)) {
+      const Vec3& p = mesh.point(v);
+      caps.insert({p.x, p.y, p.z});
+    }
+  HoleFillParams hp{&volume, capture_mm, [&caps](const Vec3& p) {
+                      return caps.count({p.x, p.y, p.z}) > 0;
+                    }};
+  stats.fill = fill_holes(soup, hp);
+  // Where no patch fits, handles within two rings of a hole may be what blocks its band's
+  // widening (ch2's decimated surface): those are cut as --cut-handles allows, and the fill
+  // tried again.
+  std::optional<Mesh> cut;
+  if (stats.fill.filled == 0 &&
+      (params.cut_handles_where_needed || params.max_handle_perimeter_mm > 0)) {
+    cut = mesh;
+    const double limit = params.max_handle_perimeter_mm > 0
+                             ? params.max_handle_perimeter_mm
+                             : kHandleCutEdges * mean_edge_length(*cut);
+    const std::vector<char> near = vertices_near_boundary(*cut, 2);
+    TriangleIndex index(cut->positions(), cut->triangles());
+    stats.handles_cut = cut_thin_handles(*cut, limit, &index, &near).cut;
+    if (stats.handles_cut > 0) {
+      cut->garbage_collection();
+      soup = cut->to_soup();
+      stats.fill = fill_holes(soup, hp);
+    }
+  }
+  const Mesh& before_fill = cut ? *cut : mesh;
+  const TopologySummary before = summarize_topology(before_fill);
+  const TopologySummary after = summarize_topology(soup);
+  if (stats.fill.filled == 0 || after.genus != before.genus ||
+      after.components != before.components)
+    return std::nullopt;
+  Mesh closed = Mesh::from_soup(soup, name);
+  for (const VertexHandle v : closed.vertices()) {
+    const Vec3& p = closed.point(v);
+    closed.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
+  }
+  for (const int v : stats.fill.cap_vertices) closed.set_on_scan_cap(VertexHandle(v), true);
+  closed.add_handles_cut(before_fill.handles_cut());
+  if (count_self_intersections(closed) > count_self_intersections(mesh)) return std::nullopt;
+  return closed;
+}
 
 std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int crossings,
                                               HolesLeft& left, const RunConfig& config,
@@ -24,70 +86,30 @@ std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int 
                                               const ProtocolParams& params,
                                               const RowCallback& on_row) {
   auto log = logger();
-  const Mesh& refined = result.mesh;
-  left.after_protocol = left.after = 0;
-  if (std::none_of(refined.halfedges_begin(), refined.halfedges_end(),
-                   [&](const HalfedgeHandle h) { return refined.is_boundary(h); }))
-    return std::nullopt;
-  TriangleSoup soup = refined.to_soup();
-  const int open = static_cast<int>(boundary_loops(soup).size());
+  left.tried = true;
+  HolesClosed closing;
+  std::optional<Mesh> closed = close_holes(result.mesh, volume, capture_distance_mm(config, volume),
+                                           params, "refined mesh with its holes filled", closing);
+  const int open = closing.open_before;
   left.after_protocol = left.after = open;
-  // The caps made before stay caps, and a widened hole may not take them in.
-  using Point = std::array<double, 3>;
-  std::set<Point> caps;
-  for (const VertexHandle v : refined.vertices())
-    if (refined.on_scan_cap(v)) {
-      const Vec3& p = refined.point(v);
-      caps.insert({p.x, p.y, p.z});
-    }
-  HoleFillParams hp{&volume, capture_distance_mm(config, volume), [&caps](const Vec3& p) {
-                      return caps.count({p.x, p.y, p.z}) > 0;
-                    }};
-  HoleFillStats filled = fill_holes(soup, hp);
-  // Where no patch fits, handles within two rings of a hole may be what blocks its band's
-  // widening (ch2's decimated surface): those are cut as --cut-handles allows, and the fill
-  // tried again.
-  std::optional<Mesh> cut;
-  int handles_cut = 0;
-  if (filled.filled == 0 &&
-      (params.cut_handles_where_needed || params.max_handle_perimeter_mm > 0)) {
-    cut = refined;
-    const double limit = params.max_handle_perimeter_mm > 0
-                             ? params.max_handle_perimeter_mm
-                             : kHandleCutEdges * mean_edge_length(*cut);
-    const std::vector<char> near = vertices_near_boundary(*cut, 2);
-    TriangleIndex index(cut->positions(), cut->triangles());
-    handles_cut = cut_thin_handles(*cut, limit, &index, &near).cut;
-    if (handles_cut > 0) {
-      cut->garbage_collection();
-      soup = cut->to_soup();
-      filled = fill_holes(soup, hp);
-    }
-  }
-  const Mesh& before_fill = cut ? *cut : refined;
-  const TopologySummary before = summarize_topology(before_fill);
-  const TopologySummary after = summarize_topology(soup);
-  if (filled.filled == 0 || after.genus != before.genus || after.components != before.components) {
-    log->info("{} hole(s) left open after the protocol; no patch closes one now{}", open,
-              handles_cut ? " (nor with the thin handles next to them cut)" : "");
+  if (!closed) {
+    if (open > 0)
+      log->info("{} hole(s) left open after the protocol; no patch closes one now{}", open,
+                closing.handles_cut ? " (nor with the thin handles next to them cut)" : "");
     return std::nullopt;
   }
-  if (handles_cut > 0)
+  const HoleFillStats& filled = closing.fill;
+  if (closing.handles_cut > 0)
     log->warn("{} thin handle(s) within two rings of the holes cut so that a patch fits",
-              handles_cut);
-  Mesh mesh = Mesh::from_soup(soup, "refined mesh with its holes filled");
-  for (const VertexHandle v : mesh.vertices()) {
-    const Vec3& p = mesh.point(v);
-    mesh.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
-  }
-  for (const int v : filled.cap_vertices) mesh.set_on_scan_cap(VertexHandle(v), true);
-  mesh.add_handles_cut(before_fill.handles_cut());
-  if (count_self_intersections(mesh) > crossings) return std::nullopt;
+              closing.handles_cut);
+  Mesh& mesh = *closed;
   log->warn(
       "{} hole(s) left open after the protocol; {} filled now ({} widened first, {} capped "
       "at the scan's border); the protocol runs again on that mesh",
       open, filled.filled, filled.widened, filled.capped);
-  ProtocolResult again = run_again(result, mesh, detector, params, on_row);
+  // A mesh with a hole newly closed has to settle again (remeshing: a few cycles, then a
+  // plateau's patience), whatever the first run left of --max-cycles.
+  ProtocolResult again = run_again(result, mesh, detector, params, on_row, kSecondRunCycles);
   const int holes_now = static_cast<int>(boundary_loops(again.mesh.to_soup()).size());
   const int crossings_now = count_self_intersections(again.mesh);
   if (holes_now >= open || crossings_now > crossings ||

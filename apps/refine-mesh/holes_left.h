@@ -5,7 +5,10 @@
 // (ch2's decimated flying-edges surface: its last hole, 18 edges round, closes on the refined
 // mesh after it stayed open on the input).
 #include <optional>
+#include <string>
 
+#include "refine/mesh/hole_filling.h"
+#include "refine/mesh/mesh.h"
 #include "refine/protocol/protocol.h"
 #include "refine/volume/volume.h"
 #include "run_config.h"
@@ -13,13 +16,30 @@
 namespace refine {
 
 struct HolesLeft {
+  bool tried = false;      // not with --strict, --keep-holes or --steps
   int after_protocol = 0;  // boundary loops of the protocol's result
   int filled = 0;          // of them, filled between the runs (0: no second run was kept)
   int after = 0;           // boundary loops of the mesh written
 };
 
+struct HolesClosed {
+  int open_before = 0;  // boundary loops
+  int handles_cut = 0;  // within two rings of them, where no patch fitted at first
+  HoleFillStats fill;
+};
+
+// The holes of `mesh` filled (hole_filling.h; the caps flagged on `mesh` stay caps and are not
+// widened over), with the handle loops within two rings of the boundary cut first where no
+// patch fits (as --cut-handles allows: `params`). The closed mesh (named `name` in its checks),
+// its handles_cut counter `mesh`'s plus these, when a hole was filled, the genus is that less
+// the cuts, the components are the same and it crosses itself no more; else nullopt.
+std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double capture_mm,
+                                const ProtocolParams& params, const std::string& name,
+                                HolesClosed& stats);
+
 // Fills the holes of `result.mesh` (hole_filling.h) and runs the protocol once more on that
-// mesh (second_run.h). Returns the record of both runs when the second run's mesh has fewer
+// mesh (second_run.h), with the cycles the first run left but at least 8 (within
+// --max-cycles). Returns the record of both runs when the second run's mesh has fewer
 // holes, crosses itself no more than `crossings` and reaches the target if the first did (then
 // `left.filled` and `left.after` are updated); nullopt when no hole could be filled or the second
 // run gains nothing. `left.after_protocol` is set either way.

@@ -177,12 +177,14 @@ std::vector<Option> make_options() {
           .in("mm")
           .in_slicer(slicer(kTargets, "Adaptive sizing: max deviation (mm)")),
       Option("--cut-handles", &field<&RunConfig::cut_handles_text>,
-             "With --remesh: cut handles whose tube has only three edges around (they keep\n"
-             "needles that no swap or collapse can mend) and close both ends: genus - 1\n"
-             "each, logged and reported; a neck between two parts is never cut. auto: only\n"
-             "where a run that misses --min-angle has plateaued, the tubes shorter round than\n"
-             "3 target edges at its worst triangles; MM: every remeshing step, all tubes\n"
-             "shorter round than MM; off: never")
+             "Cut handles whose tube has only three edges around (they keep needles that\n"
+             "no swap or collapse can mend, and can block a hole's patch) and close both\n"
+             "ends: genus - 1 each, logged and reported; a neck between two parts is never\n"
+             "cut. auto: where a --remesh run that misses --min-angle has plateaued, the\n"
+             "tubes shorter round than 3 target edges at its worst triangles, and where a\n"
+             "hole the repair left open gets no patch after the protocol, those within two\n"
+             "rings of it; MM: every --remesh step cuts all tubes shorter round than MM\n"
+             "(and the hole rule uses MM); off: never")
           .value("auto|MM|off")
           .defaulted()
           .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),

@@ -144,7 +144,7 @@ std::optional<int> parse_command_line(int argc, char** argv, RunConfig& c) {
     return kUsage;
   }
   if (!parse_handle_cut(c.cut_handles_text, c.protocol)) {
-    std::cerr << "refine-mesh: --cut-handles takes auto, off or a length in mm > 0, not '"
+    std::cerr << "refine-mesh: --cut-handles takes auto, off or a length in mm (0: off), not '"
               << c.cut_handles_text << "' (see --help)\n";
     return kUsage;
   }

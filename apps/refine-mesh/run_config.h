@@ -32,7 +32,7 @@ struct RunConfig {
   CoordinateSpace output_space = CoordinateSpace::LPS;
   ProgressMode progress = ProgressMode::Auto;
   EdgeDetectorParams edge;
-  std::string psf_text = "auto";  // --psf, parsed into edge.psf
+  std::string psf_text = "auto";          // --psf, parsed into edge.psf
   std::string cut_handles_text = "auto";  // --cut-handles, parsed into protocol
   ProtocolParams protocol;
   VolumeReadOptions volume_options;

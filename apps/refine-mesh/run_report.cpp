@@ -107,25 +107,26 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
   add_input("volume", c.volume_path);
   if (!c.mesh_path.empty()) add_input("mesh", c.mesh_path);
   if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
-  write_report(c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
-               {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
-                {"self_intersections",
-                 {{"before", input.input_self_intersections},
-                  {"after_untangling", input.after_untangling},
-                  {"untangled_vertices", input.untangled_vertices},
-                  {"excised_triangles", input.excised_triangles},
-                  {"after_excision", input.self_intersections},
-                  {"after_protocol", crossings.after_protocol},
-                  {"excised_after_protocol", crossings.excised_triangles},
-                  {"after", crossings.after}}},
-                {"topology_changes",
-                 {{"handles_cut", result.mesh.handles_cut()},
-                  {"holes_open_after_protocol", holes.after_protocol},
-                  {"holes_filled_after_protocol", holes.filled}}},
-                {"vertices_beyond_capture", input.beyond_capture},
-                {"init_surface", init_surface(input.scan)},
-                {"psf_used_mm", vec3(psf_used_mm)},
-                {"blur_estimate", blur_estimate(blur)}});
+  write_report(
+      c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
+      {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
+       {"self_intersections",
+        {{"before", input.input_self_intersections},
+         {"after_untangling", input.after_untangling},
+         {"untangled_vertices", input.untangled_vertices},
+         {"excised_triangles", input.excised_triangles},
+         {"after_excision", input.self_intersections},
+         {"after_protocol", crossings.after_protocol},
+         {"excised_after_protocol", crossings.excised_triangles},
+         {"after", crossings.after}}},
+       {"topology_changes",
+        {{"handles_cut", result.mesh.handles_cut()},
+         {"holes_open_after_protocol", holes.tried ? Json(holes.after_protocol) : Json(nullptr)},
+         {"holes_filled_after_protocol", holes.tried ? Json(holes.filled) : Json(nullptr)}}},
+       {"vertices_beyond_capture", input.beyond_capture},
+       {"init_surface", init_surface(input.scan)},
+       {"psf_used_mm", vec3(psf_used_mm)},
+       {"blur_estimate", blur_estimate(blur)}});
 }
 
 }  // namespace refine

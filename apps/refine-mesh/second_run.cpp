@@ -44,12 +44,14 @@ void carry_ed_state(const Mesh& from, Mesh& to) {
 
 ProtocolResult run_again(const ProtocolResult& first, Mesh& changed,
                          const ScaleSpaceEdgeDetector& detector, const ProtocolParams& params,
-                         const RowCallback& on_row) {
+                         const RowCallback& on_row, int min_cycles) {
   carry_ed_state(first.mesh, changed);
   int cycles_used = 0;
   for (const StepRow& row : first.rows) cycles_used += row.operation == "ED";
   ProtocolParams second = params;
-  second.max_cycles = std::max(1, params.max_cycles - std::max(0, cycles_used - 1));
+  second.max_cycles =
+      std::min(params.max_cycles,
+               std::max(std::max(1, min_cycles), params.max_cycles - std::max(0, cycles_used - 1)));
   ProtocolResult again = run_protocol(changed, detector, second, on_row);
   // One record of both runs: the input's figures, every row, the time of both.
   again.initial_quality = first.initial_quality;

@@ -6,13 +6,14 @@
 
 namespace refine {
 
-// Runs the protocol on `changed` with the cycles `first` left (at least one), after giving the
+// Runs the protocol on `changed` with the cycles `first` left, at least `min_cycles` (and at
+// most --max-cycles), after giving the
 // vertices `first.mesh` and `changed` have in common (by position) their ED state: status,
 // where the ED put them, travel since, so that the second run's first ED starts them at the
 // scale of their motion. Returns one record of both runs: the input's figures, every row, the
 // time of both, the second run's mesh and stop reason.
 ProtocolResult run_again(const ProtocolResult& first, Mesh& changed,
                          const ScaleSpaceEdgeDetector& detector, const ProtocolParams& params,
-                         const RowCallback& on_row);
+                         const RowCallback& on_row, int min_cycles = 1);
 
 }  // namespace refine

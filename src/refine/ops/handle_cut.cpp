@@ -6,6 +6,7 @@
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/triangle_index.h"
+#include "refine/ops/edge_collapse.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
@@ -40,12 +41,13 @@ bool fan_until(const Mesh& m, HH out, VH stop, std::vector<FH>& faces) {
 
 struct Side {
   std::vector<FH> faces;         // around the loop's vertices, each once, in fan order
-  std::array<Vec3, 3> moved_to;  // where each loop vertex's copy on this side goes
-  Vec3 shift_sum{0, 0, 0};       // the sum of the copies' shifts
+  std::array<Vec3, 3> shift;     // how far each loop vertex's copy on this side moves
+  std::array<Vec3, 3> moved_to;  // and where it goes
 };
 
 // One side of the loop a -> b -> c -> a: with `left`, the faces on its left.
-bool collect_side(const Mesh& m, const std::array<VH, 3>& v, bool left, Side& side) {
+bool collect_side(const Mesh& m, const std::array<VH, 3>& v, bool left, double max_shift,
+                  Side& side) {
   for (int k = 0; k < 3; ++k) {
     const VH at = v[k], next = v[(k + 1) % 3], prev = v[(k + 2) % 3];
     const HH out = m.find_halfedge(at, left ? next : prev);
@@ -60,10 +62,13 @@ bool collect_side(const Mesh& m, const std::array<VH, 3>& v, bool left, Side& si
           ++n;
         }
     if (n == 0) return false;
-    const Vec3 shift = (sum * (1.0 / n) - m.point(at)) * kSideShift;
+    Vec3 shift = (sum * (1.0 / n) - m.point(at)) * kSideShift;
+    // Never farther than the loop's mean edge: on a tube that is thin for the target edge, a
+    // short way off the surface.
+    if (norm(shift) > max_shift) shift = shift * (max_shift / norm(shift));
+    side.shift[k] = shift;
     side.moved_to[k] = m.point(at) + shift;
-    side.shift_sum += shift;
-    // In fan order, each once: added back in this order, each face meets the ones before it.
+    // In fan order, each once (the order OpenMesh gets them back in).
     for (const FH f : fan)
       if (std::find(side.faces.begin(), side.faces.end(), f) == side.faces.end())
         side.faces.push_back(f);
@@ -129,21 +134,46 @@ bool is_handle(const Mesh& m, const Side& left, const Side& right,
 
 enum class CutResult { Cut, NotAHandle, RefusedShape, RefusedCrossing };
 
-CutResult cut_loop(Mesh& m, const std::array<VH, 3>& v, TriangleIndex* index,
-                   std::vector<char>& side_of, std::vector<std::pair<int, int>>& copies) {
+struct CutPlan {
   Side left, right;
-  if (!collect_side(m, v, true, left) || !collect_side(m, v, false, right))
+};
+
+// Whether the loop is a handle the cut may take, and its two sides. Loops at a hub (its fan
+// would be walked and checked whole) or on a scan cap (ED leaves cap vertices in their plane)
+// are left, as RM leaves them.
+CutResult plan_cut(const Mesh& m, const std::array<VH, 3>& v, std::vector<char>& side_of,
+                   CutPlan& plan) {
+  for (const VH c : v)
+    if (is_hub(m, c) || m.on_scan_cap(c)) return CutResult::RefusedShape;
+  const double mean_edge = perimeter(m, {v[0].idx(), v[1].idx(), v[2].idx()}) / 3;
+  if (!collect_side(m, v, true, mean_edge, plan.left) ||
+      !collect_side(m, v, false, mean_edge, plan.right))
     return CutResult::RefusedShape;
   std::array<EdgeHandle, 3> loop;
   for (int k = 0; k < 3; ++k) loop[k] = m.edge_handle(m.find_halfedge(v[k], v[(k + 1) % 3]));
-  if (!is_handle(m, left, right, loop, side_of)) return CutResult::NotAHandle;
-  // The two sides must lie apart across the loop's plane, or moving them apart folds one.
+  if (!is_handle(m, plan.left, plan.right, loop, side_of)) return CutResult::NotAHandle;
+  // Each copy must go to its own side of the loop's plane, or moving the sides apart folds one.
   const Vec3 n = cross(m.point(v[1]) - m.point(v[0]), m.point(v[2]) - m.point(v[0]));
-  if (!(dot(left.shift_sum, n) * dot(right.shift_sum, n) < 0)) return CutResult::RefusedShape;
-  std::vector<FH> both = left.faces;
-  both.insert(both.end(), right.faces.begin(), right.faces.end());
+  const double left_sign = dot(plan.left.shift[0], n) > 0 ? 1 : -1;
+  for (int k = 0; k < 3; ++k)
+    if (!(left_sign * dot(plan.left.shift[k], n) > 0 &&
+          left_sign * dot(plan.right.shift[k], n) < 0))
+      return CutResult::RefusedShape;
+  std::vector<FH> both = plan.left.faces;
+  both.insert(both.end(), plan.right.faces.begin(), plan.right.faces.end());
   std::sort(both.begin(), both.end());
   if (std::adjacent_find(both.begin(), both.end()) != both.end()) return CutResult::RefusedShape;
+  return CutResult::Cut;
+}
+
+CutResult cut_loop(Mesh& m, const std::array<VH, 3>& v, TriangleIndex* index,
+                   std::vector<char>& side_of, std::vector<std::pair<int, int>>& copies) {
+  CutPlan plan;
+  if (const CutResult why = plan_cut(m, v, side_of, plan); why != CutResult::Cut) return why;
+  const Side& left = plan.left;
+  const Side& right = plan.right;
+  std::vector<FH> both = left.faces;
+  both.insert(both.end(), right.faces.begin(), right.faces.end());
 
   // The left side's faces take copies of the loop's vertices, numbered from the first free
   // vertex number (OpenMesh adds vertices at the end); each side is closed by a triangle.
@@ -176,16 +206,19 @@ CutResult cut_loop(Mesh& m, const std::array<VH, 3>& v, TriangleIndex* index,
     copy[k] = m.add_vertex(left.moved_to[k]);
     copies.emplace_back(copy[k].idx(), v[k].idx());
     m.reset_vertex_state(copy[k]);
-    m.set_on_scan_cap(copy[k], m.on_scan_cap(v[k]));
+    m.set_on_scan_cap(copy[k], false);
+    m.travel_mm(copy[k]) = norm(left.shift[k]);  // off the surface: counts against the budget
     m.set_position(v[k].idx(), right.moved_to[k]);
     m.reset_vertex_state(v[k]);
+    m.travel_mm(v[k]) = norm(right.shift[k]);
   }
   std::vector<std::pair<FH, Triangle>> added;
   left_triangles.push_back(left_cap);
   left_triangles.push_back(right_cap);
   for (const Triangle& t : left_triangles) {
     const FH f = m.add_face(VH(t[0]), VH(t[1]), VH(t[2]));
-    // The faces go back as they were but for the copies, so OpenMesh has no reason to refuse.
+    // The faces go back as they were but for the copies; each edge keeps both its faces on one
+    // side, so every vertex's ring closes again and OpenMesh has no reason to refuse.
     if (!f.is_valid()) throw NumericalError("internal check failed: a handle cut left a hole");
     added.emplace_back(f, t);
   }
@@ -237,13 +270,14 @@ std::vector<Loop> thin_handle_loops(const Mesh& m, double max_perimeter_mm,
   if (!(max_perimeter_mm > 0)) return loops;
   auto wanted = [at](int v) { return !at || (*at)[v]; };
   std::vector<int> mark(m.n_vertices(), -1);
+  // Hubs are skipped: walking a hub's ring for each neighbour would cost its valence squared.
   for (const VH a : m.vertices()) {
-    if (m.status(a).deleted()) continue;
+    if (m.status(a).deleted() || is_hub(m, a)) continue;
     for (const VH w : m.vv_range(a)) mark[w.idx()] = a.idx();
     // Each loop once: from its smallest vertex a, through b < c.
     for (const HH ab : m.voh_range(a)) {
       const VH b = m.to_vertex_handle(ab);
-      if (b.idx() < a.idx() || m.is_boundary(m.edge_handle(ab))) continue;
+      if (b.idx() < a.idx() || m.is_boundary(m.edge_handle(ab)) || is_hub(m, b)) continue;
       const VH left = m.to_vertex_handle(m.next_halfedge_handle(ab));
       const VH right = m.to_vertex_handle(m.next_halfedge_handle(m.opposite_halfedge_handle(ab)));
       for (const HH bc : m.voh_range(b)) {
@@ -265,12 +299,8 @@ int count_thin_handles(const Mesh& m, double max_perimeter_mm, const std::vector
   int handles = 0;
   std::vector<char> side_of(m.n_faces(), 0);
   for (const Loop& l : thin_handle_loops(m, max_perimeter_mm, at)) {
-    const std::array<VH, 3> v{VH(l[0]), VH(l[1]), VH(l[2])};
-    Side left, right;
-    if (!collect_side(m, v, true, left) || !collect_side(m, v, false, right)) continue;
-    std::array<EdgeHandle, 3> loop;
-    for (int k = 0; k < 3; ++k) loop[k] = m.edge_handle(m.find_halfedge(v[k], v[(k + 1) % 3]));
-    handles += is_handle(m, left, right, loop, side_of);
+    CutPlan plan;
+    handles += plan_cut(m, {VH(l[0]), VH(l[1]), VH(l[2])}, side_of, plan) == CutResult::Cut;
   }
   return handles;
 }

@@ -305,10 +305,14 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     while (true) {
       // A plateau that misses the smallest angle: thin handles may be what blocks it.
       if (cut_rounds_left > 0 && s.cycle > 0 && !s.settled_this_cycle &&
-          !targets_met_on_best(s, targets) && plateau(s, params, targets) &&
+          s.best.min_angle_deg < params.target_min_angle_deg && plateau(s, params, targets) &&
           has_handles_to_cut(run.mesh(), params)) {
         run.cut_handles_in_next_remesh(kHandleCutEdges * params.target_edge_mm);
         --cut_rounds_left;
+        logger()->info(
+            "cycle {}: no progress towards min angle {} deg (best {:.4g}); the next RM step "
+            "cuts thin handles at the triangles under it",
+            s.cycle, params.target_min_angle_deg, s.best.min_angle_deg);
         stalled_before_cut = s.stalled_cycles;
         s.stalled_cycles = 0;
       }
@@ -328,7 +332,7 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
           cut_rounds_left = 0;
         }
         stalled_before_cut = -1;
-        if (rm.splits + rm.collapses > 0) run.apply(Operation::EdgeSwap);
+        if (rm.splits + rm.collapses + rm.handles_cut > 0) run.apply(Operation::EdgeSwap);
         note_rm_step(s, rm);
       }
       double score_before = targets.score(run.rows().back());
