@@ -80,12 +80,11 @@ elseif(REFINE_REAL_SCAN_TESTS)
       --out ${real_scans_dir})
   add_test(NAME RealScans.inputs COMMAND ${real_scans} --inputs-only)
   set_tests_properties(RealScans.inputs PROPERTIES FIXTURES_SETUP real_scan_inputs TIMEOUT 300)
-  # Not yet registered, because it does not meet the issue's targets (run it with --case):
-  # ch2_fe_remesh (closed since its last hole is filled after the protocol, but the min angle
-  # ends at 13-16 degrees, not 20, with --cut-handles auto; see the README's "Real scans").
+  # Every case of the script (the decimated ch2 surfaces come out closed since their last holes
+  # are filled after the protocol, and ch2's reaches 20 degrees since thin handles are cut).
   foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh
                ch2_threshold ch2_threshold_remesh ch2_oblique_threshold_remesh ch2_fe_q08
-               ch2_oblique_fe_q08 skull_mc
+               ch2_fe_remesh ch2_oblique_fe_q08 skull_mc
                skull_mc_sinc skull_discrete_mc skull_skimage)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)
     # Each case's limit is 120 s (checked by the script); the timeout only stops a hang.

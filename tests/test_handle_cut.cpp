@@ -9,7 +9,10 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/mesh/triangle_index.h"
+#include "refine/ops/edge_detector.h"
 #include "refine/ops/handle_cut.h"
+#include "refine/phantom/phantom.h"
+#include "refine/protocol/protocol.h"
 #include "refine/quality/quality.h"
 #include "test_support.h"
 
@@ -209,4 +212,52 @@ TEST(HandleCut, TheIndexFollowsTheCut) {
   }
   // The caps, both sides' faces around the loop: 2 + 2 x 6.
   EXPECT_GE(probed, 14);
+}
+
+namespace {
+
+// The protocol on a thin torus (tube radius 1.5 voxels) from its mesh of three edges round the
+// tube, to a smallest angle no mesh of it reaches (a plateau that misses it), with edges of 6
+// mm: RM's collapses keep the tube at three edges round (at 3 mm its splits and swaps make it
+// a tube of four and more, and nothing is there to cut).
+ProtocolResult thin_torus_run(bool cut_where_needed) {
+  PhantomSpec spec;
+  spec.size = {40, 40, 20};
+  spec.psf_sigma_mm = 0.5;
+  Torus t;
+  t.centre = {19.5, 19.5, 9.5};
+  t.major_radius = 10;
+  t.minor_radius = 1.5;
+  spec.tori = {t};
+  const Volume v = render_phantom(spec);
+  TriangleSoup soup = three_edge_torus(24, 1.5, 1.5);
+  for (Vec3& p : soup.positions) p += t.centre;
+  const Mesh initial = Mesh::from_soup(soup, "thin torus");
+  EdgeDetectorParams ep;
+  ep.max_distance_mm = 1.5;
+  const ScaleSpaceEdgeDetector ed(v, ep);
+  ProtocolParams pp;
+  pp.target_quality = 0.8;
+  pp.target_min_angle_deg = 55;
+  pp.target_edge_mm = 6;
+  pp.smoothing = SmoothingKind::Tangential;
+  pp.cut_handles_where_needed = cut_where_needed;
+  return run_protocol(initial, ed, pp);
+}
+
+}  // namespace
+
+TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
+  const ProtocolResult cut = thin_torus_run(true);
+  EXPECT_FALSE(cut.target_reached);
+  EXPECT_EQ(cut.mesh.handles_cut(), 1);
+  int in_rows = 0;
+  for (const StepRow& row : cut.rows) in_rows += row.handles_cut;
+  EXPECT_GE(in_rows, 1);
+  refine::testing::expect_sound(cut, "cut", 0);
+  // Kept: the same run without the rule ends on the torus's own topology.
+  const ProtocolResult kept = thin_torus_run(false);
+  EXPECT_EQ(kept.mesh.handles_cut(), 0);
+  for (const StepRow& row : kept.rows) EXPECT_EQ(row.handles_cut, 0);
+  refine::testing::expect_sound(kept, "kept", 1);
 }

@@ -180,11 +180,11 @@ std::vector<Option> make_options() {
              "Cut handles whose tube has only three edges around (they keep needles that\n"
              "no swap or collapse can mend, and can block a hole's patch) and close both\n"
              "ends: genus - 1 each, logged and reported; a neck between two parts is never\n"
-             "cut. auto: where a --remesh run that misses --min-angle has plateaued, the\n"
-             "tubes shorter round than 3 target edges at its worst triangles, and where a\n"
-             "hole the repair left open gets no patch after the protocol, those within two\n"
-             "rings of it; MM: every --remesh step cuts all tubes shorter round than MM\n"
-             "(and the hole rule uses MM); off: never")
+             "cut. auto: once a --remesh run that misses --min-angle has plateaued, every\n"
+             "remeshing step cuts the tubes shorter round than 3 target edges at its worst\n"
+             "triangles; and where a hole the repair left open gets no patch after the\n"
+             "protocol, those within two rings of it; MM: every --remesh step cuts all tubes\n"
+             "shorter round than MM (and the hole rule uses MM); off: never")
           .value("auto|MM|off")
           .defaulted()
           .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),

@@ -296,22 +296,22 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     Mesh best;
     bool best_is_working = true;
     std::optional<std::string> stop;
-    int cut_rounds_left = params.cut_handles_where_needed && s.remeshing &&
-                                  params.target_min_angle_deg > 0 &&
-                                  !(params.max_handle_perimeter_mm > 0)
-                              ? kHandleCutRounds
-                              : 0;
-    int stalled_before_cut = -1;  // >= 0: this cycle's RM step was asked to cut thin handles
+    // Cutting thin handles where a plateau needs it: armed once, by the first plateau that
+    // misses the smallest angle where a handle is there to cut, and from then on every RM step.
+    bool may_start_cutting = params.cut_handles_where_needed && s.remeshing &&
+                             params.target_min_angle_deg > 0 &&
+                             !(params.max_handle_perimeter_mm > 0);
+    int stalled_before_cut = -1;  // >= 0: this cycle's RM step is the first to cut
+    bool choice_afresh = false;   // ... and it cut
     while (true) {
-      // A plateau that misses the smallest angle: thin handles may be what blocks it.
-      if (cut_rounds_left > 0 && s.cycle > 0 && !s.settled_this_cycle &&
+      if (may_start_cutting && s.cycle > 0 && !s.settled_this_cycle &&
           s.best.min_angle_deg < params.target_min_angle_deg && plateau(s, params, targets) &&
           has_handles_to_cut(run.mesh(), params)) {
-        run.cut_handles_in_next_remesh(kHandleCutEdges * params.target_edge_mm);
-        --cut_rounds_left;
+        run.cut_handles_from_now_on(kHandleCutEdges * params.target_edge_mm);
+        may_start_cutting = false;
         logger()->info(
-            "cycle {}: no progress towards min angle {} deg (best {:.4g}); the next RM step "
-            "cuts thin handles at the triangles under it",
+            "cycle {}: no progress towards min angle {} deg (best {:.4g}); from now on RM "
+            "cuts the thin handles at the triangles under it",
             s.cycle, params.target_min_angle_deg, s.best.min_angle_deg);
         stalled_before_cut = s.stalled_cycles;
         s.stalled_cycles = 0;
@@ -326,11 +326,15 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
       // Resolution first, so that smoothing works on the triangles that will stay.
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
-        // Asked to cut and found nothing to cut: the plateau stands.
+        // The first step asked to cut found nothing to cut (the cuts it planned would cross):
+        // the plateau stands.
         if (stalled_before_cut >= 0 && rm.handles_cut == 0) {
           s.stalled_cycles = stalled_before_cut;
-          cut_rounds_left = 0;
+          run.cut_handles_from_now_on(0);
         }
+        // The meshes before a cut plateaued, which is why it was made: the choice of the best
+        // mesh and the progress rule start afresh from this cycle's end.
+        choice_afresh = rm.handles_cut > 0 && stalled_before_cut >= 0;
         stalled_before_cut = -1;
         if (rm.splits + rm.collapses + rm.handles_cut > 0) run.apply(Operation::EdgeSwap);
         note_rm_step(s, rm);
@@ -354,19 +358,21 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
       }
       run.apply(Operation::EdgeDetection);
       s.last = run.apply(Operation::EdgeSwap);
-      s.best_q = std::max(s.best_q, s.last.mean_q_area);
-      s.best_angle = std::max(s.best_angle, s.last.min_angle_deg);
+      s.best_q = choice_afresh ? s.last.mean_q_area : std::max(s.best_q, s.last.mean_q_area);
+      s.best_angle =
+          choice_afresh ? s.last.min_angle_deg : std::max(s.best_angle, s.last.min_angle_deg);
       // With remeshing, the meshes from before the resolution settled are not at the asked
       // resolution: the first cycle end after it starts the choice afresh.
-      if (s.settled_this_cycle || targets.score(s.last) > targets.score(s.best)) {
+      if (s.settled_this_cycle || choice_afresh || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best_is_working = true;
       }
       // Counted only where a plateau may be called: the cycles before do not use up patience.
-      s.stalled_cycles =
-          s.settled_this_cycle || !plateau_may_be_called(s) || made_progress(s, params, targets)
-              ? 0
-              : s.stalled_cycles + 1;
+      s.stalled_cycles = s.settled_this_cycle || choice_afresh || !plateau_may_be_called(s) ||
+                                 made_progress(s, params, targets)
+                             ? 0
+                             : s.stalled_cycles + 1;
+      choice_afresh = false;
     }
     result.stop_reason = *stop;
     result.target_reached = targets.met(s.best) && resolution_settled(s);

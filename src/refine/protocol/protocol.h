@@ -30,9 +30,8 @@ std::string operation_name(Operation op);
 
 // Cutting thin handles where a plateau needs it (ProtocolParams::cut_handles_where_needed): a
 // tube of three edges around is cut if it is shorter than this many target edges (three edges
-// of the target length could go round it otherwise), in at most this many rounds a run.
+// of the target length could go round it otherwise).
 constexpr double kHandleCutEdges = 3;
-constexpr int kHandleCutRounds = 3;
 
 struct ProtocolParams {
   // Mean q_area to reach, 0-1; 0.8 is what the paper's sphere reaches in its first cycle.
@@ -47,9 +46,10 @@ struct ProtocolParams {
   double max_deviation_mm = 0;
   // With remeshing, thin handles (handle_cut.h). > 0: every RM step cuts the tubes whose loop
   // of three edges is shorter than this (mm). Else, with `cut_handles_where_needed` and a
-  // smallest-angle target, a plateau that misses it makes the next RM step cut the loops
-  // shorter than kHandleCutEdges target edges with a corner on a triangle under the target
-  // angle, at most kHandleCutRounds times a run; the run goes on from there.
+  // smallest-angle target, the first plateau that misses it (where a handle is there to cut)
+  // makes every later RM step cut the loops shorter than kHandleCutEdges target edges with a
+  // corner on a triangle under the target angle; the run goes on from there, the choice of
+  // the best mesh afresh from the first cut.
   double max_handle_perimeter_mm = 0;
   bool cut_handles_where_needed = true;
   // ED/ES/S cycles before giving up: a guard against a run that gains a little per cycle for

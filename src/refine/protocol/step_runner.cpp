@@ -79,7 +79,6 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
         rp.max_handle_perimeter_mm = cut_request_mm_;
         rp.cut_handles_at_angles_under_deg = params_.target_min_angle_deg;
       }
-      cut_request_mm_ = 0;
       // The collapse guards are local; a collapse can still make a triangle cut a nearby
       // sheet (a thin wall, a close neighbour). Such a step is undone as a whole.
       Mesh before = mesh_;

@@ -30,9 +30,10 @@ class StepRunner {
   // Returns how many were shortened.
   int limit_to_capture(std::vector<Vec3>& target, Operation op) const;
 
-  // The next RM step also cuts the thin handles with a corner on a triangle under the target
-  // angle (ProtocolParams::cut_handles_where_needed), the loops shorter than `perimeter_mm`.
-  void cut_handles_in_next_remesh(double perimeter_mm) { cut_request_mm_ = perimeter_mm; }
+  // From now on RM steps also cut the thin handles with a corner on a triangle under the
+  // target angle (ProtocolParams::cut_handles_where_needed), the loops shorter than
+  // `perimeter_mm` (0: no longer).
+  void cut_handles_from_now_on(double perimeter_mm) { cut_request_mm_ = perimeter_mm; }
 
   // The working mesh; its vertices carry the state of the last ED and their travel since.
   const Mesh& mesh() const { return mesh_; }
@@ -59,7 +60,7 @@ class StepRunner {
   // collapses): no later move in that cycle's ED and ES takes a vertex farther than D from it.
   std::vector<Vec3> ed_start_;
   bool after_detection_ = false;  // the last step was ED
-  double cut_request_mm_ = 0;     // see cut_handles_in_next_remesh
+  double cut_request_mm_ = 0;     // see cut_handles_from_now_on
   const ScaleSpaceEdgeDetector& ed_;
   const ProtocolParams& params_;
   const RowCallback& on_row_;
