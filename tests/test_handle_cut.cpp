@@ -81,7 +81,7 @@ TEST(HandleCut, CutsAHandleOnceAndClosesBothEndsOfItsTube) {
   for (const bool with_index : {false, true}) {
     Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
     // Before any cut every ring runs round the handle.
-    EXPECT_EQ(count_thin_handles(m, 100), 24);
+    EXPECT_TRUE(has_thin_handle_to_cut(m, 100));
     const int vertices = static_cast<int>(m.n_vertices());
     TriangleIndex index(m.positions(), m.triangles());
     const HandleCutStats s = cut_thin_handles(m, 100, with_index ? &index : nullptr);
@@ -93,7 +93,7 @@ TEST(HandleCut, CutsAHandleOnceAndClosesBothEndsOfItsTube) {
     EXPECT_EQ(static_cast<int>(m.n_vertices()), vertices + 3);
     EXPECT_EQ(s.copies.size(), 3u);
     expect_closed_manifold(m, 0);
-    EXPECT_EQ(count_thin_handles(m, 100), 0);
+    EXPECT_FALSE(has_thin_handle_to_cut(m, 100));
   }
 }
 
@@ -110,7 +110,7 @@ TEST(HandleCut, LeavesTheRingOfAVertexOfValenceThree) {
   sphere.triangles.push_back({t[2], t[0], c});
   Mesh m = Mesh::from_soup(sphere, "sphere");
   ASSERT_EQ(thin_handle_loops(m, 100).size(), 1u);
-  EXPECT_EQ(count_thin_handles(m, 100), 0);
+  EXPECT_FALSE(has_thin_handle_to_cut(m, 100));
   const HandleCutStats s = cut_thin_handles(m, 100, nullptr);
   EXPECT_EQ(s.cut, 0);
   EXPECT_EQ(s.not_handles, 1);
@@ -132,6 +132,7 @@ TEST(HandleCut, DoesNotCutWhereTheClosedEndsWouldCrossTheMesh) {
   ASSERT_EQ(count_self_intersections(m), 0);
   const double thin = ring_perimeter(1.0) * 1.001;
   TriangleIndex index(m.positions(), m.triangles());
+  EXPECT_FALSE(has_thin_handle_to_cut(m, thin));
   const HandleCutStats s = cut_thin_handles(m, thin, &index);
   EXPECT_EQ(s.cut, 0);
   EXPECT_EQ(s.refused_crossing, 1);
@@ -139,6 +140,7 @@ TEST(HandleCut, DoesNotCutWhereTheClosedEndsWouldCrossTheMesh) {
   // Without the triangle in the way the same handle is cut.
   Mesh clear = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
   TriangleIndex clear_index(clear.positions(), clear.triangles());
+  EXPECT_TRUE(has_thin_handle_to_cut(clear, thin));
   EXPECT_EQ(cut_thin_handles(clear, thin, &clear_index).cut, 1);
 }
 
@@ -181,37 +183,48 @@ TEST(HandleCut, VerticesNearTheBoundaryAreThoseWithinTheRingsAsked) {
 }
 
 // The index a cut keeps up to date answers as one built afresh from the cut mesh: a small
-// triangle piercing each face that the cut changed or made is seen to cross it by both.
+// triangle piercing each face that the cut changed or made is seen to cross it by both, and
+// one piercing a face the cut removed (where it was) is seen by both or by neither.
 TEST(HandleCut, TheIndexFollowsTheCut) {
-  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+  // Ring 0 is the thinnest, so it is the loop cut.
+  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  std::vector<std::array<Vec3, 3>> around_loop;  // the faces at ring 0, before the cut
+  for (const FaceHandle f : m.faces()) {
+    const Triangle t = m.triangle(f);
+    if (t[0] < 3 || t[1] < 3 || t[2] < 3)
+      around_loop.push_back({m.position(t[0]), m.position(t[1]), m.position(t[2])});
+  }
   TriangleIndex index(m.positions(), m.triangles());
-  ASSERT_EQ(cut_thin_handles(m, 100, &index).cut, 1);
+  const HandleCutStats s = cut_thin_handles(m, 100, &index);
+  ASSERT_EQ(s.cut, 1);
+  for (const auto& [copy, original] : s.copies) ASSERT_LT(original, 3);
   TriangleIndex fresh(m.positions(), m.triangles());
   const int n = static_cast<int>(m.n_vertices());
+  // A probe through the middle of the triangle (a, b, c), corners numbered past the mesh's.
+  auto pierces = [&](const Vec3& a, const Vec3& b, const Vec3& c, TriangleIndex& in) {
+    const Vec3 centre = (a + b + c) * (1.0 / 3);
+    const Vec3 normal = normalized(cross(b - a, c - a)) * 0.05;
+    const Vec3 along = normalized(b - a) * 0.05;
+    in.move_vertex(n, centre + normal);
+    in.move_vertex(n + 1, centre - normal + along);
+    in.move_vertex(n + 2, centre - normal - along);
+    return in.crosses_any(Triangle{n, n + 1, n + 2}, {});
+  };
   int probed = 0;
   for (const FaceHandle f : m.faces()) {
     const Triangle t = m.triangle(f);
-    bool moved = false;  // a corner is a copy or a loop vertex (rings 0's, numbers 0-2)
+    bool moved = false;  // a corner is a copy or a loop vertex
     for (const int c : t) moved = moved || c >= n - 3 || c < 3;
     if (!moved) continue;
     const Vec3 a = m.position(t[0]), b = m.position(t[1]), c = m.position(t[2]);
-    const Vec3 centre = (a + b + c) * (1.0 / 3);
-    const Vec3 normal = normalized(cross(b - a, c - a));
-    const Vec3 along = normalized(b - a) * 0.05;
-    // Corners numbered past the mesh's: the probe shares none with it.
-    index.move_vertex(n, centre + normal * 0.05);
-    index.move_vertex(n + 1, centre - normal * 0.05 + along);
-    index.move_vertex(n + 2, centre - normal * 0.05 - along);
-    fresh.move_vertex(n, index.position(n));
-    fresh.move_vertex(n + 1, index.position(n + 1));
-    fresh.move_vertex(n + 2, index.position(n + 2));
-    const Triangle probe{n, n + 1, n + 2};
-    EXPECT_TRUE(fresh.crosses_any(probe, {})) << "face " << f.idx();
-    EXPECT_TRUE(index.crosses_any(probe, {})) << "face " << f.idx();
+    EXPECT_TRUE(pierces(a, b, c, fresh)) << "face " << f.idx();
+    EXPECT_TRUE(pierces(a, b, c, index)) << "face " << f.idx();
     ++probed;
   }
   // The caps, both sides' faces around the loop: 2 + 2 x 6.
   EXPECT_GE(probed, 14);
+  for (const auto& [a, b, c] : around_loop)
+    EXPECT_EQ(pierces(a, b, c, index), pierces(a, b, c, fresh));
 }
 
 namespace {
@@ -251,13 +264,41 @@ TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
   const ProtocolResult cut = thin_torus_run(true);
   EXPECT_FALSE(cut.target_reached);
   EXPECT_EQ(cut.mesh.handles_cut(), 1);
-  int in_rows = 0;
-  for (const StepRow& row : cut.rows) in_rows += row.handles_cut;
+  int in_rows = 0, cycles_after = 0;
+  for (const StepRow& row : cut.rows) {
+    in_rows += row.handles_cut;
+    cycles_after += in_rows > 0 && row.operation == "ED";
+  }
   EXPECT_GE(in_rows, 1);
+  EXPECT_GE(cycles_after, 2);  // the run went on after the cut
   refine::testing::expect_sound(cut, "cut", 0);
   // Kept: the same run without the rule ends on the torus's own topology.
   const ProtocolResult kept = thin_torus_run(false);
   EXPECT_EQ(kept.mesh.handles_cut(), 0);
   for (const StepRow& row : kept.rows) EXPECT_EQ(row.handles_cut, 0);
   refine::testing::expect_sound(kept, "kept", 1);
+}
+
+// With nothing to cut (a ball, genus 0), the rule changes nothing: the same rows and mesh.
+TEST(HandleCut, ARunWithNoHandleIsTheSameWithTheRuleOnOrOff) {
+  PhantomSpec spec;
+  spec.size = {40, 40, 40};
+  spec.psf_sigma_mm = 1;
+  Ellipsoid ball;
+  ball.centre = {19.5, 19.5, 19.5};
+  ball.semi_axes = {11, 11, 11};
+  spec.objects = {ball};
+  ProtocolParams pp;
+  pp.target_quality = 0.8;
+  pp.target_min_angle_deg = 55;  // missed: a plateau
+  pp.target_edge_mm = 4;
+  pp.smoothing = SmoothingKind::Tangential;
+  pp.cut_handles_where_needed = true;
+  const ProtocolResult on = refine::testing::run_protocol_on_phantom(spec, 2, pp).result;
+  pp.cut_handles_where_needed = false;
+  const ProtocolResult off = refine::testing::run_protocol_on_phantom(spec, 2, pp).result;
+  EXPECT_EQ(on.stop_reason, off.stop_reason);
+  ASSERT_EQ(on.rows.size(), off.rows.size());
+  EXPECT_EQ(on.mesh.positions(), off.mesh.positions());
+  EXPECT_EQ(on.mesh.handles_cut(), 0);
 }

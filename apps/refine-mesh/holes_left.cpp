@@ -63,9 +63,10 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
     }
   }
   const Mesh& before_fill = cut ? *cut : mesh;
-  const TopologySummary before = summarize_topology(before_fill);
+  // Filling keeps the genus and the components; each cut takes one handle.
+  const TopologySummary before = summarize_topology(mesh);
   const TopologySummary after = summarize_topology(soup);
-  if (stats.fill.filled == 0 || after.genus != before.genus ||
+  if (stats.fill.filled == 0 || after.genus != before.genus - stats.handles_cut ||
       after.components != before.components)
     return std::nullopt;
   Mesh closed = Mesh::from_soup(soup, name);

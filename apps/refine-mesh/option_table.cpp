@@ -182,9 +182,10 @@ std::vector<Option> make_options() {
              "ends: genus - 1 each, logged and reported; a neck between two parts is never\n"
              "cut. auto: once a --remesh run that misses --min-angle has plateaued, every\n"
              "remeshing step cuts the tubes shorter round than 3 target edges at its worst\n"
-             "triangles; and where a hole the repair left open gets no patch after the\n"
-             "protocol, those within two rings of it; MM: every --remesh step cuts all tubes\n"
-             "shorter round than MM (and the hole rule uses MM); off: never")
+             "triangles; and where no hole the repair left open gets a patch after the\n"
+             "protocol, those within two rings of them; MM: every --remesh step cuts the\n"
+             "tubes shorter round than MM (and the hole rule uses MM); off: never. Never\n"
+             "cut: loops at a hub or a scan cap, or whose cut would cross the mesh")
           .value("auto|MM|off")
           .defaulted()
           .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),
@@ -321,7 +322,8 @@ std::vector<Option> make_options() {
             return J(std::string(smoothing_name(r.smoothing)));
           }),
       Option("--max-cycles", &subfield<&RunConfig::protocol, &ProtocolParams::max_cycles>,
-             "Give up after this many ED/ES/S cycles")
+             "Give up after this many ED/ES/S cycles (a second run after holes are filled\n"
+             "gets at least 8 more)")
           .value("N")
           .defaulted()
           .range(1, 1000)

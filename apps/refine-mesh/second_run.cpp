@@ -46,12 +46,14 @@ ProtocolResult run_again(const ProtocolResult& first, Mesh& changed,
                          const ScaleSpaceEdgeDetector& detector, const ProtocolParams& params,
                          const RowCallback& on_row, int min_cycles) {
   carry_ed_state(first.mesh, changed);
+  // Each run's rows start with its initial row and an ED before its first cycle.
   int cycles_used = 0;
-  for (const StepRow& row : first.rows) cycles_used += row.operation == "ED";
+  for (const StepRow& row : first.rows)
+    cycles_used += (row.operation == "ED") - (row.operation == "initial");
   ProtocolParams second = params;
   second.max_cycles =
       std::min(params.max_cycles,
-               std::max(std::max(1, min_cycles), params.max_cycles - std::max(0, cycles_used - 1)));
+               std::max(std::max(1, min_cycles), params.max_cycles - std::max(0, cycles_used)));
   ProtocolResult again = run_protocol(changed, detector, second, on_row);
   // One record of both runs: the input's figures, every row, the time of both.
   again.initial_quality = first.initial_quality;

@@ -166,39 +166,52 @@ CutResult plan_cut(const Mesh& m, const std::array<VH, 3>& v, std::vector<char>&
   return CutResult::Cut;
 }
 
+// The cut's triangles: the left side's faces with the copies (numbered from the first free
+// vertex number, as OpenMesh adds vertices at the end), then the two closing triangles.
+struct CutTriangles {
+  int first_copy = 0;
+  std::vector<Triangle> left;  // left.faces renamed, then the left and the right caps
+};
+
+CutTriangles cut_triangles(const Mesh& m, const std::array<VH, 3>& v, const CutPlan& plan) {
+  CutTriangles t;
+  t.first_copy = static_cast<int>(m.n_vertices());
+  for (const FH f : plan.left.faces) t.left.push_back(renamed(m, f, v, t.first_copy));
+  t.left.push_back({t.first_copy + 1, t.first_copy, t.first_copy + 2});
+  t.left.push_back({v[0].idx(), v[1].idx(), v[2].idx()});
+  return t;
+}
+
+// Would the cut's triangles cross the mesh? With `keep` (the cut is made), the index keeps
+// the loop's new positions and the copies'; else it is left as it was.
+bool cut_crosses(const Mesh& m, const std::array<VH, 3>& v, const CutPlan& plan,
+                 const CutTriangles& t, TriangleIndex& index, bool keep) {
+  std::vector<Triangle> after = t.left;
+  std::vector<int> skip;
+  for (const FH f : plan.right.faces) {
+    after.push_back(m.triangle(f));
+    skip.push_back(f.idx());
+  }
+  for (const FH f : plan.left.faces) skip.push_back(f.idx());
+  for (int k = 0; k < 3; ++k) {
+    index.move_vertex(v[k].idx(), plan.right.moved_to[k]);
+    index.move_vertex(t.first_copy + k, plan.left.moved_to[k]);
+  }
+  const bool crosses = index.crosses_any(after, skip);
+  if (crosses || !keep)
+    for (int k = 0; k < 3; ++k) index.move_vertex(v[k].idx(), m.point(v[k]));
+  return crosses;
+}
+
 CutResult cut_loop(Mesh& m, const std::array<VH, 3>& v, TriangleIndex* index,
                    std::vector<char>& side_of, std::vector<std::pair<int, int>>& copies) {
   CutPlan plan;
   if (const CutResult why = plan_cut(m, v, side_of, plan); why != CutResult::Cut) return why;
   const Side& left = plan.left;
   const Side& right = plan.right;
-  std::vector<FH> both = left.faces;
-  both.insert(both.end(), right.faces.begin(), right.faces.end());
-
-  // The left side's faces take copies of the loop's vertices, numbered from the first free
-  // vertex number (OpenMesh adds vertices at the end); each side is closed by a triangle.
-  const int first_copy = static_cast<int>(m.n_vertices());
-  std::vector<Triangle> left_triangles;
-  for (const FH f : left.faces) left_triangles.push_back(renamed(m, f, v, first_copy));
-  const Triangle right_cap{v[0].idx(), v[1].idx(), v[2].idx()};
-  const Triangle left_cap{first_copy + 1, first_copy, first_copy + 2};
-
-  if (index) {
-    std::vector<Triangle> after = left_triangles;
-    for (const FH f : right.faces) after.push_back(m.triangle(f));
-    after.push_back(right_cap);
-    after.push_back(left_cap);
-    std::vector<int> skip;
-    for (const FH f : both) skip.push_back(f.idx());
-    for (int k = 0; k < 3; ++k) {
-      index->move_vertex(v[k].idx(), right.moved_to[k]);
-      index->move_vertex(first_copy + k, left.moved_to[k]);
-    }
-    if (index->crosses_any(after, skip)) {
-      for (int k = 0; k < 3; ++k) index->move_vertex(v[k].idx(), m.point(v[k]));
-      return CutResult::RefusedCrossing;
-    }
-  }
+  CutTriangles cut = cut_triangles(m, v, plan);
+  if (index && cut_crosses(m, v, plan, cut, *index, true)) return CutResult::RefusedCrossing;
+  std::vector<Triangle>& left_triangles = cut.left;
 
   for (const FH f : left.faces) m.delete_face(f, false);
   std::array<VH, 3> copy;
@@ -213,8 +226,6 @@ CutResult cut_loop(Mesh& m, const std::array<VH, 3>& v, TriangleIndex* index,
     m.travel_mm(v[k]) = norm(right.shift[k]);
   }
   std::vector<std::pair<FH, Triangle>> added;
-  left_triangles.push_back(left_cap);
-  left_triangles.push_back(right_cap);
   for (const Triangle& t : left_triangles) {
     const FH f = m.add_face(VH(t[0]), VH(t[1]), VH(t[2]));
     // The faces go back as they were but for the copies; each edge keeps both its faces on one
@@ -295,14 +306,19 @@ std::vector<Loop> thin_handle_loops(const Mesh& m, double max_perimeter_mm,
   return loops;
 }
 
-int count_thin_handles(const Mesh& m, double max_perimeter_mm, const std::vector<char>* at) {
-  int handles = 0;
+bool has_thin_handle_to_cut(const Mesh& m, double max_perimeter_mm, const std::vector<char>* at) {
+  const std::vector<Loop> loops = thin_handle_loops(m, max_perimeter_mm, at);
+  if (loops.empty()) return false;
   std::vector<char> side_of(m.n_faces(), 0);
-  for (const Loop& l : thin_handle_loops(m, max_perimeter_mm, at)) {
+  TriangleIndex index(m.positions(), m.triangles());
+  for (const Loop& l : loops) {
+    const std::array<VH, 3> v{VH(l[0]), VH(l[1]), VH(l[2])};
     CutPlan plan;
-    handles += plan_cut(m, {VH(l[0]), VH(l[1]), VH(l[2])}, side_of, plan) == CutResult::Cut;
+    if (plan_cut(m, v, side_of, plan) == CutResult::Cut &&
+        !cut_crosses(m, v, plan, cut_triangles(m, v, plan), index, false))
+      return true;
   }
-  return handles;
+  return false;
 }
 
 HandleCutStats cut_thin_handles(Mesh& m, double max_perimeter_mm, TriangleIndex* index,

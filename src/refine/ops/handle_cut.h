@@ -30,10 +30,9 @@ std::vector<std::array<int, 3>> thin_handle_loops(const Mesh& mesh, double max_p
 std::vector<char> corners_of_triangles_under(const Mesh& mesh, double deg);
 std::vector<char> vertices_near_boundary(const Mesh& mesh, int rings);
 
-// How many of those loops are handles (before any is cut: after one cut, a loop around the
-// same handle parts the surface).
-int count_thin_handles(const Mesh& mesh, double max_perimeter_mm,
-                       const std::vector<char>* at = nullptr);
+// Would cut_thin_handles cut one of those loops (a handle whose cut crosses nothing)?
+bool has_thin_handle_to_cut(const Mesh& mesh, double max_perimeter_mm,
+                            const std::vector<char>* at = nullptr);
 
 struct HandleCutStats {
   int cut = 0;               // genus - 1 each

@@ -253,7 +253,7 @@ std::optional<std::string> first_stop_rule(const LoopState& s, const ProtocolPar
 // Where a plateau may cut thin handles (ProtocolParams::cut_handles_where_needed): is there one?
 bool has_handles_to_cut(const Mesh& mesh, const ProtocolParams& p) {
   const std::vector<char> at = corners_of_triangles_under(mesh, p.target_min_angle_deg);
-  return count_thin_handles(mesh, kHandleCutEdges * p.target_edge_mm, &at) > 0;
+  return has_thin_handle_to_cut(mesh, kHandleCutEdges * p.target_edge_mm, &at);
 }
 
 }  // namespace
@@ -303,10 +303,13 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
                              !(params.max_handle_perimeter_mm > 0);
     int stalled_before_cut = -1;  // >= 0: this cycle's RM step is the first to cut
     bool choice_afresh = false;   // ... and it cut
+    // The best mesh before the first cut: written after all if none after it beats it.
+    std::optional<Mesh> before_cut;
+    StepRow before_cut_row;
     while (true) {
-      if (may_start_cutting && s.cycle > 0 && !s.settled_this_cycle &&
-          s.best.min_angle_deg < params.target_min_angle_deg && plateau(s, params, targets) &&
-          has_handles_to_cut(run.mesh(), params)) {
+      if (may_start_cutting && s.cycle > 0 && s.cycle < params.max_cycles &&
+          !s.settled_this_cycle && s.best.min_angle_deg < params.target_min_angle_deg &&
+          plateau(s, params, targets) && has_handles_to_cut(run.mesh(), params)) {
         run.cut_handles_from_now_on(kHandleCutEdges * params.target_edge_mm);
         may_start_cutting = false;
         logger()->info(
@@ -326,16 +329,18 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
       // Resolution first, so that smoothing works on the triangles that will stay.
       if (s.remeshing) {
         const StepRow rm = run.apply(Operation::Remesh);
-        // The first step asked to cut found nothing to cut (the cuts it planned would cross):
-        // the plateau stands.
-        if (stalled_before_cut >= 0 && rm.handles_cut == 0) {
-          s.stalled_cycles = stalled_before_cut;
-          run.cut_handles_from_now_on(0);
+        if (stalled_before_cut >= 0 && !rm.rejected) {
+          // The first step asked to cut found nothing to cut after its splits: the plateau
+          // stands. (An RM step that was undone tries again in the next cycle.)
+          if (rm.handles_cut == 0) {
+            s.stalled_cycles = stalled_before_cut;
+            run.cut_handles_from_now_on(0);
+          }
+          // The meshes before a cut plateaued, which is why it was made: the choice of the
+          // best mesh and the progress rule start afresh from this cycle's end.
+          choice_afresh = rm.handles_cut > 0;
+          stalled_before_cut = -1;
         }
-        // The meshes before a cut plateaued, which is why it was made: the choice of the best
-        // mesh and the progress rule start afresh from this cycle's end.
-        choice_afresh = rm.handles_cut > 0 && stalled_before_cut >= 0;
-        stalled_before_cut = -1;
         if (rm.splits + rm.collapses + rm.handles_cut > 0) run.apply(Operation::EdgeSwap);
         note_rm_step(s, rm);
       }
@@ -363,6 +368,10 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
           choice_afresh ? s.last.min_angle_deg : std::max(s.best_angle, s.last.min_angle_deg);
       // With remeshing, the meshes from before the resolution settled are not at the asked
       // resolution: the first cycle end after it starts the choice afresh.
+      if (choice_afresh) {
+        before_cut = best;  // copied at this cycle's start, before the cut
+        before_cut_row = s.best;
+      }
       if (s.settled_this_cycle || choice_afresh || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best_is_working = true;
@@ -378,6 +387,13 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     result.target_reached = targets.met(s.best) && resolution_settled(s);
     // The mesh written is the best seen: every candidate ends with ED and ES.
     if (!best_is_working) result.mesh = best;
+    if (before_cut && !result.target_reached &&
+        targets.score(before_cut_row) > targets.score(s.best)) {
+      result.mesh = *before_cut;
+      logger()->info(
+          "no mesh after the thin handles were cut beats the best before them; that one is "
+          "written");
+    }
   }
   result.rows = run.rows();
   result.inverted_total = run.inverted_total();
