@@ -233,7 +233,7 @@ namespace {
 // tube, to a smallest angle no mesh of it reaches (a plateau that misses it), with edges of 6
 // mm: RM's collapses keep the tube at three edges round (at 3 mm its splits and swaps make it
 // a tube of four and more, and nothing is there to cut).
-ProtocolResult thin_torus_run(bool cut_where_needed) {
+ProtocolResult thin_torus_run(bool cut_where_needed, double min_angle_deg) {
   PhantomSpec spec;
   spec.size = {40, 40, 20};
   spec.psf_sigma_mm = 0.5;
@@ -251,7 +251,7 @@ ProtocolResult thin_torus_run(bool cut_where_needed) {
   const ScaleSpaceEdgeDetector ed(v, ep);
   ProtocolParams pp;
   pp.target_quality = 0.8;
-  pp.target_min_angle_deg = 55;
+  pp.target_min_angle_deg = min_angle_deg;
   pp.target_edge_mm = 6;
   pp.smoothing = SmoothingKind::Tangential;
   pp.cut_handles_where_needed = cut_where_needed;
@@ -260,23 +260,36 @@ ProtocolResult thin_torus_run(bool cut_where_needed) {
 
 }  // namespace
 
+// Its three-edge tube keeps the smallest angle under 40 degrees (36.6 at the plateau); cut, the
+// rest reaches 40. 55 degrees no mesh of it reaches.
 TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
-  const ProtocolResult cut = thin_torus_run(true);
-  EXPECT_FALSE(cut.target_reached);
+  const ProtocolResult cut = thin_torus_run(true, 40);
+  EXPECT_TRUE(cut.target_reached) << cut.stop_reason;
   EXPECT_EQ(cut.mesh.handles_cut(), 1);
   int in_rows = 0, cycles_after = 0;
   for (const StepRow& row : cut.rows) {
     in_rows += row.handles_cut;
     cycles_after += in_rows > 0 && row.operation == "ED";
   }
-  EXPECT_GE(in_rows, 1);
-  EXPECT_GE(cycles_after, 2);  // the run went on after the cut
+  EXPECT_EQ(in_rows, 1);
+  EXPECT_GE(cycles_after, 1);  // the run went on after the cut
   refine::testing::expect_sound(cut, "cut", 0);
-  // Kept: the same run without the rule ends on the torus's own topology.
-  const ProtocolResult kept = thin_torus_run(false);
+  // Kept: the same run without the rule ends on the torus's own topology, short of 40.
+  const ProtocolResult kept = thin_torus_run(false, 40);
+  EXPECT_FALSE(kept.target_reached);
   EXPECT_EQ(kept.mesh.handles_cut(), 0);
   for (const StepRow& row : kept.rows) EXPECT_EQ(row.handles_cut, 0);
   refine::testing::expect_sound(kept, "kept", 1);
+}
+
+TEST(HandleCut, ARunThatMissesItsTargetsAllTheSameWritesTheMeshBeforeTheCuts) {
+  const ProtocolResult r = thin_torus_run(true, 55);
+  EXPECT_FALSE(r.target_reached);
+  int in_rows = 0;
+  for (const StepRow& row : r.rows) in_rows += row.handles_cut;
+  EXPECT_GE(in_rows, 1);  // cut on the way
+  EXPECT_EQ(r.mesh.handles_cut(), 0);
+  refine::testing::expect_sound(r, "missed", 1);
 }
 
 // With nothing to cut (a ball, genus 0), the rule changes nothing: the same rows and mesh.

@@ -43,39 +43,60 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
                       return caps.count({p.x, p.y, p.z}) > 0;
                     }};
   stats.fill = fill_holes(soup, hp);
-  // Where no patch fits, handles within two rings of a hole may be what blocks its band's
-  // widening (ch2's decimated surface): those are cut as --cut-handles allows, and the fill
-  // tried again.
-  std::optional<Mesh> cut;
-  if (stats.fill.filled == 0 &&
+  // The caps made now stay caps too (a second fill may renumber the vertices).
+  auto remember_caps = [&](const HoleFillStats& f) {
+    for (const int v : f.cap_vertices) {
+      const Vec3& p = soup.positions[v];
+      caps.insert({p.x, p.y, p.z});
+    }
+  };
+  remember_caps(stats.fill);
+  // The mesh as filled so far: its caps flagged, its cuts counted.
+  auto mesh_of = [&](const std::string& what) {
+    Mesh m = Mesh::from_soup(soup, what);
+    for (const VertexHandle v : m.vertices()) {
+      const Vec3& p = m.point(v);
+      m.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
+    }
+    return m;
+  };
+  // Where holes get no patch, handles within two rings of them may be what blocks their bands'
+  // widening (ch2's decimated surface): those are cut as --cut-handles allows, and the holes
+  // still open filled again.
+  if (stats.fill.left_open > 0 &&
       (params.cut_handles_where_needed || params.max_handle_perimeter_mm > 0)) {
-    cut = mesh;
+    Mesh cut = stats.fill.filled > 0 ? mesh_of(name) : mesh;
+    if (stats.fill.filled > 0) cut.add_handles_cut(mesh.handles_cut());
     const double limit = params.max_handle_perimeter_mm > 0
                              ? params.max_handle_perimeter_mm
-                             : kHandleCutEdges * mean_edge_length(*cut);
-    const std::vector<char> near = vertices_near_boundary(*cut, 2);
-    TriangleIndex index(cut->positions(), cut->triangles());
-    stats.handles_cut = cut_thin_handles(*cut, limit, &index, &near).cut;
+                             : kHandleCutEdges * mean_edge_length(cut);
+    const std::vector<char> near = vertices_near_boundary(cut, 2);
+    TriangleIndex index(cut.positions(), cut.triangles());
+    stats.handles_cut = cut_thin_handles(cut, limit, &index, &near).cut;
     if (stats.handles_cut > 0) {
-      cut->garbage_collection();
-      soup = cut->to_soup();
-      stats.fill = fill_holes(soup, hp);
+      cut.garbage_collection();
+      TriangleSoup cut_soup = cut.to_soup();
+      const HoleFillStats again = fill_holes(cut_soup, hp);
+      if (again.filled > 0) {  // else the cuts are not taken: they helped no patch
+        soup = std::move(cut_soup);
+        remember_caps(again);
+        stats.fill.filled += again.filled;
+        stats.fill.capped += again.capped;
+        stats.fill.widened += again.widened;
+        stats.fill.left_open = again.left_open;
+      } else {
+        stats.handles_cut = 0;
+      }
     }
   }
-  const Mesh& before_fill = cut ? *cut : mesh;
   // Filling keeps the genus and the components; each cut takes one handle.
   const TopologySummary before = summarize_topology(mesh);
   const TopologySummary after = summarize_topology(soup);
   if (stats.fill.filled == 0 || after.genus != before.genus - stats.handles_cut ||
       after.components != before.components)
     return std::nullopt;
-  Mesh closed = Mesh::from_soup(soup, name);
-  for (const VertexHandle v : closed.vertices()) {
-    const Vec3& p = closed.point(v);
-    closed.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
-  }
-  for (const int v : stats.fill.cap_vertices) closed.set_on_scan_cap(VertexHandle(v), true);
-  closed.add_handles_cut(before_fill.handles_cut());
+  Mesh closed = mesh_of(name);
+  closed.add_handles_cut(mesh.handles_cut() + stats.handles_cut);
   if (count_self_intersections(closed) > count_self_intersections(mesh)) return std::nullopt;
   return closed;
 }

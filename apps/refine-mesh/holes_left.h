@@ -24,15 +24,17 @@ struct HolesLeft {
 
 struct HolesClosed {
   int open_before = 0;  // boundary loops
-  int handles_cut = 0;  // within two rings of them, where no patch fitted at first
+  int handles_cut = 0;  // within two rings of the holes no patch fitted at first
   HoleFillStats fill;
 };
 
 // The holes of `mesh` filled (hole_filling.h; the caps flagged on `mesh` stay caps and are not
-// widened over), with the handle loops within two rings of the boundary cut first where no
-// patch fits (as --cut-handles allows: `params`). The closed mesh (named `name` in its checks),
-// its handles_cut counter `mesh`'s plus these, when a hole was filled, the genus is that less
-// the cuts, the components are the same and it crosses itself no more; else nullopt.
+// widened over); where holes get no patch, the handle loops within two rings of the boundary
+// are cut (as --cut-handles allows: `params`) and those holes filled again (the cuts are kept
+// only if that fills one). The closed mesh
+// (named `name` in its checks), its handles_cut counter `mesh`'s plus these, when a hole was
+// filled, the genus is `mesh`'s less the cuts, the components are the same and it crosses
+// itself no more; else nullopt.
 std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double capture_mm,
                                 const ProtocolParams& params, const std::string& name,
                                 HolesClosed& stats);

@@ -182,10 +182,11 @@ std::vector<Option> make_options() {
              "ends: genus - 1 each, logged and reported; a neck between two parts is never\n"
              "cut. auto: once a --remesh run that misses --min-angle has plateaued, every\n"
              "remeshing step cuts the tubes shorter round than 3 target edges at its worst\n"
-             "triangles; and where no hole the repair left open gets a patch after the\n"
-             "protocol, those within two rings of them; MM: every --remesh step cuts the\n"
-             "tubes shorter round than MM (and the hole rule uses MM); off: never. Never\n"
-             "cut: loops at a hub or a scan cap, or whose cut would cross the mesh")
+             "triangles (kept only if the targets are then reached); and where holes the\n"
+             "repair left open get no patch after the protocol, those within two rings of\n"
+             "them; MM: every --remesh step cuts the tubes shorter round than MM (and the\n"
+             "hole rule uses MM); off: never. Never cut: loops at a hub or a scan cap, or\n"
+             "whose cut would cross the mesh")
           .value("auto|MM|off")
           .defaulted()
           .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),

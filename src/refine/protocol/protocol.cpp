@@ -303,7 +303,7 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
                              !(params.max_handle_perimeter_mm > 0);
     int stalled_before_cut = -1;  // >= 0: this cycle's RM step is the first to cut
     bool choice_afresh = false;   // ... and it cut
-    // The best mesh before the first cut: written after all if none after it beats it.
+    // The best mesh before the first cut: written if the run misses its targets all the same.
     std::optional<Mesh> before_cut;
     StepRow before_cut_row;
     while (true) {
@@ -387,12 +387,12 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     result.target_reached = targets.met(s.best) && resolution_settled(s);
     // The mesh written is the best seen: every candidate ends with ED and ES.
     if (!best_is_working) result.mesh = best;
-    if (before_cut && !result.target_reached &&
-        targets.score(before_cut_row) > targets.score(s.best)) {
+    // Cuts change the topology: they are kept only if the run then reaches its targets.
+    if (before_cut && !result.target_reached) {
       result.mesh = *before_cut;
       logger()->info(
-          "no mesh after the thin handles were cut beats the best before them; that one is "
-          "written");
+          "the targets are missed with the thin handles cut too; the best mesh before the cuts "
+          "is written");
     }
   }
   result.rows = run.rows();

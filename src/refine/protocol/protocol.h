@@ -49,7 +49,8 @@ struct ProtocolParams {
   // smallest-angle target, the first plateau that misses it (where a handle is there to cut)
   // makes every later RM step cut the loops shorter than kHandleCutEdges target edges with a
   // corner on a triangle under the target angle; the run goes on from there, the choice of
-  // the best mesh afresh from the first cut.
+  // the best mesh afresh from the first cut. A run that misses its targets all the same
+  // writes the best mesh from before the cuts.
   double max_handle_perimeter_mm = 0;
   bool cut_handles_where_needed = true;
   // ED/ES/S cycles before giving up: a guard against a run that gains a little per cycle for
