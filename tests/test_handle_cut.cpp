@@ -289,6 +289,8 @@ TEST(HandleCut, ARunThatMissesItsTargetsAllTheSameWritesTheMeshBeforeTheCuts) {
   for (const StepRow& row : r.rows) in_rows += row.handles_cut;
   EXPECT_GE(in_rows, 1);  // cut on the way
   EXPECT_EQ(r.mesh.handles_cut(), 0);
+  EXPECT_NE(r.stop_reason.find("the best mesh before the cuts is written"), std::string::npos)
+      << r.stop_reason;
   refine::testing::expect_sound(r, "missed", 1);
 }
 

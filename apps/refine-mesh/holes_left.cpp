@@ -44,61 +44,66 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
                     }};
   stats.fill = fill_holes(soup, hp);
   // The caps made now stay caps too (a second fill may renumber the vertices).
-  auto remember_caps = [&](const HoleFillStats& f) {
+  auto remember_caps = [&caps](const TriangleSoup& filled, const HoleFillStats& f) {
     for (const int v : f.cap_vertices) {
-      const Vec3& p = soup.positions[v];
+      const Vec3& p = filled.positions[v];
       caps.insert({p.x, p.y, p.z});
     }
   };
-  remember_caps(stats.fill);
-  // The mesh as filled so far: its caps flagged, its cuts counted.
-  auto mesh_of = [&](const std::string& what) {
-    Mesh m = Mesh::from_soup(soup, what);
+  remember_caps(soup, stats.fill);
+  // A filled soup as the mesh to return: its caps flagged, its cuts counted; nullopt unless the
+  // genus is `mesh`'s less the cuts (filling keeps it), the components are the same and it
+  // crosses itself no more.
+  const TopologySummary before = summarize_topology(mesh);
+  std::optional<int> crossings_before;
+  auto closed_from = [&](const TriangleSoup& filled, int cuts) -> std::optional<Mesh> {
+    const TopologySummary after = summarize_topology(filled);
+    if (after.genus != before.genus - cuts || after.components != before.components)
+      return std::nullopt;
+    Mesh m = Mesh::from_soup(filled, name);
     for (const VertexHandle v : m.vertices()) {
       const Vec3& p = m.point(v);
       m.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
     }
+    m.add_handles_cut(mesh.handles_cut() + cuts);
+    if (!crossings_before) crossings_before = count_self_intersections(mesh);
+    if (count_self_intersections(m) > *crossings_before) return std::nullopt;
     return m;
   };
   // Where holes get no patch, handles within two rings of them may be what blocks their bands'
   // widening (ch2's decimated surface): those are cut as --cut-handles allows, and the holes
-  // still open filled again.
-  if (stats.fill.left_open > 0 &&
+  // still open filled again; the cuts are taken only if that fills one.
+  std::optional<Mesh> first;  // what the first fill closed, when it closed something sound
+  if (stats.fill.filled > 0) first = closed_from(soup, 0);
+  if (stats.fill.left_open > 0 && (stats.fill.filled == 0 || first) &&
       (params.cut_handles_where_needed || params.max_handle_perimeter_mm > 0)) {
-    Mesh cut = stats.fill.filled > 0 ? mesh_of(name) : mesh;
-    if (stats.fill.filled > 0) cut.add_handles_cut(mesh.handles_cut());
+    stats.cuts_tried = true;
+    Mesh cut = first ? *first : mesh;
     const double limit = params.max_handle_perimeter_mm > 0
                              ? params.max_handle_perimeter_mm
                              : kHandleCutEdges * mean_edge_length(cut);
     const std::vector<char> near = vertices_near_boundary(cut, 2);
     TriangleIndex index(cut.positions(), cut.triangles());
-    stats.handles_cut = cut_thin_handles(cut, limit, &index, &near).cut;
-    if (stats.handles_cut > 0) {
+    const int cuts = cut_thin_handles(cut, limit, &index, &near).cut;
+    if (cuts > 0) {
       cut.garbage_collection();
       TriangleSoup cut_soup = cut.to_soup();
       const HoleFillStats again = fill_holes(cut_soup, hp);
-      if (again.filled > 0) {  // else the cuts are not taken: they helped no patch
-        soup = std::move(cut_soup);
-        remember_caps(again);
-        stats.fill.filled += again.filled;
-        stats.fill.capped += again.capped;
-        stats.fill.widened += again.widened;
-        stats.fill.left_open = again.left_open;
-      } else {
-        stats.handles_cut = 0;
+      if (again.filled > 0) {
+        remember_caps(cut_soup, again);
+        if (std::optional<Mesh> closed = closed_from(cut_soup, cuts)) {
+          stats.handles_cut = cuts;
+          stats.fill.filled += again.filled;
+          stats.fill.capped += again.capped;
+          stats.fill.widened += again.widened;
+          stats.fill.left_open = again.left_open;
+          return closed;
+        }
       }
     }
   }
-  // Filling keeps the genus and the components; each cut takes one handle.
-  const TopologySummary before = summarize_topology(mesh);
-  const TopologySummary after = summarize_topology(soup);
-  if (stats.fill.filled == 0 || after.genus != before.genus - stats.handles_cut ||
-      after.components != before.components)
-    return std::nullopt;
-  Mesh closed = mesh_of(name);
-  closed.add_handles_cut(mesh.handles_cut() + stats.handles_cut);
-  if (count_self_intersections(closed) > count_self_intersections(mesh)) return std::nullopt;
-  return closed;
+  // Without cuts: what the first fill closed, if anything.
+  return first;
 }
 
 std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int crossings,
@@ -117,7 +122,7 @@ std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int 
   if (!closed) {
     if (open > 0)
       log->info("{} hole(s) left open after the protocol; no patch closes one now{}", open,
-                closing.handles_cut ? " (nor with the thin handles next to them cut)" : "");
+                closing.cuts_tried ? " (nor with the thin handles next to them cut)" : "");
     return std::nullopt;
   }
   const HoleFillStats& filled = closing.fill;

@@ -23,9 +23,10 @@ struct HolesLeft {
 };
 
 struct HolesClosed {
-  int open_before = 0;  // boundary loops
-  int handles_cut = 0;  // within two rings of the holes no patch fitted at first
-  HoleFillStats fill;
+  int open_before = 0;      // boundary loops
+  int handles_cut = 0;      // within two rings of the holes no patch fitted at first
+  bool cuts_tried = false;  // holes were left open, and --cut-handles allowed cuts
+  HoleFillStats fill;       // filled, capped, widened, left_open: over both fills
 };
 
 // The holes of `mesh` filled (hole_filling.h; the caps flagged on `mesh` stay caps and are not

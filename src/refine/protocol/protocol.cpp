@@ -390,9 +390,12 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     // Cuts change the topology: they are kept only if the run then reaches its targets.
     if (before_cut && !result.target_reached) {
       result.mesh = *before_cut;
-      logger()->info(
-          "the targets are missed with the thin handles cut too; the best mesh before the cuts "
-          "is written");
+      std::ostringstream m;
+      m << "; missed with the thin handles cut too, so the best mesh before the cuts is written "
+           "(min angle "
+        << before_cut_row.min_angle_deg << " deg, mean q_area " << before_cut_row.mean_q_area
+        << ")";
+      result.stop_reason += m.str();
     }
   }
   result.rows = run.rows();
