@@ -22,9 +22,9 @@ constexpr int kSecondRunCycles = 8;
 
 }  // namespace
 
-std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double capture_mm,
-                                const ProtocolParams& params, const std::string& name,
-                                HolesClosed& stats) {
+std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& volume,
+                                double capture_mm, const ProtocolParams& params,
+                                const std::string& name, HolesClosed& stats) {
   stats = {};
   if (std::none_of(mesh.halfedges_begin(), mesh.halfedges_end(),
                    [&](const HalfedgeHandle h) { return mesh.is_boundary(h); }))
@@ -55,7 +55,6 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
   // genus is `mesh`'s less the cuts (filling keeps it), the components are the same and it
   // crosses itself no more.
   const TopologySummary before = summarize_topology(mesh);
-  std::optional<int> crossings_before;
   auto closed_from = [&](const TriangleSoup& filled, int cuts) -> std::optional<Mesh> {
     const TopologySummary after = summarize_topology(filled);
     if (after.genus != before.genus - cuts || after.components != before.components)
@@ -66,8 +65,7 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
       m.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
     }
     m.add_handles_cut(mesh.handles_cut() + cuts);
-    if (!crossings_before) crossings_before = count_self_intersections(mesh);
-    if (count_self_intersections(m) > *crossings_before) return std::nullopt;
+    if (count_self_intersections(m) > crossings) return std::nullopt;
     return m;
   };
   // Where holes get no patch, handles within two rings of them may be what blocks their bands'
@@ -106,17 +104,18 @@ std::optional<Mesh> close_holes(const Mesh& mesh, const Volume& volume, double c
   return first;
 }
 
-std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int crossings,
-                                              HolesLeft& left, const RunConfig& config,
-                                              const Volume& volume,
+std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result,
+                                              CrossingsLeft& crossings, HolesLeft& left,
+                                              const RunConfig& config, const Volume& volume,
                                               const ScaleSpaceEdgeDetector& detector,
                                               const ProtocolParams& params,
                                               const RowCallback& on_row) {
   auto log = logger();
   left.tried = true;
   HolesClosed closing;
-  std::optional<Mesh> closed = close_holes(result.mesh, volume, capture_distance_mm(config, volume),
-                                           params, "refined mesh with its holes filled", closing);
+  std::optional<Mesh> closed =
+      close_holes(result.mesh, crossings.after, volume, capture_distance_mm(config, volume), params,
+                  "refined mesh with its holes filled", closing);
   const int open = closing.open_before;
   left.after_protocol = left.after = open;
   if (!closed) {
@@ -139,7 +138,7 @@ std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int 
   ProtocolResult again = run_again(result, mesh, detector, params, on_row, kSecondRunCycles);
   const int holes_now = static_cast<int>(boundary_loops(again.mesh.to_soup()).size());
   const int crossings_now = count_self_intersections(again.mesh);
-  if (holes_now >= open || crossings_now > crossings ||
+  if (holes_now >= open || crossings_now > crossings.after ||
       (result.target_reached && !again.target_reached)) {
     log->info(
         "the protocol's second run leaves {} hole(s) and {} crossing pairs{}; the first run's "
@@ -148,6 +147,7 @@ std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result, int 
         result.target_reached && !again.target_reached ? " and misses the target" : "");
     return std::nullopt;
   }
+  crossings.after = crossings_now;
   left.filled = open - holes_now;
   left.after = holes_now;
   again.stop_reason = "after filling " + std::to_string(open - holes_now) +

@@ -212,10 +212,8 @@ int run(const RunConfig& c) {
   // run again (not for an explicit step sequence either).
   HolesLeft holes;
   if (!c.strict && !c.keep_holes && pp.explicit_steps.empty()) {
-    if (auto again =
-            fill_holes_left(result, crossings.after, holes, c, volume, detector, pp, on_row)) {
+    if (auto again = fill_holes_left(result, crossings, holes, c, volume, detector, pp, on_row)) {
       result = std::move(*again);
-      crossings.after = count_self_intersections(result.mesh);
       remade = true;
       if (!c.quiet) std::cout << table_footer(result) << std::endl;
     }

@@ -38,7 +38,7 @@ struct HandleCutStats {
   int cut = 0;               // genus - 1 each
   int not_handles = 0;       // loops that part the surface (a neck, the ring of a valence-3 vertex)
   int refused_crossing = 0;  // not cut: the two sides, moved apart, would cross the mesh
-  int refused_shape = 0;     // not cut: the two sides do not lie apart across the loop
+  int refused_shape = 0;     // not cut: the sides do not lie apart, or a hub or scan cap corner
   std::vector<std::pair<int, int>> copies;  // (the new vertex, the loop vertex it copies)
 };
 

@@ -250,10 +250,11 @@ std::optional<std::string> first_stop_rule(const LoopState& s, const ProtocolPar
   return cycle_limit(s, p, t);
 }
 
-// Where a plateau may cut thin handles (ProtocolParams::cut_handles_where_needed): is there one?
-bool has_handles_to_cut(const Mesh& mesh, const ProtocolParams& p) {
+// Where a plateau may cut thin handles (ProtocolParams::cut_handles_where_needed): is there one
+// shorter round than `limit_mm` at a triangle under the target angle?
+bool has_handles_to_cut(const Mesh& mesh, const ProtocolParams& p, double limit_mm) {
   const std::vector<char> at = corners_of_triangles_under(mesh, p.target_min_angle_deg);
-  return has_thin_handle_to_cut(mesh, kHandleCutEdges * p.target_edge_mm, &at);
+  return has_thin_handle_to_cut(mesh, limit_mm, &at);
 }
 
 }  // namespace
@@ -301,6 +302,7 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     bool may_start_cutting = params.cut_handles_where_needed && s.remeshing &&
                              params.target_min_angle_deg > 0 &&
                              !(params.max_handle_perimeter_mm > 0);
+    const double cut_limit_mm = kHandleCutEdges * params.target_edge_mm;
     int stalled_before_cut = -1;  // >= 0: this cycle's RM step is the first to cut
     bool choice_afresh = false;   // ... and it cut
     // The best mesh before the first cut: written if the run misses its targets all the same.
@@ -309,8 +311,8 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
     while (true) {
       if (may_start_cutting && s.cycle > 0 && s.cycle < params.max_cycles &&
           !s.settled_this_cycle && s.best.min_angle_deg < params.target_min_angle_deg &&
-          plateau(s, params, targets) && has_handles_to_cut(run.mesh(), params)) {
-        run.cut_handles_from_now_on(kHandleCutEdges * params.target_edge_mm);
+          plateau(s, params, targets) && has_handles_to_cut(run.mesh(), params, cut_limit_mm)) {
+        run.cut_handles_from_now_on(cut_limit_mm);
         may_start_cutting = false;
         logger()->info(
             "cycle {}: no progress towards min angle {} deg (best {:.4g}); from now on RM "
@@ -363,15 +365,15 @@ ProtocolResult run_from(const Mesh& initial, Mesh* release, const ScaleSpaceEdge
       }
       run.apply(Operation::EdgeDetection);
       s.last = run.apply(Operation::EdgeSwap);
-      s.best_q = choice_afresh ? s.last.mean_q_area : std::max(s.best_q, s.last.mean_q_area);
-      s.best_angle =
-          choice_afresh ? s.last.min_angle_deg : std::max(s.best_angle, s.last.min_angle_deg);
-      // With remeshing, the meshes from before the resolution settled are not at the asked
-      // resolution: the first cycle end after it starts the choice afresh.
       if (choice_afresh) {
         before_cut = best;  // copied at this cycle's start, before the cut
         before_cut_row = s.best;
+        s.best_q = s.best_angle = 0;  // progress is measured from this cycle's end
       }
+      s.best_q = std::max(s.best_q, s.last.mean_q_area);
+      s.best_angle = std::max(s.best_angle, s.last.min_angle_deg);
+      // With remeshing, the meshes from before the resolution settled are not at the asked
+      // resolution: the first cycle end after it starts the choice afresh.
       if (s.settled_this_cycle || choice_afresh || targets.score(s.last) > targets.score(s.best)) {
         s.best = s.last;
         best_is_working = true;
