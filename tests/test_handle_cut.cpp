@@ -20,29 +20,6 @@ using namespace refine;
 
 namespace {
 
-// A torus of `rings` rings of three vertices round its tube (centre line radius 10 mm, in the
-// xy plane), outward. The tube's radius is `thin_radius` at ring 0 and grows to `radius`
-// opposite it, so that a loop length can pick ring 0 alone.
-TriangleSoup three_edge_torus(int rings, double radius, double thin_radius) {
-  TriangleSoup s;
-  for (int i = 0; i < rings; ++i) {
-    const double u = 2 * M_PI * i / rings;
-    const double r = thin_radius + (radius - thin_radius) * 0.5 * (1 - std::cos(u));
-    for (int j = 0; j < 3; ++j) {
-      const double v = 2 * M_PI * j / 3;
-      s.positions.push_back({(10 + r * std::cos(v)) * std::cos(u),
-                             (10 + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
-    }
-  }
-  auto at = [rings](int i, int j) { return 3 * ((i + rings) % rings) + (j + 3) % 3; };
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < 3; ++j) {
-      s.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
-      s.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
-    }
-  return s;
-}
-
 double ring_perimeter(double r) {
   return 3 * std::sqrt(3.0) * r;
 }
@@ -60,7 +37,7 @@ void expect_closed_manifold(const Mesh& m, int genus) {
 }  // namespace
 
 TEST(HandleCut, FindsEachLoopOfThreeEdgesThatIsNoTriangleOnceShortestFirst) {
-  const Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  const Mesh m = Mesh::from_soup(refine::testing::three_edge_torus(24, 1.5, 1.0), "torus");
   // Every ring is such a loop; the length picks the thin ones.
   EXPECT_EQ(thin_handle_loops(m, 100).size(), 24u);
   const auto thin = thin_handle_loops(m, ring_perimeter(1.0) * 1.001);
@@ -79,7 +56,7 @@ TEST(HandleCut, FindsEachLoopOfThreeEdgesThatIsNoTriangleOnceShortestFirst) {
 
 TEST(HandleCut, CutsAHandleOnceAndClosesBothEndsOfItsTube) {
   for (const bool with_index : {false, true}) {
-    Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+    Mesh m = Mesh::from_soup(refine::testing::three_edge_torus(24, 1.5, 1.5), "torus");
     // Before any cut every ring runs round the handle.
     EXPECT_TRUE(has_thin_handle_to_cut(m, 100));
     const int vertices = static_cast<int>(m.n_vertices());
@@ -119,7 +96,7 @@ TEST(HandleCut, LeavesTheRingOfAVertexOfValenceThree) {
 }
 
 TEST(HandleCut, DoesNotCutWhereTheClosedEndsWouldCrossTheMesh) {
-  TriangleSoup torus = three_edge_torus(24, 1.5, 1.0);
+  TriangleSoup torus = refine::testing::three_edge_torus(24, 1.5, 1.0);
   // A small triangle inside the tube along its axis past ring 0 (x = 10, y = 0, the axis along
   // y there): clear of the tube, whose faces are 0.5 mm from the axis, but in the way of the
   // triangle that closes the side towards ring 1 (its corners move about 0.5 mm along y).
@@ -138,14 +115,14 @@ TEST(HandleCut, DoesNotCutWhereTheClosedEndsWouldCrossTheMesh) {
   EXPECT_EQ(s.refused_crossing, 1);
   EXPECT_EQ(count_self_intersections(m), 0);
   // Without the triangle in the way the same handle is cut.
-  Mesh clear = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  Mesh clear = Mesh::from_soup(refine::testing::three_edge_torus(24, 1.5, 1.0), "torus");
   TriangleIndex clear_index(clear.positions(), clear.triangles());
   EXPECT_TRUE(has_thin_handle_to_cut(clear, thin));
   EXPECT_EQ(cut_thin_handles(clear, thin, &clear_index).cut, 1);
 }
 
 TEST(HandleCut, CutsOnlyLoopsAtTrianglesUnderTheAngleAsked) {
-  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.5), "torus");
+  Mesh m = Mesh::from_soup(refine::testing::three_edge_torus(24, 1.5, 1.5), "torus");
   // The torus's triangles are long across the tube's 2.6 mm ring edges: about 1.7 by 2.6 mm.
   double smallest = 180;
   for (const FaceHandle f : m.faces()) {
@@ -162,7 +139,7 @@ TEST(HandleCut, CutsOnlyLoopsAtTrianglesUnderTheAngleAsked) {
 }
 
 TEST(HandleCut, VerticesNearTheBoundaryAreThoseWithinTheRingsAsked) {
-  TriangleSoup torus = three_edge_torus(24, 1.5, 1.5);
+  TriangleSoup torus = refine::testing::three_edge_torus(24, 1.5, 1.5);
   torus.triangles.erase(torus.triangles.begin());  // a hole at ring 0: corners 0, 3, 4
   const Mesh m = Mesh::from_soup(torus, "torus with a hole");
   auto count = [](const std::vector<char>& at) { return std::count(at.begin(), at.end(), 1); };
@@ -187,7 +164,7 @@ TEST(HandleCut, VerticesNearTheBoundaryAreThoseWithinTheRingsAsked) {
 // one piercing a face the cut removed (where it was) is seen by both or by neither.
 TEST(HandleCut, TheIndexFollowsTheCut) {
   // Ring 0 is the thinnest, so it is the loop cut.
-  Mesh m = Mesh::from_soup(three_edge_torus(24, 1.5, 1.0), "torus");
+  Mesh m = Mesh::from_soup(refine::testing::three_edge_torus(24, 1.5, 1.0), "torus");
   std::vector<std::array<Vec3, 3>> around_loop;  // the faces at ring 0, before the cut
   for (const FaceHandle f : m.faces()) {
     const Triangle t = m.triangle(f);
@@ -243,7 +220,7 @@ ProtocolResult thin_torus_run(bool cut_where_needed, double min_angle_deg) {
   t.minor_radius = 1.5;
   spec.tori = {t};
   const Volume v = render_phantom(spec);
-  TriangleSoup soup = three_edge_torus(24, 1.5, 1.5);
+  TriangleSoup soup = refine::testing::three_edge_torus(24, 1.5, 1.5);
   for (Vec3& p : soup.positions) p += t.centre;
   const Mesh initial = Mesh::from_soup(soup, "thin torus");
   EdgeDetectorParams ep;

@@ -6,6 +6,7 @@
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
+#include "refine/ops/edge_collapse.h"
 #include "refine/ops/remesh.h"
 #include "refine/ops/smoothing.h"
 #include "refine/phantom/torus.h"
@@ -71,8 +72,8 @@ TEST(Remesh, SplitsAndCollapsesKeepAValidClosedMesh) {
 }
 
 TEST(Remesh, TetrahedronCannotCollapse) {
-  // Every collapse of a tetrahedron violates the link condition (it would leave two
-  // triangles glued back to back); the operator must refuse them all.
+  // Every collapse of a tetrahedron would leave two triangles glued back to back; the
+  // operator must refuse them all.
   Mesh t = Mesh::from_soup(
       {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}}},
       "tetrahedron");
@@ -359,4 +360,25 @@ TEST(Protocol, AdaptiveSizingBoundsTheDeviationWithFewerVertices) {
   EXPECT_NEAR(static_cast<double>(u.result.mesh.n_vertices()),
               static_cast<double>(a.result.mesh.n_vertices()), 0.15 * a.result.mesh.n_vertices());
   EXPECT_LT(dev_a, 0.75 * dev_u);
+}
+
+TEST(Remesh, NoCollapseLeavesTwoTrianglesOnTheSameCorners) {
+  // OpenMesh's link condition lets a tetrahedron's edges collapse (the two common neighbours
+  // are the edge's own opposite corners), into two triangles back to back; a small component
+  // RM wears down to four vertices must stay a tetrahedron.
+  Mesh t = Mesh::from_soup(
+      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}}},
+      "tetrahedron");
+  int link_ok = 0;
+  for (const HalfedgeHandle h : t.halfedges()) {
+    link_ok += t.is_collapse_ok(h);
+    EXPECT_FALSE(collapse_keeps_manifold(t, h));
+  }
+  EXPECT_GT(link_ok, 0);
+  // An octahedron's collapses are sound: each edge's opposite corners have four neighbours.
+  Mesh o = Mesh::from_soup(
+      {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}},
+       {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}}},
+      "octahedron");
+  for (const HalfedgeHandle h : o.halfedges()) EXPECT_TRUE(collapse_keeps_manifold(o, h));
 }

@@ -121,6 +121,26 @@ SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth) {
 SurfaceError vertex_error(const Mesh& mesh, const Torus& truth) {
   return surface_error(mesh.positions(), truth);
 }
+TriangleSoup three_edge_torus(int rings, double radius, double thin_radius) {
+  TriangleSoup s;
+  for (int i = 0; i < rings; ++i) {
+    const double u = 2 * M_PI * i / rings;
+    const double r = thin_radius + (radius - thin_radius) * 0.5 * (1 - std::cos(u));
+    for (int j = 0; j < 3; ++j) {
+      const double v = 2 * M_PI * j / 3;
+      s.positions.push_back({(10 + r * std::cos(v)) * std::cos(u),
+                             (10 + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+    }
+  }
+  auto at = [rings](int i, int j) { return 3 * ((i + rings) % rings) + (j + 3) % 3; };
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < 3; ++j) {
+      s.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      s.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  return s;
+}
+
 TriangleSoup double_cone_soup(int valence, double radius, double height) {
   TriangleSoup m;
   m.positions = {{0, 0, height}, {0, 0, -height}};

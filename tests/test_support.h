@@ -41,6 +41,10 @@ TriangleSoup sphere_soup(const Vec3& centre, double radius, int subdivisions = 2
 // A double cone: `valence` vertices on a ring of `radius` in z = 0 (vertices 2..), joined to
 // poles at z = +-height (vertices 0 and 1), which have that valence; outward facing.
 TriangleSoup double_cone_soup(int valence, double radius = 10, double height = 12);
+// A torus of `rings` rings of three vertices round its tube (centre line radius 10 mm, in the
+// xy plane; vertex 3 i + j is ring i's j-th), outward. The tube's radius is `thin_radius` at
+// ring 0 and grows to `radius` opposite it, so that a loop length can pick ring 0 alone.
+TriangleSoup three_edge_torus(int rings, double radius, double thin_radius);
 
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);

@@ -1,6 +1,8 @@
 // Untangling an input that crosses itself (untangle.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "refine/mesh/crossing_excision.h"
 #include "refine/mesh/hole_filling.h"
 #include "refine/mesh/mesh.h"
@@ -104,4 +106,73 @@ TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
   EXPECT_EQ(soup.positions, before.positions);
   EXPECT_EQ(soup.triangles, before.triangles);
   EXPECT_EQ(on_cap.size(), before.positions.size());
+}
+
+TEST(Untangle, EachPlaceIsCutOnItsOwnWhereTheCutOfAllFailsItsChecks) {
+  // A vertex pushed through the far side (a cut mends it) and, a quarter turn away, a small
+  // ball half through the sphere (a cut would remove the ball): the fold is cut out, the ball
+  // stays, its crossings with it.
+  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
+  const Vec3 pole = soup.positions[0] / norm(soup.positions[0]);
+  Vec3 side = cross(pole, Vec3{0, 0, 1});
+  if (norm(side) < 0.5) side = cross(pole, Vec3{1, 0, 0});
+  side = side / norm(side);
+  const TriangleSoup ball = refine::testing::sphere_soup(side * 10.0, 2, 0);
+  const int offset = static_cast<int>(soup.positions.size());
+  soup.positions.insert(soup.positions.end(), ball.positions.begin(), ball.positions.end());
+  for (Triangle t : ball.triangles) {
+    for (int& c : t) c += offset;
+    soup.triangles.push_back(t);
+  }
+  const int ball_crossings = static_cast<int>(crossing_pairs(soup).size());
+  ASSERT_GT(ball_crossings, 0);
+  soup.positions[0] = soup.positions[0] * -1.3;
+  const int before = static_cast<int>(crossing_pairs(soup).size());
+  ASSERT_GT(before, ball_crossings);
+  std::vector<char> on_cap(soup.positions.size(), 0);
+  const ExcisionStats x = excise_crossings(soup, on_cap, {});
+  EXPECT_TRUE(x.applied);
+  EXPECT_EQ(x.before, before);
+  EXPECT_EQ(x.after, ball_crossings);
+  EXPECT_EQ(static_cast<int>(crossing_pairs(soup).size()), ball_crossings);
+  EXPECT_EQ(x.handles_cut, 0);
+  EXPECT_NO_THROW(validate_mesh(soup, "excised"));
+  EXPECT_TRUE(boundary_loops(soup).empty());
+  const TopologySummary t = summarize_topology(soup);
+  EXPECT_EQ(t.components, 2);
+  EXPECT_EQ(t.genus, 0);
+  int ball_vertices_kept = 0;  // the ball is untouched
+  for (const Vec3& p : ball.positions)
+    ball_vertices_kept += std::count(soup.positions.begin(), soup.positions.end(), p) == 1;
+  EXPECT_EQ(ball_vertices_kept, static_cast<int>(ball.positions.size()));
+}
+
+TEST(Untangle, AHandleTheMeshCrossesItselfThroughIsCutOnlyWhereHandlesMayBeCut) {
+  // A torus whose tube is three edges round: one vertex of its thinnest ring pushed through
+  // the tube's far side. Every cut around the crossing severs the tube.
+  auto folded_torus = [] {
+    TriangleSoup s = refine::testing::three_edge_torus(24, 1.5, 1.0);
+    const Vec3 centre = (s.positions[0] + s.positions[1] + s.positions[2]) / 3.0;
+    s.positions[0] = centre + (centre - s.positions[0]) * 1.5;
+    return s;
+  };
+  TriangleSoup kept = folded_torus();
+  const TriangleSoup before = kept;
+  ASSERT_GT(crossing_pairs(kept).size(), 0u);
+  std::vector<char> on_cap(kept.positions.size(), 0);
+  const ExcisionStats refused = excise_crossings(kept, on_cap, {}, false);
+  EXPECT_FALSE(refused.applied);
+  EXPECT_EQ(kept.triangles, before.triangles);
+
+  TriangleSoup cut = folded_torus();
+  on_cap.assign(cut.positions.size(), 0);
+  const ExcisionStats x = excise_crossings(cut, on_cap, {}, true);
+  EXPECT_TRUE(x.applied);
+  EXPECT_EQ(x.after, 0);
+  EXPECT_EQ(x.handles_cut, 1);
+  EXPECT_NO_THROW(validate_mesh(cut, "excised"));
+  const TopologySummary t = summarize_topology(cut);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.genus, 0);
+  EXPECT_EQ(t.boundary_loops, 0);
 }

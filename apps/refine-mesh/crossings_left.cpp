@@ -1,5 +1,7 @@
 #include "crossings_left.h"
 
+#include <spdlog/fmt/fmt.h>
+
 #include <algorithm>
 #include <array>
 #include <map>
@@ -13,17 +15,29 @@
 
 namespace refine {
 
+std::string handles_cut_text(const ExcisionStats& x) {
+  return x.handles_cut > 0 ? fmt::format(
+                                 "; {} thin handle(s) the mesh crossed itself through cut, "
+                                 "--cut-handles off keeps them",
+                                 x.handles_cut)
+                           : std::string();
+}
+
 std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
                                       const Volume& volume, const std::string& source,
                                       ExcisionStats& stats) {
   TriangleSoup soup = mesh.to_soup();
   std::vector<char> on_cap(mesh.n_vertices(), 0);
   for (const VertexHandle v : mesh.vertices()) on_cap[v.idx()] = mesh.on_scan_cap(v);
-  stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}});
+  // A handle through which the mesh crosses itself may go where handles may be cut at all.
+  const bool may_cut_handles =
+      config.protocol.cut_handles_where_needed || config.protocol.max_handle_perimeter_mm > 0;
+  stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}},
+                           may_cut_handles);
   if (!stats.applied) return std::nullopt;
   Mesh cut = Mesh::from_soup(soup, source);
   for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
-  cut.add_handles_cut(mesh.handles_cut());
+  cut.add_handles_cut(mesh.handles_cut() + stats.handles_cut);
   return cut;
 }
 
@@ -46,9 +60,10 @@ std::optional<ProtocolResult> excise_crossings_left(const ProtocolResult& result
   }
   log->warn(
       "{} crossing pairs left after the protocol; {} after cutting out {} triangles around "
-      "them and filling the holes with {} ({} holes open, {} of them grown by the cut); the "
+      "them and filling the holes with {} ({} holes open, {} of them grown by the cut{}); the "
       "protocol runs again on that mesh",
-      crossings, x.after, x.removed_triangles, x.added_triangles, x.open_loops, x.holes_grown);
+      crossings, x.after, x.removed_triangles, x.added_triangles, x.open_loops, x.holes_grown,
+      handles_cut_text(x));
   ProtocolResult again = run_again(result, *cut, detector, params, on_row);
   const int now = count_self_intersections(again.mesh);
   if (now >= crossings || (result.target_reached && !again.target_reached)) {

@@ -17,10 +17,14 @@ namespace refine {
 // The cut itself, before the protocol (the input's) and after it: `mesh`'s crossing pairs cut
 // out with the triangles around them and the holes filled (crossing_excision.h), scan-cap
 // flags kept. The cut mesh (named `source` in its checks) when the cut was applied; `stats`
-// either way.
+// either way. Handles the mesh crossed itself through may be cut where --cut-handles allows
+// cuts at all; the cut mesh counts them (Mesh::handles_cut).
 std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
                                       const Volume& volume, const std::string& source,
                                       ExcisionStats& stats);
+
+// For the log: "; N thin handle(s) ... cut" where the cut took any, else empty.
+std::string handles_cut_text(const ExcisionStats& x);
 
 struct CrossingsLeft {
   int after_protocol = 0;     // crossing triangle pairs of the protocol's result

@@ -52,9 +52,9 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
                                                capture_distance_mm(c, volume), c.mesh_path);
   logger()->warn(
       "{}: {} crossing pairs left after untangling; {} after cutting out {} triangles around "
-      "them and filling the holes with {} ({} holes open, {} of them grown by the cut)",
+      "them and filling the holes with {} ({} holes open, {} of them grown by the cut{})",
       c.mesh_path, x.before, x.after, x.removed_triangles, x.added_triangles, x.open_loops,
-      x.holes_grown);
+      x.holes_grown, handles_cut_text(x));
 }
 
 }  // namespace

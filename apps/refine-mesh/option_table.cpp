@@ -186,7 +186,8 @@ std::vector<Option> make_options() {
              "repair left open get no patch after the protocol, those within two rings of\n"
              "them; MM: every --remesh step cuts the tubes shorter round than MM (and the\n"
              "hole rule uses MM); off: never. Never cut: loops at a hub or a scan cap, or\n"
-             "whose cut would cross the mesh")
+             "whose cut would cross the mesh. Unless off, cutting out the input's crossings\n"
+             "may also take a handle through which the mesh crosses itself (one per place)")
           .value("auto|MM|off")
           .defaulted()
           .in_slicer(slicer(kTargets, "Cut thin handles (auto, mm or off)")),

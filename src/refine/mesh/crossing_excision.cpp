@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <numeric>
 #include <set>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
@@ -13,6 +15,14 @@ namespace refine {
 namespace {
 
 constexpr int kMaxRings = 3;
+// Cuts of single clusters tried, at most: each repairs and counts the crossings of the whole
+// mesh, so on a large mesh fewer (kClusterTriangleBudget triangles over all tries, at least 4).
+constexpr int kMaxClusterTries = 64;
+constexpr double kClusterTriangleBudget = 4e6;
+
+std::uint64_t edge_key(int a, int b) {
+  return directed_key(std::min(a, b), std::max(a, b));
+}
 
 // The triangles of the crossing pairs and `rings` rings of triangles around them: a hole wide
 // enough for a patch to pass the other sheet.
@@ -28,6 +38,58 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
     for (std::size_t t = 0; t < m.triangles.size(); ++t)
       for (const int c : m.triangles[t]) cut[t] = cut[t] || corner[c];
   }
+  // A triangle left with two or three of its edges on the cut (or one on the cut and the others
+  // on a hole) goes too: alone or as a flap in the hole, the hole's rim would run round it,
+  // and its patch would be that triangle again, the other way round.
+  std::unordered_map<std::uint64_t, std::vector<int>> on_edge;
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k)
+      on_edge[edge_key(m.triangles[t][k], m.triangles[t][(k + 1) % 3])].push_back(
+          static_cast<int>(t));
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+      if (cut[t]) continue;
+      int cut_sides = 0, open_sides = 0;
+      for (int k = 0; k < 3; ++k) {
+        const std::vector<int>& across =
+            on_edge[edge_key(m.triangles[t][k], m.triangles[t][(k + 1) % 3])];
+        if (across.size() < 2) ++open_sides;
+        for (const int n : across)
+          if (n != static_cast<int>(t) && cut[n]) {
+            ++cut_sides;
+            break;
+          }
+      }
+      if (cut_sides >= 1 && cut_sides + open_sides >= 2) cut[t] = grew = 1;
+    }
+  }
+  // A piece the cut leaves apart from the rest of its component (an island inside a ring
+  // of cut triangles, or one held by a single vertex, which the repair splits off) goes too,
+  // where it is smaller than the cut: filled, it would be a component of its own.
+  std::vector<int> piece(m.triangles.size());
+  std::iota(piece.begin(), piece.end(), 0);
+  const auto find = [&piece](int t) { return find_root(piece, t); };
+  for (const auto& [edge, around] : on_edge)
+    for (std::size_t k = 1; k < around.size(); ++k)
+      if (!cut[around[0]] && !cut[around[k]]) piece[find(around[k])] = find(around[0]);
+  const std::vector<int> component = vertex_components(m);
+  std::vector<long> size(m.triangles.size(), 0);
+  std::unordered_map<int, int> largest;  // by component: its largest piece
+  for (std::size_t t = 0; t < m.triangles.size(); ++t)
+    if (!cut[t]) ++size[find(static_cast<int>(t))];
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    if (cut[t]) continue;
+    const int p = find(static_cast<int>(t));
+    const auto [it, first] = largest.emplace(component[m.triangles[t][0]], p);
+    if (!first && size[p] > size[it->second]) it->second = p;
+  }
+  const long cut_size = std::count(cut.begin(), cut.end(), 1);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    if (cut[t]) continue;
+    const int p = find(static_cast<int>(t));
+    if (p != largest[component[m.triangles[t][0]]] && size[p] < cut_size) cut[t] = 1;
+  }
   return cut;
 }
 
@@ -35,6 +97,37 @@ using Point = std::array<double, 3>;
 
 Point point(const Vec3& p) {
   return {p.x, p.y, p.z};
+}
+
+// The crossing pairs grouped by place: pairs whose triangles share a corner are one cluster
+// (a fold, two sheets through each other), in the order of their first pair.
+std::vector<std::vector<std::pair<int, int>>> crossing_clusters(
+    const TriangleSoup& m, const std::vector<std::pair<int, int>>& pairs) {
+  std::vector<int> parent(m.positions.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&parent](int v) { return find_root(parent, v); };
+  for (const auto& [f, g] : pairs)
+    for (const int t : {f, g})
+      for (const int c : m.triangles[t]) parent[find(c)] = find(m.triangles[f][0]);
+  std::vector<std::vector<std::pair<int, int>>> clusters;
+  std::vector<int> cluster_of(m.positions.size(), -1);
+  for (const auto& pair : pairs) {
+    int& k = cluster_of[find(m.triangles[pair.first][0])];
+    if (k < 0) k = static_cast<int>(clusters.size()), clusters.emplace_back();
+    clusters[k].push_back(pair);
+  }
+  return clusters;
+}
+
+std::vector<Point> centroids(const TriangleSoup& m,
+                             const std::vector<std::pair<int, int>>& cluster) {
+  std::vector<Point> out;
+  for (const auto& [f, g] : cluster)
+    for (const int t : {f, g}) {
+      const Triangle& c = m.triangles[t];
+      out.push_back(point((m.positions[c[0]] + m.positions[c[1]] + m.positions[c[2]]) / 3.0));
+    }
+  return out;
 }
 
 // A cut over the whole of a component would lose it, and the component count could still
@@ -69,10 +162,10 @@ Original summarise(const TriangleSoup& m, const std::vector<char>& on_cap) {
 }
 
 // One try at cutting out `rings` rings around the crossing pairs; on success the mesh and
-// flags are the result and `s` says what changed.
+// flags are the result and `s` says what changed. The genus may fall by up to `max_handles`.
 bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original& original,
                   const HoleFillParams& fill, const std::vector<std::pair<int, int>>& pairs,
-                  int rings, ExcisionStats& s) {
+                  int rings, int max_handles, ExcisionStats& s) {
   const std::vector<char> cut = excised(mesh, pairs, rings);
   TriangleSoup trial{mesh.positions, {}};
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
@@ -127,13 +220,15 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
     if (rim_opened && !old_hole) return false;
     s.holes_grown += rim_opened;
   }
-  // Each old hole the fill closed on the way (a disk) adds one to the Euler characteristic.
+  // Each old hole the fill closed on the way (a disk) adds one to the Euler characteristic,
+  // each handle cut two.
   const int loops_after = static_cast<int>(loops.size());
   if (loops_after > original.loops) return false;
-  if (topology.components != original.topology.components ||
-      topology.genus != original.topology.genus ||
+  const int handles_cut = original.topology.genus - topology.genus;
+  if (topology.components != original.topology.components || handles_cut < 0 ||
+      handles_cut > max_handles ||
       topology.euler_characteristic - original.topology.euler_characteristic !=
-          original.loops - loops_after)
+          original.loops - loops_after + 2 * handles_cut)
     return false;
   const int after = static_cast<int>(crossing_pairs(trial).size());
   if (after >= s.before) return false;
@@ -148,6 +243,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   s.open_loops = loops_after;
   s.after = after;
   s.added_triangles = repaired.holes.added_triangles;
+  s.handles_cut = handles_cut;
   s.applied = true;
   mesh = std::move(trial);
   on_cap = std::move(cap);
@@ -157,7 +253,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
 }  // namespace
 
 ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
-                               const HoleFillParams& fill) {
+                               const HoleFillParams& fill, bool may_cut_handles) {
   if (on_cap.size() != mesh.positions.size())
     throw std::logic_error("excise_crossings: one cap flag per vertex");
   ExcisionStats s;
@@ -168,8 +264,49 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   // A wider cut where a narrow one would split a strip off or leave the patches no room.
   for (int rings = 1; rings <= kMaxRings; ++rings) {
     ExcisionStats trial = s;
-    if (excise_rings(mesh, on_cap, original, fill, pairs, rings, trial)) return trial;
+    if (excise_rings(mesh, on_cap, original, fill, pairs, rings, 0, trial)) return trial;
   }
+  // One place whose cut fails its checks (a hole no patch closes, a tube the band splits)
+  // would keep every other from being cut: each cluster is then cut on its own, in turn, a
+  // cut kept where it passes the same checks against the mesh as it then is.
+  std::set<Point> failed;  // a cluster's triangles by centroid: they stay as they are
+  const int max_tries = std::clamp(
+      static_cast<int>(kClusterTriangleBudget / static_cast<double>(mesh.triangles.size())), 4,
+      kMaxClusterTries);
+  for (int tries = 0; tries < max_tries;) {
+    const std::vector<std::pair<int, int>> now = crossing_pairs(mesh);
+    bool cut_one = false;
+    for (const std::vector<std::pair<int, int>>& cluster : crossing_clusters(mesh, now)) {
+      const std::vector<Point> at = centroids(mesh, cluster);
+      if (std::any_of(at.begin(), at.end(), [&](const Point& p) { return failed.count(p); }))
+        continue;
+      if (++tries > max_tries) break;
+      const Original current = summarise(mesh, on_cap);
+      for (int rings = 1; rings <= kMaxRings && !cut_one; ++rings) {
+        ExcisionStats trial;
+        trial.before = static_cast<int>(now.size());
+        if (!excise_rings(mesh, on_cap, current, fill, cluster, rings, may_cut_handles ? 1 : 0,
+                          trial))
+          continue;
+        s.after = trial.after;
+        s.removed_triangles += trial.removed_triangles;
+        s.added_triangles += trial.added_triangles;
+        s.open_loops = trial.open_loops;
+        s.handles_cut += trial.handles_cut;
+        s.applied = cut_one = true;
+      }
+      if (cut_one) break;  // the triangles are numbered afresh
+      failed.insert(at.begin(), at.end());
+    }
+    if (!cut_one) break;
+  }
+  // The holes open before that the cuts made larger: loops of old and new boundary vertices.
+  if (s.applied)
+    for (const std::vector<int>& loop : boundary_loops(mesh)) {
+      const auto old = [&](int v) { return original.open.count(point(mesh.positions[v])) > 0; };
+      s.holes_grown +=
+          std::any_of(loop.begin(), loop.end(), old) && !std::all_of(loop.begin(), loop.end(), old);
+    }
   return s;
 }
 

@@ -6,7 +6,11 @@
 // kept only if it crosses itself less, every hole of the cut is closed (or grows a hole that
 // was open before and stays so), no more loops are open, the components and genus are the same, the
 // Euler characteristic rose by the old holes closed on the way, and the repair changed nothing else
-// (no weld, flip or dropped piece); else the mesh is as it was.
+// (no weld, flip or dropped piece); else the mesh is as it was. Where the cut of all of them
+// fails those checks, each place (a cluster of pairs sharing corners) is cut on its own, in
+// turn, and kept where it passes them: one fold no patch closes then leaves the others cut.
+// Such a cut may take one handle where `may_cut_handles` (the mesh crosses itself through a
+// thin handle: decimation pushed its two sides through each other), counted.
 #include <vector>
 
 #include "refine/mesh/hole_filling.h"
@@ -19,6 +23,7 @@ struct ExcisionStats {
   int removed_triangles = 0, added_triangles = 0;
   int open_loops = 0;   // boundary loops of the result (when applied)
   int holes_grown = 0;  // holes open before that the cut made larger (left open still)
+  int handles_cut = 0;  // the genus the cuts took (may_cut_handles)
   bool applied = false;
 };
 
@@ -27,6 +32,6 @@ struct ExcisionStats {
 // vertex the cut leaves joining two fans and fills the holes; vertices keep their places, and
 // those no triangle uses any more are dropped.
 ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
-                               const HoleFillParams& fill);
+                               const HoleFillParams& fill, bool may_cut_handles = false);
 
 }  // namespace refine

@@ -291,7 +291,7 @@ class AngleRepair {
       const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
       // Either end may be the one kept: D is measured from its start, the search uses its side.
       for (const HH g : {h, m_.opposite_halfedge_handle(h)}) {
-        if (!m_.is_collapse_ok(g)) continue;
+        if (!collapse_keeps_manifold(m_, g)) continue;
         const VH kept = m_.to_vertex_handle(g);
         if (on_edge(a) && on_edge(b))
           if (const auto located = relocate(kept, mid, 0.5 * norm(m_.point(a) - m_.point(b))))
@@ -306,7 +306,7 @@ class AngleRepair {
       return boundary_edge && !on_fitted_wall(v) && boundary_bend(v) < kMaxBoundaryBendRad;
     };
     for (const HH g : {h, m_.opposite_halfedge_handle(h)})
-      if (removable(m_.from_vertex_handle(g)) && m_.is_collapse_ok(g))
+      if (removable(m_.from_vertex_handle(g)) && collapse_keeps_manifold(m_, g))
         choices.push_back({g, m_.point(m_.to_vertex_handle(g)), false, true});
     const Choice* best = nullptr;
     double best_after = 0;

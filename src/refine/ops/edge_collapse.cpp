@@ -20,6 +20,16 @@ bool is_hub(const Mesh& m, VH v) {
   return false;
 }
 
+bool collapse_keeps_manifold(Mesh& m, HH h) {
+  if (!m.is_collapse_ok(h)) return false;
+  for (const HH side : {h, m.opposite_halfedge_handle(h)}) {
+    if (m.is_boundary(side)) continue;
+    const VH opposite = m.to_vertex_handle(m.next_halfedge_handle(side));
+    if (m.valence(opposite) <= (m.is_boundary(opposite) ? 2u : 3u)) return false;
+  }
+  return true;
+}
+
 bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
                              const CollapseGuards& guards) {
   const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);

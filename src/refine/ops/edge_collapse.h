@@ -24,6 +24,13 @@ struct CollapseGuards {
 // takes it.
 bool is_hub(const Mesh& m, VertexHandle v);
 
+// OpenMesh's is_collapse_ok (the link condition; it tags vertices, so the mesh is not const),
+// and the vertices opposite h keep three neighbours, or two on a boundary: from one of valence
+// 3 the collapse leaves two triangles on the same three corners, folded onto each other (a
+// tetrahedron, a small component RM has worn down to four vertices, becomes such a pillow, and
+// smoothing then shrinks it to a point).
+bool collapse_keeps_manifold(Mesh& m, HalfedgeHandle h);
+
 // Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
 // around the two vertices sound?
 bool collapse_keeps_geometry(const Mesh& m, HalfedgeHandle h, const Vec3& target,

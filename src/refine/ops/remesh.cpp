@@ -65,9 +65,9 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
     if (is_hub(m, m.from_vertex_handle(h)) || is_hub(m, m.to_vertex_handle(h))) continue;
     const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
-    if (!m.is_collapse_ok(h)) {
+    if (!collapse_keeps_manifold(m, h)) {
       h = m.opposite_halfedge_handle(h);
-      if (!m.is_collapse_ok(h)) continue;
+      if (!collapse_keeps_manifold(m, h)) continue;
     }
     if (!collapse_keeps_geometry(m, h, mid, {high, p.max_normal_change_deg, p.min_q_area}))
       continue;
