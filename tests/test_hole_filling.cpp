@@ -401,3 +401,44 @@ TEST(HoleFilling, ABandTakesInAnOpenNeighbourHoleButNeverAClosedOneOrAGoneTriang
   holes.gone[w->replaced.front()] = 1;  // in another band
   EXPECT_FALSE(hole_detail::widen_hole(m, adjacency, holes, large, 1).has_value());
 }
+
+TEST(HoleFilling, ANeedleOfTheCapOnARimThatClimbsTheSurfaceIsClosedByItsOwnTriangle) {
+  // The cut ball of ObjectCutByTheScanGetsACapInTheBorderPlane with one rim corner pulled 12 mm
+  // out along the border and 2 mm into the scan, as decimation leaves a rim: the cap's outline
+  // has a needle of under 20 degrees there. Where no cap of the loop as it is fits, the
+  // triangle over the needle's three corners closes it before the rest is capped.
+  const Volume v = scan();
+  TriangleSoup m = only(sphere(v.index_to_world({20, 20, 3}), 9),
+                        [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+  const std::vector<std::vector<int>> loops = boundary_loops(m);
+  ASSERT_EQ(loops.size(), 1u);
+  const std::vector<int>& loop = loops[0];
+  const int n = static_cast<int>(loop.size());
+  Vec3 centroid{0, 0, 0};
+  for (const int c : loop) centroid = centroid + m.positions[c] / n;
+  const int a = loop[n - 1], b = loop[0], c = loop[1];
+  Vec3 out = m.positions[b] - centroid;
+  out.z = 0;  // the grid turns about z: its slices are planes of constant z
+  m.positions[b] = m.positions[b] + out / norm(out) * 12.0 + Vec3{0, 0, 2};
+  // A speck under the needle's side from a, at the first slice: the strip dropped from that
+  // side to the border passes through it (as through the surface under a real needle), the
+  // needle's own triangle passes over it.
+  Vec3 under = (m.positions[a] + m.positions[b]) * 0.5;
+  under.z = v.index_to_world({0, 0, 0}).z;
+  append(m, sphere(under, 0.4, 1));
+  ASSERT_EQ(count_self_intersections(m), 0);
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
+  EXPECT_EQ(s.capped, 1);
+  EXPECT_EQ(s.left_open, 0);
+  EXPECT_TRUE(summarize_topology(m).closed());
+  EXPECT_NO_THROW(validate_mesh(m, "capped ball"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+  const auto has = [&](int x, int y, int z) {
+    return std::any_of(m.triangles.begin(), m.triangles.end(), [&](const Triangle& t) {
+      for (int k = 0; k < 3; ++k)
+        if (t[k] == x && t[(k + 1) % 3] == y && t[(k + 2) % 3] == z) return true;
+      return false;
+    });
+  };
+  EXPECT_TRUE(has(c, b, a) || has(a, b, c)) << "the needle's own triangle";
+}

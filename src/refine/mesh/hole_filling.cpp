@@ -120,13 +120,19 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   }
   // A cap lies half a voxel beyond the border voxels' centres, or a voxel or two where
   // surface that runs along the border comes closer than that; with a collar first, without
-  // where loops run side by side.
+  // where loops run side by side, and with holes, a collar on one kind of loop only (the strip
+  // dropped from a hole's rim that climbs the surface can pass through the surface below it);
+  // failing all those, the same with the loops' needles closed first.
   auto caps_of = [&](const Polygon& outer, const std::vector<Polygon>& holes, double target) {
     std::vector<Patch> out;
-    for (const bool collar : {true, false})
+    std::vector<hole_detail::CapShape> shapes{{true, true, false}, {false, false, false}};
+    if (!holes.empty()) shapes.insert(shapes.end(), {{true, false, false}, {false, true, false}});
+    for (std::size_t k = 0, n = shapes.size(); k < n; ++k)
+      shapes.push_back({shapes[k].outer_collar, shapes[k].hole_collar, true});
+    for (const hole_detail::CapShape shape : shapes)
       for (const double offset : {0.5, 1.0, 2.0}) {
         Patch p;
-        if (cap_on_scan_border(outer, holes, *params.volume, target, offset, collar, p))
+        if (cap_on_scan_border(outer, holes, *params.volume, target, offset, shape, p))
           out.push_back(std::move(p));
       }
     return out;

@@ -62,11 +62,16 @@ std::vector<int> fill_polygon(const Polygon& p, double target_mm, Patch& patch);
 // to it, the new vertices in the faces' planes. False (and `patch` untouched) where the loops
 // are not of that shape: the outer loop leaves its main face for the opposite one, a run off it
 // spans two faces, or a hole cannot be joined.
-// The cap lies `offset_voxels` beyond the centres of the border voxels; `with_collar`: joined
-// to the loops by a strip of triangles normal to the faces (scan_cap.cpp says when each fits).
+// The cap lies `offset_voxels` beyond the centres of the border voxels; `shape`: joined to the
+// outer loop, the holes' loops or both by a strip of triangles normal to the faces, and
+// whether the loops' needles are closed first by their own triangles (scan_cap.cpp says when
+// each fits).
+struct CapShape {
+  bool outer_collar = true, hole_collar = true, clip_needles = false;
+};
 bool cap_on_scan_border(const Polygon& outer, const std::vector<Polygon>& holes,
                         const Volume& volume, double target_mm, double offset_voxels,
-                        bool with_collar, Patch& patch);
+                        CapShape shape, Patch& patch);
 
 // The loops at the scan's border grouped into caps: each group an outer loop's index, then
 // those of the loops inside it on the same face of the box.

@@ -214,6 +214,44 @@ bool cut_holes(const Polygon& outline, std::vector<Polygon> holes, const Volume&
          cut_holes(second, in_second, volume, face, out);
 }
 
+// A loop's needles (a corner whose sides meet at under kSpikeDeg in the cap's face, as
+// decimation leaves on a rim that climbs the surface) are closed first by the triangle over
+// them, where it winds as the cap does (a needle of the cap, not of the surface beyond the
+// loop): dropped onto the face, a needle folds its collar over itself, and the strip from its
+// tip can pass through the surface under it. The loop without them; their triangles go to
+// `patch`.
+constexpr double kSpikeDeg = 20;
+
+Polygon clip_spikes(const Polygon& loop, const Volume& volume, const BoxFace& face, int facing,
+                    Patch& patch) {
+  Polygon p = loop;
+  const double min_cos = std::cos(kSpikeDeg * M_PI / 180);
+  for (bool clipped = true; clipped && p.corners.size() > 3;) {
+    clipped = false;
+    const int n = static_cast<int>(p.corners.size());
+    for (int i = 0; i < n; ++i) {
+      const int a = (i + n - 1) % n, c = (i + 1) % n;
+      const Point2 pa = in_face(volume, p.at[a], face), pb = in_face(volume, p.at[i], face),
+                   pc = in_face(volume, p.at[c], face);
+      const double ua = pa[0] - pb[0], va = pa[1] - pb[1], uc = pc[0] - pb[0], vc = pc[1] - pb[1];
+      const double la = std::hypot(ua, va), lc = std::hypot(uc, vc);
+      if (la <= 0 || lc <= 0 || (ua * uc + va * vc) / (la * lc) < min_cos) continue;
+      if (cross2(pa, pb, pc) * facing <= 0 || (p.joined && p.joined(p.corners[a], p.corners[c])))
+        continue;
+      patch.triangles.push_back({p.corners[a], p.corners[i], p.corners[c]});
+      p.corners.erase(p.corners.begin() + i);
+      p.at.erase(p.at.begin() + i);
+      if (static_cast<int>(p.side_normal.size()) == n) {
+        p.side_normal.erase(p.side_normal.begin() + i);
+        p.side_normal[(i + n - 2) % (n - 1)] = Vec3{};  // the ear's third side: a chord
+      }
+      clipped = true;
+      break;
+    }
+  }
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::vector<int>> group_cap_loops(const std::vector<Polygon>& loops,
@@ -254,18 +292,29 @@ std::vector<std::vector<int>> group_cap_loops(const std::vector<Polygon>& loops,
   return groups;
 }
 
-bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_holes,
+bool cap_on_scan_border(const Polygon& outer_loop, const std::vector<Polygon>& hole_loops,
                         const Volume& volume, double target_mm, double offset_voxels,
-                        bool with_collar, Patch& patch) {
+                        CapShape shape, Patch& patch) {
   Patch out = patch;
+  // The cap's triangles wind in its main face as the outer loop does.
+  const BoxFace cap_face = main_face(outer_loop, volume, nullptr, offset_voxels);
+  std::vector<Point2> outline;
+  for (const Vec3& x : outer_loop.at) outline.push_back(in_face(volume, x, cap_face));
+  const int winding = signed_area(outline) > 0 ? 1 : -1;
+  const auto clipped = [&](const Polygon& l) {
+    return shape.clip_needles ? clip_spikes(l, volume, cap_face, winding, out) : l;
+  };
+  const Polygon loop = clipped(outer_loop);
+  std::vector<Polygon> loop_holes;
+  for (const Polygon& h : hole_loops) loop_holes.push_back(clipped(h));
   // With a collar, every corner of the loops first drops onto its face of the box, and a strip
   // of triangles joins the loop to its image there: the cap then lies in the faces, clear of
   // surface that runs close to the border between the loop's corners. Without, the cap's
   // triangles reach the loop's corners themselves: where loops run side by side (sheets split
   // apart at a non-manifold edge) their collars would touch.
-  auto collar = [&](const Polygon& l, std::vector<BoxFace>& faces, Polygon& flat) {
+  auto collar = [&](const Polygon& l, bool strip, std::vector<BoxFace>& faces, Polygon& flat) {
     const int m = static_cast<int>(l.corners.size());
-    if (!with_collar) {
+    if (!strip) {
       flat = l;
       for (const Vec3& x : l.at) faces.push_back(nearest_face(volume, x, offset_voxels));
       return true;
@@ -297,11 +346,11 @@ bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_ho
   };
   std::vector<BoxFace> face;
   Polygon outer;
-  if (!collar(loop, face, outer)) return false;
+  if (!collar(loop, shape.outer_collar, face, outer)) return false;
   std::vector<Polygon> holes(loop_holes.size());
   for (std::size_t h = 0; h < holes.size(); ++h) {
     std::vector<BoxFace> hole_faces;
-    if (!collar(loop_holes[h], hole_faces, holes[h])) return false;
+    if (!collar(loop_holes[h], shape.hole_collar, hole_faces, holes[h])) return false;
   }
   const int n = static_cast<int>(outer.corners.size());
   const BoxFace main = main_face(loop, volume, nullptr, offset_voxels);
@@ -363,9 +412,9 @@ bool cap_on_scan_border(const Polygon& loop, const std::vector<Polygon>& loop_ho
   pieces[0].polygon = main_polygons[0];
   for (std::size_t k = 1; k < main_polygons.size(); ++k) pieces.push_back({main_polygons[k], main});
   std::unordered_map<int, Vec3> corner_at;  // the loops' own corners, by vertex
-  for (const Polygon* l : {&loop})
+  for (const Polygon* l : {&outer_loop})
     for (std::size_t i = 0; i < l->corners.size(); ++i) corner_at[l->corners[i]] = l->at[i];
-  for (const Polygon& l : loop_holes)
+  for (const Polygon& l : hole_loops)
     for (std::size_t i = 0; i < l.corners.size(); ++i) corner_at[l.corners[i]] = l.at[i];
   // Pieces share corners (the seams, the cuts to the holes): a piece joins none of them that
   // a piece filled before it joined.
