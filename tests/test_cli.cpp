@@ -531,3 +531,34 @@ TEST_F(Cli, ObjectCutByTheScanIsCappedUnlessHolesAreKept) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_FALSE(refine::summarize_topology(read_mesh(kept)).closed());
 }
+
+TEST_F(Cli, AnInputThatCrossesItselfThroughAThinHandleLosesItUnlessCutHandlesOff) {
+  // A torus whose tube is three edges round, one vertex of its thinnest ring pushed 4 mm
+  // through the far side (as decimation pushes a thin tube's sides through each other): no
+  // untangling step within D mends it, and every cut around the crossing severs the tube.
+  ASSERT_EQ(run_make_phantom("-o " + dir_ +
+                             "/torus.nrrd --shape torus --radius 10 --minor 2 --size 40 40 40 "
+                             "--origin -20 -20 -20")
+                .exit_code,
+            0);
+  TriangleSoup torus = refine::testing::three_edge_torus(24, 2.0, 1.0);
+  const refine::Vec3 centre = (torus.positions[0] + torus.positions[1] + torus.positions[2]) / 3.0;
+  torus.positions[0] = centre + (centre - torus.positions[0]) * 3.0;
+  const std::string mesh_path = dir_ + "/folded_torus.off";
+  write_mesh(torus, mesh_path);
+  for (const bool off : {false, true}) {
+    SCOPED_TRACE(off);
+    const std::string report = dir_ + "/folded_torus.json";
+    const auto r = run_refine_mesh(dir_ + "/torus.nrrd " + mesh_path + " --quality 0.5 -q -o " +
+                                   dir_ + "/folded_torus_out.off --report " + report +
+                                   (off ? " --cut-handles off" : ""));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const nlohmann::json json = nlohmann::json::parse(read_text(report));
+    const nlohmann::json& changes = json["topology_changes"];
+    EXPECT_EQ(changes["handles_cut"], off ? 0 : 1);
+    EXPECT_EQ(changes["handles_cut_before_protocol"], off ? 0 : 1);
+    EXPECT_EQ(json["topology_before"]["genus"], off ? 1 : 0);
+    EXPECT_EQ(json["topology_after"]["genus"], off ? 1 : 0);
+    EXPECT_EQ(json["self_intersections"]["after"] > 0, off);
+  }
+}

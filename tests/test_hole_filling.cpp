@@ -440,5 +440,5 @@ TEST(HoleFilling, ANeedleOfTheCapOnARimThatClimbsTheSurfaceIsClosedByItsOwnTrian
       return false;
     });
   };
-  EXPECT_TRUE(has(c, b, a) || has(a, b, c)) << "the needle's own triangle";
+  EXPECT_TRUE(has(c, b, a)) << "the needle's own triangle, run against the rim";
 }

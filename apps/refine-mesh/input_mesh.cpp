@@ -47,6 +47,7 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
   in.mesh = std::move(*cut);
   in.self_intersections = x.after;
   in.excised_triangles = x.removed_triangles;
+  in.handles_cut_with_crossings = x.handles_cut;
   in.repair.holes.left_open = x.open_loops;
   in.beyond_capture = check_mesh_inside_volume(in.mesh.positions(), volume,
                                                capture_distance_mm(c, volume), c.mesh_path);

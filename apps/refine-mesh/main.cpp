@@ -127,7 +127,6 @@ int run(const RunConfig& c) {
   InputMesh input = load_input_mesh(c, volume);
   const Mesh& mesh = input.mesh;
   const TopologySummary topo = summarize_topology(mesh);
-  const int handles_cut_on_input = mesh.handles_cut();  // before `topo` (crossing_excision.h)
   const double read_mesh_s = since(t_mesh);
   log->info("mesh {}: {} vertices, {} triangles, {} component(s), genus {}{}", input.name,
             topo.vertices, topo.triangles, topo.components, topo.genus,
@@ -235,7 +234,7 @@ int run(const RunConfig& c) {
   const TopologySummary& topo_after = result.final_topology;
   // Each handle cut (--cut-handles) takes one handle; those cut before the protocol (where the
   // input crossed itself through them) are not in `topo`'s genus already.
-  const int handles_cut = result.mesh.handles_cut() - handles_cut_on_input;
+  const int handles_cut = result.mesh.handles_cut() - input.handles_cut_with_crossings;
   if (topo_after.genus != topo.genus - handles_cut || topo_after.components != topo.components)
     throw NumericalError("internal check failed: refinement changed the topology");
   if (handles_cut > 0)

@@ -19,6 +19,7 @@ constexpr int kMaxRings = 3;
 // mesh, so on a large mesh fewer (kClusterTriangleBudget triangles over all tries, at least 4).
 constexpr int kMaxClusterTries = 64;
 constexpr double kClusterTriangleBudget = 4e6;
+constexpr long kMaxIslandTriangles = 64;
 
 std::uint64_t edge_key(int a, int b) {
   return directed_key(std::min(a, b), std::max(a, b));
@@ -38,9 +39,10 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
     for (std::size_t t = 0; t < m.triangles.size(); ++t)
       for (const int c : m.triangles[t]) cut[t] = cut[t] || corner[c];
   }
-  // A triangle left with two or three of its edges on the cut (or one on the cut and the others
+  // A triangle left with two or three of its edges on the cut (or one on the cut and another
   // on a hole) goes too: alone or as a flap in the hole, the hole's rim would run round it,
-  // and its patch would be that triangle again, the other way round.
+  // and its patch would be that triangle again, the other way round. (One on the cut and one
+  // on an old hole joins the two holes; the checks below then take it as that hole grown.)
   std::unordered_map<std::uint64_t, std::vector<int>> on_edge;
   for (std::size_t t = 0; t < m.triangles.size(); ++t)
     for (int k = 0; k < 3; ++k)
@@ -66,7 +68,8 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   }
   // A piece the cut leaves apart from the rest of its component (an island inside a ring
   // of cut triangles, or one held by a single vertex, which the repair splits off) goes too,
-  // where it is smaller than the cut: filled, it would be a component of its own.
+  // where it is smaller than the cut and than kMaxIslandTriangles: filled, it would be a
+  // component of its own. A larger piece is the object's own (the cut then fails its checks).
   std::vector<int> piece(m.triangles.size());
   std::iota(piece.begin(), piece.end(), 0);
   const auto find = [&piece](int t) { return find_root(piece, t); };
@@ -88,7 +91,9 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
     if (cut[t]) continue;
     const int p = find(static_cast<int>(t));
-    if (p != largest[component[m.triangles[t][0]]] && size[p] < cut_size) cut[t] = 1;
+    if (p != largest[component[m.triangles[t][0]]] && size[p] < cut_size &&
+        size[p] <= kMaxIslandTriangles)
+      cut[t] = 1;
   }
   return cut;
 }
@@ -220,15 +225,13 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
     if (rim_opened && !old_hole) return false;
     s.holes_grown += rim_opened;
   }
-  // Each old hole the fill closed on the way (a disk) adds one to the Euler characteristic,
-  // each handle cut two.
+  // The genus follows from the Euler characteristic, the components and the loops: with those
+  // the same (or the loops fewer, old holes closed on the way), it says what the cut took.
   const int loops_after = static_cast<int>(loops.size());
   if (loops_after > original.loops) return false;
   const int handles_cut = original.topology.genus - topology.genus;
   if (topology.components != original.topology.components || handles_cut < 0 ||
-      handles_cut > max_handles ||
-      topology.euler_characteristic - original.topology.euler_characteristic !=
-          original.loops - loops_after + 2 * handles_cut)
+      handles_cut > max_handles)
     return false;
   const int after = static_cast<int>(crossing_pairs(trial).size());
   if (after >= s.before) return false;
@@ -275,13 +278,13 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
       kMaxClusterTries);
   for (int tries = 0; tries < max_tries;) {
     const std::vector<std::pair<int, int>> now = crossing_pairs(mesh);
+    const Original current = summarise(mesh, on_cap);
     bool cut_one = false;
     for (const std::vector<std::pair<int, int>>& cluster : crossing_clusters(mesh, now)) {
       const std::vector<Point> at = centroids(mesh, cluster);
       if (std::any_of(at.begin(), at.end(), [&](const Point& p) { return failed.count(p); }))
         continue;
       if (++tries > max_tries) break;
-      const Original current = summarise(mesh, on_cap);
       for (int rings = 1; rings <= kMaxRings && !cut_one; ++rings) {
         ExcisionStats trial;
         trial.before = static_cast<int>(now.size());

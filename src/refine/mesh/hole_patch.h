@@ -65,7 +65,7 @@ std::vector<int> fill_polygon(const Polygon& p, double target_mm, Patch& patch);
 // The cap lies `offset_voxels` beyond the centres of the border voxels; `shape`: joined to the
 // outer loop, the holes' loops or both by a strip of triangles normal to the faces, and
 // whether the loops' needles are closed first by their own triangles (scan_cap.cpp says when
-// each fits).
+// each fits; with `clip_needles`, false where the loops have no needle to close).
 struct CapShape {
   bool outer_collar = true, hole_collar = true, clip_needles = false;
 };

@@ -218,13 +218,21 @@ bool cut_holes(const Polygon& outline, std::vector<Polygon> holes, const Volume&
 // decimation leaves on a rim that climbs the surface) are closed first by the triangle over
 // them, where it winds as the cap does (a needle of the cap, not of the surface beyond the
 // loop): dropped onto the face, a needle folds its collar over itself, and the strip from its
-// tip can pass through the surface under it. The loop without them; their triangles go to
-// `patch`.
+// tip can pass through the surface under it. An ear with a corner of any of the cap's loops
+// (`corners`, in the face) inside it is left. The loop without them; their triangles go to
+// `patch`, and `clipped` counts them.
 constexpr double kSpikeDeg = 20;
 
 Polygon clip_spikes(const Polygon& loop, const Volume& volume, const BoxFace& face, int facing,
-                    Patch& patch) {
+                    const std::vector<Point2>& corners, Patch& patch, int& clipped_needles) {
   Polygon p = loop;
+  const auto inside_ear = [&](const Point2& a, const Point2& b, const Point2& c) {
+    return std::any_of(corners.begin(), corners.end(), [&](const Point2& x) {
+      if (x == a || x == b || x == c) return false;
+      const double ab = cross2(a, b, x), bc = cross2(b, c, x), ca = cross2(c, a, x);
+      return (ab > 0 && bc > 0 && ca > 0) || (ab < 0 && bc < 0 && ca < 0);
+    });
+  };
   const double min_cos = std::cos(kSpikeDeg * M_PI / 180);
   for (bool clipped = true; clipped && p.corners.size() > 3;) {
     clipped = false;
@@ -236,9 +244,11 @@ Polygon clip_spikes(const Polygon& loop, const Volume& volume, const BoxFace& fa
       const double ua = pa[0] - pb[0], va = pa[1] - pb[1], uc = pc[0] - pb[0], vc = pc[1] - pb[1];
       const double la = std::hypot(ua, va), lc = std::hypot(uc, vc);
       if (la <= 0 || lc <= 0 || (ua * uc + va * vc) / (la * lc) < min_cos) continue;
-      if (cross2(pa, pb, pc) * facing <= 0 || (p.joined && p.joined(p.corners[a], p.corners[c])))
+      if (cross2(pa, pb, pc) * facing <= 0 || (p.joined && p.joined(p.corners[a], p.corners[c])) ||
+          inside_ear(pa, pb, pc))
         continue;
       patch.triangles.push_back({p.corners[a], p.corners[i], p.corners[c]});
+      ++clipped_needles;
       p.corners.erase(p.corners.begin() + i);
       p.at.erase(p.at.begin() + i);
       if (static_cast<int>(p.side_normal.size()) == n) {
@@ -301,12 +311,18 @@ bool cap_on_scan_border(const Polygon& outer_loop, const std::vector<Polygon>& h
   std::vector<Point2> outline;
   for (const Vec3& x : outer_loop.at) outline.push_back(in_face(volume, x, cap_face));
   const int winding = signed_area(outline) > 0 ? 1 : -1;
+  std::vector<Point2> all_corners = outline;
+  for (const Polygon& h : hole_loops)
+    for (const Vec3& x : h.at) all_corners.push_back(in_face(volume, x, cap_face));
+  int needles = 0;
   const auto clipped = [&](const Polygon& l) {
-    return shape.clip_needles ? clip_spikes(l, volume, cap_face, winding, out) : l;
+    return shape.clip_needles ? clip_spikes(l, volume, cap_face, winding, all_corners, out, needles)
+                              : l;
   };
   const Polygon loop = clipped(outer_loop);
   std::vector<Polygon> loop_holes;
   for (const Polygon& h : hole_loops) loop_holes.push_back(clipped(h));
+  if (shape.clip_needles && needles == 0) return false;  // the same as the cap without
   // With a collar, every corner of the loops first drops onto its face of the box, and a strip
   // of triangles joins the loop to its image there: the cap then lies in the faces, clear of
   // surface that runs close to the border between the loop's corners. Without, the cap's
