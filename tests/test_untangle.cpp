@@ -23,6 +23,19 @@ Mesh folded_sphere() {
   return m;
 }
 
+// A tetrahedron through the surface of a sphere of radius 10 about the origin at `direction`
+// (a unit vector): two corners 1.5 mm outside, two inside, so that every one of its faces
+// crosses the sphere and any cut of the crossings takes the whole component.
+TriangleSoup tetrahedron_through_sphere(const Vec3& direction) {
+  Vec3 t1 = cross(direction, Vec3{0, 0, 1});
+  if (norm(t1) < 0.5) t1 = cross(direction, Vec3{1, 0, 0});
+  t1 = t1 / norm(t1);
+  const Vec3 t2 = cross(direction, t1);
+  return {
+      {direction * 11.5 + t1, direction * 11.5 - t1, direction * 8.5 + t2, direction * 8.5 - t2},
+      {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}}};
+}
+
 }  // namespace
 
 TEST(Untangle, AVertexPushedThroughTheFarSideComesBackWithinTheAllowedMove) {
@@ -87,16 +100,10 @@ TEST(Untangle, CrossingsLeftAreCutOutAndTheHolesFilledAgain) {
 }
 
 TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
-  // A small ball half through a large sphere: the crossing triangles and their neighbours are
-  // all of the ball, so the cut would remove a component. The mesh stays as it was.
+  // A tetrahedron through a sphere: every face of it crosses the sphere, so every cut would
+  // remove a component. The mesh stays as it was.
   TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
-  const TriangleSoup ball = refine::testing::sphere_soup({10, 0, 0}, 2, 0);
-  const int offset = static_cast<int>(soup.positions.size());
-  soup.positions.insert(soup.positions.end(), ball.positions.begin(), ball.positions.end());
-  for (Triangle t : ball.triangles) {
-    for (int& c : t) c += offset;
-    soup.triangles.push_back(t);
-  }
+  append(soup, tetrahedron_through_sphere({1, 0, 0}));
   const TriangleSoup before = soup;
   ASSERT_GT(crossing_pairs(soup).size(), 0u);
   std::vector<char> on_cap(soup.positions.size(), 0);
@@ -109,42 +116,36 @@ TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
 }
 
 TEST(Untangle, EachPlaceIsCutOnItsOwnWhereTheCutOfAllFailsItsChecks) {
-  // A vertex pushed through the far side (a cut mends it) and, a quarter turn away, a small
-  // ball half through the sphere (a cut would remove the ball): the fold is cut out, the ball
-  // stays, its crossings with it.
+  // A vertex pushed through the far side (a cut mends it) and, a quarter turn away, a
+  // tetrahedron through the sphere (a cut would remove it): the fold is cut out, the
+  // tetrahedron stays, its crossings with it.
   TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
   const Vec3 pole = soup.positions[0] / norm(soup.positions[0]);
   Vec3 side = cross(pole, Vec3{0, 0, 1});
   if (norm(side) < 0.5) side = cross(pole, Vec3{1, 0, 0});
-  side = side / norm(side);
-  const TriangleSoup ball = refine::testing::sphere_soup(side * 10.0, 2, 0);
-  const int offset = static_cast<int>(soup.positions.size());
-  soup.positions.insert(soup.positions.end(), ball.positions.begin(), ball.positions.end());
-  for (Triangle t : ball.triangles) {
-    for (int& c : t) c += offset;
-    soup.triangles.push_back(t);
-  }
-  const int ball_crossings = static_cast<int>(crossing_pairs(soup).size());
-  ASSERT_GT(ball_crossings, 0);
+  const TriangleSoup tetrahedron = tetrahedron_through_sphere(side / norm(side));
+  append(soup, tetrahedron);
+  const int tetrahedron_crossings = static_cast<int>(crossing_pairs(soup).size());
+  ASSERT_GT(tetrahedron_crossings, 0);
   soup.positions[0] = soup.positions[0] * -1.3;
   const int before = static_cast<int>(crossing_pairs(soup).size());
-  ASSERT_GT(before, ball_crossings);
+  ASSERT_GT(before, tetrahedron_crossings);
   std::vector<char> on_cap(soup.positions.size(), 0);
   const ExcisionStats x = excise_crossings(soup, on_cap, {});
   EXPECT_TRUE(x.applied);
   EXPECT_EQ(x.before, before);
-  EXPECT_EQ(x.after, ball_crossings);
-  EXPECT_EQ(static_cast<int>(crossing_pairs(soup).size()), ball_crossings);
+  EXPECT_EQ(x.after, tetrahedron_crossings);
+  EXPECT_EQ(static_cast<int>(crossing_pairs(soup).size()), tetrahedron_crossings);
   EXPECT_EQ(x.handles_cut, 0);
   EXPECT_NO_THROW(validate_mesh(soup, "excised"));
   EXPECT_TRUE(boundary_loops(soup).empty());
   const TopologySummary t = summarize_topology(soup);
   EXPECT_EQ(t.components, 2);
   EXPECT_EQ(t.genus, 0);
-  int ball_vertices_kept = 0;  // the ball is untouched
-  for (const Vec3& p : ball.positions)
-    ball_vertices_kept += std::count(soup.positions.begin(), soup.positions.end(), p) == 1;
-  EXPECT_EQ(ball_vertices_kept, static_cast<int>(ball.positions.size()));
+  int kept = 0;  // the tetrahedron is untouched
+  for (const Vec3& p : tetrahedron.positions)
+    kept += std::count(soup.positions.begin(), soup.positions.end(), p) == 1;
+  EXPECT_EQ(kept, 4);
 }
 
 TEST(Untangle, AHandleTheMeshCrossesItselfThroughIsCutOnlyWhereHandlesMayBeCut) {

@@ -285,7 +285,7 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
       if (std::any_of(at.begin(), at.end(), [&](const Point& p) { return failed.count(p); }))
         continue;
       if (++tries > max_tries) break;
-      for (int rings = 1; rings <= kMaxRings && !cut_one; ++rings) {
+      for (int rings = 0; rings <= kMaxRings && !cut_one; ++rings) {
         ExcisionStats trial;
         trial.before = static_cast<int>(now.size());
         if (!excise_rings(mesh, on_cap, current, fill, cluster, rings, may_cut_handles ? 1 : 0,

@@ -8,7 +8,8 @@
 // Euler characteristic rose by the old holes closed on the way, and the repair changed nothing else
 // (no weld, flip or dropped piece); else the mesh is as it was. Where the cut of all of them
 // fails those checks, each place (a cluster of pairs sharing corners) is cut on its own, in
-// turn, and kept where it passes them: one fold no patch closes then leaves the others cut.
+// turn (its crossing triangles alone first, then with rings), and kept where it passes them:
+// one fold no patch closes then leaves the others cut.
 // Such a cut may take one handle where `may_cut_handles` (the mesh crosses itself through a
 // thin handle: decimation pushed its two sides through each other), counted.
 #include <vector>
