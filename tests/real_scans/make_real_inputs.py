@@ -9,6 +9,7 @@ and writes
   skull.nrrd                 the INRIMAGE-4 skull as NRRD (LPS, origin 0, identity directions)
   ch2_flying_edges.ply       (a) vtkFlyingEdges3D at 40, largest component, vtkQuadricDecimation
                                  to about 4k vertices, triangles only
+  ch2_flying_edges_30.ply    (a') as (a) at level 30, to about 3k vertices
   skull_mc.ply               (b) vtkMarchingCubes at 2.9, all components, raw
   skull_mc_sinc.ply          (c) (b) through vtkWindowedSincPolyDataFilter (3D Slicer's defaults)
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
@@ -245,13 +246,13 @@ def oblique_resample(img, ndimage):
     return out, np.diag([-1.0, -1.0, 1.0, 1.0]) @ new_affine
 
 
-def flying_edges_decimated(volume_ijk, index_to_lps, target_vertices):
-    """What a VTK user makes of a head: vtkFlyingEdges3D at 40 in index space, the largest
+def flying_edges_decimated(volume_ijk, index_to_lps, target_vertices, level=40):
+    """What a VTK user makes of a head: vtkFlyingEdges3D at `level` in index space, the largest
     region, vtkCleanPolyData (defaults), vtkQuadricDecimation to about target_vertices,
     vtkTriangleFilter; in LPS. Also the largest region's own check, before cleaning."""
     fe = vtk.vtkFlyingEdges3D()
     fe.SetInputData(image_data(np.transpose(volume_ijk, (2, 1, 0))))
-    fe.SetValue(0, 40)
+    fe.SetValue(0, level)
     fe.ComputeNormalsOff()
     fe.ComputeGradientsOff()
     fe.ComputeScalarsOff()
@@ -321,6 +322,11 @@ def main():
           "triangles, %(duplicate_points)d duplicate points, %(unused_points)d unused" %
           raw_check])
     print("  (before vtkCleanPolyData and decimation: %s)" % json.dumps(raw_check))
+    # Another user's choice for the same head: level 30, about 3000 vertices (its caps at the
+    # scan's border, crossings and holes differ from (a)'s).
+    ch2_fe30, _ = flying_edges_decimated(ch2, ch2_to_lps, 3000, level=30)
+    save("ch2_flying_edges_30.ply", ch2_fe30, "ch2",
+         "vtkFlyingEdges3D 30, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
 
     # ch2 as an oblique 2 x 2 x 3 mm acquisition of the same head would be: what clinical MR
     # gives (thick slices, a tilted slab), read through the qform and sform (both code 1).

@@ -32,6 +32,10 @@ CASES = {
     "ch2_fe_remesh": ("ch2", "ch2_flying_edges.ply",
                       ["--remesh", "--quality", "0.9", "--min-angle", "20"],
                       {"q": 0.9, "min_angle": 20.0, "closed": True}),
+    # The same head at another level and size (make_real_inputs.py): closed since its border
+    # loop's needle is capped and its crossings are cut out place by place.
+    "ch2_fe30_q08": ("ch2", "ch2_flying_edges_30.ply", ["--quality", "0.8"],
+                     {"q": 0.8, "closed": True}),
     # A closing of 6 mm: the threshold's mask has genus 1609 in 916 surfaces (sulci, vessels,
     # the skull's gaps); closed and with its cavities filled it is one surface of genus 0.
     "ch2_threshold": ("ch2", None, ["--init-threshold", "40", "--init-close", "6", "--quality",
