@@ -100,19 +100,25 @@ TEST(Untangle, CrossingsLeftAreCutOutAndTheHolesFilledAgain) {
 }
 
 TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
-  // A tetrahedron through a sphere: every face of it crosses the sphere, so every cut would
-  // remove a component. The mesh stays as it was.
-  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
-  append(soup, tetrahedron_through_sphere({1, 0, 0}));
-  const TriangleSoup before = soup;
-  ASSERT_GT(crossing_pairs(soup).size(), 0u);
-  std::vector<char> on_cap(soup.positions.size(), 0);
-  const ExcisionStats x = excise_crossings(soup, on_cap, {});
-  EXPECT_FALSE(x.applied);
-  EXPECT_EQ(x.after, x.before);
-  EXPECT_EQ(soup.positions, before.positions);
-  EXPECT_EQ(soup.triangles, before.triangles);
-  EXPECT_EQ(on_cap.size(), before.positions.size());
+  // A tetrahedron through a sphere (every face of it crosses the sphere, so every cut would
+  // remove a component), and a small ball half through it (a cut of its crossing band alone
+  // would leave it a stump, the cap beyond the band cut with it: more than half of it). The
+  // mesh stays as it was.
+  for (const bool ball : {false, true}) {
+    SCOPED_TRACE(ball);
+    TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
+    append(soup, ball ? refine::testing::sphere_soup({10, 0, 0}, 2, 0)
+                      : tetrahedron_through_sphere({1, 0, 0}));
+    const TriangleSoup before = soup;
+    ASSERT_GT(crossing_pairs(soup).size(), 0u);
+    std::vector<char> on_cap(soup.positions.size(), 0);
+    const ExcisionStats x = excise_crossings(soup, on_cap, {});
+    EXPECT_FALSE(x.applied);
+    EXPECT_EQ(x.after, x.before);
+    EXPECT_EQ(soup.positions, before.positions);
+    EXPECT_EQ(soup.triangles, before.triangles);
+    EXPECT_EQ(on_cap.size(), before.positions.size());
+  }
 }
 
 TEST(Untangle, EachPlaceIsCutOnItsOwnWhereTheCutOfAllFailsItsChecks) {

@@ -25,8 +25,8 @@ std::uint64_t edge_key(int a, int b) {
   return directed_key(std::min(a, b), std::max(a, b));
 }
 
-// The triangles of the crossing pairs and `rings` rings of triangles around them: a hole wide
-// enough for a patch to pass the other sheet.
+// The triangles of the crossing pairs and `rings` rings of triangles around them (0: the pairs
+// alone; wider, a hole a patch can pass the other sheet through).
 std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int, int>>& pairs,
                           int rings) {
   std::vector<char> cut(m.triangles.size(), 0);
@@ -68,7 +68,7 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   }
   // A piece the cut leaves apart from the rest of its component (an island inside a ring
   // of cut triangles, or one held by a single vertex, which the repair splits off) goes too,
-  // where it is smaller than the cut and than kMaxIslandTriangles: filled, it would be a
+  // where it is smaller than the cut and at most kMaxIslandTriangles: filled, it would be a
   // component of its own. A larger piece is the object's own (the cut then fails its checks).
   std::vector<int> piece(m.triangles.size());
   std::iota(piece.begin(), piece.end(), 0);
@@ -136,14 +136,20 @@ std::vector<Point> centroids(const TriangleSoup& m,
 }
 
 // A cut over the whole of a component would lose it, and the component count could still
-// agree if another cut split a strip off: each component must keep something.
-bool every_component_keeps_a_triangle(const TriangleSoup& m, const std::vector<char>& cut) {
+// agree if another cut split a strip off; a cut over most of one (a small ball half through the
+// object, its crossing band and the cap beyond it) would leave a stump closed by a patch: each
+// component must keep more than half of its triangles.
+bool every_component_keeps_most(const TriangleSoup& m, const std::vector<char>& cut) {
   int count = 0;
   const std::vector<int> component = vertex_components(m, &count);
-  std::vector<char> keeps(count, 0);
-  for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    if (!cut[t]) keeps[component[m.triangles[t][0]]] = 1;
-  return std::all_of(keeps.begin(), keeps.end(), [](char k) { return k != 0; });
+  std::vector<long> kept(count, 0), all(count, 0);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    ++all[component[m.triangles[t][0]]];
+    if (!cut[t]) ++kept[component[m.triangles[t][0]]];
+  }
+  for (int c = 0; c < count; ++c)
+    if (all[c] > 0 && 2 * kept[c] <= all[c]) return false;
+  return true;
 }
 
 // What each try is checked against: the mesh as untangled, summarised once.
@@ -176,7 +182,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     if (!cut[t]) trial.triangles.push_back(mesh.triangles[t]);
   s.removed_triangles = static_cast<int>(mesh.triangles.size() - trial.triangles.size());
-  if (trial.triangles.empty() || !every_component_keeps_a_triangle(mesh, cut)) return false;
+  if (trial.triangles.empty() || !every_component_keeps_most(mesh, cut)) return false;
   // The cut's rim: where the kept triangles meet the cut ones.
   std::set<Point> rim;
   {
@@ -203,9 +209,10 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   }
   // Nothing but the cut (and the bands of its holes that were widened) may change: no weld, flip or
   // dropped piece elsewhere (a bowtie the cut left is split, which is what the repair is for here),
-  // the same components and genus (a small component inside the cut would go, a band cut around a
-  // tube would split it), and no new hole of the cut's rim left open (a rim vertex split apart at a
-  // bowtie moves a tenth of an edge and is not found there).
+  // the same components and genus, or the genus less the handles allowed (a small component inside
+  // the cut would go, a band cut around a tube would split it), and no new hole of the cut's rim
+  // left open (a rim vertex split apart at a bowtie moves a tenth of an edge and is not found
+  // there).
   if (repaired.merged_vertices || repaired.collapsed_degenerate || repaired.dropped_repeated ||
       repaired.dropped_duplicates || repaired.flipped_triangles || repaired.reversed_components ||
       repaired.dropped_components)

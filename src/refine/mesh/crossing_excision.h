@@ -4,12 +4,12 @@
 // pair and those sharing a vertex with them are cut out and the holes filled again (hole_filling.h,
 // whose patches never cross the mesh), as mesh-repair tools do (MeshFix, CGAL's PMP). The result is
 // kept only if it crosses itself less, every hole of the cut is closed (or grows a hole that
-// was open before and stays so), no more loops are open, the components and genus are the same, the
-// Euler characteristic rose by the old holes closed on the way, and the repair changed nothing else
-// (no weld, flip or dropped piece); else the mesh is as it was. Where the cut of all of them
-// fails those checks, each place (a cluster of pairs sharing corners) is cut on its own, in
-// turn (its crossing triangles alone first, then with rings), and kept where it passes them:
-// one fold no patch closes then leaves the others cut.
+// was open before and stays so), no more loops are open, the components are the same, the genus
+// the same (or less by the handles allowed, below), every component keeps more than half of its
+// triangles, and the repair changed nothing else (no weld, flip or dropped piece); else the mesh
+// is as it was. Where the cut of all of them fails those checks, each place (a cluster of pairs
+// sharing corners) is cut on its own, in turn (its crossing triangles alone first, then with
+// rings), and kept where it passes them: one fold no patch closes then leaves the others cut.
 // Such a cut may take one handle where `may_cut_handles` (the mesh crosses itself through a
 // thin handle: decimation pushed its two sides through each other), counted.
 #include <vector>

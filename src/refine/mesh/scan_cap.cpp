@@ -220,7 +220,7 @@ bool cut_holes(const Polygon& outline, std::vector<Polygon> holes, const Volume&
 // loop): dropped onto the face, a needle folds its collar over itself, and the strip from its
 // tip can pass through the surface under it. An ear with a corner of any of the cap's loops
 // (`corners`, in the face) inside it is left. The loop without them; their triangles go to
-// `patch`, and `clipped` counts them.
+// `patch`, and `clipped_needles` counts them.
 constexpr double kSpikeDeg = 20;
 
 Polygon clip_spikes(const Polygon& loop, const Volume& volume, const BoxFace& face, int facing,
