@@ -30,10 +30,8 @@ std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
   std::vector<char> on_cap(mesh.n_vertices(), 0);
   for (const VertexHandle v : mesh.vertices()) on_cap[v.idx()] = mesh.on_scan_cap(v);
   // A handle through which the mesh crosses itself may go where handles may be cut at all.
-  const bool may_cut_handles =
-      config.protocol.cut_handles_where_needed || config.protocol.max_handle_perimeter_mm > 0;
   stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}},
-                           may_cut_handles);
+                           config.protocol.may_cut_handles());
   if (!stats.applied) return std::nullopt;
   Mesh cut = Mesh::from_soup(soup, source);
   for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);

@@ -73,8 +73,7 @@ std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& v
   // still open filled again; the cuts are taken only if that fills one.
   std::optional<Mesh> first;  // what the first fill closed, when it closed something sound
   if (stats.fill.filled > 0) first = closed_from(soup, 0);
-  if (stats.fill.left_open > 0 && (stats.fill.filled == 0 || first) &&
-      (params.cut_handles_where_needed || params.max_handle_perimeter_mm > 0)) {
+  if (stats.fill.left_open > 0 && (stats.fill.filled == 0 || first) && params.may_cut_handles()) {
     stats.cuts_tried = true;
     Mesh cut = first ? *first : mesh;
     const double limit = params.max_handle_perimeter_mm > 0

@@ -5,7 +5,6 @@
 #include <numeric>
 #include <set>
 #include <stdexcept>
-#include <unordered_map>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
@@ -21,10 +20,6 @@ constexpr int kMaxClusterTries = 64;
 constexpr double kClusterTriangleBudget = 4e6;
 constexpr long kMaxIslandTriangles = 64;
 
-std::uint64_t edge_key(int a, int b) {
-  return directed_key(std::min(a, b), std::max(a, b));
-}
-
 // The triangles of the crossing pairs and `rings` rings of triangles around them (0: the pairs
 // alone; wider, a hole a patch can pass the other sheet through).
 std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int, int>>& pairs,
@@ -39,29 +34,32 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
     for (std::size_t t = 0; t < m.triangles.size(); ++t)
       for (const int c : m.triangles[t]) cut[t] = cut[t] || corner[c];
   }
+  // The other triangles on side k (corners k, k + 1) of triangle t: one on a manifold mesh,
+  // none on a hole's rim.
+  const VertexTriangles at_vertex(m.triangles, m.positions.size());
+  const auto across = [&](int t, int k, auto&& visit) {
+    const int a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
+    for (int i = at_vertex.first[a]; i < at_vertex.first[a + 1]; ++i) {
+      const int g = at_vertex.around[i];
+      const Triangle& u = m.triangles[g];
+      if (g != t && (u[0] == b || u[1] == b || u[2] == b)) visit(g);
+    }
+  };
+  const int n = static_cast<int>(m.triangles.size());
   // A triangle left with two or three of its edges on the cut (or one on the cut and another
   // on a hole) goes too: alone or as a flap in the hole, the hole's rim would run round it,
   // and its patch would be that triangle again, the other way round. (One on the cut and one
   // on an old hole joins the two holes; the checks below then take it as that hole grown.)
-  std::unordered_map<std::uint64_t, std::vector<int>> on_edge;
-  for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k)
-      on_edge[edge_key(m.triangles[t][k], m.triangles[t][(k + 1) % 3])].push_back(
-          static_cast<int>(t));
   for (bool grew = true; grew;) {
     grew = false;
-    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    for (int t = 0; t < n; ++t) {
       if (cut[t]) continue;
       int cut_sides = 0, open_sides = 0;
       for (int k = 0; k < 3; ++k) {
-        const std::vector<int>& across =
-            on_edge[edge_key(m.triangles[t][k], m.triangles[t][(k + 1) % 3])];
-        if (across.size() < 2) ++open_sides;
-        for (const int n : across)
-          if (n != static_cast<int>(t) && cut[n]) {
-            ++cut_sides;
-            break;
-          }
+        bool open = true, on_cut = false;
+        across(t, k, [&](int g) { open = false, on_cut = on_cut || cut[g]; });
+        open_sides += open;
+        cut_sides += on_cut;
       }
       if (cut_sides >= 1 && cut_sides + open_sides >= 2) cut[t] = grew = 1;
     }
@@ -70,27 +68,31 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   // of cut triangles, or one held by a single vertex, which the repair splits off) goes too,
   // where it is smaller than the cut and at most kMaxIslandTriangles: filled, it would be a
   // component of its own. A larger piece is the object's own (the cut then fails its checks).
-  std::vector<int> piece(m.triangles.size());
+  std::vector<int> piece(n);
   std::iota(piece.begin(), piece.end(), 0);
   const auto find = [&piece](int t) { return find_root(piece, t); };
-  for (const auto& [edge, around] : on_edge)
-    for (std::size_t k = 1; k < around.size(); ++k)
-      if (!cut[around[0]] && !cut[around[k]]) piece[find(around[k])] = find(around[0]);
-  const std::vector<int> component = vertex_components(m);
-  std::vector<long> size(m.triangles.size(), 0);
-  std::unordered_map<int, int> largest;  // by component: its largest piece
-  for (std::size_t t = 0; t < m.triangles.size(); ++t)
-    if (!cut[t]) ++size[find(static_cast<int>(t))];
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+  for (int t = 0; t < n; ++t)
+    if (!cut[t])
+      for (int k = 0; k < 3; ++k)
+        across(t, k, [&](int g) {
+          if (!cut[g]) piece[find(g)] = find(t);
+        });
+  int components = 0;
+  const std::vector<int> component = vertex_components(m, &components);
+  std::vector<long> size(n, 0);
+  std::vector<int> largest(components, -1);  // by component: its largest piece
+  for (int t = 0; t < n; ++t)
+    if (!cut[t]) ++size[find(t)];
+  for (int t = 0; t < n; ++t) {
     if (cut[t]) continue;
-    const int p = find(static_cast<int>(t));
-    const auto [it, first] = largest.emplace(component[m.triangles[t][0]], p);
-    if (!first && size[p] > size[it->second]) it->second = p;
+    const int p = find(t);
+    int& l = largest[component[m.triangles[t][0]]];
+    if (l < 0 || size[p] > size[l]) l = p;
   }
   const long cut_size = std::count(cut.begin(), cut.end(), 1);
-  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+  for (int t = 0; t < n; ++t) {
     if (cut[t]) continue;
-    const int p = find(static_cast<int>(t));
+    const int p = find(t);
     if (p != largest[component[m.triangles[t][0]]] && size[p] < cut_size &&
         size[p] <= kMaxIslandTriangles)
       cut[t] = 1;

@@ -53,6 +53,8 @@ struct ProtocolParams {
   // writes the best mesh from before the cuts.
   double max_handle_perimeter_mm = 0;
   bool cut_handles_where_needed = true;
+  // Whether any rule may cut a handle (--cut-handles auto or MM; not off).
+  bool may_cut_handles() const { return cut_handles_where_needed || max_handle_perimeter_mm > 0; }
   // ED/ES/S cycles before giving up: a guard against a run that gains a little per cycle for
   // ever, not a tuning (the plateau rule ends runs that gain nothing).
   int max_cycles = 30;
