@@ -382,3 +382,48 @@ TEST(Remesh, NoCollapseLeavesTwoTrianglesOnTheSameCorners) {
       "octahedron");
   for (const HalfedgeHandle h : o.halfedges()) EXPECT_TRUE(collapse_keeps_manifold(o, h));
 }
+
+// RM collapses short edges on an open boundary too: along the boundary, each merged vertex kept
+// where one of the two was, and an inner end into its boundary neighbour, which stays; corners
+// stay. A flat 12 x 12 grid of unit squares, slightly bent so that it is not a plane, remeshed
+// to an edge of 3: its boundary edges, all under 4/5 of that, go (they used to stay, and their
+// triangles became needles).
+TEST(Remesh, ShortEdgesOnTheOpenBoundaryCollapseAlongIt) {
+  const int n = 12;
+  TriangleSoup soup;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      soup.positions.push_back({double(i), double(j), 0.01 * (i - 6.0) * (i - 6.0)});
+  auto at = [&](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      soup.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      soup.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  Mesh m = Mesh::from_soup(soup, "grid");
+  std::vector<Vec3> boundary_before;
+  for (const VertexHandle v : m.vertices())
+    if (m.is_boundary(v)) boundary_before.push_back(m.point(v));
+  ASSERT_EQ(boundary_before.size(), 4u * n);
+  RemeshParams p;
+  p.target_edge_mm = 3;
+  for (int pass = 0; pass < 3; ++pass) remesh_resolution(m, p);  // as the protocol's cycles do
+  EXPECT_NO_THROW(validate_mesh(m, "remeshed"));
+  const TopologySummary topo = summarize_topology(m.to_soup());
+  EXPECT_EQ(topo.components, 1);
+  EXPECT_EQ(topo.boundary_loops, 1);
+  EXPECT_EQ(topo.genus, 0);
+  int boundary_after = 0, corners = 0;
+  for (const VertexHandle v : m.vertices()) {
+    if (!m.is_boundary(v)) continue;
+    ++boundary_after;
+    const Vec3 q = m.point(v);
+    EXPECT_NE(std::find(boundary_before.begin(), boundary_before.end(), q), boundary_before.end())
+        << "boundary vertex " << v.idx() << " moved";
+    corners += (q.x == 0 || q.x == n) && (q.y == 0 || q.y == n);
+  }
+  EXPECT_EQ(corners, 4);
+  // Every boundary edge was under 4/5 of the target: at most about one in two stays.
+  EXPECT_LE(boundary_after, 2 * n);
+  EXPECT_GE(boundary_after, 4 * n / 3 / 2);
+}

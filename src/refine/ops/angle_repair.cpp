@@ -28,9 +28,6 @@ using HH = HalfedgeHandle;
 // stretched and bent (ch2 from a threshold: 842 of 1300 tries); RM splits what grew too long.
 constexpr double kEdgeGrowth = 1.25;
 constexpr double kMaxTurnDeg = 45;
-// A boundary vertex where the boundary turns more than this is a corner (the scan's field of
-// view, a cut): a boundary needle's collapse does not remove it.
-constexpr double kMaxBoundaryBendRad = M_PI / 3;
 // A tangential move the detector finds no edge for may still leave the vertex this far from
 // the surface its ring spans (voxel lengths).
 constexpr double kOffTheEdgeVoxels = 0.1;
@@ -303,7 +300,7 @@ class AngleRepair {
     auto removable = [&](VH v) {
       if (m_.on_scan_cap(v)) return false;
       if (!m_.is_boundary(v)) return true;
-      return boundary_edge && !on_fitted_wall(v) && boundary_bend(v) < kMaxBoundaryBendRad;
+      return boundary_edge && !on_fitted_wall(v) && boundary_bend(m_, v) < kMaxBoundaryBendRad;
     };
     for (const HH g : {h, m_.opposite_halfedge_handle(h)})
       if (removable(m_.from_vertex_handle(g)) && collapse_keeps_manifold(m_, g))
@@ -333,17 +330,6 @@ class AngleRepair {
 
   bool on_fitted_wall(VH v) const {
     return m_.edge_status(v) == EdgeStatus::ThinWall || !std::isnan(m_.wall_thickness_mm(v));
-  }
-
-  // How far the open boundary turns at v (radians; 0 where it runs straight on or v is not on it).
-  double boundary_bend(VH v) const {
-    if (!m_.is_boundary(v)) return 0;
-    const HH out = m_.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
-    const Vec3 next = m_.point(m_.to_vertex_handle(out));
-    const Vec3 prev = m_.point(m_.from_vertex_handle(m_.prev_halfedge_handle(out)));
-    const Vec3 a = m_.point(v) - prev, b = next - m_.point(v);
-    if (!(norm(a) > 0) || !(norm(b) > 0)) return 0;
-    return std::acos(std::clamp(dot(normalized(a), normalized(b)), -1.0, 1.0));
   }
 
   // The longest edge at either end of h, or RM's split threshold if that is longer.

@@ -30,6 +30,16 @@ bool collapse_keeps_manifold(Mesh& m, HH h) {
   return true;
 }
 
+double boundary_bend(const Mesh& m, VH v) {
+  if (!m.is_boundary(v)) return 0;
+  const HH out = m.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
+  const Vec3 next = m.point(m.to_vertex_handle(out));
+  const Vec3 prev = m.point(m.from_vertex_handle(m.prev_halfedge_handle(out)));
+  const Vec3 a = m.point(v) - prev, b = next - m.point(v);
+  if (!(norm(a) > 0) || !(norm(b) > 0)) return 0;
+  return std::acos(std::clamp(dot(normalized(a), normalized(b)), -1.0, 1.0));
+}
+
 bool collapse_keeps_geometry(const Mesh& m, HH h, const Vec3& target,
                              const CollapseGuards& guards) {
   const VH from = m.from_vertex_handle(h), to = m.to_vertex_handle(h);

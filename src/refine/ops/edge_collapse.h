@@ -1,6 +1,8 @@
 #pragma once
 // One edge collapse with the guards RM uses, shared by RM's short-edge pass and the angle
 // repair after ED (angle_repair.h): both ends of the edge merge at a given point.
+#include <cmath>
+
 #include "refine/mesh/mesh.h"
 
 namespace refine {
@@ -30,6 +32,14 @@ bool is_hub(const Mesh& m, VertexHandle v);
 // tetrahedron, a small component RM has worn down to four vertices, becomes such a pillow, and
 // smoothing then shrinks it to a point).
 bool collapse_keeps_manifold(Mesh& m, HalfedgeHandle h);
+
+// How far the open boundary turns at v (radians; 0 where it runs straight on or v is not on
+// it).
+double boundary_bend(const Mesh& m, VertexHandle v);
+
+// A boundary vertex where the boundary turns more than this is a corner (the scan's field of
+// view, a cut): no collapse along the boundary removes it.
+constexpr double kMaxBoundaryBendRad = M_PI / 3;
 
 // Would collapsing h (from -> to, both moved to `target`) keep every surviving triangle
 // around the two vertices sound?

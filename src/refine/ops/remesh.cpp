@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh.h"
@@ -51,35 +53,82 @@ int split_long_edges(Mesh& m, TargetProperty target) {
   return splits;
 }
 
+// The ways a short edge may collapse: the end that goes (from(h)), where the kept end goes, and
+// whether it stays where it is (then its edge state holds).
+struct CollapseChoice {
+  HH h;
+  Vec3 at;
+  bool kept_stays;
+};
+
+// Two inner ends meet half way. An inner end merges into a boundary end, which stays where it
+// is, so that the boundary keeps its place; along the boundary, the end where it runs straighter
+// merges into the other, which stays, unless it is a corner (the boundary turns there by more
+// than kMaxBoundaryBendRad) or a scan cap's vertex: short boundary edges left their triangles
+// needles that nothing mended (a decimated ch2 surface's open rims, edges of 1.5 mm for a
+// target of 11). An inner edge between two boundary vertices would pinch the surface: it does
+// not collapse.
+std::vector<CollapseChoice> collapse_choices(Mesh& m, HH h) {
+  std::vector<CollapseChoice> out;
+  const VH a = m.from_vertex_handle(h), b = m.to_vertex_handle(h);
+  const bool boundary_a = m.is_boundary(a), boundary_b = m.is_boundary(b);
+  if (!boundary_a && !boundary_b) {
+    const Vec3 mid = (m.point(a) + m.point(b)) * 0.5;
+    for (const HH g : {h, m.opposite_halfedge_handle(h)})
+      if (collapse_keeps_manifold(m, g)) {
+        out.push_back({g, mid, false});
+        break;
+      }
+  } else if (m.is_boundary(m.edge_handle(h))) {
+    HH order[2] = {h, m.opposite_halfedge_handle(h)};
+    if (boundary_bend(m, b) < boundary_bend(m, a)) std::swap(order[0], order[1]);
+    for (const HH g : order) {
+      const VH goes = m.from_vertex_handle(g);
+      if (m.on_scan_cap(goes) || !(boundary_bend(m, goes) < kMaxBoundaryBendRad)) continue;
+      if (collapse_keeps_manifold(m, g)) out.push_back({g, m.point(m.to_vertex_handle(g)), true});
+    }
+  } else if (boundary_a != boundary_b) {
+    const HH g = boundary_b ? h : m.opposite_halfedge_handle(h);
+    if (collapse_keeps_manifold(m, g)) out.push_back({g, m.point(m.to_vertex_handle(g)), true});
+  }
+  return out;
+}
+
 int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
                          TriangleIndex* index, int* refused_crossing) {
   int collapses = 0;
   const std::size_t n_edges = m.n_edges();
   for (std::size_t i = 0; i < n_edges; ++i) {
     const auto e = m.edge_handle(static_cast<int>(i));
-    if (m.status(e).deleted() || m.is_boundary(e)) continue;
-    HH h = m.halfedge_handle(e, 0);
+    if (m.status(e).deleted()) continue;
+    const HH h = m.halfedge_handle(e, 0);
     const double t = edge_target(m, target, h);
     if (edge_length(m, e) >= 4.0 / 5.0 * t) continue;
     const double high = 4.0 / 3.0 * t;
-    if (m.is_boundary(m.from_vertex_handle(h)) || m.is_boundary(m.to_vertex_handle(h))) continue;
     if (is_hub(m, m.from_vertex_handle(h)) || is_hub(m, m.to_vertex_handle(h))) continue;
-    const Vec3 mid = (m.point(m.from_vertex_handle(h)) + m.point(m.to_vertex_handle(h))) * 0.5;
-    if (!collapse_keeps_manifold(m, h)) {
-      h = m.opposite_halfedge_handle(h);
-      if (!collapse_keeps_manifold(m, h)) continue;
+    const CollapseChoice* chosen = nullptr;
+    bool crossed = false;
+    const std::vector<CollapseChoice> choices = collapse_choices(m, h);
+    for (const CollapseChoice& c : choices) {
+      if (!collapse_keeps_geometry(m, c.h, c.at, {high, p.max_normal_change_deg, p.min_q_area}))
+        continue;
+      if (index && collapse_crosses(m, c.h, c.at, *index)) {
+        crossed = true;
+        continue;
+      }
+      chosen = &c;
+      break;
     }
-    if (!collapse_keeps_geometry(m, h, mid, {high, p.max_normal_change_deg, p.min_q_area}))
-      continue;
-    if (index && collapse_crosses(m, h, mid, *index)) {
-      ++*refused_crossing;
+    if (!chosen) {
+      if (crossed) ++*refused_crossing;
       continue;
     }
     // Half way between a cap and the surface is neither in the cap's plane nor on the edge.
-    const bool on_cap =
-        m.on_scan_cap(m.to_vertex_handle(h)) && m.on_scan_cap(m.from_vertex_handle(h));
-    const VH kept = collapse_edge(m, h, mid, index);
-    m.reset_vertex_state(kept);  // moved: what the last ED found there no longer holds
+    const VH goes = m.from_vertex_handle(chosen->h), kept_before = m.to_vertex_handle(chosen->h);
+    const bool on_cap = chosen->kept_stays ? m.on_scan_cap(kept_before)
+                                           : m.on_scan_cap(kept_before) && m.on_scan_cap(goes);
+    const VH kept = collapse_edge(m, chosen->h, chosen->at, index);
+    if (!chosen->kept_stays) m.reset_vertex_state(kept);  // moved: what ED found no longer holds
     m.set_on_scan_cap(kept, on_cap);
     m.property(target, kept) = t;
     ++collapses;
