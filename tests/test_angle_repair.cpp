@@ -461,6 +461,59 @@ TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
   }
 }
 
+// A spike on the open boundary: a boundary vertex in one triangle whose angle there is 11
+// degrees. No triangulation that keeps it meets a 20-degree target, and it is a corner, so the
+// boundary needles' rule never removes it: the repair merges it into a neighbour, which stays,
+// and the triangle goes with it.
+TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  TriangleSoup soup = s.mesh.to_soup();
+  const double cut = s.truth.centre.z + 0.6 * s.truth.semi_axes.z;
+  std::vector<Triangle> kept;
+  for (const Triangle& t : soup.triangles)
+    if (std::max({soup.positions[t[0]].z, soup.positions[t[1]].z, soup.positions[t[2]].z}) < cut)
+      kept.push_back(t);
+  soup.triangles = kept;
+  remove_unreferenced_vertices(soup);
+  const Mesh open = Mesh::from_soup(soup, "open sphere");
+  HalfedgeHandle edge;  // a boundary halfedge a -> b, outside its edge's one triangle
+  for (const HalfedgeHandle h : open.halfedges())
+    if (open.is_boundary(h)) edge = h;
+  ASSERT_TRUE(edge.is_valid());
+  const int a = open.from_vertex_handle(edge).idx(), b = open.to_vertex_handle(edge).idx();
+  const HalfedgeHandle inner = open.opposite_halfedge_handle(edge);
+  const Vec3 across = open.point(open.to_vertex_handle(open.next_halfedge_handle(inner)));
+  const Vec3 pa = soup.positions[a], pb = soup.positions[b], mid = (pa + pb) * 0.5;
+  const Vec3 along = normalized(pb - pa);
+  Vec3 out = mid - across;
+  out = normalized(out - along * dot(out, along));
+  const Vec3 tip = mid + out * (5 * norm(pb - pa));  // 2 atan(1/10): 11.4 degrees at the tip
+  soup.positions.push_back(tip);
+  soup.triangles.push_back({a, b, static_cast<int>(soup.positions.size()) - 1});
+  Mesh spiked = Mesh::from_soup(soup, "open sphere with a spike");
+  ASSERT_EQ(summarize_topology(spiked.to_soup()).boundary_loops, 1);
+  std::vector<Vec3> boundary_before;
+  for (const VertexHandle v : spiked.vertices())
+    if (spiked.is_boundary(v)) boundary_before.push_back(spiked.point(v));
+  AngleRepairParams p;
+  p.min_angle_deg = 20;
+  p.target_edge_mm = mean_edge_length(open);
+  std::vector<Vec3> start = spiked.positions();
+  const AngleRepairStats r = repair_small_angles(spiked, *s.detector, start, p);
+  EXPECT_GE(r.collapses, 1);
+  EXPECT_NO_THROW(validate_mesh(spiked, "repaired"));
+  const auto& positions = spiked.positions();
+  EXPECT_EQ(std::find(positions.begin(), positions.end(), tip), positions.end())
+      << "the spike's tip is still there";
+  EXPECT_EQ(spiked.n_vertices(), open.n_vertices());
+  for (const VertexHandle v : spiked.vertices())
+    if (spiked.is_boundary(v))
+      EXPECT_NE(std::find(boundary_before.begin(), boundary_before.end(), spiked.point(v)),
+                boundary_before.end())
+          << "boundary vertex " << v.idx() << " moved";
+  EXPECT_EQ(summarize_topology(spiked.to_soup()).boundary_loops, 1);
+}
+
 // The nearest point of a triangle, against a dense sampling of it, from points all around
 // (each of the seven regions: corners, edges, face), and on degenerate triangles.
 TEST(ClosestPoint, NearestPointOfATriangleMatchesSampling) {

@@ -274,7 +274,7 @@ class AngleRepair {
   // degrees) and a scan cap's vertex are never removed. A fitted thin wall's vertex may be merged
   // into a neighbour: the one kept keeps its own fit (ch2 from a threshold: needles of 3 degrees
   // between wall vertices were left otherwise).
-  bool try_collapse(HH h) {
+  bool try_collapse(HH h, VH spike = VH()) {
     struct Choice {
       HH h;             // from(h) goes, to(h) is kept
       Vec3 at;          // where the kept vertex goes
@@ -300,7 +300,8 @@ class AngleRepair {
     auto removable = [&](VH v) {
       if (m_.on_scan_cap(v)) return false;
       if (!m_.is_boundary(v)) return true;
-      return boundary_edge && !on_fitted_wall(v) && boundary_bend(m_, v) < kMaxBoundaryBendRad;
+      return boundary_edge && !on_fitted_wall(v) &&
+             (v == spike || boundary_bend(m_, v) < kMaxBoundaryBendRad);
     };
     for (const HH g : {h, m_.opposite_halfedge_handle(h)})
       if (removable(m_.from_vertex_handle(g)) && collapse_keeps_manifold(m_, g))
@@ -341,10 +342,38 @@ class AngleRepair {
     return longest;
   }
 
+  // A spike of the open boundary: a boundary vertex in this one triangle only, whose angle
+  // there is under the target. It is the sharpest of corners, yet no triangulation that keeps
+  // it meets the target (the rims of holes the repair left open on ch2 decimations: 14 and 19
+  // degrees), so the triangle goes with it, its two boundary edges merging the spike into a
+  // neighbour, which stays where it is; the boundary then runs along the triangle's third edge.
+  VH spike_of(FaceHandle f) const {
+    for (const HH h : m_.fh_range(f)) {
+      const VH v = m_.to_vertex_handle(h);
+      if (!m_.is_boundary(v) || m_.valence(v) != 2) continue;
+      const Vec3 p = m_.point(v);
+      const Vec3 a = m_.point(m_.from_vertex_handle(h)) - p,
+                 b = m_.point(m_.to_vertex_handle(m_.next_halfedge_handle(h))) - p;
+      if (!(norm(a) > 0 && norm(b) > 0)) continue;
+      const double cosine = std::clamp(dot(a, b) / (norm(a) * norm(b)), -1.0, 1.0);
+      if (std::acos(cosine) * 180 / M_PI < target_.deg) return v;
+    }
+    return VH();
+  }
+
   int collapse_needles() {
     int collapses = 0;
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
+      if (const VH spike = spike_of(f); spike.is_valid()) {
+        std::vector<HH> out;  // collected first: a collapse removes the spike
+        for (const HH h : m_.voh_range(spike))
+          if (m_.is_boundary(m_.edge_handle(h))) out.push_back(h);
+        const bool gone =
+            std::any_of(out.begin(), out.end(), [&](HH h) { return try_collapse(h, spike); });
+        collapses += gone;
+        if (gone) continue;
+      }
       const auto [shortest, length] = extreme_edge(f, false);
       // Short for the target or for the triangle, but never an edge RM would keep (4/5 of the
       // target): the merged vertex may be left off the edge by its sagitta.
