@@ -401,11 +401,10 @@ TEST(AngleRepair, APoorMeshIsLeftToTheProtocol) {
   EXPECT_EQ(s.mesh.positions(), before.positions());
 }
 
-// The sphere cut open below its top: boundary vertices may not move (smoothing them would
-// shrink the boundary), so a needle on a boundary edge goes by collapsing that edge along the
-// boundary, each merged vertex kept where one of the two was.
-TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
-  SphereOnTheEdge s = sphere_on_the_edge();
+namespace {
+
+// The sphere cut open below its top (whole triangles above 0.6 of its height removed).
+TriangleSoup open_sphere_soup(const SphereOnTheEdge& s) {
   TriangleSoup soup = s.mesh.to_soup();
   const double cut = s.truth.centre.z + 0.6 * s.truth.semi_axes.z;
   std::vector<Triangle> kept;
@@ -414,6 +413,17 @@ TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
       kept.push_back(t);
   soup.triangles = kept;
   remove_unreferenced_vertices(soup);
+  return soup;
+}
+
+}  // namespace
+
+// The sphere cut open below its top: boundary vertices may not move (smoothing them would
+// shrink the boundary), so a needle on a boundary edge goes by collapsing that edge along the
+// boundary, each merged vertex kept where one of the two was.
+TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  TriangleSoup soup = open_sphere_soup(s);
   Mesh open = Mesh::from_soup(soup, "open sphere");
   // Every fourth edge along the boundary loop shortened to a fifth of its length, along
   // itself.
@@ -461,20 +471,13 @@ TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
   }
 }
 
-// A spike on the open boundary: a boundary vertex in one triangle whose angle there is 11
+// A spike on the open boundary: a boundary vertex in one triangle whose angle there is 3
 // degrees. No triangulation that keeps it meets a 20-degree target, and it is a corner, so the
 // boundary needles' rule never removes it: the repair merges it into a neighbour, which stays,
 // and the triangle goes with it.
 TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
   SphereOnTheEdge s = sphere_on_the_edge();
-  TriangleSoup soup = s.mesh.to_soup();
-  const double cut = s.truth.centre.z + 0.6 * s.truth.semi_axes.z;
-  std::vector<Triangle> kept;
-  for (const Triangle& t : soup.triangles)
-    if (std::max({soup.positions[t[0]].z, soup.positions[t[1]].z, soup.positions[t[2]].z}) < cut)
-      kept.push_back(t);
-  soup.triangles = kept;
-  remove_unreferenced_vertices(soup);
+  TriangleSoup soup = open_sphere_soup(s);
   const Mesh open = Mesh::from_soup(soup, "open sphere");
   HalfedgeHandle edge;  // a boundary halfedge a -> b, outside its edge's one triangle
   for (const HalfedgeHandle h : open.halfedges())
@@ -487,7 +490,10 @@ TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
   const Vec3 along = normalized(pb - pa);
   Vec3 out = mid - across;
   out = normalized(out - along * dot(out, along));
-  const Vec3 tip = mid + out * (5 * norm(pb - pa));  // 2 atan(1/10): 11.4 degrees at the tip
+  // Leaning along the rim, half an edge out: 3.2 degrees at the tip, and a, where the rim runs
+  // on towards the tip, is no corner (the repair must not drag a out to the tip instead).
+  const double length = norm(pb - pa);
+  const Vec3 tip = mid + along * (3 * length) + out * (0.5 * length);
   soup.positions.push_back(tip);
   soup.triangles.push_back({a, b, static_cast<int>(soup.positions.size()) - 1});
   Mesh spiked = Mesh::from_soup(soup, "open sphere with a spike");

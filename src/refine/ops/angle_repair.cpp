@@ -303,9 +303,13 @@ class AngleRepair {
       return boundary_edge && !on_fitted_wall(v) &&
              (v == spike || boundary_bend(m_, v) < kMaxBoundaryBendRad);
     };
-    for (const HH g : {h, m_.opposite_halfedge_handle(h)})
-      if (removable(m_.from_vertex_handle(g)) && collapse_keeps_manifold(m_, g))
+    for (const HH g : {h, m_.opposite_halfedge_handle(h)}) {
+      const VH goes = m_.from_vertex_handle(g);
+      // A spike's collapse removes the spike: its neighbour dragged out to the tip would keep it.
+      if (spike.is_valid() && goes != spike) continue;
+      if (removable(goes) && collapse_keeps_manifold(m_, g))
         choices.push_back({g, m_.point(m_.to_vertex_handle(g)), false, true});
+    }
     const Choice* best = nullptr;
     double best_after = 0;
     for (const Choice& c : choices) {
@@ -343,10 +347,11 @@ class AngleRepair {
   }
 
   // A spike of the open boundary: a boundary vertex in this one triangle only, whose angle
-  // there is under the target. It is the sharpest of corners, yet no triangulation that keeps
-  // it meets the target (the rims of holes the repair left open on ch2 decimations: 14 and 19
-  // degrees), so the triangle goes with it, its two boundary edges merging the spike into a
-  // neighbour, which stays where it is; the boundary then runs along the triangle's third edge.
+  // there is under the target, standing at most one target edge off the triangle's third edge.
+  // It is the sharpest of corners, yet no triangulation that keeps it meets the target (the rims
+  // of holes the repair left open on ch2 decimations: 14 and 19 degrees), so the triangle goes
+  // with it, its two boundary edges merging the spike into a neighbour, which stays where it is;
+  // the boundary then runs along the third edge, at most a target edge back.
   VH spike_of(FaceHandle f) const {
     for (const HH h : m_.fh_range(f)) {
       const VH v = m_.to_vertex_handle(h);
@@ -356,7 +361,8 @@ class AngleRepair {
                  b = m_.point(m_.to_vertex_handle(m_.next_halfedge_handle(h))) - p;
       if (!(norm(a) > 0 && norm(b) > 0)) continue;
       const double cosine = std::clamp(dot(a, b) / (norm(a) * norm(b)), -1.0, 1.0);
-      if (std::acos(cosine) * 180 / M_PI < target_.deg) return v;
+      const double height = norm(cross(a, b)) / norm(b - a);  // off the third edge
+      if (std::acos(cosine) * 180 / M_PI < target_.deg && height <= p_.target_edge_mm) return v;
     }
     return VH();
   }
