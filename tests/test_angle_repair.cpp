@@ -512,11 +512,12 @@ TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
   EXPECT_EQ(std::find(positions.begin(), positions.end(), tip), positions.end())
       << "the spike's tip is still there";
   EXPECT_EQ(spiked.n_vertices(), open.n_vertices());
-  for (const VertexHandle v : spiked.vertices())
-    if (spiked.is_boundary(v))
-      EXPECT_NE(std::find(boundary_before.begin(), boundary_before.end(), spiked.point(v)),
-                boundary_before.end())
-          << "boundary vertex " << v.idx() << " moved";
+  for (const VertexHandle v : spiked.vertices()) {
+    if (!spiked.is_boundary(v)) continue;
+    EXPECT_NE(std::find(boundary_before.begin(), boundary_before.end(), spiked.point(v)),
+              boundary_before.end())
+        << "boundary vertex " << v.idx() << " moved";
+  }
   EXPECT_EQ(summarize_topology(spiked.to_soup()).boundary_loops, 1);
 }
 
