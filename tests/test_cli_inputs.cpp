@@ -1,5 +1,6 @@
 // End-to-end runs on hostile inputs (issue 13): each must end at once with exit 2, one line
-// on stderr naming the file, and no output written.
+// on stderr naming the file, and no output written. Beside them, every output format fed back
+// in as the mesh (issue 11).
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
@@ -7,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "refine/mesh/mesh_io.h"
 #include "refine/volume/volume_io.h"
 #include "test_support.h"
 
@@ -145,4 +147,46 @@ TEST_F(HostileInputs, FuzzFindingsStayFixed) {
     }
   }
   EXPECT_GT(cases, 0);
+}
+
+TEST_F(HostileInputs, VtpWhoseCompressedBlockIsCorrupt) {
+  // As vtkXMLPolyDataWriter's default (appended raw, zlib) lays it out, with a block of junk.
+  auto le32 = [](std::uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  const std::string vtp =
+      write("corrupt.vtp",
+            "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" header_type=\"UInt32\" "
+            "compressor=\"vtkZLibDataCompressor\"><PolyData><Piece NumberOfPoints=\"3\" "
+            "NumberOfPolys=\"1\"><Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+            "format=\"appended\" offset=\"0\"/></Points><Polys><DataArray type=\"Int32\" "
+            "Name=\"connectivity\" format=\"ascii\">0 1 2</DataArray><DataArray type=\"Int32\" "
+            "Name=\"offsets\" format=\"ascii\">3</DataArray></Polys></Piece></PolyData>"
+            "<AppendedData encoding=\"raw\">_" +
+                le32(1) + le32(36) + le32(0) + le32(5) + "junk!</AppendedData></VTKFile>");
+  expect_refused(path("sphere.nrrd"), vtp, vtp, "does not inflate");
+}
+
+// Issue 11: every output of the tool reads back in as its MESH, each format's SPACE tag
+// read (an output in RAS is the same mesh as one in LPS once read).
+TEST_F(HostileInputs, EveryOutputFormatReadsBackInAsTheMesh) {
+  for (const std::string ext : {".vtk", ".vtp", ".ply", ".stl", ".obj", ".off"}) {
+    SCOPED_TRACE(ext);
+    std::string again[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string space = k ? "ras" : "lps";
+      const std::string out = path("out_" + space + ext);
+      const auto first = run_refine_mesh(path("sphere.nrrd") + " " + path("init.off") +
+                                         " --steps ED -q --output-space " + space + " -o " + out);
+      ASSERT_EQ(first.exit_code, 0) << first.output;
+      again[k] = path("again_" + space + ext + ".off");
+      const auto second =
+          run_refine_mesh(path("sphere.nrrd") + " " + out + " --steps ED -q -o " + again[k]);
+      ASSERT_EQ(second.exit_code, 0) << second.output;
+    }
+    const refine::TriangleSoup a = refine::read_mesh(again[0]), b = refine::read_mesh(again[1]);
+    ASSERT_EQ(a.positions.size(), b.positions.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < a.positions.size(); ++i)
+      worst = std::max(worst, refine::norm(a.positions[i] - b.positions[i]));
+    EXPECT_LT(worst, 1e-3);  // STL stores floats
+  }
 }

@@ -66,7 +66,7 @@ std::string man_page() {
     << ".SH DESCRIPTION\n"
     << roff(one_line(kProgramDescription)) << "\n"
     << ".PP\nVolumes: NRRD, NIfTI-1, MetaImage or a DICOM series directory. Meshes: OFF, OBJ, PLY, "
-       "STL and legacy VTK in; the same plus VTK XML PolyData (.vtp) out.\n"
+       "STL, legacy VTK and VTK XML PolyData (.vtp), in and out.\n"
     << ".SH OPTIONS\n";
   for (const Option& o : refine_mesh_options()) write_option(m, o);
   m << ".TP\n"

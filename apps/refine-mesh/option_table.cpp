@@ -85,7 +85,8 @@ std::vector<Option> make_options() {
           .must()
           .in_slicer(slicer_file("image", "input", "", "Scan")),
       Option("MESH", &field<&RunConfig::mesh_path>,
-             "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply, .stl or legacy .vtk;\n"
+             "Initial triangle mesh in world (LPS) mm: .off, .obj, .ply, .stl, legacy .vtk\n"
+             "or .vtp;\n"
              "a closed or open 2-manifold, consistently oriented. Polygons are\n"
              "fan-triangulated.\n"
              "Leave out with --init-threshold or --init-labels.")

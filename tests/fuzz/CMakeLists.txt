@@ -4,7 +4,7 @@ set(fuzz_volume_kinds nrrd nifti metaimage)
 set(ext_nrrd .nrrd)
 set(ext_nifti .nii)
 set(ext_metaimage .mha)
-set(fuzz_mesh_kinds off obj ply stl vtk)
+set(fuzz_mesh_kinds off obj ply stl vtk vtp)
 # Only the readers, built again with the fuzzer's instrumentation (clang 14 crashes on the
 # sampler's `omp simd` loops under the sanitizers, and nothing else is needed).
 set(src ${PROJECT_SOURCE_DIR}/src/refine)
@@ -14,6 +14,7 @@ add_library(refine_fuzz_readers STATIC
   ${src}/volume/header_check_nrrd.cpp ${src}/volume/header_check_nifti.cpp
   ${src}/volume/header_check_metaimage.cpp ${src}/volume/nrrd_ascii.cpp
   ${src}/mesh/mesh_read.cpp ${src}/mesh/mesh_read_ply.cpp ${src}/mesh/mesh_read_vtk.cpp
+  ${src}/mesh/mesh_read_vtp.cpp ${src}/mesh/vtk_xml_payload.cpp
   ${src}/mesh/mesh_space.cpp)
 target_include_directories(refine_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(refine_fuzz_readers PUBLIC spdlog::spdlog ZLIB::ZLIB)

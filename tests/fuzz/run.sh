@@ -11,7 +11,7 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 build=$root/build/fuzz
 seconds=${1:-180}
 [ $# -gt 0 ] && shift
-kinds=${*:-nrrd nifti metaimage off obj ply stl vtk}
+kinds=${*:-nrrd nifti metaimage off obj ply stl vtk vtp}
 # Each input is written to a file; tmpfs keeps that from dominating the run.
 [ -w /dev/shm ] && export TMPDIR=/dev/shm
 

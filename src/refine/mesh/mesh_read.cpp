@@ -228,6 +228,26 @@ ChunkCheck refuse_nul_in_text(const std::string& path, const std::string& ext) {
   };
 }
 
+// A VTK XML file is text up to its appended data, which may hold any bytes: a NUL before
+// the <AppendedData> tag ends the read, as in the text formats. The tag is looked for in each
+// chunk (and the tail of the one before), not in the whole text again.
+ChunkCheck refuse_nul_before_appended_data(const std::string& path) {
+  auto appended = std::make_shared<bool>(false);
+  return [path, appended](const std::string& text, std::size_t begin, std::uintmax_t) {
+    if (*appended) return;
+    static const std::string tag = "<AppendedData";
+    const std::size_t from = begin > tag.size() ? begin - tag.size() : 0;
+    const std::size_t at = text.find(tag, from);
+    *appended = at != std::string::npos;
+    const std::size_t end = *appended ? at : text.size();
+    if (begin >= end) return;
+    if (const void* nul = std::memchr(text.data() + begin, '\0', end - begin))
+      bad(path, "NUL byte at offset " +
+                    std::to_string(static_cast<const char*>(nul) - text.data()) +
+                    " in its XML (a sparse or zero-filled file?)");
+  };
+}
+
 // A binary PLY is refused once its header is read if the file is larger than its elements can
 // be: a sparse or padded file claiming 4 vertices is then not read whole (4 GB) first.
 ChunkCheck refuse_ply_beyond_its_header(const std::string& path, ChunkCheck text_check) {
@@ -248,9 +268,12 @@ ChunkCheck refuse_ply_beyond_its_header(const std::string& path, ChunkCheck text
 
 TriangleSoup read_mesh(const std::string& path, std::optional<CoordinateSpace>* space_tag) {
   const std::string ext = lower_extension(path);
-  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk")
-    throw InvalidInput(path + ": unsupported mesh format (use .off, .obj, .ply, .stl or .vtk)");
-  ChunkCheck check = refuse_nul_in_text(path, ext);
+  if (ext != ".off" && ext != ".obj" && ext != ".ply" && ext != ".stl" && ext != ".vtk" &&
+      ext != ".vtp")
+    throw InvalidInput(path +
+                       ": unsupported mesh format (use .off, .obj, .ply, .stl, .vtk or .vtp)");
+  ChunkCheck check =
+      ext == ".vtp" ? refuse_nul_before_appended_data(path) : refuse_nul_in_text(path, ext);
   if (ext == ".ply") check = refuse_ply_beyond_its_header(path, std::move(check));
   const std::string text = read_regular_file(path, check);
   TriangleSoup mesh;
@@ -259,11 +282,13 @@ TriangleSoup read_mesh(const std::string& path, std::optional<CoordinateSpace>* 
   if (ext == ".ply") mesh = read_ply(path, text);
   if (ext == ".stl") mesh = read_stl(path, text);
   if (ext == ".vtk") mesh = mesh_read_detail::read_vtk_legacy(path, text);
+  std::optional<CoordinateSpace> vtp_space;
+  if (ext == ".vtp") mesh = mesh_read_detail::read_vtk_xml(path, text, &vtp_space);
   for (std::size_t i = 0; i < mesh.positions.size(); ++i)
     if (!is_finite(mesh.positions[i]))
       bad(path, "vertex " + std::to_string(i) + " has a non-finite coordinate");
   if (mesh.triangles.empty()) bad(path, "mesh has no faces");
-  if (space_tag) *space_tag = find_space_tag(text, ext);
+  if (space_tag) *space_tag = ext == ".vtp" ? vtp_space : find_space_tag(text, ext);
   return mesh;
 }
 

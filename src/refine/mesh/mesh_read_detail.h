@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "refine/core/errors.h"
+#include "refine/mesh/mesh_space.h"
 #include "refine/mesh/triangle_soup.h"
 
 namespace refine::mesh_read_detail {
@@ -104,5 +105,9 @@ std::optional<std::uintmax_t> ply_binary_data_bound(const std::string& path,
 
 // The legacy VTK polydata reader (ASCII and binary, file versions 4.2 and 5.1).
 TriangleSoup read_vtk_legacy(const std::string& path, const std::string& text);
+
+// VTK XML PolyData (.vtp; mesh_read_vtp.cpp), and its field-data SPACE tag where it has one.
+TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
+                          std::optional<CoordinateSpace>* space_tag);
 
 }  // namespace refine::mesh_read_detail
