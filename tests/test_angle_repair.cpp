@@ -15,6 +15,7 @@
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
 #include "refine/ops/angle_repair.h"
+#include "refine/ops/edge_collapse.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/ops/remesh.h"
 #include "refine/phantom/phantom.h"
@@ -418,9 +419,9 @@ TriangleSoup open_sphere_soup(const SphereOnTheEdge& s) {
 
 }  // namespace
 
-// The sphere cut open below its top: boundary vertices may not move (smoothing them would
-// shrink the boundary), so a needle on a boundary edge goes by collapsing that edge along the
-// boundary, each merged vertex kept where one of the two was.
+// The sphere cut open below its top: boundary vertices may not leave the boundary's course
+// (smoothing them would shrink it), so a needle on a boundary edge goes by collapsing that edge
+// along the boundary, each merged vertex kept where one of the two was.
 TEST(AngleRepair, NeedlesOnTheOpenBoundaryAreCollapsedAlongIt) {
   SphereOnTheEdge s = sphere_on_the_edge();
   TriangleSoup soup = open_sphere_soup(s);
@@ -519,6 +520,70 @@ TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
         << "boundary vertex " << v.idx() << " moved";
   }
   EXPECT_EQ(summarize_topology(spiked.to_soup()).boundary_loops, 1);
+}
+
+// A boundary vertex pushed nearly half way along the rim towards a neighbour leaves
+// narrow triangles around it; it may not go to its ring's centroid (the boundary would
+// retreat), but it slides back along the rim, on one of its two boundary edges. Fails with
+// boundary vertices pinned.
+TEST(AngleRepair, AVertexOfTheOpenBoundarySlidesAlongIt) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  Mesh open = Mesh::from_soup(open_sphere_soup(s), "open sphere");
+  VertexHandle v;
+  for (const VertexHandle w : open.vertices())
+    if (open.is_boundary(w) && boundary_bend(open, w) < 0.3) v = w;
+  ASSERT_TRUE(v.is_valid());
+  const HalfedgeHandle out = open.halfedge_handle(v);
+  const Vec3 a = open.point(open.to_vertex_handle(out));
+  const Vec3 b = open.point(open.from_vertex_handle(open.prev_halfedge_handle(out)));
+  const Vec3 pushed = open.point(v) + (a - open.point(v)) * 0.45;
+  open.set_point(v, pushed);
+  auto ring_min_angle = [&] {
+    double m = 180;
+    for (const FaceHandle f : open.vf_range(v)) {
+      std::array<Vec3, 3> c;
+      int k = 0;
+      for (const VertexHandle w : open.fv_range(f)) c[k++] = open.point(w);
+      m = std::min(m, smallest_angle_deg(c[0], c[1], c[2]));
+    }
+    return m;
+  };
+  const double before = ring_min_angle();
+  // A target the sphere's other triangles meet (a push short of a needle edge, which would be
+  // collapsed instead).
+  constexpr double kTarget = 40;
+  ASSERT_LT(before, kTarget);
+  std::vector<std::pair<Vec3, Vec3>> rim;  // the boundary's edges before the repair
+  for (const HalfedgeHandle h : open.halfedges())
+    if (open.is_boundary(h))
+      rim.emplace_back(open.point(open.from_vertex_handle(h)),
+                       open.point(open.to_vertex_handle(h)));
+  AngleRepairParams p;
+  p.min_angle_deg = kTarget;
+  p.target_edge_mm = mean_edge_length(open);
+  std::vector<Vec3> start = open.positions();
+  const AngleRepairStats r = repair_small_angles(open, *s.detector, start, p);
+  EXPECT_LE(r.below_before, 6);
+  EXPECT_EQ(r.collapses, 0);
+  EXPECT_GE(r.moves, 1);
+  const Vec3 now = open.point(v);
+  EXPECT_NE(now, pushed);
+  // On the rim as it was: the edge to a, or the one to b.
+  const double off = std::min(norm(now - closest_point_on_segment(now, pushed, a)),
+                              norm(now - closest_point_on_segment(now, pushed, b)));
+  EXPECT_LT(off, 1e-9);
+  EXPECT_GT(ring_min_angle(), before + 5);
+  // Every boundary vertex that moved (a neighbour may slide too) is still on the rim's course.
+  for (const VertexHandle w : open.vertices()) {
+    if (!open.is_boundary(w)) continue;
+    const Vec3 q = open.point(w);
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto& [from, to] : rim)
+      d = std::min(d, norm(q - closest_point_on_segment(q, from, to)));
+    EXPECT_LT(d, 1e-9) << "boundary vertex " << w.idx() << " left the rim";
+  }
+  EXPECT_TRUE(open.is_boundary(v));
+  EXPECT_NO_THROW(validate_mesh(open, "repaired"));
 }
 
 // The nearest point of a triangle, against a dense sampling of it, from points all around

@@ -106,7 +106,7 @@ class AngleRepair {
     for (const FaceHandle f : faces_below()) {
       Refusal why = Refusal::None;
       for (const VH v : m_.fv_range(f))
-        why = std::max(why, may_move(v) ? refusal_[v.idx()] : Refusal::Pinned);
+        why = std::max(why, may_move(v) || may_slide(v) ? refusal_[v.idx()] : Refusal::Pinned);
       // By Refusal, in its order (a corner never tried counts as no better place).
       static constexpr int AngleRepairStats::*kLeft[] = {
           &AngleRepairStats::left_no_gain,  &AngleRepairStats::left_no_gain,
@@ -391,7 +391,8 @@ class AngleRepair {
   }
 
   bool try_move(VH v) {
-    if (!may_move(v)) return refuse(v, Refusal::Pinned);
+    const bool slides = may_slide(v);
+    if (!may_move(v) && !slides) return refuse(v, Refusal::Pinned);
     const Vec3 p = m_.point(v);
     Vec3 normal{0, 0, 0};
     double before = 180, edges = 0;
@@ -404,8 +405,13 @@ class AngleRepair {
     for (const VH w : m_.vv_range(v)) edges += norm(m_.point(w) - p), ++n;
     if (n < 3 || !(norm(normal) > 0)) return refuse(v, Refusal::NoGain);
     normal = normalized(normal);
-    const Vec3 best = best_tangential_place(v, normal, edges / n);
-    if (!(ring_angle(v, best, normal) > before + 1e-6)) return unfold(v, normal, before);
+    const Vec3 best =
+        slides ? best_place_on_boundary(v, normal) : best_tangential_place(v, normal, edges / n);
+    // A boundary vertex never goes to its ring's centroid: the boundary would retreat.
+    const auto no_gain = [&] {
+      return slides ? refuse(v, Refusal::NoGain) : unfold(v, normal, before);
+    };
+    if (!(ring_angle(v, best, normal) > before + 1e-6)) return no_gain();
     Refusal why = Refusal::NoGain;
     for (const double f : {1.0, 0.5, 0.25}) {
       const Vec3 step = (best - p) * f;
@@ -429,7 +435,34 @@ class AngleRepair {
       return true;
     }
     if (why == Refusal::OffTheEdge && move_off_the_edge(v, best, normal, before)) return true;
-    return why == Refusal::NoGain ? unfold(v, normal, before) : refuse(v, why);
+    return why == Refusal::NoGain ? no_gain() : refuse(v, why);
+  }
+
+  // A vertex of the open boundary may slide along one of its two boundary edges, up to half
+  // way, where the boundary runs on at it (no corner, no scan cap's vertex, no fitted wall): the
+  // rims of holes the repair left open hold most of the triangles under the target on real
+  // decimations, and pinned there none of them could be mended. The boundary keeps its course
+  // but for the sagitta of a bend under 60 degrees, as where RM collapses along it.
+  bool may_slide(VH v) const {
+    return m_.is_boundary(v) && !m_.on_scan_cap(v) && !on_fitted_wall(v) && !is_hub(m_, v) &&
+           boundary_bend(m_, v) < kMaxBoundaryBendRad;
+  }
+
+  // The place on v's two boundary edges, up to half way along each, that maximises its ring's
+  // smallest angle (sixteenths of the way).
+  Vec3 best_place_on_boundary(VH v, const Vec3& normal) const {
+    const HH out = m_.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
+    const Vec3 p = m_.point(v);
+    Vec3 best = p;
+    double score = ring_angle(v, p, normal);
+    for (const VH w :
+         {m_.to_vertex_handle(out), m_.from_vertex_handle(m_.prev_halfedge_handle(out))})
+      for (int k = 1; k <= 8; ++k) {
+        const Vec3 q = p + (m_.point(w) - p) * (k / 16.0);
+        const double sq = ring_angle(v, q, normal);
+        if (sq > score) best = q, score = sq;
+      }
+    return best;
   }
 
   // Where the detector finds no edge at the tangential place (a crowded edge, a maximum out

@@ -37,8 +37,10 @@
 // none past 60 degrees from the triangle it replaces; no change makes triangles cross the rest of
 // the mesh or leaves a vertex farther than D from where the ED started it (a split's from its
 // edge's midpoint). The caller undoes the whole repair if the mesh crosses itself more after it (as
-// RM's step). Vertices on the open boundary, on a scan cap or on a fitted thin wall never move
-// (some can be merged away, as above). ES, which follows, swaps
+// RM's step). Vertices on a scan cap or on a fitted thin wall never move (some can be merged
+// away, as above); a vertex of the open boundary where it runs on (no corner) moves only along
+// it, up to half way along one of its two boundary edges, and never to its ring's centroid.
+// ES, which follows, swaps
 // what is left (its angle rule), and the protocol repairs again after it while that helps
 // (step_runner.cpp), with the starts this function hands back.
 #include <vector>
@@ -69,8 +71,8 @@ struct AngleRepairStats {
   int splits = 0, collapses = 0, moves = 0;
   int unfolds = 0;  // of the moves, those to the ring's centroid where the surface folded back
   // The triangles left under the target, by what refused the last move of their corners: a
-  // corner that must stay (boundary, scan cap, thin wall), a crossing, the distance D, no edge
-  // found at the new place, or no place that raises the ring's smallest angle.
+  // corner that must stay (a boundary corner, scan cap, thin wall), a crossing, the distance D, no
+  // edge found at the new place, or no place that raises the ring's smallest angle.
   int left_pinned = 0, left_crossing = 0, left_capture = 0, left_off_edge = 0, left_no_gain = 0;
   bool undone = false;  // set by a caller that undid the repair (the mesh crossed itself more)
 };
