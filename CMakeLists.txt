@@ -59,6 +59,7 @@ add_library(refine_core
   src/refine/mesh/mesh_read_ply.cpp
   src/refine/mesh/mesh_read_vtk.cpp
   src/refine/mesh/mesh_read_vtp.cpp
+  src/refine/mesh/vtk_xml_document.cpp
   src/refine/mesh/vtk_xml_payload.cpp
   src/refine/mesh/mesh_write.cpp
   src/refine/mesh/mesh_write_vtk.cpp

@@ -572,8 +572,10 @@ TEST(AngleRepair, AVertexOfTheOpenBoundarySlidesAlongIt) {
   const double off = std::min(norm(now - closest_point_on_segment(now, pushed, a)),
                               norm(now - closest_point_on_segment(now, pushed, b)));
   EXPECT_LT(off, 1e-9);
+  EXPECT_LE(norm(now - pushed), 0.4 * p.target_edge_mm + 1e-9);  // the slide's reach
   EXPECT_GT(ring_min_angle(), before + 5);
-  // Every boundary vertex that moved (a neighbour may slide too) is still on the rim's course.
+  // Every boundary vertex that moved (a neighbour may slide too) is still on the rim's course:
+  // this mesh has no ED state, so no slide is located again along the detector's search line.
   for (const VertexHandle w : open.vertices()) {
     if (!open.is_boundary(w)) continue;
     const Vec3 q = open.point(w);

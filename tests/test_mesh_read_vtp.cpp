@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstring>
 #include <sstream>
 
@@ -214,15 +215,57 @@ TEST(MeshReadVtp, MalformedFilesAreRefusedNamingTheProblem) {
                                  le32(1) + le32(36) + le32(0) + le32(5) + "junk!"))
                 .find("does not inflate"),
             std::string::npos);
-  // 300,000 points in 110 blocks of one byte each.
+  // 20,000 points in 8 blocks of one byte each.
   std::string sizes;
-  for (int b = 0; b < 110; ++b) sizes += le32(1);
+  for (int b = 0; b < 8; ++b) sizes += le32(1);
   const std::string bomb =
       "<VTKFile type=\"PolyData\" " + zlib_file +
-      "><PolyData><Piece NumberOfPoints=\"300000\" NumberOfPolys=\"0\"><Points>" + appended_points +
-      "</Points></Piece></PolyData><AppendedData encoding=\"raw\">_" + le32(110) + le32(32768) +
-      le32(3600000 - 109 * 32768) + sizes + std::string(110, 'x') + "</AppendedData></VTKFile>";
+      "><PolyData><Piece NumberOfPoints=\"20000\" NumberOfPolys=\"0\"><Points>" + appended_points +
+      "</Points></Piece></PolyData><AppendedData encoding=\"raw\">_" + le32(8) + le32(32768) +
+      le32(240000 - 7 * 32768) + sizes + std::string(8, 'x') + "</AppendedData></VTKFile>";
   EXPECT_NE(refusal_of("bomb.vtp", bomb).find("more than zlib can inflate"), std::string::npos);
+  // UInt64 block sizes whose sum wraps around to a few bytes.
+  auto le64 = [](std::uint64_t v) { return std::string(reinterpret_cast<const char*>(&v), 8); };
+  const std::string wrap =
+      "<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\" header_type=\"UInt64\" "
+      "compressor=\"vtkZLibDataCompressor\"><PolyData><Piece NumberOfPoints=\"3\" "
+      "NumberOfPolys=\"0\"><Points>" +
+      appended_points + "</Points></Piece></PolyData><AppendedData encoding=\"raw\">_" + le64(2) +
+      le64(24) + le64(12) + le64(std::uint64_t{1} << 62) + le64(-(std::uint64_t{1} << 62) + 8) +
+      "12345678</AppendedData></VTKFile>";
+  EXPECT_NE(refusal_of("wrap.vtp", wrap).find("more bytes than the file holds"), std::string::npos);
+  // Offsets no file can hold (and an infinite one), values out of their type's range.
+  for (const char* offset : {"1e30", "inf"})
+    EXPECT_NE(refusal_of("offset.vtp",
+                         one_piece("", kAsciiPoints, kAsciiConnectivity,
+                                   std::string("<DataArray type=\"Float64\" Name=\"offsets\" "
+                                               "format=\"ascii\">") +
+                                       offset + "</DataArray>"))
+                  .find("rising sequence of counts the file can hold"),
+              std::string::npos)
+        << offset;
+  EXPECT_NE(refusal_of("uint8.vtp", one_piece("", kAsciiPoints,
+                                              "<DataArray type=\"UInt8\" Name=\"connectivity\" "
+                                              "format=\"ascii\">0 1 300</DataArray>",
+                                              kAsciiOffsets))
+                .find("300 is not a value of type UInt8"),
+            std::string::npos);
+  // A file cut short (no appended data: all XML), and a piece whose count is left out.
+  const std::string whole = one_piece("", kAsciiPoints, kAsciiConnectivity, kAsciiOffsets);
+  EXPECT_NE(refusal_of("cut.vtp", whole.substr(0, whole.find("</Piece>")))
+                .find("is never closed (truncated?)"),
+            std::string::npos);
+  std::string no_count = whole;
+  no_count.erase(no_count.find(" NumberOfPolys=\"1\""), 18);
+  EXPECT_NE(refusal_of("nocount.vtp", no_count).find("has arrays but no NumberOfPolys"),
+            std::string::npos);
+  // Deep nesting is refused at once (its arrays were placed by a walk up the stack).
+  std::string deep = "<VTKFile type=\"PolyData\"><PolyData>";
+  for (int k = 0; k < 200000; ++k) deep += "<a>";
+  for (int k = 0; k < 100000; ++k) deep += "<DataArray/>";
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_NE(refusal_of("deep.vtp", deep).find("never closed"), std::string::npos);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
   // Base64 with a character outside its alphabet.
   EXPECT_NE(
       refusal_of("base64.vtp", one_piece(raw_file,
@@ -237,32 +280,59 @@ TEST(MeshReadVtp, MalformedFilesAreRefusedNamingTheProblem) {
       std::string::npos);
 }
 
-TEST(MeshReadVtp, ZlibBlocksAsVtkWritesThemInflate) {
-  // Two blocks of 24 and 12 bytes (VTK splits arrays into blocks of its block size).
+namespace {
+
+// A triangle's points (0, 0, 0), (e, 0, 0), (0, e, 0) as Float32 in two zlib blocks, the first
+// `first_block` bytes long (VTK splits arrays into blocks of its block size), with UInt32
+// headers in the file's byte order; `last_as_zero`: the last block's size written as 0 (VTK's
+// "as large as the others"). Read back by read_mesh.
+TriangleSoup two_block_triangle(float e, std::size_t first_block, bool big_endian,
+                                bool last_as_zero) {
+  auto in_order = [big_endian](const void* p, int n) {
+    std::string s(static_cast<const char*>(p), static_cast<std::size_t>(n));
+    if (big_endian) std::reverse(s.begin(), s.end());
+    return s;
+  };
+  auto word = [&](std::size_t v) {
+    const auto w = static_cast<std::uint32_t>(v);
+    return in_order(&w, 4);
+  };
   std::string data;
-  for (const float x : {0.f, 0.f, 0.f, 3.f, 0.f, 0.f, 0.f, 3.f, 0.f})
-    data += std::string(reinterpret_cast<const char*>(&x), 4);
-  auto pack = [](const std::string& s) {
-    uLongf n = compressBound(static_cast<uLong>(s.size()));
+  for (const float x : {0.f, 0.f, 0.f, e, 0.f, 0.f, 0.f, e, 0.f}) data += in_order(&x, 4);
+  auto pack = [](const std::string& raw) {
+    uLongf n = compressBound(static_cast<uLong>(raw.size()));
     std::string out(n, '\0');
-    compress(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(s.data()),
-             static_cast<uLong>(s.size()));
+    compress(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(raw.data()),
+             static_cast<uLong>(raw.size()));
     out.resize(n);
     return out;
   };
-  const std::string a = pack(data.substr(0, 24)), b = pack(data.substr(24));
-  const std::string payload = le32(2) + le32(24) + le32(12) +
-                              le32(static_cast<std::uint32_t>(a.size())) +
-                              le32(static_cast<std::uint32_t>(b.size())) + a + b;
+  const std::string a = pack(data.substr(0, first_block)), b = pack(data.substr(first_block));
+  const std::size_t last = data.size() - first_block;
+  const std::string payload = word(2) + word(first_block) + word(last_as_zero ? 0 : last) +
+                              word(a.size()) + word(b.size()) + a + b;
   const std::string path = scratch_dir("vtp") + "/zlib.vtp";
   write_text(path,
-             one_piece("byte_order=\"LittleEndian\" header_type=\"UInt32\" "
-                       "compressor=\"vtkZLibDataCompressor\"",
-                       "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"appended\" "
-                       "offset=\"0\"/>",
+             one_piece(std::string("byte_order=\"") + (big_endian ? "BigEndian" : "LittleEndian") +
+                           "\" header_type=\"UInt32\" compressor=\"vtkZLibDataCompressor\"",
+                       "<DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+                       "format=\"appended\" offset=\"0\"/>",
                        kAsciiConnectivity, kAsciiOffsets, payload));
-  const TriangleSoup r = read_mesh(path);
-  ASSERT_EQ(r.positions.size(), 3u);
-  EXPECT_EQ(r.positions[1], (Vec3{3, 0, 0}));
-  EXPECT_EQ(r.positions[2], (Vec3{0, 3, 0}));
+  return read_mesh(path);
+}
+
+}  // namespace
+
+TEST(MeshReadVtp, ZlibBlocksInflateInEitherByteOrder) {
+  for (const bool big_endian : {false, true}) {
+    SCOPED_TRACE(big_endian ? "big-endian" : "little-endian");
+    // Blocks of 24 and 12 bytes, then two of 18 with the last one's size given as 0.
+    for (const auto& [first, last_as_zero] : {std::pair{24, false}, std::pair{18, true}}) {
+      const float e = static_cast<float>(first) / 6;
+      const TriangleSoup r = two_block_triangle(e, first, big_endian, last_as_zero);
+      ASSERT_EQ(r.positions.size(), 3u);
+      EXPECT_EQ(r.positions[1], (Vec3{e, 0, 0}));
+      EXPECT_EQ(r.positions[2], (Vec3{0, e, 0}));
+    }
+  }
 }

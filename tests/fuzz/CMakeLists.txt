@@ -14,7 +14,7 @@ add_library(refine_fuzz_readers STATIC
   ${src}/volume/header_check_nrrd.cpp ${src}/volume/header_check_nifti.cpp
   ${src}/volume/header_check_metaimage.cpp ${src}/volume/nrrd_ascii.cpp
   ${src}/mesh/mesh_read.cpp ${src}/mesh/mesh_read_ply.cpp ${src}/mesh/mesh_read_vtk.cpp
-  ${src}/mesh/mesh_read_vtp.cpp ${src}/mesh/vtk_xml_payload.cpp
+  ${src}/mesh/mesh_read_vtp.cpp ${src}/mesh/vtk_xml_document.cpp ${src}/mesh/vtk_xml_payload.cpp
   ${src}/mesh/mesh_space.cpp)
 target_include_directories(refine_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(refine_fuzz_readers PUBLIC spdlog::spdlog ZLIB::ZLIB)

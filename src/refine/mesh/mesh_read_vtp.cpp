@@ -2,8 +2,7 @@
 // refine-mesh itself): every piece's Points and Polys, Strips converted (their zero-area turns
 // dropped), Verts and Lines skipped; arrays in ASCII, inline base64 or appended raw or base64
 // data, uncompressed or zlib-compressed (vtk_xml_payload.h). The field-data string array SPACE
-// is 3D Slicer's coordinate tag. A structure only this far is read: a small scanner of the
-// XML up to the appended data, which may hold any bytes.
+// is 3D Slicer's coordinate tag. The XML itself is scanned by vtk_xml_document.h.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -15,128 +14,21 @@
 
 #include "refine/core/log.h"
 #include "refine/mesh/mesh_read_detail.h"
+#include "refine/mesh/vtk_xml_document.h"
 #include "refine/mesh/vtk_xml_payload.h"
 
 namespace refine::mesh_read_detail {
 namespace {
 
-using Attributes = std::map<std::string, std::string>;
+using vtk_xml::Attributes;
+using vtk_xml::DataArray;
+using vtk_xml::Document;
+using vtk_xml::Piece;
 
-struct DataArray {
-  Attributes attributes;
-  std::string_view content;  // between the start tag and the next tag
-  std::string get(const std::string& key) const {
-    const auto it = attributes.find(key);
-    return it == attributes.end() ? std::string() : it->second;
-  }
-};
-
-struct Piece {
-  Attributes attributes;
-  std::vector<DataArray> points, polys, strips;
-  int verts_and_lines = 0;
-};
-
-struct Document {
-  Attributes file;  // the VTKFile element's
-  std::vector<Piece> pieces;
-  std::vector<DataArray> field;              // FieldData arrays
-  std::optional<std::string_view> appended;  // after AppendedData's '_'
-  std::string appended_encoding;
-};
-
-// The elements up to the appended data, with where each DataArray sits.
-Document scan(const std::string& path, const std::string& text) {
-  Document doc;
-  std::vector<std::string> open;  // element names from the root
-  std::size_t pos = 0;
-  auto in = [&](const char* name) {
-    return std::find(open.begin(), open.end(), name) != open.end();
-  };
-  auto skip_space = [&] {
-    while (pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
-  };
-  while ((pos = text.find('<', pos)) != std::string::npos) {
-    if (text.compare(pos, 4, "<!--") == 0 || text.compare(pos, 2, "<?") == 0) {
-      const bool comment = text[pos + 1] == '!';
-      const std::size_t end = text.find(comment ? "-->" : "?>", pos);
-      if (end == std::string::npos) bad(path, "an XML comment or declaration never ends");
-      pos = end + 2;
-      continue;
-    }
-    ++pos;
-    const bool closing = pos < text.size() && text[pos] == '/';
-    if (closing) ++pos;
-    const std::size_t name_begin = pos;
-    while (pos < text.size() && (std::isalnum(static_cast<unsigned char>(text[pos])) ||
-                                 text[pos] == '_' || text[pos] == ':'))
-      ++pos;
-    const std::string name = text.substr(name_begin, pos - name_begin);
-    if (name.empty()) bad(path, "'<' that starts no XML element at byte " + std::to_string(pos));
-    Attributes attributes;
-    bool empty_element = false;
-    while (true) {
-      skip_space();
-      if (pos >= text.size()) bad(path, "XML element <" + name + "> never ends (truncated?)");
-      if (text[pos] == '>') break;
-      if (text.compare(pos, 2, "/>") == 0) {
-        empty_element = true;
-        ++pos;
-        break;
-      }
-      const std::size_t key_begin = pos;
-      while (pos < text.size() && text[pos] != '=' &&
-             !std::isspace(static_cast<unsigned char>(text[pos])) && text[pos] != '>')
-        ++pos;
-      const std::string key = text.substr(key_begin, pos - key_begin);
-      skip_space();
-      if (pos >= text.size() || text[pos] != '=')
-        bad(path, "XML attribute '" + key + "' of <" + name + "> has no value");
-      ++pos;
-      skip_space();
-      const char quote = pos < text.size() ? text[pos] : '\0';
-      const std::size_t end =
-          quote == '"' || quote == '\'' ? text.find(quote, pos + 1) : std::string::npos;
-      if (end == std::string::npos)
-        bad(path, "XML attribute '" + key + "' of <" + name + "> has no quoted value");
-      attributes[key] = text.substr(pos + 1, end - pos - 1);
-      pos = end + 1;
-    }
-    ++pos;  // past '>'
-    if (closing) {
-      if (open.empty() || open.back() != name)
-        bad(path, "XML element </" + name + "> closes " +
-                      (open.empty() ? std::string("nothing") : "<" + open.back() + ">"));
-      open.pop_back();
-      continue;
-    }
-    if (name == "VTKFile") doc.file = attributes;
-    if (name == "Piece" && in("PolyData")) doc.pieces.push_back({attributes, {}, {}, {}, 0});
-    if ((name == "Verts" || name == "Lines") && !doc.pieces.empty())
-      ++doc.pieces.back().verts_and_lines;
-    if (name == "AppendedData") {
-      const std::size_t mark = text.find('_', pos);
-      if (mark == std::string::npos) bad(path, "<AppendedData> has no '_' before its data");
-      doc.appended = std::string_view(text).substr(mark + 1);
-      doc.appended_encoding = attributes.count("encoding") ? attributes["encoding"] : "raw";
-      return doc;
-    }
-    // VTK writes string arrays (the field data's SPACE) as <Array>.
-    if (name == "DataArray" || name == "Array") {
-      const std::size_t next = std::min(text.find('<', pos), text.size());
-      DataArray a{attributes, empty_element ? std::string_view()
-                                            : std::string_view(text).substr(pos, next - pos)};
-      if (in("FieldData")) doc.field.push_back(a);
-      if (!doc.pieces.empty() && !in("PointData") && !in("CellData")) {
-        if (in("Points")) doc.pieces.back().points.push_back(a);
-        if (in("Polys")) doc.pieces.back().polys.push_back(a);
-        if (in("Strips")) doc.pieces.back().strips.push_back(a);
-      }
-    }
-    if (!empty_element) open.push_back(name);
-  }
-  return doc;
-}
+// A count no file of this size can hold: compressed, the coordinates and indices of a mesh
+// take far more than a sixty-fourth of a byte each (offsets, an arithmetic sequence, compress
+// best; zlib's largest ratio is ~1000).
+constexpr long long kMaxValuesPerByte = 64;
 
 struct ValueType {
   int bytes = 0;
@@ -177,6 +69,7 @@ class Reader {
   std::vector<double> numbers(const DataArray& a, const std::string& what,
                               std::size_t count) const {
     const std::string format = a.get("format");
+    const ValueType type = value_type(path_, what, a.get("type"));
     if (format == "ascii") {
       std::vector<double> v;
       v.reserve(std::min(count, a.content.size() / 2 + 1));
@@ -192,6 +85,14 @@ class Reader {
                          "' is not a number");
         if (v.size() == count)
           bad(path_, what + ": more than the " + std::to_string(count) + " values its counts give");
+        // As the binary encodings hold them: an integer type holds integers in its range.
+        if (type.kind != ValueType::Float) {
+          const double top = std::ldexp(1.0, 8 * type.bytes - (type.kind == ValueType::Signed));
+          const double bottom = type.kind == ValueType::Signed ? -top : 0;
+          if (!(x == std::floor(x) && x >= bottom && x < top))
+            bad(path_, what + ": " + std::string(p, static_cast<std::size_t>(end - p)) +
+                           " is not a value of type " + a.get("type"));
+        }
         v.push_back(x);
         p = end;
       }
@@ -200,7 +101,6 @@ class Reader {
                        std::to_string(count) + " (truncated?)");
       return v;
     }
-    const ValueType type = value_type(path_, what, a.get("type"));
     if (count > std::numeric_limits<std::size_t>::max() / 8)
       bad(path_, what + ": more values than any file holds");
     const std::string bytes =
@@ -297,8 +197,7 @@ long long count_attribute(const std::string& path, const Attributes& a, const st
   const long long n = std::strtoll(it->second.c_str(), &end, 10);
   if (it->second.empty() || *end != '\0' || n < 0)
     bad(path, "<Piece> " + key + "=\"" + it->second + "\" is not a count");
-  // A compressed array holds at most ~1000 values per byte of file (zlib's largest ratio).
-  check_count(path, key, n / 1024, file_bytes, 1);
+  check_count(path, key, n / kMaxValuesPerByte, file_bytes, 1);
   return n;
 }
 
@@ -312,14 +211,16 @@ const DataArray& named(const std::string& path, const std::vector<DataArray>& ar
 // The cells of a Polys or Strips element: per cell its point indices, local to the piece.
 std::vector<std::vector<long long>> cells(const std::string& path, const Reader& r,
                                           const std::vector<DataArray>& arrays, long long n,
-                                          long long points, const std::string& where) {
+                                          long long points, const std::string& where,
+                                          std::size_t file_bytes) {
   if (n == 0) return {};
   const auto offsets = r.numbers(named(path, arrays, "offsets", where), where + " offsets",
                                  static_cast<std::size_t>(n));
+  const double most = static_cast<double>(kMaxValuesPerByte) * static_cast<double>(file_bytes);
   double previous = 0;
   for (const double o : offsets) {
-    if (!(o >= previous) || o != std::floor(o))
-      bad(path, where + " offsets are not a rising sequence of counts");
+    if (!(o >= previous && o <= most) || o != std::floor(o))
+      bad(path, where + " offsets are not a rising sequence of counts the file can hold");
     previous = o;
   }
   const auto connectivity = r.numbers(named(path, arrays, "connectivity", where),
@@ -346,8 +247,8 @@ std::vector<std::vector<long long>> cells(const std::string& path, const Reader&
 
 TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
                           std::optional<CoordinateSpace>* space_tag) {
-  const Document doc = scan(path, text);
-  if (doc.file.empty()) bad(path, "no <VTKFile> element: not a VTK XML file");
+  const Document doc = vtk_xml::scan(path, text);
+  if (!doc.vtk_file) bad(path, "no <VTKFile> element: not a VTK XML file");
   const auto type = doc.file.find("type");
   if (type == doc.file.end() || type->second != "PolyData")
     bad(path, "a VTK XML " +
@@ -356,14 +257,23 @@ TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
   if (doc.pieces.empty()) bad(path, "no <Piece> in its <PolyData>");
   const Reader reader(path, doc);
   TriangleSoup mesh;
-  int split = 0, turns = 0, skipped = 0;
+  int split = 0, turns = 0;
+  long long skipped = 0;
   for (std::size_t p = 0; p < doc.pieces.size(); ++p) {
     const Piece& piece = doc.pieces[p];
     const std::string where = "piece " + std::to_string(p);
     const long long n = count_attribute(path, piece.attributes, "NumberOfPoints", text.size());
     const long long polys = count_attribute(path, piece.attributes, "NumberOfPolys", text.size());
     const long long strips = count_attribute(path, piece.attributes, "NumberOfStrips", text.size());
-    skipped += piece.verts_and_lines;
+    skipped += count_attribute(path, piece.attributes, "NumberOfVerts", text.size()) +
+               count_attribute(path, piece.attributes, "NumberOfLines", text.size());
+    // A count left out where its arrays are given would drop them unseen.
+    for (const auto& [key, arrays] :
+         {std::pair{"NumberOfPoints", &piece.points}, std::pair{"NumberOfPolys", &piece.polys},
+          std::pair{"NumberOfStrips", &piece.strips}})
+      if (!arrays->empty() && !piece.attributes.count(key))
+        bad(path, where + " has arrays but no " + key);
+    if (n == 0 && polys + strips > 0) bad(path, where + " has cells but no points");
     if (n == 0) continue;
     if (piece.points.empty())
       bad(path, where + " has " + std::to_string(n) + " points but no <Points>");
@@ -379,15 +289,16 @@ TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
       for (long long& v : c) v += base;
       return c;
     };
-    for (const auto& c : cells(path, reader, piece.polys, polys, n, where + " Polys"))
+    for (const auto& c : cells(path, reader, piece.polys, polys, n, where + " Polys", text.size()))
       add_polygon(mesh, shifted(c), path, where + " Polys", split);
-    for (const auto& s : cells(path, reader, piece.strips, strips, n, where + " Strips")) {
+    for (const auto& s :
+         cells(path, reader, piece.strips, strips, n, where + " Strips", text.size())) {
       for (std::size_t i = 0; i + 2 < s.size(); ++i) {
         if (s[i] == s[i + 1] || s[i + 1] == s[i + 2] || s[i] == s[i + 2]) {
           ++turns;  // a strip's turn: zero area, no triangle
           continue;
         }
-        // Alternate the order to keep the orientation.
+        // VTK's strip parity: every other triangle runs the other way round its corners.
         add_polygon(mesh,
                     shifted(i % 2 ? std::vector<long long>{s[i + 1], s[i], s[i + 2]}
                                   : std::vector<long long>{s[i], s[i + 1], s[i + 2]}),
@@ -399,14 +310,20 @@ TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
     *space_tag = std::nullopt;
     for (const DataArray& a : doc.field)
       if (a.get("Name") == "SPACE") {
-        const std::string s = reader.first_string(a);
+        // A tag that cannot be read leaves the coordinates to --mesh-space, not the mesh refused.
+        std::string s;
+        try {
+          s = reader.first_string(a);
+        } catch (const InvalidInput& e) {
+          logger()->warn("{}; its SPACE tag is ignored", e.what());
+        }
         if (s == "LPS") *space_tag = CoordinateSpace::LPS;
         if (s == "RAS") *space_tag = CoordinateSpace::RAS;
       }
   }
   if (split > 0) logger()->warn("{}: {} polygon faces fan-triangulated", path, split);
   if (turns > 0) logger()->debug("{}: {} zero-area strip turns dropped", path, turns);
-  if (skipped > 0) logger()->debug("{}: vertex and line cells skipped", path);
+  if (skipped > 0) logger()->debug("{}: {} vertex and line cells skipped", path, skipped);
   return mesh;
 }
 

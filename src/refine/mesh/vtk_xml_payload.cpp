@@ -12,6 +12,7 @@ namespace refine::vtk_xml {
 namespace {
 
 constexpr std::uint64_t kMaxInflation = 1100;
+constexpr std::uint64_t kInflateStretch = 1 << 20;
 
 int base64_value(char c) {
   if (c >= 'A' && c <= 'Z') return c - 'A';
@@ -98,6 +99,32 @@ class ByteStream {
   int pending_ = 0, taken_ = 0;
 };
 
+// Appends the inflation of `packed` to `out` if it is a zlib stream of exactly `want` bytes.
+bool inflate_block(std::string& packed, std::uint64_t want, std::string& out) {
+  if (packed.size() > std::numeric_limits<uInt>::max()) return false;
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) return false;
+  z.next_in = reinterpret_cast<Bytef*>(packed.data());
+  z.avail_in = static_cast<uInt>(packed.size());
+  const std::size_t start = out.size();
+  int rc = Z_OK;
+  while (rc == Z_OK) {
+    const std::size_t at = out.size();
+    // Past `want`, one byte more: a stream that holds it is too long.
+    const std::size_t stretch = static_cast<std::size_t>(std::max<std::uint64_t>(
+        1, std::min<std::uint64_t>(kInflateStretch,
+                                   want - std::min<std::uint64_t>(want, at - start))));
+    out.resize(at + stretch);
+    z.next_out = reinterpret_cast<Bytef*>(out.data() + at);
+    z.avail_out = static_cast<uInt>(stretch);
+    rc = inflate(&z, Z_NO_FLUSH);
+    out.resize(at + stretch - z.avail_out);
+    if (out.size() - start > want) break;
+  }
+  inflateEnd(&z);
+  return rc == Z_STREAM_END && out.size() - start == want;
+}
+
 }  // namespace
 
 std::string payload_bytes(const std::string& path, const std::string& what, const Payload& payload,
@@ -134,29 +161,29 @@ std::string payload_bytes(const std::string& path, const std::string& what, cons
   check_total(total);
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(blocks));
   std::uint64_t compressed_total = 0;
-  for (auto& s : sizes) compressed_total += (s = in.word(encoding));
-  if (compressed_total > in.bound())
-    in.fail("its compressed blocks claim more bytes than the file holds (truncated?)");
-  // zlib inflates a byte to at most ~1032: a header claiming more is refused before the array
-  // is allocated.
+  for (auto& s : sizes) {
+    s = in.word(encoding);
+    if (s > in.bound() - std::min<std::uint64_t>(compressed_total, in.bound()))
+      in.fail("its compressed blocks claim more bytes than the file holds (truncated?)");
+    compressed_total += s;
+  }
+  // zlib inflates a byte to at most ~1032: a header claiming more is refused at once.
   if (total > kMaxInflation * compressed_total + kMaxInflation)
     in.fail("its header claims " + std::to_string(total) + " bytes from " +
             std::to_string(compressed_total) + " compressed, more than zlib can inflate them to");
-  out.resize(static_cast<std::size_t>(total));
+  // Inflated a stretch at a time, so that the array grows only by what the data holds: a
+  // block of junk claiming a gigabyte fails after its first stretch.
   std::string packed;
-  std::size_t at = 0;
   for (std::size_t b = 0; b < sizes.size(); ++b) {
+    const std::uint64_t want = b + 1 == sizes.size() && last > 0 ? last : block;
+    const std::string which =
+        "zlib block " + std::to_string(b + 1) + " of " + std::to_string(sizes.size());
+    if (want > kMaxInflation * sizes[b] + kMaxInflation)
+      in.fail(which + " claims more bytes than zlib can inflate its data to");
     packed.resize(static_cast<std::size_t>(sizes[b]));
     in.read(packed.size(), packed.data());
-    const std::size_t want = b + 1 == sizes.size() && last > 0 ? last : block;
-    uLongf got = static_cast<uLongf>(want);
-    const int rc = uncompress(reinterpret_cast<Bytef*>(out.data() + at), &got,
-                              reinterpret_cast<const Bytef*>(packed.data()),
-                              static_cast<uLong>(packed.size()));
-    if (rc != Z_OK || got != want)
-      in.fail("zlib block " + std::to_string(b + 1) + " of " + std::to_string(sizes.size()) +
-              " does not inflate to its " + std::to_string(want) + " bytes (corrupt?)");
-    at += want;
+    if (!inflate_block(packed, want, out))
+      in.fail(which + " does not inflate to its " + std::to_string(want) + " bytes (corrupt?)");
   }
   return out;
 }

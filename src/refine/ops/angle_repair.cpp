@@ -31,6 +31,10 @@ constexpr double kMaxTurnDeg = 45;
 // A tangential move the detector finds no edge for may still leave the vertex this far from
 // the surface its ring spans (voxel lengths).
 constexpr double kOffTheEdgeVoxels = 0.1;
+// A boundary vertex slides at most this many target edges along the boundary: its bend's cut
+// then takes less of the surface than a collapse along the boundary may (an edge under 4/5 of
+// the target).
+constexpr double kMaxSlideEdges = 0.4;
 
 // The corners of f with vertex `moved` at `at` (any other vertex where it is).
 std::array<Vec3, 3> corners(const Mesh& m, FaceHandle f, VH moved = VH(), const Vec3& at = {}) {
@@ -438,30 +442,36 @@ class AngleRepair {
     return why == Refusal::NoGain ? no_gain() : refuse(v, why);
   }
 
-  // A vertex of the open boundary may slide along one of its two boundary edges, up to half
-  // way, where the boundary runs on at it (no corner, no scan cap's vertex, no fitted wall): the
-  // rims of holes the repair left open hold most of the triangles under the target on real
-  // decimations, and pinned there none of them could be mended. The boundary keeps its course
-  // but for the sagitta of a bend under 60 degrees, as where RM collapses along it.
+  // A vertex of the open boundary may slide along one of its two boundary edges (up to half way,
+  // and at most kMaxSlideEdges target edges) where the boundary runs on at it (no corner, no scan
+  // cap's vertex, no fitted wall, no hub, in two triangles at least): the rims of holes the
+  // repair left open hold most of the triangles under the target on real decimations, and
+  // pinned there none of them could be mended. The boundary then cuts the vertex's old bend
+  // (under 60 degrees), so it retreats by less than the slide, as where RM collapses along it.
   bool may_slide(VH v) const {
-    return m_.is_boundary(v) && !m_.on_scan_cap(v) && !on_fitted_wall(v) && !is_hub(m_, v) &&
-           boundary_bend(m_, v) < kMaxBoundaryBendRad;
+    return m_.is_boundary(v) && m_.valence(v) >= 3 && !m_.on_scan_cap(v) && !on_fitted_wall(v) &&
+           !is_hub(m_, v) && boundary_bend(m_, v) < kMaxBoundaryBendRad;
   }
 
-  // The place on v's two boundary edges, up to half way along each, that maximises its ring's
-  // smallest angle (sixteenths of the way).
+  // The place on v's two boundary edges, within the slide's reach along each, that maximises
+  // its ring's smallest angle (sixteenths of the reach).
   Vec3 best_place_on_boundary(VH v, const Vec3& normal) const {
     const HH out = m_.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
     const Vec3 p = m_.point(v);
     Vec3 best = p;
     double score = ring_angle(v, p, normal);
     for (const VH w :
-         {m_.to_vertex_handle(out), m_.from_vertex_handle(m_.prev_halfedge_handle(out))})
-      for (int k = 1; k <= 8; ++k) {
-        const Vec3 q = p + (m_.point(w) - p) * (k / 16.0);
+         {m_.to_vertex_handle(out), m_.from_vertex_handle(m_.prev_halfedge_handle(out))}) {
+      const Vec3 edge = m_.point(w) - p;
+      const double length = norm(edge);
+      if (!(length > 0)) continue;
+      const double reach = std::min(0.5 * length, kMaxSlideEdges * p_.target_edge_mm);
+      for (int k = 1; k <= 16; ++k) {
+        const Vec3 q = p + edge * (reach * k / 16.0 / length);
         const double sq = ring_angle(v, q, normal);
         if (sq > score) best = q, score = sq;
       }
+    }
     return best;
   }
 
