@@ -529,9 +529,16 @@ TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
 TEST(AngleRepair, AVertexOfTheOpenBoundarySlidesAlongIt) {
   SphereOnTheEdge s = sphere_on_the_edge();
   Mesh open = Mesh::from_soup(open_sphere_soup(s), "open sphere");
+  // The straight-running boundary vertex with the longest edge ahead: sliding it back all the
+  // way would take it farther than the slide's reach, which the test then sees bind.
   VertexHandle v;
-  for (const VertexHandle w : open.vertices())
-    if (open.is_boundary(w) && boundary_bend(open, w) < 0.3) v = w;
+  double longest = 0;
+  for (const VertexHandle w : open.vertices()) {
+    if (!open.is_boundary(w) || boundary_bend(open, w) >= 0.3) continue;
+    const double l =
+        norm(open.point(open.to_vertex_handle(open.halfedge_handle(w))) - open.point(w));
+    if (l > longest) v = w, longest = l;
+  }
   ASSERT_TRUE(v.is_valid());
   const HalfedgeHandle out = open.halfedge_handle(v);
   const Vec3 a = open.point(open.to_vertex_handle(out));
@@ -572,6 +579,7 @@ TEST(AngleRepair, AVertexOfTheOpenBoundarySlidesAlongIt) {
   const double off = std::min(norm(now - closest_point_on_segment(now, pushed, a)),
                               norm(now - closest_point_on_segment(now, pushed, b)));
   EXPECT_LT(off, 1e-9);
+  ASSERT_GT(0.45 * longest, 0.4 * p.target_edge_mm);             // the way back is beyond the reach
   EXPECT_LE(norm(now - pushed), 0.4 * p.target_edge_mm + 1e-9);  // the slide's reach
   EXPECT_GT(ring_min_angle(), before + 5);
   // Every boundary vertex that moved (a neighbour may slide too) is still on the rim's course:

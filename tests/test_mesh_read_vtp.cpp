@@ -215,14 +215,13 @@ TEST(MeshReadVtp, MalformedFilesAreRefusedNamingTheProblem) {
                                  le32(1) + le32(36) + le32(0) + le32(5) + "junk!"))
                 .find("does not inflate"),
             std::string::npos);
-  // 20,000 points in 8 blocks of one byte each.
-  std::string sizes;
-  for (int b = 0; b < 8; ++b) sizes += le32(1);
+  // 5,000 points in 2 blocks of one byte each.
+  std::string sizes = le32(1) + le32(1);
   const std::string bomb =
       "<VTKFile type=\"PolyData\" " + zlib_file +
-      "><PolyData><Piece NumberOfPoints=\"20000\" NumberOfPolys=\"0\"><Points>" + appended_points +
-      "</Points></Piece></PolyData><AppendedData encoding=\"raw\">_" + le32(8) + le32(32768) +
-      le32(240000 - 7 * 32768) + sizes + std::string(8, 'x') + "</AppendedData></VTKFile>";
+      "><PolyData><Piece NumberOfPoints=\"5000\" NumberOfPolys=\"0\"><Points>" + appended_points +
+      "</Points></Piece></PolyData><AppendedData encoding=\"raw\">_" + le32(2) + le32(32768) +
+      le32(60000 - 32768) + sizes + std::string(2, 'x') + "</AppendedData></VTKFile>";
   EXPECT_NE(refusal_of("bomb.vtp", bomb).find("more than zlib can inflate"), std::string::npos);
   // UInt64 block sizes whose sum wraps around to a few bytes.
   auto le64 = [](std::uint64_t v) { return std::string(reinterpret_cast<const char*>(&v), 8); };
@@ -241,7 +240,7 @@ TEST(MeshReadVtp, MalformedFilesAreRefusedNamingTheProblem) {
                                    std::string("<DataArray type=\"Float64\" Name=\"offsets\" "
                                                "format=\"ascii\">") +
                                        offset + "</DataArray>"))
-                  .find("rising sequence of counts the file can hold"),
+                  .find("cells of 3 corners or more the file can hold"),
               std::string::npos)
         << offset;
   EXPECT_NE(refusal_of("uint8.vtp", one_piece("", kAsciiPoints,
@@ -259,6 +258,19 @@ TEST(MeshReadVtp, MalformedFilesAreRefusedNamingTheProblem) {
   no_count.erase(no_count.find(" NumberOfPolys=\"1\""), 18);
   EXPECT_NE(refusal_of("nocount.vtp", no_count).find("has arrays but no NumberOfPolys"),
             std::string::npos);
+  // Empty cells (a file of many zero offsets), and a Piece outside its PolyData.
+  EXPECT_NE(refusal_of("empty_cells.vtp", one_piece("", kAsciiPoints, kAsciiConnectivity,
+                                                    "<DataArray type=\"Int64\" Name=\"offsets\" "
+                                                    "format=\"ascii\">0</DataArray>"))
+                .find("cells of 3 corners or more"),
+            std::string::npos);
+  std::string outside = whole;
+  outside.insert(outside.find("</VTKFile>"),
+                 "<Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\"><Polys>" + kAsciiConnectivity +
+                     kAsciiOffsets + "</Polys></Piece>");
+  const std::string outside_path = scratch_dir("vtp") + "/outside.vtp";
+  write_text(outside_path, outside);
+  EXPECT_EQ(read_mesh(outside_path).triangles.size(), 1u);  // the PolyData's own triangle only
   // Deep nesting is refused at once (its arrays were placed by a walk up the stack).
   std::string deep = "<VTKFile type=\"PolyData\"><PolyData>";
   for (int k = 0; k < 200000; ++k) deep += "<a>";

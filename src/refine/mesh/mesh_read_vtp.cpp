@@ -89,7 +89,9 @@ class Reader {
         if (type.kind != ValueType::Float) {
           const double top = std::ldexp(1.0, 8 * type.bytes - (type.kind == ValueType::Signed));
           const double bottom = type.kind == ValueType::Signed ? -top : 0;
-          if (!(x == std::floor(x) && x >= bottom && x < top))
+          // 64-bit maximums round up to 2^64 and 2^63 as doubles: the top is let in there.
+          const bool below_top = type.bytes == 8 ? x <= top : x < top;
+          if (!(x == std::floor(x) && x >= bottom && below_top))
             bad(path_, what + ": " + std::string(p, static_cast<std::size_t>(end - p)) +
                            " is not a value of type " + a.get("type"));
         }
@@ -189,15 +191,18 @@ class Reader {
   vtk_xml::Encoding encoding_;
 };
 
+// `values_each`: the values one item holds at least (a point its three coordinates, a cell
+// an offset and three indices).
 long long count_attribute(const std::string& path, const Attributes& a, const std::string& key,
-                          std::size_t file_bytes) {
+                          std::size_t file_bytes, int values_each) {
   const auto it = a.find(key);
   if (it == a.end()) return 0;
   char* end = nullptr;
   const long long n = std::strtoll(it->second.c_str(), &end, 10);
   if (it->second.empty() || *end != '\0' || n < 0)
     bad(path, "<Piece> " + key + "=\"" + it->second + "\" is not a count");
-  check_count(path, key, n / kMaxValuesPerByte, file_bytes, 1);
+  check_count(path, key, n, kMaxValuesPerByte * file_bytes / static_cast<std::size_t>(values_each),
+              1);
   return n;
 }
 
@@ -218,9 +223,13 @@ std::vector<std::vector<long long>> cells(const std::string& path, const Reader&
                                  static_cast<std::size_t>(n));
   const double most = static_cast<double>(kMaxValuesPerByte) * static_cast<double>(file_bytes);
   double previous = 0;
+  // A cell has three corners at least (fewer make no triangle): checked here, before n cells
+  // are built, so that the cell count is bounded by the connectivity the file holds.
   for (const double o : offsets) {
-    if (!(o >= previous && o <= most) || o != std::floor(o))
-      bad(path, where + " offsets are not a rising sequence of counts the file can hold");
+    if (!(o >= previous + 3 && o <= most) || o != std::floor(o))
+      bad(path, where +
+                    " offsets are not a sequence of cells of 3 corners or more the file "
+                    "can hold");
     previous = o;
   }
   const auto connectivity = r.numbers(named(path, arrays, "connectivity", where),
@@ -262,11 +271,13 @@ TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
   for (std::size_t p = 0; p < doc.pieces.size(); ++p) {
     const Piece& piece = doc.pieces[p];
     const std::string where = "piece " + std::to_string(p);
-    const long long n = count_attribute(path, piece.attributes, "NumberOfPoints", text.size());
-    const long long polys = count_attribute(path, piece.attributes, "NumberOfPolys", text.size());
-    const long long strips = count_attribute(path, piece.attributes, "NumberOfStrips", text.size());
-    skipped += count_attribute(path, piece.attributes, "NumberOfVerts", text.size()) +
-               count_attribute(path, piece.attributes, "NumberOfLines", text.size());
+    const long long n = count_attribute(path, piece.attributes, "NumberOfPoints", text.size(), 3);
+    const long long polys =
+        count_attribute(path, piece.attributes, "NumberOfPolys", text.size(), 4);
+    const long long strips =
+        count_attribute(path, piece.attributes, "NumberOfStrips", text.size(), 4);
+    skipped += count_attribute(path, piece.attributes, "NumberOfVerts", text.size(), 2) +
+               count_attribute(path, piece.attributes, "NumberOfLines", text.size(), 3);
     // A count left out where its arrays are given would drop them unseen.
     for (const auto& [key, arrays] :
          {std::pair{"NumberOfPoints", &piece.points}, std::pair{"NumberOfPolys", &piece.polys},

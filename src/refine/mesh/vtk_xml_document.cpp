@@ -15,6 +15,8 @@ Document scan(const std::string& path, const std::string& text) {
   // How many of each element that places an array are open: looked up per array, where a walk
   // up a deeply nested file's stack would make the scan quadratic.
   std::map<std::string, int> open_count;
+  // Per open Piece, whether it is a PolyData's (in doc.pieces): arrays go to that one only.
+  std::vector<char> piece_is_polydata;
   std::size_t pos = 0;
   auto in = [&](const char* name) { return open_count[name] > 0; };
   auto skip_space = [&] {
@@ -73,11 +75,18 @@ Document scan(const std::string& path, const std::string& text) {
                       (open.empty() ? std::string("nothing") : "<" + open.back() + ">"));
       --open_count[name];
       open.pop_back();
+      if (name == "Piece") piece_is_polydata.pop_back();
       continue;
     }
     if (name == "VTKFile") doc.vtk_file = true, doc.file = attributes;
     if (name == "Piece" && in("PolyData")) doc.pieces.push_back({attributes, {}, {}, {}});
+    if (name == "Piece" && !empty_element) piece_is_polydata.push_back(in("PolyData"));
     if (name == "AppendedData") {
+      // The XML ends here but for the closing tags: only the root may still be open.
+      if (open.size() != 1 || open.front() != "VTKFile")
+        bad(path, "<AppendedData> inside <" +
+                      (open.empty() ? std::string("nothing") : open.back()) +
+                      ">, an element not closed before it");
       const std::size_t mark = text.find('_', pos);
       if (mark == std::string::npos) bad(path, "<AppendedData> has no '_' before its data");
       doc.appended = std::string_view(text).substr(mark + 1);
@@ -90,7 +99,8 @@ Document scan(const std::string& path, const std::string& text) {
       DataArray a{attributes, empty_element ? std::string_view()
                                             : std::string_view(text).substr(pos, next - pos)};
       if (in("FieldData")) doc.field.push_back(a);
-      if (in("Piece") && !doc.pieces.empty() && !in("PointData") && !in("CellData")) {
+      const bool in_polydata_piece = !piece_is_polydata.empty() && piece_is_polydata.back();
+      if (in_polydata_piece && !in("PointData") && !in("CellData")) {
         if (in("Points")) doc.pieces.back().points.push_back(a);
         if (in("Polys")) doc.pieces.back().polys.push_back(a);
         if (in("Strips")) doc.pieces.back().strips.push_back(a);

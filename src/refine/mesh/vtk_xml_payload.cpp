@@ -104,6 +104,11 @@ bool inflate_block(std::string& packed, std::uint64_t want, std::string& out) {
   if (packed.size() > std::numeric_limits<uInt>::max()) return false;
   z_stream z{};
   if (inflateInit(&z) != Z_OK) return false;
+  // Ended on every path, a throwing resize of `out` included.
+  struct End {
+    z_stream& z;
+    ~End() { inflateEnd(&z); }
+  } end{z};
   z.next_in = reinterpret_cast<Bytef*>(packed.data());
   z.avail_in = static_cast<uInt>(packed.size());
   const std::size_t start = out.size();
@@ -121,7 +126,6 @@ bool inflate_block(std::string& packed, std::uint64_t want, std::string& out) {
     out.resize(at + stretch - z.avail_out);
     if (out.size() - start > want) break;
   }
-  inflateEnd(&z);
   return rc == Z_STREAM_END && out.size() - start == want;
 }
 
