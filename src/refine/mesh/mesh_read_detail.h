@@ -42,6 +42,24 @@ void add_polygon(TriangleSoup& mesh, const std::vector<long long>& poly, const s
         {static_cast<int>(poly[0]), static_cast<int>(poly[k]), static_cast<int>(poly[k + 1])});
 }
 
+// Adds a triangle strip's triangles; a turn (a triangle with a repeated index, zero area) is
+// counted in `turns` and adds none.
+template <typename Where>
+void add_strip(TriangleSoup& mesh, const std::vector<long long>& s, const std::string& path,
+               const Where& where, int& polygons_split, int& turns) {
+  for (std::size_t i = 0; i + 2 < s.size(); ++i) {
+    if (s[i] == s[i + 1] || s[i + 1] == s[i + 2] || s[i] == s[i + 2]) {
+      ++turns;
+      continue;
+    }
+    // VTK's strip parity: every other triangle runs the other way round its corners.
+    add_polygon(mesh,
+                i % 2 ? std::vector<long long>{s[i + 1], s[i], s[i + 2]}
+                      : std::vector<long long>{s[i], s[i + 1], s[i + 2]},
+                path, where, polygons_split);
+  }
+}
+
 inline void check_count(const std::string& path, const std::string& what, long long count,
                         std::size_t file_bytes, std::size_t min_bytes_each) {
   if (count < 0 || static_cast<unsigned long long>(count) * min_bytes_each > file_bytes + 16)

@@ -320,18 +320,7 @@ TriangleSoup read_vtk_legacy(const std::string& path, const std::string& text) {
         if (k == "polygons") {
           add_polygon(mesh, cell_indices(path, K, v, n), path, K, split);
         } else if (k == "triangle_strips") {
-          const auto s = cell_indices(path, K, v, n);
-          for (std::size_t i = 0; i + 2 < s.size(); ++i) {
-            if (s[i] == s[i + 1] || s[i + 1] == s[i + 2] || s[i] == s[i + 2]) {
-              ++turns;  // a strip's turn: zero area, no triangle
-              continue;
-            }
-            // Alternate the order to keep the orientation.
-            add_polygon(mesh,
-                        i % 2 ? std::vector<long long>{s[i + 1], s[i], s[i + 2]}
-                              : std::vector<long long>{s[i], s[i + 1], s[i + 2]},
-                        path, K, split);
-          }
+          add_strip(mesh, cell_indices(path, K, v, n), path, K, split, turns);
         }
       });
     } else if (k == "point_data" || k == "cell_data") {

@@ -51,13 +51,13 @@ ValueType value_type(const std::string& path, const std::string& what, const std
 class Reader {
  public:
   Reader(const std::string& path, const Document& doc) : path_(path), doc_(doc) {
-    const std::string order = get(doc.file, "byte_order");
+    const std::string order = vtk_xml::attribute(doc.file, "byte_order");
     encoding_.big_endian = order == "BigEndian";
-    const std::string header = get(doc.file, "header_type");
+    const std::string header = vtk_xml::attribute(doc.file, "header_type");
     if (!header.empty() && header != "UInt32" && header != "UInt64")
       bad(path, "header_type '" + header + "' (VTK writes UInt32 or UInt64)");
     encoding_.header_bytes = header == "UInt64" ? 8 : 4;
-    const std::string compressor = get(doc.file, "compressor");
+    const std::string compressor = vtk_xml::attribute(doc.file, "compressor");
     if (!compressor.empty() && compressor != "vtkZLibDataCompressor")
       bad(path, "compressed with " + compressor +
                     ", which this reader does not inflate (write it uncompressed or with "
@@ -130,11 +130,6 @@ class Reader {
   }
 
  private:
-  static std::string get(const Attributes& a, const std::string& key) {
-    const auto it = a.find(key);
-    return it == a.end() ? std::string() : it->second;
-  }
-
   std::vector<double> numbers_any(const DataArray& a) const {
     std::vector<double> v;
     const std::string text(a.content);
@@ -303,19 +298,8 @@ TriangleSoup read_vtk_xml(const std::string& path, const std::string& text,
     for (const auto& c : cells(path, reader, piece.polys, polys, n, where + " Polys", text.size()))
       add_polygon(mesh, shifted(c), path, where + " Polys", split);
     for (const auto& s :
-         cells(path, reader, piece.strips, strips, n, where + " Strips", text.size())) {
-      for (std::size_t i = 0; i + 2 < s.size(); ++i) {
-        if (s[i] == s[i + 1] || s[i + 1] == s[i + 2] || s[i] == s[i + 2]) {
-          ++turns;  // a strip's turn: zero area, no triangle
-          continue;
-        }
-        // VTK's strip parity: every other triangle runs the other way round its corners.
-        add_polygon(mesh,
-                    shifted(i % 2 ? std::vector<long long>{s[i + 1], s[i], s[i + 2]}
-                                  : std::vector<long long>{s[i], s[i + 1], s[i + 2]}),
-                    path, where + " Strips", split);
-      }
-    }
+         cells(path, reader, piece.strips, strips, n, where + " Strips", text.size()))
+      add_strip(mesh, shifted(s), path, where + " Strips", split, turns);
   }
   if (space_tag) {
     *space_tag = std::nullopt;

@@ -14,13 +14,16 @@ namespace refine::vtk_xml {
 
 using Attributes = std::map<std::string, std::string>;
 
+// An attribute's value; empty where the element has none.
+inline std::string attribute(const Attributes& a, const std::string& key) {
+  const auto it = a.find(key);
+  return it == a.end() ? std::string() : it->second;
+}
+
 struct DataArray {
   Attributes attributes;
   std::string_view content;  // between the start tag and the next tag
-  std::string get(const std::string& key) const {
-    const auto it = attributes.find(key);
-    return it == attributes.end() ? std::string() : it->second;
-  }
+  std::string get(const std::string& key) const { return attribute(attributes, key); }
 };
 
 struct Piece {

@@ -456,12 +456,11 @@ class AngleRepair {
   // The place on v's two boundary edges, within the slide's reach along each, that maximises
   // its ring's smallest angle (sixteenths of the reach).
   Vec3 best_place_on_boundary(VH v, const Vec3& normal) const {
-    const HH out = m_.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
     const Vec3 p = m_.point(v);
     Vec3 best = p;
     double score = ring_angle(v, p, normal);
-    for (const VH w :
-         {m_.to_vertex_handle(out), m_.from_vertex_handle(m_.prev_halfedge_handle(out))}) {
+    const auto [next, prev] = boundary_neighbours(m_, v);
+    for (const VH w : {next, prev}) {
       const Vec3 edge = m_.point(w) - p;
       const double length = norm(edge);
       if (!(length > 0)) continue;

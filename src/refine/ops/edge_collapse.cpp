@@ -30,11 +30,15 @@ bool collapse_keeps_manifold(Mesh& m, HH h) {
   return true;
 }
 
+std::pair<VH, VH> boundary_neighbours(const Mesh& m, VH v) {
+  const HH out = m.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
+  return {m.to_vertex_handle(out), m.from_vertex_handle(m.prev_halfedge_handle(out))};
+}
+
 double boundary_bend(const Mesh& m, VH v) {
   if (!m.is_boundary(v)) return 0;
-  const HH out = m.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
-  const Vec3 next = m.point(m.to_vertex_handle(out));
-  const Vec3 prev = m.point(m.from_vertex_handle(m.prev_halfedge_handle(out)));
+  const auto [next_vertex, prev_vertex] = boundary_neighbours(m, v);
+  const Vec3 next = m.point(next_vertex), prev = m.point(prev_vertex);
   const Vec3 a = m.point(v) - prev, b = next - m.point(v);
   if (!(norm(a) > 0) || !(norm(b) > 0)) return 0;
   return std::acos(std::clamp(dot(normalized(a), normalized(b)), -1.0, 1.0));

@@ -2,6 +2,7 @@
 // One edge collapse with the guards RM uses, shared by RM's short-edge pass and the angle
 // repair after ED (angle_repair.h): both ends of the edge merge at a given point.
 #include <cmath>
+#include <utility>
 
 #include "refine/mesh/mesh.h"
 
@@ -32,6 +33,9 @@ bool is_hub(const Mesh& m, VertexHandle v);
 // tetrahedron, a small component RM has worn down to four vertices, becomes such a pillow, and
 // smoothing then shrinks it to a point).
 bool collapse_keeps_manifold(Mesh& m, HalfedgeHandle h);
+
+// A boundary vertex's two neighbours along the open boundary: the next and the previous.
+std::pair<VertexHandle, VertexHandle> boundary_neighbours(const Mesh& m, VertexHandle v);
 
 // How far the open boundary turns at v (radians; 0 where it runs straight on or v is not on
 // it).
