@@ -522,6 +522,51 @@ TEST(AngleRepair, ASpikeOfTheOpenBoundaryGoesWithItsTriangle) {
   EXPECT_EQ(summarize_topology(spiked.to_soup()).boundary_loops, 1);
 }
 
+// A vertex inside a triangle of the mesh (valence 3), on the edge and a tenth of an edge off
+// the triangle's centroid: its three triangles share out the triangle's angles, so no place of
+// it meets a 30-degree target (the bench's 512^3 scene was held at 29.4 degrees by one for
+// cycles). The repair merges it into a neighbour, which stays: the triangle is as it was
+// before the vertex, and no other vertex moves. Fails when valence-3 vertices are only moved.
+TEST(AngleRepair, AVertexOfValenceThreeMergesIntoANeighbour) {
+  SphereOnTheEdge s = sphere_on_the_edge();
+  TriangleSoup soup = s.mesh.to_soup();
+  const std::size_t original = soup.positions.size();
+  std::vector<char> touched(original, 0);
+  int inserted = 0;
+  for (std::size_t f = 0; f < soup.triangles.size(); f += 97) {
+    const Triangle t = soup.triangles[f];
+    if (touched[t[0]] || touched[t[1]] || touched[t[2]]) continue;
+    for (const int c : t) touched[c] = 1;
+    const Vec3 a = soup.positions[t[0]], b = soup.positions[t[1]], c = soup.positions[t[2]];
+    const Vec3 centroid = (a + b + c) / 3.0;
+    const Vec3 p = centroid + normalized((a + b) * 0.5 - centroid) * (0.1 * norm(b - a));
+    const int v = static_cast<int>(soup.positions.size());
+    soup.positions.push_back(s.truth.centre + normalized(p - s.truth.centre) * s.truth.semi_axes.x);
+    soup.triangles[f] = {t[0], t[1], v};
+    soup.triangles.push_back({t[1], t[2], v});
+    soup.triangles.push_back({t[2], t[0], v});
+    ++inserted;
+  }
+  ASSERT_GE(inserted, 10);
+  Mesh m = Mesh::from_soup(soup, "sphere with vertices inside triangles");
+  for (const VertexHandle v : m.vertices()) m.ed_position(v) = m.point(v);
+  const int below = triangles_below(m, 30);
+  ASSERT_GE(below, inserted);
+  AngleRepairParams p;
+  p.min_angle_deg = 30;
+  p.target_edge_mm = mean_edge_length(s.mesh);
+  std::vector<Vec3> start = m.positions();
+  const AngleRepairStats r = repair_small_angles(m, *s.detector, start, p);
+  std::printf("under 30 deg: %d -> %d; %d collapses, %d moves\n", r.below_before, r.below_after,
+              r.collapses, r.moves);
+  EXPECT_EQ(r.collapses, inserted);
+  EXPECT_EQ(triangles_below(m, 30), 0);
+  EXPECT_NO_THROW(validate_mesh(m, "repaired"));
+  ASSERT_EQ(m.n_vertices(), original);
+  for (const VertexHandle v : m.vertices())
+    EXPECT_EQ(m.point(v), soup.positions[v.idx()]) << "vertex " << v.idx() << " moved";
+}
+
 // A boundary vertex pushed nearly half way along the rim towards a neighbour leaves
 // narrow triangles around it; it may not go to its ring's centroid (the boundary would
 // retreat), but it slides back along the rim, on one of its two boundary edges. Fails with

@@ -130,10 +130,24 @@ TEST(Isosurface, AnUncheckedFirstPassThatCrossesIsUntangledOrMadeAgain) {
     sp.untangle_first_pass = untangle_first_pass;
     return mesh_from_threshold(v, sp, &stats);
   };
-  // 0.4 voxel: measured 2 crossing pairs after the unchecked pass (0.2, 0.6 and 0.9: none).
+  // Which gaps cross after the unchecked pass is a matter of where its collapses fall (0.4 voxel
+  // gave 2 pairs and 0.2, 0.6, 0.9 none, until RM merged valence-3 vertices into a neighbour):
+  // the first of a few gaps that does is taken, and one must.
+  double crossing_gap = 0;
+  for (const double gap : {0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0}) {
+    ScanMeshStats s;
+    coarsen(gap, true, s);
+    std::printf("gap %.1f voxel: %d pairs crossed after the unchecked pass\n", gap,
+                s.first_pass_crossings);
+    if (s.first_pass_crossings > 0) {
+      crossing_gap = gap;
+      break;
+    }
+  }
+  ASSERT_GT(crossing_gap, 0) << "no gap made the unchecked pass cross: the test tests nothing";
   for (const bool untangle : {true, false}) {
     ScanMeshStats s;
-    const Mesh m = coarsen(0.4, untangle, s);
+    const Mesh m = coarsen(crossing_gap, untangle, s);
     std::printf(
         "untangle %d: %d pairs crossed after the unchecked pass; checked again %d; %zu "
         "vertices\n",

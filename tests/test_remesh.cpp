@@ -427,3 +427,50 @@ TEST(Remesh, ShortEdgesOnTheOpenBoundaryCollapseAlongIt) {
   EXPECT_LE(boundary_after, 2 * n);
   EXPECT_GE(boundary_after, 4 * n / 3 / 2);
 }
+
+// A vertex inside a triangle (valence 3, its edges short for the target) merges into a
+// neighbour, which stays, so that the triangle is as it was. A lattice of equilateral
+// triangles of edge 1, slightly bent, with vertices put a little off the centroids of some
+// inner triangles, remeshed to a target of 0.95. Meeting half way moved a lattice vertex off
+// its place, or, where that stretched the kept end's edges over the split threshold (1.27),
+// left the vertex, blocking a 30-degree target (its triangles' smallest angle is 30 at best).
+TEST(Remesh, AVertexOfValenceThreeMergesIntoANeighbourThatStays) {
+  const int n = 12;
+  TriangleSoup soup;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const double x = i + 0.5 * j, y = j * std::sqrt(3.0) / 2;
+      soup.positions.push_back({x, y, 0.01 * (x - 9) * (x - 9)});
+    }
+  auto at = [&](int i, int j) { return j * (n + 1) + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      soup.triangles.push_back({at(i, j), at(i + 1, j), at(i, j + 1)});
+      soup.triangles.push_back({at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  const std::vector<Vec3> lattice = soup.positions;
+  int inserted = 0;
+  for (int j = 2; j < n - 2; j += 3)
+    for (int i = 2; i < n - 2; i += 3) {
+      const std::size_t f = 2 * static_cast<std::size_t>(j * n + i);
+      const Triangle t = soup.triangles[f];
+      const Vec3 a = soup.positions[t[0]], b = soup.positions[t[1]], c = soup.positions[t[2]];
+      const int v = static_cast<int>(soup.positions.size());
+      soup.positions.push_back((a + b + c) / 3.0 + (a - c) * 0.05);
+      soup.triangles[f] = {t[0], t[1], v};
+      soup.triangles.push_back({t[1], t[2], v});
+      soup.triangles.push_back({t[2], t[0], v});
+      ++inserted;
+    }
+  ASSERT_EQ(inserted, 9);
+  Mesh m = Mesh::from_soup(soup, "lattice with vertices inside triangles");
+  RemeshParams p;
+  p.target_edge_mm = 0.95;
+  const RemeshStats s = remesh_resolution(m, p);
+  EXPECT_EQ(s.splits, 0);
+  EXPECT_EQ(s.collapses, inserted);
+  EXPECT_NO_THROW(validate_mesh(m, "remeshed"));
+  ASSERT_EQ(m.n_vertices(), lattice.size());
+  for (const VertexHandle v : m.vertices())
+    EXPECT_EQ(m.point(v), lattice[v.idx()]) << "lattice vertex " << v.idx() << " moved";
+}

@@ -19,7 +19,8 @@ struct SceneObject {
   int subdivisions = 0;
 };
 
-// The scene's three objects for an n x n cross-section, centred at height z (voxels).
+// The scene's five objects for an n x n cross-section, centred at height z (voxels): as many
+// as issue 15's scene, so that `--init-components all` has five components to keep.
 std::vector<SceneObject> scene_objects(int n, double z, int level_shift) {
   auto object = [&](double x, double y, double semi_x, double semi_y, double semi_z,
                     double intensity, int at_128) {
@@ -32,6 +33,8 @@ std::vector<SceneObject> scene_objects(int n, double z, int level_shift) {
   };
   return {object(0.38, 0.5, 0.22, 0.30, 0.26, 1000, 5),  // an organ
           object(0.78, 0.5, 0.12, 0.12, 0.12, 600, 4),
+          object(0.78, 0.82, 0.08, 0.07, 0.09, 800, 3),  // a lymph-node-sized ellipsoid
+          object(0.45, 0.1, 0.045, 0.045, 0.045, 1200, 2),
           object(0.78, 0.2, 0.04, 0.04, 0.04, 1400, 2)};  // a vessel-sized ball
 }
 

@@ -93,7 +93,7 @@ struct Bench {
   }
 
   // The 5M-triangle rows' input: the iso-surface at 500 of the scene in an n^3 CT of 0.5 mm voxels
-  // (all three objects), as marching tetrahedra make it.
+  // (all five objects), as marching tetrahedra make it.
   Files make_fine_ct(int n) const {
     const auto t0 = std::chrono::steady_clock::now();
     const Volume volume = bench::make_fine_ct_volume(n, 0.5);
@@ -263,7 +263,7 @@ int main(int argc, char** argv) {
                "Also: 256^3 with 4x fewer and 4x more vertices; the 256^3 mesh in 128^3 and 512^3");
   app.add_flag("--remesh-and-threshold", issue15,
                "Also per size: --remesh --quality 0.95 --min-angle 30, and a start from "
-               "--init-threshold 500 with --init-components all (the scene's three objects)");
+               "--init-threshold 500 with --init-components all (the scene's five objects)");
   app.add_flag("--whole-body", whole_body,
                "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
                "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");

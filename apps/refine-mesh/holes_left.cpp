@@ -16,12 +16,6 @@
 #include "second_run.h"
 
 namespace refine {
-namespace {
-
-constexpr int kSecondRunCycles = 8;
-
-}  // namespace
-
 std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& volume,
                                 double capture_mm, const ProtocolParams& params,
                                 const std::string& name, HolesClosed& stats) {
@@ -132,9 +126,12 @@ std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result,
       "{} hole(s) left open after the protocol; {} filled now ({} widened first, {} capped "
       "at the scan's border); the protocol runs again on that mesh",
       open, filled.filled, filled.widened, filled.capped);
-  // A mesh with a hole newly closed has to settle again (remeshing: a few cycles, then a
-  // plateau's patience), whatever the first run left of --max-cycles.
-  ProtocolResult again = run_again(result, mesh, detector, params, on_row, kSecondRunCycles);
+  // A mesh with a hole newly closed has to settle again (remeshing: a few cycles, a plateau's
+  // patience, then cycles that cut the thin handles), whatever the first run left of
+  // --max-cycles: half of them at least (ch2's flying edges reached 20 degrees in the tenth of a
+  // second run that was given 9).
+  ProtocolResult again =
+      run_again(result, mesh, detector, params, on_row, (params.max_cycles + 1) / 2);
   const int holes_now = static_cast<int>(boundary_loops(again.mesh.to_soup()).size());
   const int crossings_now = count_self_intersections(again.mesh);
   if (holes_now >= open || crossings_now > crossings.after ||

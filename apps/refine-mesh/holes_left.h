@@ -42,12 +42,11 @@ std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& v
                                 const std::string& name, HolesClosed& stats);
 
 // Fills the holes of `result.mesh` (hole_filling.h) and runs the protocol once more on that
-// mesh (second_run.h), with the cycles the first run left but at least 8 (within
-// --max-cycles). Returns the record of both runs when the second run's mesh has fewer
-// holes, crosses itself no more than `crossings.after` (the count of `result.mesh`) and reaches
-// the target if the first did (then `crossings.after`, `left.filled` and `left.after` are
-// updated); nullopt when no hole could be filled or the second run gains nothing.
-// `left.after_protocol` is set either way.
+// mesh (second_run.h), with the cycles the first run left but at least half of --max-cycles.
+// Returns the record of both runs when the second run's mesh has fewer holes, crosses itself no
+// more than `crossings.after` (the count of `result.mesh`) and reaches the target if the first did
+// (then `crossings.after`, `left.filled` and `left.after` are updated); nullopt when no hole could
+// be filled or the second run gains nothing. `left.after_protocol` is set either way.
 std::optional<ProtocolResult> fill_holes_left(const ProtocolResult& result,
                                               CrossingsLeft& crossings, HolesLeft& left,
                                               const RunConfig& config, const Volume& volume,

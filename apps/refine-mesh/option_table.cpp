@@ -326,7 +326,7 @@ std::vector<Option> make_options() {
           }),
       Option("--max-cycles", &subfield<&RunConfig::protocol, &ProtocolParams::max_cycles>,
              "Give up after this many ED/ES/S cycles (a second run after holes are filled\n"
-             "gets at least 8 more)")
+             "gets at least half as many more)")
           .value("N")
           .defaulted()
           .range(1, 1000)

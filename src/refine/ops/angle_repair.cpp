@@ -278,7 +278,7 @@ class AngleRepair {
   // degrees) and a scan cap's vertex are never removed. A fitted thin wall's vertex may be merged
   // into a neighbour: the one kept keeps its own fit (ch2 from a threshold: needles of 3 degrees
   // between wall vertices were left otherwise).
-  bool try_collapse(HH h, VH spike = VH()) {
+  bool try_collapse(HH h, VH must_go = VH()) {
     struct Choice {
       HH h;             // from(h) goes, to(h) is kept
       Vec3 at;          // where the kept vertex goes
@@ -305,12 +305,13 @@ class AngleRepair {
       if (m_.on_scan_cap(v)) return false;
       if (!m_.is_boundary(v)) return true;
       return boundary_edge && !on_fitted_wall(v) &&
-             (v == spike || boundary_bend(m_, v) < kMaxBoundaryBendRad);
+             (v == must_go || boundary_bend(m_, v) < kMaxBoundaryBendRad);
     };
     for (const HH g : {h, m_.opposite_halfedge_handle(h)}) {
       const VH goes = m_.from_vertex_handle(g);
-      // A spike's collapse removes the spike: its neighbour dragged out to the tip would keep it.
-      if (spike.is_valid() && goes != spike) continue;
+      // A spike's (or a valence-3 corner's) collapse removes it: its neighbour dragged out to it
+      // would keep the shape.
+      if (must_go.is_valid() && goes != must_go) continue;
       if (removable(goes) && collapse_keeps_manifold(m_, g))
         choices.push_back({g, m_.point(m_.to_vertex_handle(g)), false, true});
     }
@@ -371,16 +372,29 @@ class AngleRepair {
     return VH();
   }
 
+  // An inner corner of valence 3: its three triangles split one at a point, and share out its
+  // three angles, so that their smallest angle is 30 degrees at best (at the triangle's
+  // centroid), a few tenths under once ED has moved it (the bench's 512^3 scene with a 30-degree
+  // target: such a vertex held the mesh at 29.4 for cycles, every move of it "no better place").
+  // Merged into a neighbour, which stays, it leaves the triangle over its three neighbours.
+  VH inner_valence_three_corner(FaceHandle f) const {
+    for (const VH v : m_.fv_range(f))
+      if (!m_.is_boundary(v) && m_.valence(v) == 3) return v;
+    return VH();
+  }
+
   int collapse_needles() {
     int collapses = 0;
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
-      if (const VH spike = spike_of(f); spike.is_valid()) {
-        std::vector<HH> out;  // collected first: a collapse removes the spike
-        for (const HH h : m_.voh_range(spike))
-          if (m_.is_boundary(m_.edge_handle(h))) out.push_back(h);
+      const VH spike = spike_of(f);
+      if (const VH goes = spike.is_valid() ? spike : inner_valence_three_corner(f);
+          goes.is_valid()) {
+        std::vector<HH> out;  // collected first: a collapse removes the vertex
+        for (const HH h : m_.voh_range(goes))
+          if (!spike.is_valid() || m_.is_boundary(m_.edge_handle(h))) out.push_back(h);
         const bool gone =
-            std::any_of(out.begin(), out.end(), [&](HH h) { return try_collapse(h, spike); });
+            std::any_of(out.begin(), out.end(), [&](HH h) { return try_collapse(h, goes); });
         collapses += gone;
         if (gone) continue;
       }
