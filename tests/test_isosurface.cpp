@@ -134,20 +134,21 @@ TEST(Isosurface, AnUncheckedFirstPassThatCrossesIsUntangledOrMadeAgain) {
   // gave 2 pairs and 0.2, 0.6, 0.9 none, until RM merged valence-3 vertices into a neighbour):
   // the first of a few gaps that does is taken, and one must.
   double crossing_gap = 0;
+  ScanMeshStats untangled;
+  Mesh untangled_mesh;
   for (const double gap : {0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0}) {
-    ScanMeshStats s;
-    coarsen(gap, true, s);
+    untangled_mesh = coarsen(gap, true, untangled);
     std::printf("gap %.1f voxel: %d pairs crossed after the unchecked pass\n", gap,
-                s.first_pass_crossings);
-    if (s.first_pass_crossings > 0) {
+                untangled.first_pass_crossings);
+    if (untangled.first_pass_crossings > 0) {
       crossing_gap = gap;
       break;
     }
   }
   ASSERT_GT(crossing_gap, 0) << "no gap made the unchecked pass cross: the test tests nothing";
   for (const bool untangle : {true, false}) {
-    ScanMeshStats s;
-    const Mesh m = coarsen(crossing_gap, untangle, s);
+    ScanMeshStats s = untangled;
+    const Mesh m = untangle ? untangled_mesh : coarsen(crossing_gap, untangle, s);
     std::printf(
         "untangle %d: %d pairs crossed after the unchecked pass; checked again %d; %zu "
         "vertices\n",

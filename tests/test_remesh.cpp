@@ -474,3 +474,27 @@ TEST(Remesh, AVertexOfValenceThreeMergesIntoANeighbourThatStays) {
   for (const VertexHandle v : m.vertices())
     EXPECT_EQ(m.point(v), lattice[v.idx()]) << "lattice vertex " << v.idx() << " moved";
 }
+
+// A valence-3 vertex merges away only where it is no tip: at a twentieth of the triangle's
+// longest edge off its neighbours' plane it is removable, at a fifth (a cone's apex, which the
+// merge would cut off; RM's 30-degree turn guard lets it through up to a sixth) it is not;
+// a vertex of valence 4 or of the open boundary never is.
+TEST(Remesh, OnlyAFlatVertexOfValenceThreeIsRemovable) {
+  auto fan = [](double height, bool closed_below) {
+    TriangleSoup soup;
+    soup.positions = {{0, 0, 0}, {2, 0, 0}, {1, std::sqrt(3.0), 0}, {1, 1 / std::sqrt(3.0), 0}};
+    soup.positions[3].z = height * 2;  // the longest neighbour edge is 2
+    soup.triangles = {{0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    if (closed_below) soup.triangles.push_back({0, 2, 1});  // a tetrahedron: v is inner
+    return Mesh::from_soup(soup, "valence-3 fan");
+  };
+  EXPECT_TRUE(is_removable_valence_three(fan(0.05, true), VertexHandle(3)));
+  EXPECT_TRUE(is_removable_valence_three(fan(-0.05, true), VertexHandle(3)));
+  EXPECT_FALSE(is_removable_valence_three(fan(0.2, true), VertexHandle(3)));
+  EXPECT_FALSE(is_removable_valence_three(fan(0.05, false), VertexHandle(0)));  // boundary
+  Mesh o = Mesh::from_soup(
+      {{{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 0.1}, {0, 0, -1}},
+       {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}}},
+      "flat-topped octahedron");
+  EXPECT_FALSE(is_removable_valence_three(o, VertexHandle(4)));  // valence 4
+}

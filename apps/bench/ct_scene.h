@@ -2,7 +2,7 @@
 // The benchmark's CT-like scene: five non-overlapping objects of different curvature in an
 // n^3 volume of 1 mm voxels, blurred, noisy and stored as 16-bit integers, with an initial
 // mesh per object whose subdivision level keeps the triangle size (about 0.6 mm^2) the same
-// at every volume size: about 13k vertices at 128^3, 52k at 256^3, 207k at 512^3.
+// at every volume size: about 14k vertices at 128^3, 55k at 256^3, 220k at 512^3.
 #include <string>
 #include <vector>
 

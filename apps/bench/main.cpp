@@ -1,5 +1,5 @@
 // refine-bench: the whole refine-mesh run (read, ED, ES, S, write) on CT-like phantoms of
-// 128^3, 256^3 and 512^3 voxels with ~13k, ~52k and ~207k-vertex initial meshes, one row per
+// 128^3, 256^3 and 512^3 voxels with ~14k, ~55k and ~220k-vertex initial meshes, one row per
 // run, beside one full-volume ITK gradient-magnitude pass on the same volume (what a naive
 // detector pays per scale). Each run is a child refine-mesh process, so its peak RSS is its
 // own. --remesh-and-threshold adds issue 15's remeshing and threshold-start rows; --scaling adds

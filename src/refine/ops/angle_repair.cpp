@@ -288,7 +288,9 @@ class AngleRepair {
     std::vector<Choice> choices;
     const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
     if (is_hub(m_, a) || is_hub(m_, b)) return false;
-    if (may_move(a) && may_move(b)) {
+    // A vertex that must go merges into a neighbour, which stays: the edge may be a full
+    // target edge long, and half way along it is off the edge.
+    if (!must_go.is_valid() && may_move(a) && may_move(b)) {
       const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
       // Either end may be the one kept: D is measured from its start, the search uses its side.
       for (const HH g : {h, m_.opposite_halfedge_handle(h)}) {
@@ -376,10 +378,11 @@ class AngleRepair {
   // three angles, so that their smallest angle is 30 degrees at best (at the triangle's
   // centroid), a few tenths under once ED has moved it (the bench's 512^3 scene with a 30-degree
   // target: such a vertex held the mesh at 29.4 for cycles, every move of it "no better place").
-  // Merged into a neighbour, which stays, it leaves the triangle over its three neighbours.
+  // Merged into a neighbour, which stays, it leaves the triangle over its three neighbours
+  // (not at a tip: is_removable_valence_three).
   VH inner_valence_three_corner(FaceHandle f) const {
     for (const VH v : m_.fv_range(f))
-      if (!m_.is_boundary(v) && m_.valence(v) == 3) return v;
+      if (is_removable_valence_three(m_, v)) return v;
     return VH();
   }
 

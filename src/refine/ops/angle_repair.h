@@ -20,8 +20,10 @@
 //    open boundary either end of a boundary edge may go (never a corner turning over 60
 //    degrees, never a scan cap's vertex), so the boundary loses at most the corner of an
 //    edge under 4/5 of the target; an inner vertex of valence 3 at a triangle under the target
-//    (its three triangles' smallest angle is 30 degrees at best) merges into a neighbour, which
-//    stays, leaving the triangle over its three neighbours, when that raises the smallest angle;
+//    (its three triangles' smallest angle is 30 degrees at best), whatever its edges' length,
+//    merges into a neighbour, which stays, leaving the triangle over its three neighbours, when
+//    that raises the smallest angle and the vertex is no tip (it stands off that triangle by at
+//    most a tenth of its longest edge: edge_collapse.h);
 //  * moves: each vertex of a triangle still under the target goes where a compass search in
 //    its tangent plane maximises its ring's smallest angle (the full way, a half or a
 //    quarter), located again from there at the scale of that move; where the detector finds

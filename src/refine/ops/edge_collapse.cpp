@@ -30,6 +30,17 @@ bool collapse_keeps_manifold(Mesh& m, HH h) {
   return true;
 }
 
+bool is_removable_valence_three(const Mesh& m, VH v) {
+  if (m.is_boundary(v) || m.valence(v) != 3) return false;
+  Vec3 c[3];
+  int k = 0;
+  for (const VH w : m.vv_range(v)) c[k++] = m.point(w);
+  const Vec3 n = cross(c[1] - c[0], c[2] - c[0]);
+  if (!(norm(n) > 0)) return false;
+  const double longest = std::max({norm(c[1] - c[0]), norm(c[2] - c[1]), norm(c[0] - c[2])});
+  return std::abs(dot(m.point(v) - c[0], normalized(n))) <= kMaxValenceThreeHeight * longest;
+}
+
 std::pair<VH, VH> boundary_neighbours(const Mesh& m, VH v) {
   const HH out = m.halfedge_handle(v);  // OpenMesh: a boundary vertex's is a boundary halfedge
   return {m.to_vertex_handle(out), m.from_vertex_handle(m.prev_halfedge_handle(out))};

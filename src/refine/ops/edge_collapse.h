@@ -34,6 +34,15 @@ bool is_hub(const Mesh& m, VertexHandle v);
 // smoothing then shrinks it to a point).
 bool collapse_keeps_manifold(Mesh& m, HalfedgeHandle h);
 
+// Whether v is an inner vertex of valence 3 that may merge into a neighbour, which stays (RM,
+// the angle repair): its three triangles become the one over its neighbours, and v stands off
+// that triangle's plane by at most kMaxValenceThreeHeight of its longest edge. A higher v is
+// a tip of the surface (a cone's apex over its three neighbours), which the merge would cut
+// off; a flatter one is no farther off than the centroid of any triangle of that size on a
+// surface curved alike (L^2 kappa / 6).
+constexpr double kMaxValenceThreeHeight = 0.1;
+bool is_removable_valence_three(const Mesh& m, VertexHandle v);
+
 // A boundary vertex's two neighbours along the open boundary: the next and the previous.
 std::pair<VertexHandle, VertexHandle> boundary_neighbours(const Mesh& m, VertexHandle v);
 

@@ -61,12 +61,13 @@ struct CollapseChoice {
   bool kept_stays;
 };
 
-// Two inner ends meet half way, but an inner end of valence 3 first merges into the other,
-// which stays: its three triangles then become the one over its neighbours, as they were before
-// it, while half way would stretch the kept end's edges by half the short one (over RM's split
-// threshold next to edges of the target's length, so the vertex was kept: the centroid of a
-// triangle, where its own triangles' smallest angle is 30 degrees at best, blocked a 30-degree
-// target for cycles on the bench's 512^3 scene). An inner end merges into a boundary end, which
+// Two inner ends meet half way, but an inner end of valence 3 (not a tip:
+// is_removable_valence_three) first merges into the other, which stays: its three triangles
+// then become the one over its neighbours, as they were before it, while half way would
+// stretch the kept end's edges by half the short one (over RM's split threshold next to edges
+// of the target's length, so the vertex was kept: the centroid of a triangle, where its own
+// triangles' smallest angle is 30 degrees at best, blocked a 30-degree target for cycles on
+// the bench's 512^3 scene). An inner end merges into a boundary end, which
 // stays where it is, so that the boundary keeps its place; along the boundary, the end where it
 // runs straighter merges into the other, which stays, unless it is a corner (the boundary turns
 // there by more than kMaxBoundaryBendRad) or a scan cap's vertex: short boundary edges left their
@@ -79,7 +80,7 @@ std::vector<CollapseChoice> collapse_choices(Mesh& m, HH h) {
   const bool boundary_a = m.is_boundary(a), boundary_b = m.is_boundary(b);
   if (!boundary_a && !boundary_b) {
     for (const HH g : {h, m.opposite_halfedge_handle(h)})
-      if (m.valence(m.from_vertex_handle(g)) == 3 && collapse_keeps_manifold(m, g))
+      if (is_removable_valence_three(m, m.from_vertex_handle(g)) && collapse_keeps_manifold(m, g))
         out.push_back({g, m.point(m.to_vertex_handle(g)), true});
     const Vec3 mid = (m.point(a) + m.point(b)) * 0.5;
     for (const HH g : {h, m.opposite_halfedge_handle(h)})
