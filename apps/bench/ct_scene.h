@@ -21,12 +21,12 @@ struct CtScene {
 CtScene make_ct_scene(int n, double max_deviation_mm, int level_shift = 0);
 
 // The scene's objects, blur and noise in an n^3 volume of `spacing_mm` voxels (the objects scaled
-// with it): a fine CT whose iso-surface at 500 has about 9.4 n^2 triangles (5.17M at n = 740).
+// with it): a fine CT whose iso-surface at 500 has about 10.4 n^2 triangles (5.09M at n = 700).
 Volume make_fine_ct_volume(int n, double spacing_mm);
 
 // A whole-body-like n x n x `slices` volume: `copies` of the scene's objects (as at n^3)
 // stacked along z, evenly spaced; 512 x 512 x 2000 with 2 copies is a 1 GB 16-bit volume
-// with about 414k vertices.
+// with about 440k vertices.
 CtScene make_whole_body_scene(int n, int slices, int copies, double max_deviation_mm);
 
 }  // namespace refine::bench

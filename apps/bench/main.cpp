@@ -266,7 +266,7 @@ int main(int argc, char** argv) {
                "--init-threshold 500 with --init-components all (the scene's five objects)");
   app.add_flag("--whole-body", whole_body,
                "Only the 512 x 512 x 2000 16-bit row (two copies of the scene stacked along z, "
-               "~414k vertices), paper protocol; the bench process needs ~4 GB to make it");
+               "~440k vertices), paper protocol; the bench process needs ~4 GB to make it");
   app.add_option(
          "--fan-pole", fan_valences,
          "Only a double cone in the 100^3 sphere phantom whose two poles have these valences "
@@ -277,7 +277,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(3, 10000000));
   app.add_option("--fine-ct", fine_ct,
                  "Only ED alone and the paper protocol on the iso-surface of an n^3 CT of 0.5 mm "
-                 "voxels holding the scene (about 9.4 n^2 triangles: 740 makes 5.17M); the bench "
+                 "voxels holding the scene (about 10.4 n^2 triangles: 700 makes 5.09M); the bench "
                  "process needs ~3 GB to make it")
       ->check(CLI::Range(64, 1024));
   app.add_flag("--sampler", sampler_only,
