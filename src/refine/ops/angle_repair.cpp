@@ -390,12 +390,12 @@ class AngleRepair {
     int collapses = 0;
     for (const FaceHandle f : faces_below()) {
       if (m_.status(f).deleted() || !below(m_, f, target_)) continue;
+      // A spike's two edges are its triangle's, both on the boundary.
       const VH spike = spike_of(f);
       if (const VH goes = spike.is_valid() ? spike : inner_valence_three_corner(f);
           goes.is_valid()) {
         std::vector<HH> out;  // collected first: a collapse removes the vertex
-        for (const HH h : m_.voh_range(goes))
-          if (!spike.is_valid() || m_.is_boundary(m_.edge_handle(h))) out.push_back(h);
+        for (const HH h : m_.voh_range(goes)) out.push_back(h);
         const bool gone =
             std::any_of(out.begin(), out.end(), [&](HH h) { return try_collapse(h, goes); });
         collapses += gone;
