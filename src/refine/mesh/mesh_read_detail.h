@@ -1,6 +1,7 @@
 #pragma once
-// Helpers shared by the mesh readers (mesh_read.cpp, mesh_read_vtk.cpp).
+// Helpers shared by the mesh readers (mesh_read.cpp, mesh_read_vtk.cpp, mesh_read_vtp.cpp).
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -57,6 +58,33 @@ void add_strip(TriangleSoup& mesh, const std::vector<long long>& s, const std::s
                 i % 2 ? std::vector<long long>{s[i + 1], s[i], s[i + 2]}
                       : std::vector<long long>{s[i], s[i + 1], s[i + 2]},
                 path, where, polygons_split);
+  }
+}
+
+// A binary number's type in the VTK formats (legacy and XML): its size, and whether it is an
+// IEEE float or a signed integer.
+struct BinaryType {
+  int bytes = 0;
+  bool floating = false, is_signed = true;
+};
+
+// The number in b[0, t.bytes) in the host's byte order (little-endian: x86, arm64), as a
+// double; a reader swaps a big-endian file's bytes into that order first.
+inline double decode_binary(const unsigned char* b, const BinaryType& t) {
+  auto as = [b](auto v) {
+    std::memcpy(&v, b, sizeof(v));
+    return static_cast<double>(v);
+  };
+  if (t.floating) return t.bytes == 4 ? as(float{}) : as(double{});
+  switch (t.bytes) {
+    case 1:
+      return t.is_signed ? as(std::int8_t{}) : as(std::uint8_t{});
+    case 2:
+      return t.is_signed ? as(std::int16_t{}) : as(std::uint16_t{});
+    case 4:
+      return t.is_signed ? as(std::int32_t{}) : as(std::uint32_t{});
+    default:
+      return t.is_signed ? as(std::int64_t{}) : as(std::uint64_t{});
   }
 }
 

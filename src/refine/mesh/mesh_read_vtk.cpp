@@ -23,11 +23,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-struct BinaryType {
-  int bytes = 0;
-  bool floating = false, is_signed = true;
-};
-
 BinaryType binary_type(const std::string& path, const std::string& name) {
   static const std::map<std::string, BinaryType> types = {{"char", {1, false, true}},
                                                           {"signed_char", {1, false, true}},
@@ -108,7 +103,7 @@ class Cursor {
       for (int k = 0; k < bt.bytes; ++k)
         b[k] = static_cast<unsigned char>(text_[pos_ + bt.bytes - 1 - k]);  // big-endian
       pos_ += bt.bytes;
-      out.push_back(decode(b, bt));
+      out.push_back(decode_binary(b, bt));
     }
     if (pos_ < text_.size() && text_[pos_] == '\n') ++pos_;
     return out;
@@ -146,23 +141,6 @@ class Cursor {
   int line_number() const { return line_no_; }
 
  private:
-  static double decode(const unsigned char* b, BinaryType t) {
-    auto as = [b](auto v) {
-      std::memcpy(&v, b, sizeof(v));
-      return static_cast<double>(v);
-    };
-    if (t.floating) return t.bytes == 4 ? as(float{}) : as(double{});
-    switch (t.bytes) {
-      case 1:
-        return t.is_signed ? as(std::int8_t{}) : as(std::uint8_t{});
-      case 2:
-        return t.is_signed ? as(std::int16_t{}) : as(std::uint16_t{});
-      case 4:
-        return t.is_signed ? as(std::int32_t{}) : as(std::uint32_t{});
-      default:
-        return t.is_signed ? as(std::int64_t{}) : as(std::uint64_t{});
-    }
-  }
   void skip_space() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) {
       if (text_[pos_] == '\n') ++line_no_;

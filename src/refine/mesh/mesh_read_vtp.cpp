@@ -30,18 +30,12 @@ using vtk_xml::Piece;
 // best; zlib's largest ratio is ~1000).
 constexpr long long kMaxValuesPerByte = 64;
 
-struct ValueType {
-  int bytes = 0;
-  enum Kind { Signed, Unsigned, Float } kind = Signed;
-};
-
-ValueType value_type(const std::string& path, const std::string& what, const std::string& name) {
-  static const std::map<std::string, ValueType> types = {
-      {"Int8", {1, ValueType::Signed}},   {"UInt8", {1, ValueType::Unsigned}},
-      {"Int16", {2, ValueType::Signed}},  {"UInt16", {2, ValueType::Unsigned}},
-      {"Int32", {4, ValueType::Signed}},  {"UInt32", {4, ValueType::Unsigned}},
-      {"Int64", {8, ValueType::Signed}},  {"UInt64", {8, ValueType::Unsigned}},
-      {"Float32", {4, ValueType::Float}}, {"Float64", {8, ValueType::Float}}};
+BinaryType value_type(const std::string& path, const std::string& what, const std::string& name) {
+  static const std::map<std::string, BinaryType> types = {
+      {"Int8", {1, false, true}},    {"UInt8", {1, false, false}},  {"Int16", {2, false, true}},
+      {"UInt16", {2, false, false}}, {"Int32", {4, false, true}},   {"UInt32", {4, false, false}},
+      {"Int64", {8, false, true}},   {"UInt64", {8, false, false}}, {"Float32", {4, true, true}},
+      {"Float64", {8, true, true}}};
   const auto it = types.find(name);
   if (it == types.end())
     bad(path, what + ": data type '" + name + "' is not a VTK XML number type");
@@ -69,7 +63,7 @@ class Reader {
   std::vector<double> numbers(const DataArray& a, const std::string& what,
                               std::size_t count) const {
     const std::string format = a.get("format");
-    const ValueType type = value_type(path_, what, a.get("type"));
+    const BinaryType type = value_type(path_, what, a.get("type"));
     if (format == "ascii") {
       std::vector<double> v;
       v.reserve(std::min(count, a.content.size() / 2 + 1));
@@ -86,9 +80,9 @@ class Reader {
         if (v.size() == count)
           bad(path_, what + ": more than the " + std::to_string(count) + " values its counts give");
         // As the binary encodings hold them: an integer type holds integers in its range.
-        if (type.kind != ValueType::Float) {
-          const double top = std::ldexp(1.0, 8 * type.bytes - (type.kind == ValueType::Signed));
-          const double bottom = type.kind == ValueType::Signed ? -top : 0;
+        if (!type.floating) {
+          const double top = std::ldexp(1.0, 8 * type.bytes - type.is_signed);
+          const double bottom = type.is_signed ? -top : 0;
           // 64-bit maximums round up to 2^64 and 2^63 as doubles: the top is let in there.
           const bool below_top = type.bytes == 8 ? x <= top : x < top;
           if (!(x == std::floor(x) && x >= bottom && below_top))
@@ -160,25 +154,11 @@ class Reader {
             doc_.appended_encoding == "base64"};
   }
 
-  double decode(const char* p, const ValueType& t) const {
+  double decode(const char* p, const BinaryType& t) const {
     unsigned char b[8];
     for (int i = 0; i < t.bytes; ++i)
       b[i] = static_cast<unsigned char>(p[encoding_.big_endian ? t.bytes - 1 - i : i]);
-    std::uint64_t u = 0;
-    std::memcpy(&u, b, static_cast<std::size_t>(t.bytes));  // little-endian host (x86, arm64)
-    if (t.kind == ValueType::Float) {
-      if (t.bytes == 4) {
-        float f;
-        std::memcpy(&f, b, 4);
-        return f;
-      }
-      double d;
-      std::memcpy(&d, b, 8);
-      return d;
-    }
-    if (t.kind == ValueType::Unsigned) return static_cast<double>(u);
-    const int shift = 64 - 8 * t.bytes;  // sign-extend
-    return static_cast<double>(static_cast<std::int64_t>(u << shift) >> shift);
+    return decode_binary(b, t);
   }
 
   const std::string& path_;
