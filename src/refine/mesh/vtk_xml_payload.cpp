@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "refine/core/errors.h"
+#include "refine/core/inflate_stream.h"
 
 namespace refine::vtk_xml {
 namespace {
@@ -102,13 +103,8 @@ class ByteStream {
 // Appends the inflation of `packed` to `out` if it is a zlib stream of exactly `want` bytes.
 bool inflate_block(std::string& packed, std::uint64_t want, std::string& out) {
   if (packed.size() > std::numeric_limits<uInt>::max()) return false;
-  z_stream z{};
-  if (inflateInit(&z) != Z_OK) return false;
-  // Ended on every path, a throwing resize of `out` included.
-  struct End {
-    z_stream& z;
-    ~End() { inflateEnd(&z); }
-  } end{z};
+  InflateStream z(MAX_WBITS);
+  if (!z.ok) return false;
   z.next_in = reinterpret_cast<Bytef*>(packed.data());
   z.avail_in = static_cast<uInt>(packed.size());
   const std::size_t start = out.size();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "refine/core/errors.h"
+#include "refine/core/inflate_stream.h"
 #include "refine/core/input_file.h"
 #include "refine/volume/header_check_detail.h"
 
@@ -125,12 +126,8 @@ Inflated inflated_size(const std::string& path, const std::string& data_path, st
   std::ifstream in(data_path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open " + where + "for reading");
   in.seekg(static_cast<std::streamoff>(offset));
-  // Ended however the function is left (the sink throws on a bad voxel).
-  struct Stream : z_stream {
-    Stream() : z_stream{} {}
-    ~Stream() { inflateEnd(this); }
-  } zs;
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) throw IoError(path + ": zlib init failed");
+  InflateStream zs(15 + 32);
+  if (!zs.ok) throw IoError(path + ": zlib init failed");
   std::vector<unsigned char> inbuf(1 << 16), outbuf(1 << 18);
   std::uint64_t read = 0;
   auto refill = [&] {
