@@ -540,11 +540,8 @@ TEST(AngleRepair, AVertexOfValenceThreeMergesIntoANeighbour) {
     const Vec3 a = soup.positions[t[0]], b = soup.positions[t[1]], c = soup.positions[t[2]];
     const Vec3 centroid = (a + b + c) / 3.0;
     const Vec3 p = centroid + normalized((a + b) * 0.5 - centroid) * (0.1 * norm(b - a));
-    const int v = static_cast<int>(soup.positions.size());
-    soup.positions.push_back(s.truth.centre + normalized(p - s.truth.centre) * s.truth.semi_axes.x);
-    soup.triangles[f] = {t[0], t[1], v};
-    soup.triangles.push_back({t[1], t[2], v});
-    soup.triangles.push_back({t[2], t[0], v});
+    refine::testing::insert_vertex_in_triangle(
+        soup, f, s.truth.centre + normalized(p - s.truth.centre) * s.truth.semi_axes.x);
     ++inserted;
   }
   ASSERT_GE(inserted, 10);

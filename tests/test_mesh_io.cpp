@@ -51,15 +51,10 @@ void expect_same(const TriangleSoup& a, const TriangleSoup& b, double tol) {
 
 // read_mesh and validate_mesh must refuse `path`, naming it; returns the message.
 std::string expect_rejected_file(const std::string& path) {
-  try {
+  return refine::testing::refusal_naming<InvalidInput>(path, [&] {
     TriangleSoup m = read_mesh(path);
     validate_mesh(m, path);
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << path << " was accepted";
-  return {};
+  });
 }
 
 std::string expect_rejected(const std::string& name, const std::string& content) {

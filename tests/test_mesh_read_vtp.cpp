@@ -44,14 +44,7 @@ std::vector<std::array<int, 3>> sorted_triangles(const TriangleSoup& m) {
 }
 
 std::string refusal(const std::string& path) {
-  try {
-    read_mesh(path);
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    return e.what();
-  }
-  ADD_FAILURE() << path << " was accepted";
-  return {};
+  return refine::testing::refusal_naming<InvalidInput>(path, [&] { read_mesh(path); });
 }
 
 std::string refusal_of(const std::string& name, const std::string& content) {

@@ -455,11 +455,7 @@ TEST(Remesh, AVertexOfValenceThreeMergesIntoANeighbourThatStays) {
       const std::size_t f = 2 * static_cast<std::size_t>(j * n + i);
       const Triangle t = soup.triangles[f];
       const Vec3 a = soup.positions[t[0]], b = soup.positions[t[1]], c = soup.positions[t[2]];
-      const int v = static_cast<int>(soup.positions.size());
-      soup.positions.push_back((a + b + c) / 3.0 + (a - c) * 0.05);
-      soup.triangles[f] = {t[0], t[1], v};
-      soup.triangles.push_back({t[1], t[2], v});
-      soup.triangles.push_back({t[2], t[0], v});
+      refine::testing::insert_vertex_in_triangle(soup, f, (a + b + c) / 3.0 + (a - c) * 0.05);
       ++inserted;
     }
   ASSERT_EQ(inserted, 9);

@@ -200,4 +200,14 @@ void expect_sound(const ProtocolResult& r, const char* what, int genus) {
     }
 }
 
+int insert_vertex_in_triangle(TriangleSoup& soup, std::size_t f, const Vec3& p) {
+  const Triangle t = soup.triangles[f];
+  const int v = static_cast<int>(soup.positions.size());
+  soup.positions.push_back(p);
+  soup.triangles[f] = {t[0], t[1], v};
+  soup.triangles.push_back({t[1], t[2], v});
+  soup.triangles.push_back({t[2], t[0], v});
+  return v;
+}
+
 }  // namespace refine::testing

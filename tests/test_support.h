@@ -1,6 +1,8 @@
 #pragma once
 // Shared helpers: scratch directories, running the executables, accuracy against the
 // analytic truth.
+#include <gtest/gtest.h>
+
 #include <string>
 
 #include "refine/mesh/mesh.h"
@@ -45,6 +47,24 @@ TriangleSoup double_cone_soup(int valence, double radius = 10, double height = 1
 // xy plane; vertex 3 i + j is ring i's j-th), outward. The tube's radius is `thin_radius` at
 // ring 0 and grows to `radius` opposite it, so that a loop length can pick ring 0 alone.
 TriangleSoup three_edge_torus(int rings, double radius, double thin_radius);
+
+// A new vertex at `p` inside triangle f, which becomes the three triangles around it (the vertex
+// has valence 3, the corners keep their order); returns the vertex's number.
+int insert_vertex_in_triangle(TriangleSoup& soup, std::size_t f, const Vec3& p);
+
+// Runs `read`, which must refuse `path` with an exception of type E whose message names it;
+// returns the message (empty, and a test failure, where `read` accepts it).
+template <class E, class Read>
+std::string refusal_naming(const std::string& path, Read&& read) {
+  try {
+    read();
+  } catch (const E& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << path << " was accepted";
+  return {};
+}
 
 // Distances of the mesh vertices to the analytic surface (mm).
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);

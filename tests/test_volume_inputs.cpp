@@ -34,15 +34,12 @@ std::string voxel_bytes(const Volume& v) {
 // read_volume must throw, naming the file and holding `needle`.
 std::string expect_refused(const std::string& path, const std::string& needle,
                            const VolumeReadOptions& o = {}) {
-  try {
-    read_volume(path, o);
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-    return e.what();
+  const std::string message =
+      refine::testing::refusal_naming<std::runtime_error>(path, [&] { read_volume(path, o); });
+  if (!message.empty()) {
+    EXPECT_NE(message.find(needle), std::string::npos) << message;
   }
-  ADD_FAILURE() << path << " was accepted";
-  return {};
+  return message;
 }
 
 }  // namespace

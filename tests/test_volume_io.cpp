@@ -47,18 +47,15 @@ void expect_same_geometry(const Volume& a, const Volume& b) {
 }
 
 std::string reject(const std::string& path, std::uint64_t max_voxels = std::uint64_t{1} << 30) {
+  VolumeReadOptions o;
+  o.max_voxels = max_voxels;
   const auto t0 = std::chrono::steady_clock::now();
-  try {
-    VolumeReadOptions o;
-    o.max_voxels = max_voxels;
-    read_volume(path, o);
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  const std::string message =
+      refine::testing::refusal_naming<std::runtime_error>(path, [&] { read_volume(path, o); });
+  if (!message.empty()) {
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
-    return e.what();
   }
-  ADD_FAILURE() << path << " was accepted";
-  return {};
+  return message;
 }
 
 void truncate_file(const std::string& path, std::uintmax_t keep) {
