@@ -20,21 +20,37 @@ bool is_hub(const Mesh& m, VH v) {
   return false;
 }
 
-bool collapse_keeps_manifold(Mesh& m, HH h) {
-  if (!m.is_collapse_ok(h)) return false;
-  for (const HH side : {h, m.opposite_halfedge_handle(h)}) {
-    if (m.is_boundary(side)) continue;
-    const VH opposite = m.to_vertex_handle(m.next_halfedge_handle(side));
-    if (m.valence(opposite) <= (m.is_boundary(opposite) ? 2u : 3u)) return false;
-  }
+namespace {
+
+// OpenMesh's valence walks the whole ring; these tests need to count no further than k + 1.
+bool valence_at_most(const Mesh& m, VH v, int k) {
+  int neighbours = 0;
+  for (auto it = m.cvv_iter(v); it.is_valid(); ++it)
+    if (++neighbours > k) return false;
   return true;
 }
 
+}  // namespace
+
+bool collapse_keeps_manifold(Mesh& m, HH h) {
+  // The two opposite corners first: they cost a few steps, the link condition both rings.
+  for (const HH side : {h, m.opposite_halfedge_handle(h)}) {
+    if (m.is_boundary(side)) continue;
+    const VH opposite = m.to_vertex_handle(m.next_halfedge_handle(side));
+    if (valence_at_most(m, opposite, m.is_boundary(opposite) ? 2 : 3)) return false;
+  }
+  return m.is_collapse_ok(h);
+}
+
 bool is_removable_valence_three(const Mesh& m, VH v) {
-  if (m.is_boundary(v) || m.valence(v) != 3) return false;
+  if (m.is_boundary(v)) return false;
   Vec3 c[3];
   int k = 0;
-  for (const VH w : m.vv_range(v)) c[k++] = m.point(w);
+  for (auto it = m.cvv_iter(v); it.is_valid(); ++it) {
+    if (k == 3) return false;
+    c[k++] = m.point(*it);
+  }
+  if (k != 3) return false;
   const Vec3 n = cross(c[1] - c[0], c[2] - c[0]);
   if (!(norm(n) > 0)) return false;
   const double longest = std::max({norm(c[1] - c[0]), norm(c[2] - c[1]), norm(c[0] - c[2])});

@@ -53,14 +53,20 @@ int split_long_edges(Mesh& m, TargetProperty target) {
   return splits;
 }
 
-// The ways a short edge may collapse: the end that goes (from(h)), where the kept end goes, and
-// whether it stays where it is (then its edge state holds).
+// A collapse RM makes: the end that goes (from(h)), where the kept end goes, and whether it
+// stays where it is (then its edge state holds).
 struct CollapseChoice {
   HH h;
   Vec3 at;
   bool kept_stays;
 };
 
+// Tries the ways a short edge may collapse, in order, and returns the first that passes every
+// guard. The cheap geometric guards come before the link condition (OpenMesh's
+// is_collapse_ok, which marks both rings: most of RM's time on an iso-surface's million
+// edges), which comes before the crossing test; all are pure tests of the mesh as it is, so
+// the order decides nothing but the cost.
+//
 // Two inner ends meet half way, but an inner end of valence 3 (not a tip:
 // is_removable_valence_three) first merges into the other, which stays: its three triangles
 // then become the one over its neighbours, as they were before it, while half way would
@@ -74,34 +80,70 @@ struct CollapseChoice {
 // triangles needles that nothing mended (a decimated ch2 surface's open rims, edges of 1.5 mm for a
 // target of 11). An inner edge between two boundary vertices would pinch the surface: it does
 // not collapse.
-std::vector<CollapseChoice> collapse_choices(Mesh& m, HH h) {
-  std::vector<CollapseChoice> out;
-  const VH a = m.from_vertex_handle(h), b = m.to_vertex_handle(h);
-  const bool boundary_a = m.is_boundary(a), boundary_b = m.is_boundary(b);
-  if (!boundary_a && !boundary_b) {
-    for (const HH g : {h, m.opposite_halfedge_handle(h)})
-      if (is_removable_valence_three(m, m.from_vertex_handle(g)) && collapse_keeps_manifold(m, g))
-        out.push_back({g, m.point(m.to_vertex_handle(g)), true});
-    const Vec3 mid = (m.point(a) + m.point(b)) * 0.5;
-    for (const HH g : {h, m.opposite_halfedge_handle(h)})
-      if (collapse_keeps_manifold(m, g)) {
-        out.push_back({g, mid, false});
-        break;
-      }
-  } else if (m.is_boundary(m.edge_handle(h))) {
-    HH order[2] = {h, m.opposite_halfedge_handle(h)};
-    if (boundary_bend(m, b) < boundary_bend(m, a)) std::swap(order[0], order[1]);
-    for (const HH g : order) {
-      const VH goes = m.from_vertex_handle(g);
-      if (m.on_scan_cap(goes) || !(boundary_bend(m, goes) < kMaxBoundaryBendRad)) continue;
-      if (collapse_keeps_manifold(m, g)) out.push_back({g, m.point(m.to_vertex_handle(g)), true});
+class ShortEdgeCollapse {
+ public:
+  ShortEdgeCollapse(Mesh& m, const CollapseGuards& guards, TriangleIndex* index)
+      : m_(m), guards_(guards), index_(index) {}
+
+  bool choose(HH h, CollapseChoice& chosen) {
+    crossed_ = false;
+    const VH a = m_.from_vertex_handle(h), b = m_.to_vertex_handle(h);
+    const HH opposite = m_.opposite_halfedge_handle(h);
+    const bool boundary_a = m_.is_boundary(a), boundary_b = m_.is_boundary(b);
+    if (!boundary_a && !boundary_b) {
+      for (const HH g : {h, opposite})
+        if (is_removable_valence_three(m_, m_.from_vertex_handle(g)) &&
+            merges(g, m_.point(m_.to_vertex_handle(g)), chosen))
+          return true;
+      // Half way: the guards' geometry is the same from either end, and the half-edge is the
+      // first of the two that passes the link condition.
+      const Vec3 mid = (m_.point(a) + m_.point(b)) * 0.5;
+      if (!collapse_keeps_geometry(m_, h, mid, guards_)) return false;
+      for (const HH g : {h, opposite})
+        if (collapse_keeps_manifold(m_, g)) return passes_crossing_test({g, mid, false}, chosen);
+      return false;
     }
-  } else if (boundary_a != boundary_b) {
-    const HH g = boundary_b ? h : m.opposite_halfedge_handle(h);
-    if (collapse_keeps_manifold(m, g)) out.push_back({g, m.point(m.to_vertex_handle(g)), true});
+    if (m_.is_boundary(m_.edge_handle(h))) {
+      HH order[2] = {h, opposite};
+      if (boundary_bend(m_, b) < boundary_bend(m_, a)) std::swap(order[0], order[1]);
+      for (const HH g : order) {
+        const VH goes = m_.from_vertex_handle(g);
+        if (m_.on_scan_cap(goes) || !(boundary_bend(m_, goes) < kMaxBoundaryBendRad)) continue;
+        if (merges(g, m_.point(m_.to_vertex_handle(g)), chosen)) return true;
+      }
+      return false;
+    }
+    if (boundary_a != boundary_b) {
+      const HH g = boundary_b ? h : opposite;
+      return merges(g, m_.point(m_.to_vertex_handle(g)), chosen);
+    }
+    return false;
   }
-  return out;
-}
+
+  // Whether the last choose() was refused by the crossing test somewhere.
+  bool crossed() const { return crossed_; }
+
+ private:
+  // from(g) merges into to(g), which stays at `at`.
+  bool merges(HH g, const Vec3& at, CollapseChoice& chosen) {
+    return collapse_keeps_geometry(m_, g, at, guards_) && collapse_keeps_manifold(m_, g) &&
+           passes_crossing_test({g, at, true}, chosen);
+  }
+
+  bool passes_crossing_test(const CollapseChoice& c, CollapseChoice& chosen) {
+    if (index_ && collapse_crosses(m_, c.h, c.at, *index_)) {
+      crossed_ = true;
+      return false;
+    }
+    chosen = c;
+    return true;
+  }
+
+  Mesh& m_;
+  const CollapseGuards guards_;
+  TriangleIndex* index_;
+  bool crossed_ = false;
+};
 
 int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
                          TriangleIndex* index, int* refused_crossing) {
@@ -113,31 +155,19 @@ int collapse_short_edges(Mesh& m, TargetProperty target, const RemeshParams& p,
     const HH h = m.halfedge_handle(e, 0);
     const double t = edge_target(m, target, h);
     if (edge_length(m, e) >= 4.0 / 5.0 * t) continue;
-    const double high = 4.0 / 3.0 * t;
     if (is_hub(m, m.from_vertex_handle(h)) || is_hub(m, m.to_vertex_handle(h))) continue;
-    const CollapseChoice* chosen = nullptr;
-    bool crossed = false;
-    const std::vector<CollapseChoice> choices = collapse_choices(m, h);
-    for (const CollapseChoice& c : choices) {
-      if (!collapse_keeps_geometry(m, c.h, c.at, {high, p.max_normal_change_deg, p.min_q_area}))
-        continue;
-      if (index && collapse_crosses(m, c.h, c.at, *index)) {
-        crossed = true;
-        continue;
-      }
-      chosen = &c;
-      break;
-    }
-    if (!chosen) {
-      if (crossed) ++*refused_crossing;
+    ShortEdgeCollapse collapse(m, {4.0 / 3.0 * t, p.max_normal_change_deg, p.min_q_area}, index);
+    CollapseChoice chosen;
+    if (!collapse.choose(h, chosen)) {
+      if (collapse.crossed()) ++*refused_crossing;
       continue;
     }
     // Half way between a cap and the surface is neither in the cap's plane nor on the edge.
-    const VH goes = m.from_vertex_handle(chosen->h), kept_before = m.to_vertex_handle(chosen->h);
-    const bool on_cap = chosen->kept_stays ? m.on_scan_cap(kept_before)
-                                           : m.on_scan_cap(kept_before) && m.on_scan_cap(goes);
-    const VH kept = collapse_edge(m, chosen->h, chosen->at, index);
-    if (!chosen->kept_stays) m.reset_vertex_state(kept);  // moved: what ED found no longer holds
+    const VH goes = m.from_vertex_handle(chosen.h), kept_before = m.to_vertex_handle(chosen.h);
+    const bool on_cap = chosen.kept_stays ? m.on_scan_cap(kept_before)
+                                          : m.on_scan_cap(kept_before) && m.on_scan_cap(goes);
+    const VH kept = collapse_edge(m, chosen.h, chosen.at, index);
+    if (!chosen.kept_stays) m.reset_vertex_state(kept);  // moved: what ED found no longer holds
     m.set_on_scan_cap(kept, on_cap);
     m.property(target, kept) = t;
     ++collapses;
