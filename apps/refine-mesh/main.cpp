@@ -256,7 +256,8 @@ int run(const RunConfig& c) {
   wo.binary = c.binary_output;
   wo.space = c.output_space;
   // After a cut the vertices are no longer the input's: no distance moved per vertex.
-  add_output_arrays(wo, result.mesh, input_positions, detector, pp.target_edge_mm > 0 || remade);
+  add_output_arrays(wo, result.mesh, input_positions, detector, pp.target_edge_mm > 0 || remade,
+                    c.threads);
   write_mesh(result.mesh, c.output_path, wo);
   const double write_mesh_s = since(t_write);
   ResolvedOptions resolved;

@@ -3,13 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include "refine/core/parallel.h"
 #include "refine/quality/quality.h"
 
 namespace refine {
 
 void add_output_arrays(MeshWriteOptions& options, const Mesh& refined,
                        const std::vector<Vec3>& input_positions,
-                       const ScaleSpaceEdgeDetector& detector, bool remeshed) {
+                       const ScaleSpaceEdgeDetector& detector, bool remeshed, int threads) {
   options.vertex_arrays.push_back({"edge_strength", detector.edge_strengths(refined)});
   NamedArray status{"edge_status", {}}, held{"held_back", {}};
   static_assert(static_cast<int>(EdgeStatus::NotDetected) == 7, "the README lists the codes");
@@ -33,14 +34,16 @@ void add_output_arrays(MeshWriteOptions& options, const Mesh& refined,
       moved.values.push_back(norm(refined.position(v) - input_positions[v]));
     options.vertex_arrays.push_back(std::move(moved));
   }
-  NamedArray q_area{"q_area", {}}, min_angle{"min_angle_deg", {}};
-  for (const FaceHandle f : refined.faces()) {
+  // Each triangle's on its own (the angles' arctangents: 0.9 s serial at 5M triangles).
+  NamedArray q_area{"q_area", std::vector<double>(refined.n_faces())},
+      min_angle{"min_angle_deg", std::vector<double>(refined.n_faces())};
+  parallel_for(refined.n_faces(), threads, [&](std::size_t f) {
     const Triangle t = refined.triangle(f);
     const auto q =
         triangle_quality(refined.position(t[0]), refined.position(t[1]), refined.position(t[2]));
-    q_area.values.push_back(q.q_area);
-    min_angle.values.push_back(q.min_angle_deg);
-  }
+    q_area.values[f] = q.q_area;
+    min_angle.values[f] = q.min_angle_deg;
+  });
   options.triangle_arrays = {std::move(q_area), std::move(min_angle)};
 }
 
