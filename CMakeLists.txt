@@ -74,6 +74,7 @@ add_library(refine_core
   src/refine/mesh/mesh_repair.cpp
   src/refine/mesh/boundary_loops.cpp
   src/refine/mesh/hole_filling.cpp
+  src/refine/mesh/hole_zipping.cpp
   src/refine/mesh/hole_patch.cpp
   src/refine/mesh/hole_widening.cpp
   src/refine/mesh/scan_cap.cpp

@@ -7,6 +7,7 @@
 #include "crossings_left.h"
 #include "refine/core/errors.h"
 #include "refine/core/log.h"
+#include "refine/mesh/hole_zipping.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_io.h"
 #include "refine/mesh/untangle.h"
@@ -56,6 +57,37 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
       "them and filling the holes with {} ({} holes open, {} of them grown by the cut{})",
       c.mesh_path, x.before, x.after, x.removed_triangles, x.added_triangles, x.open_loops,
       x.holes_grown, handles_cut_text(x));
+}
+
+// The holes the repair (and the excision) left open: their slits zipped, the rest filled again
+// (hole_zipping.h).
+void zip_holes_left_open(InputMesh& in, const RunConfig& c, const Volume& volume) {
+  TriangleSoup soup = in.mesh.to_soup();
+  std::vector<char> on_cap(soup.positions.size(), 0);
+  for (std::size_t v = 0; v < on_cap.size(); ++v)
+    on_cap[v] = in.mesh.on_scan_cap(VertexHandle(static_cast<int>(v)));
+  const std::optional<OpenHoleZipStats> z = zip_open_holes(
+      soup, on_cap, {&volume, capture_distance_mm(c, volume), {}}, in.self_intersections);
+  if (!z) return;
+  const int handles_cut = in.mesh.handles_cut();
+  in.mesh.assign_soup(soup, c.mesh_path);
+  in.mesh.add_handles_cut(handles_cut);
+  for (std::size_t v = 0; v < on_cap.size(); ++v)
+    if (on_cap[v]) in.mesh.set_on_scan_cap(VertexHandle(static_cast<int>(v)), true);
+  in.zipped = z->zipped;
+  HoleFillStats& holes = in.repair.holes;
+  holes.filled += z->filled.filled;
+  holes.capped += z->filled.capped;
+  holes.added_vertices += z->filled.added_vertices;
+  holes.added_triangles += z->filled.added_triangles;
+  holes.left_open = z->loops_after;
+  in.beyond_capture = check_mesh_inside_volume(in.mesh.positions(), volume,
+                                               capture_distance_mm(c, volume), c.mesh_path);
+  logger()->warn(
+      "{}: {} holes were left open; {} pairs of their rim vertices welded to zip slits and "
+      "holes facing each other ({} boundary edges closed), then {} filled: {} open",
+      c.mesh_path, z->loops_before, z->zipped.welds, z->zipped.closed_edges, z->filled.filled,
+      z->loops_after);
 }
 
 }  // namespace
@@ -125,6 +157,10 @@ InputMesh load_input_mesh(const RunConfig& c, const Volume& volume) {
         excise(in, c, volume);
         lap("excision");
       }
+    }
+    if (!c.strict && !c.keep_holes) {
+      zip_holes_left_open(in, c, volume);
+      lap("zipping");
     }
     if (in.self_intersections)
       log->warn("{}: {} pairs of triangles cross; every step is guarded not to add to them",

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "refine/mesh/hole_zipping.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/protocol/mesh_from_scan.h"
@@ -24,6 +25,7 @@ struct InputMesh {
   int after_untangling = 0;            // crossing pairs untangling left
   int excised_triangles = 0;           // cut out around those, the holes filled again
   int handles_cut_with_crossings = 0;  // of the excision: handles the mesh crossed itself through
+  HoleZipStats zipped;                 // the holes left open that were slits (hole_zipping.h)
   int beyond_capture = 0;              // vertices more than D outside the grid: they stay in place
   std::optional<ScanMeshStats> scan;   // how it was built from the scan (--init-*)
 };

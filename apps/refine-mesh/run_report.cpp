@@ -19,7 +19,7 @@ Json parameters(const RunConfig& c, const ResolvedOptions& resolved,
   return out;
 }
 
-Json repair(const RepairStats& r, bool ran) {
+Json repair(const RepairStats& r, const HoleZipStats& zipped, bool ran) {
   return {{"ran", ran},
           {"merged_vertices", r.merged_vertices},
           {"collapsed_degenerate", r.collapsed_degenerate},
@@ -37,7 +37,9 @@ Json repair(const RepairStats& r, bool ran) {
           {"holes_widened", r.holes.widened},
           {"hole_band_triangles_replaced", r.holes.replaced_triangles},
           {"hole_band_vertices_dropped", r.holes.dropped_vertices},
-          {"hole_vertices_added", r.holes.added_vertices}};
+          {"hole_vertices_added", r.holes.added_vertices},
+          {"slit_welds", zipped.welds},
+          {"slit_edges_closed", zipped.closed_edges}};
 }
 
 Json mask_topology(const MaskTopology& t) {
@@ -109,7 +111,7 @@ void write_run_report(const RunConfig& c, const ResolvedOptions& resolved,
   if (!c.init_labels_path.empty()) add_input("labels", c.init_labels_path);
   write_report(
       c.report_path, result, parameters(c, resolved, scales_mm), timings, inputs,
-      {{"repair", repair(input.repair, !c.strict && !input.from_scan)},
+      {{"repair", repair(input.repair, input.zipped, !c.strict && !input.from_scan)},
        {"self_intersections",
         {{"before", input.input_self_intersections},
          {"after_untangling", input.after_untangling},

@@ -10,6 +10,7 @@ and writes
   ch2_flying_edges.ply       (a) vtkFlyingEdges3D at 40, largest component, vtkQuadricDecimation
                                  to about 4k vertices, triangles only
   ch2_flying_edges_30.ply    (a') as (a) at level 30, to about 3k vertices
+  ch2_flying_edges_2000.ply  (a'') as (a), to about 2k vertices
   skull_mc.ply               (b) vtkMarchingCubes at 2.9, all components, raw
   skull_mc_sinc.ply          (c) (b) through vtkWindowedSincPolyDataFilter (3D Slicer's defaults)
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
@@ -327,6 +328,12 @@ def main():
     ch2_fe30, _ = flying_edges_decimated(ch2, ch2_to_lps, 3000, level=30)
     save("ch2_flying_edges_30.ply", ch2_fe30, "ch2",
          "vtkFlyingEdges3D 30, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
+    # Coarser still: level 40 to about 2000 vertices, whose decimation leaves slits (holes whose
+    # rims' two sides lie a fraction of an edge apart) that no patch closes: zipped
+    # (hole_zipping.h).
+    ch2_fe2000, _ = flying_edges_decimated(ch2, ch2_to_lps, 2000)
+    save("ch2_flying_edges_2000.ply", ch2_fe2000, "ch2",
+         "vtkFlyingEdges3D 40, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
 
     # ch2 as an oblique 2 x 2 x 3 mm acquisition of the same head would be: what clinical MR
     # gives (thick slices, a tilted slab), read through the qform and sform (both code 1).

@@ -1,0 +1,106 @@
+// Zipping slits (hole_zipping.h): a slit's two rims welded into one seam, a round hole left
+// to the filling, and no weld that would make the mesh cross itself.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "refine/mesh/hole_filling.h"
+#include "refine/mesh/hole_zipping.h"
+#include "refine/mesh/mesh_checks.h"
+
+using namespace refine;
+
+namespace {
+
+// A flat n x n grid of unit squares in z = 0, two counter-clockwise triangles a square.
+// `slit`: the vertices (3..5, 4) are doubled for the squares below row 4 and the copies
+// moved `gap` down, so that a slit runs from (2, 4) to (6, 4). `skip_square`: squares
+// (i, j) with this true are left out (a hole).
+struct Grid {
+  TriangleSoup mesh;
+  int n = 8;
+  int at(int i, int j) const { return j * (n + 1) + i; }
+};
+
+Grid grid(bool slit, double gap, bool (*skip_square)(int, int) = nullptr) {
+  Grid g;
+  for (int j = 0; j <= g.n; ++j)
+    for (int i = 0; i <= g.n; ++i) g.mesh.positions.push_back({double(i), double(j), 0});
+  std::vector<int> copy(g.mesh.positions.size(), -1);
+  if (slit)
+    for (int i = 3; i <= 5; ++i) {
+      copy[g.at(i, 4)] = static_cast<int>(g.mesh.positions.size());
+      g.mesh.positions.push_back({double(i), 4 - gap, 0});
+    }
+  for (int j = 0; j < g.n; ++j)
+    for (int i = 0; i < g.n; ++i) {
+      if (skip_square && skip_square(i, j)) continue;
+      // The squares below the slit take the copies of their top corners.
+      auto v = [&](int a, int b) {
+        const int w = g.at(a, b);
+        return j == 3 && b == 4 && copy[w] >= 0 ? copy[w] : w;
+      };
+      g.mesh.triangles.push_back({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      g.mesh.triangles.push_back({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  return g;
+}
+
+}  // namespace
+
+TEST(HoleZipping, ASlitIsWeldedIntoOneSeam) {
+  Grid g = grid(true, 0.1);
+  validate_mesh(g.mesh, "slit");
+  ASSERT_EQ(boundary_loops(g.mesh).size(), 2u);  // the grid's rim and the slit
+  const std::size_t vertices = g.mesh.positions.size();
+  // A flag on an untouched vertex follows it through the renumbering.
+  std::vector<char> flags(vertices, 0);
+  flags[g.at(7, 7)] = 1;
+  const HoleZipStats s = zip_slits(g.mesh, &flags);
+  EXPECT_EQ(s.welds, 3);
+  EXPECT_EQ(s.closed_edges, 4);  // the slit's four edges on either side, now inner edges
+  EXPECT_EQ(s.refused_crossing, 0);
+  EXPECT_EQ(g.mesh.positions.size(), vertices - 3);
+  validate_mesh(g.mesh, "zipped slit");
+  EXPECT_EQ(boundary_loops(g.mesh).size(), 1u);
+  EXPECT_TRUE(crossing_pairs(g.mesh).empty());
+  // Each weld at the midpoint of its pair.
+  int on_seam = 0;
+  for (const Vec3& p : g.mesh.positions) on_seam += std::abs(p.y - 3.95) < 1e-12;
+  EXPECT_EQ(on_seam, 3);
+  ASSERT_EQ(flags.size(), g.mesh.positions.size());
+  for (std::size_t v = 0; v < flags.size(); ++v)
+    EXPECT_EQ(flags[v] != 0, norm(g.mesh.positions[v] - Vec3{7, 7, 0}) == 0) << v;
+}
+
+TEST(HoleZipping, ARoundHoleIsLeftToTheFilling) {
+  // A 2 x 2 hole: its rim's vertices lie an edge apart, no slit.
+  Grid g = grid(false, 0, [](int i, int j) { return i >= 3 && i < 5 && j >= 3 && j < 5; });
+  validate_mesh(g.mesh, "holed grid");
+  const TriangleSoup before = g.mesh;
+  const HoleZipStats s = zip_slits(g.mesh);
+  EXPECT_EQ(s.welds, 0);
+  EXPECT_EQ(g.mesh.positions, before.positions);
+  EXPECT_EQ(g.mesh.triangles, before.triangles);
+  // Nor is a slit wider than a third of its rim's edges zipped.
+  Grid wide = grid(true, 0.4);
+  EXPECT_EQ(zip_slits(wide.mesh).welds, 0);
+}
+
+TEST(HoleZipping, NoWeldMakesTheMeshCrossItself) {
+  // A small upright triangle stands in the slit's gap at x = 4 (y = 3.95, between the rims),
+  // through z = 0 without touching the grid; the seam would run through it.
+  Grid g = grid(true, 0.1);
+  const int base = static_cast<int>(g.mesh.positions.size());
+  g.mesh.positions.push_back({3.8, 3.95, -1});
+  g.mesh.positions.push_back({4.2, 3.95, -1});
+  g.mesh.positions.push_back({4.0, 3.95, 1});
+  g.mesh.triangles.push_back({base, base + 1, base + 2});
+  ASSERT_TRUE(crossing_pairs(g.mesh).empty());
+  const HoleZipStats s = zip_slits(g.mesh);
+  EXPECT_GT(s.refused_crossing, 0);
+  EXPECT_LT(s.welds, 3);
+  validate_mesh(g.mesh, "slit with a triangle in it");
+  EXPECT_TRUE(crossing_pairs(g.mesh).empty());
+  EXPECT_EQ(boundary_loops(g.mesh).size(), 3u);  // the rim, what is left of the slit, the triangle
+}
