@@ -2,6 +2,7 @@
 
 #include <spdlog/fmt/fmt.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "crossings_left.h"
@@ -62,6 +63,11 @@ void excise(InputMesh& in, const RunConfig& c, const Volume& volume) {
 // The holes the repair (and the excision) left open: their slits zipped, the rest filled again
 // (hole_zipping.h).
 void zip_holes_left_open(InputMesh& in, const RunConfig& c, const Volume& volume) {
+  // Most meshes are closed by now: a look at the half-edge mesh, not a soup of 5M triangles.
+  const auto vertices = in.mesh.vertices();
+  if (std::none_of(vertices.begin(), vertices.end(),
+                   [&](VertexHandle v) { return in.mesh.is_boundary(v); }))
+    return;
   TriangleSoup soup = in.mesh.to_soup();
   std::vector<char> on_cap(soup.positions.size(), 0);
   for (std::size_t v = 0; v < on_cap.size(); ++v)
