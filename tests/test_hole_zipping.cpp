@@ -1,5 +1,6 @@
 // Zipping slits (hole_zipping.h): a slit's two rims welded into one seam, a round hole left
-// to the filling, and no weld that would make the mesh cross itself.
+// to the filling, no bow tie between sheets side by side, no weld of a flagged vertex, and no
+// weld that would make the mesh cross itself.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -50,19 +51,25 @@ Grid grid(bool slit, double gap, bool (*skip_square)(int, int) = nullptr) {
 
 TEST(HoleZipping, ASlitIsWeldedIntoOneSeam) {
   Grid g = grid(true, 0.1);
+  // A triangle of its own after the slit's copies, far off: its vertices are renumbered when
+  // the welded copies go, and a flag on one must follow it.
+  const int far = static_cast<int>(g.mesh.positions.size());
+  g.mesh.positions.push_back({20, 0, 0});
+  g.mesh.positions.push_back({21, 0, 0});
+  g.mesh.positions.push_back({20, 1, 0});
+  g.mesh.triangles.push_back({far, far + 1, far + 2});
   validate_mesh(g.mesh, "slit");
-  ASSERT_EQ(boundary_loops(g.mesh).size(), 2u);  // the grid's rim and the slit
+  ASSERT_EQ(boundary_loops(g.mesh).size(), 3u);  // the grid's rim, the slit, the triangle
   const std::size_t vertices = g.mesh.positions.size();
-  // A flag on an untouched vertex follows it through the renumbering.
   std::vector<char> flags(vertices, 0);
-  flags[g.at(7, 7)] = 1;
+  flags[far + 1] = 1;
   const HoleZipStats s = zip_slits(g.mesh, &flags);
   EXPECT_EQ(s.welds, 3);
   EXPECT_EQ(s.closed_edges, 4);  // the slit's four edges on either side, now inner edges
   EXPECT_EQ(s.refused_crossing, 0);
   EXPECT_EQ(g.mesh.positions.size(), vertices - 3);
   validate_mesh(g.mesh, "zipped slit");
-  EXPECT_EQ(boundary_loops(g.mesh).size(), 1u);
+  EXPECT_EQ(boundary_loops(g.mesh).size(), 2u);
   EXPECT_TRUE(crossing_pairs(g.mesh).empty());
   // Each weld at the midpoint of its pair.
   int on_seam = 0;
@@ -70,7 +77,42 @@ TEST(HoleZipping, ASlitIsWeldedIntoOneSeam) {
   EXPECT_EQ(on_seam, 3);
   ASSERT_EQ(flags.size(), g.mesh.positions.size());
   for (std::size_t v = 0; v < flags.size(); ++v)
-    EXPECT_EQ(flags[v] != 0, norm(g.mesh.positions[v] - Vec3{7, 7, 0}) == 0) << v;
+    EXPECT_EQ(flags[v] != 0, norm(g.mesh.positions[v] - Vec3{21, 0, 0}) == 0) << v;
+}
+
+TEST(HoleZipping, SheetsSideBySideAreNotWeldedIntoBowTies) {
+  // Two grids in one plane, 0.1 apart along x = 8: their rims are within a third of an edge
+  // all along, but welding a vertex of one to one of the other joins two fans at a point.
+  Grid a = grid(false, 0);
+  TriangleSoup m = a.mesh;
+  const int base = static_cast<int>(m.positions.size());
+  for (const Vec3& p : a.mesh.positions) m.positions.push_back({p.x + 8.1, p.y, p.z});
+  for (Triangle t : a.mesh.triangles) {
+    for (int& c : t) c += base;
+    m.triangles.push_back(t);
+  }
+  validate_mesh(m, "two sheets");
+  const TriangleSoup before = m;
+  const HoleZipStats s = zip_slits(m);
+  EXPECT_EQ(s.welds, 0);
+  EXPECT_EQ(m.triangles, before.triangles);
+  validate_mesh(m, "two sheets after zipping");
+}
+
+TEST(HoleZipping, AFlaggedVertexIsNeverWelded) {
+  Grid g = grid(true, 0.1);
+  std::vector<char> flags(g.mesh.positions.size(), 0);
+  flags[g.at(4, 4)] = 1;  // the slit's middle: the zips from either tip stop short of it
+  const HoleZipStats s = zip_slits(g.mesh, &flags);
+  EXPECT_EQ(s.welds, 2);
+  validate_mesh(g.mesh, "slit zipped up to a cap vertex");
+  int flagged = 0;
+  for (std::size_t v = 0; v < flags.size(); ++v) {
+    if (!flags[v]) continue;
+    ++flagged;
+    EXPECT_EQ(norm(g.mesh.positions[v] - Vec3{4, 4, 0}), 0);
+  }
+  EXPECT_EQ(flagged, 1);
 }
 
 TEST(HoleZipping, ARoundHoleIsLeftToTheFilling) {

@@ -86,14 +86,19 @@ void zip_holes_left_open(InputMesh& in, const RunConfig& c, const Volume& volume
   holes.capped += z->filled.capped;
   holes.added_vertices += z->filled.added_vertices;
   holes.added_triangles += z->filled.added_triangles;
+  holes.widened += z->filled.widened;
+  holes.replaced_triangles += z->filled.replaced_triangles;
+  holes.dropped_vertices += z->filled.dropped_vertices;
   holes.left_open = z->loops_after;
+  holes.cap_vertices.clear();  // numbered as before the zips; the mesh carries the flags
+  in.self_intersections = z->crossings_after;
   in.beyond_capture = check_mesh_inside_volume(in.mesh.positions(), volume,
                                                capture_distance_mm(c, volume), c.mesh_path);
   logger()->warn(
-      "{}: {} holes were left open; {} pairs of their rim vertices welded to zip slits and "
-      "holes facing each other ({} boundary edges closed), then {} filled: {} open",
-      c.mesh_path, z->loops_before, z->zipped.welds, z->zipped.closed_edges, z->filled.filled,
-      z->loops_after);
+      "{}: {} holes were left open; {} pairs of their rim vertices welded to zip slits ({} "
+      "boundary edges closed; {} welds refused that would cross), then {} filled: {} open",
+      c.mesh_path, z->loops_before, z->zipped.welds, z->zipped.closed_edges,
+      z->zipped.refused_crossing, z->filled.filled, z->loops_after);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <set>
 #include <tuple>
@@ -42,7 +43,7 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
 class Zipper {
  public:
   Zipper(TriangleSoup& m, std::vector<char>* flags)
-      : m_(m), flags_(flags), around_(m.positions.size()), index_(m.positions, m.triangles) {
+      : m_(m), flags_(flags), around_(m.positions.size()) {
     for (std::size_t f = 0; f < m_.triangles.size(); ++f)
       for (int c : m_.triangles[f]) around_[c].push_back(static_cast<int>(f));
     for (const Triangle& t : m_.triangles)
@@ -106,42 +107,56 @@ class Zipper {
         shortest[b] = std::min(shortest[b], l);
       }
     std::vector<int> rim;
-    double reach = 0;
+    std::vector<double> radii;
     for (std::size_t v = 0; v < n; ++v)
       if (std::isfinite(shortest[v])) {
         rim.push_back(static_cast<int>(v));
-        reach = std::max(reach, kZipFraction * shortest[v]);
+        radii.push_back(kZipFraction * shortest[v]);
       }
     std::vector<Candidate> out;
-    if (rim.size() < 2 || !(reach > 0)) return out;
-    // A hash grid of cells `reach` wide: every close pair shares a cell or neighbouring ones.
+    if (rim.size() < 2) return out;
+    // A hash grid of cells as wide as the median radius (one long boundary edge must not make
+    // every cell hold the whole rim); a pair is found from its lower vertex u within u's
+    // radius, which bounds their distance: the cells within it, or, where that spans more than
+    // two cells each way (a rim vertex of far longer edges than most), every rim vertex.
+    std::vector<double> sorted = radii;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double cell = sorted[sorted.size() / 2];
+    if (!(cell > 0)) return out;
     auto cell_of = [&](const Vec3& p) {
-      return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x / reach)),
-                                         static_cast<std::int64_t>(std::floor(p.y / reach)),
-                                         static_cast<std::int64_t>(std::floor(p.z / reach))};
+      return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x / cell)),
+                                         static_cast<std::int64_t>(std::floor(p.y / cell)),
+                                         static_cast<std::int64_t>(std::floor(p.z / cell))};
     };
     auto cell_key = [](const std::array<std::int64_t, 3>& c) {
-      return static_cast<std::uint64_t>(c[0] * 73856093) ^
-             static_cast<std::uint64_t>(c[1] * 19349663) ^
-             static_cast<std::uint64_t>(c[2] * 83492791);
+      return static_cast<std::uint64_t>(c[0]) * 73856093u ^
+             static_cast<std::uint64_t>(c[1]) * 19349663u ^
+             static_cast<std::uint64_t>(c[2]) * 83492791u;
     };
     std::unordered_map<std::uint64_t, std::vector<int>> grid;
     for (const int v : rim) grid[cell_key(cell_of(m_.positions[v]))].push_back(v);
-    for (const int u : rim) {
+    auto consider = [&](int u, int w) {
+      if (w <= u) return;
+      const double d = norm(m_.positions[u] - m_.positions[w]);
+      if (d < kZipFraction * std::min(shortest[u], shortest[w])) out.push_back({d, u, w});
+    };
+    for (std::size_t i = 0; i < rim.size(); ++i) {
+      const int u = rim[i];
+      const std::int64_t span = static_cast<std::int64_t>(std::ceil(radii[i] / cell));
+      if (!(radii[i] / cell <= 2)) {
+        for (const int w : rim) consider(u, w);
+        continue;
+      }
       const auto c = cell_of(m_.positions[u]);
-      for (std::int64_t dx = -1; dx <= 1; ++dx)
-        for (std::int64_t dy = -1; dy <= 1; ++dy)
-          for (std::int64_t dz = -1; dz <= 1; ++dz) {
+      for (std::int64_t dx = -span; dx <= span; ++dx)
+        for (std::int64_t dy = -span; dy <= span; ++dy)
+          for (std::int64_t dz = -span; dz <= span; ++dz) {
             const auto it = grid.find(cell_key({c[0] + dx, c[1] + dy, c[2] + dz}));
             if (it == grid.end()) continue;
-            for (const int w : it->second) {
-              if (w <= u) continue;
-              const double d = norm(m_.positions[u] - m_.positions[w]);
-              if (d < kZipFraction * std::min(shortest[u], shortest[w])) out.push_back({d, u, w});
-            }
+            for (const int w : it->second) consider(u, w);
           }
     }
-    // Cells that share a hash meet twice: once per pair.
+    // Cells that share a hash are met more than once: once per pair.
     std::sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) {
       return std::tie(a.distance, a.u, a.w) < std::tie(b.distance, b.u, b.w);
     });
@@ -188,6 +203,7 @@ class Zipper {
   }
 
   bool weld(int u, int w) {
+    if (flags_ && ((*flags_)[u] || (*flags_)[w])) return false;  // a scan cap's stays as made
     const std::vector<int>& tu = around_[u];
     const std::vector<int>& tw = around_[w];
     for (const int f : tw)
@@ -214,13 +230,15 @@ class Zipper {
       if (!(norm(n0) > 0) || !(norm(n1) > 0) || dot(n0, n1) < min_cos * norm(n0) * norm(n1))
         return false;
     }
-    const Vec3 keep_u = index_.position(u), keep_w = index_.position(w);
-    index_.move_vertex(u, mid);
-    index_.move_vertex(w, mid);
-    const bool crosses = index_.crosses_any(after, faces);
-    index_.move_vertex(w, keep_w);
+    if (!index_) index_ = std::make_unique<TriangleIndex>(m_.positions, m_.triangles);
+    TriangleIndex& index = *index_;
+    const Vec3 keep_u = index.position(u), keep_w = index.position(w);
+    index.move_vertex(u, mid);
+    index.move_vertex(w, mid);
+    const bool crosses = index.crosses_any(after, faces);
+    index.move_vertex(w, keep_w);
     if (crosses) {
-      index_.move_vertex(u, keep_u);
+      index.move_vertex(u, keep_u);
       ++stats_.refused_crossing;
       return false;
     }
@@ -239,7 +257,7 @@ class Zipper {
     for (std::size_t i = 0; i < faces.size(); ++i) {
       m_.triangles[faces[i]] = after[i];
       for (int k = 0; k < 3; ++k) half_edges_.insert(key(after[i][k], after[i][(k + 1) % 3]));
-      index_.replace(faces[i], after[i]);
+      index.replace(faces[i], after[i]);
     }
     int boundary_after = 0;
     for (const Triangle& t : after)
@@ -257,7 +275,7 @@ class Zipper {
   std::vector<char>* flags_;
   std::vector<std::vector<int>> around_;  // triangles at each vertex
   std::unordered_set<std::uint64_t> half_edges_;
-  TriangleIndex index_;
+  std::unique_ptr<TriangleIndex> index_;  // made at the first weld tried
   HoleZipStats stats_;
 };
 
@@ -277,8 +295,8 @@ std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<c
   std::vector<char> cap = on_cap;
   s.zipped = zip_slits(trial, &cap);
   if (s.zipped.welds == 0) return std::nullopt;
-  // Caps are inner vertices by now, which zips never move: known by their places through the
-  // filling, which may drop vertices around a hole it widens (never a cap's).
+  // Caps are never welded: known by their places through the filling, which may drop vertices
+  // around a hole it widens (never a cap's).
   std::set<std::array<double, 3>> caps;
   for (std::size_t v = 0; v < trial.positions.size(); ++v)
     if (cap[v]) caps.insert({trial.positions[v].x, trial.positions[v].y, trial.positions[v].z});
@@ -293,7 +311,8 @@ std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<c
   } catch (const std::exception&) {
     return std::nullopt;
   }
-  if (static_cast<int>(crossing_pairs(trial).size()) > crossings_before) return std::nullopt;
+  s.crossings_after = static_cast<int>(crossing_pairs(trial).size());
+  if (s.crossings_after > crossings_before) return std::nullopt;
   s.loops_after = static_cast<int>(boundary_loops(trial).size());
   cap.assign(trial.positions.size(), 0);
   for (std::size_t v = 0; v < trial.positions.size(); ++v) cap[v] = is_cap(trial.positions[v]);

@@ -1,16 +1,19 @@
 #pragma once
 // Holes that are slits. Decimation and the repair's splitting of non-manifold spots leave
-// boundary loops that run back along themselves (a slit: the rim's two sides a fraction of
-// an edge apart) and pairs of loops that face each other across a thin gap (a neck cut
-// through). No patch closes them: any triangle across a slit lies on the mesh next to it,
-// and hole filling counted them open (VTK's flying edges of ch2 at 40, decimated to 2000
-// vertices: 7 loops left open, one of them 3 edges long).
+// boundary loops that run back along themselves: a slit, the rim's two sides a fraction of an
+// edge apart. No patch closes one (any triangle across it lies on the mesh next to it), and
+// hole filling counted them open (VTK's flying edges of ch2 at 40, decimated to 2000
+// vertices: 7 loops left open).
 //
 // Zipping welds two boundary vertices that lie closer together than a third of their
 // shortest boundary edge, at their midpoint, when that leaves a consistently oriented
 // 2-manifold, turns no triangle over and makes no new crossing: the boundary edges on
 // either side of the weld that now run opposite ways become one inner edge. Closest pairs
-// first, until no pair is left; the loops that remain are for hole filling.
+// first, until no pair is left; the loops that remain are for hole filling. Since the welded
+// vertex must keep a single fan, a zip starts at a slit's tip (the two vertices one edge away
+// from a common neighbour on the same loop) and runs along it: the topology stays as it was.
+// Two loops facing each other across a gap (a neck cut through) are not joined; that would
+// take a bridge of new triangles. A vertex with a flag set (a scan cap's) is never welded.
 #include <optional>
 #include <vector>
 
@@ -33,6 +36,7 @@ struct OpenHoleZipStats {
   HoleZipStats zipped;
   HoleFillStats filled;  // the loops left after the zips, filled as the repair fills them
   int loops_before = 0, loops_after = 0;
+  int crossings_after = 0;  // crossing triangle pairs of the result
 };
 
 // For the holes the repair left open: zips their slits, then fills what is left of them
