@@ -3,6 +3,7 @@
 // weld that would make the mesh cross itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "refine/mesh/hole_filling.h"
@@ -113,6 +114,47 @@ TEST(HoleZipping, AFlaggedVertexIsNeverWelded) {
     EXPECT_EQ(norm(g.mesh.positions[v] - Vec3{4, 4, 0}), 0);
   }
   EXPECT_EQ(flagged, 1);
+}
+
+TEST(HoleZipping, ASlitIsFoundAmongFarFinerRims) {
+  // Most of the rim is a sheet of edges a hundredth as long, off to the side: the slit's pairs
+  // lie far beyond the finest rim's radius and must still be found (from their own class).
+  Grid g = grid(true, 0.1);
+  const int base = static_cast<int>(g.mesh.positions.size());
+  const int k = 40;  // a k x k sheet of 0.01 mm squares at x = 20
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) g.mesh.positions.push_back({20 + 0.01 * i, 0.01 * j, 0});
+  auto at = [&](int i, int j) { return base + j * (k + 1) + i; };
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) {
+      g.mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      g.mesh.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  validate_mesh(g.mesh, "slit and a fine sheet");
+  const HoleZipStats s = zip_slits(g.mesh);
+  EXPECT_EQ(s.welds, 3);
+  validate_mesh(g.mesh, "zipped slit and a fine sheet");
+  EXPECT_EQ(boundary_loops(g.mesh).size(), 2u);  // the grid's rim and the sheet's
+}
+
+TEST(HoleZipping, PairsWhoseEndsDifferInEdgeLengthAreFound) {
+  // The slit's upper rim edge (3, 4)-(4, 4) split at (3.5, 4): (3, 4)'s shortest rim edge is
+  // half its copy's, so the two ends of that pair are in different radius classes.
+  Grid g = grid(true, 0.1);
+  const int mid = static_cast<int>(g.mesh.positions.size());
+  g.mesh.positions.push_back({3.5, 4, 0});
+  const Triangle above{g.at(3, 4), g.at(4, 4), g.at(4, 5)};
+  const auto it = std::find(g.mesh.triangles.begin(), g.mesh.triangles.end(), above);
+  ASSERT_NE(it, g.mesh.triangles.end());
+  *it = {g.at(3, 4), mid, g.at(4, 5)};
+  g.mesh.triangles.push_back({mid, g.at(4, 4), g.at(4, 5)});
+  validate_mesh(g.mesh, "slit with a split rim edge");
+  const HoleZipStats s = zip_slits(g.mesh);
+  // (5, 4) and (4, 4) from the tip at (6, 4), (3, 4) from the tip at (2, 4); the three
+  // edges left round (3, 4), (3.5, 4) and (4, 4) are for the filling.
+  EXPECT_EQ(s.welds, 3);
+  validate_mesh(g.mesh, "zipped");
+  EXPECT_EQ(boundary_loops(g.mesh).size(), 2u);
 }
 
 TEST(HoleZipping, ARoundHoleIsLeftToTheFilling) {

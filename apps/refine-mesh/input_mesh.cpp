@@ -92,6 +92,7 @@ void zip_holes_left_open(InputMesh& in, const RunConfig& c, const Volume& volume
   holes.left_open = z->loops_after;
   holes.cap_vertices.clear();  // numbered as before the zips; the mesh carries the flags
   in.self_intersections = z->crossings_after;
+  in.repair.reversed_components += z->reversed_components;
   in.beyond_capture = check_mesh_inside_volume(in.mesh.positions(), volume,
                                                capture_distance_mm(c, volume), c.mesh_path);
   logger()->warn(

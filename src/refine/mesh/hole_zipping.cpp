@@ -43,7 +43,7 @@ Vec3 triangle_normal(const Vec3& a, const Vec3& b, const Vec3& c) {
 class Zipper {
  public:
   Zipper(TriangleSoup& m, std::vector<char>* flags)
-      : m_(m), flags_(flags), around_(m.positions.size()) {
+      : m_(m), flags_(flags), around_(m.positions.size()), welded_away_(m.positions.size(), 0) {
     for (std::size_t f = 0; f < m_.triangles.size(); ++f)
       for (int c : m_.triangles[f]) around_[c].push_back(static_cast<int>(f));
     for (const Triangle& t : m_.triangles)
@@ -76,12 +76,12 @@ class Zipper {
 
   bool is_boundary_half_edge(int a, int b) const { return !half_edges_.count(key(b, a)); }
 
-  // The vertices welded into others (no triangle uses them) go; the rest keep their order.
+  // The vertices welded into others go; the rest keep their order.
   void drop_welded() {
     std::vector<int> number(m_.positions.size(), -1);
     int next = 0;
     for (std::size_t v = 0; v < m_.positions.size(); ++v)
-      if (!around_[v].empty()) {
+      if (!welded_away_[v]) {
         number[v] = next;
         m_.positions[next] = m_.positions[v];
         if (flags_) (*flags_)[next] = (*flags_)[v];
@@ -107,54 +107,69 @@ class Zipper {
         shortest[b] = std::min(shortest[b], l);
       }
     std::vector<int> rim;
-    std::vector<double> radii;
+    double smallest = std::numeric_limits<double>::infinity();
+    Vec3 lo{smallest, smallest, smallest}, hi = lo * -1.0;
     for (std::size_t v = 0; v < n; ++v)
-      if (std::isfinite(shortest[v])) {
+      if (std::isfinite(shortest[v]) && shortest[v] > 0) {
         rim.push_back(static_cast<int>(v));
-        radii.push_back(kZipFraction * shortest[v]);
+        smallest = std::min(smallest, kZipFraction * shortest[v]);
+        for (int a = 0; a < 3; ++a)
+          lo[a] = std::min(lo[a], m_.positions[v][a]), hi[a] = std::max(hi[a], m_.positions[v][a]);
       }
     std::vector<Candidate> out;
     if (rim.size() < 2) return out;
-    // A hash grid of cells as wide as the median radius (one long boundary edge must not make
-    // every cell hold the whole rim); a pair is found from its lower vertex u within u's
-    // radius, which bounds their distance: the cells within it, or, where that spans more than
-    // two cells each way (a rim vertex of far longer edges than most), every rim vertex.
-    std::vector<double> sorted = radii;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double cell = sorted[sorted.size() / 2];
-    if (!(cell > 0)) return out;
-    auto cell_of = [&](const Vec3& p) {
-      return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(p.x / cell)),
-                                         static_cast<std::int64_t>(std::floor(p.y / cell)),
-                                         static_cast<std::int64_t>(std::floor(p.z / cell))};
+    // Hash grids by radius class: class k holds the rim vertices whose radius (a third of their
+    // shortest boundary edge) is at most the finest radius times 2^k, in cells that wide. A
+    // pair's distance is under both radii, so it is found from its end of smaller radius in the
+    // neighbouring cells of every class from that end's own up (each a few lookups), however
+    // the rim's edge lengths are spread. Cells are counted from the rim's box, and the finest
+    // radius is at least 1e-9 of the box's size, so cell indices stay small.
+    const double size = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+    const double finest = std::max(smallest, 1e-9 * size);
+    if (!(finest > 0) || !std::isfinite(finest)) return out;
+    constexpr int kMaxClass = 62;
+    auto radius = [&](int v) { return kZipFraction * shortest[v]; };
+    auto class_of = [&](int v) {
+      return std::clamp(static_cast<int>(std::ceil(std::log2(radius(v) / finest))), 0, kMaxClass);
+    };
+    auto cell_of = [&](const Vec3& p, int k) {
+      const double cell = std::ldexp(finest, k);
+      return std::array<std::int64_t, 3>{
+          static_cast<std::int64_t>(std::floor((p.x - lo.x) / cell)),
+          static_cast<std::int64_t>(std::floor((p.y - lo.y) / cell)),
+          static_cast<std::int64_t>(std::floor((p.z - lo.z) / cell))};
     };
     auto cell_key = [](const std::array<std::int64_t, 3>& c) {
       return static_cast<std::uint64_t>(c[0]) * 73856093u ^
              static_cast<std::uint64_t>(c[1]) * 19349663u ^
              static_cast<std::uint64_t>(c[2]) * 83492791u;
     };
-    std::unordered_map<std::uint64_t, std::vector<int>> grid;
-    for (const int v : rim) grid[cell_key(cell_of(m_.positions[v]))].push_back(v);
-    auto consider = [&](int u, int w) {
-      if (w <= u) return;
-      const double d = norm(m_.positions[u] - m_.positions[w]);
-      if (d < kZipFraction * std::min(shortest[u], shortest[w])) out.push_back({d, u, w});
-    };
-    for (std::size_t i = 0; i < rim.size(); ++i) {
-      const int u = rim[i];
-      const std::int64_t span = static_cast<std::int64_t>(std::ceil(radii[i] / cell));
-      if (!(radii[i] / cell <= 2)) {
-        for (const int w : rim) consider(u, w);
-        continue;
+    std::vector<std::unordered_map<std::uint64_t, std::vector<int>>> grids(kMaxClass + 1);
+    int top = 0;
+    for (const int v : rim) {
+      const int k = class_of(v);
+      grids[k][cell_key(cell_of(m_.positions[v], k))].push_back(v);
+      top = std::max(top, k);
+    }
+    for (const int u : rim) {
+      const double ru = radius(u);
+      for (int k = class_of(u); k <= top; ++k) {
+        if (grids[k].empty()) continue;
+        const auto c = cell_of(m_.positions[u], k);
+        for (std::int64_t dx = -1; dx <= 1; ++dx)
+          for (std::int64_t dy = -1; dy <= 1; ++dy)
+            for (std::int64_t dz = -1; dz <= 1; ++dz) {
+              const auto it = grids[k].find(cell_key({c[0] + dx, c[1] + dy, c[2] + dz}));
+              if (it == grids[k].end()) continue;
+              for (const int w : it->second) {
+                const double rw = radius(w);
+                // From the end of smaller radius (ties: the lower index) only.
+                if (w == u || rw < ru || (rw == ru && w < u)) continue;
+                const double d = norm(m_.positions[u] - m_.positions[w]);
+                if (d < ru) out.push_back({d, std::min(u, w), std::max(u, w)});
+              }
+            }
       }
-      const auto c = cell_of(m_.positions[u]);
-      for (std::int64_t dx = -span; dx <= span; ++dx)
-        for (std::int64_t dy = -span; dy <= span; ++dy)
-          for (std::int64_t dz = -span; dz <= span; ++dz) {
-            const auto it = grid.find(cell_key({c[0] + dx, c[1] + dy, c[2] + dz}));
-            if (it == grid.end()) continue;
-            for (const int w : it->second) consider(u, w);
-          }
     }
     // Cells that share a hash are met more than once: once per pair.
     std::sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) {
@@ -265,6 +280,7 @@ class Zipper {
     m_.positions[u] = mid;
     around_[u] = faces;
     around_[w].clear();
+    welded_away_[w] = 1;
     ++stats_.welds;
     // Each zipped pair of half-edges was counted twice before and not after.
     stats_.closed_edges += (boundary_before - boundary_after) / 2;
@@ -274,6 +290,7 @@ class Zipper {
   TriangleSoup& m_;
   std::vector<char>* flags_;
   std::vector<std::vector<int>> around_;  // triangles at each vertex
+  std::vector<char> welded_away_;
   std::unordered_set<std::uint64_t> half_edges_;
   std::unique_ptr<TriangleIndex> index_;  // made at the first weld tried
   HoleZipStats stats_;
@@ -306,11 +323,19 @@ std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<c
   rp.fill_holes = true;
   rp.holes = fill;
   rp.holes.pinned = is_cap;
+  RepairStats repaired;
   try {
-    s.filled = repair_mesh(trial, rp, "zipped holes").holes;
+    repaired = repair_mesh(trial, rp, "zipped holes");
   } catch (const std::exception&) {
     return std::nullopt;
   }
+  // The filling and the turning outward of the components it closes, nothing else.
+  if (repaired.merged_vertices || repaired.collapsed_degenerate || repaired.dropped_repeated ||
+      repaired.dropped_duplicates || repaired.split_vertices || repaired.flipped_triangles ||
+      repaired.dropped_components)
+    return std::nullopt;
+  s.filled = repaired.holes;
+  s.reversed_components = repaired.reversed_components;
   s.crossings_after = static_cast<int>(crossing_pairs(trial).size());
   if (s.crossings_after > crossings_before) return std::nullopt;
   s.loops_after = static_cast<int>(boundary_loops(trial).size());

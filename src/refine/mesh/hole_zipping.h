@@ -36,7 +36,8 @@ struct OpenHoleZipStats {
   HoleZipStats zipped;
   HoleFillStats filled;  // the loops left after the zips, filled as the repair fills them
   int loops_before = 0, loops_after = 0;
-  int crossings_after = 0;  // crossing triangle pairs of the result
+  int crossings_after = 0;      // crossing triangle pairs of the result
+  int reversed_components = 0;  // closed by the zips and patches, turned to face outward
 };
 
 // For the holes the repair left open: zips their slits, then fills what is left of them
