@@ -27,14 +27,13 @@ std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
                                       const Volume& volume, const std::string& source,
                                       ExcisionStats& stats) {
   TriangleSoup soup = mesh.to_soup();
-  std::vector<char> on_cap(mesh.n_vertices(), 0);
-  for (const VertexHandle v : mesh.vertices()) on_cap[v.idx()] = mesh.on_scan_cap(v);
+  std::vector<char> on_cap = mesh.scan_cap_flags();
   // A handle through which the mesh crosses itself may go where handles may be cut at all.
   stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}},
                            config.protocol.may_cut_handles());
   if (!stats.applied) return std::nullopt;
   Mesh cut = Mesh::from_soup(soup, source);
-  for (const VertexHandle v : cut.vertices()) cut.set_on_scan_cap(v, on_cap[v.idx()]);
+  cut.set_scan_cap_flags(on_cap);
   cut.add_handles_cut(mesh.handles_cut() + stats.handles_cut);
   return cut;
 }

@@ -69,17 +69,14 @@ void zip_holes_left_open(InputMesh& in, const RunConfig& c, const Volume& volume
                    [&](VertexHandle v) { return in.mesh.is_boundary(v); }))
     return;
   TriangleSoup soup = in.mesh.to_soup();
-  std::vector<char> on_cap(soup.positions.size(), 0);
-  for (std::size_t v = 0; v < on_cap.size(); ++v)
-    on_cap[v] = in.mesh.on_scan_cap(VertexHandle(static_cast<int>(v)));
+  std::vector<char> on_cap = in.mesh.scan_cap_flags();
   const std::optional<OpenHoleZipStats> z = zip_open_holes(
       soup, on_cap, {&volume, capture_distance_mm(c, volume), {}}, in.self_intersections);
   if (!z) return;
   const int handles_cut = in.mesh.handles_cut();
   in.mesh.assign_soup(soup, c.mesh_path);
   in.mesh.add_handles_cut(handles_cut);
-  for (std::size_t v = 0; v < on_cap.size(); ++v)
-    if (on_cap[v]) in.mesh.set_on_scan_cap(VertexHandle(static_cast<int>(v)), true);
+  in.mesh.set_scan_cap_flags(on_cap);
   in.zipped = z->zipped;
   HoleFillStats& holes = in.repair.holes;
   holes.filled += z->filled.filled;

@@ -306,12 +306,11 @@ HoleZipStats zip_slits(TriangleSoup& mesh, std::vector<char>* flags) {
 std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<char>& on_cap,
                                                const HoleFillParams& fill, int crossings_before) {
   OpenHoleZipStats s;
-  s.loops_before = static_cast<int>(boundary_loops(mesh).size());
-  if (s.loops_before == 0) return std::nullopt;
   TriangleSoup trial = mesh;
   std::vector<char> cap = on_cap;
-  s.zipped = zip_slits(trial, &cap);
+  s.zipped = zip_slits(trial, &cap);  // a closed mesh has no rim: nothing to weld
   if (s.zipped.welds == 0) return std::nullopt;
+  s.loops_before = static_cast<int>(boundary_loops(mesh).size());
   // Caps are never welded: known by their places through the filling, which may drop vertices
   // around a hole it widens (never a cap's).
   std::set<std::array<double, 3>> caps;

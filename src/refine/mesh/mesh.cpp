@@ -125,6 +125,17 @@ void Mesh::reset_vertex_state(VertexHandle v) {
   set_held_back(v, false);
 }
 
+std::vector<char> Mesh::scan_cap_flags() const {
+  std::vector<char> on_cap;
+  on_cap.reserve(n_vertices());
+  for (const VertexHandle v : vertices()) on_cap.push_back(on_scan_cap(v));
+  return on_cap;
+}
+
+void Mesh::set_scan_cap_flags(const std::vector<char>& on_cap) {
+  for (const VertexHandle v : vertices()) set_on_scan_cap(v, on_cap[v.idx()] != 0);
+}
+
 std::vector<double> Mesh::wall_thickness_per_vertex() const {
   std::vector<double> w;
   w.reserve(n_vertices());

@@ -100,6 +100,9 @@ class Mesh : public MeshKernel {
   // reset_vertex_state; a split of an edge between two such vertices makes another.
   bool on_scan_cap(VertexHandle v) const { return property(on_scan_cap_, v) != 0; }
   void set_on_scan_cap(VertexHandle v, bool cap) { property(on_scan_cap_, v) = cap; }
+  // Every vertex's on_scan_cap in vertex order, for the soup-level repairs, and set from one.
+  std::vector<char> scan_cap_flags() const;
+  void set_scan_cap_flags(const std::vector<char>& on_cap);
   // Gives a vertex made by an operator (a split) the state of one no ED has seen.
   void reset_vertex_state(VertexHandle v);
   // Per vertex, in vertex order: the wall thickness (NaN where none was fitted).

@@ -13,16 +13,10 @@ namespace refine {
 using VH = VertexHandle;
 using HH = HalfedgeHandle;
 
-bool is_hub(const Mesh& m, VH v) {
-  int neighbours = 0;
-  for (auto it = m.cvv_iter(v); it.is_valid(); ++it)
-    if (++neighbours >= kHubValence) return true;
-  return false;
-}
-
 namespace {
 
-// OpenMesh's valence walks the whole ring; these tests need to count no further than k + 1.
+// OpenMesh's valence walks the whole ring (a fan pole's 100,000 edges); these tests need to
+// count no further than k + 1.
 bool valence_at_most(const Mesh& m, VH v, int k) {
   int neighbours = 0;
   for (auto it = m.cvv_iter(v); it.is_valid(); ++it)
@@ -31,6 +25,10 @@ bool valence_at_most(const Mesh& m, VH v, int k) {
 }
 
 }  // namespace
+
+bool is_hub(const Mesh& m, VH v) {
+  return !valence_at_most(m, v, kHubValence - 1);
+}
 
 bool collapse_keeps_manifold(Mesh& m, HH h) {
   // The two opposite corners first: they cost a few steps, the link condition both rings.
