@@ -19,6 +19,7 @@ endfunction()
 
 refine_test(test_edge_detector)
 refine_test(test_held_back_retry)
+refine_test(test_curved_edge_profile)
 refine_test(test_inaccuracy_cache)
 refine_test(test_blur_estimator)
 refine_test(test_wall_fit)

@@ -1,7 +1,9 @@
 // ED and the crossing guard: the vertices the guard held back search again from their
 // neighbours' new places (edge_detector_retry.cpp). On the strongly curved tips of an
 // anisotropic ellipsoid, search lines from a rough mesh swap neighbours on the edge, and the
-// guard alone held dozens of vertices, some 2-3 mm short.
+// guard alone held dozens of vertices, some 2-3 mm short. A vertex whose new edge point lies
+// beyond D goes D towards it, and from the second round the placed neighbours of a vertex still
+// held give way (they search again from their own ring's centroid, moving along the edge).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -64,12 +66,16 @@ TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   EXPECT_EQ(thread_differences, 0);
   std::printf("released %d, held back %d; mean |d| %.4f mm, max %.3f; travel %.3f mm\n", s.released,
               s.held_back, err.mean_abs, err.max_abs, travel);
-  // Measured: 64 released, 4 still held (up to 3 mm short at a tip); without the retry all 68
-  // stay held, some 2-3 mm short (mean |d| 0.046 mm then).
-  EXPECT_GE(s.released, 40);
-  EXPECT_LE(s.held_back, 5);
+  // Measured: all 68 released, none held, the worst vertex 0.140 mm off. Without the retry all
+  // 68 stay held, some 2-3 mm short (mean |d| 0.046 mm then); when the retry took only edge
+  // points within D of the start, 4 stayed (3 of them 3 mm short of the -x tip, whose edge lay
+  // 4.02-4.12 mm away: max 3.06 mm, mean 0.0255); with those moved D towards it but no
+  // neighbour giving way, 2 stayed, 0.36 and 0.45 mm short.
+  EXPECT_GE(s.released, 60);
+  EXPECT_LE(s.held_back, 1);
   EXPECT_EQ(flagged, s.held_back);
-  EXPECT_LE(err.mean_abs, 0.038);  // measured 0.0255 mm; 1.5x
+  EXPECT_LE(err.max_abs, 0.3);
+  EXPECT_LE(err.mean_abs, 0.033);  // measured 0.0220 mm; 1.5x
   // Never worse than the input (measured: 3 crossing pairs before, 0 after).
   EXPECT_LE(count_self_intersections(m), crossings_before);
   EXPECT_LE(travel, p.max_distance_mm * (1 + 1e-9));

@@ -224,7 +224,9 @@ class ScaleSpaceEdgeDetector {
   };
   Correction correct(const Vec3& start, const Vec3& dir, double at) const;
   // After the crossing guard: the vertices it held back search again from the centroid of
-  // their neighbours' new places and the guard judges those moves, for a few rounds. `mesh`
+  // their neighbours' new places and the guard judges those moves, for a few rounds; an edge
+  // point beyond D takes the vertex D towards it, and from the second round a held vertex's
+  // placed neighbours give way (search again from their own ring's centroid). `mesh`
   // ends at `target`; `start` holds the positions before this ED (the region of capture is
   // measured from there); vertices with a finite `wall_thickness` (placed by a wall fit) are
   // left as they are. Returns how many were placed on an edge this way.

@@ -11,7 +11,8 @@ namespace refine {
 namespace {
 
 // Each round places most of the vertices that can be placed at all (a held-back neighbour
-// placed in one round makes room for the next); three rounds bound the cost.
+// placed in one round makes room for the next); three rounds bound the cost (the first alone,
+// the two after it with the neighbours giving way).
 constexpr int kRetryRounds = 3;
 // A new edge point this close to the refused one (a tenth of the final scale: well below an
 // edge, above the search's own spread) is that point found again.
@@ -24,7 +25,11 @@ constexpr double kSamePointSigmas = 0.1;
 // their triangles fold over and the guard holds them back, some by millimetres. Their
 // neighbours' new places lie on the edge in the right order, so a search from the centroid of
 // the one-ring finds an edge point that keeps it; a vertex held back by another sheet (two
-// sheets closer than D) finds that sheet again, and the guard holds it back again.
+// sheets closer than D) finds that sheet again, and the guard holds it back again. Where the
+// neighbours' places themselves leave no room (a fold whose vertices all lie on the edge, out
+// of order), they give way: each searches again from its own ring's centroid, which moves it
+// along the edge, and the vertex with the neighbours that gave way for it move together or
+// not at all.
 int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>& start,
                                             const std::vector<Vec3>& bright,
                                             const std::vector<double>& wall_thickness,
@@ -43,16 +48,33 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
       // A vertex placed by a wall fit keeps it: a plain search would find a pushed-apart
       // maximum (its thickness is finite also where the fit was clamped at D).
       if (!held[v] || std::isfinite(wall_thickness[v])) continue;
-      // After the first round only a vertex whose ring moved can find another centroid.
-      bool ring_moved = round == 0;
+      // After the first round only a vertex whose ring moved can find another centroid; the
+      // second, the first whose neighbours give way, takes every vertex still held.
+      bool ring_moved = round <= 1;
       for (const VertexHandle w : mesh.vv_range(VertexHandle(static_cast<int>(v))))
         ring_moved = ring_moved || moved[w.idx()];
       if (ring_moved) retry.push_back(static_cast<int>(v));
     }
     if (retry.empty()) break;
-    std::vector<EdgeLocation> again(retry.size());
-    parallel_for(retry.size(), params_.threads, [&](std::size_t i) {
-      const int v = retry[i];
+    // From the second round on, the placed neighbours of a vertex still held back give way:
+    // they search again from their own ring's centroid, which moves them along the edge (a
+    // fold between vertices that all lie on the edge is undone by tangential moves alone).
+    std::vector<int> give_way;
+    std::vector<int> owner(n, -1);  // the held vertex a giving-way neighbour moves for
+    if (round > 0)
+      for (const int v : retry)
+        for (const VertexHandle w : mesh.vv_range(VertexHandle(v)))
+          if (!held[w.idx()] && owner[w.idx()] < 0 && on_an_edge(found[w.idx()].status) &&
+              !std::isfinite(wall_thickness[w.idx()])) {
+            owner[w.idx()] = v;
+            give_way.push_back(w.idx());
+          }
+    std::vector<int> searched = retry;
+    searched.insert(searched.end(), give_way.begin(), give_way.end());
+    std::vector<EdgeLocation> again(searched.size());
+    parallel_for(searched.size(), params_.threads, [&](std::size_t i) {
+      const int v = searched[i];
+      const bool giving_way = i >= retry.size();
       Vec3 centroid{};
       int ring = 0;
       for (const VertexHandle w : mesh.vv_range(VertexHandle(v)))
@@ -63,35 +85,73 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
       EdgeLocation e = locate(centroid / ring, capture, bright[v], &wall);
       // On a thin wall the plain maximum is pushed apart: the next ED fits the wall instead.
       if (!on_an_edge(e.status) || wall) return;
-      // Beyond this ED's region of capture, or the edge point the guard refused already (a
-      // second sheet found again): the vertex stays where it is, rather than creeping closer
-      // by the guard's partial moves round after round.
-      if (norm(e.position - start[v]) > capture ||
-          norm(e.position - found[v].position) < kSamePointSigmas * final_sigma_)
+      // Beyond this ED's region of capture from where the vertex started, a held-back vertex
+      // goes D towards that edge point, as the first search's vertices do (an ellipsoid's
+      // tips from a mesh 4.5 mm short of them with D = 4: the search from the centroid found
+      // the tip 4.02-4.12 mm away, and the vertex stayed 3 mm short); a vertex on its edge
+      // that gives way stays there.
+      const Vec3 reach = e.position - start[v];
+      const double reach_mm = norm(reach);
+      if (reach_mm > capture) {
+        if (giving_way) return;
+        e.position = start[v] + reach * (capture / reach_mm);
+        e.status = EdgeStatus::CaptureLimit;
+      }
+      // The edge point the guard refused already (a second sheet found again): the vertex
+      // stays where it is, rather than creeping closer by the guard's partial moves round
+      // after round.
+      // With neighbours giving way that point may fit: the round keeps it only if it does.
+      if (round == 0 && norm(e.position - found[v].position) < kSamePointSigmas * final_sigma_)
         return;
       again[i] = e;
     });
-    std::vector<Vec3> proposed = target;
-    for (std::size_t i = 0; i < retry.size(); ++i)
-      if (again[i].status != EdgeStatus::NotDetected) proposed[retry[i]] = again[i].position;
+    auto propose = [&](const std::vector<char>& dropped) {
+      std::vector<Vec3> proposed = target;
+      for (std::size_t i = 0; i < searched.size(); ++i)
+        if (again[i].status != EdgeStatus::NotDetected && !dropped[i])
+          proposed[searched[i]] = again[i].position;
+      return proposed;
+    };
+    std::vector<char> dropped(searched.size(), 0);
+    std::vector<Vec3> proposed = propose(dropped);
     std::vector<char> held_again;
-    hold_back_crossing_moves(triangles, target, proposed, params_.threads, &held_again);
+    std::vector<Vec3> allowed = proposed;
+    hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
+    if (round > 0) {
+      // A vertex and the neighbours that give way for it move together, or not at all: only
+      // where the guard lets the vertex onto its edge (no creeping by partial moves).
+      std::vector<char> group_fails(n, 0);
+      for (std::size_t i = 0; i < retry.size(); ++i)
+        group_fails[retry[i]] = again[i].status == EdgeStatus::NotDetected || held_again[retry[i]];
+      bool any_dropped = false;
+      for (std::size_t i = 0; i < searched.size(); ++i) {
+        const int v = searched[i];
+        if (!group_fails[i < retry.size() ? v : owner[v]]) continue;
+        dropped[i] = 1;
+        any_dropped = true;
+      }
+      if (any_dropped) {
+        proposed = propose(dropped);
+        allowed = proposed;
+        hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
+      }
+    }
     int placed = 0;
-    for (std::size_t i = 0; i < retry.size(); ++i) {
-      const int v = retry[i];
-      if (again[i].status == EdgeStatus::NotDetected || held_again[v]) continue;
+    for (std::size_t i = 0; i < searched.size(); ++i) {
+      const int v = searched[i];
+      if (again[i].status == EdgeStatus::NotDetected || dropped[i]) continue;
+      if (held_again[v]) {
+        held[v] = 1;  // a neighbour that gave way part of the way is off its edge
+        continue;
+      }
       found[v] = again[i];
+      placed += held[v];
       held[v] = 0;
-      ++placed;
     }
-    for (std::size_t v = 0; v < n; ++v) {
-      const Vec3& a = proposed[v];
-      const Vec3& b = target[v];
-      moved[v] = a != b;
-    }
-    target = proposed;
+    for (std::size_t v = 0; v < n; ++v) moved[v] = allowed[v] != target[v];
+    target = allowed;
     released += placed;
-    if (placed == 0) break;
+    if (placed == 0 && round > 0) break;
   }
   for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
   return released;

@@ -3,7 +3,9 @@
 // blur, a smooth multiplicative bias, and the crowding test that tells a thin wall.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
+#include "refine/ops/curved_edge_profile.h"
 #include "refine/ops/edge_detector.h"
 
 namespace refine {
@@ -181,6 +183,29 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
   }
   const double psf2 = psf_variance_along(w);
+  // The eigenvalues of -K P Sigma P (P the tangent projector): the principal curvatures times
+  // the tangential blur along them, positive where the surface bends towards the bright side.
+  std::pair<double, double> tangential_spread{0, 0};
+  if (curvature_ok) {
+    Mat3 tangent_blur = blur;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        const Vec3 pa = Vec3{a == 0 ? 1.0 : 0.0, a == 1 ? 1.0 : 0.0, a == 2 ? 1.0 : 0.0} - w * w[a];
+        const Vec3 pb = Vec3{b == 0 ? 1.0 : 0.0, b == 1 ? 1.0 : 0.0, b == 2 ? 1.0 : 0.0} - w * w[b];
+        tangent_blur[a][b] = quadratic_form(blur, pa, pb);
+      }
+    Mat3 m{};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        for (int c = 0; c < 3; ++c) m[a][b] -= curvature[a][c] * tangent_blur[c][b];
+    double trace = 0, trace_sq = 0;
+    for (int a = 0; a < 3; ++a) {
+      trace += m[a][a];
+      for (int b = 0; b < 3; ++b) trace_sq += m[a][b] * m[b][a];
+    }
+    const double spread = std::sqrt(std::max(0.0, 0.5 * trace_sq - 0.25 * trace * trace));
+    tangential_spread = {0.5 * trace + spread, 0.5 * trace - spread};
+  }
   // Probes either side of the edge tell whether another edge is near (a thin wall, a
   // neighbour) and, if not, estimate a smooth multiplicative bias field b, which moves the
   // gradient maximum by s^2 d(ln b)/dw. On the plateaus the image is c*b, so the difference of
@@ -198,7 +223,12 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     const double dv = plus.value - minus.value;
     if (params_.correct_bias && plus.inside && minus.inside &&
         slope < kBiasProbeSlopeFraction * g_edge && std::abs(dv) > 0) {
-      const double dlnb = (dot(plus.gradient, w) - dot(minus.gradient, w)) / dv;
+      // A curved edge's own tails differ either side of its maximum (curved_edge_profile.h):
+      // taken out, so that a clean ball reads no field.
+      const double tails =
+          std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, tangential_spread.first,
+                                                    tangential_spread.second, k));
+      const double dlnb = (dot(plus.gradient, w) / tails - dot(minus.gradient, w) * tails) / dv;
       if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_)
         shift -= w * (s2_normal * dlnb);
     }
