@@ -49,9 +49,20 @@ double integrated_asymmetry(double s, double a1, double a2, double k) {
 
 }  // namespace
 
-TEST(CurvedEdgeProfile, FlatEdgeIsSymmetric) {
+TEST(CurvedEdgeProfile, FlatEdgeAndPatchesBeyondTheModelGiveNoAsymmetry) {
   EXPECT_EQ(curved_edge_tail_asymmetry(4, 0, 0, 5), 0.0);
   EXPECT_EQ(curved_edge_tail_asymmetry(0, 0.3, 0.3, 5), 0.0);  // no blur: nothing to model
+  // |a| k far beyond s: the secant's first step once left the domain here (-1.96 for -0.23).
+  EXPECT_EQ(curved_edge_tail_asymmetry(1, -24, 2.81, 2.5), 0.0);
+  EXPECT_EQ(curved_edge_tail_asymmetry(1, 0.41, 0.1, 2.5), 0.0);  // just beyond: 1.025 s
+  EXPECT_NE(curved_edge_tail_asymmetry(1, 0.39, 0.1, 2.5), 0.0);
+}
+
+TEST(CurvedEdgeProfile, ConvexTailIsHeavierOnTheBrightSide) {
+  // A surface bending towards the bright side (a bright ball) puts more of the blurred edge
+  // there; a concave one the other way.
+  EXPECT_GT(curved_edge_tail_asymmetry(4, 0.2, 0.1, 5), 0.0);
+  EXPECT_LT(curved_edge_tail_asymmetry(4, -0.2, -0.1, 5), 0.0);
 }
 
 TEST(CurvedEdgeProfile, SaddlePointFollowsTheIntegratedProfile) {
@@ -60,7 +71,7 @@ TEST(CurvedEdgeProfile, SaddlePointFollowsTheIntegratedProfile) {
   };
   // A ball's pole at the anisotropic sphere's blur (s 6.8 mm^2, R 15 mm), the same with
   // unequal tangential blur, an isotropic 1 mm grid's ball, a saddle and a concave patch.
-  // Measured relative errors: 4, 4, 16, 22, 1 %.
+  // Measured relative errors: 3, 5, 0.4, 22, 2 %.
   for (const Row& r :
        {Row{6.77, 0.44, 0.44, 6.5, 0.1}, Row{8.73, 0.44, 0.58, 7.2, 0.1},
         Row{2.33, 0.15, 0.15, 3.8, 0.25}, Row{4, 0.5, -0.2, 5, 0.3}, Row{4, -0.3, -0.3, 5, 0.1}}) {

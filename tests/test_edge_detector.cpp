@@ -278,7 +278,10 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
     EXPECT_LE(norm(taken), norm(move) + 1e-12);
     EXPECT_LT(norm(cross(taken, move)), 1e-9 * (1 + sqrnorm(move)));
   }
-  EXPECT_EQ(differ, stats.held_back + stats.released);
+  // Every vertex that ends elsewhere than without the guard was held, then released or not, or
+  // gave way for a held neighbour (possibly in both rounds that let neighbours give way).
+  EXPECT_GE(differ, stats.held_back + stats.released);
+  EXPECT_LE(differ, stats.held_back + stats.released + stats.gave_way);
   std::printf("guard: %d crossings unguarded, 0 guarded, %d of %zu vertices held back\n",
               crossings_unguarded, stats.held_back, start.n_vertices());
   // A few vertices at most: the rest of the mesh reaches the edge.

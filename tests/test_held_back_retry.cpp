@@ -64,14 +64,16 @@ TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   }
   EXPECT_EQ(placed_elsewhere, 0);
   EXPECT_EQ(thread_differences, 0);
-  std::printf("released %d, held back %d; mean |d| %.4f mm, max %.3f; travel %.3f mm\n", s.released,
-              s.held_back, err.mean_abs, err.max_abs, travel);
+  std::printf(
+      "released %d, held back %d, %d gave way; mean |d| %.4f mm, max %.3f; travel %.3f mm\n",
+      s.released, s.held_back, s.gave_way, err.mean_abs, err.max_abs, travel);
   // Measured: all 68 released, none held, the worst vertex 0.140 mm off. Without the retry all
   // 68 stay held, some 2-3 mm short (mean |d| 0.046 mm then); when the retry took only edge
   // points within D of the start, 4 stayed (3 of them 3 mm short of the -x tip, whose edge lay
   // 4.02-4.12 mm away: max 3.06 mm, mean 0.0255); with those moved D towards it but no
   // neighbour giving way, 2 stayed, 0.36 and 0.45 mm short.
   EXPECT_GE(s.released, 60);
+  EXPECT_GT(s.gave_way, 0);
   EXPECT_LE(s.held_back, 1);
   EXPECT_EQ(flagged, s.held_back);
   EXPECT_LE(err.max_abs, 0.3);

@@ -6,6 +6,9 @@
 namespace refine {
 namespace {
 
+// The largest |a_i| k / s the approximation is used for (curved_edge_profile.h).
+constexpr double kValidCurvatureTimesReach = 1.0;
+
 // The cumulant generating function of t = n + h and its derivatives in theta:
 // K(th) = s th^2 / 2 - 1/2 sum ln(1 - a_i th), defined where every a_i th < 1.
 struct Cumulants {
@@ -62,20 +65,32 @@ struct Cumulants {
 }  // namespace
 
 double curved_edge_tail_asymmetry(double s, double a1, double a2, double k) {
-  if (!(s > 0) || !(k > 0) || !std::isfinite(a1) || !std::isfinite(a2)) return 0;
+  if (!(s > 0) || !(k > 0) || !std::isfinite(a1) || !std::isfinite(a2) || !std::isfinite(k))
+    return 0;
+  // Beyond this the approximation drifts from the integrated profile (a saddle of a = 0.5 and
+  // -0.2 with s = 1, k = 2.5: half of it), and the paraboloid itself from a curved surface.
+  if (std::max(std::abs(a1), std::abs(a2)) * k > kValidCurvatureTimesReach * s) return 0;
   if (a1 == 0 && a2 == 0) return 0;
   const Cumulants c{s, {a1, a2}};
   // The maximum: d/dt ln density = -th - K'''(th) / (2 K''(th)^2) = 0 at th(t0), solved in th
-  // by the secant method from th = 0 (the flat edge's maximum), then t0 = K'(th).
+  // by the secant method from th = 0 (the flat edge's maximum), each step kept inside the
+  // domain as the saddle point's are, then t0 = K'(th).
   auto f = [&](double th) {
     const double k2 = c.k2(th);
     return th + c.k3(th) / (2 * k2 * k2);
   };
-  double th0 = 0, th1 = -f(0), f0 = f(th0);
+  const double hi = c.upper(), lo = c.lower();
+  auto inside = [&](double from, double to) {
+    if (to >= hi) return 0.5 * (from + hi);
+    if (to <= lo) return 0.5 * (from + lo);
+    return to;
+  };
+  double th0 = 0, f0 = f(th0);
+  double th1 = inside(th0, -f0);
   for (int it = 0; it < 30; ++it) {
     const double f1 = f(th1);
     if (f1 == f0) break;
-    const double next = th1 - f1 * (th1 - th0) / (f1 - f0);
+    const double next = inside(th1, th1 - f1 * (th1 - th0) / (f1 - f0));
     th0 = th1;
     f0 = f1;
     th1 = next;

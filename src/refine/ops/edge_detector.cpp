@@ -300,7 +300,7 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   const std::vector<Vec3> start = mesh.positions();
   if (params_.prevent_crossings) {
     hold_back_crossing_moves(mesh, target, params_.threads, &held);
-    stats.released = retry_held_back(mesh, start, bright, wall_thickness, found, target, held);
+    retry_held_back(stats, mesh, start, bright, wall_thickness, found, target, held);
     for (char h : held) stats.held_back += h;
   }
   double sum = 0;

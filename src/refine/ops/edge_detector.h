@@ -102,8 +102,12 @@ struct EdgeDetectorStats {
   int vertices = 0;
   EdgeStatusCounts status;
   int held_back = 0;  // moved less than found, so that no triangles cross
-  // Held back at first, then placed on an edge by a search from their neighbours' new places.
+  // Held back at first, then no longer: placed by a search from their neighbours' new places,
+  // on the edge or, where that edge point lies beyond D, D towards it (edge_status tells).
   int released = 0;
+  // Placed vertices that searched again from their own ring's centroid and moved along the
+  // edge, so that a held-back neighbour could be placed.
+  int gave_way = 0;
   // Vertices whose capture started below D, at the scale of their motion since the last ED, and
   // found a maximum there (the others searched again from D).
   int motion_scale_starts = 0;
@@ -229,10 +233,12 @@ class ScaleSpaceEdgeDetector {
   // placed neighbours give way (search again from their own ring's centroid). `mesh`
   // ends at `target`; `start` holds the positions before this ED (the region of capture is
   // measured from there); vertices with a finite `wall_thickness` (placed by a wall fit) are
-  // left as they are. Returns how many were placed on an edge this way.
-  int retry_held_back(Mesh& mesh, const std::vector<Vec3>& start, const std::vector<Vec3>& bright,
-                      const std::vector<double>& wall_thickness, std::vector<EdgeLocation>& found,
-                      std::vector<Vec3>& target, std::vector<char>& held) const;
+  // left as they are. Sets `stats.released` (how many are no longer held back) and
+  // `stats.gave_way`.
+  void retry_held_back(EdgeDetectorStats& stats, Mesh& mesh, const std::vector<Vec3>& start,
+                       const std::vector<Vec3>& bright, const std::vector<double>& wall_thickness,
+                       std::vector<EdgeLocation>& found, std::vector<Vec3>& target,
+                       std::vector<char>& held) const;
 
   double window_truncation(double sigma) const;  // of the capture windows' kernels
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;

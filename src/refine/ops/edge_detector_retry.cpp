@@ -30,15 +30,13 @@ constexpr double kSamePointSigmas = 0.1;
 // of order), they give way: each searches again from its own ring's centroid, which moves it
 // along the edge, and the vertex with the neighbours that gave way for it move together or
 // not at all.
-int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>& start,
-                                            const std::vector<Vec3>& bright,
-                                            const std::vector<double>& wall_thickness,
-                                            std::vector<EdgeLocation>& found,
-                                            std::vector<Vec3>& target,
-                                            std::vector<char>& held) const {
+void ScaleSpaceEdgeDetector::retry_held_back(
+    EdgeDetectorStats& stats, Mesh& mesh, const std::vector<Vec3>& start,
+    const std::vector<Vec3>& bright, const std::vector<double>& wall_thickness,
+    std::vector<EdgeLocation>& found, std::vector<Vec3>& target, std::vector<char>& held) const {
   const std::size_t n = mesh.n_vertices();
   const double capture = params_.max_distance_mm;
-  int released = 0;
+  stats.released = stats.gave_way = 0;
   std::vector<char> moved(n, 1);  // in the previous round (every vertex before the first)
   const std::vector<Triangle> triangles = mesh.triangles();
   for (int round = 0; round < kRetryRounds; ++round) {
@@ -118,19 +116,24 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
     std::vector<Vec3> allowed = proposed;
     hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
     if (round > 0) {
-      // A vertex and the neighbours that give way for it move together, or not at all: only
-      // where the guard lets the vertex onto its edge (no creeping by partial moves).
+      // A vertex and the neighbours that give way for it move together, or not at all: a group
+      // with a member the guard holds back is dropped whole, and the guard judges the rest
+      // again, until no member of a group left is held (dropping only grows, and with every
+      // group dropped nothing moves). So from the second round no vertex moves part of the
+      // way: none creeps, and no neighbour leaves its edge.
+      auto group_of = [&](std::size_t i) {
+        return i < retry.size() ? searched[i] : owner[searched[i]];
+      };
       std::vector<char> group_fails(n, 0);
       for (std::size_t i = 0; i < retry.size(); ++i)
-        group_fails[retry[i]] = again[i].status == EdgeStatus::NotDetected || held_again[retry[i]];
-      bool any_dropped = false;
-      for (std::size_t i = 0; i < searched.size(); ++i) {
-        const int v = searched[i];
-        if (!group_fails[i < retry.size() ? v : owner[v]]) continue;
-        dropped[i] = 1;
-        any_dropped = true;
-      }
-      if (any_dropped) {
+        if (again[i].status == EdgeStatus::NotDetected) group_fails[retry[i]] = 1;
+      for (;;) {
+        for (std::size_t i = 0; i < searched.size(); ++i)
+          if (!dropped[i] && held_again[searched[i]]) group_fails[group_of(i)] = 1;
+        bool dropped_more = false;
+        for (std::size_t i = 0; i < searched.size(); ++i)
+          if (!dropped[i] && group_fails[group_of(i)]) dropped[i] = 1, dropped_more = true;
+        if (!dropped_more) break;
         proposed = propose(dropped);
         allowed = proposed;
         hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
@@ -139,22 +142,19 @@ int ScaleSpaceEdgeDetector::retry_held_back(Mesh& mesh, const std::vector<Vec3>&
     int placed = 0;
     for (std::size_t i = 0; i < searched.size(); ++i) {
       const int v = searched[i];
-      if (again[i].status == EdgeStatus::NotDetected || dropped[i]) continue;
-      if (held_again[v]) {
-        held[v] = 1;  // a neighbour that gave way part of the way is off its edge
-        continue;
-      }
+      // In the first round a vertex the guard holds again stays held where it let it go.
+      if (again[i].status == EdgeStatus::NotDetected || dropped[i] || held_again[v]) continue;
       found[v] = again[i];
       placed += held[v];
+      stats.gave_way += !held[v];
       held[v] = 0;
     }
     for (std::size_t v = 0; v < n; ++v) moved[v] = allowed[v] != target[v];
     target = allowed;
-    released += placed;
+    stats.released += placed;
     if (placed == 0 && round > 0) break;
   }
   for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
-  return released;
 }
 
 }  // namespace refine

@@ -35,8 +35,11 @@ constexpr double kCurvatureScale = 2.0;
 // whose curvature changes within the kernel) the blurred isophote is blunter than the edge and
 // the shift came out short (an ellipsoid's 4.8 mm tips on a 2 mm grid: -0.12 mm). On balls the
 // isophotes are concentric at every scale, so the two readings agree; on a noisy scan only a
-// difference the noise cannot explain switches.
-constexpr double kCurvatureSignificance = 5.0;
+// difference the noise explains in under 5 % of edges switches. A false switch costs only the
+// finer reading's noise; a missed one the tip's whole shortfall (the ellipsoid with PSF 1.2 mm
+// and noise 5: mean |d| 0.061 mm at 5 times the noise, 0.057 at 3, 0.055 at 2; no other
+// phantom of refine-accuracy changed by more than 0.0001).
+constexpr double kCurvatureSignificance = 2.0;
 // The coarse gradient of an edge with a neighbour within a few sigma falls below this part of
 // what an isolated edge keeps.
 constexpr double kIsolatedGradientFraction = 0.8;
@@ -55,30 +58,50 @@ struct Isophote {
   double curvature_max = 0;  // the larger principal curvature's magnitude
 };
 
+Mat3 product(const Mat3& a, const Mat3& b) {
+  Mat3 c{};
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k)
+      for (int col = 0; col < 3; ++col) c[r][col] += a[r][k] * b[k][col];
+  return c;
+}
+
+// I - w w^T: onto the plane normal to the unit vector w.
+Mat3 tangent_projector(const Vec3& w) {
+  Mat3 p = identity3();
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) p[a][b] -= w[a] * w[b];
+  return p;
+}
+
+// The two eigenvalues of a matrix that maps into a tangent plane and has the normal as its
+// third, zero, eigenvector (real for the products here of a symmetric and a symmetric
+// positive semidefinite matrix): e1 + e2 = tr M and e1^2 + e2^2 = tr M^2. Larger first.
+std::pair<double, double> tangent_plane_eigenvalues(const Mat3& m) {
+  double trace = 0, trace_sq = 0;
+  for (int a = 0; a < 3; ++a) {
+    trace += m[a][a];
+    for (int b = 0; b < 3; ++b) trace_sq += m[a][b] * m[b][a];
+  }
+  const double half = 0.5 * trace;
+  const double spread = std::sqrt(std::max(0.0, 0.5 * trace_sq - half * half));
+  return {half + spread, half - spread};
+}
+
 Isophote isophote_at(const ScaleSpaceJet& j) {
   Isophote iso;
   iso.gradient = norm(j.gradient);
   if (!(iso.gradient > 0)) return iso;
   const Vec3 w = j.gradient / iso.gradient;
   iso.normal = w;
-  Mat3 proj = identity3();
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) proj[a][b] -= w[a] * w[b];
+  const Mat3 proj = tangent_projector(w);
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b)
       for (int c = 0; c < 3; ++c)
         for (int d = 0; d < 3; ++d)
           iso.curvature[a][d] += proj[a][b] * j.hessian[b][c] * proj[c][d] / iso.gradient;
-  // The tangent-plane eigenvalues k1, k2 (the third is 0): k1 + k2 = tr K and
-  // k1^2 + k2^2 = tr K^2.
-  double trace = 0, trace_sq = 0;
-  for (int a = 0; a < 3; ++a) {
-    trace += iso.curvature[a][a];
-    for (int b = 0; b < 3; ++b) trace_sq += iso.curvature[a][b] * iso.curvature[b][a];
-  }
-  const double half = 0.5 * trace;
-  const double spread = std::sqrt(std::max(0.0, 0.5 * trace_sq - half * half));
-  iso.curvature_max = std::abs(half) + spread;
+  const auto [k1, k2] = tangent_plane_eigenvalues(iso.curvature);
+  iso.curvature_max = std::max(std::abs(k1), std::abs(k2));
   return iso;
 }
 
@@ -183,34 +206,12 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
   }
   const double psf2 = psf_variance_along(w);
-  // The eigenvalues of -K P Sigma P (P the tangent projector): the principal curvatures times
-  // the tangential blur along them, positive where the surface bends towards the bright side.
-  std::pair<double, double> tangential_spread{0, 0};
-  if (curvature_ok) {
-    Mat3 tangent_blur = blur;
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) {
-        const Vec3 pa = Vec3{a == 0 ? 1.0 : 0.0, a == 1 ? 1.0 : 0.0, a == 2 ? 1.0 : 0.0} - w * w[a];
-        const Vec3 pb = Vec3{b == 0 ? 1.0 : 0.0, b == 1 ? 1.0 : 0.0, b == 2 ? 1.0 : 0.0} - w * w[b];
-        tangent_blur[a][b] = quadratic_form(blur, pa, pb);
-      }
-    Mat3 m{};
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b)
-        for (int c = 0; c < 3; ++c) m[a][b] -= curvature[a][c] * tangent_blur[c][b];
-    double trace = 0, trace_sq = 0;
-    for (int a = 0; a < 3; ++a) {
-      trace += m[a][a];
-      for (int b = 0; b < 3; ++b) trace_sq += m[a][b] * m[b][a];
-    }
-    const double spread = std::sqrt(std::max(0.0, 0.5 * trace_sq - 0.25 * trace * trace));
-    tangential_spread = {0.5 * trace + spread, 0.5 * trace - spread};
-  }
   // Probes either side of the edge tell whether another edge is near (a thin wall, a
   // neighbour) and, if not, estimate a smooth multiplicative bias field b, which moves the
   // gradient maximum by s^2 d(ln b)/dw. On the plateaus the image is c*b, so the difference of
   // the directional derivatives over the difference of the values estimates d(ln b)/dw; the
-  // edge's own tails cancel by symmetry.
+  // edge's own tails cancel by symmetry where it is flat, and where it is curved their skew is
+  // taken out first.
   const double k = kPlateauProbeSigmas * std::sqrt(sigma * sigma + psf2);
   if (curvature_ok && k * std::abs(h) < kProbeCurvatureLimit) {
     const double g_edge =
@@ -223,11 +224,16 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
     const double dv = plus.value - minus.value;
     if (params_.correct_bias && plus.inside && minus.inside &&
         slope < kBiasProbeSlopeFraction * g_edge && std::abs(dv) > 0) {
-      // A curved edge's own tails differ either side of its maximum (curved_edge_profile.h):
-      // taken out, so that a clean ball reads no field.
-      const double tails =
-          std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, tangential_spread.first,
-                                                    tangential_spread.second, k));
+      // A curved edge's own tails differ either side of its maximum (curved_edge_profile.h),
+      // by the principal curvatures times the tangential blur along them: the eigenvalues of
+      // -K P Sigma P, positive where the surface bends towards the bright side. Taken out, so
+      // that a clean ball reads no field.
+      const Mat3 proj = tangent_projector(w);
+      Mat3 curvature_times_blur = product(curvature, product(proj, product(blur, proj)));
+      for (auto& row : curvature_times_blur)
+        for (double& x : row) x = -x;
+      const auto [a1, a2] = tangent_plane_eigenvalues(curvature_times_blur);
+      const double tails = std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, a1, a2, k));
       const double dlnb = (dot(plus.gradient, w) / tails - dot(minus.gradient, w) * tails) / dv;
       if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_)
         shift -= w * (s2_normal * dlnb);

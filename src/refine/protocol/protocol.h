@@ -99,8 +99,9 @@ struct StepRow {
   EdgeStatusCounts edge_status;  // ED only
   // ED only: vertices with a thin wall behind, and the wall density fitted (NaN: none).
   int wall_candidates = 0;
-  // ED only: vertices held back at first, then put on an edge by a search from their ring.
-  int released = 0;
+  // ED only: vertices held back at first, then no longer (placed by a search from their ring),
+  // and placed vertices that moved along the edge to make room for a held neighbour.
+  int released = 0, gave_way = 0;
   // ED only: vertices whose capture started at the scale of their motion, below D.
   int motion_scale_starts = 0;
   // ED, and the ES right after it, with remeshing and a smallest-angle target: the angle

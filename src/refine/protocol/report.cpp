@@ -110,6 +110,7 @@ Json step(const StepRow& r) {
                         {"thin_wall", c.thin_wall}};
     j["wall_candidates"] = r.wall_candidates;
     j["released"] = r.released;
+    j["gave_way"] = r.gave_way;
     j["motion_scale_starts"] = r.motion_scale_starts;
     j["wall_density"] = r.wall_density;
   }

@@ -49,6 +49,7 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.max_move_mm = s.max_move_mm;
       row.held_back = s.held_back;
       row.released = s.released;
+      row.gave_way = s.gave_way;
       row.motion_scale_starts = s.motion_scale_starts;
       row.edge_status = s.status;
       stage = &seconds_.edge_detection;
