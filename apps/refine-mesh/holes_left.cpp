@@ -1,14 +1,13 @@
 #include "holes_left.h"
 
 #include <algorithm>
-#include <array>
-#include <set>
 #include <string>
 
 #include "refine/core/log.h"
 #include "refine/mesh/hole_filling.h"
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
+#include "refine/mesh/position_set.h"
 #include "refine/mesh/topology.h"
 #include "refine/mesh/triangle_index.h"
 #include "refine/ops/handle_cut.h"
@@ -26,23 +25,12 @@ std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& v
   TriangleSoup soup = mesh.to_soup();
   stats.open_before = static_cast<int>(boundary_loops(soup).size());
   // The caps made before stay caps, and a widened hole may not take them in.
-  using Point = std::array<double, 3>;
-  std::set<Point> caps;
-  for (const VertexHandle v : mesh.vertices())
-    if (mesh.on_scan_cap(v)) {
-      const Vec3& p = mesh.point(v);
-      caps.insert({p.x, p.y, p.z});
-    }
-  HoleFillParams hp{&volume, capture_mm, [&caps](const Vec3& p) {
-                      return caps.count({p.x, p.y, p.z}) > 0;
-                    }};
+  PositionSet caps(soup.positions, mesh.scan_cap_flags());
+  HoleFillParams hp{&volume, capture_mm, [&caps](const Vec3& p) { return caps.contains(p); }};
   stats.fill = fill_holes(soup, hp);
   // The caps made now stay caps too (a second fill may renumber the vertices).
   auto remember_caps = [&caps](const TriangleSoup& filled, const HoleFillStats& f) {
-    for (const int v : f.cap_vertices) {
-      const Vec3& p = filled.positions[v];
-      caps.insert({p.x, p.y, p.z});
-    }
+    for (const int v : f.cap_vertices) caps.insert(filled.positions[v]);
   };
   remember_caps(soup, stats.fill);
   // A filled soup as the mesh to return: its caps flagged, its cuts counted; nullopt unless the
@@ -54,10 +42,7 @@ std::optional<Mesh> close_holes(const Mesh& mesh, int crossings, const Volume& v
     if (after.genus != before.genus - cuts || after.components != before.components)
       return std::nullopt;
     Mesh m = Mesh::from_soup(filled, name);
-    for (const VertexHandle v : m.vertices()) {
-      const Vec3& p = m.point(v);
-      m.set_on_scan_cap(v, caps.count({p.x, p.y, p.z}) > 0);
-    }
+    m.set_scan_cap_flags(caps.flags(m.positions()));
     m.add_handles_cut(mesh.handles_cut() + cuts);
     if (count_self_intersections(m) > crossings) return std::nullopt;
     return m;

@@ -1,13 +1,12 @@
 #include "refine/mesh/crossing_excision.h"
 
 #include <algorithm>
-#include <array>
 #include <numeric>
-#include <set>
 #include <stdexcept>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
+#include "refine/mesh/position_set.h"
 #include "refine/mesh/topology.h"
 
 namespace refine {
@@ -100,12 +99,6 @@ std::vector<char> excised(const TriangleSoup& m, const std::vector<std::pair<int
   return cut;
 }
 
-using Point = std::array<double, 3>;
-
-Point point(const Vec3& p) {
-  return {p.x, p.y, p.z};
-}
-
 // The crossing pairs grouped by place: pairs whose triangles share a corner are one cluster
 // (a fold, two sheets through each other), in the order of their first pair.
 std::vector<std::vector<std::pair<int, int>>> crossing_clusters(
@@ -126,13 +119,13 @@ std::vector<std::vector<std::pair<int, int>>> crossing_clusters(
   return clusters;
 }
 
-std::vector<Point> centroids(const TriangleSoup& m,
-                             const std::vector<std::pair<int, int>>& cluster) {
-  std::vector<Point> out;
+std::vector<Vec3> centroids(const TriangleSoup& m,
+                            const std::vector<std::pair<int, int>>& cluster) {
+  std::vector<Vec3> out;
   for (const auto& [f, g] : cluster)
     for (const int t : {f, g}) {
       const Triangle& c = m.triangles[t];
-      out.push_back(point((m.positions[c[0]] + m.positions[c[1]] + m.positions[c[2]]) / 3.0));
+      out.push_back((m.positions[c[0]] + m.positions[c[1]] + m.positions[c[2]]) / 3.0);
     }
   return out;
 }
@@ -158,8 +151,8 @@ bool every_component_keeps_most(const TriangleSoup& m, const std::vector<char>& 
 struct Original {
   TopologySummary topology;
   int loops = 0;
-  std::set<Point> open;  // the places of its boundary vertices
-  std::set<Point> caps;  // of its scan-cap vertices
+  PositionSet open;  // the places of its boundary vertices
+  PositionSet caps;  // of its scan-cap vertices
 };
 
 Original summarise(const TriangleSoup& m, const std::vector<char>& on_cap) {
@@ -168,9 +161,8 @@ Original summarise(const TriangleSoup& m, const std::vector<char>& on_cap) {
   const std::vector<std::vector<int>> loops = boundary_loops(m);
   o.loops = static_cast<int>(loops.size());
   for (const auto& loop : loops)
-    for (const int v : loop) o.open.insert(point(m.positions[v]));
-  for (std::size_t v = 0; v < m.positions.size(); ++v)
-    if (on_cap[v]) o.caps.insert(point(m.positions[v]));
+    for (const int v : loop) o.open.insert(m.positions[v]);
+  o.caps = PositionSet(m.positions, on_cap);
   return o;
 }
 
@@ -186,7 +178,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   s.removed_triangles = static_cast<int>(mesh.triangles.size() - trial.triangles.size());
   if (trial.triangles.empty() || !every_component_keeps_most(mesh, cut)) return false;
   // The cut's rim: where the kept triangles meet the cut ones.
-  std::set<Point> rim;
+  PositionSet rim;
   {
     std::vector<char> kept_corner(mesh.positions.size(), 0);
     for (const Triangle& t : trial.triangles)
@@ -194,7 +186,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
       if (cut[t])
         for (const int c : mesh.triangles[t])
-          if (kept_corner[c]) rim.insert(point(mesh.positions[c]));
+          if (kept_corner[c]) rim.insert(mesh.positions[c]);
   }
   // The repair splits a vertex the cut left joining two fans, and fills the holes.
   RepairParams rp;
@@ -202,7 +194,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   rp.fill_holes = true;
   rp.holes = fill;
   // A hole of the cut may be widened (hole_filling.h), but not over a cap made before.
-  rp.holes.pinned = [&original](const Vec3& p) { return original.caps.count(point(p)) > 0; };
+  rp.holes.pinned = [&original](const Vec3& p) { return original.caps.contains(p); };
   RepairStats repaired;
   try {
     repaired = repair_mesh(trial, rp, "excision");
@@ -227,9 +219,9 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   for (const std::vector<int>& loop : loops) {
     bool rim_opened = false, old_hole = false;
     for (const int v : loop) {
-      const Point p = point(trial.positions[v]);
-      old_hole = old_hole || original.open.count(p) > 0;
-      rim_opened = rim_opened || (rim.count(p) && !original.open.count(p));
+      const Vec3& p = trial.positions[v];
+      old_hole = old_hole || original.open.contains(p);
+      rim_opened = rim_opened || (rim.contains(p) && !original.open.contains(p));
     }
     if (rim_opened && !old_hole) return false;
     s.holes_grown += rim_opened;
@@ -247,9 +239,7 @@ bool excise_rings(TriangleSoup& mesh, std::vector<char>& on_cap, const Original&
   // Vertices keep their places through the repair (the checks above), except a bowtie's,
   // which split_fans moves a tenth of the way into each fan: a cap vertex there loses its
   // flag (ED then searches it; the crossing guard still holds it).
-  std::vector<char> cap(trial.positions.size(), 0);
-  for (std::size_t v = 0; v < trial.positions.size(); ++v)
-    cap[v] = original.caps.count(point(trial.positions[v])) > 0;
+  std::vector<char> cap = original.caps.flags(trial.positions);
   for (const int v : repaired.holes.cap_vertices) cap[v] = 1;
   s.removed_triangles += repaired.holes.replaced_triangles;  // the widened holes' bands
   s.open_loops = loops_after;
@@ -281,7 +271,7 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   // One place whose cut fails its checks (a hole no patch closes, a tube the band splits)
   // would keep every other from being cut: each cluster is then cut on its own, in turn, a
   // cut kept where it passes the same checks against the mesh as it then is.
-  std::set<Point> failed;  // a cluster's triangles by centroid: they stay as they are
+  PositionSet failed;  // a cluster's triangles by centroid: they stay as they are
   const int max_tries = std::clamp(
       static_cast<int>(kClusterTriangleBudget / static_cast<double>(mesh.triangles.size())), 4,
       kMaxClusterTries);
@@ -290,8 +280,8 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
     const Original current = summarise(mesh, on_cap);
     bool cut_one = false;
     for (const std::vector<std::pair<int, int>>& cluster : crossing_clusters(mesh, now)) {
-      const std::vector<Point> at = centroids(mesh, cluster);
-      if (std::any_of(at.begin(), at.end(), [&](const Point& p) { return failed.count(p); }))
+      const std::vector<Vec3> at = centroids(mesh, cluster);
+      if (std::any_of(at.begin(), at.end(), [&](const Vec3& p) { return failed.contains(p); }))
         continue;
       if (++tries > max_tries) break;
       for (int rings = 0; rings <= kMaxRings && !cut_one; ++rings) {
@@ -308,14 +298,14 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
         s.applied = cut_one = true;
       }
       if (cut_one) break;  // the triangles are numbered afresh
-      failed.insert(at.begin(), at.end());
+      for (const Vec3& p : at) failed.insert(p);
     }
     if (!cut_one) break;
   }
   // The holes open before that the cuts made larger: loops of old and new boundary vertices.
   if (s.applied)
     for (const std::vector<int>& loop : boundary_loops(mesh)) {
-      const auto old = [&](int v) { return original.open.count(point(mesh.positions[v])) > 0; };
+      const auto old = [&](int v) { return original.open.contains(mesh.positions[v]); };
       s.holes_grown +=
           std::any_of(loop.begin(), loop.end(), old) && !std::all_of(loop.begin(), loop.end(), old);
     }

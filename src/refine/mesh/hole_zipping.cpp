@@ -7,7 +7,6 @@
 #include <limits>
 #include <memory>
 #include <numeric>
-#include <set>
 #include <tuple>
 #include <unordered_map>
 #include <unordered_set>
@@ -15,6 +14,7 @@
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
+#include "refine/mesh/position_set.h"
 #include "refine/mesh/triangle_index.h"
 
 namespace refine {
@@ -313,10 +313,8 @@ std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<c
   s.loops_before = static_cast<int>(boundary_loops(mesh).size());
   // Caps are never welded: known by their places through the filling, which may drop vertices
   // around a hole it widens (never a cap's).
-  std::set<std::array<double, 3>> caps;
-  for (std::size_t v = 0; v < trial.positions.size(); ++v)
-    if (cap[v]) caps.insert({trial.positions[v].x, trial.positions[v].y, trial.positions[v].z});
-  auto is_cap = [&caps](const Vec3& p) { return caps.count({p.x, p.y, p.z}) > 0; };
+  const PositionSet caps(trial.positions, cap);
+  auto is_cap = [&caps](const Vec3& p) { return caps.contains(p); };
   RepairParams rp;
   rp.min_component_triangles = 0;
   rp.fill_holes = true;
@@ -338,8 +336,7 @@ std::optional<OpenHoleZipStats> zip_open_holes(TriangleSoup& mesh, std::vector<c
   s.crossings_after = static_cast<int>(crossing_pairs(trial).size());
   if (s.crossings_after > crossings_before) return std::nullopt;
   s.loops_after = static_cast<int>(boundary_loops(trial).size());
-  cap.assign(trial.positions.size(), 0);
-  for (std::size_t v = 0; v < trial.positions.size(); ++v) cap[v] = is_cap(trial.positions[v]);
+  cap = caps.flags(trial.positions);
   for (const int v : s.filled.cap_vertices) cap[v] = 1;
   mesh = std::move(trial);
   on_cap = std::move(cap);
