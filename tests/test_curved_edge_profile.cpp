@@ -49,13 +49,20 @@ double integrated_asymmetry(double s, double a1, double a2, double k) {
 
 }  // namespace
 
-TEST(CurvedEdgeProfile, FlatEdgeAndPatchesBeyondTheModelGiveNoAsymmetry) {
+TEST(CurvedEdgeProfile, FlatEdgeIsSymmetricAndPatchesBeyondTheModelAreScaledToIt) {
   EXPECT_EQ(curved_edge_tail_asymmetry(4, 0, 0, 5), 0.0);
   EXPECT_EQ(curved_edge_tail_asymmetry(0, 0.3, 0.3, 5), 0.0);  // no blur: nothing to model
-  // |a| k far beyond s: the secant's first step once left the domain here (-1.96 for -0.23).
-  EXPECT_EQ(curved_edge_tail_asymmetry(1, -24, 2.81, 2.5), 0.0);
-  EXPECT_EQ(curved_edge_tail_asymmetry(1, 0.41, 0.1, 2.5), 0.0);  // just beyond: 1.025 s
-  EXPECT_NE(curved_edge_tail_asymmetry(1, 0.39, 0.1, 2.5), 0.0);
+  // Beyond |a| k = s / 2 the curvatures are scaled down to it: the same value as at the bound,
+  // continuous across it.
+  const double at_bound = curved_edge_tail_asymmetry(1, 0.2, 0.05, 2.5);
+  EXPECT_GT(at_bound, 0.0);
+  EXPECT_NEAR(curved_edge_tail_asymmetry(1, 0.4, 0.1, 2.5), at_bound, 1e-12);
+  EXPECT_NEAR(curved_edge_tail_asymmetry(1, 0.2001, 0.05, 2.5), at_bound, 1e-3 * at_bound);
+  // Far beyond, where the secant's first step once left the domain (-1.96 for an integrated
+  // -0.23): the sign of the dominant curvature, and no more than at the bound.
+  const double far = curved_edge_tail_asymmetry(1, -24, 2.81, 2.5);
+  EXPECT_LT(far, 0.0);
+  EXPECT_LT(std::abs(far), 0.23);
 }
 
 TEST(CurvedEdgeProfile, ConvexTailIsHeavierOnTheBrightSide) {
@@ -70,11 +77,13 @@ TEST(CurvedEdgeProfile, SaddlePointFollowsTheIntegratedProfile) {
     double s, a1, a2, k, tolerance;  // relative
   };
   // A ball's pole at the anisotropic sphere's blur (s 6.8 mm^2, R 15 mm), the same with
-  // unequal tangential blur, an isotropic 1 mm grid's ball, a saddle and a concave patch.
-  // Measured relative errors: 3, 5, 0.4, 22, 2 %.
+  // unequal tangential blur, an isotropic 1 mm grid's ball, a saddle, a concave patch, a
+  // cylinder and a patch whose curvatures differ fivefold, each within |a| k <= s / 2.
+  // Measured relative errors: 3, 5, 0.4, 5, 2, 8, 7 %.
   for (const Row& r :
        {Row{6.77, 0.44, 0.44, 6.5, 0.1}, Row{8.73, 0.44, 0.58, 7.2, 0.1},
-        Row{2.33, 0.15, 0.15, 3.8, 0.25}, Row{4, 0.5, -0.2, 5, 0.3}, Row{4, -0.3, -0.3, 5, 0.1}}) {
+        Row{2.33, 0.15, 0.15, 3.8, 0.1}, Row{4, 0.35, -0.15, 5, 0.1}, Row{4, -0.3, -0.3, 5, 0.1},
+        Row{1, 0.2, 0, 2.5, 0.12}, Row{6.77, 0.5, 0.1, 6.5, 0.12}}) {
     const double exact = integrated_asymmetry(r.s, r.a1, r.a2, r.k);
     const double model = curved_edge_tail_asymmetry(r.s, r.a1, r.a2, r.k);
     std::printf("s %.2f a %.2f %.2f k %.1f: integrated %.5f, saddle point %.5f\n", r.s, r.a1, r.a2,

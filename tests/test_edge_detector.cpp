@@ -271,7 +271,9 @@ TEST(EdgeDetector, HeldBackMovesLeaveNoCrossings) {
     const double to_free = norm(guarded.position(i) - free_moves.position(i));
     differ += to_free > 0;
     // A vertex still held back lies on its own move's segment, short of the end (one the
-    // retry released went elsewhere, onto the edge).
+    // retry released went elsewhere, onto the edge). Not a promise in general: the retry's
+    // first round may take a held vertex part of the way to a new edge point, which this shell
+    // never does.
     if (!guarded.held_back(VertexHandle(static_cast<int>(i)))) continue;
     const Vec3 move = free_moves.position(i) - start.position(i);
     const Vec3 taken = guarded.position(i) - start.position(i);

@@ -126,9 +126,10 @@ void Mesh::reset_vertex_state(VertexHandle v) {
 }
 
 std::vector<char> Mesh::scan_cap_flags() const {
-  std::vector<char> on_cap;
-  on_cap.reserve(n_vertices());
-  for (const VertexHandle v : vertices()) on_cap.push_back(on_scan_cap(v));
+  // Indexed by vertex number, as positions() and set_scan_cap_flags are (a deleted vertex,
+  // before garbage collection, reads 0).
+  std::vector<char> on_cap(n_vertices(), 0);
+  for (const VertexHandle v : vertices()) on_cap[v.idx()] = on_scan_cap(v);
   return on_cap;
 }
 

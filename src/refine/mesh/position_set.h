@@ -4,6 +4,8 @@
 // they keep: a flag such as "on a scan cap" follows a vertex through them by its position.
 #include <array>
 #include <set>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "refine/core/vec3.h"
@@ -15,7 +17,10 @@ class PositionSet {
   PositionSet() = default;
   // The places of the positions whose flag is set (`flags` has one per position).
   PositionSet(const std::vector<Vec3>& positions, const std::vector<char>& flags) {
-    for (std::size_t v = 0; v < positions.size() && v < flags.size(); ++v)
+    if (flags.size() != positions.size())
+      throw std::logic_error("PositionSet: " + std::to_string(flags.size()) + " flags for " +
+                             std::to_string(positions.size()) + " positions");
+    for (std::size_t v = 0; v < positions.size(); ++v)
       if (flags[v]) insert(positions[v]);
   }
   void insert(const Vec3& p) { places_.insert(key(p)); }

@@ -6,8 +6,10 @@
 namespace refine {
 namespace {
 
-// The largest |a_i| k / s the approximation is used for (curved_edge_profile.h).
-constexpr double kValidCurvatureTimesReach = 1.0;
+// The largest |a_i| k / s the approximation is used at (curved_edge_profile.h): within 9 % of
+// the integrated profile up to here, also where one curvature dominates (a cylinder); at
+// |a| k = s it is half of it there.
+constexpr double kValidCurvatureTimesReach = 0.5;
 
 // The cumulant generating function of t = n + h and its derivatives in theta:
 // K(th) = s th^2 / 2 - 1/2 sum ln(1 - a_i th), defined where every a_i th < 1.
@@ -67,9 +69,14 @@ struct Cumulants {
 double curved_edge_tail_asymmetry(double s, double a1, double a2, double k) {
   if (!(s > 0) || !(k > 0) || !std::isfinite(a1) || !std::isfinite(a2) || !std::isfinite(k))
     return 0;
-  // Beyond this the approximation drifts from the integrated profile (a saddle of a = 0.5 and
-  // -0.2 with s = 1, k = 2.5: half of it), and the paraboloid itself from a curved surface.
-  if (std::max(std::abs(a1), std::abs(a2)) * k > kValidCurvatureTimesReach * s) return 0;
+  // Beyond the valid range both a_i are scaled down to it (their ratio kept): the asymmetry
+  // then falls short of the profile's, but stays continuous and of the right sign.
+  const double reach = std::max(std::abs(a1), std::abs(a2)) * k;
+  if (reach > kValidCurvatureTimesReach * s) {
+    const double scale = kValidCurvatureTimesReach * s / reach;
+    a1 *= scale;
+    a2 *= scale;
+  }
   if (a1 == 0 && a2 == 0) return 0;
   const Cumulants c{s, {a1, a2}};
   // The maximum: d/dt ln density = -th - K'''(th) / (2 K''(th)^2) = 0 at th(t0), solved in th

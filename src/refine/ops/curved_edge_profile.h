@@ -9,10 +9,11 @@
 namespace refine {
 
 // ln g(t0 + k) - ln g(t0 - k), with t0 the profile's maximum, by the saddle-point
-// approximation of the density of t = n + h (n ~ N(0, s)): within 6 % of the integrated
-// profile on convex and concave patches, 22 % on saddles, while |a_i| k <= s. 0 for a flat
-// edge, and where some |a_i| k exceeds s (a strongly curved or very anisotropically blurred
-// patch: neither the approximation nor the paraboloid holds there), or the input is not finite.
+// approximation of the density of t = n + h (n ~ N(0, s)): within 9 % of the integrated
+// profile while every |a_i| k <= s / 2 (cylinders and saddles included; it falls short where
+// one curvature dominates beyond that, by half at |a| k = s). Beyond that bound both a_i are
+// scaled down to it, so the result falls short but stays continuous. 0 for a flat edge and
+// where an input is not finite.
 double curved_edge_tail_asymmetry(double s, double a1, double a2, double k);
 
 }  // namespace refine

@@ -105,8 +105,9 @@ struct EdgeDetectorStats {
   // Held back at first, then no longer: placed by a search from their neighbours' new places,
   // on the edge or, where that edge point lies beyond D, D towards it (edge_status tells).
   int released = 0;
-  // Placed vertices that searched again from their own ring's centroid and moved along the
-  // edge, so that a held-back neighbour could be placed.
+  // Placed vertices (each counted once) that searched again from their own ring's centroid and
+  // moved along the edge, so that a held-back neighbour could be placed; a vertex released in
+  // one round may give way in the next.
   int gave_way = 0;
   // Vertices whose capture started below D, at the scale of their motion since the last ED, and
   // found a maximum there (the others searched again from D).

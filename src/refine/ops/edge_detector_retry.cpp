@@ -1,4 +1,5 @@
 // ED's second chance for the vertices the crossing guard held back (edge_detector.h).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -14,6 +15,9 @@ namespace {
 // placed in one round makes room for the next); three rounds bound the cost (the first alone,
 // the two after it with the neighbours giving way).
 constexpr int kRetryRounds = 3;
+// The guard passes a round that lets neighbours give way may take to drop the groups it holds
+// (each pass judges every triangle; one or two are the rule).
+constexpr int kMaxGroupPasses = 4;
 // A new edge point this close to the refused one (a tenth of the final scale: well below an
 // edge, above the search's own spread) is that point found again.
 constexpr double kSamePointSigmas = 0.1;
@@ -37,7 +41,9 @@ void ScaleSpaceEdgeDetector::retry_held_back(
   const std::size_t n = mesh.n_vertices();
   const double capture = params_.max_distance_mm;
   stats.released = stats.gave_way = 0;
-  std::vector<char> moved(n, 1);  // in the previous round (every vertex before the first)
+  std::vector<char> moved(n, 1);
+  std::vector<char> gave_way(n, 0);  // counted once per vertex, whatever the rounds  // in the
+                                     // previous round (every vertex before the first)
   const std::vector<Triangle> triangles = mesh.triangles();
   for (int round = 0; round < kRetryRounds; ++round) {
     for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
@@ -127,13 +133,20 @@ void ScaleSpaceEdgeDetector::retry_held_back(
       std::vector<char> group_fails(n, 0);
       for (std::size_t i = 0; i < retry.size(); ++i)
         if (again[i].status == EdgeStatus::NotDetected) group_fails[retry[i]] = 1;
-      for (;;) {
+      for (int pass = 0;; ++pass) {
         for (std::size_t i = 0; i < searched.size(); ++i)
           if (!dropped[i] && held_again[searched[i]]) group_fails[group_of(i)] = 1;
         bool dropped_more = false;
         for (std::size_t i = 0; i < searched.size(); ++i)
           if (!dropped[i] && group_fails[group_of(i)]) dropped[i] = 1, dropped_more = true;
         if (!dropped_more) break;
+        // Each pass judges every triangle again: past a few, the round moves nothing.
+        if (pass + 1 >= kMaxGroupPasses) {
+          std::fill(dropped.begin(), dropped.end(), 1);
+          allowed = target;
+          std::fill(held_again.begin(), held_again.end(), 0);
+          break;
+        }
         proposed = propose(dropped);
         allowed = proposed;
         hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
@@ -146,7 +159,7 @@ void ScaleSpaceEdgeDetector::retry_held_back(
       if (again[i].status == EdgeStatus::NotDetected || dropped[i] || held_again[v]) continue;
       found[v] = again[i];
       placed += held[v];
-      stats.gave_way += !held[v];
+      if (!held[v]) gave_way[v] = 1;
       held[v] = 0;
     }
     for (std::size_t v = 0; v < n; ++v) moved[v] = allowed[v] != target[v];
@@ -155,6 +168,7 @@ void ScaleSpaceEdgeDetector::retry_held_back(
     if (placed == 0 && round > 0) break;
   }
   for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
+  for (const char g : gave_way) stats.gave_way += g;
 }
 
 }  // namespace refine
