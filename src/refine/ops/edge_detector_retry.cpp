@@ -41,9 +41,8 @@ void ScaleSpaceEdgeDetector::retry_held_back(
   const std::size_t n = mesh.n_vertices();
   const double capture = params_.max_distance_mm;
   stats.released = stats.gave_way = 0;
-  std::vector<char> moved(n, 1);
-  std::vector<char> gave_way(n, 0);  // counted once per vertex, whatever the rounds  // in the
-                                     // previous round (every vertex before the first)
+  std::vector<char> moved(n, 1);     // in the previous round (every vertex before the first)
+  std::vector<char> gave_way(n, 0);  // counted once per vertex, whatever the rounds
   const std::vector<Triangle> triangles = mesh.triangles();
   for (int round = 0; round < kRetryRounds; ++round) {
     for (std::size_t v = 0; v < n; ++v) mesh.set_position(v, target[v]);
@@ -101,10 +100,10 @@ void ScaleSpaceEdgeDetector::retry_held_back(
         e.position = start[v] + reach * (capture / reach_mm);
         e.status = EdgeStatus::CaptureLimit;
       }
-      // The edge point the guard refused already (a second sheet found again): the vertex
-      // stays where it is, rather than creeping closer by the guard's partial moves round
-      // after round.
-      // With neighbours giving way that point may fit: the round keeps it only if it does.
+      // In the first round, the edge point the guard refused already (a second sheet found
+      // again) leaves the vertex where it is, rather than creeping closer by the guard's
+      // partial moves round after round; later, with neighbours giving way, that point may fit,
+      // and the round keeps it only if it does.
       if (round == 0 && norm(e.position - found[v].position) < kSamePointSigmas * final_sigma_)
         return;
       again[i] = e;
@@ -117,9 +116,8 @@ void ScaleSpaceEdgeDetector::retry_held_back(
       return proposed;
     };
     std::vector<char> dropped(searched.size(), 0);
-    std::vector<Vec3> proposed = propose(dropped);
     std::vector<char> held_again;
-    std::vector<Vec3> allowed = proposed;
+    std::vector<Vec3> allowed = propose(dropped);
     hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
     if (round > 0) {
       // A vertex and the neighbours that give way for it move together, or not at all: a group
@@ -147,8 +145,7 @@ void ScaleSpaceEdgeDetector::retry_held_back(
           std::fill(held_again.begin(), held_again.end(), 0);
           break;
         }
-        proposed = propose(dropped);
-        allowed = proposed;
+        allowed = propose(dropped);
         hold_back_crossing_moves(triangles, target, allowed, params_.threads, &held_again);
       }
     }
