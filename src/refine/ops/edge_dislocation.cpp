@@ -229,11 +229,9 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
       // -K P Sigma P, positive where the surface bends towards the bright side. Taken out, so
       // that a clean ball reads no field.
       const Mat3 proj = tangent_projector(w);
-      Mat3 curvature_times_blur = product(curvature, product(proj, product(blur, proj)));
-      for (auto& row : curvature_times_blur)
-        for (double& x : row) x = -x;
-      const auto [a1, a2] = tangent_plane_eigenvalues(curvature_times_blur);
-      const double tails = std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, a1, a2, k));
+      const auto [e1, e2] =
+          tangent_plane_eigenvalues(product(curvature, product(proj, product(blur, proj))));
+      const double tails = std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, -e2, -e1, k));
       const double dlnb = (dot(plus.gradient, w) / tails - dot(minus.gradient, w) * tails) / dv;
       if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_)
         shift -= w * (s2_normal * dlnb);
