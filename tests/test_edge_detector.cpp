@@ -108,9 +108,11 @@ TEST_P(SmallSpheres, SignedBiasWithPsf) {
   c.mesh.subdivisions = r < 6 ? 2 : 3;
   const auto e = run_ed(c);
   std::printf("R %.0f psf 1: mean |d| %.4f signed %.4f voxel\n", r, e.mean_abs, e.signed_mean);
-  // The issue asks 0.02 for R >= 5. Measured -0.0045 (R 3, the small-object fallback),
-  // +0.0019, +0.0015, +0.0024 (R 5, 8, 12); about 1.5x.
-  EXPECT_LE(std::abs(e.signed_mean), r < 4 ? 0.007 : 0.0036);
+  // The issue asks 0.02 for R >= 5. Measured on phantoms whose PSF blurs the object before the
+  // voxels integrate it (phantom.h): -0.0109 (R 3, the small-object fallback), +0.0005,
+  // +0.0002, +0.0005 (R 5, 8, 12); with the PSF applied to the voxels afterwards they read
+  // -0.0045, +0.0019, +0.0015, +0.0024. About 1.2x and 3x.
+  EXPECT_LE(std::abs(e.signed_mean), r < 4 ? 0.013 : 0.0015);
 }
 INSTANTIATE_TEST_SUITE_P(Radii, SmallSpheres, ::testing::Values(3.0, 5.0, 8.0, 12.0));
 

@@ -237,10 +237,11 @@ ProtocolResult thin_torus_run(bool cut_where_needed, double min_angle_deg) {
 
 }  // namespace
 
-// Its three-edge tube keeps the smallest angle under 40 degrees (36.6 at the plateau); cut, the
-// rest reaches 40. 55 degrees no mesh of it reaches.
+// Its three-edge tube keeps the smallest angle under 39 degrees (38.5 at the plateau; 36.6
+// on the phantom before its PSF blurred the object ahead of the voxels); cut, the rest reaches
+// 39. 55 degrees no mesh of it reaches.
 TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
-  const ProtocolResult cut = thin_torus_run(true, 40);
+  const ProtocolResult cut = thin_torus_run(true, 39);
   EXPECT_TRUE(cut.target_reached) << cut.stop_reason;
   EXPECT_EQ(cut.mesh.handles_cut(), 1);
   int in_rows = 0, cycles_after = 0;
@@ -252,7 +253,7 @@ TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
   EXPECT_GE(cycles_after, 1);  // the run went on after the cut
   refine::testing::expect_sound(cut, "cut", 0);
   // Kept: the same run without the rule ends on the torus's own topology, short of 40.
-  const ProtocolResult kept = thin_torus_run(false, 40);
+  const ProtocolResult kept = thin_torus_run(false, 39);
   EXPECT_FALSE(kept.target_reached);
   EXPECT_EQ(kept.mesh.handles_cut(), 0);
   for (const StepRow& row : kept.rows) EXPECT_EQ(row.handles_cut, 0);

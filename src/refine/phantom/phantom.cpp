@@ -95,6 +95,25 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
              });
 }
 
+// The finer rendering of render_phantom: at most this many times finer along an axis, and at
+// most this many finer voxels in all (1 GB of floats; beyond it the finest axes give way).
+constexpr int kMaxSupersampling = 4;
+constexpr double kMaxSupersampledVoxels = 268435456.0;
+
+// The mean of each block of m[0] x m[1] x m[2] voxels of `fine`, on the grid of `spec`.
+Volume block_average(const Volume& fine, const PhantomSpec& spec, const std::array<int, 3>& m) {
+  Volume out(spec.size, spec.spacing, spec.origin, spec.direction);
+  std::vector<double> sum(out.data().size(), 0.0);
+  const auto& f = fine.size();
+  for (int k = 0; k < f[2]; ++k)
+    for (int j = 0; j < f[1]; ++j)
+      for (int i = 0; i < f[0]; ++i)
+        sum[out.offset(i / m[0], j / m[1], k / m[2])] += fine.data()[fine.offset(i, j, k)];
+  const double n = m[0] * m[1] * m[2];
+  for (std::size_t o = 0; o < sum.size(); ++o) out.data()[o] = static_cast<float>(sum[o] / n);
+  return out;
+}
+
 }  // namespace
 
 PhantomSpec paper_sphere_spec() {
@@ -113,29 +132,59 @@ Volume render_phantom(const PhantomSpec& spec) {
       throw InvalidParameter("phantom size must be 2..4096 per axis and spacing > 0");
   if (spec.subsamples < 1 || spec.subsamples > 64)
     throw InvalidParameter("phantom subsamples must be 1..64");
-  Volume v(spec.size, spec.spacing, spec.origin, spec.direction);
+  const Vec3& axes = spec.psf_sigma_axes_mm;
+  const Vec3 psf = axes.x > 0 || axes.y > 0 || axes.z > 0
+                       ? axes
+                       : Vec3{spec.psf_sigma_mm, spec.psf_sigma_mm, spec.psf_sigma_mm};
+  // A scanner blurs the object before its detectors integrate it over their voxels. A narrow
+  // Gaussian applied to the voxels afterwards cannot do that: it leaves the partial-volume
+  // image's dependence on where the edge falls within a voxel (up to 7 % of the contrast at
+  // 0.56 voxel, 1.3 % at 1.2; a sphere's pole half-way between 2.5 mm slices read 0.12 mm off).
+  // Along an axis where the PSF is under two voxels the object is rendered m times finer (two
+  // finer voxels of PSF at least, as far as kMaxSupersampling allows), blurred there, and
+  // averaged back over each voxel.
+  std::array<int, 3> m{1, 1, 1};
+  for (int a = 0; a < 3; ++a) {
+    const double s = psf[a] / spec.spacing[a];
+    if (s > 0 && s < 2) m[a] = std::min(kMaxSupersampling, static_cast<int>(std::ceil(2 / s)));
+  }
+  while (double(spec.size[0]) * m[0] * spec.size[1] * m[1] * spec.size[2] * m[2] >
+         kMaxSupersampledVoxels) {
+    int& widest = *std::max_element(m.begin(), m.end());
+    if (widest == 1) break;
+    --widest;
+  }
+  PhantomSpec fine = spec;
+  for (int a = 0; a < 3; ++a) {
+    fine.size[a] = spec.size[a] * m[a];
+    fine.spacing[a] = spec.spacing[a] / m[a];
+  }
+  // Fine voxel 0 lies in the first m of coarse voxel 0: at coarse index -1/2 + 1/(2m).
+  Vec3 shift;
+  for (int a = 0; a < 3; ++a) shift[a] = spec.spacing[a] * (-0.5 + 0.5 / m[a]);
+  fine.origin = spec.origin + mul(spec.direction, shift);
+  Volume v(fine.size, fine.spacing, fine.origin, fine.direction);
   std::fill(v.data().begin(), v.data().end(), 0.0f);
-  for (const auto& e : spec.objects) add_partial_volume(spec, e, v.data());
-  for (const auto& t : spec.tori) add_torus_partial_volume(spec, t, v.data());
-  // Bias multiplies the object before the PSF blurs it, as a receive-coil sensitivity does.
-  const auto& size = spec.size;
+  for (const auto& e : spec.objects) add_partial_volume(fine, e, v.data());
+  for (const auto& t : spec.tori) add_torus_partial_volume(fine, t, v.data());
+  // Bias multiplies the object before the PSF blurs it, as a receive-coil sensitivity does; it
+  // is a function of the coarse grid's index.
+  const auto& size = fine.size;
   for (int k = 0; k < size[2]; ++k)
     for (int j = 0; j < size[1]; ++j)
       for (int i = 0; i < size[0]; ++i) {
         const std::size_t o = v.offset(i, j, k);
         double value = spec.background + v.data()[o];
         if (spec.bias_amplitude != 0) {
-          const double xi = double(i) / (size[0] - 1), eta = double(j) / (size[1] - 1);
+          const double ci = (i + 0.5) / m[0] - 0.5, cj = (j + 0.5) / m[1] - 0.5;
+          const double xi = ci / (spec.size[0] - 1), eta = cj / (spec.size[1] - 1);
           value *= 1 + spec.bias_amplitude * std::sin(M_PI * (2 * xi + eta - 1));
         }
         v.data()[o] = static_cast<float>(value);
       }
-  const Vec3& axes = spec.psf_sigma_axes_mm;
-  const Vec3 psf = axes.x > 0 || axes.y > 0 || axes.z > 0
-                       ? axes
-                       : Vec3{spec.psf_sigma_mm, spec.psf_sigma_mm, spec.psf_sigma_mm};
   if (psf.x > 0 || psf.y > 0 || psf.z > 0)
-    blur(v, {psf.x / spec.spacing.x, psf.y / spec.spacing.y, psf.z / spec.spacing.z});
+    blur(v, {psf.x / fine.spacing.x, psf.y / fine.spacing.y, psf.z / fine.spacing.z});
+  if (m[0] * m[1] * m[2] > 1) v = block_average(v, spec, m);
   if (spec.noise_sigma > 0) {
     Rng rng(spec.seed);
     for (float& x : v.data()) x = static_cast<float>(x + spec.noise_sigma * rng.normal());

@@ -1,6 +1,7 @@
 #pragma once
 // Analytic phantoms: volumes rendered from ellipsoids with exact partial-volume sampling
-// (exact along one grid axis, midpoint rule over the other two), optional PSF blur,
+// (exact along one grid axis, midpoint rule over the other two), optional PSF blur of the
+// object before its voxels integrate it (rendered finer where the PSF is under two voxels),
 // multiplicative bias and Gaussian noise; and poor initial meshes whose deviation from the
 // true surface is bounded by a known D. The truth is the analytic surface itself, so tests
 // measure accuracy against it to machine precision.
@@ -35,9 +36,10 @@ struct PhantomSpec {
   Vec3 origin{0, 0, 0};
   Mat3 direction = identity3();
   double background = 0;
-  std::vector<Ellipsoid> objects;   // must not overlap
-  std::vector<Torus> tori;          // nor these
-  double psf_sigma_mm = 0;          // Gaussian point-spread function
+  std::vector<Ellipsoid> objects;  // must not overlap
+  std::vector<Torus> tori;         // nor these
+  // Gaussian point-spread function: each voxel holds the box average of the blurred object.
+  double psf_sigma_mm = 0;
   Vec3 psf_sigma_axes_mm{0, 0, 0};  // per grid axis, overriding psf_sigma_mm when not all 0
   double bias_amplitude = 0;        // b = 1 + A sin(pi (2 xi + eta - 1)), xi, eta in [0, 1]
   double noise_sigma = 0;           // additive Gaussian noise, intensity units
