@@ -117,8 +117,8 @@ TEST_P(EstimatedPsf, WithinAFifthOfAVoxelAndSphereUnbiased) {
               r.error.signed_mean);
   EXPECT_TRUE(r.estimate.warning.empty()) << r.estimate.warning;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.estimate.psf_sigma_mm[i], psf, 0.15);
-  // Measured signed +0.0036 / +0.0037 / +0.0056 / +0.0059 and mean 0.0164 / 0.0249 /
-  // 0.0393 / 0.0278 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. PSF 2 is detected at its
+  // Measured signed +0.0018 / +0.0023 / +0.0037 / +0.0059 and mean 0.0163 / 0.0246 /
+  // 0.0391 / 0.0278 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. PSF 2 is detected at its
   // blur, 2.03 voxels instead of 1.5 (0.0644 / +0.0103 before); issue 12 asks mean <= 0.06.
   EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0056 : 0.009);
   EXPECT_LE(r.error.mean_abs, psf < 0.7 ? 0.025 : psf < 1.2 ? 0.038 : psf < 1.7 ? 0.06 : 0.042);
@@ -131,7 +131,7 @@ TEST(BlurEstimator, BiasedBlurredNoisySphere) {
   const AutoRun r = run_auto(s, {});
   std::printf("PSF 1 bias 20%% noise 5: estimate %.3f; mean |d| %.4f signed %+.4f voxel\n",
               r.estimate.psf_sigma_mm.x, r.error.mean_abs, r.error.signed_mean);
-  // Measured 0.0200 mean (the README's figure), 1.5x; -0.0013 signed, which the seeded noise
+  // Measured 0.0198 mean (the README's figure), 1.5x; -0.0016 signed, which the seeded noise
   // leaves near 0: 0.003 adds the clean sphere's whole error (0.0017) to the figure.
   EXPECT_LE(r.error.mean_abs, 0.03);
   EXPECT_LE(std::abs(r.error.signed_mean), 0.003);
@@ -157,8 +157,9 @@ TEST_P(EstimatedPsfBalls, SignedBiasWithoutBeingToldThePsf) {
   std::printf("ball R %.0f: estimate %.3f; signed %+.4f voxel\n", r, run.estimate.psf_sigma_mm.x,
               run.error.signed_mean);
   EXPECT_NEAR(run.estimate.psf_sigma_mm.x, 1.0, 0.15);
-  // Measured -0.0212 / +0.0075 / +0.0055 / +0.0035 at R 3 / 5 / 8 / 12; 1.5x (0.01 at R 5,
-  // the issue's figure, is tighter).
+  // Measured -0.0271 / +0.0059 / +0.0043 / +0.0017 at R 3 / 5 / 8 / 12 (R 3: -0.0109 of it with
+  // the true PSF, the rest its estimate of 0.87); the issue's 0.03 at R 3 and 0.01 at R 5, and
+  // about 2x and 3x above.
   EXPECT_LE(std::abs(run.error.signed_mean), r < 4    ? 0.03
                                              : r < 6  ? 0.01
                                              : r < 10 ? 0.0083
@@ -202,11 +203,10 @@ TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
   EXPECT_NEAR(r.estimate.psf_sigma_mm.x, 0.6, 0.15);
   EXPECT_NEAR(r.estimate.psf_sigma_mm.y, 0.6, 0.15);
   EXPECT_NEAR(r.estimate.psf_sigma_mm.z, 1.4, 0.15);
-  EXPECT_LE(r.error.mean_abs, 0.023);  // measured 0.0155 mm; 1.5x
-  // Issue 12 asks |signed| <= 0.01 mm; this is +0.0152 (the true PSF gives +0.013: the 2.5 mm
-  // axis's sampling phase at the poles), so the bound guards what is reached (1.3x), not the
-  // goal.
-  EXPECT_LE(std::abs(r.error.signed_mean), 0.02);
+  // Issue 12 asks mean <= 0.03 and |signed| <= 0.01 mm: measured 0.0090 and +0.0082 (with the
+  // phantom's PSF applied to its voxels afterwards, 0.0155 and +0.0152).
+  EXPECT_LE(r.error.mean_abs, 0.03);
+  EXPECT_LE(std::abs(r.error.signed_mean), 0.01);
 }
 
 // Tubes bend one way only: the curved-edge amplitude must hold for their largest curvature,
