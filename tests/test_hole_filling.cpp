@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 
 #include "refine/mesh/hole_filling.h"
 #include "refine/mesh/hole_patch.h"
@@ -194,6 +195,44 @@ TEST(HoleFilling, CutTubeGetsARingShapedCap) {
     EXPECT_GT(radius, 4 - 1e-6);
     EXPECT_LT(radius, 9 + 1e-6);
   }
+}
+
+// A small ball inside a large one, both cut by the scan's first slice: the small one's loop
+// lies inside the large one's on the same face but runs its way round (an island, another
+// object's cut, not a hole in this one's cap), so no ring-shaped cap fits. The small ball gets
+// its cap, and the large one a lid over it in another plane (they would overlap in one).
+TEST(HoleFilling, AnIslandInACutGetsItsOwnCapAndTheOuterLoopALidOverIt) {
+  const Volume v = scan();
+  const Vec3 centre = v.index_to_world({20, 20, 3});
+  const auto cut = [&](const Vec3& p) { return v.world_to_index(p).z >= 0; };
+  TriangleSoup m = only(sphere(centre, 9), cut);
+  append(m, only(sphere(v.index_to_world({20, 20, 0.6}), 2.5, 3), cut));
+  ASSERT_EQ(boundary_loops(m).size(), 2u);
+  ASSERT_EQ(count_self_intersections(m), 0);
+  const std::size_t vertices = m.positions.size();
+  const HoleFillStats s = fill_holes(m, {&v, 3.0, {}});
+  EXPECT_EQ(s.filled, 2);
+  EXPECT_EQ(s.capped, 2);
+  EXPECT_EQ(s.left_open, 0);
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(t.components, 2);
+  EXPECT_EQ(t.genus, 0);
+  EXPECT_NO_THROW(validate_mesh(m, "island and lid"));
+  EXPECT_EQ(count_self_intersections(m), 0);
+  // The cap vertices lie in two planes: the lid's alone beyond the island's radius of the
+  // axis, and the island's cap, in another, within it.
+  std::map<long, int> inner, outer;
+  for (int c : s.cap_vertices) {
+    ASSERT_GE(c, static_cast<int>(vertices));
+    const Vec3 q = v.world_to_index(m.positions[c]);
+    EXPECT_TRUE(is_cap_offset(-q.z)) << "cap vertex at index z " << q.z;
+    const Vec3 w = m.positions[c] - v.index_to_world({20, 20, q.z});
+    ++(norm(w) > 2.6 ? outer : inner)[std::lround(-4 * q.z)];
+  }
+  ASSERT_EQ(outer.size(), 1u);
+  inner.erase(outer.begin()->first);
+  EXPECT_EQ(inner.size(), 1u);
 }
 
 TEST(HoleFilling, CapFollowsTheBorderAroundAnEdgeOfTheBox) {

@@ -334,6 +334,12 @@ def main():
     ch2_fe2000, _ = flying_edges_decimated(ch2, ch2_to_lps, 2000)
     save("ch2_flying_edges_2000.ply", ch2_fe2000, "ch2",
          "vtkFlyingEdges3D 40, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
+    # Level 50, about 5000 vertices: the cut at the neck holds another object's cut (an island
+    # in the head's loop, running its way round), so no ring-shaped cap fits; the island is
+    # capped and the head's loop gets a lid over it (hole_filling.h).
+    ch2_fe50, _ = flying_edges_decimated(ch2, ch2_to_lps, 5000, level=50)
+    save("ch2_flying_edges_50.ply", ch2_fe50, "ch2",
+         "vtkFlyingEdges3D 50, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
 
     # ch2 as an oblique 2 x 2 x 3 mm acquisition of the same head would be: what clinical MR
     # gives (thick slices, a tilted slab), read through the qform and sform (both code 1).

@@ -39,6 +39,9 @@ CASES = {
     # Coarser: its decimation's slits closed by zipping their rims (hole_zipping.h).
     "ch2_fe2000_q08": ("ch2", "ch2_flying_edges_2000.ply", ["--quality", "0.8"],
                        {"q": 0.8, "closed": True}),
+    # Level 50: closed since the neck's loop gets a lid over the island in it.
+    "ch2_fe50_q08": ("ch2", "ch2_flying_edges_50.ply", ["--quality", "0.8"],
+                     {"q": 0.8, "closed": True}),
     # A closing of 6 mm: the threshold's mask has genus 1609 in 916 surfaces (sulci, vessels,
     # the skull's gaps); closed and with its cavities filled it is one surface of genus 0.
     "ch2_threshold": ("ch2", None, ["--init-threshold", "40", "--init-close", "6", "--quality",

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -29,6 +30,24 @@ namespace {
 
 // A hole whose patches cross the mesh is widened by up to this many rings of triangles.
 constexpr int kMaxWideningRings = 2;
+
+// The planes beyond the box of the scan's voxel centres that a cap's new vertices lie in: grid
+// axis, side, and the index there in thousandths of a voxel.
+using CapPlanes = std::set<std::array<long long, 3>>;
+void add_cap_planes(const Patch& patch, const Volume& volume, CapPlanes& planes) {
+  for (const Vec3& x : patch.new_positions) {
+    const Vec3 u = volume.world_to_index(x);
+    for (int a = 0; a < 3; ++a) {
+      const int side = u[a] < 0 ? -1 : (u[a] > volume.size()[a] - 1 ? 1 : 0);
+      if (side != 0) planes.insert({a, side, std::llround(1000 * u[a])});
+    }
+  }
+}
+bool shares_a_plane(const Patch& patch, const Volume& volume, const CapPlanes& planes) {
+  CapPlanes own;
+  add_cap_planes(patch, volume, own);
+  return std::any_of(own.begin(), own.end(), [&](const auto& p) { return planes.count(p) > 0; });
+}
 
 }  // namespace
 
@@ -99,6 +118,9 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     int instead_of = -1;        // tried only if that candidate (a cap with holes) was not made
     std::vector<int> replaces;  // a widened hole's band of mesh triangles (widen_hole)
     int holes_closed = -1;      // a widened hole's: the holes in its band
+    // A lid: the outer loop of a cap with holes capped alone, over the holes' own caps; tried
+    // after every other patch, once all these loops are closed.
+    std::vector<int> lid_over;
   };
   std::vector<Candidate> candidates;
   auto patches_of = [&](const Loop& l) {  // refined, then as triangulated
@@ -109,10 +131,9 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   };
   std::vector<int> at_border;
   std::vector<Polygon> border_polygons;
-  std::vector<int> caps_with_holes;  // their outer loops stay open unless they are made
   for (int i = 0; i < static_cast<int>(loops.size()); ++i) {
     if (!loops[i].at_border) {
-      candidates.push_back({{i}, patches_of(loops[i]), false, -1, {}, -1});
+      candidates.push_back({{i}, patches_of(loops[i]), false, -1, {}, -1, {}});
       continue;
     }
     at_border.push_back(i);
@@ -139,7 +160,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   };
   if (params.volume)
     for (const auto& group : group_cap_loops(border_polygons, *params.volume)) {
-      Candidate c{{}, {}, true, -1, {}, -1};
+      Candidate c{{}, {}, true, -1, {}, -1, {}};
       std::vector<Polygon> holes;
       for (int g : group) c.loops.push_back(at_border[g]);
       for (std::size_t g = 1; g < group.size(); ++g) holes.push_back(border_polygons[group[g]]);
@@ -148,18 +169,23 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       const int group_candidate = c.patches.empty() ? -1 : static_cast<int>(candidates.size());
       if (group_candidate >= 0) candidates.push_back(c);
       if (group.size() == 1 && group_candidate >= 0) continue;
-      // Each loop on its own where the cap with holes is not made; but never the outer loop of
-      // holes: its cap would cover them (an airway under the body's lid). It stays open.
+      // Each loop on its own where the cap with holes is not made (the holes' loops run the
+      // outer one's way where they are islands: another object's cut inside this one's); the
+      // outer loop last of all, as a lid over the holes' own caps, or it stays open.
       if (group.size() > 1) {
-        if (group_candidate >= 0)
-          caps_with_holes.push_back(group_candidate);
-        else
+        Candidate lid{
+            {c.loops[0]}, caps_of(outer.polygon, {}, outer.target_mm), true, group_candidate, {},
+            -1,           {c.loops.begin() + 1, c.loops.end()}};
+        if (lid.patches.empty())
           ++stats.left_open;
+        else
+          candidates.push_back(std::move(lid));
       }
       for (std::size_t g = group.size() > 1 ? 1 : 0; g < c.loops.size(); ++g) {
         const int i = c.loops[g];
         Candidate alone{
-            {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate, {}, -1};
+            {i}, caps_of(loops[i].polygon, {}, loops[i].target_mm), true, group_candidate, {}, -1,
+            {}};
         if (alone.patches.empty()) {  // no cap of that shape: an ordinary patch, not a cap
           alone.patches = patches_of(loops[i]);
           alone.cap = false;
@@ -254,6 +280,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       skipped[i] = 1;
       continue;
     }
+    if (!candidates[i].lid_over.empty()) continue;  // below, after the widened holes
     for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
       std::unordered_set<std::uint64_t> edges;
       if (!fits(candidates[i], numbered[i][k], edges)) continue;
@@ -325,8 +352,13 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     };
     const Loop rim = loop_of(
         w.loop, [&w](int v) { return w.third.at(v); }, joined_around);
-    Candidate wide{{static_cast<int>(loops.size())}, patches_of(rim), false, -1, w.replaced,
-                   static_cast<int>(w.holes.size())};
+    Candidate wide{{static_cast<int>(loops.size())},
+                   patches_of(rim),
+                   false,
+                   -1,
+                   w.replaced,
+                   static_cast<int>(w.holes.size()),
+                   {}};
     loops.push_back(rim);
     std::vector<Numbered> numbers;
     for (const Patch& patch : wide.patches) {
@@ -391,6 +423,34 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       }
     }
   }
+  // The lids, over loops all of which a patch closed, in none of the planes of the caps under
+  // them: coplanar triangles never count as crossing, and the two would overlap.
+  const auto loop_made = [&](int l) {
+    if (in_band[l]) return true;
+    for (std::size_t j = 0; j < candidates.size(); ++j)
+      if (made[j] >= 0 && std::count(candidates[j].loops.begin(), candidates[j].loops.end(), l))
+        return true;
+    return false;
+  };
+  for (const std::size_t i : order) {
+    const std::vector<int>& under = candidates[i].lid_over;
+    if (under.empty() || skipped[i] || !std::all_of(under.begin(), under.end(), loop_made))
+      continue;
+    CapPlanes under_planes;
+    for (std::size_t j = 0; j < candidates.size(); ++j)
+      if (made[j] >= 0 && candidates[j].cap && std::any_of(under.begin(), under.end(), [&](int l) {
+            return std::count(candidates[j].loops.begin(), candidates[j].loops.end(), l) > 0;
+          }))
+        add_cap_planes(candidates[j].patches[made[j]], *params.volume, under_planes);
+    for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
+      std::unordered_set<std::uint64_t> edges;
+      if (shares_a_plane(candidates[i].patches[k], *params.volume, under_planes) ||
+          !fits(candidates[i], numbered[i][k], edges))
+        continue;
+      made[i] = static_cast<int>(k);
+      used.insert(edges.begin(), edges.end());
+    }
+  }
   std::vector<char> has_fallback(candidates.size(), 0);
   for (const Candidate& c : candidates)
     if (c.instead_of >= 0) has_fallback[c.instead_of] = 1;
@@ -403,8 +463,6 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       continue;         // its loops closed by a widened hole's patch
     if (made[i] < 0) {  // its loops count where they were tried last
       if (!skipped[i] && !has_fallback[i]) stats.left_open += loops_closed;
-      if (std::count(caps_with_holes.begin(), caps_with_holes.end(), static_cast<int>(i)))
-        ++stats.left_open;
       continue;
     }
     const Patch& patch = c.patches[made[i]];
