@@ -37,6 +37,11 @@ TriangleSoup only(const TriangleSoup& m, const std::function<bool(const Vec3&)>&
   return out;
 }
 
+// What of m the scan holds from its first slice on.
+TriangleSoup cut_by_first_slice(const TriangleSoup& m, const Volume& v) {
+  return only(m, [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+}
+
 // A grid 40 x 40 x 24 at 0.8 x 0.9 x 1.5 mm, turned 30 degrees about z, off the origin.
 Volume scan() {
   const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
@@ -97,8 +102,7 @@ TEST(HoleFilling, ObjectCutByTheScanGetsACapInTheBorderPlane) {
   const Volume v = scan();
   // A ball around voxel (20, 20, 3): the scan's first slice cuts it.
   const Vec3 centre = v.index_to_world({20, 20, 3});
-  TriangleSoup m =
-      only(sphere(centre, 9), [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+  TriangleSoup m = cut_by_first_slice(sphere(centre, 9), v);
   const std::size_t vertices = m.positions.size();
   ASSERT_EQ(boundary_loops(m).size(), 1u);
   // Without the scan the same hole is filled, but not as a cap.
@@ -138,8 +142,7 @@ TEST(HoleFilling, ACapThatWouldCrossTheMeshIsNotMadeAndItsHoleIsCountedOpen) {
   // The cut ball of ObjectCutByTheScanGetsACapInTheBorderPlane, and a small ball across the
   // planes its caps would lie in (half a voxel to two voxels beyond the first slice).
   const Vec3 centre = v.index_to_world({20, 20, 3});
-  TriangleSoup m =
-      only(sphere(centre, 9), [&](const Vec3& p) { return v.world_to_index(p).z >= 0; });
+  TriangleSoup m = cut_by_first_slice(sphere(centre, 9), v);
   append(m, sphere(v.index_to_world({20, 20, -1.25}), 2, 2));
   ASSERT_EQ(count_self_intersections(m), 0);
   const std::size_t triangles = m.triangles.size();
@@ -204,9 +207,8 @@ TEST(HoleFilling, CutTubeGetsARingShapedCap) {
 TEST(HoleFilling, AnIslandInACutGetsItsOwnCapAndTheOuterLoopALidOverIt) {
   const Volume v = scan();
   const Vec3 centre = v.index_to_world({20, 20, 3});
-  const auto cut = [&](const Vec3& p) { return v.world_to_index(p).z >= 0; };
-  TriangleSoup m = only(sphere(centre, 9), cut);
-  append(m, only(sphere(v.index_to_world({20, 20, 0.6}), 2.5, 3), cut));
+  TriangleSoup m = cut_by_first_slice(sphere(centre, 9), v);
+  append(m, cut_by_first_slice(sphere(v.index_to_world({20, 20, 0.6}), 2.5, 3), v));
   ASSERT_EQ(boundary_loops(m).size(), 2u);
   ASSERT_EQ(count_self_intersections(m), 0);
   const std::size_t vertices = m.positions.size();
