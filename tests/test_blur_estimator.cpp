@@ -118,9 +118,10 @@ TEST_P(EstimatedPsf, WithinAFifthOfAVoxelAndSphereUnbiased) {
   EXPECT_TRUE(r.estimate.warning.empty()) << r.estimate.warning;
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(r.estimate.psf_sigma_mm[i], psf, 0.15);
   // Measured signed +0.0018 / +0.0023 / +0.0037 / +0.0059 and mean 0.0163 / 0.0246 /
-  // 0.0391 / 0.0278 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x. PSF 2 is detected at its
+  // 0.0391 / 0.0278 at PSF 0.5 / 1 / 1.5 / 2 (seeded noise); 1.5x (the signed bound of PSF 0.5
+  // 2x, of PSF 1.5 2.4x). PSF 2 is detected at its
   // blur, 2.03 voxels instead of 1.5 (0.0644 / +0.0103 before); issue 12 asks mean <= 0.06.
-  EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0056 : 0.009);
+  EXPECT_LE(std::abs(r.error.signed_mean), psf < 1.2 ? 0.0036 : 0.009);
   EXPECT_LE(r.error.mean_abs, psf < 0.7 ? 0.025 : psf < 1.2 ? 0.038 : psf < 1.7 ? 0.06 : 0.042);
 }
 INSTANTIATE_TEST_SUITE_P(Psf, EstimatedPsf, ::testing::Values(0.5, 1.0, 1.5, 2.0));
@@ -204,8 +205,9 @@ TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
   EXPECT_NEAR(r.estimate.psf_sigma_mm.y, 0.6, 0.15);
   EXPECT_NEAR(r.estimate.psf_sigma_mm.z, 1.4, 0.15);
   // Issue 12 asks mean <= 0.03 and |signed| <= 0.01 mm: measured 0.0090 and +0.0082 (with the
-  // phantom's PSF applied to its voxels afterwards, 0.0155 and +0.0152).
-  EXPECT_LE(r.error.mean_abs, 0.03);
+  // phantom's PSF applied to its voxels afterwards, 0.0155 and +0.0152); 1.5x the mean, the
+  // issue's signed bound (1.2x).
+  EXPECT_LE(r.error.mean_abs, 0.0135);
   EXPECT_LE(std::abs(r.error.signed_mean), 0.01);
 }
 

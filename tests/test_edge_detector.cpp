@@ -89,7 +89,7 @@ TEST(EdgeDetector, AccurateModeBlurBiasNoise) {
   const auto e = run_ed(c);
   std::printf("psf 1 bias 20%% noise 5: mean |d| %.4f max %.4f signed %.4f voxel\n", e.mean_abs,
               e.max_abs, e.signed_mean);
-  // Measured 0.0202 mean, -0.0046 signed; 1.5x.
+  // Measured 0.0201 mean, -0.0050 signed; 1.5x and 1.4x.
   EXPECT_LE(e.mean_abs, 0.03);
   EXPECT_LE(std::abs(e.signed_mean), 0.007);
 }

@@ -252,7 +252,8 @@ TEST(HandleCut, APlateauThatMissesTheMinAngleCutsTheThinHandleAndTheRunGoesOn) {
   EXPECT_EQ(in_rows, 1);
   EXPECT_GE(cycles_after, 1);  // the run went on after the cut
   refine::testing::expect_sound(cut, "cut", 0);
-  // Kept: the same run without the rule ends on the torus's own topology, short of 40.
+  // Kept: the same run without the rule ends on the torus's own topology, short of 39 (38.5:
+  // a margin of half a degree).
   const ProtocolResult kept = thin_torus_run(false, 39);
   EXPECT_FALSE(kept.target_reached);
   EXPECT_EQ(kept.mesh.handles_cut(), 0);

@@ -188,6 +188,7 @@ TEST(HoleFilling, CutTubeGetsARingShapedCap) {
   const RepairStats s = repair_mesh(m, p, "tube");
   EXPECT_EQ(s.holes.filled, 2);
   EXPECT_EQ(s.holes.capped, 2);
+  EXPECT_EQ(s.holes.left_open, 0);  // the ring's cap made, its lid not counted
   const TopologySummary t = summarize_topology(m);
   EXPECT_TRUE(t.closed());
   EXPECT_EQ(t.genus, 1);  // a solid ring: the cap has the tube's bore as its hole

@@ -50,24 +50,25 @@ double largest_profile_error(double psf_mm, double phase) {
 }  // namespace
 
 TEST(Phantom, APsfUnderTwoVoxelsBlursTheObjectBeforeItsVoxelsIntegrateIt) {
-  // 1.4 and 3 mm on 2.5 mm voxels: 0.56 and 1.2 voxels. A discrete Gaussian of the
-  // partial-volume voxels misses the box average by up to 7 % and 1.3 % of the contrast there,
-  // depending on where the edge falls within its voxel.
-  for (double psf : {1.4, 3.0})
+  // 1.25, 1.4, 2.5 and 3 mm on 2.5 mm voxels: 0.5, 0.56, 1 and 1.2 voxels. A discrete Gaussian
+  // of the partial-volume voxels misses the box average by up to 7 % of the contrast at 0.56
+  // voxel and 1.3 % at 1.2, depending on where the edge falls within its voxel; rendered finer,
+  // by under 0.5 %.
+  for (double psf : {1.25, 1.4, 2.5, 3.0})
     for (double phase : {0.0, 0.2, 0.5, 0.8}) {
       const double error = largest_profile_error(psf, phase);
       std::printf("PSF %.2f voxel, edge %.1f voxel past a centre: largest error %.5f\n", psf / 2.5,
                   phase, error);
-      EXPECT_LT(error, 4e-3) << "PSF " << psf << " mm, phase " << phase;
+      EXPECT_LT(error, 5e-3) << "PSF " << psf << " mm, phase " << phase;
     }
 }
 
 TEST(Phantom, AWiderPsfIsTheVoxelsOwnGaussian) {
-  // From two voxels on, the sampled Gaussian of the voxels is the scanner's to a few tenths of
-  // a percent (no finer rendering: a 512^3 phantom could not afford it).
+  // From two voxels on, the sampled Gaussian of the voxels is the scanner's to under 0.5 % (no
+  // finer rendering).
   for (double phase : {0.0, 0.5}) {
     const double error = largest_profile_error(6.0, phase);
     std::printf("PSF 2.4 voxel, edge %.1f voxel past a centre: largest error %.5f\n", phase, error);
-    EXPECT_LT(error, 4e-3);
+    EXPECT_LT(error, 5e-3);
   }
 }

@@ -266,10 +266,10 @@ TEST(WallFit, CtShellsEdAlone) {
         c.wall, c.psf, r.outer_signed, before.outer_signed, r.outer_abs, r.inner_signed,
         before.inner_signed, r.inner_abs, r.median_thickness, 100 * r.thin_wall_fraction, r.density,
         r.max_travel, c.wall / 2);
-    // Measured (seeded noise), wall 3 / 2: signed +0.0003 / +0.0036 outer, -0.0004 / +0.0035
-    // inner; mean |d| 0.0147 / 0.0184 outer, 0.0208 / 0.0280 inner; thickness 3.0021 /
-    // 2.0124. 1.5x, except the signed means near 0 of wall 3: the figure + 0.0016, a tenth of
-    // its mean |d|.
+    // Measured (seeded noise), wall 3 / 2: signed +0.0004 / +0.0036 outer, +0.0005 / +0.0045
+    // inner; mean |d| 0.0143 / 0.0181 outer, 0.0203 / 0.0277 inner; thickness 3.0025 /
+    // 2.0133. 1.5x (wall 2's inner signed 1.2x), except the signed means near 0 of wall 3: the
+    // figure + 0.0016, a tenth of its mean |d|.
     const bool thick = c.wall >= 3;
     EXPECT_LE(std::abs(r.outer_signed), thick ? 0.002 : 0.0055);
     EXPECT_LE(std::abs(r.inner_signed), thick ? 0.002 : 0.0055);
@@ -457,8 +457,10 @@ TEST(WallFit, CtShellsWithTheBlurReadFromTheWalls) {
         r.inner_signed, r.median_thickness, r.density);
     EXPECT_TRUE(r.blur_from_walls);
     EXPECT_NEAR(r.estimated_psf, c.psf, 0.15);
-    // Measured, wall 3 / 2: signed +0.0015 / +0.0268 outer, +0.0016 / +0.0378 inner,
-    // thickness 3.0054 / 2.0702; 1.5x (wall 2's signed: the 0.05, tighter).
+    // Measured, wall 3 / 2: signed -0.0002 / +0.0268 outer, -0.0005 / +0.0388 inner,
+    // thickness 3.0010 / 2.0710 (before the phantoms blurred ahead of their voxels: +0.0015 /
+    // +0.0016 and 3.0054 for wall 3); the bounds 1.5x the earlier figures (wall 2's signed:
+    // the 0.05, tighter).
     const bool thick = c.wall >= 3;
     EXPECT_LE(std::abs(r.outer_signed), thick ? 0.0025 : 0.05);
     EXPECT_LE(std::abs(r.inner_signed), thick ? 0.0025 : 0.05);

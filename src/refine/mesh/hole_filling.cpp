@@ -118,8 +118,8 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
     int instead_of = -1;        // tried only if that candidate (a cap with holes) was not made
     std::vector<int> replaces;  // a widened hole's band of mesh triangles (widen_hole)
     int holes_closed = -1;      // a widened hole's: the holes in its band
-    // A lid: the outer loop of a cap with holes capped alone, over the holes' own caps; tried
-    // after every other patch, once all these loops are closed.
+    // A lid: the outer loop of loops inside it where no cap with holes is made, capped alone
+    // over what closed them; tried after every other patch, once a patch closes each of these.
     std::vector<int> lid_over;
   };
   std::vector<Candidate> candidates;
@@ -169,18 +169,20 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       const int group_candidate = c.patches.empty() ? -1 : static_cast<int>(candidates.size());
       if (group_candidate >= 0) candidates.push_back(c);
       if (group.size() == 1 && group_candidate >= 0) continue;
-      // Each loop on its own where the cap with holes is not made (the holes' loops run the
-      // outer one's way where they are islands: another object's cut inside this one's); the
-      // outer loop last of all, as a lid over the holes' own caps, or it stays open.
-      if (group.size() > 1) {
-        Candidate lid{
-            {c.loops[0]}, caps_of(outer.polygon, {}, outer.target_mm), true, group_candidate, {},
-            -1,           {c.loops.begin() + 1, c.loops.end()}};
-        if (lid.patches.empty())
-          ++stats.left_open;
-        else
-          candidates.push_back(std::move(lid));
-      }
+      // Each loop on its own where the cap with holes is not made (the loops inside may run the
+      // outer one's way round: islands, another object's cut inside this one's; or that cap
+      // crosses the mesh), and the outer loop last of all, as a lid over what closed them: a
+      // tube cut there then ends under the lid (an airway closed at the cut) rather than the
+      // mesh staying open. The lid is a candidate even without a patch, so that its loop counts
+      // as open where neither is made.
+      if (group.size() > 1)
+        candidates.push_back({{c.loops[0]},
+                              caps_of(outer.polygon, {}, outer.target_mm),
+                              true,
+                              group_candidate,
+                              {},
+                              -1,
+                              {c.loops.begin() + 1, c.loops.end()}});
       for (std::size_t g = group.size() > 1 ? 1 : 0; g < c.loops.size(); ++g) {
         const int i = c.loops[g];
         Candidate alone{

@@ -96,21 +96,24 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
 }
 
 // The finer rendering of render_phantom: at most this many times finer along an axis, and at
-// most this many finer voxels in all (1 GB of floats; beyond it the finest axes give way).
+// most this many finer voxels in all (1 GB of floats; beyond it none is rendered finer).
 constexpr int kMaxSupersampling = 4;
 constexpr double kMaxSupersampledVoxels = 268435456.0;
 
 // The mean of each block of m[0] x m[1] x m[2] voxels of `fine`, on the grid of `spec`.
 Volume block_average(const Volume& fine, const PhantomSpec& spec, const std::array<int, 3>& m) {
   Volume out(spec.size, spec.spacing, spec.origin, spec.direction);
-  std::vector<double> sum(out.data().size(), 0.0);
-  const auto& f = fine.size();
-  for (int k = 0; k < f[2]; ++k)
-    for (int j = 0; j < f[1]; ++j)
-      for (int i = 0; i < f[0]; ++i)
-        sum[out.offset(i / m[0], j / m[1], k / m[2])] += fine.data()[fine.offset(i, j, k)];
   const double n = m[0] * m[1] * m[2];
-  for (std::size_t o = 0; o < sum.size(); ++o) out.data()[o] = static_cast<float>(sum[o] / n);
+  for (int k = 0; k < spec.size[2]; ++k)
+    for (int j = 0; j < spec.size[1]; ++j)
+      for (int i = 0; i < spec.size[0]; ++i) {
+        double sum = 0;
+        for (int c = 0; c < m[2]; ++c)
+          for (int b = 0; b < m[1]; ++b)
+            for (int a = 0; a < m[0]; ++a)
+              sum += fine.data()[fine.offset(i * m[0] + a, j * m[1] + b, k * m[2] + c)];
+        out.data()[out.offset(i, j, k)] = static_cast<float>(sum / n);
+      }
   return out;
 }
 
@@ -148,12 +151,11 @@ Volume render_phantom(const PhantomSpec& spec) {
     const double s = psf[a] / spec.spacing[a];
     if (s > 0 && s < 2) m[a] = std::min(kMaxSupersampling, static_cast<int>(std::ceil(2 / s)));
   }
-  while (double(spec.size[0]) * m[0] * spec.size[1] * m[1] * spec.size[2] * m[2] >
-         kMaxSupersampledVoxels) {
-    int& widest = *std::max_element(m.begin(), m.end());
-    if (widest == 1) break;
-    --widest;
-  }
+  // Too many finer voxels: the voxels' own Gaussian on every axis, so that a scene is rendered
+  // one way whatever its PSF's axes (a 512^3 phantom with PSF 1 would need 2^30).
+  if (double(spec.size[0]) * m[0] * spec.size[1] * m[1] * spec.size[2] * m[2] >
+      kMaxSupersampledVoxels)
+    m = {1, 1, 1};
   PhantomSpec fine = spec;
   for (int a = 0; a < 3; ++a) {
     fine.size[a] = spec.size[a] * m[a];
