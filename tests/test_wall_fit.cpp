@@ -268,8 +268,10 @@ TEST(WallFit, CtShellsEdAlone) {
         r.max_travel, c.wall / 2);
     // Measured (seeded noise), wall 3 / 2: signed +0.0004 / +0.0036 outer, +0.0005 / +0.0045
     // inner; mean |d| 0.0143 / 0.0181 outer, 0.0203 / 0.0277 inner; thickness 3.0025 /
-    // 2.0133. 1.5x (wall 2's inner signed 1.2x), except the signed means near 0 of wall 3: the
-    // figure + 0.0016, a tenth of its mean |d|.
+    // 2.0133. The bounds were set at 1.5x the figures before the phantoms blurred ahead of
+    // their voxels (+0.0003 / +0.0036, -0.0004 / +0.0035; 3.0021 / 2.0124): now 1.2-1.5x (the
+    // thicknesses 1.28x and 1.43x), and for the signed means near 0 of wall 3 a tenth of their
+    // mean |d|.
     const bool thick = c.wall >= 3;
     EXPECT_LE(std::abs(r.outer_signed), thick ? 0.002 : 0.0055);
     EXPECT_LE(std::abs(r.inner_signed), thick ? 0.002 : 0.0055);

@@ -61,7 +61,6 @@ void blur(Volume& v, const Vec3& sigma_vox) {
 // Each row accumulates in double and is added to the float voxels once (RowCoverage), so a
 // 512^3 phantom needs no volume-sized double buffer.
 void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector<float>& voxels) {
-  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
   // Quadric in index space u: q(u) = (A u + b)^T M (A u + b) - 1 with A = D S, b = o - c,
   // M = R diag(1/a^2) R^T.
   Mat3 A{};
@@ -80,7 +79,7 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
   const Vec3 Max = mul(M, ax);
   const double qa = dot(ax, Max);
   const double row_end = spec.size[0] - 0.5;
-  sweep_rows(grid, spec.subsamples, voxels, e.intensity,
+  sweep_rows(spec.size, spec.subsamples, voxels, e.intensity,
              [&](double uy, double uz, RowCoverage& coverage, double w) {
                // Point on the sub-row at u_x = 0, in world relative to the centre.
                const Vec3 p0 = b + Vec3{A[0][1] * uy + A[0][2] * uz, A[1][1] * uy + A[1][2] * uz,
@@ -96,7 +95,8 @@ void add_partial_volume(const PhantomSpec& spec, const Ellipsoid& e, std::vector
 }
 
 // The finer rendering of render_phantom: at most this many times finer along an axis, and at
-// most this many finer voxels in all (1 GB of floats; beyond it none is rendered finer).
+// most this many finer voxels in all (1 GB of floats, the only volume-sized buffer besides the
+// result; beyond it none is rendered finer).
 constexpr int kMaxSupersampling = 4;
 constexpr double kMaxSupersampledVoxels = 268435456.0;
 
@@ -149,7 +149,8 @@ Volume render_phantom(const PhantomSpec& spec) {
   std::array<int, 3> m{1, 1, 1};
   for (int a = 0; a < 3; ++a) {
     const double s = psf[a] / spec.spacing[a];
-    if (s > 0 && s < 2) m[a] = std::min(kMaxSupersampling, static_cast<int>(std::ceil(2 / s)));
+    if (s > 0 && s < 2)
+      m[a] = s <= 2.0 / kMaxSupersampling ? kMaxSupersampling : static_cast<int>(std::ceil(2 / s));
   }
   // Too many finer voxels: the voxels' own Gaussian on every axis, so that a scene is rendered
   // one way whatever its PSF's axes (a 512^3 phantom with PSF 1 would need 2^30).

@@ -57,10 +57,10 @@ class RowCoverage {
 // Sweeps every grid row along axis 0 and its N x N sub-rows (a midpoint rule over axes 1 and
 // 2, N = subsamples): `chords(uy, uz, coverage, weight)` adds the sub-row at continuous
 // indices (., uy, uz) where it is inside the object; each row is then added to the voxels.
+// `size`: the grid's voxels per axis (the voxels in Volume::offset's order).
 template <typename Chords>
-void sweep_rows(const Volume& grid, int subsamples, std::vector<float>& voxels, double intensity,
-                Chords&& chords) {
-  const auto& size = grid.size();
+void sweep_rows(const std::array<int, 3>& size, int subsamples, std::vector<float>& voxels,
+                double intensity, Chords&& chords) {
   const int N = subsamples;
   const double weight = 1.0 / (N * N);
   RowCoverage coverage(size[0]);
@@ -70,7 +70,7 @@ void sweep_rows(const Volume& grid, int subsamples, std::vector<float>& voxels, 
       for (int sj = 0; sj < N; ++sj)
         for (int sk = 0; sk < N; ++sk)
           chords(j - 0.5 + (sj + 0.5) / N, k - 0.5 + (sk + 0.5) / N, coverage, weight);
-      coverage.flush(voxels, grid.offset(0, j, k), intensity);
+      coverage.flush(voxels, (static_cast<std::size_t>(k) * size[1] + j) * size[0], intensity);
     }
 }
 

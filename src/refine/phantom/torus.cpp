@@ -31,51 +31,54 @@ double signed_distance(const Torus& t, const Vec3& p) {
 void add_torus_partial_volume(const PhantomSpec& spec, const Torus& t, std::vector<float>& voxels) {
   if (!(t.minor_radius > 0 && t.major_radius > t.minor_radius))
     throw InvalidParameter("torus radii must satisfy major > minor > 0");
-  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
+  // Volume::index_to_world without a voxel buffer (the grid may be a finer rendering's).
+  const auto index_to_world = [&spec](const Vec3& u) {
+    return spec.origin + mul(spec.direction, Vec3{u.x * spec.spacing.x, u.y * spec.spacing.y,
+                                                  u.z * spec.spacing.z});
+  };
   const double row_end = spec.size[0] - 0.5;
   const double bound = t.major_radius + t.minor_radius;
   // Bracketing step along a row: a chord shorter than this (a grazing sub-row) is missed,
   // which moves no edge measurably.
   const double step = std::min(0.5, 0.25 * t.minor_radius / spec.spacing.x);
-  sweep_rows(
-      grid, spec.subsamples, voxels, t.intensity,
-      [&](double uy, double uz, RowCoverage& coverage, double w) {
-        const Vec3 p0 = mul_transposed(t.rotation, grid.index_to_world({0, uy, uz}) - t.centre);
-        const Vec3 dx = mul_transposed(
-            t.rotation, grid.index_to_world({1, uy, uz}) - grid.index_to_world({0, uy, uz}));
-        // Only the part of the row inside the bounding sphere can meet the torus.
-        const double a = dot(dx, dx), b = dot(p0, dx), c = dot(p0, p0) - bound * bound;
-        const double disc = b * b - a * c;
-        if (disc <= 0) return;
-        const double lo = std::max(-0.5, (-b - std::sqrt(disc)) / a);
-        const double hi = std::min(row_end, (-b + std::sqrt(disc)) / a);
-        if (hi <= lo) return;
-        auto f = [&](double x) { return local_distance(t, p0 + dx * x); };
-        auto root = [&](double x0, double x1) {
-          double f0 = f(x0);
-          for (int it = 0; it < 60 && x1 - x0 > 1e-12; ++it) {
-            const double m = 0.5 * (x0 + x1);
-            const double fm = f(m);
-            if ((fm < 0) == (f0 < 0))
-              x0 = m, f0 = fm;
-            else
-              x1 = m;
-          }
-          return 0.5 * (x0 + x1);
-        };
-        double x_prev = lo, f_prev = f(lo);
-        double enter = f_prev < 0 ? lo : NAN;
-        const int steps = static_cast<int>(std::ceil((hi - lo) / step));
-        for (int s = 1; s <= steps; ++s) {
-          const double x = s == steps ? hi : lo + s * step;
-          const double fx = f(x);
-          if (f_prev >= 0 && fx < 0) enter = root(x_prev, x);
-          if (f_prev < 0 && fx >= 0) coverage.add(enter, root(x_prev, x), w);
-          x_prev = x;
-          f_prev = fx;
-        }
-        if (f_prev < 0) coverage.add(enter, hi, w);
-      });
+  sweep_rows(spec.size, spec.subsamples, voxels, t.intensity,
+             [&](double uy, double uz, RowCoverage& coverage, double w) {
+               const Vec3 p0 = mul_transposed(t.rotation, index_to_world({0, uy, uz}) - t.centre);
+               const Vec3 dx = mul_transposed(
+                   t.rotation, index_to_world({1, uy, uz}) - index_to_world({0, uy, uz}));
+               // Only the part of the row inside the bounding sphere can meet the torus.
+               const double a = dot(dx, dx), b = dot(p0, dx), c = dot(p0, p0) - bound * bound;
+               const double disc = b * b - a * c;
+               if (disc <= 0) return;
+               const double lo = std::max(-0.5, (-b - std::sqrt(disc)) / a);
+               const double hi = std::min(row_end, (-b + std::sqrt(disc)) / a);
+               if (hi <= lo) return;
+               auto f = [&](double x) { return local_distance(t, p0 + dx * x); };
+               auto root = [&](double x0, double x1) {
+                 double f0 = f(x0);
+                 for (int it = 0; it < 60 && x1 - x0 > 1e-12; ++it) {
+                   const double m = 0.5 * (x0 + x1);
+                   const double fm = f(m);
+                   if ((fm < 0) == (f0 < 0))
+                     x0 = m, f0 = fm;
+                   else
+                     x1 = m;
+                 }
+                 return 0.5 * (x0 + x1);
+               };
+               double x_prev = lo, f_prev = f(lo);
+               double enter = f_prev < 0 ? lo : NAN;
+               const int steps = static_cast<int>(std::ceil((hi - lo) / step));
+               for (int s = 1; s <= steps; ++s) {
+                 const double x = s == steps ? hi : lo + s * step;
+                 const double fx = f(x);
+                 if (f_prev >= 0 && fx < 0) enter = root(x_prev, x);
+                 if (f_prev < 0 && fx >= 0) coverage.add(enter, root(x_prev, x), w);
+                 x_prev = x;
+                 f_prev = fx;
+               }
+               if (f_prev < 0) coverage.add(enter, hi, w);
+             });
 }
 
 Mesh initial_mesh(const Torus& t, const InitialMeshSpec& spec) {
