@@ -72,3 +72,28 @@ TEST(Phantom, AWiderPsfIsTheVoxelsOwnGaussian) {
     EXPECT_LT(error, 5e-3);
   }
 }
+
+TEST(Phantom, TheBiasFieldFollowsTheVoxelsWhereTheObjectIsRenderedFiner) {
+  // A scan with no object: its voxels are the background times the bias field at their own
+  // index (b = 1 + A sin(pi (2 xi + eta - 1))), blurred; with a PSF under two voxels the field
+  // is sampled at the finer voxels, each at its place in the coarse grid. A field taken at the
+  // finer voxels' own indices would be off by its slope times up to a voxel (about 1 %).
+  PhantomSpec spec;
+  spec.size = {60, 50, 8};
+  spec.spacing = {0.8, 1.1, 2.5};
+  spec.origin = {-20, 3, 40};
+  spec.background = 100;
+  spec.bias_amplitude = 0.2;
+  spec.psf_sigma_axes_mm = {0.4, 0.5, 1.4};  // 0.5, 0.45 and 0.56 voxel: 4 times finer
+  const Volume v = render_phantom(spec);
+  double worst = 0;
+  for (int k = 0; k < spec.size[2]; ++k)
+    for (int j = 3; j < spec.size[1] - 3; ++j)
+      for (int i = 3; i < spec.size[0] - 3; ++i) {
+        const double xi = double(i) / (spec.size[0] - 1), eta = double(j) / (spec.size[1] - 1);
+        const double expected = 100 * (1 + 0.2 * std::sin(M_PI * (2 * xi + eta - 1)));
+        worst = std::max(worst, std::abs(v.at(i, j, k) - expected) / expected);
+      }
+  std::printf("bias field with a finer rendering: largest relative error %.2e\n", worst);
+  EXPECT_LT(worst, 2e-3);  // the field's own curvature over a voxel and the blur: 6e-4
+}
