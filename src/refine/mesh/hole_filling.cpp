@@ -427,11 +427,14 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   }
   // The lids, over loops all of which a patch closed, in none of the planes of the caps under
   // them: coplanar triangles never count as crossing, and the two would overlap.
+  const auto made_over = [&](std::size_t j, int l) {  // candidate j made, and it closes loop l
+    const std::vector<int>& own = candidates[j].loops;
+    return made[j] >= 0 && std::find(own.begin(), own.end(), l) != own.end();
+  };
   const auto loop_made = [&](int l) {
     if (in_band[l]) return true;
     for (std::size_t j = 0; j < candidates.size(); ++j)
-      if (made[j] >= 0 && std::count(candidates[j].loops.begin(), candidates[j].loops.end(), l))
-        return true;
+      if (made_over(j, l)) return true;
     return false;
   };
   for (const std::size_t i : order) {
@@ -440,9 +443,8 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
       continue;
     CapPlanes under_planes;
     for (std::size_t j = 0; j < candidates.size(); ++j)
-      if (made[j] >= 0 && candidates[j].cap && std::any_of(under.begin(), under.end(), [&](int l) {
-            return std::count(candidates[j].loops.begin(), candidates[j].loops.end(), l) > 0;
-          }))
+      if (candidates[j].cap &&
+          std::any_of(under.begin(), under.end(), [&](int l) { return made_over(j, l); }))
         add_cap_planes(candidates[j].patches[made[j]], *params.volume, under_planes);
     for (std::size_t k = 0; k < numbered[i].size() && made[i] < 0; ++k) {
       std::unordered_set<std::uint64_t> edges;
