@@ -94,6 +94,9 @@ add_library(refine_core
   src/refine/ops/inaccuracy_cache.cpp
   src/refine/ops/edge_dislocation.cpp
   src/refine/ops/curved_edge_profile.cpp
+  src/refine/ops/blurred_mesh_model.cpp
+  src/refine/ops/edge_detector_shape.cpp
+  src/refine/ops/edge_detector_bias.cpp
   src/refine/ops/edge_detector_blur.cpp
   src/refine/ops/edge_detector_retry.cpp
   src/refine/ops/point_spread.cpp

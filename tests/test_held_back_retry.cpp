@@ -21,18 +21,8 @@ using namespace refine;
 TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   // The figure of issue 12 (refine-accuracy's ellipsoid): 30 x 20 x 12 mm on 0.8 x 0.8 x 2 mm,
   // rotated, from the poor initial mesh with deviations up to D = 4 mm.
-  PhantomSpec spec;
-  spec.size = {96, 72, 26};
-  spec.spacing = {0.8, 0.8, 2.0};
-  spec.origin = {-31.7, 12.25, 100.5};
-  const double co = std::cos(0.5), si = std::sin(0.5);
-  spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
-  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
-  Ellipsoid e;
-  e.centre = grid.index_to_world({47.5, 35.5, 12.5});
-  e.semi_axes = {30, 20, 12};
-  e.rotation = spec.direction;
-  spec.objects = {e};
+  const PhantomSpec spec = refine::testing::issue12_ellipsoid_scan(0, 0, 0);
+  const Ellipsoid& e = spec.objects[0];
   InitialMeshSpec ms;
   ms.subdivisions = 4;
   ms.max_deviation_mm = 4;
@@ -67,17 +57,18 @@ TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   std::printf(
       "released %d, held back %d, %d gave way; mean |d| %.4f mm, max %.3f; travel %.3f mm\n",
       s.released, s.held_back, s.gave_way, err.mean_abs, err.max_abs, travel);
-  // Measured: all 68 released, none held, the worst vertex 0.140 mm off. Without the retry all
+  // Measured: all 55 released, none held, the worst vertex 0.141 mm off (68 released before
+  // the shift beyond first order placed the tips; mean |d| 0.022 mm then). Without the retry all
   // 68 stay held, some 2-3 mm short (mean |d| 0.046 mm then); when the retry took only edge
   // points within D of the start, 4 stayed (3 of them 3 mm short of the -x tip, whose edge lay
   // 4.02-4.12 mm away: max 3.06 mm, mean 0.0255); with those moved D towards it but no
   // neighbour giving way, 2 stayed, 0.36 and 0.45 mm short.
-  EXPECT_GE(s.released, 60);
+  EXPECT_GE(s.released, 45);
   EXPECT_GT(s.gave_way, 0);
   EXPECT_LE(s.held_back, 1);
   EXPECT_EQ(flagged, s.held_back);
   EXPECT_LE(err.max_abs, 0.3);
-  EXPECT_LE(err.mean_abs, 0.033);  // measured 0.0220 mm; 1.5x
+  EXPECT_LE(err.mean_abs, 0.025);  // measured 0.0163 mm; 1.5x
   // Never worse than the input (measured: 3 crossing pairs before, 0 after).
   EXPECT_LE(count_self_intersections(m), crossings_before);
   EXPECT_LE(travel, p.max_distance_mm * (1 + 1e-9));

@@ -44,12 +44,14 @@ bool g_bias_correction = true;
 int g_worst = 0;
 bool g_crossing_guard = true;
 bool g_curvature_correction = true;
+bool g_shape_model = true;
 double g_final_sigma_voxels = 0;
 
 Outcome run(const Case& c, const Volume& v, const Mesh& initial, const std::string& psf_mode) {
   EdgeDetectorParams p;
   p.correct_bias = g_bias_correction;
   p.correct_curvature = g_curvature_correction;
+  p.model_shape = g_shape_model;
   p.prevent_crossings = g_crossing_guard;
   p.max_distance_mm = c.capture_mm;
   p.final_sigma_voxels = g_final_sigma_voxels;
@@ -186,6 +188,9 @@ int main(int argc, char** argv) {
   app.add_option("--worst", worst, "Print the N vertices of largest error per run");
   app.add_flag("--no-curvature-correction", no_curvature, "Run ED without its curvature shift");
   app.add_flag("--no-bias-correction", no_bias, "Run ED without its bias correction");
+  bool no_shape = false;
+  app.add_flag("--no-shape-model", no_shape,
+               "Run ED with the first-order curvature shift only (no blurred copy of the mesh)");
   app.add_option("--final-sigma", g_final_sigma_voxels,
                  "The final detection scale in voxel lengths (default: the detector's own)");
   CLI11_PARSE(app, argc, argv);
@@ -193,6 +198,7 @@ int main(int argc, char** argv) {
   g_worst = worst;
   g_crossing_guard = !no_guard;
   g_curvature_correction = !no_curvature;
+  g_shape_model = !no_shape;
 
   std::vector<Case> cases = {
       sphere("sphere R 12.5, PSF 1, bias 20 %, noise 5", 12.5, 1, 0.2, 5),

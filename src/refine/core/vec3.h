@@ -94,5 +94,18 @@ inline Vec3 mul_transposed(const Mat3& m, const Vec3& v) {
 constexpr Mat3 identity3() {
   return Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 }
+// By cofactors; not finite where m is singular.
+inline Mat3 inverse(const Mat3& m) {
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  Mat3 r{};
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      const int b1 = (b + 1) % 3, b2 = (b + 2) % 3, a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+      r[a][b] = (m[b1][a1] * m[b2][a2] - m[b1][a2] * m[b2][a1]) / det;
+    }
+  return r;
+}
 
 }  // namespace refine

@@ -23,6 +23,7 @@ Mesh::Mesh() {
   add_property(ed_position_, "refine:ed_position");
   add_property(wall_clear_at_, "refine:wall_clear_at");
   add_property(wall_thickness_mm_, "refine:wall_thickness_mm");
+  add_property(shape_remainder_, "refine:shape_remainder");
   add_property(edge_status_, "refine:edge_status");
   add_property(held_back_, "refine:held_back");
   add_property(on_scan_cap_, "refine:on_scan_cap");
@@ -120,6 +121,7 @@ void Mesh::reset_vertex_state(VertexHandle v) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   ed_position(v) = Vec3{nan, nan, nan};
   wall_clear_at(v) = Vec3{nan, nan, nan};
+  shape_remainder(v) = ShapeRemainder{};
   wall_thickness_mm(v) = nan;
   edge_status(v) = EdgeStatus::NotDetected;
   set_held_back(v, false);

@@ -9,6 +9,7 @@
 #include <OpenMesh/Core/Utils/vector_traits.hh>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,14 @@ using VertexHandle = OpenMesh::VertexHandle;
 using FaceHandle = OpenMesh::FaceHandle;
 using EdgeHandle = OpenMesh::EdgeHandle;
 using HalfedgeHandle = OpenMesh::HalfedgeHandle;
+
+// See Mesh::shape_remainder.
+struct ShapeRemainder {
+  double mm = std::numeric_limits<double>::quiet_NaN();
+  double sigma = 0, curvature_sigma = 0;
+  Vec3 at{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+          std::numeric_limits<double>::quiet_NaN()};
+};
 
 class Mesh : public MeshKernel {
  public:
@@ -88,6 +97,11 @@ class Mesh : public MeshKernel {
   // and on a vertex no ED has seen. An ED that reuses it (edge_detector.cpp) keeps it.
   Vec3& wall_clear_at(VertexHandle v) { return property(wall_clear_at_, v); }
   const Vec3& wall_clear_at(VertexHandle v) const { return property(wall_clear_at_, v); }
+  // The remainder of the curvature shift beyond first order (edge_detector_shape.cpp) the last
+  // ED computed for the vertex, the scales it was computed at, and where the vertex was then
+  // (NaN where none was): a later ED that places the vertex close by, at the same scales,
+  // reuses it, the shape there being the same.
+  ShapeRemainder& shape_remainder(VertexHandle v) { return property(shape_remainder_, v); }
   double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }
   double wall_thickness_mm(VertexHandle v) const { return property(wall_thickness_mm_, v); }
   EdgeStatus& edge_status(VertexHandle v) { return property(edge_status_, v); }
@@ -116,6 +130,7 @@ class Mesh : public MeshKernel {
  private:
   OpenMesh::VPropHandleT<double> travel_mm_, wall_thickness_mm_;
   OpenMesh::VPropHandleT<Vec3> ed_position_, wall_clear_at_;
+  OpenMesh::VPropHandleT<ShapeRemainder> shape_remainder_;
   OpenMesh::VPropHandleT<EdgeStatus> edge_status_;
   OpenMesh::VPropHandleT<char> held_back_;  // not bool: vector<bool> has no references
   OpenMesh::VPropHandleT<char> on_scan_cap_;

@@ -223,7 +223,9 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const VertexHandle h(static_cast<int>(v));
     if (mesh.on_scan_cap(h)) {  // the scan ends there
-      found[v] = {mesh.position(v), {}, 0, EdgeStatus::Outside};
+      found[v] = EdgeLocation{};
+      found[v].position = mesh.position(v);
+      found[v].status = EdgeStatus::Outside;
       return;
     }
     // A start at the motion's scale that is the final one is tracked (locate()). Its probe is
@@ -269,6 +271,12 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
     else if (probed[v])
       mesh.wall_clear_at(h) = walls[v] ? Vec3{nan, nan, nan} : found[v].position;
   }
+  if (params_.mode == EdgeMode::Accurate && params_.correct_bias)
+    stats.bias_borrowed = borrow_bias_fields(mesh, found);
+  if (params_.mode == EdgeMode::Accurate && params_.correct_curvature && params_.model_shape)
+    stats.shape_modelled = model_curvature_shifts(mesh, bright, found);
+  else
+    for (const VertexHandle h : mesh.vertices()) mesh.shape_remainder(h) = ShapeRemainder{};
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.
   const WallPlacements placed = place_on_walls(walls, params_.threads, wall_density_);
   if (!wall_density_) wall_density_ = placed.density;
@@ -279,7 +287,9 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   parallel_for(n, params_.threads, [&](std::size_t v) {
     const auto& w = placed.at[v];
     if (!w) return;
-    EdgeLocation at{w->position, {}, 0, EdgeStatus::ThinWall};
+    EdgeLocation at;
+    at.position = w->position;
+    at.status = EdgeStatus::ThinWall;
     const Vec3& from = mesh.position(v);
     const double moved = norm(at.position - from);
     if (moved > params_.max_distance_mm) {  // the region of capture bounds every move

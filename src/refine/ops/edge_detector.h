@@ -36,6 +36,7 @@ namespace refine {
 
 class Mesh;
 class InaccuracyCache;
+class BlurredMeshModel;
 
 enum class EdgeMode { Paper, Accurate };
 
@@ -61,8 +62,11 @@ struct EdgeDetectorParams {
   // is a known PSF of 0; the command line's is automatic.
   PointSpreadFunction psf{false, {0, 0, 0}};
   bool correct_curvature = true;  // Accurate mode only
-  bool correct_bias = true;       // Accurate mode only: local multiplicative-bias estimate
-  bool fit_thin_walls = true;     // Accurate mode only: both edges of a thin wall fitted together
+  // Accurate mode, with the curvature shift: where the shape is not a ball's, its shift beyond
+  // first order, from a blurred copy of the placed mesh (edge_detector_shape.cpp).
+  bool model_shape = true;
+  bool correct_bias = true;    // Accurate mode only: local multiplicative-bias estimate
+  bool fit_thin_walls = true;  // Accurate mode only: both edges of a thin wall fitted together
   // Accurate mode: where the local gradient at a vertex points against the object's polarity
   // (inside a thin wall, near its far side) the search runs along the mesh normal and takes
   // only edges of the object's polarity.
@@ -82,6 +86,21 @@ struct EdgeDetectorParams {
   void validate(double voxel_length_mm) const;
 };
 
+// How accurate mode took a gradient maximum to the edge: what the detector's passes over the
+// whole mesh (edge_detector_shape.cpp, edge_detector_bias.cpp) need of each vertex.
+struct MaximumCorrection {
+  Vec3 line;                   // the search line's direction
+  double sigma = 0;            // the scale of the maximum
+  double curvature_sigma = 0;  // the scale the isophote's curvature was read at
+  Vec3 curvature_shift;        // the first-order curvature shift (part of the position)
+  bool beyond_ball = false;    // the shape is not a ball's: modelled beyond first order
+  // The bias field's log-slope along the normal read here (NaN where none was), or whether
+  // the neighbours' is wanted instead; the blur's variance along the normal.
+  double bias_log_slope = std::numeric_limits<double>::quiet_NaN();
+  bool borrows_bias = false;
+  double normal_variance = 0;
+};
+
 struct EdgeLocation {
   Vec3 position;
   Vec3 normal;          // unit grey-value gradient direction at the edge (towards bright)
@@ -89,7 +108,12 @@ struct EdgeLocation {
   EdgeStatus status = EdgeStatus::Found;
   // Found on an edge from a start at the final scale, without its window (see locate()).
   bool tracked = false;
+  MaximumCorrection correction;  // accurate mode, status Found
 };
+
+// The detector's first-order curvature shift from the isophote at `reading` (gradient and
+// Hessian), for the whole blur covariance `blur` (edge_dislocation.cpp).
+Vec3 first_order_curvature_shift(const ScaleSpaceJet& reading, const Mat3& blur);
 
 // Vertices per EdgeStatus (see there), and the moves made.
 struct EdgeStatusCounts {
@@ -116,6 +140,10 @@ struct EdgeDetectorStats {
   // window, and the ones whose thin-wall probe was not repeated (no wall behind them at the
   // last probe, within half a voxel length).
   int tracked = 0, wall_probes_reused = 0;
+  // Vertices shifted beyond first order by a blurred copy of the placed mesh, and vertices
+  // given the bias field fitted to their neighbours' readings (edge_detector_shape.cpp,
+  // edge_detector_bias.cpp).
+  int shape_modelled = 0, bias_borrowed = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
   // too few to estimate it) and the voxel noise SD the guards used.
@@ -225,6 +253,7 @@ class ScaleSpaceEdgeDetector {
   struct Correction {
     double at = 0;  // the maximum, relocated at one voxel length on small or crowded edges
     Vec3 shift;     // from the maximum to the edge
+    MaximumCorrection parts;
     bool crowded = false;
   };
   Correction correct(const Vec3& start, const Vec3& dir, double at) const;
@@ -241,15 +270,29 @@ class ScaleSpaceEdgeDetector {
                        std::vector<EdgeLocation>& found, std::vector<Vec3>& target,
                        std::vector<char>& held) const;
 
+  // After the first-order corrections: where a blurred copy of the placed mesh itself puts
+  // each gradient maximum (blurred_mesh_model.h), for the shifts of higher order
+  // (edge_detector_shape.cpp). `found` are the placed positions, changed in place.
+  // Returns how many vertices it moved. Keeps each remainder in the mesh, for the next ED.
+  int model_curvature_shifts(Mesh& mesh, const std::vector<Vec3>& bright,
+                             std::vector<EdgeLocation>& found) const;
+  // The remainder at one vertex placed at `at` (NaN where the model cannot give it).
+  double shape_remainder(const BlurredMeshModel& model, const Vec3& at,
+                         const EdgeLocation& e) const;
+  // Where the probes could not read the bias field (too curved), the field's gradient fitted
+  // to the readings of the neighbours, and its shift (edge_detector_bias.cpp).
+  // Returns how many vertices it moved.
+  int borrow_bias_fields(const Mesh& mesh, std::vector<EdgeLocation>& found) const;
   double window_truncation(double sigma) const;  // of the capture windows' kernels
   double edge_strength(const Vec3& p, const Vec3& dir, double sigma) const;
   // The root of d|grad L|/dt bracketed within t +- step, or nothing when there is none.
   std::optional<double> refine_along_line(const Vec3& origin, const Vec3& dir, double t,
                                           double step, double sigma) const;
   struct Dislocation {
-    Vec3 shift;            // add to the gradient maximum to reach the edge
-    double s_times_h = 0;  // blur times curvature: large on very small objects
-    bool crowded = false;  // another edge within 2.5 s: the maximum is pushed by it
+    Vec3 shift;               // add to the gradient maximum to reach the edge
+    MaximumCorrection parts;  // its curvature and bias parts (line and sigma unset)
+    double s_times_h = 0;     // blur times curvature: large on very small objects
+    bool crowded = false;     // another edge within 2.5 s: the maximum is pushed by it
   };
   Dislocation dislocation_correction(const Vec3& p, double sigma) const;
   // The standard deviation (intensity per mm^2) the voxel noise gives a second derivative
@@ -263,6 +306,8 @@ class ScaleSpaceEdgeDetector {
   GaussianSampler sampler_;
   EdgeDetectorParams params_;
   double voxel_length_;
+  // Beyond 10 % per voxel length a bias field is not smooth and its estimate is not trusted.
+  static constexpr double kMaxBiasLogGradientPerVoxel = 0.1;
   // The largest kernel radius (voxels) GaussianSampler evaluates without cutting it.
   static constexpr double kMaxKernelRadius = 120.0;
   double grid_final_sigma_;  // the grid's (or the user's) final scale

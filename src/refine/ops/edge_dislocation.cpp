@@ -24,8 +24,6 @@ constexpr double kProbeCurvatureLimit = 0.5;
 constexpr double kCrowdedSlopeFraction = 0.5;
 // A probe that sees a quarter of it is near another edge: no bias is estimated there.
 constexpr double kBiasProbeSlopeFraction = 0.25;
-// Beyond 10 % per voxel length a field is not smooth and its estimate is not trusted.
-constexpr double kMaxBiasLogGradientPerVoxel = 0.1;
 
 // The curvature is read at twice the detection scale, where noise disturbs it far less (the
 // Hessian's noise falls as scale^-3.5)...
@@ -48,6 +46,17 @@ constexpr double kIsolatedGradientFraction = 0.8;
 // sphere of radius 6 final sigmas on a 2.5 mm axis read at one voxel came out 0.0086 ->
 // 0.0116 mm with a gate of 0.25), and a clean scan (noise 0) would switch on any difference.
 constexpr double kMinCurvatureScaleTimesCurvature = 0.35;
+
+// The detector models the shape itself (edge_detector_shape.cpp) where the isophote is not a
+// ball's: its principal curvatures differ by this many times their reading's noise and by
+// this part of a voxel length in shift, where the reading's blur spans a sizeable arc (its
+// sigma times the larger curvature: below that the remainder is under 1e-4 voxel, and a large
+// organ would be modelled for nothing, the 512^3 bench's ED taking 2.6 times as long), or
+// where blur times mean curvature exceeds the last limit (small balls).
+constexpr double kShapeModelSignificance = 2.0;
+constexpr double kShapeModelMinSpreadVoxels = 0.002;
+constexpr double kShapeModelReadingArc = 0.1;
+constexpr double kShapeModelBlurCurvature = 0.45;
 
 struct Isophote {
   double gradient = 0;  // |grad L|
@@ -105,7 +114,52 @@ Isophote isophote_at(const ScaleSpaceJet& j) {
   return iso;
 }
 
+struct FirstOrderShift {
+  Vec3 shift;
+  double h = 0, s_times_h = 0;
+  bool ok = false;
+};
+
+// From the gradient maximum to the edge: the curvature shift with the blur's tangential part,
+// the exact ball's higher-order part and the skew of an anisotropic blur.
+FirstOrderShift first_order_shift(const Isophote& iso, const Mat3& blur) {
+  FirstOrderShift out;
+  const Vec3 w = iso.normal;
+  const Mat3& curvature = iso.curvature;
+  const double s2_normal = quadratic_form(blur, w, w);
+  double trace_k = 0, trace_k_blur = 0, trace_tangential_blur = 0;
+  for (int a = 0; a < 3; ++a) {
+    trace_k += curvature[a][a];
+    trace_tangential_blur += blur[a][a];
+    for (int b = 0; b < 3; ++b) trace_k_blur += curvature[a][b] * blur[b][a];
+  }
+  trace_tangential_blur -= s2_normal;
+  const double h = 0.5 * trace_k;  // mean isophote curvature
+  const double s2_tangential = 0.5 * trace_tangential_blur;
+  out.h = h;
+  out.ok = std::isfinite(h) && std::isfinite(trace_k_blur);
+  out.s_times_h = out.ok ? std::sqrt(s2_tangential) * std::abs(h) : 0;
+  if (!out.ok) return out;
+  // To first order 1/2 tr(K Sigma); the exact ball's higher-order part with the mean
+  // tangential blur. With isotropic blur both are the blurred-ball shift exactly.
+  const double ball = blurred_ball_shift(s2_tangential, h);
+  // Blur correlated between the normal and a tangent (an oblique normal on an anisotropic
+  // grid) skews the profile: its mode, the gradient maximum, moves back by
+  // 3/2 c^T K c / (n^T Sigma n), c = P Sigma n (from the skew of the curved, blurred step).
+  const Vec3 sw = mul(blur, w);
+  const Vec3 c = sw - w * s2_normal;
+  const double skew = 1.5 * quadratic_form(curvature, c, c) / s2_normal;
+  out.shift = w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
+  return out;
+}
+
 }  // namespace
+
+Vec3 first_order_curvature_shift(const ScaleSpaceJet& reading, const Mat3& blur) {
+  const Isophote iso = isophote_at(reading);
+  if (!(iso.gradient > 0)) return {};
+  return first_order_shift(iso, blur).shift;
+}
 
 void ScaleSpaceEdgeDetector::use_psf(const Vec3& sigma_mm) {
   psf_sigma_mm_ = sigma_mm;
@@ -150,6 +204,7 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
   Mat3 blur = intrinsic_blur_;
   for (int a = 0; a < 3; ++a) blur[a][a] += sigma * sigma;
   Isophote iso = isophote_at(sampler_.sample(p, kCurvatureScale * sigma, 2));
+  double iso_sigma = kCurvatureScale * sigma;
   double fine_gradient = -1;  // |grad L| at p and sigma, once sampled
   if (std::isfinite(iso.curvature_max) &&
       kCurvatureScale * sigma * iso.curvature_max > kMinCurvatureScaleTimesCurvature) {
@@ -174,36 +229,36 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
         iso.gradient >= kIsolatedGradientFraction * isolated_ratio * fine.gradient;
     if (fine.gradient > flat_threshold_ && isolated &&
         0.5 * std::abs(difference) > kCurvatureSignificance * noise)
-      iso = fine;
+      iso = fine, iso_sigma = sigma;
   }
   const double g = iso.gradient;
   if (!(g > flat_threshold_)) return out;
+  out.parts.curvature_sigma = iso_sigma;
   const Vec3 w = iso.normal;
   const Mat3& curvature = iso.curvature;
   const double s2_normal = quadratic_form(blur, w, w);
-  double trace_k = 0, trace_k_blur = 0, trace_tangential_blur = 0;
-  for (int a = 0; a < 3; ++a) {
-    trace_k += curvature[a][a];
-    trace_tangential_blur += blur[a][a];
-    for (int b = 0; b < 3; ++b) trace_k_blur += curvature[a][b] * blur[b][a];
-  }
-  trace_tangential_blur -= s2_normal;
-  const double h = 0.5 * trace_k;  // mean isophote curvature
-  const double s2_tangential = 0.5 * trace_tangential_blur;
-  const bool curvature_ok = std::isfinite(h) && std::isfinite(trace_k_blur);
-  out.s_times_h = curvature_ok ? std::sqrt(s2_tangential) * std::abs(h) : 0;
+  const FirstOrderShift f = first_order_shift(iso, blur);
+  const double h = f.h;
+  const bool curvature_ok = f.ok;
+  out.s_times_h = f.s_times_h;
   Vec3& shift = out.shift;
   if (params_.correct_curvature && curvature_ok) {
-    // To first order 1/2 tr(K Sigma); the exact ball's higher-order part with the mean
-    // tangential blur. With isotropic blur both are the blurred-ball shift exactly.
-    const double ball = blurred_ball_shift(s2_tangential, h);
-    // Blur correlated between the normal and a tangent (an oblique normal on an anisotropic
-    // grid) skews the profile: its mode, the gradient maximum, moves back by
-    // 3/2 c^T K c / (n^T Sigma n), c = P Sigma n (from the skew of the curved, blurred step).
-    const Vec3 sw = mul(blur, w);
-    const Vec3 c = sw - w * s2_normal;
-    const double skew = 1.5 * quadratic_form(curvature, c, c) / s2_normal;
-    shift += w * (0.5 * trace_k_blur - skew - (s2_tangential * h - ball));
+    out.parts.curvature_shift = f.shift;
+    shift += f.shift;
+    // Beyond a ball: principal curvatures that differ by more than the reading's noise
+    // explains, or a ball small against the blur.
+    const auto [k1, k2] = tangent_plane_eigenvalues(curvature);
+    const double s2_tangential = 0.5 * (blur[0][0] + blur[1][1] + blur[2][2] - s2_normal);
+    const double spread = 0.5 * s2_tangential * std::abs(k1 - k2);
+    const double noise =
+        s2_tangential * std::sqrt(2.0 / 3.0) * hessian_noise_sd(iso_sigma) / iso.gradient;
+    const double reading_arc =
+        std::sqrt(quadratic_form(intrinsic_blur_, w, w) + iso_sigma * iso_sigma) *
+        std::max(std::abs(k1), std::abs(k2));
+    out.parts.beyond_ball = f.s_times_h > kShapeModelBlurCurvature ||
+                            (spread > kShapeModelSignificance * noise &&
+                             spread > kShapeModelMinSpreadVoxels * voxel_length_ &&
+                             reading_arc > kShapeModelReadingArc);
   }
   const double psf2 = psf_variance_along(w);
   // Probes either side of the edge tell whether another edge is near (a thin wall, a
@@ -233,10 +288,17 @@ ScaleSpaceEdgeDetector::Dislocation ScaleSpaceEdgeDetector::dislocation_correcti
           tangent_plane_eigenvalues(product(curvature, product(proj, product(blur, proj))));
       const double tails = std::exp(0.5 * curved_edge_tail_asymmetry(s2_normal, -e2, -e1, k));
       const double dlnb = (dot(plus.gradient, w) / tails - dot(minus.gradient, w) * tails) / dv;
-      if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_)
+      if (std::abs(dlnb) < kMaxBiasLogGradientPerVoxel / voxel_length_) {
         shift -= w * (s2_normal * dlnb);
+        out.parts.bias_log_slope = dlnb;
+      }
     }
+  } else if (curvature_ok && params_.correct_bias) {
+    // Too curved for the probes (an ellipsoid's tips: -0.09 mm under a 15 % field): the field
+    // is smooth, and the neighbours' readings give it here (edge_detector_bias.cpp).
+    out.parts.borrows_bias = true;
   }
+  out.parts.normal_variance = s2_normal;
   return out;
 }
 

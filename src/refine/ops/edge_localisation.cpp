@@ -173,6 +173,7 @@ ScaleSpaceEdgeDetector::Correction ScaleSpaceEdgeDetector::correct(const Vec3& s
   Correction out;
   out.at = at;
   Dislocation d = dislocation_correction(start + dir * at, final_sigma_);
+  double sigma = final_sigma_;
   // Next to another edge the two maxima push each other apart, and on very small objects the
   // shift is unreliable: one voxel length localises with a smaller push and a smaller
   // correction (a 3-voxel wall went from 0.32 to 0.04 voxel).
@@ -181,10 +182,13 @@ ScaleSpaceEdgeDetector::Correction ScaleSpaceEdgeDetector::correct(const Vec3& s
     if (const auto fine =
             refine_along_line(start, dir, at, kWindowStepSigmas * voxel_length_, voxel_length_)) {
       out.at = *fine;
+      sigma = voxel_length_;
       d = dislocation_correction(start + dir * out.at, voxel_length_);
     }
   }
   out.shift = d.shift;
+  out.parts = d.parts;
+  out.parts.sigma = sigma;
   out.crowded = d.crowded;
   return out;
 }
@@ -253,6 +257,8 @@ EdgeLocation ScaleSpaceEdgeDetector::finish(const Vec3& start, const Capture& c,
       const Correction k = correct(start, c.direction, r.at);
       if (k.crowded) out.status = EdgeStatus::Crowded;
       p = start + c.direction * k.at + k.shift;
+      out.correction = k.parts;
+      out.correction.line = c.direction;
     }
   }
   // The region of capture bounds every move: the corrections above may point past it.

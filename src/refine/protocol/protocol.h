@@ -104,6 +104,9 @@ struct StepRow {
   int released = 0, gave_way = 0;
   // ED only: vertices whose capture started at the scale of their motion, below D.
   int motion_scale_starts = 0;
+  // ED only: vertices shifted beyond first order by the blurred mesh (edge_detector_shape.cpp),
+  // and vertices given their neighbours' bias field (edge_detector_bias.cpp).
+  int shape_modelled = 0, bias_borrowed = 0;
   // ED, and the ES right after it, with remeshing and a smallest-angle target: the angle
   // repair in that step (angle_repair.h), its splits, collapses and moves.
   int angle_repair_splits = 0, angle_repair_collapses = 0, angle_repair_moves = 0;

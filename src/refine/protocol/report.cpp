@@ -112,6 +112,8 @@ Json step(const StepRow& r) {
     j["released"] = r.released;
     j["gave_way"] = r.gave_way;
     j["motion_scale_starts"] = r.motion_scale_starts;
+    j["shape_modelled"] = r.shape_modelled;
+    j["bias_borrowed"] = r.bias_borrowed;
     j["wall_density"] = r.wall_density;
   }
   if (r.operation == "ED" || r.operation == "ES") {

@@ -51,6 +51,8 @@ StepRow StepRunner::apply(Operation op, const std::vector<Vec3>* targets) {
       row.released = s.released;
       row.gave_way = s.gave_way;
       row.motion_scale_starts = s.motion_scale_starts;
+      row.shape_modelled = s.shape_modelled;
+      row.bias_borrowed = s.bias_borrowed;
       row.edge_status = s.status;
       stage = &seconds_.edge_detection;
       break;
