@@ -228,3 +228,39 @@ TEST(ShapeModel, IssueTwelvesNoisyEllipsoidWithTheBlurEstimated) {
   EXPECT_LE(r.all.mean_abs, 0.04);
   EXPECT_LE(std::abs(r.all.signed_mean), 0.015);
 }
+
+TEST(ShapeModel, ASecondEdReusesTheRemaindersWhereNothingMoved) {
+  const PhantomSpec spec = ellipsoid_scan(0, 0, 0);
+  const Volume v = render_phantom(spec);
+  InitialMeshSpec ms;
+  ms.subdivisions = 4;
+  ms.max_deviation_mm = 4;
+  Mesh m = initial_mesh(spec.objects[0], ms);
+  EdgeDetectorParams p;
+  p.max_distance_mm = 4;
+  const ScaleSpaceEdgeDetector ed(v, p);
+  const EdgeDetectorStats first = ed.apply(m);
+  Mesh again = m, reset = m;
+  const EdgeDetectorStats second = ed.apply(again);
+  for (const VertexHandle h : reset.vertices()) reset.shape_remainder(h) = ShapeRemainder{};
+  const EdgeDetectorStats fresh = ed.apply(reset);
+  std::printf("modelled %d, then %d of which %d reused; with none kept %d, %d reused\n",
+              first.shape_modelled, second.shape_modelled, second.shape_reused,
+              fresh.shape_modelled, fresh.shape_reused);
+  EXPECT_EQ(first.shape_reused, 0);
+  // The second ED starts where the first placed the vertices: nearly all are placed within a
+  // quarter sigma of there, at the same scales.
+  EXPECT_GT(second.shape_reused, second.shape_modelled * 9 / 10);
+  EXPECT_EQ(fresh.shape_reused, 0);
+  EXPECT_GT(fresh.shape_modelled, 0);
+  // Reused or computed again, the placements agree (measured: mean 0.0012 mm, largest 0.025).
+  double sum = 0, worst = 0;
+  for (std::size_t i = 0; i < again.n_vertices(); ++i) {
+    const double d = norm(again.position(i) - reset.position(i));
+    sum += d;
+    worst = std::max(worst, d);
+  }
+  const double mean = sum / static_cast<double>(again.n_vertices());
+  std::printf("reused against recomputed: mean difference %.5f mm, largest %.5f\n", mean, worst);
+  EXPECT_LE(mean, 0.005);
+}

@@ -19,13 +19,15 @@ void carry_ed_state(const Mesh& from, Mesh& to) {
     double travel_mm, wall_thickness_mm;
     EdgeStatus status;
     bool held_back;
+    ShapeRemainder shape;
   };
   std::map<std::array<double, 3>, State> by_position;
   for (const VertexHandle v : from.vertices()) {
     const Vec3& p = from.point(v);
     by_position.emplace(std::array<double, 3>{p.x, p.y, p.z},
                         State{from.ed_position(v), from.wall_clear_at(v), from.travel_mm(v),
-                              from.wall_thickness_mm(v), from.edge_status(v), from.held_back(v)});
+                              from.wall_thickness_mm(v), from.edge_status(v), from.held_back(v),
+                              from.shape_remainder(v)});
   }
   for (const VertexHandle v : to.vertices()) {
     const Vec3& p = to.point(v);
@@ -37,6 +39,7 @@ void carry_ed_state(const Mesh& from, Mesh& to) {
     to.wall_thickness_mm(v) = it->second.wall_thickness_mm;
     to.edge_status(v) = it->second.status;
     to.set_held_back(v, it->second.held_back);
+    to.shape_remainder(v) = it->second.shape;
   }
 }
 

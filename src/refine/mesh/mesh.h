@@ -102,6 +102,9 @@ class Mesh : public MeshKernel {
   // (NaN where none was): a later ED that places the vertex close by, at the same scales,
   // reuses it, the shape there being the same.
   ShapeRemainder& shape_remainder(VertexHandle v) { return property(shape_remainder_, v); }
+  const ShapeRemainder& shape_remainder(VertexHandle v) const {
+    return property(shape_remainder_, v);
+  }
   double& wall_thickness_mm(VertexHandle v) { return property(wall_thickness_mm_, v); }
   double wall_thickness_mm(VertexHandle v) const { return property(wall_thickness_mm_, v); }
   EdgeStatus& edge_status(VertexHandle v) { return property(edge_status_, v); }

@@ -274,7 +274,7 @@ EdgeDetectorStats ScaleSpaceEdgeDetector::apply(Mesh& mesh) const {
   if (params_.mode == EdgeMode::Accurate && params_.correct_bias)
     stats.bias_borrowed = borrow_bias_fields(mesh, found);
   if (params_.mode == EdgeMode::Accurate && params_.correct_curvature && params_.model_shape)
-    stats.shape_modelled = model_curvature_shifts(mesh, bright, found);
+    stats.shape_modelled = model_curvature_shifts(mesh, bright, found, stats.shape_reused);
   else
     for (const VertexHandle h : mesh.vertices()) mesh.shape_remainder(h) = ShapeRemainder{};
   // Thin walls: a vertex whose wall fit passed its guards goes onto its own fitted edge.

@@ -144,6 +144,8 @@ struct EdgeDetectorStats {
   // given the bias field fitted to their neighbours' readings (edge_detector_shape.cpp,
   // edge_detector_bias.cpp).
   int shape_modelled = 0, bias_borrowed = 0;
+  // Of the shape_modelled, those whose remainder the last ED computed, reused.
+  int shape_reused = 0;
   double mean_move_mm = 0, max_move_mm = 0;
   // Thin walls: vertices with a second edge close behind, the step's wall density (NaN when
   // too few to estimate it) and the voxel noise SD the guards used.
@@ -273,9 +275,10 @@ class ScaleSpaceEdgeDetector {
   // After the first-order corrections: where a blurred copy of the placed mesh itself puts
   // each gradient maximum (blurred_mesh_model.h), for the shifts of higher order
   // (edge_detector_shape.cpp). `found` are the placed positions, changed in place.
-  // Returns how many vertices it moved. Keeps each remainder in the mesh, for the next ED.
+  // Returns how many vertices it moved (and in `reused`, how many of those with the remainder
+  // the mesh kept). Keeps each remainder in the mesh, for the next ED.
   int model_curvature_shifts(Mesh& mesh, const std::vector<Vec3>& bright,
-                             std::vector<EdgeLocation>& found) const;
+                             std::vector<EdgeLocation>& found, int& reused) const;
   // The remainder at one vertex placed at `at` (NaN where the model cannot give it).
   double shape_remainder(const BlurredMeshModel& model, const Vec3& at,
                          const EdgeLocation& e) const;

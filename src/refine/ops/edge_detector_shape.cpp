@@ -54,27 +54,24 @@ Mat3 plus_isotropic(Mat3 m, double variance) {
   return m;
 }
 
-// The vertices within `rings` edges of each of `of` (itself included), sorted.
-std::vector<std::vector<int>> neighbourhoods(const Mesh& mesh, const std::vector<int>& of,
-                                             int rings) {
-  std::vector<std::vector<int>> out(mesh.n_vertices());
-  for (const int v : of) {
-    std::vector<int> near = {v};
-    for (int k = 0; k < rings; ++k) {
-      std::vector<int> grown = near;
-      for (const int u : near)
-        for (const VertexHandle w : mesh.vv_range(VertexHandle(u))) grown.push_back(w.idx());
-      std::sort(grown.begin(), grown.end());
-      grown.erase(std::unique(grown.begin(), grown.end()), grown.end());
-      near.swap(grown);
-    }
-    out[v] = std::move(near);
+// The vertices within `rings` edges of v (itself included), sorted.
+std::vector<int> neighbourhood(const Mesh& mesh, int v, int rings) {
+  std::vector<int> near = {v};
+  for (int k = 0; k < rings; ++k) {
+    std::vector<int> grown = near;
+    for (const int u : near)
+      for (const VertexHandle w : mesh.vv_range(VertexHandle(u))) grown.push_back(w.idx());
+    std::sort(grown.begin(), grown.end());
+    grown.erase(std::unique(grown.begin(), grown.end()), grown.end());
+    near.swap(grown);
   }
-  return out;
+  return near;
 }
 
-// Per face: whether it comes within `reach` of one of the vertices `of` (at `at`): its
-// centroid within reach plus the face's own radius.
+// Per face: whether it comes within `reach` of one of the vertices `of` (at `at`), taking in
+// a quarter of its radius more for the bulge of its curved patch; then grown by the faces
+// that share a corner with those, so that every corner within reach has all its faces (its
+// normal, which bends the patches, comes from them).
 std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
                                const std::vector<int>& of, double reach) {
   // Cells of `reach` in a hash keyed by their clamped integer coordinates (points beyond
@@ -88,36 +85,68 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
            static_cast<std::uint64_t>(z + 1048576);
   };
   std::unordered_map<std::uint64_t, std::vector<int>> cells;
-  for (const int v : of) cells[key(cell(at[v].x), cell(at[v].y), cell(at[v].z))].push_back(v);
-  std::vector<char> out(mesh.n_faces(), 0);
+  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  for (const int v : of) {
+    cells[key(cell(at[v].x), cell(at[v].y), cell(at[v].z))].push_back(v);
+    lo = {std::min(lo.x, at[v].x), std::min(lo.y, at[v].y), std::min(lo.z, at[v].z)};
+    hi = {std::max(hi.x, at[v].x), std::max(hi.y, at[v].y), std::max(hi.z, at[v].z)};
+  }
+  // Beyond this many cells either way a face is tested against every vertex instead.
+  constexpr int kMaxSpan = 4;
+  std::vector<char> within(mesh.n_faces(), 0);
   for (const FaceHandle f : mesh.faces()) {
     const Triangle t = mesh.triangle(f);
     const Vec3 c = (at[t[0]] + at[t[1]] + at[t[2]]) / 3.0;
     if (!is_finite(c)) continue;
     const double radius =
+        1.25 *
         std::sqrt(std::max({sqrnorm(at[t[0]] - c), sqrnorm(at[t[1]] - c), sqrnorm(at[t[2]] - c)}));
-    const double r2 = (reach + radius) * (reach + radius);
-    const int span = 1 + static_cast<int>(std::min(radius / reach, 4.0));
+    const double margin = reach + radius;
+    if (c.x < lo.x - margin || c.y < lo.y - margin || c.z < lo.z - margin || c.x > hi.x + margin ||
+        c.y > hi.y + margin || c.z > hi.z + margin)
+      continue;
+    const double r2 = margin * margin;
+    char& out = within[f.idx()];
+    if (radius > kMaxSpan * reach) {
+      for (const int v : of)
+        if (sqrnorm(at[v] - c) <= r2) {
+          out = 1;
+          break;
+        }
+      continue;
+    }
+    const int span = 1 + static_cast<int>(radius / reach);
     const std::int64_t cx = cell(c.x), cy = cell(c.y), cz = cell(c.z);
-    for (int dz = -span; dz <= span && !out[f.idx()]; ++dz)
-      for (int dy = -span; dy <= span && !out[f.idx()]; ++dy)
-        for (int dx = -span; dx <= span && !out[f.idx()]; ++dx) {
+    for (int dz = -span; dz <= span && !out; ++dz)
+      for (int dy = -span; dy <= span && !out; ++dy)
+        for (int dx = -span; dx <= span && !out; ++dx) {
           const auto it = cells.find(key(cx + dx, cy + dy, cz + dz));
           if (it == cells.end()) continue;
           for (const int v : it->second)
             if (sqrnorm(at[v] - c) <= r2) {
-              out[f.idx()] = 1;
+              out = 1;
               break;
             }
         }
   }
-  return out;
+  std::vector<char> corner(mesh.n_vertices(), 0);
+  for (const FaceHandle f : mesh.faces())
+    if (within[f.idx()])
+      for (const int v : mesh.triangle(f)) corner[v] = 1;
+  std::vector<char> grown(mesh.n_faces(), 0);
+  for (const FaceHandle f : mesh.faces()) {
+    const Triangle t = mesh.triangle(f);
+    grown[f.idx()] = corner[t[0]] || corner[t[1]] || corner[t[2]];
+  }
+  return grown;
 }
 
 }  // namespace
 
 int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector<Vec3>& bright,
-                                                   std::vector<EdgeLocation>& found) const {
+                                                   std::vector<EdgeLocation>& found,
+                                                   int& reused) const {
+  reused = 0;
   const std::size_t n = mesh.n_vertices();
   std::vector<double> longest_edge(n, 0.0);
   for (const EdgeHandle eh : mesh.edges()) {
@@ -129,7 +158,7 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
   }
   // The vertices to model, and those of them whose last remainder still holds.
   std::vector<double> remainder(n, std::numeric_limits<double>::quiet_NaN());
-  std::vector<char> modelled_here(n, 0);
+  std::vector<char> modelled_here(n, 0), reuses(n, 0);
   std::vector<int> modelled, fresh;
   double reach = 0, narrowest = std::numeric_limits<double>::infinity(), widest = 0;
   for (std::size_t v = 0; v < n; ++v) {
@@ -150,6 +179,7 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
         kept.curvature_sigma == c.curvature_sigma &&
         norm(e.position - kept.at) <= kReuseSigmas * c.sigma) {
       remainder[v] = kept.mm;
+      reuses[v] = 1;
       continue;
     }
     fresh.push_back(static_cast<int>(v));
@@ -169,17 +199,24 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
       at[v] = found[v].position;
       away[v] = bright[v] * -1.0;
     }
-    // The triangles within reach of a vertex to model, with whether they lie on the border:
-    // the others add nothing to its jets (on the 512^3 bench, 2.5k of 205k vertices modelled,
-    // building the whole mesh's copy took longer than the modelling). Where the copy is cut
-    // short of a jet's reach, the jet's triangles there are its own anyway.
+    // The triangles within reach of a vertex to model (the others add nothing to its jets: on
+    // the 512^3 bench, 2.5k of 205k vertices modelled, building the whole mesh's copy took
+    // longer than the modelling), with whether they lie on the border or have a corner that
+    // no edge placed (flat, outside, unbracketed, never detected: millimetres off the
+    // surface, a dent in the model), either of which makes a support that meets them open.
     const std::vector<char> near_fresh = faces_within(mesh, at, fresh, reach);
     std::vector<Triangle> triangles;
     std::vector<char> border;
     for (const FaceHandle f : mesh.faces())
       if (near_fresh[f.idx()]) {
         triangles.push_back(mesh.triangle(f));
-        border.push_back(mesh.is_boundary(f));
+        const Triangle t = mesh.triangle(f);
+        bool unplaced = false;
+        for (const int v : t) {
+          const EdgeStatus st = found[v].status;
+          unplaced |= !on_an_edge(st) && st != EdgeStatus::CaptureLimit;
+        }
+        border.push_back(mesh.is_boundary(f) || unplaced);
       }
     const double cell = kSupportSigmas *
                         std::sqrt(spectral_bound(plus_isotropic(intrinsic_blur_, widest * widest)));
@@ -199,19 +236,19 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
       kept.at = found[v].position;
     }
   }
-  const std::vector<std::vector<int>> near = neighbourhoods(mesh, modelled, kRemainderRings);
   int moved = 0;
   for (const int v : modelled) {
     if (!std::isfinite(remainder[v])) continue;
     double sum = 0;
     int count = 0;
-    for (const int u : near[v])
+    for (const int u : neighbourhood(mesh, v, kRemainderRings))
       if (modelled_here[u] && std::isfinite(remainder[u])) sum += remainder[u], ++count;
     const Vec3 p = found[v].position + normalized(found[v].normal) * (sum / count);
     // The region of capture bounds every move.
     if (norm(p - mesh.position(v)) > params_.max_distance_mm) continue;
     found[v].position = p;
     ++moved;
+    reused += reuses[v];
   }
   return moved;
 }
