@@ -263,4 +263,5 @@ TEST(ShapeModel, ASecondEdReusesTheRemaindersWhereNothingMoved) {
   const double mean = sum / static_cast<double>(again.n_vertices());
   std::printf("reused against recomputed: mean difference %.5f mm, largest %.5f\n", mean, worst);
   EXPECT_LE(mean, 0.005);
+  EXPECT_LE(worst, 0.05);
 }

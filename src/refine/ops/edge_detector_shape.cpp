@@ -76,8 +76,24 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
                                const std::vector<int>& of, double reach) {
   // Cells of `reach` in a hash keyed by their clamped integer coordinates (points beyond
   // +-2^20 cells share the outermost ones; the exact distance decides).
+  // Cells as wide as the reach plus the largest face radius tested by cells (larger faces are
+  // tested against every vertex): a face's vertices within reach then lie in the 27 cells
+  // about its centroid's.
+  constexpr double kMaxCellRadii = 4;
+  auto face_radius = [&](const Triangle& t, Vec3& centroid) {
+    centroid = (at[t[0]] + at[t[1]] + at[t[2]]) / 3.0;
+    return 1.25 * std::sqrt(std::max({sqrnorm(at[t[0]] - centroid), sqrnorm(at[t[1]] - centroid),
+                                      sqrnorm(at[t[2]] - centroid)}));
+  };
+  double largest = 0;
+  for (const FaceHandle f : mesh.faces()) {
+    Vec3 c;
+    const double r = face_radius(mesh.triangle(f), c);
+    if (std::isfinite(r) && r <= kMaxCellRadii * reach) largest = std::max(largest, r);
+  }
+  const double width = reach + largest;
   auto cell = [&](double x) {
-    return static_cast<std::int64_t>(std::clamp(std::floor(x / reach), -1048575.0, 1048575.0));
+    return static_cast<std::int64_t>(std::clamp(std::floor(x / width), -1048575.0, 1048575.0));
   };
   auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
     return (static_cast<std::uint64_t>(x + 1048576) << 42) |
@@ -91,8 +107,6 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
     lo = {std::min(lo.x, at[v].x), std::min(lo.y, at[v].y), std::min(lo.z, at[v].z)};
     hi = {std::max(hi.x, at[v].x), std::max(hi.y, at[v].y), std::max(hi.z, at[v].z)};
   }
-  // Beyond this many cells either way a face is tested against every vertex instead.
-  constexpr int kMaxSpan = 4;
   std::vector<char> within(mesh.n_faces(), 0);
   for (const FaceHandle f : mesh.faces()) {
     const Triangle t = mesh.triangle(f);
@@ -107,7 +121,7 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
       continue;
     const double r2 = margin * margin;
     char& out = within[f.idx()];
-    if (radius > kMaxSpan * reach) {
+    if (radius > kMaxCellRadii * reach) {
       for (const int v : of)
         if (sqrnorm(at[v] - c) <= r2) {
           out = 1;
@@ -115,11 +129,10 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
         }
       continue;
     }
-    const int span = 1 + static_cast<int>(radius / reach);
     const std::int64_t cx = cell(c.x), cy = cell(c.y), cz = cell(c.z);
-    for (int dz = -span; dz <= span && !out; ++dz)
-      for (int dy = -span; dy <= span && !out; ++dy)
-        for (int dx = -span; dx <= span && !out; ++dx) {
+    for (int dz = -1; dz <= 1 && !out; ++dz)
+      for (int dy = -1; dy <= 1 && !out; ++dy)
+        for (int dx = -1; dx <= 1 && !out; ++dx) {
           const auto it = cells.find(key(cx + dx, cy + dy, cz + dz));
           if (it == cells.end()) continue;
           for (const int v : it->second)
@@ -136,7 +149,8 @@ std::vector<char> faces_within(const Mesh& mesh, const std::vector<Vec3>& at,
   std::vector<char> grown(mesh.n_faces(), 0);
   for (const FaceHandle f : mesh.faces()) {
     const Triangle t = mesh.triangle(f);
-    grown[f.idx()] = corner[t[0]] || corner[t[1]] || corner[t[2]];
+    grown[f.idx()] = (corner[t[0]] || corner[t[1]] || corner[t[2]]) && is_finite(at[t[0]]) &&
+                     is_finite(at[t[1]]) && is_finite(at[t[2]]);
   }
   return grown;
 }
@@ -210,10 +224,13 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
     for (const FaceHandle f : mesh.faces())
       if (near_fresh[f.idx()]) {
         triangles.push_back(mesh.triangle(f));
-        const Triangle t = mesh.triangle(f);
         bool unplaced = false;
-        for (const int v : t) {
+        for (const int v : triangles.back()) {
           const EdgeStatus st = found[v].status;
+          // A vertex at the capture limit went D towards an edge beyond D: from a poor mesh
+          // usually a few tenths of a millimetre short (issue 12's ellipsoid: edges 4.02-4.12
+          // mm away, D 4). Counted as unplaced, half that ellipsoid's first ED went unmodelled
+          // (mean 0.0164 -> 0.0195 mm).
           unplaced |= !on_an_edge(st) && st != EdgeStatus::CaptureLimit;
         }
         border.push_back(mesh.is_boundary(f) || unplaced);
