@@ -72,8 +72,15 @@ int ScaleSpaceEdgeDetector::borrow_bias_fields(const Mesh& mesh,
     const double variance = quadratic_form(inv, w, w);
     if (!(variance > 0) || variance * static_cast<double>(readings.size()) > kMaxVarianceFactor)
       continue;
-    const double slope = dot(w, mul(inv, rhs));
+    double slope = dot(w, mul(inv, rhs));
     if (!(std::abs(slope) < limit)) continue;
+    // No steeper than the steepest reading it is fitted to: on a real scan the probes' readings
+    // are partly the tissues' own contrast, and an extrapolated slope at an ear or a sulcus
+    // moved vertices far enough to leave 7-degree triangles behind.
+    double steepest = 0;
+    for (const int u : readings)
+      steepest = std::max(steepest, std::abs(found[u].correction.bias_log_slope));
+    slope = std::clamp(slope, -steepest, steepest);
     const Vec3 p = found[v].position - w * (found[v].correction.normal_variance * slope);
     if (norm(p - mesh.position(v)) > params_.max_distance_mm) continue;
     found[v].position = p;

@@ -40,6 +40,7 @@ constexpr int kRemainderRings = 2;
 // A vertex placed within this many sigmas of where the last ED modelled it keeps that
 // remainder: the shape there is the same (the protocol's later EDs mostly track their edges).
 constexpr double kReuseSigmas = 0.25;
+constexpr double kMaxRemainderVoxels = 0.1;
 
 // A bound on the largest eigenvalue: the largest absolute row sum.
 double spectral_bound(const Mat3& m) {
@@ -260,7 +261,12 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
     int count = 0;
     for (const int u : neighbourhood(mesh, v, kRemainderRings))
       if (modelled_here[u] && std::isfinite(remainder[u])) sum += remainder[u], ++count;
-    const Vec3 p = found[v].position + normalized(found[v].normal) * (sum / count);
+    // At most a tenth of a voxel length: the remainders measured on the phantoms stay under
+    // 0.15 mm on a 2 mm grid (a tip of 4.8 mm under 2.4 mm of blur); more is the model's own
+    // failure (a surface it does not represent), not a shape's.
+    const double cap = kMaxRemainderVoxels * voxel_length_;
+    const Vec3 p =
+        found[v].position + normalized(found[v].normal) * std::clamp(sum / count, -cap, cap);
     // The region of capture bounds every move.
     if (norm(p - mesh.position(v)) > params_.max_distance_mm) continue;
     found[v].position = p;
