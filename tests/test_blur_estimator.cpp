@@ -246,16 +246,17 @@ TEST_P(EstimatedPsfTori, TubesOfAFewVoxels) {
     std::printf("torus tube %.0f, PSF %.0f: estimate %.3f; signed %+.4f (true PSF %+.4f) voxel\n",
                 minor, psf, b.psf_sigma_mm.x, with_estimate, with_truth);
     EXPECT_NEAR(b.psf_sigma_mm.x, psf, 0.15);
-    // ED itself is biased on tubes this thin (with the true PSF +0.089 / +0.009 / +0.008 voxel
+    // ED itself is biased on tubes this thin (with the true PSF +0.172 / +0.019 / +0.008 voxel
     // for tubes 3 / 4 / 6; the first-order shift alone, a blurred ball's, gave +0.27 / +0.08 /
     // +0.015), so the estimate is judged against the true PSF's result.
     // Measured differences 0 (no PSF), 0.0015 / 0.0033 / 0.0014 voxel (tubes 3 / 4 / 6, PSF 1;
     // 0.0027 / 0.0064 / 0.0015 with the first-order shift alone); the bound is 1.5x the
     // largest before.
     EXPECT_LE(std::abs(with_estimate - with_truth), 0.01);
-    // The shift beyond first order on tubes: measured at most 0.089 voxel for tube 3 and 0.0104
-    // for tubes 4 and 6 (the first-order shift alone 0.27 and 0.089); 1.5x and 2x.
-    EXPECT_LE(std::abs(with_truth), minor < 3.5 ? 0.135 : 0.02);
+    // The shift beyond first order on tubes: measured at most 0.172 voxel for tube 3 (0.089
+    // before its remainder was capped at a tenth of a voxel) and 0.019 for tubes 4 and 6 (the
+    // first-order shift alone 0.27 and 0.084); 1.5x.
+    EXPECT_LE(std::abs(with_truth), minor < 3.5 ? 0.26 : 0.03);
   }
 }
 INSTANTIATE_TEST_SUITE_P(Tubes, EstimatedPsfTori, ::testing::Values(3.0, 4.0, 6.0));
