@@ -81,6 +81,7 @@ add_library(refine_core
   src/refine/mesh/untangle.cpp
   src/refine/mesh/crossing_excision.cpp
   src/refine/mesh/mesh_orientation.cpp
+  src/refine/mesh/winding_index.cpp
   src/refine/mesh/topology.cpp
   src/refine/mesh/isosurface.cpp
   src/refine/mask/inside_mask.cpp

@@ -179,6 +179,22 @@ TEST(BlurEstimator, TooFewEdgePointsFallBackWithAWarning) {
   EXPECT_EQ(run.estimate.psf_sigma_mm.x, 0.0);
 }
 
+// Noise widens the estimate's spread beyond the study's 0.05 voxel^2; an estimate well clear
+// of zero is still used, since assuming no PSF errs by all of it.
+TEST(BlurEstimator, NoisyButClearEstimateIsUsed) {
+  const AutoRun r = run_auto(sphere(14, 2, 20), {});
+  std::printf(
+      "PSF 2 noise 20: estimate %.3f (standard error of PSF^2 %.4f); mean |d| %.4f "
+      "signed %+.4f voxel\n",
+      r.estimate.psf_sigma_mm.x, r.estimate.standard_error_mm2.x, r.error.mean_abs,
+      r.error.signed_mean);
+  EXPECT_GT(r.estimate.standard_error_mm2.x, BlurEstimator::kMaxStandardError);
+  EXPECT_TRUE(r.estimate.warning.empty()) << r.estimate.warning;
+  EXPECT_NEAR(r.estimate.psf_sigma_mm.x, 2.0, 0.15);
+  // Measured +0.0085 (-0.24 with no PSF assumed).
+  EXPECT_LE(std::abs(r.error.signed_mean), 0.03);
+}
+
 TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
   PhantomSpec s;
   s.size = {64, 64, 20};

@@ -52,11 +52,20 @@ void log_blur_estimate(const BlurEstimate& b, const Volume& volume) {
         "blur estimated from {} thin-wall profiles (only {} of {} edge points are isolated step "
         "edges): PSF sigma {:.3g} mm ({:.3g} voxel lengths)",
         b.wall_profiles, b.used, b.candidates, s.x, s.x / h);
-  else
+  else {
+    // The standard error of PSF^2 carried to the PSF, d(psf) = d(psf^2) / (2 psf), where one
+    // was estimated.
+    std::string error;
+    if (s.x > 0 || s.y > 0 || s.z > 0) {
+      Vec3 e;
+      for (int i = 0; i < 3; ++i) e[i] = s[i] > 0 ? b.standard_error_mm2[i] / (2 * s[i]) : 0;
+      error = fmt::format("; standard error {:.2g}, {:.2g}, {:.2g} mm", e.x, e.y, e.z);
+    }
     logger()->info(
         "blur estimated at {} of {} edge points: PSF sigma {:.3g}, {:.3g}, {:.3g} mm along the "
-        "grid axes ({:.3g}, {:.3g}, {:.3g} voxel lengths)",
-        b.used, b.candidates, s.x, s.y, s.z, s.x / h, s.y / h, s.z / h);
+        "grid axes ({:.3g}, {:.3g}, {:.3g} voxel lengths{})",
+        b.used, b.candidates, s.x, s.y, s.z, s.x / h, s.y / h, s.z / h, error);
+  }
   if (!b.warning.empty())
     logger()->warn("blur estimate: {}; no PSF assumed there (give --psf if it is known)",
                    b.warning);

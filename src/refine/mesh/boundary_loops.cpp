@@ -10,17 +10,34 @@ namespace refine {
 namespace hole_detail {
 
 BoundaryEdges boundary_edges(const TriangleSoup& m) {
-  std::unordered_map<std::uint64_t, int> corner;
-  corner.reserve(3 * m.triangles.size());
+  // Each vertex's outgoing directed edges, in triangle order: an edge is on the boundary where
+  // its far end has none back (a hash of every edge cost a fifth of a Slicer brain surface's
+  // excision tries).
+  const std::size_t n = m.positions.size();
+  std::vector<int> start(n + 1, 0);
   for (const Triangle& t : m.triangles)
-    for (int c = 0; c < 3; ++c) corner[directed_key(t[c], t[(c + 1) % 3])] = t[(c + 2) % 3];
-  BoundaryEdges out;
-  for (const auto& [key, c] : corner) {
-    const int a = static_cast<int>(key >> 32), b = static_cast<int>(key & 0xffffffffu);
-    if (corner.count(directed_key(b, a))) continue;
-    out.next[a] = b;
-    out.third[a] = c;
+    for (const int c : t) ++start[c + 1];
+  for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<int> to(start[n]), corner(start[n]);
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (const Triangle& t : m.triangles)
+      for (int c = 0; c < 3; ++c) {
+        const int k = fill[t[c]]++;
+        to[k] = t[(c + 1) % 3];
+        corner[k] = t[(c + 2) % 3];
+      }
   }
+  BoundaryEdges out;
+  for (std::size_t a = 0; a < n; ++a)
+    for (int k = start[a]; k < start[a + 1]; ++k) {
+      const int b = to[k];
+      bool back = false;
+      for (int j = start[b]; j < start[b + 1] && !back; ++j) back = to[j] == static_cast<int>(a);
+      if (back) continue;
+      out.next[static_cast<int>(a)] = b;
+      out.third[static_cast<int>(a)] = corner[k];
+    }
   return out;
 }
 

@@ -62,6 +62,7 @@ HoleFillStats fill_holes(TriangleSoup& mesh, const HoleFillParams& params) {
   // The mesh's directed edges: which corners an edge joins already, and (growing with each
   // patch made) which edges a patch may not run the same way.
   std::unordered_set<std::uint64_t> used;
+  used.reserve(3 * mesh.triangles.size());
   for (const Triangle& t : mesh.triangles)
     for (int c = 0; c < 3; ++c) used.insert(directed_key(t[c], t[(c + 1) % 3]));
   const std::unordered_set<std::uint64_t> mesh_edges = used;

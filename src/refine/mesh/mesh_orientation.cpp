@@ -1,28 +1,13 @@
 // repair_mesh's orientation pass: each component made consistent, then each closed one turned
 // to face away from the solid it bounds.
 #include <cmath>
+#include <memory>
 
 #include "refine/core/errors.h"
 #include "refine/mesh/mesh_repair_detail.h"
+#include "refine/mesh/winding_index.h"
 
 namespace refine::repair_detail {
-namespace {
-
-// Winding number of the closed surface `faces` around p: the sum of its triangles' solid
-// angles over 4 pi (Van Oosterom and Strackee): 1 inside an outward surface, 0 outside.
-double winding_number(const TriangleSoup& m, const std::vector<int>& faces, const Vec3& p) {
-  double sum = 0;
-  for (int f : faces) {
-    const Triangle& t = m.triangles[f];
-    const Vec3 a = m.positions[t[0]] - p, b = m.positions[t[1]] - p, c = m.positions[t[2]] - p;
-    const double la = norm(a), lb = norm(b), lc = norm(c);
-    sum += 2 * std::atan2(dot(a, cross(b, c)),
-                          la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la);
-  }
-  return sum / (4 * M_PI);
-}
-
-}  // namespace
 
 void orient_closed_components(TriangleSoup& m, const std::vector<std::vector<int>>& closed,
                               RepairStats& stats) {
@@ -53,6 +38,7 @@ void orient_closed_components(TriangleSoup& m, const std::vector<std::vector<int
   // each other are not nested, whatever one corner says).
   constexpr std::size_t kSamples = 5;
   std::vector<int> depth(n, 0);
+  std::vector<std::unique_ptr<WindingIndex>> index(n);  // made for the components tested
   for (std::size_t c = 0; c < n; ++c) {
     for (std::size_t d = 0; d < n; ++d) {
       if (d == c || volume6[d] <= volume6[c]) continue;
@@ -61,7 +47,9 @@ void orient_closed_components(TriangleSoup& m, const std::vector<std::vector<int
         const Vec3 p = m.positions[m.triangles[closed[c][k * closed[c].size() / kSamples]][0]];
         bool in_box = true;
         for (int a = 0; a < 3; ++a) in_box = in_box && p[a] >= lo[d][a] && p[a] <= hi[d][a];
-        inside += in_box && winding_number(m, closed[d], p) > 0.5;
+        if (!in_box) continue;
+        if (!index[d]) index[d] = std::make_unique<WindingIndex>(m, closed[d]);
+        inside += index[d]->winding_number(p) > 0;
       }
       depth[c] += inside * 2 > kSamples;
     }

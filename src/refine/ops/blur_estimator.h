@@ -42,6 +42,10 @@ class BlurEstimator {
   // squared, for an estimate to be used (the study's limits).
   static constexpr int kMinPoints = 50;
   static constexpr double kMaxStandardError = 0.05;
+  // ... unless the PSF^2 is at least this many standard errors and at least this fraction of
+  // the candidate points were used.
+  static constexpr double kClearOfZero = 4.0;
+  static constexpr double kRepresentativeFraction = 0.5;
 
  private:
   struct EdgeSample;
