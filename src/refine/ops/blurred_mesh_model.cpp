@@ -168,10 +168,19 @@ BlurredMeshModel::BlurredMeshModel(const std::vector<Triangle>& triangles,
     ++cell_start_[cell[i] + 1];
   }
   for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
-  cell_points_.resize(points_.size());
+  // The points stored cell by cell (each cell's in their first order): a support walks
+  // memory in order instead of jumping through an index (on a brain surface the walk cost more
+  // than the jets).
+  std::vector<Point> by_cell(points_.size());
+  std::vector<char> border_by_cell(points_.size());
   std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < points_.size(); ++i)
-    cell_points_[fill[cell[i]]++] = static_cast<int>(i);
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    const int k = fill[cell[i]]++;
+    by_cell[k] = points_[i];
+    border_by_cell[k] = on_border_[i];
+  }
+  points_ = std::move(by_cell);
+  on_border_ = std::move(border_by_cell);
 }
 
 BlurredMeshModel::Support BlurredMeshModel::support(const Vec3& p, double radius) const {
@@ -189,14 +198,14 @@ BlurredMeshModel::Support BlurredMeshModel::support(const Vec3& p, double radius
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         const int c = (z * ny_ + y) * nx_ + x;
-        for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-          const int i = cell_points_[k];
+        for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
           if (sqrnorm(points_[i].at - p) > r2) continue;
           s.points.push_back(i);
           s.open |= on_border_[i] != 0;
         }
       }
-  std::sort(s.points.begin(), s.points.end());  // a fixed summation order
+  // The cells' order and each cell's points are fixed: so is the jets' summation order,
+  // whatever the threads (sorting the points took a tenth of ED on a brain surface).
   return s;
 }
 

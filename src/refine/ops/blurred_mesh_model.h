@@ -51,7 +51,7 @@ class BlurredMeshModel {
   Vec3 lo_;
   double cell_ = 1;
   int nx_ = 1, ny_ = 1, nz_ = 1;
-  std::vector<int> cell_start_, cell_points_;
+  std::vector<int> cell_start_;  // the points of each cell: [cell_start_[c], cell_start_[c + 1])
 };
 
 }  // namespace refine

@@ -22,9 +22,12 @@ namespace refine {
 namespace {
 
 // A jet sums the model's integration points within this many blur sigmas (along the widest
-// axis); the curvature reading, whose kernel weighs far points by their distance squared,
-// within more (on a clean sphere 3.5 sigmas left 0.0029 voxel of noise, 4.5 0.0014).
+// axis) of where it is taken: the slope along the line and the curvature reading weigh far
+// points by their distance squared (on a clean sphere 3.5 sigmas left 0.0029 voxel of noise in
+// the reading, 4.5 0.0014; the line search's 3.5 sigmas moved a ball of radius 3 with PSF 1 by
+// +0.007 voxel). The grid's cells are kSupportSigmas wide.
 constexpr double kSupportSigmas = 3.5;
+constexpr double kLineSupportSigmas = 4.5;
 constexpr double kReadingSupportSigmas = 4.5;
 // Patches are split where an edge is longer than this many final sigmas (finer changed the
 // shift on a sphere by under 1e-5 voxel).
@@ -290,9 +293,11 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   const double guess = -dot(c.curvature_shift, d);
   const double narrow = 0.1 * c.sigma, step = 0.5 * c.sigma;
   constexpr int kWidenings = 4;
-  const BlurredMeshModel::Support s =
-      model.support(at, kSupportSigmas * std::sqrt(spectral_bound(blur)) + std::abs(guess) +
-                            narrow + kWidenings * step);
+  // The support of the narrow bracket first, the widened one's only where it is needed: the
+  // line search is most of the model's cost, and a support wide enough for every widening
+  // holds 2.5 times the points (ch2better from its threshold: 62k of 129k vertices modelled).
+  const double reach = kLineSupportSigmas * std::sqrt(spectral_bound(blur)) + std::abs(guess);
+  BlurredMeshModel::Support s = model.support(at, reach + narrow);
   if (s.open || s.points.empty()) return nan;
   auto slope = [&](double t) {  // d|grad L|/dt times |grad L|
     const BlurredMeshModel::Jet j = model.jet(at + d * t, inv, s);
@@ -303,6 +308,10 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   };
   double a = guess - narrow, b = guess + narrow;
   double fa = slope(a), fb = slope(b);
+  if (!(fa > 0 && fb < 0)) {
+    s = model.support(at, reach + narrow + kWidenings * step);
+    if (s.open) return nan;
+  }
   for (int widen = 0; widen < kWidenings && !(fa > 0 && fb < 0); ++widen) {
     if (!(fa > 0)) a -= step, fa = slope(a);
     if (!(fb < 0)) b += step, fb = slope(b);
