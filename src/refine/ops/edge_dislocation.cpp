@@ -52,8 +52,11 @@ constexpr double kMinCurvatureScaleTimesCurvature = 0.35;
 // this part of a voxel length in shift, where the reading's blur spans a sizeable arc (its
 // sigma times the larger curvature: below that the remainder is under 1e-4 voxel, and a large
 // organ would be modelled for nothing, the 512^3 bench's ED taking 2.6 times as long), or
-// where blur times mean curvature exceeds the last limit (small balls).
-constexpr double kShapeModelSignificance = 2.0;
+// where blur times mean curvature exceeds the last limit (small balls). Three times the noise,
+// not two: at two, one vertex in twenty of a noisy sphere passed by chance and took the model's
+// own noise (the biased sphere 0.0198 -> 0.0201 voxel; back to 0.0198 at three, the ellipsoids
+// and tori as they were).
+constexpr double kShapeModelSignificance = 3.0;
 constexpr double kShapeModelMinSpreadVoxels = 0.002;
 constexpr double kShapeModelReadingArc = 0.1;
 constexpr double kShapeModelBlurCurvature = 0.45;
