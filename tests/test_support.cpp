@@ -11,8 +11,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/topology.h"
@@ -40,13 +42,40 @@ PhantomSpec issue12_ellipsoid_scan(double psf_mm, double bias, double noise) {
   return spec;
 }
 
+namespace {
+
+// The scratch directories of this process, removed when it exits unless
+// REFINE_KEEP_TEST_FILES is set (the fuzzers and tests/tools/malformed_memory.py --fixtures
+// take their seeds from them): a full ctest run made some 150 of them.
+class ScratchDirectories {
+ public:
+  ~ScratchDirectories() {
+    const char* keep = std::getenv("REFINE_KEEP_TEST_FILES");
+    if (keep && *keep) return;
+    std::error_code ec;
+    for (const std::filesystem::path& d : made_) std::filesystem::remove_all(d, ec);
+  }
+  void add(const std::filesystem::path& d) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    made_.push_back(d);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::filesystem::path> made_;
+};
+
+}  // namespace
+
 std::string scratch_dir(const std::string& name) {
   static std::atomic<int> counter{0};
+  static ScratchDirectories made;
   const auto dir =
       std::filesystem::temp_directory_path() /
       ("refine-test-" + std::to_string(::getpid()) + "-" + name + "-" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  made.add(dir);
   return dir.string();
 }
 

@@ -11,7 +11,8 @@
 
 namespace refine::testing {
 
-// A fresh empty directory under the system temp dir, unique per call.
+// A fresh empty directory under the system temp dir, unique per call; removed when the test
+// process exits, unless the environment sets REFINE_KEEP_TEST_FILES.
 std::string scratch_dir(const std::string& name);
 
 struct CommandResult {
