@@ -19,6 +19,9 @@ and writes
   ch2_oblique.nii.gz         ch2 on an oblique 2 x 2 x 3 mm grid, turned 20 degrees about z and
                              10 about x, each voxel the mean over its box, int16 (needs scipy)
   ch2_oblique_flying_edges.ply  (f) as (a), on ch2_oblique.nii.gz
+  ch2bet_flying_edges.ply    (g) as (a) at 60 on ch2bet.nii.gz (mricron-data: ch2's brain alone)
+  inia19_flying_edges.ply    (h) as (a) at 60 on inia19-t1-brain.nii.gz (mricron-data: a 0.5 mm
+                                 macaque brain template, float, touching the scan's border)
   frame_ch2.nii.gz, frame_skull.nrrd, frame_ch2_oblique.nii.gz
                              a bright block at voxel (30, 50, 40) in each geometry
   inputs.json                what was written, with the volume each mesh belongs to
@@ -340,6 +343,25 @@ def main():
     ch2_fe50, _ = flying_edges_decimated(ch2, ch2_to_lps, 5000, level=50)
     save("ch2_flying_edges_50.ply", ch2_fe50, "ch2",
          "vtkFlyingEdges3D 50, vtkPolyDataConnectivityFilter largest, vtkQuadricDecimation")
+
+    # Brains, not heads: the same package's brain-extracted ch2 (a folded cortex, 1 mm) and a
+    # 0.5 mm macaque template whose brain touches the scan's lower border, as a user meshes
+    # them at a level between tissue and background.
+    for key, path, level, mesh_name in (
+            ("ch2bet", os.path.join(os.path.dirname(args.ch2), "ch2bet.nii.gz"), 60,
+             "ch2bet_flying_edges.ply"),
+            ("inia19", os.path.join(os.path.dirname(args.ch2), "inia19-t1-brain.nii.gz"), 60,
+             "inia19_flying_edges.ply")):
+        if not os.path.exists(path):
+            print(f"{mesh_name}: skipped ({path} missing)")
+            continue
+        img, to_lps = nifti_index_to_lps(path)
+        manifest["volumes"][key] = {"path": os.path.abspath(path), "index_to_lps": to_lps.tolist(),
+                                    "shape_ijk": list(img.shape)}
+        brain, _ = flying_edges_decimated(np.asarray(img.dataobj), to_lps, 4000, level=level)
+        save(mesh_name, brain, key,
+             f"vtkFlyingEdges3D {level}, vtkPolyDataConnectivityFilter largest, "
+             "vtkQuadricDecimation")
 
     # ch2 as an oblique 2 x 2 x 3 mm acquisition of the same head would be: what clinical MR
     # gives (thick slices, a tilted slab), read through the qform and sform (both code 1).

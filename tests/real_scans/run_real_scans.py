@@ -59,6 +59,13 @@ CASES = {
     # Its decimated flying-edges surface, made as (a).
     "ch2_oblique_fe_q08": ("ch2_oblique", "ch2_oblique_flying_edges.ply", ["--quality", "0.8"],
                            {"q": 0.8, "closed": True}),
+    # A folded cortex (genus 15 after the repair) and a 0.5 mm brain at the scan's border, to
+    # both targets: brains, where the heads above are mostly smooth skin.
+    "ch2bet_fe_q08": ("ch2bet", "ch2bet_flying_edges.ply", ["--quality", "0.8"],
+                      {"q": 0.8, "closed": True}),
+    "inia19_fe_remesh": ("inia19", "inia19_flying_edges.ply",
+                         ["--remesh", "--quality", "0.9", "--min-angle", "20"],
+                         {"q": 0.9, "min_angle": 20.0, "closed": True}),
     "skull_threshold": ("skull", None, ["--init-threshold", "2.9", "--quality", "0.8"],
                         {"q": 0.8, "genus_kept": True, "closed": True}),
     # Both targets of the remeshing protocol on real CT: reached since the angle repair after ED.
