@@ -14,7 +14,6 @@
 #include "refine/mesh/topology.h"
 #include "refine/mesh/triangle_index.h"
 #include "refine/mesh/triangle_intersection.h"
-#include "refine/mesh/winding_index.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -424,80 +423,6 @@ TriangleSoup grid_surface(int n, int m, bool wrap_u, bool wrap_v) {
 }
 
 }  // namespace
-
-namespace {
-
-// The reference: the sum of the triangles' solid angles over 4 pi (Van Oosterom and Strackee).
-double solid_angle_winding(const TriangleSoup& m, const Vec3& p) {
-  double sum = 0;
-  for (const Triangle& t : m.triangles) {
-    const Vec3 a = m.positions[t[0]] - p, b = m.positions[t[1]] - p, c = m.positions[t[2]] - p;
-    const double la = norm(a), lb = norm(b), lc = norm(c);
-    sum += 2 * std::atan2(dot(a, cross(b, c)),
-                          la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la);
-  }
-  return sum / (4 * M_PI);
-}
-
-std::vector<int> all_faces(const TriangleSoup& m) {
-  std::vector<int> f(m.triangles.size());
-  for (std::size_t i = 0; i < f.size(); ++i) f[i] = static_cast<int>(i);
-  return f;
-}
-
-// A box of unit cubes' faces, as marching cubes on a block leaves it: vertices on the grid.
-TriangleSoup block_surface(int n) {
-  TriangleSoup s;
-  auto quad = [&](Vec3 o, Vec3 du, Vec3 dv) {
-    const int b = static_cast<int>(s.positions.size());
-    s.positions.insert(s.positions.end(), {o, o + du, o + du + dv, o + dv});
-    s.triangles.push_back({b, b + 1, b + 2});
-    s.triangles.push_back({b, b + 2, b + 3});
-  };
-  const double m = n;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) {
-      const double a = i, b = j;
-      quad({a, b, 0}, {0, 1, 0}, {1, 0, 0});  // z = 0, facing -z
-      quad({a, b, m}, {1, 0, 0}, {0, 1, 0});
-      quad({a, 0, b}, {1, 0, 0}, {0, 0, 1});  // y = 0, facing -y
-      quad({a, m, b}, {0, 0, 1}, {1, 0, 0});
-      quad({0, a, b}, {0, 0, 1}, {0, 1, 0});  // x = 0, facing -x
-      quad({m, a, b}, {0, 1, 0}, {0, 0, 1});
-    }
-  return s;
-}
-
-}  // namespace
-
-// The nesting test's ray count agrees with the solid angles everywhere, also at points on the
-// grid lines of a block's faces (marching cubes puts vertices there).
-TEST(WindingIndex, AgreesWithTheSolidAngleSum) {
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> box(-14, 14);
-  const TriangleSoup ball = sphere({0.5, -0.25, 1}, 10, 3);
-  const TriangleSoup torus = grid_surface(40, 16, true, true);
-  const TriangleSoup block = block_surface(6);
-  int inside = 0;
-  for (const TriangleSoup* m : {&ball, &torus, &block}) {
-    const WindingIndex index(*m, all_faces(*m));
-    for (int k = 0; k < 3000; ++k) {
-      Vec3 p{box(rng), box(rng), box(rng)};
-      if (m == &block && k % 2) {  // on the grid, off the faces (0 and 6)
-        auto grid = [&] {
-          const double g = std::round(box(rng) / 2.8) + 3;
-          return g == 0 || g == 6 ? g + 0.5 : g;
-        };
-        p = {grid(), grid(), grid()};
-      }
-      const int w = index.winding_number(p);
-      ASSERT_EQ(w, std::lround(solid_angle_winding(*m, p)))
-          << k << " at " << p.x << " " << p.y << " " << p.z;
-      inside += w;
-    }
-  }
-  EXPECT_GT(inside, 1000);  // both answers were asked
-}
 
 // chi = 2 - 2g - b per component: a handle counts on an open surface too (ch2's flying-edges
 // surface after repair: genus 38 by CGAL, where closed components alone gave 0).

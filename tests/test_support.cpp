@@ -51,7 +51,8 @@ class ScratchDirectories {
  public:
   ~ScratchDirectories() {
     const char* keep = std::getenv("REFINE_KEEP_TEST_FILES");
-    if (keep && *keep) return;
+    // A forked child that exits normally must not take its parent's directories.
+    if ((keep && *keep) || ::getpid() != owner_) return;
     std::error_code ec;
     for (const std::filesystem::path& d : made_) std::filesystem::remove_all(d, ec);
   }
@@ -63,6 +64,7 @@ class ScratchDirectories {
  private:
   std::mutex mutex_;
   std::vector<std::filesystem::path> made_;
+  const pid_t owner_ = ::getpid();
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #!/bin/sh
 # Seeds each fuzz target's corpus with the fixtures the test suites leave in /tmp (run
-# `REFINE_KEEP_TEST_FILES=1 ctest --preset release` first: otherwise they remove them), the regression inputs of tests/fuzz/regressions and the small valid files of
+# `REFINE_KEEP_TEST_FILES=1 ctest --preset release` first: otherwise they remove them), the
+# regression inputs of tests/fuzz/regressions and the small valid files of
 # tests/fuzz/seeds (one per encoding and layout the reader takes), then runs the targets one at a
 # time at low priority for SECONDS each (default 180). Findings go to build/fuzz/findings, each
 # target's whole output to build/fuzz/KIND.log; the executions and the last coverage line

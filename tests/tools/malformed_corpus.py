@@ -281,7 +281,8 @@ FIXTURE_SUITES = ("hostile", "bad", "mesh", "vtk", "ascii", "detached", "gz", "m
 
 
 def fixtures(tmp):
-    """The newest fixture directory of each suite the tests leave in `tmp` (refine-test-*)."""
+    """The newest fixture directory of each suite the tests leave in `tmp` (refine-test-*;
+    kept only by a test run with REFINE_KEEP_TEST_FILES=1)."""
     newest = {}
     for d in glob.glob(os.path.join(tmp, "refine-test-*")):
         suite = d.rsplit("-", 1)[0].split("-", 3)[-1]

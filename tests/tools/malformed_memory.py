@@ -12,7 +12,8 @@ case is flagged.
     tests/tools/malformed_memory.py [--build build/release] [--only SUBSTRING] [--fixtures]
 
 --fixtures adds the newest copy of each test fixture directory the test suite left in the
-temporary directory (refine-test-*; run ctest with REFINE_KEEP_TEST_FILES=1 first); those may be valid, so only exit 4, signals, timeouts and
+temporary directory (refine-test-*; run ctest with REFINE_KEEP_TEST_FILES=1 first); those may be
+valid, so only exit 4, signals, timeouts and
 memory count there.
 """
 import argparse

@@ -1,6 +1,5 @@
 // The loops of a mesh's boundary edges, which hole filling closes (hole_filling.h).
 #include <algorithm>
-#include <cstdint>
 
 #include "refine/mesh/hole_filling.h"
 #include "refine/mesh/hole_patch.h"
@@ -28,15 +27,29 @@ BoundaryEdges boundary_edges(const TriangleSoup& m) {
         corner[k] = t[(c + 2) % 3];
       }
   }
+  // Each list sorted by its far end (ties in triangle order), searched for the edge back: a fan
+  // pole of valence 100,000 costs a search per edge, not a scan of its list.
+  std::vector<int> order(start[n]);
+  for (std::size_t v = 0; v < n; ++v) {
+    auto* first = order.data() + start[v];
+    auto* last = order.data() + start[v + 1];
+    for (int k = start[v]; k < start[v + 1]; ++k) order[k] = k;
+    std::stable_sort(first, last, [&](int x, int y) { return to[x] < to[y]; });
+  }
+  std::vector<int> sorted_to(start[n]), sorted_corner(start[n]);
+  for (int k = 0; k < start[n]; ++k)
+    sorted_to[k] = to[order[k]], sorted_corner[k] = corner[order[k]];
   BoundaryEdges out;
+  // Where a vertex has two boundary edges out (a non-manifold vertex), the one to the
+  // higher-numbered vertex is kept (the hash this replaced kept either).
   for (std::size_t a = 0; a < n; ++a)
     for (int k = start[a]; k < start[a + 1]; ++k) {
-      const int b = to[k];
-      bool back = false;
-      for (int j = start[b]; j < start[b + 1] && !back; ++j) back = to[j] == static_cast<int>(a);
-      if (back) continue;
+      const int b = sorted_to[k];
+      if (std::binary_search(sorted_to.begin() + start[b], sorted_to.begin() + start[b + 1],
+                             static_cast<int>(a)))
+        continue;
       out.next[static_cast<int>(a)] = b;
-      out.third[static_cast<int>(a)] = corner[k];
+      out.third[static_cast<int>(a)] = sorted_corner[k];
     }
   return out;
 }

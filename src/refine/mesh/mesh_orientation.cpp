@@ -1,6 +1,5 @@
 // repair_mesh's orientation pass: each component made consistent, then each closed one turned
 // to face away from the solid it bounds.
-#include <cmath>
 #include <memory>
 
 #include "refine/core/errors.h"

@@ -5,9 +5,11 @@
 // surface, 0 outside). A grid over the projection finds them, so a query costs the triangles
 // over one cell instead of all of them (the repair's nesting test summed every triangle's solid
 // angle per point: 40 s for a Slicer brain surface of 580k triangles and 500 specks in it).
-// The ray runs along a fixed oblique direction, so that the grid-aligned vertices of
-// marching-cubes surfaces do not put points on projected edges; a point exactly on one may
-// count wrongly (callers vote over several points).
+// The default ray is oblique, so that the grid-aligned vertices of marching-cubes surfaces
+// rarely put a point on a projected edge; on an edge it counts for one of the two triangles
+// (each edge is evaluated in one order of its ends), on a projected vertex it may count wrongly
+// (callers vote over several points).
+#include <cstddef>
 #include <vector>
 
 #include "refine/mesh/triangle_soup.h"
@@ -16,8 +18,10 @@ namespace refine {
 
 class WindingIndex {
  public:
-  // `faces`: indices into mesh.triangles; the mesh must outlive the index.
-  WindingIndex(const TriangleSoup& mesh, const std::vector<int>& faces);
+  static const Vec3 kObliqueRay;
+  // `faces`: indices into mesh.triangles (copied: the index keeps what it needs).
+  WindingIndex(const TriangleSoup& mesh, const std::vector<int>& faces,
+               const Vec3& ray = kObliqueRay);
   int winding_number(const Vec3& p) const;
 
  private:
@@ -25,10 +29,12 @@ class WindingIndex {
     double u[3], v[3], w[3];
     int sign;  // +1 where the triangle faces along the ray
   };
-  int cell_of(double u, double v, int& i, int& j) const;
+  void cell_of(double u, double v, int& i, int& j) const;
 
+  Vec3 u_axis_, v_axis_, ray_;
   std::vector<Projected> triangles_;
-  std::vector<int> cell_start_, cell_triangles_;  // CSR: the triangles over each cell
+  std::vector<std::size_t> cell_start_;  // the triangles over each cell, CSR
+  std::vector<int> cell_triangles_;
   double u0_ = 0, v0_ = 0, cell_ = 1;
   int nu_ = 0, nv_ = 0;
 };

@@ -343,10 +343,10 @@ BlurEstimate BlurEstimator::estimate(const std::vector<Vec3>& edge_points) const
       out.standard_error_mm2[i] = group_error[g];
       const double psf2 = beta[i] - h[i] * h[i] / 12.0;
       // Noise widens the spread; an estimate still well clear of zero errs far less than
-      // assuming no PSF would (PSF 2, noise 20: 4.14 +- 0.057 voxel^2, and -0.24 voxel signed
-      // error with no PSF, +0.04 with it). Not where most edge points were left out: on real
-      // anatomy (ch2, the CGAL skull: 9-12 % isolated step edges) the few that qualify need
-      // not stand for the rest.
+      // assuming no PSF would (a sphere with PSF 2, noise 20: 4.10 +- 0.052 voxel^2, and
+      // -0.24 voxel signed error with no PSF, +0.009 with it). Not where most edge points were left
+      // out: on real anatomy (ch2, the CGAL skull: 9-12 % isolated step edges) the few that qualify
+      // need not stand for the rest.
       const bool clear_of_zero = psf2 >= kClearOfZero * group_error[g] &&
                                  out.used >= kRepresentativeFraction * out.candidates;
       if (!(group_error[g] <= limit) && !clear_of_zero) {
@@ -354,7 +354,8 @@ BlurEstimate BlurEstimator::estimate(const std::vector<Vec3>& edge_points) const
           warning << "the blur along grid axis " << i << " varies too much between edge points "
                   << "(PSF^2 " << psf2 << " mm^2 from " << out.used << " of " << out.candidates
                   << " points, standard error " << group_error[g] << " mm^2, limit " << limit
-                  << ", or " << kClearOfZero << " in the PSF^2 from at least half the points)";
+                  << ", or PSF^2 at least " << kClearOfZero
+                  << " standard errors from at least half the points)";
         continue;
       }
       out.psf_sigma_mm[i] = psf2 > kResolvablePsf2 * h[i] * h[i] ? std::sqrt(psf2) : 0.0;

@@ -25,10 +25,12 @@ namespace {
 // axis) of where it is taken: the slope along the line and the curvature reading weigh far
 // points by their distance squared (on a clean sphere 3.5 sigmas left 0.0029 voxel of noise in
 // the reading, 4.5 0.0014; the line search's 3.5 sigmas moved a ball of radius 3 with PSF 1 by
-// +0.007 voxel). The grid's cells are kSupportSigmas wide.
-constexpr double kSupportSigmas = 3.5;
+// +0.007 voxel). The model's faces are taken within the reading's reach, which covers the line
+// search's since the reading's scale is never finer. The grid's cells are kCellSigmas wide.
+constexpr double kCellSigmas = 3.5;
 constexpr double kLineSupportSigmas = 4.5;
 constexpr double kReadingSupportSigmas = 4.5;
+static_assert(kLineSupportSigmas <= kReadingSupportSigmas);
 // Patches are split where an edge is longer than this many final sigmas (finer changed the
 // shift on a sphere by under 1e-5 voxel).
 constexpr double kPatchEdgeSigmas = 1.5;
@@ -239,8 +241,8 @@ int ScaleSpaceEdgeDetector::model_curvature_shifts(Mesh& mesh, const std::vector
         }
         border.push_back(mesh.is_boundary(f) || unplaced);
       }
-    const double cell = kSupportSigmas *
-                        std::sqrt(spectral_bound(plus_isotropic(intrinsic_blur_, widest * widest)));
+    const double cell =
+        kCellSigmas * std::sqrt(spectral_bound(plus_isotropic(intrinsic_blur_, widest * widest)));
     const BlurredMeshModel model(triangles, border, at, away, cell, kPatchEdgeSigmas * narrowest);
     parallel_for(fresh.size(), params_.threads, [&](std::size_t i) {
       const int v = fresh[i];
@@ -295,7 +297,7 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   constexpr int kWidenings = 4;
   // The support of the narrow bracket first, the widened one's only where it is needed: the
   // line search is most of the model's cost, and a support wide enough for every widening
-  // holds 2.5 times the points (ch2better from its threshold: 62k of 129k vertices modelled).
+  // holds 2.5 times the points (ch2better from its threshold: 64k of 129k vertices modelled).
   const double reach = kLineSupportSigmas * std::sqrt(spectral_bound(blur)) + std::abs(guess);
   BlurredMeshModel::Support s = model.support(at, reach + narrow);
   if (s.open || s.points.empty()) return nan;
@@ -311,6 +313,7 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   if (!(fa > 0 && fb < 0)) {
     s = model.support(at, reach + narrow + kWidenings * step);
     if (s.open) return nan;
+    fa = slope(a), fb = slope(b);  // on the wider support, as every later slope
   }
   for (int widen = 0; widen < kWidenings && !(fa > 0 && fb < 0); ++widen) {
     if (!(fa > 0)) a -= step, fa = slope(a);
