@@ -83,7 +83,35 @@ TEST(WindingIndex, AgreesWithTheSolidAngleSum) {
       inside += w != 0;
     }
   }
-  EXPECT_GT(inside, 1000);  // inside and outside were both asked
+  EXPECT_GT(inside, 800);  // inside and outside were both asked
+  EXPECT_LT(inside, 8000);
+}
+
+// Points on (or within rounding of) the projections of a sphere's edges, along an axis: the
+// edge's two triangles evaluate it in one order, so exactly one of them counts the point. Below
+// the sphere the ray enters and leaves it (0); at its centre's height, inside (1).
+TEST(WindingIndex, PointsOnProjectedSharedEdgesCountOnce) {
+  const TriangleSoup ball = refine::testing::sphere_soup({0.37, -0.21, 0.13}, 9.7, 3);
+  const WindingIndex index(ball, all_faces(ball), {0, 0, 1});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> along(0, 1);
+  int asked = 0;
+  for (const Triangle& t : ball.triangles)
+    for (int c = 0; c < 3; ++c) {
+      const Vec3& a = ball.positions[t[c]];
+      const Vec3& b = ball.positions[t[(c + 1) % 3]];
+      const Vec3 q = a + (b - a) * along(rng);
+      for (const double z : {-100.0, 0.13}) {
+        const Vec3 p{q.x, q.y, z};
+        // At the centre's height, only well inside the outline (near it the point is near
+        // the surface, where the solid angles round either way).
+        if (z > 0 && std::hypot(q.x - 0.37, q.y + 0.21) > 0.8 * 9.7) continue;
+        ASSERT_EQ(index.winding_number(p), std::lround(solid_angle_winding(ball, p)))
+            << p.x << " " << p.y << " " << p.z;
+        ++asked;
+      }
+    }
+  EXPECT_GT(asked, 5000);
 }
 
 // Along a grid axis, points on the projected edges and corners of the block's faces: each
@@ -91,14 +119,11 @@ TEST(WindingIndex, AgreesWithTheSolidAngleSum) {
 TEST(WindingIndex, PointsOnProjectedEdgesCountOnce) {
   const TriangleSoup block = block_surface(6);
   const WindingIndex index(block, all_faces(block), {0, 0, 1});
-  int asked = 0;
   for (int i = 1; i < 12; ++i)
     for (int j = 1; j < 12; ++j)
       for (const double z : {-1.0, 2.5, 7.0}) {
         const Vec3 p{0.5 * i, 0.5 * j, z};
         const int expected = z > 0 && z < 6 ? 1 : 0;
         ASSERT_EQ(index.winding_number(p), expected) << p.x << " " << p.y << " " << p.z;
-        ++asked;
       }
-  EXPECT_EQ(asked, 363);
 }

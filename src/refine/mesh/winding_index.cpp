@@ -1,6 +1,7 @@
 #include "refine/mesh/winding_index.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace refine {
@@ -10,8 +11,8 @@ namespace {
 // order, so that the edge's two triangles get values of exactly opposite sign.
 double edge_function(double au, double av, double bu, double bv, double pu, double pv) {
   const bool ordered = au < bu || (au == bu && av < bv);
-  if (!ordered) return -edge_function(bu, bv, au, av, pu, pv);
-  return (bu - au) * (pv - av) - (bv - av) * (pu - au);
+  if (ordered) return (bu - au) * (pv - av) - (bv - av) * (pu - au);
+  return -((au - bu) * (pv - bv) - (av - bv) * (pu - bu));
 }
 
 // On average a triangle lies over at most this many cells; long slivers across the projection
@@ -84,8 +85,9 @@ WindingIndex::WindingIndex(const TriangleSoup& mesh, const std::vector<int>& fac
 }
 
 void WindingIndex::cell_of(double u, double v, int& i, int& j) const {
-  i = std::clamp(static_cast<int>(std::floor((u - u0_) / cell_)), 0, nu_ - 1);
-  j = std::clamp(static_cast<int>(std::floor((v - v0_) / cell_)), 0, nv_ - 1);
+  // Clamped before the cast: a point far from a small surface is beyond int's range.
+  i = static_cast<int>(std::clamp(std::floor((u - u0_) / cell_), 0.0, nu_ - 1.0));
+  j = static_cast<int>(std::clamp(std::floor((v - v0_) / cell_), 0.0, nv_ - 1.0));
 }
 
 int WindingIndex::winding_number(const Vec3& p) const {
