@@ -5,9 +5,11 @@
 #include <cmath>
 
 #include "refine/core/errors.h"
+#include "refine/ops/blur_estimator.h"
 #include "refine/ops/edge_detector.h"
 #include "refine/phantom/phantom.h"
 #include "refine/phantom/torus.h"
+#include "refine/volume/gaussian_sampler.h"
 #include "test_support.h"
 
 using namespace refine;
@@ -193,6 +195,32 @@ TEST(BlurEstimator, NoisyButClearEstimateIsUsed) {
   EXPECT_NEAR(r.estimate.psf_sigma_mm.x, 2.0, 0.15);
   // Measured +0.0085 (-0.24 with no PSF assumed).
   EXPECT_LE(std::abs(r.error.signed_mean), 0.03);
+}
+
+// The same kind of estimate from a sample most of whose points are no edge (on real anatomy
+// 9-12 % qualify): the few that do need not stand for the rest, and no PSF is assumed.
+TEST(BlurEstimator, NoisyEstimateFromAFewOfThePointsFallsBack) {
+  const PhantomSpec spec = sphere(14, 2, 30);
+  const Volume v = render_phantom(spec);
+  const Ellipsoid& ball = spec.objects[0];
+  std::vector<Vec3> points;
+  for (const Vec3& p : initial_mesh(ball, {}).positions())  // on the sphere
+    points.push_back(ball.centre + normalized(p - ball.centre) * 14.0);
+  const GaussianSampler sampler(v);
+  const BlurEstimator estimator(sampler, 1.5, 1);
+  const BlurEstimate edges_only = estimator.estimate(points);
+  EXPECT_GT(edges_only.standard_error_mm2.x, BlurEstimator::kMaxStandardError);
+  EXPECT_NEAR(edges_only.psf_sigma_mm.x, 2.0, 0.2);
+  EXPECT_TRUE(edges_only.warning.empty()) << edges_only.warning;
+  // As many again in the flat background, a corner of the scan far from the ball.
+  const std::size_t n = points.size();
+  for (std::size_t i = 0; i < n + 10; ++i)
+    points.push_back({8.0 + static_cast<double>(i % 10), 8.0 + static_cast<double>(i / 10 % 10),
+                      8.0 + static_cast<double>(i / 100)});
+  const BlurEstimate mostly_flat = estimator.estimate(points);
+  EXPECT_LT(2 * mostly_flat.used, mostly_flat.candidates);
+  EXPECT_EQ(mostly_flat.psf_sigma_mm.x, 0.0);
+  EXPECT_NE(mostly_flat.warning.find("at least half"), std::string::npos) << mostly_flat.warning;
 }
 
 TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
