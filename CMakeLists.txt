@@ -80,6 +80,7 @@ add_library(refine_core
   src/refine/mesh/scan_cap.cpp
   src/refine/mesh/untangle.cpp
   src/refine/mesh/crossing_excision.cpp
+  src/refine/mesh/disk_excision.cpp
   src/refine/mesh/mesh_orientation.cpp
   src/refine/mesh/winding_index.cpp
   src/refine/mesh/topology.cpp

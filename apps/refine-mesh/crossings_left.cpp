@@ -31,6 +31,14 @@ std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
   // A handle through which the mesh crosses itself may go where handles may be cut at all.
   stats = excise_crossings(soup, on_cap, {&volume, capture_distance_mm(config, volume), {}},
                            config.protocol.may_cut_handles());
+  const DiskExcisionStats& d = stats.disks;
+  if (d.places > 0)
+    logger()->info(
+        "{}: {} places of crossing pairs, {} cut out as disks and filled again; of the rest "
+        "{} too large, {} at a hole, {} with a rim touching itself, {} no disks, {} without a "
+        "patch, {} with every patch crossing the mesh; {} pairs of those then cut alone",
+        source, d.places, d.cut, d.too_large, d.at_hole, d.rim_not_simple, d.not_disks, d.no_patch,
+        d.crossing, d.pairs_cut_alone);
   if (!stats.applied) return std::nullopt;
   Mesh cut = Mesh::from_soup(soup, source);
   cut.set_scan_cap_flags(on_cap);

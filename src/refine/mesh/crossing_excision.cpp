@@ -4,6 +4,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "refine/mesh/disk_excision.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/mesh/mesh_repair.h"
 #include "refine/mesh/position_set.h"
@@ -13,6 +14,8 @@ namespace refine {
 namespace {
 
 constexpr int kMaxRings = 3;
+// The local cuts are cheap: wider ones are tried before the whole mesh is repaired.
+constexpr int kMaxDiskRings = 4;
 // Cuts of single clusters tried, at most: each repairs and counts the crossings of the whole
 // mesh, so on a large mesh fewer (kClusterTriangleBudget triangles over all tries, at least 4).
 constexpr int kMaxClusterTries = 64;
@@ -262,11 +265,35 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   const std::vector<std::pair<int, int>> pairs = crossing_pairs(mesh);
   s.before = s.after = static_cast<int>(pairs.size());
   if (pairs.empty()) return s;
+  // First each place where its cut is a set of disks, checked locally (disk_excision.h); then
+  // the rest, checked by repairing the whole mesh: all places at once, a wider cut where a
+  // narrow one would split a strip off or leave the patches no room.
   const Original original = summarise(mesh, on_cap);
-  // A wider cut where a narrow one would split a strip off or leave the patches no room.
+  std::vector<std::pair<int, int>> left = pairs;
+  const DiskExcisionStats disks = excise_crossing_disks(
+      mesh, on_cap, crossing_clusters(mesh, pairs), kMaxDiskRings, may_cut_handles);
+  s.disks = disks;
+  if (disks.cut > 0) {
+    left = crossing_pairs(mesh);
+    s.after = static_cast<int>(left.size());
+    s.removed_triangles = disks.removed_triangles;
+    s.added_triangles = disks.added_triangles;
+    s.open_loops = original.loops;
+    s.handles_cut = disks.handles_cut;
+    s.applied = true;
+    if (left.empty()) return s;
+  }
   for (int rings = 1; rings <= kMaxRings; ++rings) {
-    ExcisionStats trial = s;
-    if (excise_rings(mesh, on_cap, original, fill, pairs, rings, 0, trial)) return trial;
+    ExcisionStats trial;
+    trial.before = s.after;
+    if (excise_rings(mesh, on_cap, original, fill, left, rings, 0, trial)) {
+      trial.before = s.before;
+      trial.removed_triangles += s.removed_triangles;
+      trial.added_triangles += s.added_triangles;
+      trial.handles_cut += s.handles_cut;
+      trial.disks = disks;
+      return trial;
+    }
   }
   // One place whose cut fails its checks (a hole no patch closes, a tube the band splits)
   // would keep every other from being cut: each cluster is then cut on its own, in turn, a

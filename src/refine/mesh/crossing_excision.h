@@ -14,6 +14,7 @@
 // thin handle: decimation pushed its two sides through each other), counted.
 #include <vector>
 
+#include "refine/mesh/disk_excision.h"
 #include "refine/mesh/hole_filling.h"
 #include "refine/mesh/triangle_soup.h"
 
@@ -26,6 +27,7 @@ struct ExcisionStats {
   int holes_grown = 0;  // holes open before that the cut made larger (left open still)
   int handles_cut = 0;  // the genus the cuts took (may_cut_handles)
   bool applied = false;
+  DiskExcisionStats disks;  // the local cuts, tried first
 };
 
 // `mesh`: a consistently oriented 2-manifold; `on_cap`: per vertex, whether it is on a scan
