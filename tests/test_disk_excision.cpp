@@ -123,12 +123,7 @@ TEST(DiskExcision, FoldsAreCutOutAndTheSurfaceStaysTheSame) {
     EXPECT_GT(s.removed_triangles, 0);
     EXPECT_EQ(static_cast<int>(soup.triangles.size()),
               static_cast<int>(before.triangles.size()) - s.removed_triangles + s.added_triangles);
-    EXPECT_EQ(crossing_pairs(soup).size(), 0u);
-    EXPECT_NO_THROW(validate_mesh(soup, "cut"));
-    const TopologySummary t = summarize_topology(soup);
-    EXPECT_EQ(t.components, two ? 2 : 1);
-    EXPECT_EQ(t.genus, 0);
-    EXPECT_EQ(t.boundary_loops, 0);
+    refine::testing::expect_closed_uncrossed(soup, two ? 2 : 1, 0);
     EXPECT_EQ(on_cap.size(), soup.positions.size());
     // The vertices kept are where they were: the cut moves nothing.
     int kept = 0;
@@ -179,6 +174,7 @@ TEST(DiskExcision, ASmallComponentIsNotCutAway) {
   const TriangleSoup before = soup;
   const DiskExcisionStats s = cut_as_one_place(soup, false);
   EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.too_large, 1);
   EXPECT_EQ(soup.triangles, before.triangles);
 }
 
@@ -188,12 +184,7 @@ TEST(DiskExcision, AHandleTheMeshCrossesItselfThroughIsCutWhereHandlesMayBeCut) 
   const DiskExcisionStats s = cut_as_one_place(soup, true);
   EXPECT_EQ(s.cut, 1);
   EXPECT_EQ(s.handles_cut, 1);
-  EXPECT_EQ(crossing_pairs(soup).size(), 0u);
-  EXPECT_NO_THROW(validate_mesh(soup, "cut"));
-  const TopologySummary t = summarize_topology(soup);
-  EXPECT_EQ(t.components, 1);
-  EXPECT_EQ(t.genus, 0);
-  EXPECT_EQ(t.boundary_loops, 0);
+  refine::testing::expect_closed_uncrossed(soup, 1, 0);
 }
 
 TEST(DiskExcision, ANeckIsNeverCut) {
@@ -206,4 +197,40 @@ TEST(DiskExcision, ANeckIsNeverCut) {
   EXPECT_EQ(s.cut, 0);
   EXPECT_EQ(s.handles_cut, 0);
   EXPECT_EQ(soup.triangles, before.triangles);
+}
+
+TEST(DiskExcision, TheSmallerCapARimEnclosesIsTakenIn) {
+  // A ball with less than a quarter of it inside a sphere: each surface's crossing band is an
+  // annulus, and the region its inner rim encloses (the ball's inner cap, the sphere's patch
+  // inside the ball) joins the cut, which is then two disks.
+  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 3);
+  append(soup, refine::testing::sphere_soup({12, 0, 0}, 3, 4));
+  const DiskExcisionStats s = cut_as_one_place(soup, false);
+  EXPECT_EQ(s.cut, 1);
+  refine::testing::expect_closed_uncrossed(soup, 2, 0);
+}
+
+TEST(DiskExcision, NoPatchThatWouldCrossTheMeshIsMade) {
+  // The fold of FoldsAreCutOut with a thin closed needle inside the sphere along the folded
+  // vertex's axis, from above its ring's plane to 4.5 mm deep: every patch over the fold's
+  // rim, at any ring count, would pass through it.
+  TriangleSoup soup = folded_sphere(false);
+  const Vec3 centre{2, -1, 3};
+  const Vec3 axis = (soup.positions[0] - centre) / -norm(soup.positions[0] - centre);
+  Vec3 side = cross(axis, Vec3{0, 0, 1});
+  side = side / norm(side);
+  const Vec3 up = cross(axis, side);
+  const Vec3 base = centre + axis * 5.5;
+  append(soup, {{centre + axis * 9.98, base + side * 0.15, base - side * 0.08 + up * 0.13,
+                 base - side * 0.08 - up * 0.13},
+                {{0, 1, 2}, {0, 2, 3}, {0, 3, 1}, {1, 3, 2}}});
+  ASSERT_NO_THROW(validate_mesh(soup, "folded sphere and needle"));
+  const TriangleSoup before = soup;
+  const DiskExcisionStats s = cut_as_one_place(soup, false);
+  EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.crossing, 1);
+  EXPECT_EQ(soup.triangles, before.triangles);
+  // Every cut was put back in the index: the same place cuts once the needle is gone.
+  TriangleSoup alone = folded_sphere(false);
+  EXPECT_EQ(cut_as_one_place(alone, false).cut, 1);
 }

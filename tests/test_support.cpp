@@ -238,6 +238,15 @@ PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolPa
   return {run_protocol(initial, ed, params), vertex_error(ed_only, spec.objects[0]).mean_abs};
 }
 
+void expect_closed_uncrossed(const TriangleSoup& m, int components, int genus) {
+  EXPECT_NO_THROW(validate_mesh(m, "mended"));
+  EXPECT_EQ(crossing_pairs(m).size(), 0u);
+  const TopologySummary t = summarize_topology(m);
+  EXPECT_EQ(t.components, components);
+  EXPECT_EQ(t.genus, genus);
+  EXPECT_EQ(t.boundary_loops, 0);
+}
+
 void expect_sound(const ProtocolResult& r, const char* what, int genus) {
   SCOPED_TRACE(what);
   EXPECT_NO_THROW(validate_mesh(r.mesh, what));

@@ -91,4 +91,8 @@ PhantomRun run_protocol_on_phantom(const PhantomSpec& spec, double D, ProtocolPa
 // self-intersections, and no smoothing step that inverted a triangle.
 void expect_sound(const ProtocolResult& r, const char* what, int genus = 0);
 
+// The same on a triangle soup (a cut mended): valid, closed, uncrossed, with these components
+// and this genus.
+void expect_closed_uncrossed(const TriangleSoup& m, int components, int genus);
+
 }  // namespace refine::testing

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "refine/mesh/crossing_excision.h"
 #include "refine/mesh/hole_filling.h"
@@ -177,9 +178,41 @@ TEST(Untangle, AHandleTheMeshCrossesItselfThroughIsCutOnlyWhereHandlesMayBeCut) 
   EXPECT_TRUE(x.applied);
   EXPECT_EQ(x.after, 0);
   EXPECT_EQ(x.handles_cut, 1);
-  EXPECT_NO_THROW(validate_mesh(cut, "excised"));
-  const TopologySummary t = summarize_topology(cut);
-  EXPECT_EQ(t.components, 1);
-  EXPECT_EQ(t.genus, 0);
-  EXPECT_EQ(t.boundary_loops, 0);
+  refine::testing::expect_closed_uncrossed(cut, 1, 0);
+}
+
+TEST(Untangle, WhatTheLocalCutsLeaveIsCountedAfresh) {
+  // (Found by a fresh review.) A sphere with one vertex pushed through the far side, a
+  // neighbour of it pushed out past the other side, and one of the far triangles the fold
+  // crosses removed: the place touches that hole, so no cut of it is made, but a pair cut
+  // alone removes every crossing. The triangles are then numbered afresh: the whole-mesh cuts
+  // must not take the old pair numbers (they once cut 313 triangles elsewhere).
+  TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 4);
+  const int a = 0;
+  int b = -1;
+  for (const Triangle& t : soup.triangles)
+    if (t[0] == a || t[1] == a || t[2] == a) {
+      b = t[0] == a ? t[1] : t[0];
+      break;
+    }
+  const Vec3 da = soup.positions[a] / norm(soup.positions[a]);
+  Vec3 perp = cross(da, Vec3{0, 0, 1});
+  if (norm(perp) < 0.5) perp = cross(da, Vec3{1, 0, 0});
+  perp = perp / norm(perp);
+  soup.positions[a] = da * -13.0;
+  soup.positions[b] = (da * -std::cos(0.5) + perp * std::sin(0.5)) * 13.0;
+  soup.triangles.erase(soup.triangles.begin() + 2560);
+  ASSERT_GT(crossing_pairs(soup).size(), 0u);
+  std::vector<char> on_cap(soup.positions.size(), 0);
+  const ExcisionStats x = excise_crossings(soup, on_cap, {});
+  ASSERT_TRUE(x.applied);
+  EXPECT_EQ(x.disks.cut, 0);
+  EXPECT_GT(x.disks.pairs_cut_alone, 0);
+  EXPECT_EQ(x.after, static_cast<int>(crossing_pairs(soup).size()));
+  EXPECT_EQ(x.after, 0);
+  // Nothing but the local cuts was needed.
+  EXPECT_EQ(x.removed_triangles, x.disks.removed_triangles);
+  EXPECT_EQ(x.added_triangles, x.disks.added_triangles);
+  EXPECT_NO_THROW(validate_mesh(soup, "excised"));
+  EXPECT_EQ(boundary_loops(soup).size(), 1u);
 }

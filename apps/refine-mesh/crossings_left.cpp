@@ -35,7 +35,7 @@ std::optional<Mesh> cut_out_crossings(const Mesh& mesh, const RunConfig& config,
   if (d.places > 0)
     logger()->info(
         "{}: {} places of crossing pairs, {} cut out as disks and filled again; of the rest "
-        "{} too large, {} at a hole, {} with a rim touching itself, {} no disks, {} without a "
+        "{} too large, {} at a hole or scan cap, {} with a rim touching itself, {} no disks, {} without a "
         "patch, {} with every patch crossing the mesh; {} pairs of those then cut alone",
         source, d.places, d.cut, d.too_large, d.at_hole, d.rim_not_simple, d.not_disks, d.no_patch,
         d.crossing, d.pairs_cut_alone);

@@ -273,7 +273,8 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   const DiskExcisionStats disks = excise_crossing_disks(
       mesh, on_cap, crossing_clusters(mesh, pairs), kMaxDiskRings, may_cut_handles);
   s.disks = disks;
-  if (disks.cut > 0) {
+  const bool changed = disks.cut + disks.pairs_cut_alone > 0;
+  if (changed) {
     left = crossing_pairs(mesh);
     s.after = static_cast<int>(left.size());
     s.removed_triangles = disks.removed_triangles;
@@ -283,10 +284,12 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
     s.applied = true;
     if (left.empty()) return s;
   }
+  // The local cuts' handles are the input's to the checks below.
+  const Original cut_locally = changed ? summarise(mesh, on_cap) : original;
   for (int rings = 1; rings <= kMaxRings; ++rings) {
     ExcisionStats trial;
     trial.before = s.after;
-    if (excise_rings(mesh, on_cap, original, fill, left, rings, 0, trial)) {
+    if (excise_rings(mesh, on_cap, cut_locally, fill, left, rings, 0, trial)) {
       trial.before = s.before;
       trial.removed_triangles += s.removed_triangles;
       trial.added_triangles += s.added_triangles;

@@ -44,8 +44,6 @@ class DiskCutter {
         index_(mesh.positions, mesh.triangles) {
     for (std::size_t t = 0; t < m_.triangles.size(); ++t)
       for (const int c : m_.triangles[t]) at_[c].push_back(static_cast<int>(t));
-    const VertexTriangles of_vertex(m_.triangles, m_.positions.size());
-    open_ = boundary_vertices(m_.triangles, of_vertex);
     int count = 0;
     component_ = vertex_components(m_, &count);
     component_triangles_.assign(count, 0);
@@ -77,6 +75,7 @@ class DiskCutter {
 
   // The mesh without the cut triangles and the vertices only they used.
   void finish() {
+    if (std::all_of(alive_.begin(), alive_.end(), [](char a) { return a; })) return;
     std::vector<int> number(m_.positions.size(), -1);
     std::vector<Triangle> kept;
     for (std::size_t t = 0; t < m_.triangles.size(); ++t)
@@ -102,22 +101,28 @@ class DiskCutter {
 
  private:
   // The live triangle other than t on t's side k (corners k, k + 1); -1 on an open edge.
+  // (Both look through the shorter of the two ends' lists: at a fan pole of valence N a cut's
+  // growth would otherwise cost N per side.)
   int across(int t, int k) const {
     const Triangle& tri = m_.triangles[t];
     const int a = tri[k], b = tri[(k + 1) % 3];
-    for (const int g : at_[a]) {
+    const bool a_shorter = at_[a].size() <= at_[b].size();
+    const int other = a_shorter ? b : a;
+    for (const int g : at_[a_shorter ? a : b]) {
       const Triangle& u = m_.triangles[g];
-      if (g != t && (u[0] == b || u[1] == b || u[2] == b)) return g;
+      if (g != t && (u[0] == other || u[1] == other || u[2] == other)) return g;
     }
     return -1;
   }
   // Whether a live triangle outside the cut runs u -> v (`directed`) or joins u and v.
   bool kept_edge(int u, int v, bool directed) const {
-    if (u < 0 || v < 0 || u >= static_cast<int>(at_.size())) return false;
-    for (const int g : at_[u]) {
+    const int n = static_cast<int>(at_.size());
+    if (u < 0 || v < 0 || u >= n || v >= n) return false;
+    for (const int g : at_[u].size() <= at_[v].size() ? at_[u] : at_[v]) {
       if (in_cut_[g]) continue;
       const Triangle& t = m_.triangles[g];
       const int k = corner_of(t, u);
+      if (t[k] != u) continue;  // a triangle of v without u
       if (t[(k + 1) % 3] == v || (!directed && t[(k + 2) % 3] == v)) return true;
     }
     return false;
@@ -146,7 +151,7 @@ class DiskCutter {
       grew = false;
       for (const int c : corners(cut))
         for (const int g : at_[c]) {
-          if (in_cut_[g]) continue;
+          if (in_cut_[g] || cut.size() > kMaxCutTriangles) continue;
           int sides = 0;
           for (int k = 0; k < 3; ++k) {
             const int h = across(g, k);
@@ -212,11 +217,9 @@ class DiskCutter {
     const std::vector<int> cut_corners = corners(cut);
     long inner_vertices = 0;
     for (const int c : cut_corners) {
-      if (!rim.next.count(c)) {
-        ++inner_vertices;
-        continue;
-      }
-      if (open_[c]) return Refusal::at_hole;
+      // A scan cap is the hole filler's to lay again (in the scan's border planes).
+      if (on_cap_[c]) return Refusal::at_hole;
+      inner_vertices += !rim.next.count(c);
     }
     for (std::size_t i = 0; i < cut.size(); ++i)
       rim.pieces += find_root(piece, static_cast<int>(i)) == static_cast<int>(i);
@@ -353,7 +356,6 @@ class DiskCutter {
     for (const Vec3& p : new_positions) {
       m_.positions.push_back(p);
       on_cap_.push_back(0);
-      open_.push_back(0);
       component_.push_back(-1);
       at_.emplace_back();
     }
@@ -382,27 +384,35 @@ class DiskCutter {
     return Refusal::none;
   }
 
-  // Whether the kept triangles beyond the band's two rims are joined other than through it.
-  bool band_ends_joined(const Rim& rim) const {
+  // Whether the kept triangles beyond the band's two rims are joined other than through it:
+  // a search from each end in turn, until they meet or one runs out (a neck's smaller end).
+  bool band_ends_joined(const Rim& rim) {
     std::vector<int> ends;
     std::unordered_map<int, int> loops_of_piece;
     for (const int p : rim.piece_of_loop) ++loops_of_piece[p];
     for (std::size_t l = 0; l < rim.loops.size(); ++l)
       if (loops_of_piece[rim.piece_of_loop[l]] == 2) ends.push_back(static_cast<int>(l));
     if (ends.size() != 2) return false;
-    std::unordered_set<int> goal;
-    for (const int v : rim.loops[ends[1]]) goal.insert(rim.beyond.at(v));
-    std::vector<int> front{rim.beyond.at(rim.loops[ends[0]][0])};
-    std::vector<char> seen(m_.triangles.size(), 0);
-    seen[front[0]] = 1;
-    for (std::size_t i = 0; i < front.size(); ++i) {
-      if (goal.count(front[i])) return true;
+    if (side_.size() < m_.triangles.size()) side_.resize(m_.triangles.size(), 0);
+    stamp_ += 2;
+    std::vector<int> front[2];
+    std::size_t next[2] = {0, 0};
+    for (int e = 0; e < 2; ++e) {
+      const int t = rim.beyond.at(rim.loops[ends[e]][0]);
+      if (side_[t] == stamp_ + 1 - e) return true;
+      side_[t] = stamp_ + e;
+      front[e].push_back(t);
+    }
+    for (int e = 0;; e = 1 - e) {
+      if (next[e] == front[e].size()) return false;
+      const int t = front[e][next[e]++];
       for (int k = 0; k < 3; ++k) {
-        const int h = across(front[i], k);
-        if (h >= 0 && !in_cut_[h] && !seen[h]) seen[h] = 1, front.push_back(h);
+        const int h = across(t, k);
+        if (h < 0 || in_cut_[h]) continue;
+        if (side_[h] == stamp_ + 1 - e) return true;
+        if (side_[h] != stamp_ + e) side_[h] = stamp_ + e, front[e].push_back(h);
       }
     }
-    return false;
   }
 
   // One loop's patch: every side of the loop run by it, the way the cut ran it; no other edge
@@ -437,11 +447,13 @@ class DiskCutter {
 
   TriangleSoup& m_;
   std::vector<char>& on_cap_;
-  std::vector<char> alive_, in_cut_, open_;
+  std::vector<char> alive_, in_cut_;
   std::vector<std::vector<int>> at_;
   std::vector<int> component_;
   std::vector<long> component_triangles_;
-  double share_ = 0.5;  // of a component's triangles a cut may take, less
+  double share_ = 0.5;          // of a component's triangles a cut may take, less
+  std::vector<unsigned> side_;  // band_ends_joined's marks: stamp_ + the end that reached it
+  unsigned stamp_ = 0;
   bool may_cut_handles_ = false;
 
  public:

@@ -4,7 +4,8 @@
 // triangles that allowed six tries for its hundreds of places). A place's cut (its crossing
 // triangles and `rings` rings of triangles around them) is taken only where it is a set of
 // disks: each edge-connected piece with one simple rim loop and Euler characteristic 1, no
-// triangle of it on an open edge and no rim vertex on a hole. Each rim loop is then filled by
+// triangle of it on an open edge or at a scan cap (the hole filler lays caps in the scan's
+// border planes). Each rim loop is then filled by
 // a patch (hole_patch.h) that crosses nothing and runs no edge of the mesh: a disk replaced by
 // a disk, so the surface stays the same surface (components, genus, holes) by construction,
 // and the checks are local (but one: a handle's band, below). One index of the mesh's triangles
@@ -21,8 +22,8 @@ struct DiskExcisionStats {
   int cut = 0;     // of them, cut out and filled
   int removed_triangles = 0, added_triangles = 0;
   // Why the widest cut of a place not cut was refused (its last try): too large a part of
-  // the mesh or of its component, at a hole, its rim touching itself, a piece no disk, no
-  // patch that closes the rim, every patch crossing the mesh.
+  // the mesh or of its component, at a hole or a scan cap, its rim touching itself, a piece no
+  // disk, no patch that closes the rim, every patch crossing the mesh.
   int too_large = 0, at_hole = 0, rim_not_simple = 0, not_disks = 0, no_patch = 0, crossing = 0;
   int pairs_cut_alone = 0;  // of the places not cut, pairs then cut on their own
   int handles_cut = 0;      // places cut with a band around a tube (may_cut_handles)
