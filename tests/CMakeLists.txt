@@ -92,7 +92,8 @@ elseif(REFINE_REAL_SCAN_TESTS)
   foreach(case frame_ch2 frame_skull frame_ch2_oblique skull_threshold skull_threshold_remesh
                ch2_threshold ch2_threshold_remesh ch2_oblique_threshold_remesh ch2_fe_q08
                ch2_fe_remesh ch2_fe30_q08 ch2_fe2000_q08 ch2_fe50_q08 ch2_oblique_fe_q08 skull_mc
-               skull_mc_sinc skull_discrete_mc skull_skimage ch2bet_fe_q08 inia19_fe_remesh)
+               skull_mc_sinc skull_mc4_sinc skull_discrete_mc skull_skimage ch2bet_fe_q08
+               inia19_fe_remesh)
     add_test(NAME RealScans.${case} COMMAND ${real_scans} --reuse-inputs --case ${case} --assert)
     # Each case's limit is 120 s (checked by the script); the timeout only stops a hang.
     set_tests_properties(RealScans.${case} PROPERTIES FIXTURES_REQUIRED real_scan_inputs

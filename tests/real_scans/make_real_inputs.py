@@ -13,6 +13,8 @@ and writes
   ch2_flying_edges_2000.ply  (a'') as (a), to about 2k vertices
   skull_mc.ply               (b) vtkMarchingCubes at 2.9, all components, raw
   skull_mc_sinc.ply          (c) (b) through vtkWindowedSincPolyDataFilter (3D Slicer's defaults)
+  skull_mc4_sinc.ply         (c') as (c) at 4.0, where the skull's walls are thinner: the
+                                 smoothing pushes them through each other (input crossings)
   skull_discrete_mc.ply      (d) vtkDiscreteMarchingCubes of the label map skull >= 2.9
   skull_skimage.ply          (e) skimage.measure.marching_cubes of the skull at 2.9 (if installed)
   skull_labels.nrrd          the label map of (d)
@@ -250,6 +252,34 @@ def oblique_resample(img, ndimage):
     return out, np.diag([-1.0, -1.0, 1.0, 1.0]) @ new_affine
 
 
+def marching_cubes(image, level):
+    """vtkMarchingCubes at `level`, all components, raw (updated)."""
+    mc = vtk.vtkMarchingCubes()
+    mc.SetInputData(image)
+    mc.SetValue(0, level)
+    mc.ComputeNormalsOff()
+    mc.ComputeGradientsOff()
+    mc.ComputeScalarsOff()
+    mc.Update()
+    return mc
+
+
+def slicer_smoothed(source):
+    """3D Slicer's closed-surface smoothing (vtkClosedSurfaceConversion... / model maker) of
+    `source`'s output: 20 iterations, pass band 10^(-4 * 0.5), no boundary/feature smoothing,
+    non-manifold on (updated)."""
+    sinc = vtk.vtkWindowedSincPolyDataFilter()
+    sinc.SetInputConnection(source.GetOutputPort())
+    sinc.SetNumberOfIterations(20)
+    sinc.SetPassBand(10 ** (-4.0 * 0.5))
+    sinc.BoundarySmoothingOff()
+    sinc.FeatureEdgeSmoothingOff()
+    sinc.NonManifoldSmoothingOn()
+    sinc.NormalizeCoordinatesOn()
+    sinc.Update()
+    return sinc
+
+
 def flying_edges_decimated(volume_ijk, index_to_lps, target_vertices, level=40):
     """What a VTK user makes of a head: vtkFlyingEdges3D at `level` in index space, the largest
     region, vtkCleanPolyData (defaults), vtkQuadricDecimation to about target_vertices,
@@ -396,28 +426,13 @@ def main():
                                     "threshold": 2.9}
     skull_vtk = image_data(skull.astype(np.float32), spacing, origin)  # LPS = VTK world here
 
-    mc = vtk.vtkMarchingCubes()
-    mc.SetInputData(skull_vtk)
-    mc.SetValue(0, 2.9)
-    mc.ComputeNormalsOff()
-    mc.ComputeGradientsOff()
-    mc.ComputeScalarsOff()
-    mc.Update()
+    mc = marching_cubes(skull_vtk, 2.9)
     save("skull_mc.ply", mc.GetOutput(), "skull", "vtkMarchingCubes 2.9, all components, raw")
-
-    # 3D Slicer's closed-surface smoothing (vtkClosedSurfaceConversion... / model maker):
-    # 20 iterations, pass band 10^(-4 * 0.5), no boundary/feature smoothing, non-manifold on.
-    sinc = vtk.vtkWindowedSincPolyDataFilter()
-    sinc.SetInputConnection(mc.GetOutputPort())
-    sinc.SetNumberOfIterations(20)
-    sinc.SetPassBand(10 ** (-4.0 * 0.5))
-    sinc.BoundarySmoothingOff()
-    sinc.FeatureEdgeSmoothingOff()
-    sinc.NonManifoldSmoothingOn()
-    sinc.NormalizeCoordinatesOn()
-    sinc.Update()
-    save("skull_mc_sinc.ply", sinc.GetOutput(), "skull",
+    save("skull_mc_sinc.ply", slicer_smoothed(mc).GetOutput(), "skull",
          "vtkMarchingCubes 2.9 + vtkWindowedSincPolyDataFilter (20 it., pass band 0.01)")
+    # The same at 4.0: thinner walls, which Slicer's smoothing pushes through each other.
+    save("skull_mc4_sinc.ply", slicer_smoothed(marching_cubes(skull_vtk, 4.0)).GetOutput(),
+         "skull", "vtkMarchingCubes 4.0 + vtkWindowedSincPolyDataFilter (20 it., pass band 0.01)")
 
     labels = (skull >= 2.9).astype(np.uint8)
     write_nrrd(out("skull_labels.nrrd"), labels, spacing, origin)

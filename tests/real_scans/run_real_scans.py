@@ -75,6 +75,10 @@ CASES = {
                                 "closed": True}),
     "skull_mc": ("skull", "skull_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_mc_sinc": ("skull", "skull_mc_sinc.ply", ["--quality", "0.8"], {"q": 0.8}),
+    # Thinner walls smoothed through each other (164 crossing pairs by CGAL): every crossing
+    # cut out, every hole closed.
+    "skull_mc4_sinc": ("skull", "skull_mc4_sinc.ply", ["--quality", "0.8"],
+                       {"q": 0.8, "closed": True}),
     "skull_discrete_mc": ("skull", "skull_discrete_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_skimage": ("skull", "skull_skimage.ply", ["--quality", "0.8"], {"q": 0.8}),
 }
