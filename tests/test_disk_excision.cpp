@@ -16,11 +16,13 @@ namespace {
 
 using Places = std::vector<std::vector<std::pair<int, int>>>;
 
-// `soup`'s crossing pairs (it must have some) cut as one place.
-DiskExcisionStats cut_as_one_place(TriangleSoup& soup, bool may_cut_handles) {
+// `soup`'s crossing pairs (it must have some) cut as one place; `cap`: vertices on a scan cap.
+DiskExcisionStats cut_as_one_place(TriangleSoup& soup, bool may_cut_handles,
+                                   const std::vector<int>& cap = {}) {
   const Places place{crossing_pairs(soup)};
   EXPECT_GT(place[0].size(), 0u);
   std::vector<char> on_cap(soup.positions.size(), 0);
+  for (const int v : cap) on_cap[v] = 1;
   const DiskExcisionStats s = excise_crossing_disks(soup, on_cap, place, 4, may_cut_handles);
   EXPECT_EQ(on_cap.size(), soup.positions.size());
   return s;
@@ -166,6 +168,55 @@ TEST(DiskExcision, ACutThatWouldReachAHoleIsNotMade) {
   EXPECT_EQ(boundary_loops(soup).size(), 1u);
 }
 
+TEST(DiskExcision, NoCutTouchesAScanCap) {
+  // The hole filler lays caps in the scan's border planes; a patch of the local cut would not.
+  TriangleSoup soup = folded_sphere(false);
+  const TriangleSoup before = soup;
+  const DiskExcisionStats s = cut_as_one_place(soup, false, {0});
+  EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.at_hole, 1);
+  EXPECT_EQ(soup.triangles, before.triangles);
+}
+
+TEST(DiskExcision, ARimThroughAVertexOfAHoleIsCut) {
+  // A triangle that shares only a vertex with the fold's fan removed: the cut of the fan alone
+  // has that vertex on its rim, and it stays one fan, the hole as it was.
+  TriangleSoup soup = folded_sphere(false);
+  const auto has = [](const Triangle& t, int v) { return t[0] == v || t[1] == v || t[2] == v; };
+  std::vector<Triangle> fan;
+  for (const Triangle& t : soup.triangles)
+    if (has(t, 0)) fan.push_back(t);
+  const int r = fan[0][0] == 0 ? fan[0][1] : fan[0][0];
+  const auto shares_an_edge = [&](const Triangle& t) {
+    for (const Triangle& f : fan)
+      if ((has(f, t[0]) + has(f, t[1]) + has(f, t[2])) >= 2) return true;
+    return false;
+  };
+  const auto gone =
+      std::find_if(soup.triangles.begin(), soup.triangles.end(),
+                   [&](const Triangle& t) { return has(t, r) && !shares_an_edge(t); });
+  ASSERT_NE(gone, soup.triangles.end());
+  soup.triangles.erase(gone);
+  const std::vector<std::vector<int>> loops = boundary_loops(soup);
+  ASSERT_EQ(loops.size(), 1u);
+  std::vector<Vec3> hole;
+  for (const int v : loops[0]) hole.push_back(soup.positions[v]);
+  const DiskExcisionStats s = cut_as_one_place(soup, false);
+  EXPECT_EQ(s.cut, 1);
+  EXPECT_EQ(crossing_pairs(soup).size(), 0u);
+  EXPECT_NO_THROW(validate_mesh(soup, "cut"));
+  const std::vector<std::vector<int>> after = boundary_loops(soup);
+  ASSERT_EQ(after.size(), 1u);
+  std::vector<Vec3> hole_after;
+  for (const int v : after[0]) hole_after.push_back(soup.positions[v]);
+  // The same corners in the same order, from wherever the loop starts now.
+  ASSERT_EQ(hole_after.size(), hole.size());
+  const auto start = std::find(hole_after.begin(), hole_after.end(), hole[0]);
+  ASSERT_NE(start, hole_after.end());
+  std::rotate(hole_after.begin(), start, hole_after.end());
+  EXPECT_EQ(hole_after, hole);
+}
+
 TEST(DiskExcision, ASmallComponentIsNotCutAway) {
   // A ball of 80 triangles half through a sphere: any cut of its crossing band with a ring
   // takes most of it.
@@ -195,6 +246,7 @@ TEST(DiskExcision, ANeckIsNeverCut) {
   const TriangleSoup before = soup;
   const DiskExcisionStats s = cut_as_one_place(soup, true);
   EXPECT_EQ(s.cut, 0);
+  EXPECT_EQ(s.not_disks, 1);  // a band whose ends the rest does not join
   EXPECT_EQ(s.handles_cut, 0);
   EXPECT_EQ(soup.triangles, before.triangles);
 }
@@ -230,7 +282,7 @@ TEST(DiskExcision, NoPatchThatWouldCrossTheMeshIsMade) {
   EXPECT_EQ(s.cut, 0);
   EXPECT_EQ(s.crossing, 1);
   EXPECT_EQ(soup.triangles, before.triangles);
-  // Every cut was put back in the index: the same place cuts once the needle is gone.
+  // The needle alone stops it: the same place without it is cut.
   TriangleSoup alone = folded_sphere(false);
   EXPECT_EQ(cut_as_one_place(alone, false).cut, 1);
 }

@@ -125,7 +125,8 @@ TEST(Untangle, AnExcisionThatWouldChangeTheTopologyIsNotMade) {
 TEST(Untangle, EachPlaceIsCutOnItsOwnWhereTheCutOfAllFailsItsChecks) {
   // A vertex pushed through the far side (a cut mends it) and, a quarter turn away, a
   // tetrahedron through the sphere (a cut would remove it): the fold is cut out, the
-  // tetrahedron stays, its crossings with it.
+  // tetrahedron stays, its crossings with it. The folded vertex is flagged as on a scan cap,
+  // so that the local cuts (disk_excision.h) leave the fold to the whole-mesh cuts.
   TriangleSoup soup = refine::testing::sphere_soup({0, 0, 0}, 10, 2);
   const Vec3 pole = soup.positions[0] / norm(soup.positions[0]);
   Vec3 side = cross(pole, Vec3{0, 0, 1});
@@ -138,7 +139,9 @@ TEST(Untangle, EachPlaceIsCutOnItsOwnWhereTheCutOfAllFailsItsChecks) {
   const int before = static_cast<int>(crossing_pairs(soup).size());
   ASSERT_GT(before, tetrahedron_crossings);
   std::vector<char> on_cap(soup.positions.size(), 0);
+  on_cap[0] = 1;
   const ExcisionStats x = excise_crossings(soup, on_cap, {});
+  EXPECT_EQ(x.disks.cut, 0);
   EXPECT_TRUE(x.applied);
   EXPECT_EQ(x.before, before);
   EXPECT_EQ(x.after, tetrahedron_crossings);

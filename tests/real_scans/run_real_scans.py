@@ -78,7 +78,7 @@ CASES = {
     # Thinner walls smoothed through each other (164 crossing pairs by CGAL): every crossing
     # cut out, every hole closed.
     "skull_mc4_sinc": ("skull", "skull_mc4_sinc.ply", ["--quality", "0.8"],
-                       {"q": 0.8, "closed": True}),
+                       {"q": 0.8, "closed": True, "genus_kept": True}),
     "skull_discrete_mc": ("skull", "skull_discrete_mc.ply", ["--quality", "0.8"], {"q": 0.8}),
     "skull_skimage": ("skull", "skull_skimage.ply", ["--quality", "0.8"], {"q": 0.8}),
 }

@@ -12,6 +12,11 @@
 // rings), and kept where it passes them: one fold no patch closes then leaves the others cut.
 // Such a cut may take one handle where `may_cut_handles` (the mesh crosses itself through a
 // thin handle: decimation pushed its two sides through each other), counted.
+//
+// All that comes after the local cuts of disk_excision.h, which run first and take what they
+// can place by place without repairing the whole mesh (0-4 rings, up to three quarters of a
+// component whose own place it is, a handle per place where `may_cut_handles`); the rules
+// above then judge what those leave, against the mesh as they left it.
 #include <vector>
 
 #include "refine/mesh/disk_excision.h"

@@ -240,8 +240,9 @@ class DiskCutter {
   }
 
   // A piece with more than one rim (a band around a small ball the mesh crosses, a ring
-  // around an island): the smallest region of kept triangles that one of its rims encloses
-  // alone (the ball's smaller cap) joins the cut. False where none is smaller than the cut
+  // around an island, a band around a tube with a blind end): the smallest region of kept
+  // triangles that one of its rims encloses alone (the ball's smaller cap, the tube's end)
+  // joins the cut, whose patch then closes the rest. False where none is smaller than the cut
   // may grow.
   bool take_enclosed(std::vector<int>& cut, const Rim& rim) {
     std::unordered_map<int, int> loops_of_piece;
