@@ -127,6 +127,7 @@ add_library(refine_core
   src/refine/qc/qc_page.cpp
   src/refine/qc/batch_index.cpp
   src/refine/phantom/phantom.cpp
+  src/refine/phantom/anisotropic_scenes.cpp
   src/refine/phantom/mesh_spoiling.cpp
   src/refine/phantom/torus.cpp
   src/refine/phantom/shell.cpp

@@ -7,6 +7,7 @@
 #include "refine/core/errors.h"
 #include "refine/ops/blur_estimator.h"
 #include "refine/ops/edge_detector.h"
+#include "refine/phantom/anisotropic_scenes.h"
 #include "refine/phantom/phantom.h"
 #include "refine/phantom/torus.h"
 #include "refine/volume/gaussian_sampler.h"
@@ -224,20 +225,7 @@ TEST(BlurEstimator, NoisyEstimateFromAFewOfThePointsFallsBack) {
 }
 
 TEST(BlurEstimator, AnisotropicGridGetsInPlaneAndThroughPlaneBlur) {
-  PhantomSpec s;
-  s.size = {64, 64, 20};
-  s.spacing = {0.6, 0.6, 2.5};
-  s.origin = {-12.3, 40.1, -7.7};
-  const double co = std::cos(0.3), si = std::sin(0.3);
-  s.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
-  const Volume grid(s.size, s.spacing, s.origin, s.direction);
-  Ellipsoid e;
-  e.centre = grid.index_to_world({31.5, 31.5, 9.5});
-  e.semi_axes = {15, 15, 15};
-  e.intensity = 1000;
-  s.objects = {e};
-  s.psf_sigma_axes_mm = {0.6, 0.6, 1.4};
-  s.noise_sigma = 20;
+  const PhantomSpec s = ct_sphere_on_anisotropic_grid({0.6, 0.6, 1.4}, 20, 0.3);
   InitialMeshSpec ms;
   ms.subdivisions = 4;
   ms.max_deviation_mm = 5;

@@ -13,6 +13,7 @@
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
+#include "refine/phantom/anisotropic_scenes.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -21,7 +22,7 @@ using namespace refine;
 TEST(HeldBackRetry, TipVerticesAreReleasedOntoTheEdgeWithoutCrossings) {
   // The figure of issue 12 (refine-accuracy's ellipsoid): 30 x 20 x 12 mm on 0.8 x 0.8 x 2 mm,
   // rotated, from the poor initial mesh with deviations up to D = 4 mm.
-  const PhantomSpec spec = refine::testing::issue12_ellipsoid_scan(0, 0, 0);
+  const PhantomSpec spec = ellipsoid_on_anisotropic_grid(0, 0, 0);
   const Ellipsoid& e = spec.objects[0];
   InitialMeshSpec ms;
   ms.subdivisions = 4;

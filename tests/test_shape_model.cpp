@@ -8,6 +8,7 @@
 #include "refine/mesh/mesh.h"
 #include "refine/ops/blurred_mesh_model.h"
 #include "refine/ops/edge_detector.h"
+#include "refine/phantom/anisotropic_scenes.h"
 #include "refine/phantom/phantom.h"
 #include "test_support.h"
 
@@ -134,7 +135,7 @@ TEST(BlurredMeshModel, ABorderMakesTheSupportOpen) {
 namespace {
 
 PhantomSpec ellipsoid_scan(double psf, double bias, double noise) {
-  return refine::testing::issue12_ellipsoid_scan(psf, bias, noise);
+  return ellipsoid_on_anisotropic_grid(psf, bias, noise);
 }
 
 struct EllipsoidRun {

@@ -24,25 +24,6 @@
 
 namespace refine::testing {
 
-PhantomSpec issue12_ellipsoid_scan(double psf_mm, double bias, double noise) {
-  PhantomSpec spec;
-  spec.size = {96, 72, 26};
-  spec.spacing = {0.8, 0.8, 2.0};
-  spec.origin = {-31.7, 12.25, 100.5};
-  const double co = std::cos(0.5), si = std::sin(0.5);
-  spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
-  const Volume grid(spec.size, spec.spacing, spec.origin, spec.direction);
-  Ellipsoid e;
-  e.centre = grid.index_to_world({47.5, 35.5, 12.5});
-  e.semi_axes = {30, 20, 12};
-  e.rotation = spec.direction;
-  spec.objects = {e};
-  spec.psf_sigma_mm = psf_mm;
-  spec.bias_amplitude = bias;
-  spec.noise_sigma = noise;
-  return spec;
-}
-
 namespace {
 
 // The scratch directories of this process, removed when it exits unless

@@ -67,10 +67,6 @@ std::string refusal_naming(const std::string& path, Read&& read) {
   return {};
 }
 
-// Issue 12's ellipsoid: 30 x 20 x 12 mm semi-axes on 0.8 x 0.8 x 2 mm voxels, the grid and the
-// object rotated by 0.5 rad about z, with a non-zero origin.
-PhantomSpec issue12_ellipsoid_scan(double psf_mm, double bias, double noise);
-
 // Distances of the mesh vertices to the analytic surface (mm).
 
 SurfaceError vertex_error(const Mesh& mesh, const Ellipsoid& truth);

@@ -14,6 +14,7 @@
 #include "refine/mesh/mesh.h"
 #include "refine/mesh/mesh_checks.h"
 #include "refine/ops/edge_detector.h"
+#include "refine/phantom/anisotropic_scenes.h"
 #include "refine/phantom/phantom.h"
 
 using namespace refine;
@@ -131,20 +132,7 @@ Case ball(double radius) {
 Case ellipsoid(const std::string& name, double psf, double bias, double noise) {
   Case c;
   c.name = name;
-  c.spec.size = {96, 72, 26};
-  c.spec.spacing = {0.8, 0.8, 2.0};
-  c.spec.origin = {-31.7, 12.25, 100.5};
-  const double co = std::cos(0.5), si = std::sin(0.5);
-  c.spec.direction = Mat3{{{co, -si, 0}, {si, co, 0}, {0, 0, 1}}};
-  const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
-  Ellipsoid e;
-  e.centre = grid.index_to_world({47.5, 35.5, 12.5});
-  e.semi_axes = {30, 20, 12};
-  e.rotation = c.spec.direction;
-  c.spec.objects = {e};
-  c.spec.psf_sigma_mm = psf;
-  c.spec.bias_amplitude = bias;
-  c.spec.noise_sigma = noise;
+  c.spec = ellipsoid_on_anisotropic_grid(psf, bias, noise);
   c.mesh.subdivisions = 4;
   c.mesh.max_deviation_mm = c.capture_mm = 4;
   c.true_psf_mm = {psf, psf, psf};
@@ -157,17 +145,7 @@ Case anisotropic_ct_sphere(const Vec3& psf, double noise) {
   std::snprintf(name, sizeof name, "sphere R 15, 0.6x0.6x2.5, PSF %.1f/%.1f/%.1f, noise %.0f",
                 psf.x, psf.y, psf.z, noise);
   c.name = name;
-  c.spec.size = {64, 64, 20};
-  c.spec.spacing = {0.6, 0.6, 2.5};
-  c.spec.origin = {-12.3, 40.1, -7.7};
-  Ellipsoid e;
-  const Volume grid(c.spec.size, c.spec.spacing, c.spec.origin, c.spec.direction);
-  e.centre = grid.index_to_world({31.5, 31.5, 9.5});
-  e.semi_axes = {15, 15, 15};
-  e.intensity = 1000;
-  c.spec.objects = {e};
-  c.spec.psf_sigma_axes_mm = psf;
-  c.spec.noise_sigma = noise;
+  c.spec = ct_sphere_on_anisotropic_grid(psf, noise, 0);
   c.mesh.subdivisions = 4;
   c.mesh.max_deviation_mm = c.capture_mm = 5;
   c.true_psf_mm = c.spec.psf_sigma_axes_mm;
