@@ -183,8 +183,8 @@ BlurredMeshModel::BlurredMeshModel(const std::vector<Triangle>& triangles,
   on_border_ = std::move(border_by_cell);
 }
 
-BlurredMeshModel::Support BlurredMeshModel::support(const Vec3& p, double radius) const {
-  Support s;
+template <class Visit>
+bool BlurredMeshModel::visit_within(const Vec3& p, double radius, Visit&& visit) const {
   auto range = [&](double coordinate, double origin, int cells) {
     const int lo = static_cast<int>(std::floor((coordinate - radius - origin) / cell_));
     const int hi = static_cast<int>(std::floor((coordinate + radius - origin) / cell_));
@@ -198,15 +198,29 @@ BlurredMeshModel::Support BlurredMeshModel::support(const Vec3& p, double radius
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         const int c = (z * ny_ + y) * nx_ + x;
-        for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i) {
-          if (sqrnorm(points_[i].at - p) > r2) continue;
-          s.points.push_back(i);
-          s.open |= on_border_[i] != 0;
-        }
+        for (int i = cell_start_[c]; i < cell_start_[c + 1]; ++i)
+          if (sqrnorm(points_[i].at - p) <= r2 && !visit(i)) return false;
       }
-  // The cells' order and each cell's points are fixed: so is the jets' summation order,
-  // whatever the threads (sorting the points took a tenth of ED on a brain surface).
+  return true;
+}
+
+BlurredMeshModel::Support BlurredMeshModel::support(const Vec3& p, double radius) const {
+  Support s;
+  // An open support is no use to a jet: on a brain surface three quarters of the vertices
+  // modelled met one, after collecting every point of it. The cells' order and each cell's
+  // points are fixed: so is the jets' summation order, whatever the threads (sorting the
+  // points took a tenth of ED on a brain surface).
+  s.open = !visit_within(p, radius, [&](int i) {
+    if (on_border_[i]) return false;
+    s.points.push_back(i);
+    return true;
+  });
+  if (s.open) s.points.clear();
   return s;
+}
+
+bool BlurredMeshModel::open_within(const Vec3& p, double radius) const {
+  return !visit_within(p, radius, [&](int i) { return !on_border_[i]; });
 }
 
 BlurredMeshModel::Jet BlurredMeshModel::jet(const Vec3& x, const Mat3& inverse_covariance,

@@ -31,7 +31,10 @@ class BlurredMeshModel {
     std::vector<int> points;
     bool open = false;
   };
+  // (An open support has no points: it stops at the first border point.)
   Support support(const Vec3& p, double radius) const;
+  // Whether a point of a border or unplaced face lies within `radius` of p.
+  bool open_within(const Vec3& p, double radius) const;
 
   struct Jet {
     Vec3 gradient;   // towards the inside of V
@@ -52,6 +55,10 @@ class BlurredMeshModel {
   double cell_ = 1;
   int nx_ = 1, ny_ = 1, nz_ = 1;
   std::vector<int> cell_start_;  // the points of each cell: [cell_start_[c], cell_start_[c + 1])
+  // Calls visit(point) for the points within `radius` of p, cell by cell, until it returns
+  // false; whether it never did.
+  template <class Visit>
+  bool visit_within(const Vec3& p, double radius, Visit&& visit) const;
 };
 
 }  // namespace refine

@@ -299,6 +299,13 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   // line search is most of the model's cost, and a support wide enough for every widening
   // holds 2.5 times the points (ch2better from its threshold: 64k of 129k vertices modelled).
   const double reach = kLineSupportSigmas * std::sqrt(spectral_bound(blur)) + std::abs(guess);
+  // The reading below takes the support of the maximum found, which lies within `farthest`
+  // of the vertex: a border point closer than the reading's reach less that opens it
+  // whatever the search finds (on a brain surface, a sixth of the vertices modelled searched
+  // the whole line first).
+  const double reading_reach = kReadingSupportSigmas * std::sqrt(spectral_bound(reading_blur));
+  const double farthest = (std::abs(guess) + narrow + kWidenings * step) * norm(d);
+  if (reading_reach > farthest && model.open_within(at, reading_reach - farthest)) return nan;
   BlurredMeshModel::Support s = model.support(at, reach + narrow);
   if (s.open || s.points.empty()) return nan;
   auto slope = [&](double t) {  // d|grad L|/dt times |grad L|
@@ -340,8 +347,7 @@ double ScaleSpaceEdgeDetector::shape_remainder(const BlurredMeshModel& model, co
   const Vec3 q = at + d * ((a * fb - b * fa) / (fb - fa));
   // What the first-order shift makes of the model's own maximum, from its isophote read at the
   // image's scale.
-  const BlurredMeshModel::Support wide =
-      model.support(q, kReadingSupportSigmas * std::sqrt(spectral_bound(reading_blur)));
+  const BlurredMeshModel::Support wide = model.support(q, reading_reach);
   if (wide.open || wide.points.empty()) return nan;
   const BlurredMeshModel::Jet r = model.jet(q, reading_inv, wide);
   if (!(norm(r.gradient) > 0)) return nan;
