@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 #include "refine/mesh/disk_excision.h"
@@ -285,7 +286,9 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
     if (left.empty()) return s;
   }
   // The local cuts' handles are the input's to the checks below.
-  const Original cut_locally = changed ? summarise(mesh, on_cap) : original;
+  std::optional<Original> recut;
+  if (changed) recut = summarise(mesh, on_cap);
+  const Original& cut_locally = recut ? *recut : original;
   for (int rings = 1; rings <= kMaxRings; ++rings) {
     ExcisionStats trial;
     trial.before = s.after;
@@ -305,9 +308,12 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
   const int max_tries = std::clamp(
       static_cast<int>(kClusterTriangleBudget / static_cast<double>(mesh.triangles.size())), 4,
       kMaxClusterTries);
+  // The mesh is as the cuts above left it until a cluster is cut: its pairs and summary are
+  // those of the first round.
+  std::vector<std::pair<int, int>> now = std::move(left);
+  std::optional<Original> after_cut;
   for (int tries = 0; tries < max_tries;) {
-    const std::vector<std::pair<int, int>> now = crossing_pairs(mesh);
-    const Original current = summarise(mesh, on_cap);
+    const Original& current = after_cut ? *after_cut : cut_locally;
     bool cut_one = false;
     for (const std::vector<std::pair<int, int>>& cluster : crossing_clusters(mesh, now)) {
       const std::vector<Vec3> at = centroids(mesh, cluster);
@@ -331,6 +337,8 @@ ExcisionStats excise_crossings(TriangleSoup& mesh, std::vector<char>& on_cap,
       for (const Vec3& p : at) failed.insert(p);
     }
     if (!cut_one) break;
+    now = crossing_pairs(mesh);
+    after_cut = summarise(mesh, on_cap);
   }
   // The holes open before that the cuts made larger: loops of old and new boundary vertices.
   if (s.applied)
